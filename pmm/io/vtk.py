@@ -1,0 +1,374 @@
+"""A small VTK XML writer for time series of polygon (or polyline) cells, serial or MPI.
+
+Files written by ``SeriesWriter(DIR, NAME, comm)``::
+
+    DIR/NAME.pvd                        the time series (a ParaView collection)
+    DIR/NAME/NAME_000000.vtu            step 0, one rank
+    DIR/NAME/NAME_000000.pvtu           step 0, several ranks: index of the pieces below
+    DIR/NAME/NAME_000000_r0000.vtu      step 0, the piece of rank 0 (one file per rank)
+
+Every cell owns its vertices (no point is shared between cells), so an opened crack shows as
+a gap. A rank with no cells in a step writes no piece for it: the .pvtu lists only the pieces
+written (if every rank is empty, rank 0 writes an empty piece). Arrays are inline binary:
+base64 of a little-endian UInt64 byte count followed by the raw little-endian values, which
+is what VTK, ParaView and meshio read. 2-component fields are written with 3 components
+(z = 0) so that ParaView treats them as vectors. Every file is written to a temporary name
+and renamed, and the .pvd is rewritten after each step, so the series is valid while a run
+goes on and after a crash.
+"""
+
+from __future__ import annotations
+
+import base64
+import os
+import re
+import secrets
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from xml.sax.saxutils import quoteattr
+
+import numpy as np
+
+VTK_POLY_LINE = 4
+VTK_POLYGON = 7
+CELL_TYPES = {"polygon": VTK_POLYGON, "polyline": VTK_POLY_LINE}
+
+_VTK_TYPE_NAMES = {
+    "f4": "Float32", "f8": "Float64",
+    "i1": "Int8", "i2": "Int16", "i4": "Int32", "i8": "Int64",
+    "u1": "UInt8", "u2": "UInt16", "u4": "UInt32", "u8": "UInt64",
+}
+_HEADER = ' version="1.0" byte_order="LittleEndian" header_type="UInt64"'
+DEFAULT_COMPONENT_NAMES: dict[str, tuple[str, ...]] = {"stress": ("xx", "yy", "xy")}
+
+
+# ----------------------------------------------------------------------------------- data
+
+
+@dataclass
+class PolyData:
+    """Cells of one rank: each cell a polygon (or polyline) with its own copy of its vertices."""
+
+    points: np.ndarray  # (npoints, 2) float, z = 0 is added on write
+    offsets: np.ndarray  # (ncells + 1,) int: cell c uses points[offsets[c]:offsets[c+1]]
+    point_data: dict[str, np.ndarray] = field(default_factory=dict)  # (npoints,) or (npoints, k)
+    cell_data: dict[str, np.ndarray] = field(default_factory=dict)  # (ncells,) or (ncells, k)
+
+    def __post_init__(self) -> None:
+        self.points = np.asarray(self.points, dtype=np.float64)
+        if self.points.size == 0:
+            self.points = self.points.reshape(0, 2)
+        self.offsets = np.asarray(self.offsets, dtype=np.int64).reshape(-1)
+        if self.points.ndim != 2 or self.points.shape[1] not in (2, 3):
+            raise ValueError(f"points must be (n, 2) or (n, 3), got {self.points.shape}")
+        if self.offsets.size == 0 or self.offsets[0] != 0 or self.offsets[-1] != len(self.points):
+            raise ValueError("offsets must start at 0 and end at the number of points")
+        if np.any(np.diff(self.offsets) < 0):
+            raise ValueError("offsets must be non-decreasing")
+        _check_lengths(self.point_data, self.npoints, "point")
+        _check_lengths(self.cell_data, self.ncells, "cell")
+
+    @property
+    def npoints(self) -> int:
+        return len(self.points)
+
+    @property
+    def ncells(self) -> int:
+        return len(self.offsets) - 1
+
+    @classmethod
+    def empty(cls) -> PolyData:
+        """No cells: what a rank that owns nothing passes to a collective write."""
+        return cls(np.zeros((0, 2)), np.zeros(1, dtype=np.int64))
+
+    @classmethod
+    def from_polygons(
+        cls,
+        polygons: Sequence[np.ndarray],
+        point_data: dict[str, np.ndarray] | None = None,
+        cell_data: dict[str, np.ndarray] | None = None,
+    ) -> PolyData:
+        """Stack a list of (k_i, 2) vertex arrays into one PolyData."""
+        if len(polygons) == 0:
+            points = np.zeros((0, 2))
+        else:
+            points = np.concatenate([np.asarray(p, dtype=np.float64).reshape(-1, 2) for p in polygons])
+        sizes = np.array([len(p) for p in polygons], dtype=np.int64)
+        offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        return cls(points, offsets, dict(point_data or {}), dict(cell_data or {}))
+
+
+def _check_lengths(arrays: Mapping[str, np.ndarray], n: int, where: str) -> None:
+    for name, values in arrays.items():
+        if len(values) != n:
+            raise ValueError(f"{where} data {name!r} has {len(values)} rows, expected {n}")
+
+
+# ---------------------------------------------------------------------------- file helpers
+
+
+def write_atomic(path: str | Path, text: str) -> None:
+    """Write text to path through a temporary file and os.replace, so readers never see half."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
+    try:
+        tmp.write_text(text, encoding="utf-8")
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def _step_pattern(name: str) -> re.Pattern[str]:
+    return re.compile(rf"^{re.escape(name)}_\d{{6}}(_r\d{{4}})?\.p?vtu$")
+
+
+def remove_stale_steps(directory: Path, name: str) -> None:
+    """Remove the .pvd and step files of an earlier series of the same name."""
+    (directory / f"{name}.pvd").unlink(missing_ok=True)
+    steps = directory / name
+    if steps.is_dir():
+        pattern = _step_pattern(name)
+        for entry in steps.iterdir():
+            if pattern.match(entry.name):
+                entry.unlink(missing_ok=True)
+
+
+# ------------------------------------------------------------------------------ arrays
+
+
+@dataclass(frozen=True)
+class ArraySpec:
+    """How one field is declared in every piece: VTK type and component count on file."""
+
+    name: str
+    dtype: str  # numpy dtype string, little endian, e.g. "<f8"
+    width: int  # components as given (1 for a (n,) array)
+
+    @property
+    def components(self) -> int:
+        return 3 if self.width == 2 else self.width
+
+    @property
+    def vtk_type(self) -> str:
+        return _VTK_TYPE_NAMES[np.dtype(self.dtype).str[1:]]
+
+
+def _file_dtype(dtype: np.dtype) -> np.dtype:
+    """The little-endian dtype a field is written with (bool -> UInt8, float16 -> Float32)."""
+    dtype = np.dtype(dtype)
+    if dtype.kind == "b":
+        return np.dtype("<u1")
+    if dtype.kind == "f" and dtype.itemsize < 4:
+        return np.dtype("<f4")
+    if dtype.kind not in "iuf" or dtype.itemsize > 8:
+        raise TypeError(f"cannot write arrays of dtype {dtype}")
+    return dtype.newbyteorder("<")
+
+
+def local_specs(arrays: Mapping[str, np.ndarray]) -> list[tuple[str, str, int, int]]:
+    """(name, dtype, width, rows) of each field of one rank, to be gathered over ranks."""
+    out = []
+    for name, values in arrays.items():
+        values = np.asarray(values)
+        width = 1 if values.ndim == 1 else int(np.prod(values.shape[1:]))
+        out.append((name, _file_dtype(values.dtype).str, width, len(values)))
+    return out
+
+
+def merge_specs(per_rank: Sequence[Sequence[tuple[str, str, int, int]]]) -> list[ArraySpec]:
+    """One declaration per field name over all ranks; ranks with rows decide type and width."""
+    names: dict[str, list[tuple[str, int, int]]] = {}
+    for specs in per_rank:
+        for name, dtype, width, rows in specs:
+            names.setdefault(name, []).append((dtype, width, rows))
+    merged = []
+    for name, found in names.items():
+        decisive = [f for f in found if f[2] > 0] or found
+        widths = {w for _, w, _ in decisive}
+        if len(widths) != 1:
+            raise ValueError(f"field {name!r} has different widths on different ranks: {widths}")
+        dtype = _file_dtype(np.result_type(*[np.dtype(d) for d, _, _ in decisive]))
+        merged.append(ArraySpec(name, dtype.str, widths.pop()))
+    return merged
+
+
+def _file_values(values: np.ndarray | None, rows: int, spec: ArraySpec) -> np.ndarray:
+    """The (rows, components) little-endian array of one field as written to file."""
+    if values is None:
+        if rows:
+            raise ValueError(f"field {spec.name!r} is missing on a rank that has {rows} rows")
+        values = np.zeros((0, spec.width))
+    out = np.asarray(values).reshape(rows, spec.width).astype(spec.dtype, copy=False)
+    if spec.width == 2:
+        out = np.concatenate([out, np.zeros((rows, 1), dtype=out.dtype)], axis=1)
+    return out
+
+
+def encode(values: np.ndarray) -> str:
+    """Inline binary payload: base64 of the UInt64 byte count and the raw values together."""
+    raw = np.ascontiguousarray(values).tobytes()
+    header = np.array([len(raw)], dtype="<u8").tobytes()
+    return base64.b64encode(header + raw).decode("ascii")
+
+
+def _attributes(spec: ArraySpec, component_names: Mapping[str, Sequence[str]]) -> str:
+    attrs = f' type="{spec.vtk_type}" Name={quoteattr(spec.name)} NumberOfComponents="{spec.components}"'
+    labels = component_names.get(spec.name, ())
+    if len(labels) == spec.components:
+        attrs += "".join(f" ComponentName{i}={quoteattr(str(s))}" for i, s in enumerate(labels))
+    return attrs
+
+
+def _data_array(attrs: str, values: np.ndarray) -> str:
+    return f'<DataArray{attrs} format="binary">{encode(values)}</DataArray>\n'
+
+
+# ------------------------------------------------------------------------------ documents
+
+
+def vtu_document(
+    data: PolyData,
+    cell_type: int,
+    point_specs: Sequence[ArraySpec],
+    cell_specs: Sequence[ArraySpec],
+    time: float | None = None,
+    component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
+) -> str:
+    """The .vtu text of one piece."""
+    points = np.zeros((data.npoints, 3), dtype="<f8")
+    points[:, : data.points.shape[1]] = data.points
+    parts = [f'<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid"{_HEADER}>\n<UnstructuredGrid>\n']
+    if time is not None:
+        parts.append("<FieldData>\n")
+        parts.append(_data_array(' type="Float64" Name="TimeValue" NumberOfTuples="1"', np.array([time], "<f8")))
+        parts.append("</FieldData>\n")
+    parts.append(f'<Piece NumberOfPoints="{data.npoints}" NumberOfCells="{data.ncells}">\n')
+    for tag, specs, arrays, rows in (
+        ("PointData", point_specs, data.point_data, data.npoints),
+        ("CellData", cell_specs, data.cell_data, data.ncells),
+    ):
+        parts.append(f"<{tag}>\n")
+        for spec in specs:
+            values = _file_values(arrays.get(spec.name), rows, spec)
+            parts.append(_data_array(_attributes(spec, component_names), values))
+        parts.append(f"</{tag}>\n")
+    parts.append("<Points>\n")
+    parts.append(_data_array(' type="Float64" Name="Points" NumberOfComponents="3"', points))
+    parts.append("</Points>\n<Cells>\n")
+    parts.append(_data_array(' type="Int64" Name="connectivity"', np.arange(data.npoints, dtype="<i8")))
+    parts.append(_data_array(' type="Int64" Name="offsets"', data.offsets[1:].astype("<i8")))
+    parts.append(_data_array(' type="UInt8" Name="types"', np.full(data.ncells, cell_type, dtype="<u1")))
+    parts.append("</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n")
+    return "".join(parts)
+
+
+def pvtu_document(
+    sources: Sequence[str],
+    point_specs: Sequence[ArraySpec],
+    cell_specs: Sequence[ArraySpec],
+    component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
+) -> str:
+    """The .pvtu index of the pieces (file names relative to the .pvtu)."""
+    parts = [f'<?xml version="1.0"?>\n<VTKFile type="PUnstructuredGrid"{_HEADER}>\n']
+    parts.append('<PUnstructuredGrid GhostLevel="0">\n')
+    for tag, specs in (("PPointData", point_specs), ("PCellData", cell_specs)):
+        parts.append(f"<{tag}>\n")
+        parts.extend(f"<PDataArray{_attributes(s, component_names)}/>\n" for s in specs)
+        parts.append(f"</{tag}>\n")
+    parts.append('<PPoints>\n<PDataArray type="Float64" Name="Points" NumberOfComponents="3"/>\n</PPoints>\n')
+    parts.extend(f"<Piece Source={quoteattr(s)}/>\n" for s in sources)
+    parts.append("</PUnstructuredGrid>\n</VTKFile>\n")
+    return "".join(parts)
+
+
+def pvd_document(steps: Sequence[tuple[float, str]]) -> str:
+    """The .pvd collection of (time, file relative to the .pvd) steps."""
+    parts = [f'<?xml version="1.0"?>\n<VTKFile type="Collection"{_HEADER}>\n<Collection>\n']
+    parts.extend(
+        f'<DataSet timestep="{float(t)!r}" group="" part="0" file={quoteattr(f)}/>\n' for t, f in steps
+    )
+    parts.append("</Collection>\n</VTKFile>\n")
+    return "".join(parts)
+
+
+# -------------------------------------------------------------------------------- series
+
+
+class SeriesWriter:
+    """A ParaView time series NAME.pvd of steps; one .vtu per rank per step and a .pvtu index
+    per step when the communicator has more than one rank (one rank: the .pvd points at the
+    .vtu directly). A rank without cells writes no piece that step. Construction and write()
+    are collective over comm."""
+
+    def __init__(
+        self,
+        directory: str | Path,
+        name: str,
+        comm: Any = None,
+        cell_kind: str = "polygon",
+        *,
+        component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
+    ) -> None:
+        if cell_kind not in CELL_TYPES:
+            raise ValueError(f"cell_kind must be one of {sorted(CELL_TYPES)}, got {cell_kind!r}")
+        self.directory = Path(directory)
+        self.name = name
+        self.comm = comm
+        self.cell_type = CELL_TYPES[cell_kind]
+        self.component_names = dict(component_names)
+        self.rank = 0 if comm is None else comm.rank
+        self.size = 1 if comm is None else comm.size
+        self.steps: list[tuple[float, str]] = []  # (time, step file relative to the .pvd)
+        if self.rank == 0:
+            remove_stale_steps(self.directory, name)
+            self.step_directory.mkdir(parents=True, exist_ok=True)
+        self._barrier()
+
+    @property
+    def pvd_path(self) -> Path:
+        return self.directory / f"{self.name}.pvd"
+
+    @property
+    def step_directory(self) -> Path:
+        return self.directory / self.name
+
+    def _barrier(self) -> None:
+        if self.size > 1:
+            self.comm.barrier()
+
+    def _allgather(self, value: Any) -> list[Any]:
+        return [value] if self.size == 1 else self.comm.allgather(value)
+
+    def _piece_name(self, step: int, rank: int) -> str:
+        return f"{self.name}_{step:06d}_r{rank:04d}.vtu"
+
+    def write(self, time: float, data: PolyData) -> Path:
+        """Write one step (collective: every rank passes its own cells, maybe none) and
+        rewrite the .pvd. Returns the step file (.pvtu, or .vtu on one rank)."""
+        step = len(self.steps)
+        gathered = self._allgather(
+            (local_specs(data.point_data), local_specs(data.cell_data), data.ncells)
+        )
+        point_specs = merge_specs([g[0] for g in gathered])
+        cell_specs = merge_specs([g[1] for g in gathered])
+        # meshio cannot read a piece without cells: leave such ranks out (unless all are empty)
+        ranks = [r for r, g in enumerate(gathered) if g[2] > 0] or [0]
+        step_file = f"{self.name}_{step:06d}.{'vtu' if self.size == 1 else 'pvtu'}"
+        if self.rank in ranks:
+            piece = step_file if self.size == 1 else self._piece_name(step, self.rank)
+            text = vtu_document(data, self.cell_type, point_specs, cell_specs, time, self.component_names)
+            write_atomic(self.step_directory / piece, text)
+        self._barrier()
+        self.steps.append((float(time), f"{self.name}/{step_file}"))
+        if self.rank == 0:
+            if self.size > 1:
+                sources = [self._piece_name(step, r) for r in ranks]
+                index = pvtu_document(sources, point_specs, cell_specs, self.component_names)
+                write_atomic(self.step_directory / step_file, index)
+            write_atomic(self.pvd_path, pvd_document(self.steps))
+        self._barrier()
+        return self.step_directory / step_file
