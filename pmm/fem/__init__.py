@@ -1,0 +1,1 @@
+"""Closed-form integrals of the manifold method on pieces and boundary edges (numpy only)."""

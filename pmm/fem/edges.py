@@ -1,0 +1,82 @@
+"""Boundary edges of pieces: which lie on a selected body boundary, which on a crack face.
+
+Only cut pieces have edges on a boundary or a crack (whole triangles touch neither). An edge is
+taken when both its ends lie within a tolerance of the target; each keeps its piece and the
+piece's outward unit normal.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..geometry.pieces import CRACK_GAP, Pieces
+
+
+@dataclass(frozen=True)
+class Edges:
+    """Straight edges on the boundary of pieces (the piece on the left of a -> b)."""
+
+    piece: np.ndarray     # (m,)
+    xy: np.ndarray        # (m, 2, 2)
+
+    @property
+    def length(self) -> np.ndarray:
+        return np.linalg.norm(self.xy[:, 1] - self.xy[:, 0], axis=1)
+
+    @property
+    def normal(self) -> np.ndarray:
+        """Outward unit normals (m, 2)."""
+        d = self.xy[:, 1] - self.xy[:, 0]
+        return np.stack([d[:, 1], -d[:, 0]], -1) / self.length[:, None]
+
+    def subset(self, mask: np.ndarray) -> "Edges":
+        return Edges(self.piece[mask], self.xy[mask])
+
+    @staticmethod
+    def concat(parts: list["Edges"]) -> "Edges":
+        if not parts:
+            return Edges(np.zeros(0, np.int64), np.zeros((0, 2, 2)))
+        return Edges(np.concatenate([p.piece for p in parts]), np.concatenate([p.xy for p in parts]))
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distance of points p (n, 2) to segments a-b (n, 2) or (2,)."""
+    d = b - a
+    L2 = np.maximum(np.sum(d * d, axis=-1), np.finfo(float).tiny)
+    t = np.clip(np.sum((p - a) * d, axis=-1) / L2, 0.0, 1.0)
+    q = a + t[..., None] * d
+    return np.linalg.norm(p - q, axis=-1)
+
+
+def cut_edges(pieces: Pieces) -> Edges:
+    """All ring edges of cut pieces, zero-length ones dropped."""
+    piece, xy = pieces.edges(only_cut=True)
+    e = Edges(piece, xy)
+    return e.subset(e.length > 0)
+
+
+def on_segments(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: float) -> np.ndarray:
+    """Mask of edges lying on any of the (k, 6) segments [body, ring, x0, y0, x1, y1] of their body."""
+    mask = np.zeros(len(edges.piece), dtype=bool)
+    eb = body[edges.piece]
+    for s in segments:
+        a, b = s[2:4], s[4:6]
+        near = ((point_segment_distance(edges.xy[:, 0], a, b) < tol)
+                & (point_segment_distance(edges.xy[:, 1], a, b) < tol))
+        mask |= near & (eb == int(s[0]))
+    return mask
+
+
+def crack_faces(edges: Edges, cracks: list[np.ndarray], h: float) -> tuple[Edges, np.ndarray]:
+    """The edges that are crack faces, and the index of the crack each lies on."""
+    reach = 2.0 * CRACK_GAP * h
+    best = np.full(len(edges.piece), -1)
+    for k, pts in enumerate(cracks):
+        a, b = pts[:-1], pts[1:]
+        d0 = np.min(point_segment_distance(edges.xy[:, None, 0], a[None], b[None]), axis=1)
+        d1 = np.min(point_segment_distance(edges.xy[:, None, 1], a[None], b[None]), axis=1)
+        best[(d0 < reach) & (d1 < reach) & (best < 0)] = k
+    on = best >= 0
+    return edges.subset(on), best[on]

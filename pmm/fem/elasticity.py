@@ -1,0 +1,85 @@
+"""Linear elasticity on pieces: constant strain per piece, so every integral is closed form.
+
+All pieces of "up" triangles share one strain matrix B, all of "down" triangles another
+(the grid is regular), so a piece's stiffness is its area times one of 2 x (materials)
+reference matrices: assembly costs one multiply per entry.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..geometry.grid import Grid, barycentric
+
+
+def elastic_matrix(young: float, poisson: float, plane: str) -> np.ndarray:
+    """Voigt D (3, 3) for stress (xx, yy, xy) from strain (xx, yy, 2 xy)."""
+    if plane == "strain":
+        e = young / (1 - poisson**2)
+        nu = poisson / (1 - poisson)
+    else:
+        e, nu = young, poisson
+    c = e / (1 - nu**2)
+    return c * np.array([[1.0, nu, 0.0], [nu, 1.0, 0.0], [0.0, 0.0, (1 - nu) / 2]])
+
+
+def strain_matrix(tri_xy: np.ndarray) -> np.ndarray:
+    """B (n, 3, 6) of linear triangles (n, 3, 2); dofs ordered (u0x, u0y, u1x, ...)."""
+    a, b, c = tri_xy[:, 0], tri_xy[:, 1], tri_xy[:, 2]
+    det = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (c[:, 0] - a[:, 0]) * (b[:, 1] - a[:, 1])
+    dx = np.stack([b[:, 1] - c[:, 1], c[:, 1] - a[:, 1], a[:, 1] - b[:, 1]], -1) / det[:, None]
+    dy = np.stack([c[:, 0] - b[:, 0], a[:, 0] - c[:, 0], b[:, 0] - a[:, 0]], -1) / det[:, None]
+    B = np.zeros((len(tri_xy), 3, 6))
+    B[:, 0, 0::2] = dx
+    B[:, 1, 1::2] = dy
+    B[:, 2, 0::2] = dy
+    B[:, 2, 1::2] = dx
+    return B
+
+
+def reference_strain(grid: Grid) -> np.ndarray:
+    """B (2, 3, 6) of the grid's up (0) and down (1) triangles."""
+    return strain_matrix(grid.triangle_xy(np.array([0, 1])))
+
+
+def piece_strain(grid: Grid, tri: np.ndarray) -> np.ndarray:
+    """B (n, 3, 6) of the triangles of the given pieces."""
+    return reference_strain(grid)[np.asarray(tri) % 2]
+
+
+def piece_stiffness(grid: Grid, tri: np.ndarray, area: np.ndarray, mat: np.ndarray,
+                    D: np.ndarray, thickness: float = 1.0) -> np.ndarray:
+    """K_P = A_P B^T D B (n, 6, 6) for pieces with triangle ``tri`` and material index ``mat``."""
+    B = reference_strain(grid)
+    kref = np.einsum("sji,mjk,skl->msil", B, D, B)          # (materials, 2, 6, 6)
+    return (thickness * area)[:, None, None] * kref[mat, np.asarray(tri) % 2]
+
+
+def shape_values(grid: Grid, tri: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """phi_k (n, 3) of each piece's triangle at points xy (n, 2)."""
+    return barycentric(grid.triangle_xy(tri), xy)
+
+
+def body_force(grid: Grid, tri: np.ndarray, area: np.ndarray, centroid: np.ndarray,
+               force: np.ndarray) -> np.ndarray:
+    """f_k = A_P phi_k(x_P) b (n, 6) for a body force b (n, 2) per unit volume, exact for linear phi."""
+    phi = shape_values(grid, tri, centroid) * area[:, None]
+    f = np.zeros((len(tri), 6))
+    f[:, 0::2] = phi * force[:, :1]
+    f[:, 1::2] = phi * force[:, 1:]
+    return f
+
+
+def interpolation_matrix(phi: np.ndarray) -> np.ndarray:
+    """N (n, 2, 6) so that u(x) = N u_P, from phi (n, 3)."""
+    N = np.zeros((len(phi), 2, 6))
+    N[:, 0, 0::2] = phi
+    N[:, 1, 1::2] = phi
+    return N
+
+
+def von_mises(stress: np.ndarray, poisson: np.ndarray, plane: str) -> np.ndarray:
+    """Von Mises stress of (n, 3) in-plane stresses; plane strain adds szz = nu (sxx + syy)."""
+    sx, sy, txy = stress[:, 0], stress[:, 1], stress[:, 2]
+    sz = poisson * (sx + sy) if plane == "strain" else np.zeros_like(sx)
+    return np.sqrt(0.5 * ((sx - sy) ** 2 + (sy - sz) ** 2 + (sz - sx) ** 2) + 3 * txy**2)

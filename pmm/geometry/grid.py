@@ -1,0 +1,136 @@
+"""The mathematical mesh: a regular grid of equilateral triangles that covers every body.
+
+Rows of nodes lie at y = oy + j * h * sqrt(3)/2; odd rows are shifted by h/2. Indices (i, j)
+are absolute (node (0, 0) is the grid origin), so a grid built for a larger box has the same
+nodes where the two overlap. Each strip between rows j and j+1 holds an "up" and a "down"
+triangle per column i, both listed counter-clockwise.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+SQRT3 = np.sqrt(3.0)
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A window of the infinite triangular grid of edge ``h`` and origin ``origin``."""
+
+    h: float
+    origin: tuple[float, float]
+    i0: int
+    j0: int
+    nx: int  # nodes per row
+    ny: int  # rows
+
+    @property
+    def dy(self) -> float:
+        return self.h * SQRT3 / 2.0
+
+    @property
+    def triangle_area(self) -> float:
+        return self.h * self.h * SQRT3 / 4.0
+
+    @property
+    def n_triangles(self) -> int:
+        return 2 * (self.nx - 1) * (self.ny - 1)
+
+    def node_xy(self, nodes: np.ndarray) -> np.ndarray:
+        """Coordinates (n, 2) of node ids."""
+        nodes = np.asarray(nodes)
+        jj = nodes // self.nx + self.j0
+        ii = nodes % self.nx + self.i0
+        x = self.origin[0] + (ii + 0.5 * (jj % 2)) * self.h
+        y = self.origin[1] + jj * self.dy
+        return np.stack([x, y], axis=-1)
+
+    def triangle_nodes(self, tris: np.ndarray) -> np.ndarray:
+        """Node ids (n, 3), counter-clockwise, of triangle ids."""
+        tris = np.asarray(tris)
+        down = tris % 2
+        cell = tris // 2
+        jr = cell // (self.nx - 1)          # strip index relative to j0
+        ir = cell % (self.nx - 1)
+        odd = (jr + self.j0) % 2 == 1
+        n00 = jr * self.nx + ir             # (i, j)
+        n10 = n00 + 1                       # (i+1, j)
+        n01 = n00 + self.nx                 # (i, j+1)
+        n11 = n01 + 1                       # (i+1, j+1)
+        out = np.empty(tris.shape + (3,), dtype=np.int64)
+        # even strip: up (00, 10, 01), down (10, 11, 01); odd strip: up (00, 10, 11), down (00, 11, 01)
+        up_even = np.stack([n00, n10, n01], -1)
+        dn_even = np.stack([n10, n11, n01], -1)
+        up_odd = np.stack([n00, n10, n11], -1)
+        dn_odd = np.stack([n00, n11, n01], -1)
+        sel_up = (down == 0)[..., None]
+        even = np.where(sel_up, up_even, dn_even)
+        oddv = np.where(sel_up, up_odd, dn_odd)
+        out[...] = np.where(odd[..., None], oddv, even)
+        return out
+
+    def triangle_xy(self, tris: np.ndarray) -> np.ndarray:
+        """Vertex coordinates (n, 3, 2) of triangle ids."""
+        return self.node_xy(self.triangle_nodes(tris))
+
+    def locate(self, xy: np.ndarray) -> np.ndarray:
+        """Id of the triangle that holds each point (n, 2); -1 outside the window."""
+        xy = np.atleast_2d(np.asarray(xy, dtype=float))
+        ox, oy = self.origin
+        h = self.h
+        jf = (xy[:, 1] - oy) / self.dy
+        j = np.floor(jf).astype(np.int64)
+        t = jf - j                                  # height within the strip, 0..1
+        odd = (j % 2) == 1
+        # x in units of h, relative to node (i, j) of the lower row
+        xl = (xy[:, 0] - ox) / h - 0.5 * odd
+        i = np.floor(xl - 0.5 * t * (~odd) + 0.5 * t * odd).astype(np.int64)
+        # candidate cells: test up/down of columns i-1..i+1 by barycentric coordinates
+        best = np.full(len(xy), -1, dtype=np.int64)
+        for di in (-1, 0, 1):
+            for down in (0, 1):
+                ir = i + di - self.i0
+                jr = j - self.j0
+                ok = (ir >= 0) & (ir < self.nx - 1) & (jr >= 0) & (jr < self.ny - 1)
+                tri = np.where(ok, 2 * (jr * (self.nx - 1) + ir) + down, 0)
+                lam = barycentric(self.triangle_xy(tri), xy)
+                inside = ok & (lam.min(axis=1) >= -1e-12) & (best < 0)
+                best[inside] = tri[inside]
+        return best
+
+
+def grid_covering(bounds: tuple[float, float, float, float], h: float,
+                  origin: tuple[float, float] = (0.0, 0.0)) -> Grid:
+    """The smallest grid window (plus a margin of one triangle) that covers ``bounds``."""
+    xmin, ymin, xmax, ymax = bounds
+    dy = h * SQRT3 / 2.0
+    j0 = int(np.floor((ymin - origin[1]) / dy)) - 1
+    j1 = int(np.ceil((ymax - origin[1]) / dy)) + 1
+    i0 = int(np.floor((xmin - origin[0]) / h)) - 2
+    i1 = int(np.ceil((xmax - origin[0]) / h)) + 2
+    return Grid(h=h, origin=(float(origin[0]), float(origin[1])), i0=i0, j0=j0,
+                nx=i1 - i0 + 1, ny=j1 - j0 + 1)
+
+
+def barycentric(tri_xy: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """Barycentric coordinates (n, 3) of points xy (n, 2) in triangles tri_xy (n, 3, 2)."""
+    a, b, c = tri_xy[:, 0], tri_xy[:, 1], tri_xy[:, 2]
+    v0, v1, v2 = b - a, c - a, xy - a
+    det = v0[:, 0] * v1[:, 1] - v0[:, 1] * v1[:, 0]
+    l1 = (v2[:, 0] * v1[:, 1] - v2[:, 1] * v1[:, 0]) / det
+    l2 = (v0[:, 0] * v2[:, 1] - v0[:, 1] * v2[:, 0]) / det
+    return np.stack([1.0 - l1 - l2, l1, l2], axis=1)
+
+
+def shape_functions(tri_xy: np.ndarray) -> np.ndarray:
+    """Affine barycentric functions of triangles (n, 3, 2) as coefficients (n, 3, 3).
+
+    phi_k(x, y) = c[k, 0] + c[k, 1] x + c[k, 2] y.
+    """
+    n = tri_xy.shape[0]
+    m = np.ones((n, 3, 3))
+    m[:, :, 1:] = tri_xy            # rows: vertices [1, x, y]
+    # phi_k(vertex_l) = delta_kl  =>  M @ C^T = I  =>  C = inv(M)^T
+    return np.transpose(np.linalg.inv(m), (0, 2, 1))

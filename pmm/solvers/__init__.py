@@ -1,0 +1,1 @@
+"""Solvers: the static KSP solve (PETSc)."""

@@ -1,0 +1,78 @@
+"""The static solve: assemble K and f in parallel, solve with KSP, check the answer."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from petsc4py import PETSc
+
+from ..discretize import Discretization
+from ..parallel.layout import Layout, build_layout
+from ..parallel.petsc import Distributed
+from ..problem import Problem
+from ..system import static_contributions
+
+
+class SolverError(RuntimeError):
+    """The linear solver failed or gave an answer that does not satisfy the equations."""
+
+
+_REASONS = {v: k for k, v in vars(PETSc.KSP.ConvergedReason).items() if isinstance(v, int)}
+
+
+@dataclass
+class StaticSolution:
+    layout: Layout
+    cover_u: np.ndarray              # (n_local_covers, 2) at the rank's owned + ghost covers
+    residual: float                  # ||K u - f|| / ||f||
+    iterations: int
+    timings: dict[str, float] = field(default_factory=dict)
+
+    def piece_u(self) -> np.ndarray:
+        """(n_owned_pieces, 6) cover displacements of the rank's pieces."""
+        return self.cover_u[self.layout.piece_covers].reshape(-1, 6)
+
+
+def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm) -> StaticSolution:
+    """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted."""
+    t0 = time.perf_counter()
+    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
+    contrib = static_contributions(problem, disc, layout.pieces)
+    dist = Distributed(layout, comm)
+    local_of_piece = np.full(len(disc.pieces), -1)
+    local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
+    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K)
+    b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
+    t1 = time.perf_counter()
+
+    ksp = PETSc.KSP().create(comm=comm)
+    ksp.setOperators(A)
+    ksp.setFromOptions()
+    x = A.createVecRight()
+    ksp.solve(b, x)
+    reason = ksp.getConvergedReason()
+    iterations = ksp.getIterationNumber()
+    r = b.duplicate()
+    A.mult(x, r)
+    r.axpy(-1.0, b)
+    bnorm = b.norm()
+    residual = r.norm() / bnorm if bnorm > 0 else r.norm()
+    rtol = ksp.getTolerances()[0]
+    t2 = time.perf_counter()
+    try:
+        if reason < 0:
+            raise SolverError(f"the linear solver did not converge: {_REASONS.get(reason, reason)} "
+                              f"after {iterations} iterations (relative residual {residual:.3g})")
+        if not np.isfinite(residual) or residual > max(10 * rtol, 1e-8):
+            raise SolverError(f"the linear solve is not accurate: relative residual {residual:.3g} "
+                              f"(tolerance {10 * rtol:.3g}); the system may be singular: "
+                              "check that the supports hold every body")
+        cover_u = dist.local_values(x)
+    finally:
+        for obj in (ksp, A, b, x, r):
+            obj.destroy()
+        dist.destroy()
+    return StaticSolution(layout, cover_u, float(residual), int(iterations),
+                          {"assemble": t1 - t0, "solve": t2 - t1})

@@ -1,0 +1,104 @@
+"""Element contributions of a rank's pieces to the static system K u = f (numpy only).
+
+Each contribution is a 6x6 matrix or 6-vector on the three covers of one piece; the PETSc layer
+sums them through the LGMap.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .discretize import Discretization
+from .fem.edges import Edges
+from .fem.elasticity import body_force, piece_stiffness
+from .fem.supports import FIX_PROJECTOR, nitsche_matrices, nitsche_rhs
+from .fem.tractions import clip_below, edge_load, pressure_load
+from .problem import Problem
+
+
+@dataclass(frozen=True)
+class Contributions:
+    """Element matrices and vectors, each attached to a piece (global piece ids)."""
+
+    k_piece: np.ndarray     # (m,)
+    K: np.ndarray           # (m, 6, 6)
+    f_piece: np.ndarray     # (q,)
+    f: np.ndarray           # (q, 6)
+
+
+def _owned(edges: Edges, owned_mask: np.ndarray) -> Edges:
+    return edges.subset(owned_mask[edges.piece])
+
+
+def static_contributions(problem: Problem, disc: Discretization,
+                         owned: np.ndarray) -> Contributions:
+    """Stiffness, supports and loads of the pieces ``owned`` (global ids)."""
+    pieces, grid = disc.pieces, disc.grid
+    mask = np.zeros(len(pieces), dtype=bool)
+    mask[owned] = True
+    D = problem.D()
+    mat = disc.material
+    Ks = [piece_stiffness(grid, pieces.tri[owned], pieces.area[owned], mat[owned], D)]
+    kp = [owned]
+    fs, fp = [], []
+
+    weight = np.array([m.unit_weight for m in problem.materials])[mat[owned]]
+    if np.any(weight != 0):
+        force = np.stack([np.zeros_like(weight), -weight], -1)
+        fs.append(body_force(grid, pieces.tri[owned], pieces.area[owned],
+                             pieces.centroid[owned], force))
+        fp.append(owned)
+    if problem.body_force is not None:
+        fs.append(body_force(grid, pieces.tri[owned], pieces.area[owned], pieces.centroid[owned],
+                             problem.body_force(pieces.centroid[owned])))
+        fp.append(owned)
+
+    for d, edges in zip(problem.dirichlet, disc.supports):
+        e = _owned(edges, mask)
+        P = np.broadcast_to(FIX_PROJECTOR[d.fix], (len(e.piece), 2, 2))
+        De = D[mat[e.piece]]
+        Ks.append(nitsche_matrices(grid, pieces.tri, pieces.area, e, P, De))
+        kp.append(e.piece)
+        if d.value is not None:
+            fs.append(nitsche_rhs(grid, pieces.tri, pieces.area, e, P, De, d.value))
+            fp.append(e.piece)
+
+    for n, edges in zip(problem.neumann, disc.loads):
+        e = _owned(edges, mask)
+        if n.traction is not None:
+            t = np.asarray(n.traction, float)
+            fs.append(edge_load(grid, pieces.tri, e, lambda x, t=t: np.broadcast_to(t, x.shape)))
+        else:
+            p = float(n.pressure)
+            fs.append(pressure_load(grid, pieces.tri, e, lambda x, p=p: np.full(len(x), p)))
+        fp.append(e.piece)
+
+    fs_faces, fp_faces = crack_face_loads(problem, disc, mask)
+    fs += fs_faces
+    fp += fp_faces
+    return Contributions(np.concatenate(kp), np.concatenate(Ks),
+                         np.concatenate(fp) if fp else np.zeros(0, np.int64),
+                         np.concatenate(fs) if fs else np.zeros((0, 6)))
+
+
+def crack_face_loads(problem: Problem, disc: Discretization, mask: np.ndarray):
+    """Uniform and hydrostatic pressure on the faces of the cracks (pieces in ``mask``)."""
+    fs, fp = [], []
+    faces = _owned(disc.faces, mask)
+    crack = disc.face_crack[mask[disc.faces.piece]]
+    uniform = np.array([c.pressure for c in problem.cracks])
+    wet = np.array([c.water for c in problem.cracks], dtype=bool)
+    tri = disc.pieces.tri
+    if len(faces.piece) and np.any(uniform != 0):
+        e = faces.subset(uniform[crack] != 0)
+        p_e = uniform[crack[uniform[crack] != 0]]
+        fs.append(pressure_load(disc.grid, tri, e, lambda x, p=p_e: p))
+        fp.append(e.piece)
+    if len(faces.piece) and problem.water_level is not None and np.any(wet):
+        e = clip_below(faces.subset(wet[crack]), problem.water_level)
+        gw, level = problem.water_unit_weight, problem.water_level
+        fs.append(pressure_load(disc.grid, tri, e, lambda x: gw * (level - x[:, 1])))
+        fp.append(e.piece)
+    return fs, fp
