@@ -116,3 +116,15 @@ def build_covers(grid: Grid, pieces: Pieces) -> Covers:
     new_id = np.empty(ncomp, dtype=np.int64)
     new_id[order] = np.arange(ncomp)
     return Covers(piece_covers=new_id[label].reshape(n, 3), node=comp_node[order])
+
+
+def count_parts(covers: Covers) -> int:
+    """Number of separate parts of the material: pieces joined through shared covers."""
+    n = len(covers.piece_covers)
+    if n == 0:
+        return 0
+    pieces = np.repeat(np.arange(n), 3)
+    graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (pieces, n + covers.piece_covers.ravel())),
+                       shape=(n + covers.n, n + covers.n))
+    ncomp, label = connected_components(graph, directed=False)
+    return len(np.unique(label[:n]))
