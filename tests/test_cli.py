@@ -1,0 +1,170 @@
+"""The command line end to end: exit codes, messages that name the key, the files it writes."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+
+BASE = """
+[scene]
+name = "block"
+[mesh]
+size = 0.5
+[material]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+[domain]
+boundary = [[0.03, 0.02], [6.03, 0.02], [6.03, 4.02], [0.03, 4.02]]
+[[cracks]]
+points = [[3.03, 4.02], [3.03, 2.5]]
+pressure = 5.0e4
+[[supports]]
+side = "bottom"
+[[supports]]
+side = "left"
+fix = "x"
+[[probes]]
+name = "top"
+point = [1.0, 4.02]
+"""
+
+
+def run_pmm(args: list[str], cwd: Path, ranks: int = 1) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "pmm", *args]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks), *cmd]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+
+
+def write(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+BAD = [
+    ("unknown key", BASE.replace('size = 0.5', 'size = 0.5\nsizee = 1'), "mesh.sizee"),
+    ("wrong type", BASE.replace("size = 0.5", 'size = "big"'), "mesh.size"),
+    ("missing required", BASE.replace('name = "block"', ""), "scene.name"),
+    ("young <= 0", BASE.replace("young = 1.0e7", "young = 0.0"), "young"),
+    ("poisson >= 0.5", BASE.replace("poisson = 0.3", "poisson = 0.5"), "poisson"),
+    ("self-intersecting", BASE.replace("[[0.03, 0.02], [6.03, 0.02], [6.03, 4.02], [0.03, 4.02]]",
+                                       "[[0, 0], [6, 4], [6, 0], [0, 4]]"), "domain.boundary"),
+    ("degenerate", BASE.replace("[[0.03, 0.02], [6.03, 0.02], [6.03, 4.02], [0.03, 4.02]]",
+                                "[[0, 0], [3, 0], [6, 0]]"), "domain.boundary"),
+    ("crack outside", BASE.replace("[[3.03, 4.02], [3.03, 2.5]]", "[[10, 10], [11, 11]]"),
+     "cracks[0].points"),
+    ("support matches nothing", BASE.replace('side = "left"',
+                                             "segment = [[9, 9], [10, 9]]"), "supports[1]"),
+    ("probe outside", BASE.replace("point = [1.0, 4.02]", "point = [1.0, 40.0]"),
+     "probes[0].point"),
+]
+
+
+@pytest.mark.parametrize("case,text,key", BAD, ids=[b[0] for b in BAD])
+def test_bad_input_exits_2_naming_the_key(tmp_path, case, text, key):
+    scene = write(tmp_path, text)
+    r = run_pmm([str(scene), "--out", str(tmp_path / "out")], tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert key in r.stderr and str(scene) in r.stderr
+    assert "Traceback" not in r.stderr + r.stdout
+    assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_usage_errors_exit_2(tmp_path):
+    assert run_pmm([], tmp_path).returncode == 2
+    assert run_pmm(["--outt", "x", "a.toml"], tmp_path).returncode == 2
+    r = run_pmm([str(tmp_path / "missing.toml")], tmp_path)
+    assert r.returncode == 2 and "missing.toml" in r.stderr
+
+
+def test_no_support_is_a_scene_error(tmp_path):
+    text = BASE.replace('[[supports]]\nside = "bottom"\n[[supports]]\nside = "left"\nfix = "x"\n', "")
+    r = run_pmm([str(write(tmp_path, text))], tmp_path)
+    assert r.returncode == 2 and "supports" in r.stderr
+
+
+def test_check_prints_counts_and_writes_nothing(tmp_path):
+    r = run_pmm([str(write(tmp_path, BASE)), "--check", "--out", str(tmp_path / "o")], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "covers" in r.stdout and "pieces" in r.stdout
+    assert not (tmp_path / "o").exists()
+
+
+def test_run_writes_series_summary_and_resolved_scene(tmp_path):
+    out = tmp_path / "o"
+    r = run_pmm([str(write(tmp_path, BASE)), "--out", str(out)], tmp_path)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["error"] is None
+    assert summary["mesh"]["elements"] > 0 and summary["mesh"]["dofs"] == 2 * summary["mesh"]["covers"]
+    assert summary["bodies"] == 1 and summary["ranks"] == 1
+    assert set(summary["timings"]) >= {"total", "geometry", "assemble", "solve", "output"}
+    assert "[mesh]" in (out / "scene.toml").read_text()
+
+    steps = ET.parse(out / "block.pvd").getroot().findall(".//DataSet")
+    assert [float(s.get("timestep")) for s in steps] == [0.0]
+    mesh = meshio.read(out / steps[0].get("file"))
+    assert {"displacement"} <= set(mesh.point_data)
+    assert {"stress", "von_mises", "body", "material"} <= set(mesh.cell_data)
+    assert mesh.point_data["displacement"].shape[1] == 3
+
+    # the pressurized crack opens: the pieces on its two sides have their own vertices there,
+    # at the same place but with displacements that differ by the opening
+    pts, u = mesh.points[:, :2], mesh.point_data["displacement"][:, :2]
+    at_crack = np.abs(pts[:, 0] - 3.03) < 1e-6
+    at_crack &= (pts[:, 1] > 3.5) & (pts[:, 1] < 4.0)
+    left = at_crack & (u[:, 0] < 0)
+    right = at_crack & (u[:, 0] > 0)
+    assert left.any() and right.any()
+    assert (u[right, 0].min() - u[left, 0].max()) > 0
+
+
+def test_failed_solve_exits_1_and_says_so(tmp_path):
+    text = BASE + '\n[solver]\nksp_type = "cg"\npc_type = "none"\nksp_max_it = "2"\n'
+    out = tmp_path / "o"
+    r = run_pmm([str(write(tmp_path, text)), "--out", str(out)], tmp_path)
+    assert r.returncode == 1
+    assert "did not converge" in r.stderr and "Traceback" not in r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "did not converge" in summary["error"]
+
+
+def test_command_line_petsc_options_beat_the_scene(tmp_path):
+    text = BASE + '\n[solver]\nksp_type = "cg"\npc_type = "none"\nksp_max_it = "2"\n'
+    r = run_pmm([str(write(tmp_path, text)), "--out", str(tmp_path / "o"),
+                 "-ksp_type", "preonly", "-pc_type", "lu"], tmp_path)
+    assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+def test_two_ranks_give_the_same_probes(tmp_path):
+    scene = write(tmp_path, (ROOT / "examples" / "slope.toml").read_text()
+                  .replace("size = 0.4", "size = 0.8"))
+    r1 = run_pmm([str(scene), "--out", str(tmp_path / "n1"), "--quiet"], tmp_path)
+    r2 = run_pmm([str(scene), "--out", str(tmp_path / "n2"), "--quiet"], tmp_path, ranks=2)
+    assert r1.returncode == 0, r1.stderr
+    assert r2.returncode == 0, r2.stderr
+    s1 = json.loads((tmp_path / "n1" / "summary.json").read_text())
+    s2 = json.loads((tmp_path / "n2" / "summary.json").read_text())
+    assert s2["ranks"] == 2 and s1["mesh"] == s2["mesh"]
+    for name, rec in s1["probes"].items():
+        a = np.array(rec[0]["displacement"] + rec[0]["stress"])
+        b = np.array(s2["probes"][name][0]["displacement"] + s2["probes"][name][0]["stress"])
+        scale = np.abs(a[:2]).max()
+        assert np.abs(a[:2] - b[:2]).max() <= 1e-8 * scale
+        assert np.abs(a[2:] - b[2:]).max() <= 1e-8 * np.abs(a[2:]).max()
+    assert (tmp_path / "n2" / "slope" / "slope_000000.pvtu").exists()
