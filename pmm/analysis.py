@@ -6,6 +6,7 @@ stage of this version solves the initial state (crack growth and dynamics come l
 
 from __future__ import annotations
 
+import os
 import time
 from pathlib import Path
 
@@ -106,8 +107,11 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
         summary.complete()
         logger.info("done: %s (%.2f s)", out_dir / f"{scene.name}.pvd", timings["total"])
         return summary
-    except (SolverError, RunFailed, ValueError, RuntimeError, PETSc.Error) as err:
-        message = str(err) or type(err).__name__
+    except Exception as err:  # noqa: BLE001 - every failure must reach summary.json
+        if os.environ.get("PMM_DEBUG"):
+            raise
+        message = str(err) if isinstance(err, (SolverError, RunFailed)) else \
+            f"{type(err).__name__}: {err} (set PMM_DEBUG=1 for a traceback)"
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         summary.fail(message)
