@@ -1,0 +1,386 @@
+#!/usr/bin/env python
+"""Benchmark of the static solver on the laterally confined gravity column.
+
+Times the geometry (grid, pieces, covers, edges), the assembly (layout, element contributions,
+PETSc matrix) and the linear solve for about 10k, 100k and 500k pieces, and puts beside each
+size the assembly of the plain linear-triangle elasticity stiffness matrix by scikit-fem on the
+same grid triangles (the comparable step: element matrices plus global sparse matrix).
+
+This is a benchmark, not a test: it checks only that the solution is close to the analytic
+uniaxial-strain column, so that the timings belong to a correct solve.
+
+    python scripts/bench_static.py                          # 10k, 100k, 500k
+    python scripts/bench_static.py --sizes 10k,100k --json bench.json
+    python scripts/bench_static.py --sizes 100k -ksp_type cg -pc_type gamg \
+        -ksp_norm_type unpreconditioned       # the solver checks the true residual
+
+Unknown arguments go to PETSc (the default solver is MUMPS LU). scikit-fem is optional
+(``pip install -e '.[bench]'``); without it the comparison is skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import pstats
+import platform
+import sys
+import time
+
+import petsc4py
+
+petsc4py.init(sys.argv)
+
+import numpy as np  # noqa: E402
+from petsc4py import PETSc  # noqa: E402
+
+from pmm.discretize import boundary_tolerance, discretize  # noqa: E402
+from pmm.fem.edges import crack_faces, cut_edges, on_segments  # noqa: E402
+from pmm.geometry.covers import build_covers  # noqa: E402
+from pmm.geometry.grid import SQRT3, grid_covering  # noqa: E402
+from pmm.geometry.pieces import build_pieces  # noqa: E402
+from pmm.parallel.layout import build_layout  # noqa: E402
+from pmm.parallel.petsc import Distributed  # noqa: E402
+from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon  # noqa: E402
+from pmm.solvers.options import apply_solver_options  # noqa: E402
+from pmm.solvers.static import SolverError, solve_static  # noqa: E402
+from pmm.system import static_contributions  # noqa: E402
+
+try:
+    import skfem
+    from skfem import Basis, ElementTriP1, ElementVector, MeshTri, asm
+    from skfem.models.elasticity import lame_parameters, linear_elasticity
+except ImportError:  # optional: the `bench` extra
+    skfem = None
+
+SIZES = {"10k": 10_000, "100k": 100_000, "500k": 500_000}
+
+# the column: B wide, H high, its lower left corner off the grid nodes by a generic amount
+WIDTH, HEIGHT = 10.0, 40.0
+OFFSET = (0.013, 0.017)
+YOUNG, POISSON, UNIT_WEIGHT = 30e6, 0.3, 20e3
+
+
+def parse_size(text: str) -> int:
+    text = text.strip().lower()
+    if text in SIZES:
+        return SIZES[text]
+    if text.endswith("k"):
+        return int(float(text[:-1]) * 1_000)
+    if text.endswith("m"):
+        return int(float(text[:-1]) * 1_000_000)
+    return int(text)
+
+
+def label(n: int) -> str:
+    return f"{n // 1000}k" if n % 1000 == 0 else str(n)
+
+
+def column_problem(target_pieces: int) -> Problem:
+    """The gravity column with h chosen so that about ``target_pieces`` triangles cover it."""
+    tri_area = WIDTH * HEIGHT / target_pieces
+    h = np.sqrt(4.0 * tri_area / SQRT3)
+    x0, y0 = OFFSET
+    x1, y1 = x0 + WIDTH, y0 + HEIGHT
+    body = body_polygon([(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+
+    def seg(ax, ay, bx, by):
+        return np.array([[0.0, 0.0, ax, ay, bx, by]])
+
+    return Problem(
+        h=float(h), bodies=[body], body_material=np.array([0]),
+        materials=[MaterialData(YOUNG, POISSON, UNIT_WEIGHT)], plane="strain",
+        dirichlet=[Dirichlet(seg(x0, y0, x1, y0), "xy"),     # bottom
+                   Dirichlet(seg(x1, y0, x1, y1), "x"),      # right
+                   Dirichlet(seg(x0, y1, x0, y0), "x")])     # left
+
+
+def best_of(repeat: int, fn):
+    """(wall times of ``repeat`` calls, last result)."""
+    times, out = [], None
+    for _ in range(repeat):
+        out = None                       # let the previous result go before the next call
+        t0 = time.perf_counter()
+        out = fn()
+        times.append(time.perf_counter() - t0)
+    return times, out
+
+
+def geometry_split(problem: Problem, repeat: int) -> dict[str, float]:
+    """The steps of ``discretize``, timed one by one (best of ``repeat`` for each)."""
+    t = {"pieces": np.inf, "covers": np.inf, "edges": np.inf}
+    for _ in range(repeat):
+        for k, v in _geometry_steps(problem).items():
+            t[k] = min(t[k], v)
+    return t
+
+
+def _geometry_steps(problem: Problem) -> dict[str, float]:
+    t = {}
+    t0 = time.perf_counter()
+    grid = grid_covering(problem.bounds, problem.h, problem.origin)
+    cracks = [c.points for c in problem.cracks]
+    pieces = build_pieces(grid, problem.bodies, cracks)
+    t1 = time.perf_counter()
+    build_covers(grid, pieces)
+    t2 = time.perf_counter()
+    edges = cut_edges(pieces)
+    tol = boundary_tolerance(problem)
+    for d in problem.dirichlet:
+        edges.subset(on_segments(edges, pieces.body, d.segments, tol))
+    crack_faces(edges, cracks, problem.h)
+    t3 = time.perf_counter()
+    t["pieces"], t["covers"], t["edges"] = t1 - t0, t2 - t1, t3 - t2
+    return t
+
+
+def assembly_split(problem: Problem, disc, comm) -> dict[str, float]:
+    """The assembly steps of ``solve_static`` (same calls), timed one by one."""
+    t0 = time.perf_counter()
+    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
+    t1 = time.perf_counter()
+    contrib = static_contributions(problem, disc, layout.pieces)
+    t2 = time.perf_counter()
+    dist = Distributed(layout, comm)
+    local_of_piece = np.full(len(disc.pieces), -1)
+    local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
+    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K)
+    t3 = time.perf_counter()
+    b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
+    t4 = time.perf_counter()
+    for obj in (A, b):
+        obj.destroy()
+    dist.destroy()
+    return {"layout": t1 - t0, "contributions": t2 - t1, "matrix": t3 - t2, "vector": t4 - t3,
+            "total": t4 - t0}
+
+
+def column_check(problem: Problem, disc, sol) -> float:
+    """Relative error of u_y against the uniaxial-strain column, over the covers' nodes."""
+    lay = sol.layout
+    nodes = disc.covers.node[lay.local_covers[: lay.n_owned]]
+    y = disc.grid.node_xy(nodes)[:, 1] - OFFSET[1]
+    M = YOUNG * (1 - POISSON) / ((1 + POISSON) * (1 - 2 * POISSON))
+    exact = -UNIT_WEIGHT / M * (HEIGHT * y - 0.5 * y * y)
+    inside = (y >= 0) & (y <= HEIGHT)
+    scale = UNIT_WEIGHT / M * 0.5 * HEIGHT**2
+    err = np.abs(sol.cover_u[: lay.n_owned, 1] - exact)[inside]
+    return float(err.max(initial=0.0) / scale)
+
+
+def skfem_mesh(disc):
+    """A scikit-fem MeshTri of the grid triangles of the pieces (one triangle per piece here)."""
+    tris = np.unique(disc.pieces.tri)
+    tn = disc.grid.triangle_nodes(tris)
+    nodes, t = np.unique(tn, return_inverse=True)
+    p = disc.grid.node_xy(nodes)
+    return MeshTri(np.ascontiguousarray(p.T), np.ascontiguousarray(t.reshape(-1, 3).T),
+                   sort_t=False, validate=False)
+
+
+def skfem_assembly(disc, repeat: int) -> dict[str, float]:
+    """Best-of-``repeat`` times of the Basis and of asm(linear_elasticity) on the same triangles."""
+    mesh = skfem_mesh(disc)
+    lam, mu = lame_parameters(YOUNG, POISSON)        # plane strain Lame constants
+    form = linear_elasticity(lam, mu)
+    t_basis, basis = best_of(repeat, lambda: Basis(mesh, ElementVector(ElementTriP1())))
+    t_asm, K = best_of(repeat, lambda: asm(form, basis))
+    return {"triangles": int(mesh.t.shape[1]), "dofs": int(K.shape[0]), "basis": min(t_basis),
+            "asm": min(t_asm), "asm_first": t_asm[0], "nnz": int(K.nnz)}
+
+
+def run_size(target: int, comm, repeat: int, do_skfem: bool) -> dict:
+    problem = column_problem(target)
+    t_geom, disc = best_of(repeat, lambda: discretize(problem))
+    split = geometry_split(problem, repeat)
+    t_asm, splits = [], []
+    for _ in range(repeat):
+        splits.append(assembly_split(problem, disc, comm))
+        t_asm.append(splits[-1]["total"])
+    asm_best = splits[int(np.argmin(t_asm))]
+    try:
+        sol = solve_static(problem, disc, comm)
+    except SolverError as err:       # report it and go on with the other sizes
+        sol = None
+        error = str(err)
+    row = {
+        "target": target, "h": problem.h, "pieces": len(disc.pieces),
+        "cut_pieces": int(disc.pieces.cut.sum()), "covers": int(disc.covers.n),
+        "dofs": int(disc.n_dofs), "geometry": min(t_geom), "geometry_first": t_geom[0],
+        "geometry_split": split, "assembly": asm_best["total"], "assembly_first": t_asm[0],
+        "assembly_split": asm_best,
+    }
+    if sol is not None:
+        row.update({"solve_static_assemble": sol.timings["assemble"],
+                    "solve": sol.timings["solve"], "iterations": sol.iterations,
+                    "residual": sol.residual, "column_error": column_check(problem, disc, sol)})
+    else:
+        row.update({"solve_static_assemble": float("nan"), "solve": float("nan"),
+                    "iterations": -1, "residual": float("nan"), "column_error": float("nan"),
+                    "solve_error": error})
+    if do_skfem:
+        sk = skfem_assembly(disc, repeat)
+        row["skfem"] = sk
+        row["skfem_over_pmm"] = sk["asm"] / row["assembly"]
+    row["pre_over_solve"] = (row["geometry"] + row["assembly"]) / row["solve"]
+    return row
+
+
+def profile_size(target: int, comm, top: int, root: bool) -> None:
+    """cProfile of one discretize and one assembly: the top functions by cumulative time."""
+    problem = column_problem(target)
+    disc = _profiled(f"geometry at {label(target)} pieces", top, root,
+                     lambda: discretize(problem))
+    _profiled(f"assembly at {label(target)} pieces", top, root,
+              lambda: assembly_split(problem, disc, comm))
+
+
+def _profiled(title: str, top: int, root: bool, fn):
+    prof = cProfile.Profile()
+    prof.enable()
+    out = fn()
+    prof.disable()
+    if root:
+        buf = io.StringIO()
+        pstats.Stats(prof, stream=buf).strip_dirs().sort_stats("cumulative").print_stats(top)
+        text = buf.getvalue()
+        text = text[text.find("   ncalls"):] if "   ncalls" in text else text
+        print(f"\n-- profile of the {title} (top {top} by cumulative time) --")
+        print(text.rstrip())
+        sys.stdout.flush()
+    return out
+
+
+def _plain(x):
+    """JSON-safe copy: NaN becomes null, numpy scalars become Python numbers."""
+    if isinstance(x, dict):
+        return {k: _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return None if not np.isfinite(x) else float(x)
+    if isinstance(x, np.integer):
+        return int(x)
+    return x
+
+
+def fmt(x: float) -> str:
+    return f"{x:.3f}" if x < 100 else f"{x:.1f}"
+
+
+def print_row(r: dict) -> None:
+    g, a = r["geometry_split"], r["assembly_split"]
+    print(f"\n== {label(r['target'])} pieces (h = {r['h']:.5g}) ==")
+    lines = [
+        ("pieces", f"{r['pieces']}  ({r['cut_pieces']} cut)"),
+        ("covers", f"{r['covers']}"),
+        ("dofs", f"{r['dofs']}"),
+        ("geometry s", f"{fmt(r['geometry'])}  (pieces {fmt(g['pieces'])}, covers "
+                       f"{fmt(g['covers'])}, edges {fmt(g['edges'])}; first run "
+                       f"{fmt(r['geometry_first'])})"),
+        ("pmm assembly s", f"{fmt(r['assembly'])}  (layout {fmt(a['layout'])}, contributions "
+                           f"{fmt(a['contributions'])}, matrix {fmt(a['matrix'])}, vector "
+                           f"{fmt(a['vector'])}; first run {fmt(r['assembly_first'])}, "
+                           f"in solve_static {fmt(r['solve_static_assemble'])})"),
+        ("solve s", f"{fmt(r['solve'])}  ({r['iterations']} iterations, residual "
+                    f"{r['residual']:.1e}, column error {r['column_error']:.1e})"
+         if "solve_error" not in r else f"FAILED: {r['solve_error']}"),
+    ]
+    if "skfem" in r:
+        sk = r["skfem"]
+        lines += [
+            ("skfem assembly s", f"{fmt(sk['asm'])}  (asm on {sk['triangles']} triangles, "
+                                 f"{sk['dofs']} dofs; first run {fmt(sk['asm_first'])}; "
+                                 f"Basis {fmt(sk['basis'])} more)"),
+            ("skfem/pmm assembly", f"{r['skfem_over_pmm']:.2f}  (target >= 3)"),
+        ]
+    else:
+        lines += [("skfem assembly s", "skipped (scikit-fem not installed)"),
+                  ("skfem/pmm assembly", "-")]
+    lines.append(("(geom+asm)/solve", f"{r['pre_over_solve']:.3f}  (target < 0.25 at 500k)"))
+    for k, v in lines:
+        print(f"  {k:<20s} {v}")
+
+
+def print_summary(rows: list[dict]) -> None:
+    head = ["size", "pieces", "covers", "dofs", "geom s", "pmm asm s", "solve s",
+            "skfem asm s", "skfem/pmm", "(g+a)/solve"]
+    print("\n" + " | ".join(head))
+    for r in rows:
+        sk = r.get("skfem")
+        cells = [label(r["target"]), str(r["pieces"]), str(r["covers"]), str(r["dofs"]),
+                 fmt(r["geometry"]), fmt(r["assembly"]), fmt(r["solve"]),
+                 fmt(sk["asm"]) if sk else "-",
+                 f"{r['skfem_over_pmm']:.2f}" if sk else "-", f"{r['pre_over_solve']:.3f}"]
+        print(" | ".join(cells))
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="10k,100k,500k",
+                    help="comma-separated piece counts, e.g. 10k,100k,500k or 25000")
+    ap.add_argument("--repeat", type=int, default=3,
+                    help="best of this many runs for geometry and assembly (default 3)")
+    ap.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
+    ap.add_argument("--no-skfem", action="store_true", help="skip the scikit-fem comparison")
+    ap.add_argument("--profile", type=int, default=0, metavar="N",
+                    help="also print the N functions of most cumulative time in the geometry "
+                         "and in the assembly (one profiled run of each)")
+    args, _petsc_args = ap.parse_known_args(argv)
+    if args.repeat < 1:
+        ap.error("--repeat must be at least 1")
+
+    comm = PETSc.COMM_WORLD
+    options = apply_solver_options({})
+    root = comm.rank == 0
+    do_skfem = skfem is not None and not args.no_skfem and comm.size == 1
+    if root:
+        print(f"column {WIDTH:g} x {HEIGHT:g} at {OFFSET}, plane strain, E = {YOUNG:g}, "
+              f"nu = {POISSON:g}, unit weight = {UNIT_WEIGHT:g}; {comm.size} rank(s)")
+        print("solver: " + ", ".join(f"-{k} {v}" for k, v in sorted(options.items())))
+        if skfem is None:
+            print("scikit-fem is not installed: the comparison is skipped "
+                  "(pip install -e '.[bench]')")
+        elif not do_skfem:
+            print("scikit-fem comparison skipped" + (" (serial only)" if comm.size > 1 else ""))
+        else:
+            print(f"scikit-fem {skfem.__version__}: asm(linear_elasticity, "
+                  "Basis(mesh, ElementVector(ElementTriP1()))) on the grid triangles")
+        print(f"times are the best of {args.repeat} for geometry and assembly, "
+              "one run for the solve")
+        sys.stdout.flush()
+
+    rows = []
+    for s in args.sizes.split(","):
+        r = run_size(parse_size(s), comm, args.repeat, do_skfem)
+        if comm.size > 1:  # the slowest rank sets the pace
+            from mpi4py import MPI
+            mpi = comm.tompi4py()
+            for k in ("geometry", "assembly", "solve", "solve_static_assemble"):
+                r[k] = mpi.allreduce(r[k], op=MPI.MAX)
+            r["pre_over_solve"] = (r["geometry"] + r["assembly"]) / r["solve"]
+        rows.append(r)
+        if root:
+            print_row(r)
+            sys.stdout.flush()
+        if args.profile:
+            profile_size(parse_size(s), comm, args.profile, root)
+    failed = any("solve_error" in r for r in rows)
+    if root:
+        print_summary(rows)
+        if args.json:
+            meta = {"python": platform.python_version(), "numpy": np.__version__,
+                    "petsc4py": petsc4py.__version__, "ranks": comm.size,
+                    "skfem": skfem.__version__ if skfem is not None else None,
+                    "solver": options, "repeat": args.repeat,
+                    "column": {"width": WIDTH, "height": HEIGHT, "offset": OFFSET}}
+            with open(args.json, "w") as f:
+                json.dump(_plain({"meta": meta, "sizes": rows}), f, indent=2)
+            print(f"\nwrote {args.json}")
+    return 1 if failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
