@@ -1,0 +1,328 @@
+"""Stress intensity factors by the domain form of the interaction integral (numpy and shapely).
+
+Yau, Wang & Corten (1980); the XFEM form of Moes, Dolbow & Belytschko (1999). In crack-tip
+coordinates (x1 along the crack's direction at the tip, x2 to its left) the interaction integral
+of the computed field (sigma, eps, u) with an auxiliary Williams field (aux) is
+
+    I = int_A [sigma_ij u^aux_i,1 + sigma^aux_ij u_i,1 - sigma^aux_ij eps_ij delta_1j] q,j dA
+        + int_faces p (m . u^aux_,1) q ds,
+
+and K = E' I / 2 with the mode I (K_I) or mode II (K_II) auxiliary field of unit intensity;
+E' = E (plane stress) or E / (1 - nu^2) (plane strain). The second term is the crack-face
+pressure p (m the outward normal of the material at the face, both faces); the auxiliary fields
+are traction free on the faces, so only the computed tractions t = -p m enter.
+
+Weight q (the "plateau"): q = 1 for r < r_in = radius / 2, falling linearly to 0 at
+r_out = radius. q,j vanishes outside the annulus, so only pieces in the annulus contribute and the
+tip triangle (whose field is not singular) should lie inside r_in: take radius >= about 3 h.
+
+Quadrature: every piece (whole triangle or cut polygon) is clipped by the annulus (a polygon
+that contains the exact annulus, q,j set to zero outside it), so the integrand is smooth on each
+part; the parts are triangulated (constrained Delaunay) and integrated with a 7-point
+degree-5 rule. The face term is integrated along the crack polyline (the physical faces, up to
+the tip) with Gauss-Legendre in s = sqrt(arc length from the tip), which removes the 1/sqrt(r)
+singularity of u^aux_,1. The J-integral of the computed field (with its own face term on the
+discretization's face edges) is returned as a check: J = (K_I^2 + K_II^2) / E'.
+
+Pieces that are not passed in are left out: pass every piece of the annulus (in parallel,
+gather them first).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import shapely
+
+from ..fem.elasticity import piece_strain
+
+#: Dunavant degree-5 rule: barycentric points (7, 3), weights (7,) summing to 1
+_A1, _B1 = 0.059715871789770, 0.470142064105115
+_A2, _B2 = 0.797426985353087, 0.101286507323456
+TRI_POINTS = np.array([[1 / 3, 1 / 3, 1 / 3],
+                       [_A1, _B1, _B1], [_B1, _A1, _B1], [_B1, _B1, _A1],
+                       [_A2, _B2, _B2], [_B2, _A2, _B2], [_B2, _B2, _A2]])
+TRI_WEIGHTS = np.array([0.225] + [0.132394152788506] * 3 + [0.125939180544827] * 3)
+#: Gauss-Legendre points per interval of the face integral
+FACE_GAUSS = 8
+#: segments per quarter circle of the annulus polygons
+QUAD_SEGS = 32
+#: inner radius of the plateau relative to the outer radius
+R_IN_FRACTION = 0.5
+
+
+@dataclass(frozen=True)
+class TipIntegrals:
+    K_I: float
+    K_II: float
+    J: float                  # J-integral of the computed field (domain + face terms)
+    E_prime: float
+    r_in: float
+    r_out: float
+    I_domain: np.ndarray      # (2,) domain part of the interaction integrals (mode I, II)
+    I_faces: np.ndarray       # (2,) crack-face pressure part
+
+    @property
+    def J_from_K(self) -> float:
+        return (self.K_I**2 + self.K_II**2) / self.E_prime
+
+
+def _kappa(nu: float, plane: str) -> float:
+    return 3.0 - 4.0 * nu if plane == "strain" else (3.0 - nu) / (1.0 + nu)
+
+
+def williams_fields(xl: np.ndarray, mode: int, mu: float, kappa: float,
+                    theta: np.ndarray | None = None):
+    """Unit-K Williams field of mode 1 or 2 at local points xl (m, 2).
+
+    Returns (u (m, 2), grad u (m, 2, 2) with [i, j] = u_i,j, stress (m, 2, 2)), all in crack-tip
+    coordinates. ``theta`` overrides atan2(x2, x1) (to pick the side of the crack on its faces).
+    """
+    r = np.hypot(xl[:, 0], xl[:, 1])
+    th = np.arctan2(xl[:, 1], xl[:, 0]) if theta is None else np.asarray(theta, float)
+    s, c = np.sin(0.5 * th), np.cos(0.5 * th)
+    s3, c3 = np.sin(1.5 * th), np.cos(1.5 * th)
+    st, ct = np.sin(th), np.cos(th)
+    if mode == 1:
+        f = np.stack([c * (kappa - 1 + 2 * s**2), s * (kappa + 1 - 2 * c**2)], -1)
+        df = np.stack([-0.5 * s * (kappa - 1 + 2 * s**2) + c * st,
+                       0.5 * c * (kappa + 1 - 2 * c**2) + s * st], -1)
+        s11 = c * (1 - s * s3)
+        s22 = c * (1 + s * s3)
+        s12 = s * c * c3
+    elif mode == 2:
+        f = np.stack([s * (kappa + 1 + 2 * c**2), -c * (kappa - 1 - 2 * s**2)], -1)
+        df = np.stack([0.5 * c * (kappa + 1 + 2 * c**2) - s * st,
+                       0.5 * s * (kappa - 1 - 2 * s**2) + c * st], -1)
+        s11 = -s * (2 + c * c3)
+        s22 = s * c * c3
+        s12 = c * (1 - s * s3)
+    else:
+        raise ValueError(f"mode must be 1 or 2, not {mode}")
+    sq = np.sqrt(2 * np.pi * r)
+    u = (np.sqrt(r / (2 * np.pi)) / (2 * mu))[:, None] * f
+    amp = (1.0 / (2 * mu * sq))[:, None]
+    grad = np.stack([amp * (0.5 * ct[:, None] * f - st[:, None] * df),     # d/dx1
+                     amp * (0.5 * st[:, None] * f + ct[:, None] * df)], -1)  # d/dx2
+    stress = np.stack([np.stack([s11, s12], -1), np.stack([s12, s22], -1)], -2) / sq[:, None, None]
+    return u, grad, stress
+
+
+def _frame(direction) -> np.ndarray:
+    """Rotation R (2, 2) whose rows are the local axes e1 (the crack direction) and e2."""
+    d = np.asarray(direction, float)
+    if d.ndim == 0:
+        d = np.array([np.cos(d), np.sin(d)])
+    d = d / np.linalg.norm(d)
+    return np.array([[d[0], d[1]], [-d[1], d[0]]])
+
+
+def _weight(xl: np.ndarray, r_in: float, r_out: float):
+    """q (m,) and its gradient (m, 2) at local points."""
+    r = np.hypot(xl[:, 0], xl[:, 1])
+    q = np.clip((r_out - r) / (r_out - r_in), 0.0, 1.0)
+    ring = (r > r_in) & (r < r_out)
+    dq = np.where(ring[:, None], -xl / (np.maximum(r, 1e-300)[:, None] * (r_out - r_in)), 0.0)
+    return q, dq
+
+
+def _piece_polygons(disc, pieces: np.ndarray) -> np.ndarray:
+    geoms = disc.pieces.geoms[pieces].copy()
+    whole = np.array([g is None for g in geoms], dtype=bool)
+    if whole.any():
+        xy = disc.grid.triangle_xy(disc.pieces.tri[pieces[whole]])
+        geoms[whole] = shapely.polygons(np.concatenate([xy, xy[:, :1]], axis=1))
+    return geoms
+
+
+def _ring_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_in: float, r_out: float):
+    """Quadrature points (k, 2), weights (k,) and the position in ``pieces`` of each point."""
+    n = 4 * QUAD_SEGS
+    outer = shapely.Point(tip).buffer(r_out / np.cos(np.pi / n), quad_segs=QUAD_SEGS)
+    inner = shapely.Point(tip).buffer(r_in, quad_segs=QUAD_SEGS)
+    annulus = shapely.difference(outer, inner)
+    clipped = shapely.intersection(_piece_polygons(disc, pieces), annulus)
+    tris = shapely.constrained_delaunay_triangles(clipped)
+    parts, owner = shapely.get_parts(tris, return_index=True)
+    keep = shapely.get_type_id(parts) == 3
+    parts, owner = parts[keep], owner[keep]
+    if len(parts) == 0:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64)
+    xy = shapely.get_coordinates(shapely.get_exterior_ring(parts)).reshape(len(parts), 4, 2)[:, :3]
+    area = 0.5 * np.abs((xy[:, 1, 0] - xy[:, 0, 0]) * (xy[:, 2, 1] - xy[:, 0, 1])
+                        - (xy[:, 2, 0] - xy[:, 0, 0]) * (xy[:, 1, 1] - xy[:, 0, 1]))
+    pts = np.einsum("qk,tkc->tqc", TRI_POINTS, xy).reshape(-1, 2)
+    w = (area[:, None] * TRI_WEIGHTS[None, :]).ravel()
+    return pts, w, np.repeat(owner, len(TRI_WEIGHTS))
+
+
+def _crack_of_tip(problem, tip: np.ndarray, tol: float):
+    """(crack index, its points ordered from the tip) of the crack that ends at ``tip``, or None."""
+    best, dist = None, tol
+    for k, c in enumerate(problem.cracks):
+        pts = np.asarray(c.points, float)
+        for end, ordered in ((pts[0], pts), (pts[-1], pts[::-1])):
+            d = float(np.hypot(*(end - tip)))
+            if d <= dist:
+                best, dist = (k, ordered), d
+    return best
+
+
+def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
+    """Pressure (m,) on the faces of a crack at points xy: uniform plus water below its level."""
+    c = problem.cracks[crack]
+    p = np.full(len(xy), float(c.pressure))
+    if c.water and problem.water_level is not None:
+        p += problem.water_unit_weight * np.maximum(problem.water_level - xy[:, 1], 0.0)
+    return p
+
+
+def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out, mu, kappa):
+    """int_faces p (m . u^aux_,1) q ds over both faces, for modes I and II (2,)."""
+    seg_a, seg_b = ordered[:-1], ordered[1:]
+    seg_len = np.linalg.norm(seg_b - seg_a, axis=1)
+    x_gl, w_gl = np.polynomial.legendre.leggauss(FACE_GAUSS)
+    out = np.zeros(2)
+    for a, b, L in zip(seg_a, seg_b, seg_len):
+        if L == 0.0 or np.min([np.hypot(*(a - tip)), np.hypot(*(b - tip))]) > r_out + L:
+            continue
+        d = (b - a) / L
+        # break points along the segment: where r crosses r_in, r_out, and the water level
+        t_break = [0.0, L]
+        rel = a - tip
+        for rad in (r_in, r_out):
+            # |rel + t d|^2 = rad^2
+            bq, cq = 2 * rel @ d, rel @ rel - rad**2
+            disc_ = bq * bq - 4 * cq
+            if disc_ > 0:
+                t_break += [(-bq - np.sqrt(disc_)) / 2, (-bq + np.sqrt(disc_)) / 2]
+        lvl = problem.water_level
+        if problem.cracks[crack].water and lvl is not None and d[1] != 0:
+            t_break.append((lvl - a[1]) / d[1])
+        tb = np.unique(np.clip(t_break, 0.0, L))
+        # substitution t = t0 + s^2 on the first segment (singular at the tip), plain Gauss after
+        first = np.allclose(a, tip)
+        pts_t, wts = [], []
+        for t0, t1 in zip(tb[:-1], tb[1:]):
+            if first:
+                s0, s1 = np.sqrt(t0), np.sqrt(t1)
+                s = 0.5 * (s0 + s1) + 0.5 * (s1 - s0) * x_gl
+                pts_t.append(s * s)
+                wts.append(0.5 * (s1 - s0) * w_gl * 2 * s)
+            else:
+                pts_t.append(0.5 * (t0 + t1) + 0.5 * (t1 - t0) * x_gl)
+                wts.append(0.5 * (t1 - t0) * w_gl)
+        if not pts_t:
+            continue
+        t, w = np.concatenate(pts_t), np.concatenate(wts)
+        x = a + t[:, None] * d
+        xl = (x - tip) @ R.T
+        q, _ = _weight(xl, r_in, r_out)
+        p = face_pressure(problem, crack, x)
+        nrm = np.array([-d[1], d[0]])
+        for side in (1.0, -1.0):                  # material on the side +side * nrm
+            m_local = R @ (-side * nrm)
+            r = np.hypot(xl[:, 0], xl[:, 1])
+            off = xl + 1e-7 * r[:, None] * (R @ (side * nrm))[None, :]
+            theta = np.arctan2(off[:, 1], off[:, 0])
+            for mode in (1, 2):
+                _, grad, _ = williams_fields(xl, mode, mu, kappa, theta)
+                out[mode - 1] += np.sum(w * p * q * (grad[:, :, 0] @ m_local))
+    return out
+
+
+def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
+                          radius: float) -> TipIntegrals:
+    """K_I, K_II (and J) at a crack tip from the pieces ``piece_ids`` with cover values ``piece_u``.
+
+    ``direction``: the crack's direction at the tip (pointing ahead of the crack), a vector (2,)
+    or an angle in radians counter-clockwise from +x. ``radius``: the outer radius r_out of the
+    weight q (r_in = radius / 2).
+    """
+    tip = np.asarray(tip, float)
+    piece_ids = np.asarray(piece_ids)
+    piece_u = np.asarray(piece_u, float)
+    R = _frame(direction)
+    r_out = float(radius)
+    r_in = R_IN_FRACTION * r_out
+    h = disc.grid.h
+    near = np.flatnonzero(np.hypot(*(disc.pieces.centroid[piece_ids] - tip).T) < r_out + 1.5 * h)
+    pieces = piece_ids[near]
+    u = piece_u[near]
+
+    # material at the tip (assumed homogeneous over the annulus)
+    closest = pieces[np.argmin(np.hypot(*(disc.pieces.centroid[pieces] - tip).T))]
+    mat = problem.materials[int(disc.material[closest])]
+    E, nu = mat.young, mat.poisson
+    mu = E / (2 * (1 + nu))
+    kappa = _kappa(nu, problem.plane)
+    E_prime = E / (1 - nu**2) if problem.plane == "strain" else E
+
+    # computed field per piece in local coordinates: grad u, strain, stress (constant)
+    B = piece_strain(disc.grid, disc.pieces.tri[pieces])
+    dphi = np.stack([B[:, 0, 0::2], B[:, 1, 1::2]], -1)             # (n, 3, 2) dphi_k/dx_j
+    G = np.einsum("nki,nkj->nij", u.reshape(-1, 3, 2), dphi)         # u_i,j global
+    Gl = np.einsum("ai,nij,bj->nab", R, G, R)
+    D = problem.D()[disc.material[pieces]]
+    sv = np.einsum("nij,nj->ni", D, np.einsum("nij,nj->ni", B, u.reshape(-1, 6)))
+    S = np.stack([np.stack([sv[:, 0], sv[:, 2]], -1), np.stack([sv[:, 2], sv[:, 1]], -1)], -2)
+    Sl = np.einsum("ai,nij,bj->nab", R, S, R)
+    El = 0.5 * (Gl + np.transpose(Gl, (0, 2, 1)))
+
+    # domain terms at the quadrature points of the annulus
+    pts, w, owner = _ring_quadrature(disc, pieces, tip, r_in, r_out)
+    xl = (pts - tip) @ R.T
+    _, dq = _weight(xl, r_in, r_out)
+    s, g, e = Sl[owner], Gl[owner], El[owner]
+    I_dom = np.zeros(2)
+    for mode in (1, 2):
+        _, ga, sa = williams_fields(xl, mode, mu, kappa)
+        integrand = (np.einsum("pij,pi,pj->p", s, ga[:, :, 0], dq)
+                     + np.einsum("pij,pi,pj->p", sa, g[:, :, 0], dq)
+                     - np.einsum("pij,pij->p", sa, e) * dq[:, 0])
+        I_dom[mode - 1] = np.sum(w * integrand)
+    J_dom = np.sum(w * (np.einsum("pij,pi,pj->p", s, g[:, :, 0], dq)
+                        - 0.5 * np.einsum("pij,pij->p", s, e) * dq[:, 0]))
+
+    # crack-face pressure terms
+    I_face = np.zeros(2)
+    J_face = 0.0
+    found = _crack_of_tip(problem, tip, 1e-6 * max(h, r_out))
+    if found is not None:
+        k, ordered = found
+        I_face = _face_aux_term(problem, ordered, k, tip, R, r_in, r_out, mu, kappa)
+        J_face = _face_fe_term(problem, disc, k, pieces, Gl, tip, R, r_in, r_out)
+    I = I_dom + I_face
+    K = 0.5 * E_prime * I
+    return TipIntegrals(float(K[0]), float(K[1]), float(J_dom + J_face), float(E_prime),
+                        r_in, r_out, I_dom, I_face)
+
+
+def _face_fe_term(problem, disc, crack, pieces, Gl, tip, R, r_in, r_out) -> float:
+    """int_faces p (m . u_,1) q ds of the computed field over the discretization's face edges."""
+    faces = disc.faces
+    pos = np.full(len(disc.pieces), -1)
+    pos[pieces] = np.arange(len(pieces))
+    sel = (disc.face_crack == crack) & (pos[faces.piece] >= 0)
+    if not np.any(sel):
+        return 0.0
+    xy = faces.xy[sel]
+    m_local = faces.normal[sel] @ R.T
+    L = faces.length[sel]
+    g1 = Gl[pos[faces.piece[sel]]][:, :, 0]                          # (e, 2) u_i,1
+    x_gl, w_gl = np.polynomial.legendre.leggauss(FACE_GAUSS)
+    total = 0.0
+    for t, wt in zip(0.5 * (x_gl + 1), 0.5 * w_gl):
+        x = xy[:, 0] + t * (xy[:, 1] - xy[:, 0])
+        q, _ = _weight((x - tip) @ R.T, r_in, r_out)
+        p = face_pressure(problem, crack, x)
+        total += np.sum(wt * L * p * q * np.einsum("ei,ei->e", m_local, g1))
+    return float(total)
+
+
+def stress_intensity(problem, disc, piece_ids, piece_u, tip, direction,
+                     radius: float) -> tuple[float, float]:
+    """(K_I, K_II) at a crack tip by the domain interaction integral; see ``interaction_integrals``."""
+    res = interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction, radius)
+    return res.K_I, res.K_II
