@@ -297,7 +297,8 @@ def print_row(r: dict) -> None:
             ("skfem/pmm assembly", f"{r['skfem_over_pmm']:.2f}  (target >= 3)"),
         ]
     else:
-        lines += [("skfem assembly s", "skipped (scikit-fem not installed)"),
+        why = "scikit-fem not installed" if skfem is None else "not asked for, or not serial"
+        lines += [("skfem assembly s", f"skipped ({why})"),
                   ("skfem/pmm assembly", "-")]
     lines.append(("(geom+asm)/solve", f"{r['pre_over_solve']:.3f}  (target < 0.25 at 500k)"))
     for k, v in lines:
