@@ -59,16 +59,12 @@ class Grid:
         n10 = n00 + 1                       # (i+1, j)
         n01 = n00 + self.nx                 # (i, j+1)
         n11 = n01 + 1                       # (i+1, j+1)
-        out = np.empty(tris.shape + (3,), dtype=np.int64)
         # even strip: up (00, 10, 01), down (10, 11, 01); odd strip: up (00, 10, 11), down (00, 11, 01)
-        up_even = np.stack([n00, n10, n01], -1)
-        dn_even = np.stack([n10, n11, n01], -1)
-        up_odd = np.stack([n00, n10, n11], -1)
-        dn_odd = np.stack([n00, n11, n01], -1)
-        sel_up = (down == 0)[..., None]
-        even = np.where(sel_up, up_even, dn_even)
-        oddv = np.where(sel_up, up_odd, dn_odd)
-        out[...] = np.where(odd[..., None], oddv, even)
+        odd_up = odd & (down == 0)
+        out = np.empty(tris.shape + (3,), dtype=np.int64)
+        out[..., 0] = np.where((down == 1) & ~odd, n10, n00)
+        out[..., 1] = np.where(down == 0, n10, n11)
+        out[..., 2] = np.where(odd_up, n11, n01)
         return out
 
     def triangle_xy(self, tris: np.ndarray) -> np.ndarray:
