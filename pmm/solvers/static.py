@@ -67,7 +67,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm) -> St
                               f"after {iterations} iterations (relative residual {residual:.3g})")
         if not np.isfinite(residual) or residual > max(10 * rtol, 1e-8):
             raise SolverError(f"the linear solve is not accurate: relative residual {residual:.3g} "
-                              f"(tolerance {10 * rtol:.3g}); the system may be singular: "
+                              f"(tolerance {max(10 * rtol, 1e-8):.3g}); an iterative solver may "
+                              "need -ksp_norm_type unpreconditioned, or the system is singular: "
                               "check that the supports hold every body")
         cover_u = dist.local_values(x)
     finally:
