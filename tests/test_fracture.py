@@ -52,8 +52,8 @@ def test_equivalent_sif_and_stationarity():
     KI, KII = 1.0, np.array([0.1, 0.5, 2.0])
     th = kink_angle(KI, KII)
     d = 1e-6                       # d sigma_tt / d theta = 0 at theta_c
-    for f in (lambda t: equivalent_sif(KI, KII, t),):
-        assert np.all(np.abs(f(th + d) - f(th - d)) / (2 * d) < 1e-6)
+    slope = (equivalent_sif(KI, KII, th + d) - equivalent_sif(KI, KII, th - d)) / (2 * d)
+    assert np.all(np.abs(slope) < 1e-6)
     # the direction of the largest sigma_tt without T is the closed-form angle
     th_num, smax = max_sigma_theta(KI, KII, 0.0, 0.01)
     assert np.allclose(th_num, th, atol=1e-7)
