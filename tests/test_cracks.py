@@ -171,10 +171,7 @@ def crack_along_slanted_edges():
 @pytest.mark.parametrize("name, crack, extra_covers, tol", [
     ("along a row of edges", crack_along_row(), 19, 0.05),
     ("through a node", crack_through_node(), None, 0.10),
-    pytest.param("along slanted edges", crack_along_slanted_edges(), 19, 0.10,
-                 marks=pytest.mark.xfail(strict=True, reason=(
-                     "triangles with an edge on the crack up to round-off are not cut (exact "
-                     "intersects test), so those faces get no pressure"))),
+    ("along slanted edges", crack_along_slanted_edges(), 19, 0.10),
 ])
 def test_cracks_on_grid_nodes_and_edges(solve, name, crack, extra_covers, tol):
     """Degenerate crack positions: the right covers appear and the opening stays close."""

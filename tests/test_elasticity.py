@@ -381,9 +381,6 @@ def test_patch_with_slivers_along_grid_lines(solve, ring_segments, offsets, vari
     assert err_s.max() < 1e-4                     # round-off over a 2e-9 sliver
 
 
-@pytest.mark.xfail(strict=True, reason="triangles whose edge lies on a body boundary up to "
-                   "round-off are not cut (exact intersects test), so that boundary gets no "
-                   "support edges")
 @pytest.mark.parametrize("variant", ["dirichlet", "mixed"])
 def test_patch_with_sides_on_grid_lines(solve, ring_segments, variant):
     """Sides exactly on the grid lines (no slivers at all): the patch test must still hold."""

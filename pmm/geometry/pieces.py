@@ -18,6 +18,8 @@ from .grid import Grid
 
 #: half-width of the strip cut out along a crack, relative to h
 CRACK_GAP = 1e-8
+#: distance, relative to h, within which a line counts as touching a triangle
+TOUCH_TOL = 1e-10
 #: pieces smaller than this fraction of a triangle are round-off and dropped
 MIN_PIECE = 1e-13
 
@@ -121,7 +123,9 @@ def build_pieces(grid: Grid, bodies: list[shapely.Polygon],
     near_polys = shapely.polygons(grid.triangle_xy(near))
     lines = shapely.multilinestrings([shapely.linestrings(p) for p in boundary_lines + cracks])
     shapely.prepare(lines)
-    touched = near[shapely.intersects(lines, near_polys)]
+    # within a round-off distance, not exact intersection: a boundary or crack that lies on a
+    # grid line must still cut (and so load and support) the triangles on both sides of it
+    touched = near[shapely.dwithin(lines, near_polys, TOUCH_TOL * grid.h)]
     touched_polys = near_polys[np.isin(near, touched)]
 
     # whole triangles: untouched, centroid inside a body
