@@ -21,6 +21,8 @@ from .io.vtk import write_atomic
 from .log import logger
 from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
+from .fracture.growth import apply_events, new_segment, wrap_degrees
+from .fracture.tips import crack_length, evaluate_tips
 from .snapshot import crack_lines, piece_fields, probe_values
 from .solvers.options import apply_solver_options
 from .solvers.static import SolverError, solve_static
@@ -60,9 +62,21 @@ def check(scene: Scene) -> dict[str, int]:
     return counts
 
 
+def check_fracture(scene: Scene) -> None:
+    """[fracture] needs a strength for every material that holds a tip."""
+    if scene.fracture is None:
+        return
+    for name, m in scene.materials.items():
+        if m.tensile_strength is None and m.fracture_toughness is None:
+            key = "material" if len(scene.materials) == 1 and name == "default" else f"materials.{name}"
+            raise SceneError(scene.path, f"{key}.tensile_strength",
+                             "[fracture] needs tensile_strength or fracture_toughness")
+
+
 def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
     """Run the scene; write every output into out_dir. Raises RunFailed after writing the failure."""
     check_solvable(scene)
+    check_fracture(scene)
     t_start = time.perf_counter()
     if comm.rank == 0:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -78,30 +92,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
                     len(scene.bodies), "y" if len(scene.bodies) == 1 else "ies", len(scene.cracks),
                     scene.mesh.size, "plane " + scene.plane,
                     " ".join(f"-{k} {v}" for k, v in sorted(options.items()) if v))
-        problem, disc, timings["geometry"] = build(scene)
-        parts = count_parts(disc.covers)
-        summary.update(mesh=mesh_counts(disc), bodies=parts)
-        logger.info("covers: %d pieces, %d covers, %d unknowns, %d part(s) (%.2f s)",
-                    len(disc.pieces), disc.covers.n, disc.n_dofs, parts, timings["geometry"])
-        writer = SeriesWriter(out_dir, scene.name, comm=comm)
-        crack_writer = SeriesWriter(out_dir, f"{scene.name}_cracks", comm=comm,
-                                    cell_kind="polyline") if scene.cracks else None
-
-        logger.info("static step 0: solving %d equations on %d rank(s)", disc.n_dofs, comm.size)
-        sol = solve_static(problem, disc, PETSc.COMM_WORLD)
-        timings["assemble"] += sol.timings["assemble"]
-        timings["solve"] += sol.timings["solve"]
-        logger.info("static step 0: solved, relative residual %.2e, %d iteration(s) "
-                    "(assemble %.2f s, solve %.2f s)", sol.residual, sol.iterations,
-                    sol.timings["assemble"], sol.timings["solve"])
-
-        t0 = time.perf_counter()
-        writer.write(0.0, piece_fields(problem, disc, sol))
-        if crack_writer is not None:
-            crack_writer.write(0.0, crack_lines(problem, comm.rank))
-        record_probes(scene, problem, disc, sol, summary, comm, stage="static", step=0, time=0.0)
-        summary.update(static={"steps": 1, "events": 0, "separated": False})
-        timings["output"] += time.perf_counter() - t0
+        outputs = Outputs(out_dir, scene.name, comm, with_cracks=bool(scene.cracks))
+        static_stage(scene, problem_from_scene(scene), outputs, summary, comm, timings, t_start)
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         summary.complete()
@@ -116,6 +108,108 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
         summary.set_timings(timings)
         summary.fail(message)
         raise RunFailed(message) from err
+
+
+class Outputs:
+    """The pieces' series and, with cracks, the cracks' series."""
+
+    def __init__(self, out_dir: Path, name: str, comm: MPI.Comm, with_cracks: bool):
+        self.comm = comm
+        self.pieces = SeriesWriter(out_dir, name, comm=comm)
+        self.cracks = (SeriesWriter(out_dir, f"{name}_cracks", comm=comm, cell_kind="polyline")
+                       if with_cracks else None)
+
+    def write(self, time: float, problem: Problem, disc: Discretization, sol) -> None:
+        self.pieces.write(time, piece_fields(problem, disc, sol, self.comm.rank, self.comm.size))
+        if self.cracks is not None:
+            self.cracks.write(time, crack_lines(problem, self.comm.rank))
+
+
+def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summary,
+                 comm: MPI.Comm, timings: dict[str, float], t_start: float) -> Problem:
+    """Solve, evaluate the tips, grow those that reach the strength, repeat; stop when no tip
+    grows, at max_events, or when a body separates. Every solved state is a step."""
+    fracture = scene.fracture
+    initial_length = [crack_length(c.points) for c in problem.cracks]
+    events: list[dict] = []
+    step, parts0 = 0, None
+    while True:
+        t0 = time.perf_counter()
+        disc = discretize(problem)
+        timings["geometry"] += time.perf_counter() - t0
+        parts = count_parts(disc.covers)
+        parts0 = parts if parts0 is None else parts0
+        separated = parts > parts0
+        summary.update(mesh=mesh_counts(disc), bodies=parts,
+                       cracks=[{"points": c.points.tolist()} for c in problem.cracks])
+        logger.info("static step %d: %d pieces, %d covers, %d unknowns, %d part(s)", step,
+                    len(disc.pieces), disc.covers.n, disc.n_dofs, parts)
+        if separated:
+            # the detached part has no equilibrium without contact: stop before solving
+            logger.info("static step %d: a crack path cut the body into %d parts: the static "
+                        "stage ends", step, parts)
+            t0 = time.perf_counter()
+            outputs.write(float(step), problem, disc, None)
+            timings["output"] += time.perf_counter() - t0
+            summary.update(static={"steps": step + 1, "events": len(events), "separated": True},
+                           tips=[])
+            _save(summary, timings, t_start)
+            if scene.analysis.dynamic != "off":
+                logger.warning("the dynamic stage is not implemented in this version: stopping "
+                               "at separation")
+            return problem
+
+        sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None)
+        timings["assemble"] += sol.timings["assemble"]
+        timings["solve"] += sol.timings["solve"]
+        logger.info("static step %d: solved, relative residual %.2e, %d iteration(s) "
+                    "(assemble %.2f s, solve %.2f s)", step, sol.residual, sol.iterations,
+                    sol.timings["assemble"], sol.timings["solve"])
+        states = []
+        if fracture is not None:
+            states = evaluate_tips(problem, disc, sol.all_piece_u(disc.covers.piece_covers),
+                                   fracture.method, fracture.r0, initial_length)
+            for st in states:
+                logger.info("  tip of crack %d at (%.3f, %.3f): sigma_theta_max %.4g Pa of %.4g, "
+                            "kink %.1f deg%s%s", st.tip.crack, *st.tip.point, st.sigma_theta_max,
+                            st.strength, np.degrees(st.kink),
+                            "" if st.K_I is None else f", K_I {st.K_I:.4g}, K_II {st.K_II:.4g}",
+                            ": grows" if st.grows else "")
+        t0 = time.perf_counter()
+        outputs.write(float(step), problem, disc, sol)
+        record_probes(scene, problem, disc, sol, summary, comm, stage="static", step=step,
+                      time=float(step))
+        timings["output"] += time.perf_counter() - t0
+        summary.update(static={"steps": step + 1, "events": len(events), "separated": False},
+                       tips=[st.record() for st in states])
+        _save(summary, timings, t_start)
+
+        growing = [st for st in states if st.grows]
+        if fracture is None or not growing:
+            if fracture is not None:
+                logger.info("static stage: no tip reaches the strength after %d event(s)",
+                            len(events))
+            return problem
+        if len(events) >= fracture.max_events:
+            logger.warning("static stage: max_events = %d reached with tips still growing",
+                           fracture.max_events)
+            return problem
+        new = [new_segment(problem, st, fracture.growth_length)
+               for st in growing][:fracture.max_events - len(events)]
+        problem = apply_events(problem, new)
+        step += 1
+        for ev in new:
+            events.append(ev.record(step))
+            logger.info("event %d: crack %d grows from (%.3f, %.3f) to (%.3f, %.3f) at %.1f deg%s",
+                        len(events), ev.crack, *ev.start, *ev.end, wrap_degrees(np.degrees(ev.angle)),
+                        " and runs out" if ev.clipped else "")
+        summary.update(events=events)
+
+
+def _save(summary: Summary, timings: dict[str, float], t_start: float) -> None:
+    timings["total"] = time.perf_counter() - t_start
+    summary.set_timings(timings)
+    summary.write()
 
 
 def record_probes(scene: Scene, problem: Problem, disc: Discretization, sol, summary: Summary,

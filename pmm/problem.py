@@ -23,6 +23,8 @@ class MaterialData:
     young: float
     poisson: float
     unit_weight: float = 0.0
+    tensile_strength: float | None = None     # Pa
+    fracture_toughness: float | None = None   # Pa m^0.5
 
 
 @dataclass(frozen=True)
@@ -48,6 +50,7 @@ class CrackData:
     points: np.ndarray                  # (k, 2) open polyline
     pressure: float = 0.0               # uniform face pressure pushing the faces apart
     water: bool = False                 # faces below the water level take hydrostatic pressure
+    grow: bool = True                   # its ends inside a body are tips that may grow
 
 
 @dataclass(frozen=True)
@@ -83,12 +86,13 @@ def body_polygon(boundary, holes=()) -> shapely.Polygon:
 def problem_from_scene(scene) -> Problem:
     """Map a validated Scene onto a Problem (gravity becomes unit weight along -y)."""
     names = list(scene.materials)
-    materials = [MaterialData(m.young, m.poisson, m.unit_weight if scene.gravity > 0 else 0.0)
+    materials = [MaterialData(m.young, m.poisson, m.unit_weight if scene.gravity > 0 else 0.0,
+                              m.tensile_strength, m.fracture_toughness)
                  for m in scene.materials.values()]
     bodies = [body_polygon(b.boundary, b.holes) for b in scene.bodies]
     body_material = np.array([names.index(b.material) for b in scene.bodies])
-    cracks = [CrackData(np.asarray(c.points, float), c.pressure, c.water and scene.water is not None)
-              for c in scene.cracks]
+    cracks = [CrackData(np.asarray(c.points, float), c.pressure,
+                        c.water and scene.water is not None, c.grow) for c in scene.cracks]
     dirichlet = [Dirichlet(select_segments(scene, s.selector), s.fix) for s in scene.supports]
     neumann = [Neumann(select_segments(scene, ld.selector),
                        tuple(ld.traction) if ld.traction is not None else None, ld.pressure)

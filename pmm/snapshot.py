@@ -12,8 +12,14 @@ from .problem import Problem
 from .solvers.static import StaticSolution
 
 
-def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution) -> PolyData:
-    """Polygons of the rank's pieces, each with its own vertices, and their fields."""
+def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | None,
+                 rank: int = 0, size: int = 1) -> PolyData:
+    """Polygons of the rank's pieces, each with its own vertices, and their fields.
+
+    Without a solution (a state that was not solved) the fields are zero.
+    """
+    if sol is None:
+        return _unsolved_fields(disc, rank, size)
     owned = sol.layout.pieces
     pts, offsets = disc.pieces.outer_rings()
     counts = np.diff(offsets)[owned]
@@ -70,3 +76,18 @@ def probe_values(problem: Problem, disc: Discretization, sol: StaticSolution,
         s = piece_stress(disc, D, np.array([k]), pu[loc])[0]
         out.append({"displacement": u.tolist(), "stress": s.tolist()})
     return out
+
+
+def _unsolved_fields(disc: Discretization, rank: int, size: int) -> PolyData:
+    """The geometry of a step that has no solution: this rank's share of the pieces, zero fields."""
+    n = len(disc.pieces)
+    owned = np.arange(n * rank // size, n * (rank + 1) // size)
+    pts, offsets = disc.pieces.outer_rings()
+    lo, hi = offsets[owned[0]] if len(owned) else 0, offsets[owned[-1] + 1] if len(owned) else 0
+    return PolyData(points=pts[lo:hi], offsets=offsets[owned[0]:owned[-1] + 2] - lo
+                    if len(owned) else np.zeros(1, np.int64),
+                    point_data={"displacement": np.zeros((hi - lo, 2))},
+                    cell_data={"stress": np.zeros((len(owned), 3)),
+                               "von_mises": np.zeros(len(owned)),
+                               "body": disc.pieces.body[owned].astype(np.int32),
+                               "material": disc.material[owned].astype(np.int32)})

@@ -29,14 +29,23 @@ class StaticSolution:
     residual: float                  # ||K u - f|| / ||f||
     iterations: int
     timings: dict[str, float] = field(default_factory=dict)
+    all_cover_u: np.ndarray | None = None   # (ncovers, 2) on every rank, when asked for
 
     def piece_u(self) -> np.ndarray:
         """(n_owned_pieces, 6) cover displacements of the rank's pieces."""
         return self.cover_u[self.layout.piece_covers].reshape(-1, 6)
 
+    def all_piece_u(self, piece_covers: np.ndarray) -> np.ndarray:
+        """(npieces, 6) cover displacements of every piece (needs gather_all)."""
+        return self.all_cover_u[piece_covers].reshape(-1, 6)
 
-def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm) -> StaticSolution:
-    """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted."""
+
+def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
+                 gather_all: bool = False) -> StaticSolution:
+    """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted.
+
+    ``gather_all`` also gives every rank the whole solution (crack tips need their surroundings).
+    """
     t0 = time.perf_counter()
     layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
     contrib = static_contributions(problem, disc, layout.pieces)
@@ -71,9 +80,20 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm) -> St
                               "need -ksp_norm_type unpreconditioned, or the system is singular: "
                               "check that the supports hold every body")
         cover_u = dist.local_values(x)
+        all_u = gather_everywhere(x) if gather_all else None
     finally:
         for obj in (ksp, A, b, x, r):
             obj.destroy()
         dist.destroy()
     return StaticSolution(layout, cover_u, float(residual), int(iterations),
-                          {"assemble": t1 - t0, "solve": t2 - t1})
+                          {"assemble": t1 - t0, "solve": t2 - t1}, all_u)
+
+
+def gather_everywhere(x: PETSc.Vec) -> np.ndarray:
+    """The whole vector on every rank, as (n / 2, 2)."""
+    sc, full = PETSc.Scatter.toAll(x)
+    sc.scatter(x, full, addv=PETSc.InsertMode.INSERT_VALUES, mode=PETSc.ScatterMode.FORWARD)
+    vals = full.getArray().copy().reshape(-1, 2)
+    sc.destroy()
+    full.destroy()
+    return vals
