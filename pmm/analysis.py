@@ -14,7 +14,7 @@ import numpy as np
 from mpi4py import MPI
 from petsc4py import PETSc
 
-from .discretize import Discretization, discretize
+from .discretize import Discretization, discretize, rediscretize
 from .geometry.covers import count_parts
 from .io import SeriesWriter, Summary
 from .io.vtk import write_atomic
@@ -133,9 +133,15 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
     initial_length = [crack_length(c.points) for c in problem.cracks]
     events: list[dict] = []
     step, parts0 = 0, None
+    disc, new_segments = None, []
     while True:
         t0 = time.perf_counter()
-        disc = discretize(problem)
+        if disc is None:
+            disc = discretize(problem)
+        else:
+            disc, redone = rediscretize(problem, disc, new_segments)
+            logger.info("static step %d: re-cut %d triangle(s), re-found %d cover(s)", step,
+                        redone["triangles_recut"], redone["covers_refound"])
         timings["geometry"] += time.perf_counter() - t0
         parts = count_parts(disc.covers)
         parts0 = parts if parts0 is None else parts0
@@ -197,6 +203,7 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
         new = [new_segment(problem, st, fracture.growth_length)
                for st in growing][:fracture.max_events - len(events)]
         problem = apply_events(problem, new)
+        new_segments = [np.stack([ev.start, ev.end]) for ev in new]
         step += 1
         for ev in new:
             events.append(ev.record(step))

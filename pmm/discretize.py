@@ -7,9 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fem.edges import Edges, crack_faces, cut_edges, on_segments
-from .geometry.covers import Covers, build_covers
+from .geometry.covers import Covers, build_covers, update_covers
 from .geometry.grid import Grid, grid_covering
-from .geometry.pieces import Pieces, build_pieces
+from .geometry.pieces import Pieces, build_pieces, recut
 from .problem import Problem
 
 
@@ -39,9 +39,26 @@ def boundary_tolerance(problem: Problem) -> float:
 def discretize(problem: Problem) -> Discretization:
     """Cut the grid by the bodies and cracks, find the covers and the loaded edges."""
     grid = grid_covering(problem.bounds, problem.h, problem.origin)
+    pieces = build_pieces(grid, problem.bodies, [c.points for c in problem.cracks])
+    return _with_edges(problem, grid, pieces, build_covers(grid, pieces))
+
+
+def rediscretize(problem: Problem, old: Discretization,
+                 new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
+    """The discretization after cracks grew by ``new_segments`` (each (2, 2)): only the
+    triangles they touch are re-cut and only the covers of those triangles' nodes re-found.
+    Equal to ``discretize(problem)``; also says how much was redone."""
+    pieces, affected, source = recut(old.grid, old.pieces, problem.bodies,
+                                     [c.points for c in problem.cracks], new_segments)
+    covers, redone = update_covers(old.grid, pieces, old.covers, source, affected)
+    stats = {"triangles_recut": len(affected), "pieces_recut": int(np.sum(source < 0)),
+             "covers_refound": redone}
+    return _with_edges(problem, old.grid, pieces, covers), stats
+
+
+def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) -> Discretization:
+    """Attach the supported, loaded and crack-face edges (only cut pieces have any)."""
     cracks = [c.points for c in problem.cracks]
-    pieces = build_pieces(grid, problem.bodies, cracks)
-    covers = build_covers(grid, pieces)
     edges = cut_edges(pieces)
     tol = boundary_tolerance(problem)
     supports = [edges.subset(on_segments(edges, pieces.body, d.segments, tol))

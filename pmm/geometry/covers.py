@@ -34,10 +34,11 @@ class Covers:
         return len(self.node)
 
 
-def _footprints(grid: Grid, pieces: Pieces) -> tuple[np.ndarray, ...]:
-    """Intervals (edge key, piece, s0, s1) that each piece covers on its triangle's edges."""
+def _footprints(grid: Grid, pieces: Pieces, subset: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Intervals (edge key, piece, s0, s1) that the pieces in ``subset`` (a mask) cover on
+    their triangles' edges."""
     tri_nodes = grid.triangle_nodes(pieces.tri)
-    whole = np.flatnonzero(~pieces.cut)
+    whole = np.flatnonzero(~pieces.cut & subset)
     # whole triangles: [0, 1] on each of their three edges
     wa = tri_nodes[whole]
     wb = np.roll(wa, -1, axis=1)
@@ -47,6 +48,7 @@ def _footprints(grid: Grid, pieces: Pieces) -> tuple[np.ndarray, ...]:
 
     # cut pieces: ring edges that lie on one of the triangle's edges
     ep, exy = pieces.edges(only_cut=True)
+    ep, exy = ep[subset[ep]], exy[subset[ep]]
     if len(ep):
         txy = grid.triangle_xy(pieces.tri[ep])                  # (e, 3, 2)
         tn = tri_nodes[ep]
@@ -84,10 +86,9 @@ def _pairs_within_groups(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def build_covers(grid: Grid, pieces: Pieces) -> Covers:
-    """Union-find the (piece, vertex) slots into physical covers."""
-    n = len(pieces)
-    key, piece, s0, s1 = _footprints(grid, pieces)
+def _slot_joins(grid: Grid, pieces: Pieces, subset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs of slots (3 * piece + vertex) that join, among the pieces in ``subset`` (a mask)."""
+    key, piece, s0, s1 = _footprints(grid, pieces, subset)
     order = np.argsort(key, kind="stable")
     key, piece, s0, s1 = key[order], piece[order], s0[order], s1[order]
     a, b = _pairs_within_groups(key)
@@ -104,18 +105,62 @@ def build_covers(grid: Grid, pieces: Pieces) -> Covers:
         kb = np.argmax(tri_nodes[pb] == node[:, None], axis=1)
         rows.append(3 * pa + ka)
         cols.append(3 * pb + kb)
-    rows, cols = np.concatenate(rows), np.concatenate(cols)
-    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(3 * n, 3 * n))
-    ncomp, label = connected_components(graph, directed=False)
-    slot_node = tri_nodes.ravel()
+    return np.concatenate(rows), np.concatenate(cols)
+
+
+def _components(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
+    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
+    return connected_components(graph, directed=False)[1]
+
+
+def _numbered(label: np.ndarray, slot_node: np.ndarray) -> Covers:
+    """Covers from a component label per slot, numbered by (node, first slot)."""
+    _, label = np.unique(label, return_inverse=True)
+    ncomp = int(label.max(initial=-1)) + 1
+    nslots = len(label)
     comp_node = np.empty(ncomp, dtype=np.int64)
     comp_node[label] = slot_node
-    first_slot = np.full(ncomp, 3 * n, dtype=np.int64)
-    np.minimum.at(first_slot, label, np.arange(3 * n))
+    first_slot = np.full(ncomp, nslots, dtype=np.int64)
+    np.minimum.at(first_slot, label, np.arange(nslots))
     order = np.lexsort((first_slot, comp_node))
     new_id = np.empty(ncomp, dtype=np.int64)
     new_id[order] = np.arange(ncomp)
-    return Covers(piece_covers=new_id[label].reshape(n, 3), node=comp_node[order])
+    return Covers(piece_covers=new_id[label].reshape(-1, 3), node=comp_node[order])
+
+
+def build_covers(grid: Grid, pieces: Pieces) -> Covers:
+    """Union-find the (piece, vertex) slots into physical covers."""
+    n = len(pieces)
+    rows, cols = _slot_joins(grid, pieces, np.ones(n, dtype=bool))
+    label = _components(rows, cols, 3 * n)
+    return _numbered(label, grid.triangle_nodes(pieces.tri).ravel())
+
+
+def update_covers(grid: Grid, pieces: Pieces, old: Covers, source: np.ndarray,
+                  affected: np.ndarray) -> tuple[Covers, int]:
+    """Covers after the triangles ``affected`` were re-cut (pieces from ``recut``).
+
+    Only the covers of the affected triangles' nodes are found again, by union-find over the
+    pieces of those nodes' stars; every other slot keeps its cover. The numbering is the one a
+    build from scratch gives. Also returns how many covers were re-found.
+    """
+    tri_nodes = grid.triangle_nodes(pieces.tri)
+    nodes = np.unique(grid.triangle_nodes(affected))
+    slot_node = tri_nodes.ravel()
+    redo = np.isin(slot_node, nodes)
+    star = redo.reshape(-1, 3).any(axis=1)
+    rows, cols = _slot_joins(grid, pieces, star)
+    keep = redo[rows] & redo[cols]
+    rows, cols = rows[keep], cols[keep]
+    label = np.empty(len(slot_node), dtype=np.int64)
+    kept = np.flatnonzero(~redo)
+    label[kept] = old.piece_covers[source[kept // 3], kept % 3]
+    sub = np.flatnonzero(redo)
+    local = np.full(len(slot_node), -1, dtype=np.int64)
+    local[sub] = np.arange(len(sub))
+    comp = _components(local[rows], local[cols], len(sub))
+    label[sub] = old.n + comp
+    return _numbered(label, slot_node), int(comp.max(initial=-1)) + 1
 
 
 def count_parts(covers: Covers) -> int:

@@ -109,61 +109,98 @@ def _orient_rings(xy: np.ndarray, start: np.ndarray, outer: np.ndarray) -> np.nd
     return out
 
 
+def _body_lines(bodies: list[shapely.Polygon]) -> list[np.ndarray]:
+    lines = []
+    for b in bodies:
+        lines.append(np.asarray(b.exterior.coords))
+        lines.extend(np.asarray(r.coords) for r in b.interiors)
+    return lines
+
+
+def touched_triangles(grid: Grid, lines: list[np.ndarray]) -> np.ndarray:
+    """Ids (sorted) of the triangles that polylines touch.
+
+    Within a round-off distance, not exact intersection: a boundary or crack that lies on a grid
+    line must still cut (and so load and support) the triangles on both sides of it.
+    """
+    if not lines:
+        return np.zeros(0, dtype=np.int64)
+    near = triangles_near(grid, _segments(lines))
+    geom = shapely.multilinestrings([shapely.linestrings(p) for p in lines])
+    shapely.prepare(geom)
+    return near[shapely.dwithin(geom, shapely.polygons(grid.triangle_xy(near)),
+                                TOUCH_TOL * grid.h)]
+
+
+def cut_triangles(grid: Grid, tris: np.ndarray, bodies: list[shapely.Polygon],
+                  cracks: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Pieces (polygons, triangle ids, body ids) of the given triangles: each triangle
+    intersected with each body, with the cracks' strips cut out."""
+    polys = shapely.polygons(grid.triangle_xy(tris))
+    gap = None
+    if len(cracks):
+        gap = shapely.buffer(shapely.multilinestrings([shapely.linestrings(c) for c in cracks]),
+                             CRACK_GAP * grid.h, quad_segs=2)
+        shapely.prepare(gap)
+    geoms, tri, body = [], [], []
+    for k, b in enumerate(bodies):
+        hit = shapely.intersects(b, polys)
+        region = shapely.intersection(polys[hit], b)
+        tri_k = tris[hit]
+        if gap is not None:
+            near_crack = shapely.intersects(gap, region)
+            region[near_crack] = shapely.difference(region[near_crack], gap)
+        parts, idx = shapely.get_parts(region, return_index=True)
+        keep = ((shapely.get_type_id(parts) == 3)
+                & (shapely.area(parts) > MIN_PIECE * grid.triangle_area))
+        geoms.append(parts[keep])
+        tri.append(tri_k[idx[keep]])
+        body.append(np.full(keep.sum(), k))
+    if not geoms:
+        return np.zeros(0, dtype=object), np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(geoms), np.concatenate(tri).astype(np.int64), np.concatenate(body)
+
+
 def build_pieces(grid: Grid, bodies: list[shapely.Polygon],
                  cracks: list[np.ndarray]) -> Pieces:
     """Cut the grid by the bodies and cracks into pieces."""
-    tri_area = grid.triangle_area
-    boundary_lines = []
-    for b in bodies:
-        boundary_lines.append(np.asarray(b.exterior.coords))
-        boundary_lines.extend(np.asarray(r.coords) for r in b.interiors)
-    crack_segs = _segments(cracks)
-    near = np.unique(np.concatenate([
-        triangles_near(grid, _segments(boundary_lines)), triangles_near(grid, crack_segs)]))
-    near_polys = shapely.polygons(grid.triangle_xy(near))
-    lines = shapely.multilinestrings([shapely.linestrings(p) for p in boundary_lines + cracks])
-    shapely.prepare(lines)
-    # within a round-off distance, not exact intersection: a boundary or crack that lies on a
-    # grid line must still cut (and so load and support) the triangles on both sides of it
-    touched = near[shapely.dwithin(lines, near_polys, TOUCH_TOL * grid.h)]
-    touched_polys = near_polys[np.isin(near, touched)]
-
+    touched = np.unique(touched_triangles(grid, _body_lines(bodies) + list(cracks)))
     # whole triangles: untouched, centroid inside a body
     whole_tri, whole_body = [], []
     for k, b in enumerate(bodies):
-        xmin, ymin, xmax, ymax = b.bounds
-        cand = _triangles_in_box(grid, (xmin, ymin, xmax, ymax))
+        cand = _triangles_in_box(grid, b.bounds)
         cand = cand[~np.isin(cand, touched)]
         c = grid.triangle_xy(cand).mean(axis=1)
         shapely.prepare(b)
         inside = cand[shapely.contains_xy(b, c[:, 0], c[:, 1])]
         whole_tri.append(inside)
         whole_body.append(np.full(len(inside), k))
-    whole_tri = np.concatenate(whole_tri)
-    whole_body = np.concatenate(whole_body)
+    cut_geoms, cut_tri, cut_body = cut_triangles(grid, touched, bodies, cracks)
+    return _assemble(grid, np.concatenate(whole_tri), np.concatenate(whole_body),
+                     cut_tri, cut_body, cut_geoms)
 
-    # cut triangles: intersect with each body, cut the cracks out
-    cut_geoms, cut_tri, cut_body = [], [], []
-    if len(cracks):
-        gap = shapely.buffer(shapely.multilinestrings([shapely.linestrings(c) for c in cracks]),
-                             CRACK_GAP * grid.h, quad_segs=2)
-        shapely.prepare(gap)
-    for k, b in enumerate(bodies):
-        hit = shapely.intersects(b, touched_polys)
-        region = shapely.intersection(touched_polys[hit], b)
-        tri_k = touched[hit]
-        if len(cracks):
-            near_crack = shapely.intersects(gap, region)
-            region[near_crack] = shapely.difference(region[near_crack], gap)
-        parts, idx = shapely.get_parts(region, return_index=True)
-        keep = (shapely.get_type_id(parts) == 3) & (shapely.area(parts) > MIN_PIECE * tri_area)
-        cut_geoms.append(parts[keep])
-        cut_tri.append(tri_k[idx[keep]])
-        cut_body.append(np.full(keep.sum(), k))
-    cut_geoms = np.concatenate(cut_geoms) if cut_geoms else np.zeros(0, dtype=object)
-    cut_tri = np.concatenate(cut_tri).astype(np.int64)
-    cut_body = np.concatenate(cut_body)
-    return _assemble(grid, whole_tri, whole_body, cut_tri, cut_body, cut_geoms)
+
+def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: list[np.ndarray],
+          new_segments: list[np.ndarray]) -> tuple[Pieces, np.ndarray, np.ndarray]:
+    """Pieces after cracks grew by ``new_segments``: only the triangles they touch are cut again.
+
+    Returns the new pieces, the re-cut triangle ids, and for each new piece the index of the
+    same piece before (-1 for the re-cut ones).
+    """
+    affected = np.unique(touched_triangles(grid, list(new_segments)))
+    keep = ~np.isin(pieces.tri, affected)
+    cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected, bodies, cracks)
+    old_whole = np.flatnonzero(keep & ~pieces.cut)
+    old_cut = np.flatnonzero(keep & pieces.cut)
+    new = _assemble(grid, pieces.tri[old_whole], pieces.body[old_whole],
+                    np.concatenate([pieces.tri[old_cut], cut_tri]),
+                    np.concatenate([pieces.body[old_cut], cut_body]),
+                    np.concatenate([pieces.geoms[old_cut], cut_geoms]))
+    # _assemble orders by triangle id, stably: whole, then kept cut, then new cut pieces
+    source = np.concatenate([old_whole, old_cut, np.full(len(cut_tri), -1)])
+    order = np.argsort(np.concatenate([pieces.tri[old_whole], pieces.tri[old_cut], cut_tri]),
+                       kind="stable")
+    return new, affected, source[order]
 
 
 def _triangles_in_box(grid: Grid, box: tuple[float, float, float, float]) -> np.ndarray:

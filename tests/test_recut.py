@@ -1,0 +1,62 @@
+"""A growth event re-cuts only the triangles the new segment touches and re-finds only their
+nodes' covers, and gives exactly what a build from scratch gives."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from petsc4py import PETSc
+
+from pmm.discretize import discretize, rediscretize
+from pmm.problem import CrackData, Dirichlet, MaterialData, Neumann, Problem, body_polygon
+from pmm.solvers.static import solve_static
+
+
+def plate(h: float, crack: np.ndarray) -> Problem:
+    body = body_polygon([(-8, -8), (8, -8), (8, 8), (-8, 8)])
+    bottom = np.array([[0, 0, -8, -8, 8, -8]], float)
+    top = np.array([[0, 0, -8, 8, 8, 8]], float)
+    return Problem(h=h, bodies=[body], body_material=np.array([0]),
+                   materials=[MaterialData(1e7, 0.3)], cracks=[CrackData(crack, pressure=1e4)],
+                   dirichlet=[Dirichlet(bottom, "xy")], neumann=[Neumann(top, traction=(0.0, 1e4))])
+
+
+def grow(problem: Problem, to: np.ndarray) -> tuple[Problem, np.ndarray]:
+    pts = problem.cracks[0].points
+    seg = np.stack([pts[-1], to])
+    return replace(problem, cracks=[replace(problem.cracks[0], points=np.vstack([pts, to]))]), seg
+
+
+def test_event_on_a_100k_mesh_touches_a_bounded_set_and_equals_a_fresh_build():
+    p0 = plate(0.052, np.array([[-0.71, -0.69], [0.7, 0.72]]))
+    d0 = discretize(p0)
+    assert len(d0.pieces) > 100_000
+    p1, seg = grow(p0, np.array([1.05, 0.69]))
+    d1, stats = rediscretize(p1, d0, [seg])
+    fresh = discretize(p1)
+    # bounded: a segment of length L crosses about 2 L / h triangles; their nodes' covers
+    assert stats["triangles_recut"] <= 4 * np.hypot(*(seg[1] - seg[0])) / p0.h + 8
+    assert 0 < stats["covers_refound"] <= 3 * stats["triangles_recut"] + 6
+    assert np.array_equal(d1.pieces.tri, fresh.pieces.tri)
+    assert np.allclose(d1.pieces.area, fresh.pieces.area, rtol=1e-13, atol=0)
+    assert np.array_equal(d1.covers.piece_covers, fresh.covers.piece_covers)
+    assert np.array_equal(d1.covers.node, fresh.covers.node)
+    assert np.allclose(d1.faces.xy, fresh.faces.xy, rtol=0, atol=1e-12)
+
+    s1 = solve_static(p1, d1, PETSc.COMM_SELF)
+    s2 = solve_static(p1, fresh, PETSc.COMM_SELF)
+    u1, u2 = s1.piece_u(), s2.piece_u()
+    assert np.abs(u1 - u2).max() <= 1e-10 * np.abs(u2).max()
+
+
+def test_two_events_in_a_row_and_a_kinked_path():
+    p = plate(0.2, np.array([[-0.5, 0.0], [0.5, 0.0]]))
+    d = discretize(p)
+    for to in (np.array([0.9, 0.3]), np.array([1.2, 0.35])):
+        p, seg = grow(p, to)
+        d, _ = rediscretize(p, d, [seg])
+    fresh = discretize(p)
+    assert np.array_equal(d.covers.piece_covers, fresh.covers.piece_covers)
+    assert np.array_equal(d.pieces.tri, fresh.pieces.tri)
+    assert d.covers.n > discretize(plate(0.2, np.array([[-0.5, 0.0], [0.5, 0.0]]))).covers.n
