@@ -1,0 +1,552 @@
+"""Crack tips and growth: SIFs of an edge crack, kink angles of inclined cracks, growth through
+the command line (events, tips, series), separation, no growth, and the same run on two ranks.
+
+BENCHMARKS 7: an edge crack in a strip (W = 1, height 2 W, ends free: uniform tension on both
+ends). The strip is symmetric about the crack line, and so is its solution: x is held at the
+middle of both ends and y on a short stretch of the right edge at the crack line, which removes
+the rigid motions and leaves the symmetric field alone (changing these supports moves K_I by
+less than 0.1 %). K_I from the interaction integral converges from below, roughly with h: with
+h = 0.005 (a/h = 60 and 100) it is 1.4 % (a/W = 0.3) and 2.0 % (a/W = 0.5) below the
+Brown-Srawley F (1.0 % and 1.9 % below Tada's); moving the tip within its triangle spreads this
+by about +-0.7 % (1.0-1.5 % over three and 1.4-2.7 % over four tip positions). At h = 0.01 it
+is 2.5 % and 3.6 % low, at h = 0.02 4.5 % and 6.2 %.
+
+BENCHMARKS 8: the sampled-stress kink of an inclined centre crack (a = 1 in a 10 x 10 plate,
+h = 0.1, r0 = 0.1 a = h) against the generalized MTS angle with T = -s cos(2 beta) at the same
+r0. The tangential stress is flat near its maximum (5 degrees cost about 0.5 % of sigma_tt), so
+the angle is sensitive: measured sampled - GMTS = -0.3 (beta = 30), +5.1 (45), +3.3 (60) degrees,
+between -6.3 and +5.1 over h = 0.05-0.1 and two crack positions; bound 8 degrees. Against the
+maximum of sigma_tt at r0 of the exact infinite-plate field (Westergaard), which keeps the
+higher-order terms that the GMTS leaves out, the differences are +0.8, +1.2 and -2.5 degrees
+(GMTS itself is 1.1, 3.9 and 5.9 degrees off that field at r0 = 0.1 a); bound 5 degrees.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+import xml.etree.ElementTree as ET
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import petsc4py
+
+if "petsc4py.PETSc" not in sys.modules:
+    petsc4py.init([])
+from petsc4py import PETSc  # noqa: E402
+
+from pmm.discretize import discretize  # noqa: E402
+from pmm.fracture import kink_angle, max_sigma_theta, stress_intensity  # noqa: E402
+from pmm.fracture.tips import evaluate_tips, find_tips  # noqa: E402
+from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
+                         body_polygon)
+from pmm.solvers.options import apply_solver_options  # noqa: E402
+from pmm.solvers.static import solve_static  # noqa: E402
+
+apply_solver_options({})
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _solve_all(problem: Problem):
+    """Discretization and the cover values (npieces, 6) of every piece, on one rank."""
+    disc = discretize(problem)
+    sol = solve_static(problem, disc, PETSc.COMM_SELF, gather_all=True)
+    return disc, sol.all_piece_u(disc.covers.piece_covers)
+
+
+def run_pmm(args: list[str], cwd: Path, ranks: int = 1) -> subprocess.CompletedProcess:
+    cmd = [sys.executable, "-m", "pmm", *args]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks), *cmd]
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
+
+
+def run_scene(tmp_path: Path, text: str, name: str, ranks: int = 1) -> tuple[dict, Path, str]:
+    """Write and run a scene; (summary, output directory, stdout + stderr). Asserts exit 0."""
+    scene = tmp_path / f"{name}.toml"
+    scene.write_text(text)
+    out = tmp_path / f"out_{name}"
+    r = run_pmm([str(scene), "--out", str(out)], tmp_path, ranks=ranks)
+    assert r.returncode == 0, r.stderr
+    return json.loads((out / "summary.json").read_text()), out, r.stdout + r.stderr
+
+
+def pvd_steps(path: Path) -> list[float]:
+    return [float(d.get("timestep")) for d in ET.parse(path).getroot().findall(".//DataSet")]
+
+
+# -- 1. edge crack in a strip: K_I by the interaction integral (BENCHMARKS 7) ------------------
+
+def f_brown_srawley(r: float) -> float:
+    return 1.122 - 0.231 * r + 10.55 * r**2 - 21.71 * r**3 + 30.382 * r**4
+
+
+def f_tada(r: float) -> float:
+    x = np.pi * r / 2
+    return (np.sqrt(2 / (np.pi * r) * np.tan(x)) * (0.752 + 2.02 * r + 0.37 * (1 - np.sin(x))**3)
+            / np.cos(x))
+
+
+def edge_strip(a: float, h: float, W: float = 1.0, height: float = 2.0, s: float = 1.0e4,
+               y0: float = 0.0037) -> Problem:
+    """Strip [0, W] x [y0 - height/2, y0 + height/2], edge crack from (0, y0) to (a, y0),
+    tension s on both ends; supports that only remove the rigid motions of the symmetric field."""
+    yb, yt, xc, l = y0 - height / 2, y0 + height / 2, W / 2, h
+    body = body_polygon([(0, yb), (W, yb), (W, yt), (0, yt)])
+    supports = [Dirichlet(np.array([[0, 0, xc - l, yb, xc + l, yb]]), "x"),
+                Dirichlet(np.array([[0, 0, xc + l, yt, xc - l, yt]]), "x"),
+                Dirichlet(np.array([[0, 0, W, y0 - l, W, y0 + l]]), "y")]
+    loads = [Neumann(np.array([[0, 0, W, yt, 0, yt]]), traction=(0.0, s)),
+             Neumann(np.array([[0, 0, 0, yb, W, yb]]), traction=(0.0, -s))]
+    return Problem(h=h, bodies=[body], body_material=np.array([0]),
+                   materials=[MaterialData(1.0e7, 0.3, tensile_strength=1.0e3)], plane="strain",
+                   cracks=[CrackData(np.array([[0.0, y0], [a, y0]]))], dirichlet=supports,
+                   neumann=loads)
+
+
+@pytest.mark.parametrize("ratio", [0.3, 0.5])
+def test_edge_crack_in_a_strip(ratio):
+    W, s, h = 1.0, 1.0e4, 0.005
+    a = ratio * W
+    problem = edge_strip(a, h, W, s=s)
+    disc, u = _solve_all(problem)
+    tips = find_tips(problem)
+    assert len(tips) == 1 and np.allclose(tips[0].point, [a, 0.0037])   # the mouth is no tip
+    (state,) = evaluate_tips(problem, disc, u, "interaction_integral", None, [a])
+    K_ref = s * np.sqrt(np.pi * a) * f_brown_srawley(ratio)
+    err = state.K_I / K_ref - 1.0
+    err_tada = state.K_I / (s * np.sqrt(np.pi * a) * f_tada(ratio)) - 1.0
+    print(f"edge crack a/W = {ratio}: K_I error {100 * err:+.2f} % (Brown-Srawley), "
+          f"{100 * err_tada:+.2f} % (Tada), K_II/K_I = {state.K_II / state.K_I:+.4f}")
+    assert abs(err) < 0.03
+    assert abs(err_tada) < 0.03
+    assert abs(state.K_II) < 0.01 * state.K_I              # mode I by symmetry
+    assert abs(state.kink) < np.radians(1.0)
+    # a larger domain gives the same K_I
+    k1, _ = stress_intensity(problem, disc, np.arange(len(disc.pieces)), u, tips[0].point,
+                             tips[0].direction, 10 * h)
+    assert k1 == pytest.approx(state.K_I, rel=0.01)
+
+
+# -- 2. sampled-stress kink vs the generalized MTS (BENCHMARKS 8) --------------------------------
+
+def westergaard_stress(z: np.ndarray, a: float, s11: float, s22: float, s12: float):
+    """Exact stresses (xx, yy, xy) of a crack on [-a, a] of the x axis in an infinite plate under
+    remote s11, s22, s12 (modes I and II by Westergaard, plus the uniform s11 - s22 along it)."""
+    sq = np.sqrt(z - a) * np.sqrt(z + a)           # branch cut on the crack only
+    dz = 1.0 / sq - z * z / sq**3
+    z1, dz1, z2, dz2 = s22 * z / sq, s22 * dz, s12 * z / sq, s12 * dz
+    y = z.imag
+    sxx = z1.real - y * dz1.imag + (s11 - s22) + 2 * z2.imag + y * dz2.real
+    syy = z1.real + y * dz1.imag - y * dz2.real
+    sxy = -y * dz1.real + z2.real - y * dz2.imag
+    return sxx, syy, sxy
+
+
+def exact_sampled_kink(beta: float, a: float, s: float, r0: float) -> float:
+    """Direction (radians, from the crack direction) of the largest sigma_tt at r0 from the tip
+    of the exact infinite-plate field."""
+    s11, s22, s12 = s * np.sin(beta)**2, s * np.cos(beta)**2, s * np.sin(beta) * np.cos(beta)
+    th = np.linspace(-np.pi + 1e-3, np.pi - 1e-3, 100001)
+    sxx, syy, sxy = westergaard_stress(a + r0 * np.exp(1j * th), a, s11, s22, s12)
+    stt = sxx * np.sin(th)**2 + syy * np.cos(th)**2 - 2 * sxy * np.sin(th) * np.cos(th)
+    return float(th[np.argmax(stt)])
+
+
+def test_westergaard_field_has_the_closed_form_intensities():
+    """The reference field itself: K from sigma near the tip, and MTS/GMTS limits."""
+    a, s, beta = 1.0, 1.0, np.radians(30.0)
+    s11, s22, s12 = s * np.sin(beta)**2, s * np.cos(beta)**2, s * np.sin(beta) * np.cos(beta)
+    r = 1e-6
+    sxx, syy, sxy = westergaard_stress(np.array([a + r + 0j]), a, s11, s22, s12)
+    assert syy[0] * np.sqrt(2 * np.pi * r) == pytest.approx(s * np.sqrt(np.pi * a) * np.cos(beta)**2,
+                                                            rel=1e-4)
+    assert sxy[0] * np.sqrt(2 * np.pi * r) == pytest.approx(
+        s * np.sqrt(np.pi * a) * np.sin(beta) * np.cos(beta), rel=1e-4)
+    # close to the tip the direction of the largest sigma_tt is the generalized MTS angle
+    # (the terms it leaves out vanish with r0), and at r0 -> 0 the MTS angle
+    K0 = s * np.sqrt(np.pi * a)
+    KI, KII, T = K0 * np.cos(beta)**2, K0 * np.sin(beta) * np.cos(beta), -s * np.cos(2 * beta)
+    for r0 in (1e-3, 1e-4):
+        assert np.degrees(exact_sampled_kink(beta, a, s, r0)) == pytest.approx(
+            np.degrees(max_sigma_theta(KI, KII, T, r0)[0]), abs=0.02)
+    assert np.degrees(exact_sampled_kink(beta, a, s, 1e-8)) == pytest.approx(
+        np.degrees(kink_angle(KI, KII)), abs=0.01)
+
+
+def inclined_plate(beta: float, h: float, a: float = 1.0, s: float = 1.0e5, half: float = 5.0,
+                   strength: float = 1.0e3) -> Problem:
+    t = np.array([np.cos(beta), np.sin(beta)])
+    L = half
+    body = body_polygon([(-L, -L), (L, -L), (L, L), (-L, L)])
+    supports = [Dirichlet(np.array([[0, 0, -0.2, -L, 0.2, -L]]), "xy"),
+                Dirichlet(np.array([[0, 0, 0.2, L, -0.2, L]]), "x")]
+    loads = [Neumann(np.array([[0, 0, L, L, -L, L]]), traction=(0.0, s)),
+             Neumann(np.array([[0, 0, -L, -L, L, -L]]), traction=(0.0, -s))]
+    return Problem(h=h, bodies=[body], body_material=np.array([0]),
+                   materials=[MaterialData(1.0e7, 0.3, tensile_strength=strength)],
+                   cracks=[CrackData(np.array([-a * t, a * t]))], dirichlet=supports,
+                   neumann=loads)
+
+
+KINK_BOUND_GMTS_DEG = 8.0      # measured at most 5.1 (and 6.3 on finer meshes)
+KINK_BOUND_EXACT_DEG = 5.0     # measured at most 2.5
+
+
+@pytest.mark.parametrize("beta_deg", [30.0, 45.0, 60.0])
+def test_sampled_kink_against_generalized_mts(beta_deg):
+    a, s, h = 1.0, 1.0e5, 0.1
+    beta = np.radians(beta_deg)
+    problem = inclined_plate(beta, h, a, s)
+    disc, u = _solve_all(problem)
+    states = evaluate_tips(problem, disc, u, "sampled_stress", None, [2 * a])
+    assert len(states) == 2
+    r0 = 0.1 * a                                   # the default: 0.1 x half the length
+    K0 = s * np.sqrt(np.pi * a)
+    KI, KII, T = K0 * np.cos(beta)**2, K0 * np.sin(beta) * np.cos(beta), -s * np.cos(2 * beta)
+    th_gmts, s_gmts = max_sigma_theta(KI, KII, T, r0)
+    th_mts = float(kink_angle(KI, KII))
+    th_exact = exact_sampled_kink(beta, a, s, r0)
+    for st in states:
+        assert st.K_I is None and st.grows
+        d_gmts = np.degrees(st.kink - th_gmts)
+        d_exact = np.degrees(st.kink - th_exact)
+        print(f"beta = {beta_deg}: sampled kink {np.degrees(st.kink):.2f}, GMTS "
+              f"{np.degrees(th_gmts):.2f} (diff {d_gmts:+.2f}), MTS {np.degrees(th_mts):.2f}, "
+              f"exact field {np.degrees(th_exact):.2f} (diff {d_exact:+.2f}); sigma_theta_max "
+              f"{st.sigma_theta_max:.4g} vs GMTS {s_gmts:.4g}")
+        assert abs(d_gmts) <= KINK_BOUND_GMTS_DEG
+        assert abs(d_exact) <= KINK_BOUND_EXACT_DEG
+        assert st.sigma_theta_max == pytest.approx(s_gmts, rel=0.12)   # measured within 7.7 %
+        # the T-stress moves the angle the way the generalized criterion says
+        if T < 0:
+            assert abs(st.kink) < abs(th_mts) - np.radians(5.0)
+        elif T > 0:
+            assert abs(st.kink) > abs(th_mts) + np.radians(3.0)
+    # the two tips are point-symmetric: the same kink in their own frames
+    assert states[0].kink == pytest.approx(states[1].kink, abs=1e-9)
+
+
+# -- the sampled stress behind the tip ----------------------------------------------------------
+
+def edge_crack_pulled(a: float, h: float = 0.1) -> Problem:
+    """Strip [0, 2] x [0, 4], base fixed, top pulled up, edge crack of depth a at y = 2.03."""
+    body = body_polygon([(0, 0), (2, 0), (2, 4), (0, 4)])
+    return Problem(h=h, bodies=[body], body_material=np.array([0]),
+                   materials=[MaterialData(1.0e7, 0.3, tensile_strength=1.0e3)],
+                   cracks=[CrackData(np.array([[0.0, 2.03], [a, 2.03]]))],
+                   dirichlet=[Dirichlet(np.array([[0, 0, 0, 0, 2, 0]]), "xy")],
+                   neumann=[Neumann(np.array([[0, 0, 2, 4, 0, 4]]), traction=(0.0, 1.0e5))])
+
+
+@pytest.mark.parametrize("a, r0", [(0.5, 0.2), (0.5, 0.15), (1.3, 0.2)])
+def test_sampled_kink_of_an_edge_crack_in_mode_one(a, r0):
+    """With r0 well above h the sampled stress finds the straight-ahead direction."""
+    problem = edge_crack_pulled(a)
+    disc, u = _solve_all(problem)
+    (ii,) = evaluate_tips(problem, disc, u, "interaction_integral", r0, [a])
+    (ss,) = evaluate_tips(problem, disc, u, "sampled_stress", r0, [a])
+    assert abs(ii.K_II) < 0.02 * ii.K_I and abs(ii.kink) < np.radians(2.0)
+    assert abs(np.degrees(ss.kink)) <= 5.0
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "sampled_stress: with r0 <= h the cover-averaged stress just behind the tip, next to the "
+    "traction-free faces, keeps the stress from ahead of the tip (the covers of the nodes around "
+    "the tip span both faces), and directions up to +-170 degrees are sampled: the largest "
+    "sigma_tt is found at +-170 degrees and the crack is turned back along its own face"))
+@pytest.mark.parametrize("a, r0", [(0.5, None), (0.5, 0.05), (1.0, 0.1)])
+def test_sampled_kink_of_a_mode_one_crack_does_not_point_backwards(a, r0):
+    """h = 0.1; r0 = None is the default 0.1 x half the length = 0.025. The interaction integral
+    gives K_II/K_I < 0.01 and a kink below 1 degree; the sampled stress gives +170 degrees in all
+    three cases (e.g. a = 1, r0 = 0.1: sigma_tt 4.08e5 at +170 degrees, where the smoothed
+    sigma_yy next to the free face is 4.6e5, against 3.9e5 straight ahead). Through the command
+    line the crack grows back to the edge it started from and cuts off the wrong part."""
+    problem = edge_crack_pulled(a)
+    disc, u = _solve_all(problem)
+    (ii,) = evaluate_tips(problem, disc, u, "interaction_integral", r0, [a])
+    assert abs(ii.K_II) < 0.01 * ii.K_I                      # mode I: kink about 0
+    (ss,) = evaluate_tips(problem, disc, u, "sampled_stress", r0, [a])
+    assert abs(np.degrees(ss.kink)) < 30.0                   # got +170 degrees
+
+
+# -- 3. growth through the command line ---------------------------------------------------------
+
+INCLINED = """
+[scene]
+name = "incl"
+gravity = 0.0
+[mesh]
+size = 0.1
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = STRENGTH
+[domain]
+boundary = [[-5, -5], [5, -5], [5, 5], [-5, 5]]
+[[cracks]]
+points = [[-0.7071, -0.7071], [0.7071, 0.7071]]
+[[supports]]
+segment = [[-0.2, -5], [0.2, -5]]
+fix = "xy"
+[[supports]]
+segment = [[-0.2, 5], [0.2, 5]]
+fix = "x"
+[[loads]]
+side = "top"
+traction = [0.0, 1.0e5]
+[[loads]]
+side = "bottom"
+traction = [0.0, -1.0e5]
+[fracture]
+method = "METHOD"
+growth_length = 0.3
+max_events = MAXEV
+"""
+
+
+def inclined_scene(method: str, max_events: int = 8, strength: str = "1.0e3",
+                   size: str = "0.1") -> str:
+    return (INCLINED.replace("METHOD", method).replace("MAXEV", str(max_events))
+            .replace("STRENGTH", strength).replace("size = 0.1", f"size = {size}"))
+
+
+def off_perpendicular_deg(angle_deg: float) -> float:
+    """How far a direction is from the x axis (perpendicular to the load along y), degrees."""
+    a = abs(angle_deg) % 180.0
+    return min(a, 180.0 - a)
+
+
+def replay_events(initial: list, events: list) -> list[np.ndarray]:
+    """The crack points after the events, each event's 'from' matched to an end of its crack."""
+    cracks = [np.asarray(c, float) for c in initial]
+    for ev in events:
+        pts = cracks[ev["crack"]]
+        start, end = np.asarray(ev["from"]), np.asarray(ev["to"])
+        if np.allclose(pts[-1], start, atol=1e-12):
+            cracks[ev["crack"]] = np.vstack([pts, end])
+        elif np.allclose(pts[0], start, atol=1e-12):
+            cracks[ev["crack"]] = np.vstack([end, pts])
+        else:
+            raise AssertionError(f"event {ev} starts at no end of crack {ev['crack']}")
+    return cracks
+
+
+@pytest.mark.parametrize("method", ["interaction_integral", "sampled_stress"])
+def test_inclined_crack_grows_perpendicular_to_the_load(tmp_path, method):
+    summary, out, _ = run_scene(tmp_path, inclined_scene(method), "incl")
+    assert summary["status"] == "completed" and summary["error"] is None
+    events, tips = summary["events"], summary["tips"]
+    assert len(events) == 8 and summary["static"]["events"] == 8
+    assert summary["static"]["separated"] is False and summary["bodies"] == 1
+
+    # the fields of SCENE.md
+    for ev in events:
+        assert set(ev) >= {"step", "crack", "from", "to", "angle_deg", "K_I", "K_II",
+                           "sigma_theta_max"}
+        d = np.subtract(ev["to"], ev["from"])
+        assert np.hypot(*d) == pytest.approx(0.3, rel=1e-9)           # growth_length
+        assert np.degrees(np.arctan2(d[1], d[0])) == pytest.approx(ev["angle_deg"], abs=1e-9)
+        assert -180.0 < ev["angle_deg"] <= 180.0
+        assert ev["sigma_theta_max"] >= 1.0e3
+        if method == "sampled_stress":
+            assert ev["K_I"] is None and ev["K_II"] is None
+        else:
+            assert ev["K_I"] > 0
+    assert len(tips) == 2
+    for tp in tips:
+        assert set(tp) >= {"crack", "point", "direction_deg", "K_I", "K_II", "sigma_theta_max",
+                           "kink_deg"}
+        assert tp["crack"] == 0 and abs(tp["kink_deg"]) < 10.0 and tp["sigma_theta_max"] > 1.0e3
+        assert (tp["K_I"] is None) == (method == "sampled_stress")
+
+    # a step holds the events of every tip that grew: two per step here, one series step per
+    # solved state
+    steps = [ev["step"] for ev in events]
+    assert steps == [1, 1, 2, 2, 3, 3, 4, 4]
+    n_solved = len(set(steps)) + 1
+    assert summary["static"]["steps"] == n_solved == 5
+    assert pvd_steps(out / "incl.pvd") == [float(k) for k in range(n_solved)]
+    assert pvd_steps(out / "incl_cracks.pvd") == [float(k) for k in range(n_solved)]
+    for k in range(n_solved):
+        assert (out / "incl" / f"incl_{k:06d}.vtu").exists()
+
+    # the events chain onto the crack points, and the tips are the crack's ends, pointing along
+    # the segments that the last events added
+    initial = [[[-0.7071, -0.7071], [0.7071, 0.7071]]]
+    final = replay_events(initial, events)
+    assert np.allclose(final[0], summary["cracks"][0]["points"], rtol=0, atol=1e-12)
+    ends = np.array(summary["cracks"][0]["points"])[[0, -1]]
+    last = {tuple(np.round(ev["to"], 12)): ev for ev in events}
+    for tp in tips:
+        assert np.min(np.hypot(*(ends - tp["point"]).T)) < 1e-12
+        ev = last[tuple(np.round(tp["point"], 12))]
+        assert tp["direction_deg"] == pytest.approx(ev["angle_deg"], abs=1e-9)
+
+    # the first kink: the MTS angle of K_II/K_I = 1 (-53.13 degrees), within the bound of the
+    # sampled stress (test above); both tips alike
+    first = [ev for ev in events if ev["step"] == 1]
+    kinks = sorted(((ev["angle_deg"] - 45.0 + 180.0) % 360.0 - 180.0) if ev["from"][0] > 0 else
+                   ((ev["angle_deg"] - 225.0 + 180.0) % 360.0 - 180.0) for ev in first)
+    tol = 1.0 if method == "interaction_integral" else KINK_BOUND_GMTS_DEG
+    assert kinks == pytest.approx([-53.13, -53.13], abs=tol)
+    # then the path turns perpendicular to the load: the newest segment of each tip within 10
+    # degrees of the x axis, and so is every segment after the first
+    newest = [ev for ev in events if ev["step"] == 4]
+    for ev in newest:
+        assert off_perpendicular_deg(ev["angle_deg"]) < 10.0
+    for ev in events:
+        if ev["step"] > 1:
+            assert off_perpendicular_deg(ev["angle_deg"]) < 10.0
+    print(f"{method}: first kinks {kinks}, segment angles off the x axis by "
+          f"{[round(off_perpendicular_deg(ev['angle_deg']), 2) for ev in events]}")
+    # point symmetry of the growth: the two branches mirror each other through the centre
+    pts = np.array(summary["cracks"][0]["points"])
+    assert np.allclose(pts, -pts[::-1], atol=1e-3)
+
+
+# -- 4. a crack that reaches the boundary splits the body ---------------------------------------
+
+STRIP = """
+[scene]
+name = "strip"
+gravity = 0.0
+[mesh]
+size = 0.1
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 1.0e3
+[domain]
+boundary = [[0, 0], [2, 0], [2, 4], [0, 4]]
+[[cracks]]
+points = [[0.0, 2.03], [0.5, 2.03]]
+[[supports]]
+side = "bottom"
+fix = "xy"
+[[loads]]
+side = "top"
+traction = [0.0, 1.0e5]
+[fracture]
+FRACTURE
+growth_length = 0.8
+max_events = 10
+"""
+
+
+@pytest.mark.parametrize("fracture", ['method = "interaction_integral"',
+                                      'method = "sampled_stress"\nr0 = 0.2'])
+def test_crack_through_the_strip_separates_it(tmp_path, fracture):
+    summary, out, _ = run_scene(tmp_path, STRIP.replace("FRACTURE", fracture), "strip")
+    assert summary["status"] == "completed" and summary["error"] is None
+    assert summary["static"]["separated"] is True
+    assert summary["bodies"] == 2
+    events = summary["events"]
+    # 0.5 + 0.8 = 1.3, then clipped at the right edge x = 2
+    assert len(events) == 2 and summary["static"]["events"] == 2
+    assert events[0]["to"][0] == pytest.approx(1.3, abs=0.01)
+    assert events[-1]["to"][0] == pytest.approx(2.0, abs=1e-9)
+    assert events[-1]["reached"] is not None and events[0]["reached"] is None
+    assert np.hypot(*np.subtract(events[-1]["to"], events[-1]["from"])) < 0.8
+    pts = np.array(summary["cracks"][0]["points"])
+    assert np.abs(pts[:, 1] - 2.03).max() < 0.15             # straight across (mode I)
+    assert summary["tips"] == []                             # no tip is left
+    # the separated state is written but not solved: three states in the series
+    assert summary["static"]["steps"] == 3
+    assert pvd_steps(out / "strip.pvd") == [0.0, 1.0, 2.0]
+
+
+# -- 5. no growth -------------------------------------------------------------------------------
+
+def test_no_growth_below_the_strength(tmp_path):
+    summary, out, _ = run_scene(tmp_path, inclined_scene("interaction_integral",
+                                                         strength="1.0e9", size="0.2"), "incl")
+    assert summary["status"] == "completed"
+    assert summary["events"] == [] and summary["static"]["events"] == 0
+    assert summary["static"]["steps"] == 1 and pvd_steps(out / "incl.pvd") == [0.0]
+    assert len(summary["tips"]) == 2
+    for tp in summary["tips"]:
+        assert 0 < tp["sigma_theta_max"] < 1.0e9
+        assert tp["grows"] is False
+    assert summary["cracks"][0]["points"] == [[-0.7071, -0.7071], [0.7071, 0.7071]]
+
+
+def test_max_events_is_respected(tmp_path):
+    summary, _, log = run_scene(tmp_path, inclined_scene("sampled_stress", max_events=3,
+                                                         size="0.2"), "incl")
+    assert summary["status"] == "completed"
+    # two tips grow per step: 2 events in step 1, then only one is left for step 2
+    assert [ev["step"] for ev in summary["events"]] == [1, 1, 2]
+    assert summary["static"]["events"] == 3 and summary["static"]["steps"] == 3
+    assert len(summary["cracks"][0]["points"]) == 2 + 3
+    assert "max_events" in log
+
+
+def slope_scene(wet: bool) -> str:
+    text = (ROOT / "examples" / "slope.toml").read_text()
+    if not wet:
+        text, n = re.subn(r"\[water\][^\[]*", "", text)
+        assert n == 1
+    return text + '\n[fracture]\nmethod = "sampled_stress"\n'
+
+
+@pytest.mark.parametrize("wet", [False, True], ids=["dry", "wet"])
+def test_slope_with_fracture(tmp_path, wet):
+    summary, _, log = run_scene(tmp_path, slope_scene(wet), "slope")
+    assert summary["status"] == "completed"
+    (tip,) = summary["tips"]
+    assert tip["point"] == pytest.approx([27.0, 18.0])
+    assert tip["direction_deg"] == pytest.approx(-90.0)
+    print(f"slope ({'wet' if wet else 'dry'}): {len(summary['events'])} event(s), tip "
+          f"sigma_theta_max {tip['sigma_theta_max']:.4g} Pa of {tip['strength']:.4g}, "
+          f"kink {tip['kink_deg']:.1f} deg")
+    if not wet:
+        # BENCHMARKS 15: the dry slope stays put
+        assert summary["events"] == [] and summary["static"]["steps"] == 1
+        assert tip["sigma_theta_max"] < 11.97e3 and tip["grows"] is False
+
+
+# -- 6. the same growth on two ranks ------------------------------------------------------------
+
+def _close(a, b, scale: float, rel: float = 1e-8) -> bool:
+    if a is None or b is None:
+        return a is None and b is None
+    return bool(np.all(np.abs(np.asarray(a, float) - np.asarray(b, float)) <= rel * scale))
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+@pytest.mark.parametrize("method", ["interaction_integral", "sampled_stress"])
+def test_two_ranks_grow_the_same_crack(tmp_path, method):
+    text = inclined_scene(method, max_events=3)
+    s1, _, _ = run_scene(tmp_path, text, "one")
+    s2, out2, _ = run_scene(tmp_path, text, "two", ranks=2)
+    assert s1["ranks"] == 1 and s2["ranks"] == 2
+    assert s1["static"] == s2["static"] and s1["mesh"] == s2["mesh"]
+    assert len(s1["events"]) == len(s2["events"]) == 3
+    assert len(s1["tips"]) == len(s2["tips"]) == 2
+    assert (out2 / "incl" / "incl_000002.pvtu").exists()
+    for key in ("events", "tips"):
+        k_scale = max(abs(r["K_I"] or 0.0) for r in s1[key]) or 1.0
+        for a, b in zip(s1[key], s2[key]):
+            assert set(a) == set(b)
+            for f in a:
+                if f in ("step", "crack", "reached", "grows"):
+                    assert a[f] == b[f], f
+                elif f in ("from", "to", "point"):
+                    assert _close(a[f], b[f], 5.0), f
+                elif f in ("K_I", "K_II"):
+                    assert _close(a[f], b[f], k_scale), f
+                elif f in ("angle_deg", "direction_deg", "kink_deg"):
+                    assert _close(a[f], b[f], 180.0), f
+                else:
+                    assert _close(a[f], b[f], abs(a[f])), f
+    for c1, c2 in zip(s1["cracks"], s2["cracks"]):
+        assert _close(c1["points"], c2["points"], 5.0)
