@@ -48,10 +48,10 @@ def rediscretize(problem: Problem, old: Discretization,
     """The discretization after cracks grew by ``new_segments`` (each (2, 2)): only the
     triangles they touch are re-cut and only the covers of those triangles' nodes re-found.
     Equal to ``discretize(problem)``; also says how much was redone."""
-    pieces, affected, source = recut(old.grid, old.pieces, problem.bodies,
+    pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,
                                      [c.points for c in problem.cracks], new_segments)
-    covers, redone = update_covers(old.grid, pieces, old.covers, source, affected)
-    stats = {"triangles_recut": len(affected), "pieces_recut": int(np.sum(source < 0)),
+    covers, redone = update_covers(old.grid, pieces, old.covers, splice, affected)
+    stats = {"triangles_recut": len(affected), "pieces_recut": int(splice.count.sum()),
              "covers_refound": redone}
     return _with_edges(problem, old.grid, pieces, covers), stats
 

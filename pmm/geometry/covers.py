@@ -34,24 +34,25 @@ class Covers:
         return len(self.node)
 
 
-def _footprints(grid: Grid, pieces: Pieces, subset: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Intervals (edge key, piece, s0, s1) that the pieces in ``subset`` (a mask) cover on
-    their triangles' edges."""
-    tri_nodes = grid.triangle_nodes(pieces.tri)
-    whole = np.flatnonzero(~pieces.cut & subset)
+def _footprints(grid: Grid, pieces: Pieces, subset: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """Intervals (edge key, piece, s0, s1) that the pieces ``subset`` (sorted ids; None for
+    all) cover on their triangles' edges."""
+    if subset is None:
+        whole = np.flatnonzero(~pieces.cut)
+    else:
+        whole = subset[~pieces.cut[subset]]
     # whole triangles: [0, 1] on each of their three edges
-    wa = tri_nodes[whole]
+    wa = pieces.nodes[whole]
     wb = np.roll(wa, -1, axis=1)
     keys = [np.minimum(wa, wb).ravel() * grid.nx * grid.ny + np.maximum(wa, wb).ravel()]
     piece = [np.repeat(whole, 3)]
     s0, s1 = [np.zeros(3 * len(whole))], [np.ones(3 * len(whole))]
 
     # cut pieces: ring edges that lie on one of the triangle's edges
-    ep, exy = pieces.edges(only_cut=True)
-    ep, exy = ep[subset[ep]], exy[subset[ep]]
+    ep, exy = pieces.edges(only_cut=True, of=subset)
     if len(ep):
-        txy = grid.triangle_xy(pieces.tri[ep])                  # (e, 3, 2)
-        tn = tri_nodes[ep]
+        tn = pieces.nodes[ep]
+        txy = grid.node_xy(tn)                                  # (e, 3, 2)
         scale = max(np.abs(txy).max(), grid.h)
         tol = max(1e-11 * grid.h, 64 * np.finfo(float).eps * scale)
         for k in range(3):
@@ -86,8 +87,10 @@ def _pairs_within_groups(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return a, b
 
 
-def _slot_joins(grid: Grid, pieces: Pieces, subset: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Pairs of slots (3 * piece + vertex) that join, among the pieces in ``subset`` (a mask)."""
+def _slot_joins(grid: Grid, pieces: Pieces,
+                subset: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """Pairs of slots (3 * piece + vertex) that join, among the pieces ``subset`` (sorted ids;
+    None for all)."""
     key, piece, s0, s1 = _footprints(grid, pieces, subset)
     order = np.argsort(key, kind="stable")
     key, piece, s0, s1 = key[order], piece[order], s0[order], s1[order]
@@ -97,70 +100,122 @@ def _slot_joins(grid: Grid, pieces: Pieces, subset: np.ndarray) -> tuple[np.ndar
     ok = ((pieces.tri[pa] != pieces.tri[pb]) & (pieces.body[pa] == pieces.body[pb])
           & (overlap > MIN_OVERLAP))
     pa, pb, ek = pa[ok], pb[ok], key[a][ok]
-    tri_nodes = grid.triangle_nodes(pieces.tri)
     nn = grid.nx * grid.ny
+    na, nb = pieces.nodes[pa], pieces.nodes[pb]
     rows, cols = [], []
     for node in (ek // nn, ek % nn):
-        ka = np.argmax(tri_nodes[pa] == node[:, None], axis=1)
-        kb = np.argmax(tri_nodes[pb] == node[:, None], axis=1)
+        ka = np.argmax(na == node[:, None], axis=1)
+        kb = np.argmax(nb == node[:, None], axis=1)
         rows.append(3 * pa + ka)
         cols.append(3 * pb + kb)
     return np.concatenate(rows), np.concatenate(cols)
 
 
-def _components(rows: np.ndarray, cols: np.ndarray, n: int) -> np.ndarray:
+def _components(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[int, np.ndarray]:
     graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
-    return connected_components(graph, directed=False)[1]
+    return connected_components(graph, directed=False)
 
 
-def _numbered(label: np.ndarray, slot_node: np.ndarray) -> Covers:
-    """Covers from a component label per slot, numbered by (node, first slot)."""
-    _, label = np.unique(label, return_inverse=True)
-    ncomp = int(label.max(initial=-1)) + 1
-    nslots = len(label)
-    comp_node = np.empty(ncomp, dtype=np.int64)
-    comp_node[label] = slot_node
-    first_slot = np.full(ncomp, nslots, dtype=np.int64)
-    np.minimum.at(first_slot, label, np.arange(nslots))
-    order = np.lexsort((first_slot, comp_node))
-    new_id = np.empty(ncomp, dtype=np.int64)
-    new_id[order] = np.arange(ncomp)
-    return Covers(piece_covers=new_id[label].reshape(-1, 3), node=comp_node[order])
+def _order(comp_node: np.ndarray, label: np.ndarray, slots: np.ndarray) -> np.ndarray:
+    """Rank of each component in the order (node, first slot); ``slots`` ascending, one per
+    labelled slot."""
+    ncomp = len(comp_node)
+    first = np.empty(ncomp, dtype=np.int64)
+    first[label[::-1]] = slots[::-1]                   # the last write, the smallest slot, wins
+    order = np.lexsort((first, comp_node))
+    rank = np.empty(ncomp, dtype=np.int64)
+    rank[order] = np.arange(ncomp)
+    return rank
 
 
 def build_covers(grid: Grid, pieces: Pieces) -> Covers:
-    """Union-find the (piece, vertex) slots into physical covers."""
+    """Union-find the (piece, vertex) slots into physical covers, numbered by (node, first
+    slot)."""
     n = len(pieces)
-    rows, cols = _slot_joins(grid, pieces, np.ones(n, dtype=bool))
-    label = _components(rows, cols, 3 * n)
-    return _numbered(label, grid.triangle_nodes(pieces.tri).ravel())
+    rows, cols = _slot_joins(grid, pieces, None)
+    ncomp, label = _components(rows, cols, 3 * n)
+    comp_node = np.empty(ncomp, dtype=np.int64)
+    comp_node[label] = pieces.nodes.ravel()
+    rank = _order(comp_node, label, np.arange(3 * n))
+    node = np.empty(ncomp, dtype=np.int64)
+    node[rank] = comp_node
+    return Covers(piece_covers=rank[label].reshape(-1, 3), node=node)
 
 
-def update_covers(grid: Grid, pieces: Pieces, old: Covers, source: np.ndarray,
+def star_pieces(grid: Grid, pieces: Pieces, nodes: np.ndarray) -> np.ndarray:
+    """Ids (sorted) of the pieces whose triangle has one of ``nodes`` (sorted) as a vertex."""
+    nodes = np.asarray(nodes, dtype=np.int64)
+    jr, ir = nodes // grid.nx, nodes % grid.nx
+    di, dj = np.meshgrid(np.arange(-2, 2), np.arange(-1, 1))
+    ii = (ir[:, None] + di.ravel()).ravel()
+    jj = (jr[:, None] + dj.ravel()).ravel()
+    ok = (ii >= 0) & (ii < grid.nx - 1) & (jj >= 0) & (jj < grid.ny - 1)
+    cells = np.unique(jj[ok] * (grid.nx - 1) + ii[ok])
+    tris = np.stack([2 * cells, 2 * cells + 1], axis=1).ravel()
+    tris = tris[np.isin(grid.triangle_nodes(tris), nodes).any(axis=1)]
+    lo = np.searchsorted(pieces.tri, tris, side="left")
+    hi = np.searchsorted(pieces.tri, tris, side="right")
+    return np.repeat(lo, hi - lo) + _ramp(hi - lo)
+
+
+def _ramp(counts: np.ndarray) -> np.ndarray:
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
                   affected: np.ndarray) -> tuple[Covers, int]:
-    """Covers after the triangles ``affected`` were re-cut (pieces from ``recut``).
+    """Covers after the triangles ``affected`` were re-cut (pieces and splice from ``recut``).
 
     Only the covers of the affected triangles' nodes are found again, by union-find over the
-    pieces of those nodes' stars; every other slot keeps its cover. The numbering is the one a
-    build from scratch gives. Also returns how many covers were re-found.
+    pieces of those nodes' stars; every other cover keeps its slots. The numbering is the one a
+    build from scratch gives: covers are ordered by node, so the old covers of the re-found
+    nodes are contiguous ranges, which the new ones replace; every other cover id shifts by the
+    net count inserted before it, and within an unchanged node the order by first slot holds
+    because carried-over pieces keep their order. Also returns how many covers were re-found.
     """
-    tri_nodes = grid.triangle_nodes(pieces.tri)
-    nodes = np.unique(grid.triangle_nodes(affected))
-    slot_node = tri_nodes.ravel()
-    redo = np.isin(slot_node, nodes)
-    star = redo.reshape(-1, 3).any(axis=1)
+    redo_nodes = np.unique(grid.triangle_nodes(affected))
+    star = star_pieces(grid, pieces, redo_nodes)
+    slot_node = pieces.nodes[star].ravel()                        # local slot 3 * i + k
+    redo = np.isin(slot_node, redo_nodes)
     rows, cols = _slot_joins(grid, pieces, star)
+    # global slot 3 * p + k -> local slot 3 * i + k (p = star[i])
+    rows = 3 * np.searchsorted(star, rows // 3) + rows % 3
+    cols = 3 * np.searchsorted(star, cols // 3) + cols % 3
     keep = redo[rows] & redo[cols]
-    rows, cols = rows[keep], cols[keep]
-    label = np.empty(len(slot_node), dtype=np.int64)
-    kept = np.flatnonzero(~redo)
-    label[kept] = old.piece_covers[source[kept // 3], kept % 3]
     sub = np.flatnonzero(redo)
     local = np.full(len(slot_node), -1, dtype=np.int64)
     local[sub] = np.arange(len(sub))
-    comp = _components(local[rows], local[cols], len(sub))
-    label[sub] = old.n + comp
-    return _numbered(label, slot_node), int(comp.max(initial=-1)) + 1
+    ncomp, comp = _components(local[rows[keep]], local[cols[keep]], len(sub))
+    comp_node = np.empty(ncomp, dtype=np.int64)
+    comp_node[comp] = slot_node[sub]
+    global_slot = 3 * star[sub // 3] + sub % 3
+    rank = _order(comp_node, comp, global_slot)              # order among the new covers
+    sorted_node = np.empty(ncomp, dtype=np.int64)
+    sorted_node[rank] = comp_node
+
+    # the old covers of each re-found node are old.node[a:b]; the new ones take their place
+    a = np.searchsorted(old.node, redo_nodes, side="left")
+    b = np.searchsorted(old.node, redo_nodes, side="right")
+    c_lo = np.searchsorted(sorted_node, redo_nodes, side="left")
+    c = np.searchsorted(sorted_node, redo_nodes, side="right") - c_lo
+    delta = np.concatenate([[0], np.cumsum(c - (b - a))])
+    ids = np.arange(old.n)
+    old_to_new = ids + delta[np.searchsorted(b, ids, side="right")]
+    node_parts, prev = [], 0
+    for ak, bk, lk, ck in zip(a, b, c_lo, c):
+        node_parts += [old.node[prev:ak], sorted_node[lk:lk + ck]]
+        prev = bk
+    node_parts.append(old.node[prev:])
+    # new cover of sorted rank q at re-found node k: a[k] + delta[k] + (q - c_lo[k])
+    k_of = np.searchsorted(redo_nodes, sorted_node)
+    new_id = a[k_of] + delta[k_of] + np.arange(ncomp) - c_lo[k_of]
+
+    # carried-over pieces keep their covers, shifted; the re-found slots get the new ones
+    pc = old_to_new[splice.apply(old.piece_covers,
+                                 np.zeros((int(splice.count.sum()), 3), np.int64))]
+    pc.reshape(-1)[global_slot] = new_id[rank[comp]]
+    return Covers(piece_covers=pc, node=np.concatenate(node_parts)), ncomp
 
 
 def count_parts(covers: Covers) -> int:

@@ -26,45 +26,80 @@ MIN_PIECE = 1e-13
 
 @dataclass(frozen=True)
 class Pieces:
-    """All pieces, ordered by triangle id. Rings are counter-clockwise, holes clockwise."""
+    """All pieces, ordered by triangle id.
+
+    Only cut pieces store rings (counter-clockwise outer ring, clockwise holes), in piece
+    order; a whole piece is its triangle, whose vertices come from the grid. Each piece keeps
+    its triangle's node ids so that nothing downstream needs to derive them again.
+    """
 
     tri: np.ndarray            # (n,) grid triangle id
     body: np.ndarray           # (n,) body index
     area: np.ndarray           # (n,)
     centroid: np.ndarray       # (n, 2)
     cut: np.ndarray            # (n,) bool: shapely cut it (else it is the whole triangle)
-    ring_xy: np.ndarray        # (m, 2) vertices of every ring of every piece
+    ring_xy: np.ndarray        # (m, 2) vertices of every ring of every cut piece
     ring_start: np.ndarray     # (r + 1,) ring k is ring_xy[ring_start[k]:ring_start[k+1]]
-    ring_piece: np.ndarray     # (r,) piece of each ring
+    ring_piece: np.ndarray     # (r,) piece of each ring, non-decreasing
     ring_outer: np.ndarray     # (r,) bool: the piece's outer ring
     geoms: np.ndarray          # (n,) shapely polygons of cut pieces, None for whole triangles
+    nodes: np.ndarray          # (n, 3) node ids of each piece's triangle (counter-clockwise)
+    grid: Grid                 # the grid the triangle ids refer to
 
     def __len__(self) -> int:
         return len(self.tri)
 
     def outer_rings(self) -> tuple[np.ndarray, np.ndarray]:
         """(points, offsets) of the outer ring of each piece, in piece order."""
+        n = len(self.tri)
+        counts = np.full(n, 3, dtype=np.int64)
         k = np.flatnonzero(self.ring_outer)
-        k = k[np.argsort(self.ring_piece[k], kind="stable")]
-        starts, ends = self.ring_start[k], self.ring_start[k + 1]
-        counts = ends - starts
+        cut_piece = self.ring_piece[k]
+        counts[cut_piece] = self.ring_start[k + 1] - self.ring_start[k]
         offsets = np.concatenate([[0], np.cumsum(counts)])
-        idx = np.repeat(starts - offsets[:-1], counts) + np.arange(offsets[-1])
-        return self.ring_xy[idx], offsets
+        pts = np.empty((offsets[-1], 2))
+        whole = np.flatnonzero(~self.cut)
+        pos = (offsets[whole][:, None] + np.arange(3)).ravel()
+        pts[pos] = self.grid.node_xy(self.nodes[whole]).reshape(-1, 2)
+        if len(k):
+            starts, c = self.ring_start[k], counts[cut_piece]
+            src = np.repeat(starts, c) + _ramp(c)
+            pts[np.repeat(offsets[cut_piece], c) + _ramp(c)] = self.ring_xy[src]
+        return pts, offsets
 
-    def edges(self, only_cut: bool = True) -> tuple[np.ndarray, np.ndarray]:
-        """Every ring edge as (piece (e,), xy (e, 2, 2)); the piece lies to the left of each."""
-        rings = np.arange(len(self.ring_piece))
-        if only_cut:
-            rings = rings[self.cut[self.ring_piece]]
-        starts, ends = self.ring_start[rings], self.ring_start[rings + 1]
-        counts = ends - starts
+    def edges(self, only_cut: bool = True,
+              of: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+        """Every ring edge as (piece (e,), xy (e, 2, 2)); the piece lies to the left of each.
+
+        Cut pieces' edges come in piece order (ring by ring); with ``only_cut=False`` the
+        whole triangles' edges follow. ``of`` (sorted piece ids) limits them to those pieces."""
+        rings = None
+        if of is not None:
+            of = np.asarray(of, dtype=np.int64)
+            r0 = np.searchsorted(self.ring_piece, of, side="left")
+            r1 = np.searchsorted(self.ring_piece, of, side="right")
+            rings = np.repeat(r0, r1 - r0) + _ramp(r1 - r0)
+        starts = self.ring_start[:-1] if rings is None else self.ring_start[rings]
+        counts = np.diff(self.ring_start) if rings is None else self.ring_start[rings + 1] - starts
         first = np.repeat(starts, counts)
-        pos = np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+        pos = _ramp(counts)
         a = first + pos
         b = first + (pos + 1) % np.repeat(counts, counts)
+        piece = np.repeat(self.ring_piece if rings is None else self.ring_piece[rings], counts)
         xy = np.stack([self.ring_xy[a], self.ring_xy[b]], axis=1)
-        return np.repeat(self.ring_piece[rings], counts), xy
+        if not only_cut:
+            whole = np.flatnonzero(~self.cut) if of is None else of[~self.cut[of]]
+            txy = self.grid.node_xy(self.nodes[whole])
+            wxy = np.stack([txy, np.roll(txy, -1, axis=1)], axis=2).reshape(-1, 2, 2)
+            piece = np.concatenate([piece, np.repeat(whole, 3)])
+            xy = np.concatenate([xy, wxy])
+        return piece, xy
+
+
+def _ramp(counts: np.ndarray) -> np.ndarray:
+    """0..c-1 for each count c, concatenated."""
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
 def _segments(lines: list[np.ndarray]) -> np.ndarray:
@@ -117,7 +152,7 @@ def _body_lines(bodies: list[shapely.Polygon]) -> list[np.ndarray]:
     return lines
 
 
-def touched_triangles(grid: Grid, lines: list[np.ndarray]) -> np.ndarray:
+def touched_triangles(grid: Grid, lines: list[np.ndarray], tol: float = TOUCH_TOL) -> np.ndarray:
     """Ids (sorted) of the triangles that polylines touch.
 
     Within a round-off distance, not exact intersection: a boundary or crack that lies on a grid
@@ -128,8 +163,7 @@ def touched_triangles(grid: Grid, lines: list[np.ndarray]) -> np.ndarray:
     near = triangles_near(grid, _segments(lines))
     geom = shapely.multilinestrings([shapely.linestrings(p) for p in lines])
     shapely.prepare(geom)
-    return near[shapely.dwithin(geom, shapely.polygons(grid.triangle_xy(near)),
-                                TOUCH_TOL * grid.h)]
+    return near[shapely.dwithin(geom, shapely.polygons(grid.triangle_xy(near)), tol * grid.h)]
 
 
 def cut_triangles(grid: Grid, tris: np.ndarray, bodies: list[shapely.Polygon],
@@ -165,46 +199,129 @@ def build_pieces(grid: Grid, bodies: list[shapely.Polygon],
                  cracks: list[np.ndarray]) -> Pieces:
     """Cut the grid by the bodies and cracks into pieces."""
     touched = np.unique(touched_triangles(grid, _body_lines(bodies) + list(cracks)))
+    is_touched = np.zeros(grid.n_triangles, dtype=bool)
+    is_touched[touched] = True
     # whole triangles: untouched, centroid inside a body
-    whole_tri, whole_body = [], []
+    whole_tri, whole_body, whole_nodes, whole_cen = [], [], [], []
     for k, b in enumerate(bodies):
         cand = _triangles_in_box(grid, b.bounds)
-        cand = cand[~np.isin(cand, touched)]
-        c = grid.triangle_xy(cand).mean(axis=1)
+        cand = cand[~is_touched[cand]]
+        nodes = grid.triangle_nodes(cand)
+        c = grid.node_xy(nodes).mean(axis=1)
         shapely.prepare(b)
-        inside = cand[shapely.contains_xy(b, c[:, 0], c[:, 1])]
-        whole_tri.append(inside)
-        whole_body.append(np.full(len(inside), k))
+        inside = shapely.contains_xy(b, c[:, 0], c[:, 1])
+        whole_tri.append(cand[inside])
+        whole_body.append(np.full(int(inside.sum()), k))
+        whole_nodes.append(nodes[inside])
+        whole_cen.append(c[inside])
     cut_geoms, cut_tri, cut_body = cut_triangles(grid, touched, bodies, cracks)
     return _assemble(grid, np.concatenate(whole_tri), np.concatenate(whole_body),
+                     np.concatenate(whole_nodes), np.concatenate(whole_cen),
                      cut_tri, cut_body, cut_geoms)
 
 
+@dataclass(frozen=True)
+class Splice:
+    """How a re-cut changed the piece table: the pieces of triangle ``tris[k]`` were
+    old[lo[k]:hi[k]] and are new[start[k]:start[k] + count[k]]; all other pieces are carried
+    over in order, shifted."""
+
+    tris: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    count: np.ndarray
+    start: np.ndarray
+    n_old: int
+    n_new: int
+
+    def shift(self, old: np.ndarray) -> np.ndarray:
+        """New ids of carried-over old piece ids."""
+        delta = np.concatenate([[0], np.cumsum(self.count - (self.hi - self.lo))])
+        return old + delta[np.searchsorted(self.hi, old, side="right")]
+
+    def removed(self) -> np.ndarray:
+        """Old ids of the pieces of the re-cut triangles."""
+        return np.concatenate([np.arange(a, b) for a, b in zip(self.lo, self.hi)]
+                              + [np.zeros(0, np.int64)])
+
+    def added(self) -> np.ndarray:
+        """New ids of the pieces of the re-cut triangles."""
+        return np.concatenate([np.arange(a, a + c) for a, c in zip(self.start, self.count)]
+                              + [np.zeros(0, np.int64)])
+
+    def apply(self, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+        """The new table of a per-piece array: ``old`` with each re-cut triangle's rows
+        replaced by its block of ``new`` (rows of the new pieces, in order)."""
+        parts, prev, off = [], 0, 0
+        for a, b, c in zip(self.lo, self.hi, self.count):
+            parts.append(old[prev:a])
+            parts.append(new[off:off + c])
+            prev, off = b, off + c
+        parts.append(old[prev:])
+        return np.concatenate(parts)
+
+    @property
+    def source(self) -> np.ndarray:
+        """Old id of each new piece, -1 for the re-cut ones."""
+        src = self.apply(np.arange(self.n_old), np.full(int(self.count.sum()), -1))
+        return src
+
+
 def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: list[np.ndarray],
-          new_segments: list[np.ndarray]) -> tuple[Pieces, np.ndarray, np.ndarray]:
+          new_segments: list[np.ndarray]) -> tuple[Pieces, np.ndarray, Splice]:
     """Pieces after cracks grew by ``new_segments``: only the triangles they touch are cut again.
 
-    Returns the new pieces, the re-cut triangle ids, and for each new piece the index of the
-    same piece before (-1 for the re-cut ones).
+    The touch test is the one a build from scratch uses, so the result is the same. Returns the new pieces, the re-cut triangle ids and the splice of the piece table.
+    Carried-over pieces are copied slice by slice, nothing is derived again.
     """
     affected = np.unique(touched_triangles(grid, list(new_segments)))
-    keep = ~np.isin(pieces.tri, affected)
     cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected, bodies, cracks)
-    old_whole = np.flatnonzero(keep & ~pieces.cut)
-    old_cut = np.flatnonzero(keep & pieces.cut)
-    new = _assemble(grid, pieces.tri[old_whole], pieces.body[old_whole],
-                    np.concatenate([pieces.tri[old_cut], cut_tri]),
-                    np.concatenate([pieces.body[old_cut], cut_body]),
-                    np.concatenate([pieces.geoms[old_cut], cut_geoms]))
-    # _assemble orders by triangle id, stably: whole, then kept cut, then new cut pieces
-    source = np.concatenate([old_whole, old_cut, np.full(len(cut_tri), -1)])
-    order = np.argsort(np.concatenate([pieces.tri[old_whole], pieces.tri[old_cut], cut_tri]),
-                       kind="stable")
-    return new, affected, source[order]
+    order = np.argsort(cut_tri, kind="stable")
+    cut_geoms, cut_tri, cut_body = cut_geoms[order], cut_tri[order], cut_body[order]
+    lo = np.searchsorted(pieces.tri, affected, side="left")
+    hi = np.searchsorted(pieces.tri, affected, side="right")
+    count = (np.searchsorted(cut_tri, affected, side="right")
+             - np.searchsorted(cut_tri, affected, side="left"))
+    start = lo + np.concatenate([[0], np.cumsum(count - (hi - lo))[:-1]])
+    splice = Splice(affected, lo, hi, count, start, len(pieces),
+                    len(pieces) + int(count.sum() - (hi - lo).sum()))
+    nc = len(cut_tri)
+    cen = shapely.centroid(cut_geoms)
+    cen = np.stack([shapely.get_x(cen), shapely.get_y(cen)], -1).reshape(-1, 2)
+    new_ids = splice.added()
+
+    # rings: the carried-over cut pieces' rings (renumbered) merged with the new ones
+    rp = pieces.ring_piece
+    r_lo, r_hi = np.searchsorted(rp, lo, side="left"), np.searchsorted(rp, hi, side="left")
+    keep = np.ones(len(rp), dtype=bool)
+    for a, b in zip(r_lo, r_hi):
+        keep[a:b] = False
+    kept = np.flatnonzero(keep)
+    counts = np.diff(pieces.ring_start)[kept]
+    kept_xy = pieces.ring_xy[np.repeat(pieces.ring_start[kept], counts) + _ramp(counts)]
+    new_xy, new_start, new_ring_of, new_outer = _cut_rings(cut_geoms)
+    ring_xy, ring_start, ring_piece, ring_outer = _merge_rings(
+        [(kept_xy, np.concatenate([[0], np.cumsum(counts)]), splice.shift(rp[kept]),
+          pieces.ring_outer[kept]),
+         (new_xy, new_start, new_ids[new_ring_of], new_outer)])
+
+    geoms_new = np.empty(nc, dtype=object)
+    geoms_new[:] = list(cut_geoms)
+    new = Pieces(
+        tri=splice.apply(pieces.tri, cut_tri),
+        body=splice.apply(pieces.body, cut_body.astype(np.int64)),
+        area=splice.apply(pieces.area, shapely.area(cut_geoms)),
+        centroid=splice.apply(pieces.centroid, cen),
+        cut=splice.apply(pieces.cut, np.ones(nc, dtype=bool)),
+        ring_xy=ring_xy, ring_start=ring_start, ring_piece=ring_piece, ring_outer=ring_outer,
+        geoms=splice.apply(pieces.geoms, geoms_new),
+        nodes=splice.apply(pieces.nodes, grid.triangle_nodes(cut_tri).reshape(-1, 3)),
+        grid=grid)
+    return new, affected, splice
 
 
 def _triangles_in_box(grid: Grid, box: tuple[float, float, float, float]) -> np.ndarray:
-    """Ids of the triangles of the cells that overlap a box."""
+    """Ids (ascending) of the triangles of the cells that overlap a box."""
     xmin, ymin, xmax, ymax = box
     j_lo = max(int(np.floor((ymin - grid.origin[1]) / grid.dy)) - grid.j0 - 1, 0)
     j_hi = min(int(np.ceil((ymax - grid.origin[1]) / grid.dy)) - grid.j0 + 1, grid.ny - 1)
@@ -215,44 +332,72 @@ def _triangles_in_box(grid: Grid, box: tuple[float, float, float, float]) -> np.
     return np.stack([2 * cells, 2 * cells + 1], axis=1).ravel()
 
 
-def _assemble(grid: Grid, whole_tri, whole_body, cut_tri, cut_body, cut_geoms) -> Pieces:
-    """Merge whole and cut pieces into one table sorted by triangle id."""
-    nw, nc = len(whole_tri), len(cut_tri)
-    tri = np.concatenate([whole_tri, cut_tri])
-    order = np.argsort(tri, kind="stable")
-    rank = np.empty_like(order)
-    rank[order] = np.arange(len(order))
-
-    whole_xy = grid.triangle_xy(whole_tri)
-    area = np.concatenate([np.full(nw, grid.triangle_area), shapely.area(cut_geoms)])
-    cen = shapely.centroid(cut_geoms)
-    centroid = np.concatenate([whole_xy.mean(axis=1),
-                               np.stack([shapely.get_x(cen), shapely.get_y(cen)], -1).reshape(-1, 2)])
-
-    # rings of cut pieces: exterior then holes, closing point dropped
-    rings, ring_of = shapely.get_rings(cut_geoms, return_index=True)
+def _cut_rings(geoms: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Rings of polygons: (xy, start, polygon of each ring, outer?) with exterior then holes,
+    closing point dropped, outer rings counter-clockwise and holes clockwise."""
+    rings, ring_of = shapely.get_rings(geoms, return_index=True)
     coords, cidx = shapely.get_coordinates(rings, return_index=True)
     n_per = np.bincount(cidx, minlength=len(rings))
     last = np.cumsum(n_per) - 1
     keep = np.ones(len(coords), dtype=bool)
     keep[last] = False
-    coords, cidx = coords[keep], cidx[keep]
-    cut_start = np.concatenate([[0], np.cumsum(n_per - 1)])
+    coords = coords[keep]
+    start = np.concatenate([[0], np.cumsum(n_per - 1)]).astype(np.int64)
     is_outer = np.ones(len(rings), dtype=bool)
     if len(rings):
         is_outer[1:] = ring_of[1:] != ring_of[:-1]
-    coords = _orient_rings(coords, cut_start, is_outer)
+    return _orient_rings(coords, start, is_outer), start, ring_of.astype(np.int64), is_outer
 
-    ring_xy = np.concatenate([whole_xy.reshape(-1, 2), coords])
-    ring_start = np.concatenate([np.arange(nw) * 3, 3 * nw + cut_start])
-    ring_piece = rank[np.concatenate([np.arange(nw), nw + ring_of])]
-    ring_outer = np.concatenate([np.ones(nw, dtype=bool), is_outer])
 
-    geoms = np.empty(nw + nc, dtype=object)
-    geoms[nw:] = cut_geoms
+def _merge_rings(parts):
+    """Concatenate ring tables (xy, start, piece, outer) and order the rings by piece, stably."""
+    xy = np.concatenate([p[0] for p in parts]).reshape(-1, 2)
+    counts = np.concatenate([np.diff(p[1]) for p in parts]).astype(np.int64)
+    piece = np.concatenate([p[2] for p in parts]).astype(np.int64)
+    outer = np.concatenate([p[3] for p in parts]).astype(bool)
+    starts = np.concatenate([[0], np.cumsum(counts)])
+    order = np.argsort(piece, kind="stable")
+    c = counts[order]
+    xy = xy[np.repeat(starts[:-1][order], c) + _ramp(c)]
+    return xy, np.concatenate([[0], np.cumsum(c)]), piece[order], outer[order]
+
+
+def _assemble(grid: Grid, whole_tri, whole_body, whole_nodes, whole_cen,
+              cut_tri, cut_body, cut_geoms) -> Pieces:
+    """Merge whole and cut pieces into one table sorted by triangle id (cut pieces of one
+    triangle in the order given)."""
+    if len(whole_tri) > 1 and np.any(np.diff(whole_tri) < 0):
+        o = np.argsort(whole_tri, kind="stable")
+        whole_tri, whole_body, whole_nodes, whole_cen = (whole_tri[o], whole_body[o],
+                                                         whole_nodes[o], whole_cen[o])
+    o = np.argsort(cut_tri, kind="stable")
+    cut_tri, cut_body, cut_geoms = cut_tri[o], cut_body[o], cut_geoms[o]
+    nw, nc = len(whole_tri), len(cut_tri)
+    n = nw + nc
+    # a triangle is either whole or cut: merge by insertion points
+    cpos = np.searchsorted(whole_tri, cut_tri) + np.arange(nc)
+    is_cut = np.zeros(n, dtype=bool)
+    is_cut[cpos] = True
+    wpos = ~is_cut
+
+    def merged(w, c, dtype=None):
+        out = np.empty((n,) + np.shape(w)[1:], dtype=dtype or np.result_type(w, c))
+        out[wpos] = w
+        out[cpos] = c
+        return out
+
+    cen = shapely.centroid(cut_geoms)
+    cut_cen = np.stack([shapely.get_x(cen), shapely.get_y(cen)], -1).reshape(-1, 2)
+    ring_xy, ring_start, ring_of, ring_outer = _cut_rings(cut_geoms)
+    geoms = np.empty(n, dtype=object)
+    geoms[cpos] = cut_geoms
     return Pieces(
-        tri=tri[order], body=np.concatenate([whole_body, cut_body])[order].astype(np.int64),
-        area=area[order], centroid=centroid[order],
-        cut=np.concatenate([np.zeros(nw, bool), np.ones(nc, bool)])[order],
-        ring_xy=ring_xy, ring_start=ring_start, ring_piece=ring_piece, ring_outer=ring_outer,
-        geoms=geoms[order])
+        tri=merged(whole_tri, cut_tri, np.int64),
+        body=merged(whole_body, cut_body, np.int64),
+        area=merged(np.full(nw, grid.triangle_area), shapely.area(cut_geoms), float),
+        centroid=merged(whole_cen.reshape(-1, 2), cut_cen, float),
+        cut=is_cut,
+        ring_xy=ring_xy, ring_start=ring_start, ring_piece=cpos[ring_of], ring_outer=ring_outer,
+        geoms=geoms, nodes=merged(whole_nodes.reshape(-1, 3),
+                                  grid.triangle_nodes(cut_tri).reshape(-1, 3), np.int64),
+        grid=grid)
