@@ -9,7 +9,7 @@ import numpy as np
 from .fem.edges import Edges, crack_faces, cut_edges, on_segments
 from .geometry.covers import Covers, build_covers, update_covers
 from .geometry.grid import Grid, grid_covering
-from .geometry.pieces import Pieces, build_pieces, recut
+from .geometry.pieces import Pieces, Splice, build_pieces, recut, triangles_near
 from .problem import Problem
 
 
@@ -53,7 +53,7 @@ def rediscretize(problem: Problem, old: Discretization,
     covers, redone = update_covers(old.grid, pieces, old.covers, splice, affected)
     stats = {"triangles_recut": len(affected), "pieces_recut": int(splice.count.sum()),
              "covers_refound": redone}
-    return _with_edges(problem, old.grid, pieces, covers), stats
+    return _with_new_edges(problem, old, pieces, covers, splice, new_segments), stats
 
 
 def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) -> Discretization:
@@ -66,5 +66,60 @@ def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) ->
     loads = [edges.subset(on_segments(edges, pieces.body, n.segments, tol))
              for n in problem.neumann]
     faces, face_crack = crack_faces(edges, cracks, problem.h)
+    return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
+                          loads, faces, face_crack)
+
+
+def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, covers: Covers,
+                    splice: Splice, new_segments: list[np.ndarray]) -> Discretization:
+    """The loaded edges after a re-cut: the old ones carried over, except those of the pieces
+    of the triangles near the new segments, which are found again (a crack face of a carried
+    piece can only appear within round-off of a new segment)."""
+    grid = old.grid
+    near = np.unique(np.concatenate([triangles_near(grid, np.asarray(new_segments, float)
+                                                    .reshape(-1, 2, 2)), splice.tris]))
+    lo = np.searchsorted(pieces.tri, near, side="left")
+    hi = np.searchsorted(pieces.tri, near, side="right")
+    redo = np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)] + [np.zeros(0, np.int64)])
+    redo = redo[pieces.cut[redo]]
+    # old pieces of those triangles (their edges are dropped): the carried ones and the re-cut
+    olo = np.searchsorted(old.pieces.tri, near, side="left")
+    ohi = np.searchsorted(old.pieces.tri, near, side="right")
+    ranges = np.stack([olo, ohi], axis=1)
+
+    def carried(edges: Edges) -> Edges:
+        # edges come in piece order; drop the ranges of the old pieces found again
+        e0 = np.searchsorted(edges.piece, ranges[:, 0], side="left")
+        e1 = np.searchsorted(edges.piece, ranges[:, 1], side="left")
+        keep = np.ones(len(edges.piece), dtype=bool)
+        for a, b in zip(e0, e1):
+            keep[a:b] = False
+        return Edges(splice.shift(edges.piece[keep]), edges.xy[keep])
+
+    def merged(a: Edges, b: Edges) -> tuple[Edges, np.ndarray]:
+        piece = np.concatenate([a.piece, b.piece])
+        order = np.argsort(piece, kind="stable")
+        return Edges(piece[order], np.concatenate([a.xy, b.xy])[order]), order
+
+    piece, xy = pieces.edges(only_cut=True, of=redo)
+    edges = Edges(piece, xy)
+    edges = edges.subset(edges.length > 0)
+    tol = boundary_tolerance(problem)
+    supports = [merged(carried(old_e), edges.subset(on_segments(edges, pieces.body,
+                                                                d.segments, tol)))[0]
+                for d, old_e in zip(problem.dirichlet, old.supports)]
+    loads = [merged(carried(old_e), edges.subset(on_segments(edges, pieces.body,
+                                                             n.segments, tol)))[0]
+             for n, old_e in zip(problem.neumann, old.loads)]
+    new_faces, new_crack = crack_faces(edges, [c.points for c in problem.cracks], problem.h)
+    # carried faces keep their crack ids
+    e0 = np.searchsorted(old.faces.piece, ranges[:, 0], side="left")
+    e1 = np.searchsorted(old.faces.piece, ranges[:, 1], side="left")
+    fkeep = np.ones(len(old.faces.piece), dtype=bool)
+    for a, b in zip(e0, e1):
+        fkeep[a:b] = False
+    kept_faces = Edges(splice.shift(old.faces.piece[fkeep]), old.faces.xy[fkeep])
+    faces, order = merged(kept_faces, new_faces)
+    face_crack = np.concatenate([old.face_crack[fkeep], new_crack])[order]
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
                           loads, faces, face_crack)

@@ -28,6 +28,27 @@ def grow(problem: Problem, to: np.ndarray) -> tuple[Problem, np.ndarray]:
     return replace(problem, cracks=[replace(problem.cracks[0], points=np.vstack([pts, to]))]), seg
 
 
+def assert_same(d, fresh) -> None:
+    """Every table of a discretization equal to the fresh build's (the same order too)."""
+    a, b = d.pieces, fresh.pieces
+    for name in ("tri", "body", "cut", "nodes", "ring_start", "ring_piece", "ring_outer"):
+        assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    assert np.allclose(a.area, b.area, rtol=1e-13, atol=0)
+    assert np.allclose(a.centroid, b.centroid, rtol=0, atol=1e-12)
+    assert np.allclose(a.ring_xy, b.ring_xy, rtol=0, atol=1e-12)
+    assert np.array_equal(a.geoms == None, b.geoms == None)  # noqa: E711
+    pa, oa = a.outer_rings()
+    pb, ob = b.outer_rings()
+    assert np.array_equal(oa, ob) and np.allclose(pa, pb, rtol=0, atol=1e-12)
+    assert np.array_equal(d.covers.piece_covers, fresh.covers.piece_covers)
+    assert np.array_equal(d.covers.node, fresh.covers.node)
+    assert np.array_equal(d.material, fresh.material)
+    for ea, eb in zip(d.supports + d.loads + [d.faces], fresh.supports + fresh.loads + [fresh.faces]):
+        assert np.array_equal(ea.piece, eb.piece)
+        assert np.allclose(ea.xy, eb.xy, rtol=0, atol=1e-12)
+    assert np.array_equal(d.face_crack, fresh.face_crack)
+
+
 def test_event_on_a_100k_mesh_touches_a_bounded_set_and_equals_a_fresh_build():
     p0 = plate(0.052, np.array([[-0.71, -0.69], [0.7, 0.72]]))
     d0 = discretize(p0)
@@ -38,11 +59,7 @@ def test_event_on_a_100k_mesh_touches_a_bounded_set_and_equals_a_fresh_build():
     # bounded: a segment of length L crosses about 2 L / h triangles; their nodes' covers
     assert stats["triangles_recut"] <= 4 * np.hypot(*(seg[1] - seg[0])) / p0.h + 8
     assert 0 < stats["covers_refound"] <= 3 * stats["triangles_recut"] + 6
-    assert np.array_equal(d1.pieces.tri, fresh.pieces.tri)
-    assert np.allclose(d1.pieces.area, fresh.pieces.area, rtol=1e-13, atol=0)
-    assert np.array_equal(d1.covers.piece_covers, fresh.covers.piece_covers)
-    assert np.array_equal(d1.covers.node, fresh.covers.node)
-    assert np.allclose(d1.faces.xy, fresh.faces.xy, rtol=0, atol=1e-12)
+    assert_same(d1, fresh)
 
     s1 = solve_static(p1, d1, PETSc.COMM_SELF)
     s2 = solve_static(p1, fresh, PETSc.COMM_SELF)
@@ -57,6 +74,21 @@ def test_two_events_in_a_row_and_a_kinked_path():
         p, seg = grow(p, to)
         d, _ = rediscretize(p, d, [seg])
     fresh = discretize(p)
-    assert np.array_equal(d.covers.piece_covers, fresh.covers.piece_covers)
-    assert np.array_equal(d.pieces.tri, fresh.pieces.tri)
+    assert_same(d, fresh)
     assert d.covers.n > discretize(plate(0.2, np.array([[-0.5, 0.0], [0.5, 0.0]]))).covers.n
+
+
+def test_event_next_to_a_loaded_boundary_and_through_cut_pieces():
+    # the new segment ends just below the loaded top edge: it re-cuts pieces that the boundary
+    # cuts too, so their loaded edges and crack faces are found again
+    p = plate(0.3, np.array([[-0.5, 0.1], [0.5, 0.2]]))
+    d = discretize(p)
+    for to in (np.array([1.1, 4.0]), np.array([1.2, 7.9])):
+        p, seg = grow(p, to)
+        d, _ = rediscretize(p, d, [seg])
+    fresh = discretize(p)
+    assert_same(d, fresh)
+    assert len(d.loads[0].piece) and np.any(np.isin(d.loads[0].piece, d.faces.piece))
+    s1 = solve_static(p, d, PETSc.COMM_SELF)
+    s2 = solve_static(p, fresh, PETSc.COMM_SELF)
+    assert np.abs(s1.piece_u() - s2.piece_u()).max() <= 1e-10 * np.abs(s2.piece_u()).max()
