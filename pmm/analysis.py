@@ -23,7 +23,8 @@ from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
 from .fracture.growth import apply_events, new_segment, wrap_degrees
 from .fracture.tips import crack_length, evaluate_tips
-from .snapshot import crack_lines, piece_fields, probe_values
+from .contact.iteration import scene_law, solve_with_contact
+from .snapshot import crack_faces, piece_fields, probe_values
 from .solvers.options import apply_solver_options
 from .solvers.static import SolverError, solve_static
 
@@ -119,10 +120,11 @@ class Outputs:
         self.cracks = (SeriesWriter(out_dir, f"{name}_cracks", comm=comm, cell_kind="polyline")
                        if with_cracks else None)
 
-    def write(self, time: float, problem: Problem, disc: Discretization, sol) -> None:
+    def write(self, time: float, problem: Problem, disc: Discretization, sol,
+              contact=None) -> None:
         self.pieces.write(time, piece_fields(problem, disc, sol, self.comm.rank, self.comm.size))
         if self.cracks is not None:
-            self.cracks.write(time, crack_lines(problem, self.comm.rank))
+            self.cracks.write(time, crack_faces(problem, contact, self.comm.rank))
 
 
 def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summary,
@@ -134,6 +136,7 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
     events: list[dict] = []
     step, parts0 = 0, None
     disc, new_segments = None, []
+    law = scene_law(scene, problem) if scene.contact is not None else None
     while True:
         t0 = time.perf_counter()
         if disc is None:
@@ -165,12 +168,22 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
                                "at separation")
             return problem
 
-        sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None)
-        timings["assemble"] += sol.timings["assemble"]
-        timings["solve"] += sol.timings["solve"]
+        contact = None
+        if scene.contact is not None:
+            contact = solve_with_contact(
+                problem, disc, PETSc.COMM_WORLD, law, scene.contact.max_iterations,
+                log=lambda it, changed, n: logger.info(
+                    "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
+                    n["stick"], n["slip"], changed))
+            sol, solve_times = contact.solution, contact.timings
+        else:
+            sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None)
+            solve_times = sol.timings
+        timings["assemble"] += solve_times["assemble"]
+        timings["solve"] += solve_times["solve"]
         logger.info("static step %d: solved, relative residual %.2e, %d iteration(s) "
                     "(assemble %.2f s, solve %.2f s)", step, sol.residual, sol.iterations,
-                    sol.timings["assemble"], sol.timings["solve"])
+                    solve_times["assemble"], solve_times["solve"])
         states = []
         if fracture is not None:
             states = evaluate_tips(problem, disc, sol.all_piece_u(disc.covers.piece_covers),
@@ -182,12 +195,14 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
                             "" if st.K_I is None else f", K_I {st.K_I:.4g}, K_II {st.K_II:.4g}",
                             ": grows" if st.grows else "")
         t0 = time.perf_counter()
-        outputs.write(float(step), problem, disc, sol)
+        outputs.write(float(step), problem, disc, sol, contact)
         record_probes(scene, problem, disc, sol, summary, comm, stage="static", step=step,
                       time=float(step))
         timings["output"] += time.perf_counter() - t0
         summary.update(static={"steps": step + 1, "events": len(events), "separated": False},
                        tips=[st.record() for st in states])
+        if contact is not None:
+            summary.update(contact={"iterations": contact.iterations, **contact.counts()})
         _save(summary, timings, t_start)
 
         growing = [st for st in states if st.grows]

@@ -41,22 +41,39 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
                    "material": disc.material[owned].astype(np.int32)})
 
 
-def crack_lines(problem: Problem, rank: int) -> PolyData:
-    """The crack polylines (on rank 0) with face state and water pressure at their vertices."""
+def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
+    """Crack faces (on rank 0): one short segment per contact point with its state (0 open,
+    1 stick, 2 slip), water pressure, normal gap and contact stresses; without a contact
+    result (a state that was not solved), the crack polylines with zero fields."""
     if rank != 0 or not problem.cracks:
         return PolyData.empty()
-    pts = [c.points for c in problem.cracks]
-    xy = np.concatenate(pts)
-    offsets = np.concatenate([[0], np.cumsum([len(p) for p in pts])])
-    water = np.zeros(len(xy))
-    if problem.water_level is not None:
-        wet = np.repeat([c.water for c in problem.cracks], [len(p) for p in pts])
-        water = np.where(wet, problem.water_unit_weight
-                         * np.maximum(problem.water_level - xy[:, 1], 0.0), 0.0)
-    return PolyData(points=xy, offsets=offsets, point_data={"water_pressure": water},
-                    cell_data={"state": np.zeros(len(pts), np.int32),          # 0 open
-                               "crack": np.arange(len(pts), dtype=np.int32),
-                               "pressure": np.array([c.pressure for c in problem.cracks])})
+    if contact is None:
+        pts = [np.asarray(c.points, float) for c in problem.cracks]
+        xy = np.concatenate(pts)
+        offsets = np.concatenate([[0], np.cumsum([len(p) for p in pts])])
+        n = len(pts)
+        crack = np.arange(n, dtype=np.int32)
+        fields = {"state": np.zeros(n, np.int32), "water_pressure": np.zeros(n),
+                  "gap_normal": np.zeros(n), "sigma_n": np.zeros(n), "tau": np.zeros(n)}
+    else:
+        from .contact.iteration import face_pressure
+        p = contact.points
+        on = p.crack >= 0
+        half = 0.5 * (p.weight[on])[:, None] * p.tangent[on]
+        xy = np.stack([p.xy[on] - half, p.xy[on] + half], axis=1).reshape(-1, 2)
+        offsets = np.arange(0, 2 * on.sum() + 1, 2)
+        crack = p.crack[on].astype(np.int32)
+        g_n = np.einsum("mk,mk->m", contact.jump[on], p.normal[on])
+        g_t = np.einsum("mk,mk->m", contact.jump[on], p.tangent[on])
+        state = contact.state[on]
+        law = contact.law
+        closed = state != 0
+        sigma_n = np.where(closed, -law.k_n * g_n, 0.0)
+        tau = np.where(state == 1, law.k_s * g_t, np.where(
+            state == 2, -contact.slip_sign[on] * (law.cohesion + np.maximum(sigma_n, 0) * law.tan_phi), 0.0))
+        fields = {"state": state.astype(np.int32), "water_pressure": face_pressure(problem, p)[on],
+                  "gap_normal": g_n, "sigma_n": sigma_n, "tau": tau}
+    return PolyData(points=xy, offsets=offsets, cell_data={"crack": crack, **fields})
 
 
 def probe_values(problem: Problem, disc: Discretization, sol: StaticSolution,

@@ -32,9 +32,10 @@ def _owned(edges: Edges, owned_mask: np.ndarray) -> Edges:
     return edges.subset(owned_mask[edges.piece])
 
 
-def static_contributions(problem: Problem, disc: Discretization,
-                         owned: np.ndarray) -> Contributions:
-    """Stiffness, supports and loads of the pieces ``owned`` (global ids)."""
+def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarray,
+                         face_loads: bool = True) -> Contributions:
+    """Stiffness, supports and loads of the pieces ``owned`` (global ids); without
+    ``face_loads`` the crack faces' pressures are left out (contact applies them)."""
     pieces, grid = disc.pieces, disc.grid
     mask = np.zeros(len(pieces), dtype=bool)
     mask[owned] = True
@@ -75,9 +76,10 @@ def static_contributions(problem: Problem, disc: Discretization,
             fs.append(pressure_load(grid, pieces.tri, e, lambda x, p=p: np.full(len(x), p)))
         fp.append(e.piece)
 
-    fs_faces, fp_faces = crack_face_loads(problem, disc, mask)
-    fs += fs_faces
-    fp += fp_faces
+    if face_loads:
+        fs_faces, fp_faces = crack_face_loads(problem, disc, mask)
+        fs += fs_faces
+        fp += fp_faces
     return Contributions(np.concatenate(kp), np.concatenate(Ks),
                          np.concatenate(fp) if fp else np.zeros(0, np.int64),
                          np.concatenate(fs) if fs else np.zeros((0, 6)))

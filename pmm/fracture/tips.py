@@ -3,7 +3,7 @@
 Two ways to evaluate a tip (SCENE.md [fracture] method):
 
 - ``sampled_stress`` (Lin & Ku): the tangential stress sigma_tt on a circle of radius r0 around
-  the tip, from the cover-averaged stress field (each cover takes the area-weighted mean of its
+  the tip (at least 1.5 h: closer, the smoothed field cannot tell the tip's surroundings apart), from the cover-averaged stress field (each cover takes the area-weighted mean of its
   pieces' constant stresses; a point's stress is the partition-of-unity blend of its piece's
   three covers, so the field is continuous but does not cross cracks). The largest sigma_tt over
   the directions ahead of the tip gives the kink; growth when it reaches the strength
@@ -27,8 +27,12 @@ from ..problem import Problem
 from .criterion import equivalent_sif, kink_angle
 from .sif import stress_intensity
 
-#: directions sampled around a tip by sampled_stress (ahead of the crack, faces excluded)
-SAMPLE_DEG = np.linspace(-170.0, 170.0, 341)
+#: directions sampled around a tip by sampled_stress: ahead of the crack. Behind +-90 deg the
+#: smoothed stress next to the faces still carries the stress ahead (the tip's covers span
+#: both faces), and MTS kinks of a tensile crack stay within +-70.5 deg anyway.
+SAMPLE_DEG = np.linspace(-90.0, 90.0, 181)
+#: the smoothed stress cannot resolve distances below the tip triangle: sample at least here
+MIN_SAMPLE_H = 1.5
 #: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length)
 SIF_RADIUS_H = 4.0
 
@@ -148,6 +152,11 @@ def tip_r0(problem: Problem, tip: Tip, r0: float | None, initial_length: list[fl
     return float(r0) if r0 is not None else 0.05 * initial_length[tip.crack]
 
 
+def sampling_radius(problem: Problem, r0: float) -> float:
+    """Where sampled_stress samples: r0, but no closer to the tip than MIN_SAMPLE_H * h."""
+    return max(r0, MIN_SAMPLE_H * problem.h)
+
+
 def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, method: str,
                   r0: float | None, initial_length: list[float]) -> list[TipState]:
     """Evaluate every tip on the solved state; ``piece_u`` (npieces, 6) for all pieces."""
@@ -161,11 +170,12 @@ def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, m
         mat = problem.materials[problem.body_material[tip.body]]
         r = tip_r0(problem, tip, r0, initial_length)
         if method == "sampled_stress":
-            strength = (mat.fracture_toughness / np.sqrt(2 * np.pi * r)
+            rs = sampling_radius(problem, r)
+            strength = (mat.fracture_toughness / np.sqrt(2 * np.pi * rs)
                         if mat.fracture_toughness is not None else mat.tensile_strength)
             theta = np.radians(SAMPLE_DEG)
             ang = tip.direction + theta
-            pts = tip.point + r * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+            pts = tip.point + rs * np.stack([np.cos(ang), np.sin(ang)], axis=1)
             stt = tangential_stress(smoothed_stress_at(disc, sigma_c, pts), ang)
             k = int(np.nanargmax(stt)) if np.isfinite(stt).any() else len(theta) // 2
             smax, kink = float(stt[k]) if np.isfinite(stt[k]) else 0.0, float(theta[k])

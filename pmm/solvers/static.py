@@ -22,6 +22,32 @@ class SolverError(RuntimeError):
 _REASONS = {v: k for k, v in vars(PETSc.KSP.ConvergedReason).items() if isinstance(v, int)}
 
 
+@dataclass(frozen=True)
+class ExtraElements:
+    """Elements on any covers (contact pairs): owner piece (m,), global covers (m, k),
+    K (m, 2k, 2k), f (m, 2k); each is added by the rank that owns its piece."""
+
+    owner_piece: np.ndarray
+    covers: np.ndarray
+    K: np.ndarray
+    f: np.ndarray
+
+
+def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, owned_pieces: np.ndarray) -> None:
+    """Add extra elements by global indices (their covers need not be local to this rank)."""
+    mine = np.isin(extra.owner_piece, owned_pieces)
+    cov = extra.covers[mine]
+    dofs = (2 * cov[:, :, None] + np.arange(2)).reshape(len(cov), 2 * cov.shape[1])
+    dofs = dofs.astype(PETSc.IntType)
+    # contact couplings are few (along cracks and interfaces): let PETSc place them
+    A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+    if len(cov):
+        A.setValuesRCV(dofs, dofs, extra.K[mine], addv=PETSc.InsertMode.ADD_VALUES)
+        b.setValues(dofs.ravel(), extra.f[mine].ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+    A.assemble()
+    b.assemble()
+
+
 @dataclass
 class StaticSolution:
     layout: Layout
@@ -41,19 +67,24 @@ class StaticSolution:
 
 
 def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
-                 gather_all: bool = False) -> StaticSolution:
+                 gather_all: bool = False, extra: ExtraElements | None = None,
+                 face_loads: bool = True) -> StaticSolution:
     """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted.
 
     ``gather_all`` also gives every rank the whole solution (crack tips need their surroundings).
+    ``extra``: more elements (contact); ``face_loads`` False leaves the crack-face pressures to
+    them.
     """
     t0 = time.perf_counter()
     layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
-    contrib = static_contributions(problem, disc, layout.pieces)
+    contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
     dist = Distributed(layout, comm)
     local_of_piece = np.full(len(disc.pieces), -1)
     local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
     A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K)
     b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
+    if extra is not None:
+        _add_extra(A, b, extra, layout.pieces)
     t1 = time.perf_counter()
 
     ksp = PETSc.KSP().create(comm=comm)

@@ -1,0 +1,99 @@
+"""The open-close iteration: solve with fixed contact states, update them, repeat (DDA)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..discretize import Discretization
+from ..problem import Problem
+from ..solvers.static import ExtraElements, SolverError, StaticSolution, solve_static
+from .law import STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states
+from .points import ContactPoints, body_contact_points, concat, crack_contact_points
+
+
+class ContactError(SolverError):
+    """The open-close iteration did not settle."""
+
+
+@dataclass
+class ContactResult:
+    solution: StaticSolution
+    points: ContactPoints
+    state: np.ndarray           # (m,) OPEN / STICK / SLIP
+    slip_sign: np.ndarray       # (m,)
+    jump: np.ndarray            # (m, 2) u_b - u_a
+    iterations: int
+    history: list[dict]         # state counts per iteration
+    timings: dict[str, float]   # summed over the iterations
+    law: JointLaw
+
+    def counts(self) -> dict[str, int]:
+        return {name: int(np.sum(self.state == k)) for k, name in enumerate(STATE_NAMES)}
+
+
+def contact_points(problem: Problem, disc: Discretization) -> ContactPoints:
+    return concat([crack_contact_points(problem, disc), body_contact_points(problem, disc)])
+
+
+def face_pressure(problem: Problem, points: ContactPoints) -> np.ndarray:
+    """Pressure in the cracks at the contact points, pushing the faces apart: uniform plus water."""
+    p = np.zeros(len(points))
+    on_crack = points.crack >= 0
+    if not on_crack.any():
+        return p
+    uniform = np.array([c.pressure for c in problem.cracks])
+    wet = np.array([c.water for c in problem.cracks], dtype=bool)
+    k = points.crack[on_crack]
+    p[on_crack] = uniform[k]
+    if problem.water_level is not None:
+        head = np.maximum(problem.water_level - points.xy[on_crack, 1], 0.0)
+        p[on_crack] += np.where(wet[k], problem.water_unit_weight * head, 0.0)
+    return p
+
+
+def jumps(points: ContactPoints, cover_u: np.ndarray, piece_covers: np.ndarray) -> np.ndarray:
+    """g = u_b - u_a (m, 2) at the contact points from all covers' displacements."""
+    ua = np.einsum("mk,mkc->mc", points.phi_a, cover_u[piece_covers[points.piece_a]])
+    ub = np.einsum("mk,mkc->mc", points.phi_b, cover_u[piece_covers[points.piece_b]])
+    return ub - ua
+
+
+def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointLaw,
+                       max_iterations: int, log=None) -> ContactResult:
+    """Static solve with contact on the crack faces and body interfaces, to a settled state."""
+    points = contact_points(problem, disc)
+    state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
+    sign = np.zeros(len(points))
+    pressure = face_pressure(problem, points)
+    covers = np.concatenate([disc.covers.piece_covers[points.piece_a],
+                             disc.covers.piece_covers[points.piece_b]], axis=1)
+    history = []
+    timings = {"assemble": 0.0, "solve": 0.0}
+    for it in range(1, max_iterations + 1):
+        K, f = contact_terms(points, state, sign, law, pressure)
+        extra = ExtraElements(points.piece_a, covers, K, f)
+        sol = solve_static(problem, disc, comm, gather_all=True, extra=extra, face_loads=False)
+        for key in timings:
+            timings[key] += sol.timings[key]
+        g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
+        new_state, new_sign = update_states(points, state, sign, g, law)
+        changed = int(np.sum(new_state != state))
+        counts = {name: int(np.sum(new_state == k)) for k, name in enumerate(STATE_NAMES)}
+        history.append({"iteration": it, "changed": changed, **counts})
+        if log is not None:
+            log(it, changed, counts)
+        if changed == 0:
+            return ContactResult(sol, points, state, sign, g, it, history, timings, law)
+        state, sign = new_state, new_sign
+    raise ContactError(f"the open-close iteration did not settle in {max_iterations} iterations "
+                       f"({changed} contact point(s) still changing state); raise "
+                       "[contact] max_iterations, or check the penalty and the supports")
+
+
+def scene_law(scene, problem: Problem) -> JointLaw:
+    """The joint law of a scene's [joints] and [contact] (penalty from the stiffest material)."""
+    j, c = scene.joints, scene.contact
+    return joint_law(max(m.young for m in problem.materials), problem.h, c.penalty,
+                     j.friction_angle, j.cohesion, j.tensile_strength)

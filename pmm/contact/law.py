@@ -1,0 +1,90 @@
+"""The joint law at contact points: penalty springs with Mohr-Coulomb states (DDA, Shi 1989).
+
+States: OPEN (no springs), STICK (normal spring k_n and shear spring k_s), SLIP (normal spring, and a friction traction
+c + sigma_n tan(phi) against the slip, linear in the normal gap so the system stays linear for
+fixed states). Water in a crack presses on its faces in every state (effective stress). The
+open-close iteration solves with fixed states, updates them from the gaps,
+and repeats until no state changes.
+
+Sign conventions: g = u_b - u_a is the jump from face a to face b, g_n = g . n with n from a to
+b (g_n < 0 is interpenetration), g_t = g . t; sigma_n = -k_n g_n is the compression carried.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .points import ContactPoints
+
+OPEN, STICK, SLIP = 0, 1, 2
+STATE_NAMES = ("open", "stick", "slip")
+#: automatic normal penalty: this many times the largest Young's modulus over h, Pa/m
+PENALTY_FACTOR = 100.0
+#: shear penalty relative to the normal one
+SHEAR_RATIO = 0.4
+
+
+@dataclass(frozen=True)
+class JointLaw:
+    k_n: float            # Pa/m
+    k_s: float            # Pa/m
+    tan_phi: float
+    cohesion: float       # Pa
+    tensile: float        # Pa
+
+
+def joint_law(young_max: float, h: float, penalty: float, friction_angle: float,
+              cohesion: float, tensile_strength: float) -> JointLaw:
+    """The law of the scene; penalty 0 means automatic (PENALTY_FACTOR * E_max / h)."""
+    k_n = penalty if penalty > 0 else PENALTY_FACTOR * young_max / h
+    return JointLaw(k_n, SHEAR_RATIO * k_n, float(np.tan(np.radians(friction_angle))),
+                    cohesion, tensile_strength)
+
+
+def contact_terms(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
+                  law: JointLaw, face_pressure: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """K (m, 12, 12) and f (m, 12) of the contact points for fixed states.
+
+    ``face_pressure`` (m,): water (and uniform) pressure in the crack, pushing the faces apart
+    whether they touch or not: the springs carry the effective contact stress (Terzaghi).
+    """
+    G = points.jump_operator()
+    n, t = points.normal, points.tangent
+    w = points.weight
+    Gn = np.einsum("mak,ma->mk", G, n)            # (m, 12): g_n = Gn . u
+    Gt = np.einsum("mak,ma->mk", G, t)
+    closed = state != OPEN
+    K = (w * law.k_n * closed)[:, None, None] * Gn[:, :, None] * Gn[:, None, :]
+    K += (w * law.k_s * (state == STICK))[:, None, None] * Gt[:, :, None] * Gt[:, None, :]
+    slip = state == SLIP
+    # tractions on face b: -k_n g_n n from the normal spring, tau t from friction with
+    # tau = -s (c + tan_phi sigma_n) = -s c + s tan_phi k_n g_n; the u-dependent parts go to K
+    K -= (w * slip_sign * law.tan_phi * law.k_n * slip)[:, None, None] * Gt[:, :, None] * Gn[:, None, :]
+    f = -(w * slip_sign * law.cohesion * slip)[:, None] * Gt
+    f += (w * face_pressure)[:, None] * Gn          # water pushes the faces apart, open or not
+    return K, f
+
+
+def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
+                  jump: np.ndarray, law: JointLaw) -> tuple[np.ndarray, np.ndarray]:
+    """New states and slip directions from the gaps ``jump`` (m, 2) of the last solve."""
+    g_n = np.einsum("mk,mk->m", jump, points.normal)
+    g_t = np.einsum("mk,mk->m", jump, points.tangent)
+    sigma_n = -law.k_n * g_n
+    new = state.copy()
+    sign = slip_sign.copy()
+    closing = (state == OPEN) & (g_n < 0)
+    new[closing] = STICK
+    closed = state != OPEN
+    torn = closed & (sigma_n < -law.tensile)
+    new[torn] = OPEN
+    limit = law.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+    stick = (state == STICK) & ~torn
+    slips = stick & (np.abs(law.k_s * g_t) > limit)
+    new[slips] = SLIP
+    sign[slips] = np.sign(g_t[slips])
+    reverse = (state == SLIP) & ~torn & (slip_sign * g_t < 0)
+    new[reverse] = STICK
+    return new, sign
