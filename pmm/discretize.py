@@ -7,10 +7,20 @@ from dataclasses import dataclass
 import numpy as np
 
 from .fem.edges import Edges, crack_faces, cut_edges, on_segments
-from .geometry.covers import Covers, build_covers, update_covers
+from .geometry.covers import CoverChange, Covers, build_covers, update_covers
 from .geometry.grid import Grid, grid_covering
 from .geometry.pieces import Pieces, Splice, build_pieces, recut, triangles_near
 from .problem import Problem
+
+
+@dataclass(frozen=True)
+class Event:
+    """What a growth event changed, for reusing the previous assembly: the covers (their
+    renumbering, the ones found again, the pieces of their stars) and whether every other
+    piece kept its loaded edges (else the assembly must be redone in full)."""
+
+    covers: CoverChange
+    edges_kept: bool
 
 
 @dataclass(frozen=True)
@@ -23,6 +33,7 @@ class Discretization:
     loads: list[Edges]                 # per Problem.neumann
     faces: Edges                       # crack faces
     face_crack: np.ndarray             # (nfaces,) crack index of each face
+    event: Event | None = None         # set by rediscretize: what changed since ``old``
 
     @property
     def n_dofs(self) -> int:
@@ -50,10 +61,10 @@ def rediscretize(problem: Problem, old: Discretization,
     Equal to ``discretize(problem)``; also says how much was redone."""
     pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,
                                      [c.points for c in problem.cracks], new_segments)
-    covers, redone = update_covers(old.grid, pieces, old.covers, splice, affected)
+    covers, change = update_covers(old.grid, pieces, old.covers, splice, affected)
     stats = {"triangles_recut": len(affected), "pieces_recut": int(splice.count.sum()),
-             "covers_refound": redone}
-    return _with_new_edges(problem, old, pieces, covers, splice, new_segments), stats
+             "covers_refound": len(change.refound)}
+    return _with_new_edges(problem, old, pieces, covers, splice, new_segments, change), stats
 
 
 def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) -> Discretization:
@@ -71,7 +82,8 @@ def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) ->
 
 
 def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, covers: Covers,
-                    splice: Splice, new_segments: list[np.ndarray]) -> Discretization:
+                    splice: Splice, new_segments: list[np.ndarray],
+                    change: CoverChange) -> Discretization:
     """The loaded edges after a re-cut: the old ones carried over, except those of the pieces
     of the triangles near the new segments, which are found again (a crack face of a carried
     piece can only appear within round-off of a new segment)."""
@@ -121,5 +133,13 @@ def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, cover
     kept_faces = Edges(splice.shift(old.faces.piece[fkeep]), old.faces.xy[fkeep])
     faces, order = merged(kept_faces, new_faces)
     face_crack = np.concatenate([old.face_crack[fkeep], new_crack])[order]
+    # carried pieces whose edges were found again must have kept them (round-off cases aside)
+    carried_redo = redo[~np.isin(redo, splice.added())]
+    old_redo = np.concatenate([np.arange(a, b) for a, b in ranges] + [np.zeros(0, np.int64)])
+    kept_same = all(
+        np.count_nonzero(np.isin(new_e.piece, carried_redo))
+        == np.count_nonzero(np.isin(old_e.piece, old_redo)
+                            & ~np.isin(old_e.piece, splice.removed()))
+        for new_e, old_e in zip(supports + loads + [faces], old.supports + old.loads + [old.faces]))
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
-                          loads, faces, face_crack)
+                          loads, faces, face_crack, Event(change, kept_same))

@@ -9,6 +9,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from pmm.discretize import discretize, rediscretize
+from pmm.parallel.petsc import assemble_static, reassemble_static
 from pmm.problem import CrackData, Dirichlet, MaterialData, Neumann, Problem, body_polygon
 from pmm.solvers.static import solve_static
 
@@ -92,3 +93,34 @@ def test_event_next_to_a_loaded_boundary_and_through_cut_pieces():
     s1 = solve_static(p, d, PETSc.COMM_SELF)
     s2 = solve_static(p, fresh, PETSc.COMM_SELF)
     assert np.abs(s1.piece_u() - s2.piece_u()).max() <= 1e-10 * np.abs(s2.piece_u()).max()
+
+
+def test_patched_assembly_equals_a_fresh_one_over_two_events():
+    p = plate(0.2, np.array([[-0.5, 0.0], [0.5, 0.0]]))
+    d = discretize(p)
+    asm = assemble_static(p, d, PETSc.COMM_SELF)
+    for to in (np.array([0.9, 0.3]), np.array([1.5, 0.2])):
+        p, seg = grow(p, to)
+        d, _ = rediscretize(p, d, [seg])
+        new = reassemble_static(p, d, asm, PETSc.COMM_SELF)
+        asm.destroy()
+        asm = new
+        assert asm.timings["reused"]
+        fresh = assemble_static(p, discretize(p), PETSc.COMM_SELF)
+        a, b = asm.dist.csr, fresh.dist.csr
+        assert np.array_equal(a.indptr, b.indptr) and np.array_equal(a.indices, b.indices)
+        assert np.allclose(a.data, b.data, rtol=1e-13, atol=1e-13 * np.abs(b.data).max())
+        assert np.allclose(asm.dist.rhs, fresh.dist.rhs, rtol=1e-13,
+                           atol=1e-13 * np.abs(fresh.dist.rhs).max())
+        x, y = asm.A.createVecRight(), fresh.A.createVecRight()
+        x.setRandom()
+        x.copy(y)
+        ra, rb = asm.A.createVecLeft(), fresh.A.createVecLeft()
+        asm.A.mult(x, ra)
+        fresh.A.mult(y, rb)
+        ra.axpy(-1.0, rb)
+        assert ra.norm() <= 1e-13 * rb.norm()
+        for v in (x, y, ra, rb):
+            v.destroy()
+        fresh.destroy()
+    asm.destroy()

@@ -34,6 +34,16 @@ class Covers:
         return len(self.node)
 
 
+@dataclass(frozen=True)
+class CoverChange:
+    """How an update renumbered the covers: old cover -> new id (-1: found again, gone), the
+    new ids of the covers found again, and the pieces (new ids) of their nodes' stars."""
+
+    old_to_new: np.ndarray
+    refound: np.ndarray
+    star: np.ndarray
+
+
 def _footprints(grid: Grid, pieces: Pieces, subset: np.ndarray | None) -> tuple[np.ndarray, ...]:
     """Intervals (edge key, piece, s0, s1) that the pieces ``subset`` (sorted ids; None for
     all) cover on their triangles' edges."""
@@ -164,7 +174,7 @@ def _ramp(counts: np.ndarray) -> np.ndarray:
 
 
 def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
-                  affected: np.ndarray) -> tuple[Covers, int]:
+                  affected: np.ndarray) -> tuple[Covers, CoverChange]:
     """Covers after the triangles ``affected`` were re-cut (pieces and splice from ``recut``).
 
     Only the covers of the affected triangles' nodes are found again, by union-find over the
@@ -172,7 +182,7 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
     build from scratch gives: covers are ordered by node, so the old covers of the re-found
     nodes are contiguous ranges, which the new ones replace; every other cover id shifts by the
     net count inserted before it, and within an unchanged node the order by first slot holds
-    because carried-over pieces keep their order. Also returns how many covers were re-found.
+    because carried-over pieces keep their order. Also says what changed.
     """
     redo_nodes = np.unique(grid.triangle_nodes(affected))
     star = star_pieces(grid, pieces, redo_nodes)
@@ -202,6 +212,8 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
     delta = np.concatenate([[0], np.cumsum(c - (b - a))])
     ids = np.arange(old.n)
     old_to_new = ids + delta[np.searchsorted(b, ids, side="right")]
+    for ak, bk in zip(a, b):
+        old_to_new[ak:bk] = -1
     node_parts, prev = [], 0
     for ak, bk, lk, ck in zip(a, b, c_lo, c):
         node_parts += [old.node[prev:ak], sorted_node[lk:lk + ck]]
@@ -215,7 +227,8 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
     pc = old_to_new[splice.apply(old.piece_covers,
                                  np.zeros((int(splice.count.sum()), 3), np.int64))]
     pc.reshape(-1)[global_slot] = new_id[rank[comp]]
-    return Covers(piece_covers=pc, node=np.concatenate(node_parts)), ncomp
+    return (Covers(piece_covers=pc, node=np.concatenate(node_parts)),
+            CoverChange(old_to_new, np.sort(new_id), star))
 
 
 def count_parts(covers: Covers) -> int:

@@ -8,7 +8,8 @@ owned covers followed by the ghosts its pieces touch.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from scipy.sparse import coo_matrix
@@ -24,12 +25,25 @@ class Layout:
     local_covers: np.ndarray   # global ids of local covers: owned, then ghosts (sorted)
     pieces: np.ndarray         # ids of the pieces this rank owns
     piece_covers: np.ndarray   # (len(pieces), 3) local cover ids of those pieces
-    d_nnz: np.ndarray          # block nonzeros per owned block row, diagonal part
-    o_nnz: np.ndarray          # off-diagonal part
+    all_piece_covers: np.ndarray = field(repr=False)   # (npieces, 3) global, every piece
 
     @property
     def n_owned(self) -> int:
         return self.hi - self.lo
+
+    @cached_property
+    def _nnz(self) -> tuple[np.ndarray, np.ndarray]:
+        return _preallocation(self.all_piece_covers, self.lo, self.hi)
+
+    @property
+    def d_nnz(self) -> np.ndarray:
+        """Block nonzeros per owned block row, diagonal part (found when first asked for)."""
+        return self._nnz[0]
+
+    @property
+    def o_nnz(self) -> np.ndarray:
+        """Block nonzeros per owned block row, off-diagonal part."""
+        return self._nnz[1]
 
     def local_of(self, covers: np.ndarray) -> np.ndarray:
         """Local ids of global cover ids (all must be local)."""
@@ -48,17 +62,24 @@ def cover_ranges(n_covers: int, size: int) -> np.ndarray:
 
 
 def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int) -> Layout:
-    """Owned covers and pieces of ``rank`` and the matrix preallocation of its rows."""
+    """Owned covers and pieces of ``rank``; the matrix preallocation of its rows is found
+    when first asked for (a serial matrix built from a ready CSR needs none)."""
     bounds = cover_ranges(n_covers, size)
     lo, hi = int(bounds[rank]), int(bounds[rank + 1])
+    if size == 1:
+        return Layout(rank, size, n_covers, lo, hi, np.arange(n_covers),
+                      np.arange(len(piece_covers)), piece_covers, piece_covers)
     owner = np.searchsorted(bounds, piece_covers.min(axis=1), side="right") - 1
     mine = np.flatnonzero(owner == rank)
-    used = np.unique(piece_covers[mine])
-    ghosts = used[(used < lo) | (used >= hi)]
+    used = np.zeros(n_covers, dtype=bool)
+    used[piece_covers[mine].ravel()] = True
+    used[lo:hi] = False
+    ghosts = np.flatnonzero(used)
     local = np.concatenate([np.arange(lo, hi), ghosts])
-    d_nnz, o_nnz = _preallocation(piece_covers, lo, hi)
-    return Layout(rank, size, n_covers, lo, hi, local, mine,
-                  local_index(local, piece_covers[mine]), d_nnz, o_nnz)
+    position = np.full(n_covers, -1, dtype=np.int64)
+    position[local] = np.arange(len(local))
+    return Layout(rank, size, n_covers, lo, hi, local, mine, position[piece_covers[mine]],
+                  piece_covers)
 
 
 def _preallocation(piece_covers: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
