@@ -9,10 +9,17 @@ same grid triangles (the comparable step: element matrices plus global sparse ma
 This is a benchmark, not a test: it checks only that the solution is close to the analytic
 uniaxial-strain column, so that the timings belong to a correct solve.
 
+``--events`` adds the growth-event benchmark: a plate with an inclined centre crack whose tip
+grows by three elements. It times (a) a full rebuild of the grown geometry, discretize plus
+assembly (layout, contributions, matrix, vector), against (b) the event, rediscretize plus the
+patched assembly (reassemble_static), and checks that both give the same matrix and
+right-hand side. The target: (b) under 10% of (a) at 100k pieces.
+
     python scripts/bench_static.py                          # 10k, 100k, 500k
     python scripts/bench_static.py --sizes 10k,100k --json bench.json
     python scripts/bench_static.py --sizes 100k -ksp_type cg -pc_type gamg \
         -ksp_norm_type unpreconditioned       # the solver checks the true residual
+    python scripts/bench_static.py --sizes none --events 100k,500k   # growth events only
 
 Unknown arguments go to PETSc (the default solver is MUMPS LU). scikit-fem is optional
 (``pip install -e '.[bench]'``); without it the comparison is skipped.
@@ -36,14 +43,15 @@ petsc4py.init(sys.argv)
 import numpy as np  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
-from pmm.discretize import boundary_tolerance, discretize  # noqa: E402
+from pmm.discretize import boundary_tolerance, discretize, rediscretize  # noqa: E402
 from pmm.fem.edges import crack_faces, cut_edges, on_segments  # noqa: E402
 from pmm.geometry.covers import build_covers  # noqa: E402
 from pmm.geometry.grid import SQRT3, grid_covering  # noqa: E402
 from pmm.geometry.pieces import build_pieces  # noqa: E402
 from pmm.parallel.layout import build_layout  # noqa: E402
-from pmm.parallel.petsc import Distributed  # noqa: E402
-from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon  # noqa: E402
+from pmm.parallel.petsc import Distributed, assemble_static, reassemble_static  # noqa: E402
+from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
+                         body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import SolverError, solve_static  # noqa: E402
 from pmm.system import static_contributions  # noqa: E402
@@ -318,10 +326,106 @@ def print_summary(rows: list[dict]) -> None:
         print(" | ".join(cells))
 
 
+PLATE = 16.0                        # the event plate: 16 x 16, inclined centre crack
+CRACK = np.array([[-0.71, -0.69], [0.7, 0.72]])
+GROWTH_DIRECTION = np.array([0.35, -0.03]) / np.hypot(0.35, -0.03)
+
+
+def plate_problem(target_pieces: int) -> Problem:
+    """The cracked plate (as in the re-cut test) with about ``target_pieces`` pieces."""
+    h = float(np.sqrt(PLATE * PLATE / (SQRT3 / 4.0 * target_pieces)))
+    a = PLATE / 2
+    body = body_polygon([(-a, -a), (a, -a), (a, a), (-a, a)])
+    return Problem(h=h, bodies=[body], body_material=np.array([0]),
+                   materials=[MaterialData(1e7, 0.3, UNIT_WEIGHT)],
+                   cracks=[CrackData(CRACK, pressure=1e4)],
+                   dirichlet=[Dirichlet(np.array([[0, 0, -a, -a, a, -a]], float), "xy")],
+                   neumann=[Neumann(np.array([[0, 0, -a, a, a, a]], float), traction=(0.0, 1e4))])
+
+
+def grown(problem: Problem) -> tuple[Problem, np.ndarray]:
+    """The plate after one event: the tip grows by three elements."""
+    from dataclasses import replace
+    pts = problem.cracks[0].points
+    to = pts[-1] + 3.0 * problem.h * GROWTH_DIRECTION
+    crack = replace(problem.cracks[0], points=np.vstack([pts, to]))
+    return replace(problem, cracks=[crack]), np.stack([pts[-1], to])
+
+
+def run_event(target: int, comm, repeat: int) -> dict:
+    """Best-of-``repeat`` times of a full rebuild and of an event, geometry + assembly."""
+    p0 = plate_problem(target)
+    d0 = discretize(p0)
+    a0 = assemble_static(p0, d0, comm)
+    p1, seg = grown(p0)
+    best_full, best_event = None, None
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fresh = discretize(p1)
+        t1 = time.perf_counter()
+        af = assemble_static(p1, fresh, comm)
+        t2 = time.perf_counter()
+        full = {"geometry": t1 - t0, **af.timings, "total": t2 - t0}
+        t0 = time.perf_counter()
+        d1, stats = rediscretize(p1, d0, [seg])
+        t1 = time.perf_counter()
+        ae = reassemble_static(p1, d1, a0, comm)
+        t2 = time.perf_counter()
+        event = {"geometry": t1 - t0, **ae.timings, "total": t2 - t0}
+        if best_full is None or full["total"] < best_full["total"]:
+            best_full = full
+        if best_event is None or event["total"] < best_event["total"]:
+            best_event = event
+        same = _same_system(af, ae)
+        af.destroy()
+        ae.destroy()
+    a0.destroy()
+    return {"target": target, "h": p0.h, "pieces": len(d1.pieces), "covers": int(d1.covers.n),
+            "event_stats": stats, "full": best_full, "event": best_event,
+            "ratio": best_event["total"] / best_full["total"], "same_system": same}
+
+
+def _same_system(a, b) -> bool:
+    """The two assemblies have the same matrix (pattern and values) and right-hand side."""
+    if getattr(a.dist, "csr", None) is None or getattr(b.dist, "csr", None) is None:
+        return False
+    x, y = a.dist.csr, b.dist.csr
+    scale = np.abs(x.data).max(initial=1.0)
+    return bool(np.array_equal(x.indptr, y.indptr) and np.array_equal(x.indices, y.indices)
+                and np.allclose(x.data, y.data, rtol=1e-13, atol=1e-13 * scale)
+                and np.allclose(a.dist.rhs, b.dist.rhs, rtol=1e-13,
+                                atol=1e-13 * np.abs(a.dist.rhs).max(initial=1.0)))
+
+
+def print_event(r: dict) -> None:
+    f, e = r["full"], r["event"]
+
+    def split(t):
+        return (f"geometry {fmt(t['geometry'])}, layout {fmt(t['layout'])}, contributions "
+                f"{fmt(t['contributions'])}, matrix {fmt(t['matrix'])}, vector {fmt(t['vector'])}")
+
+    st = r["event_stats"]
+    print(f"\n== growth event at {label(r['target'])} pieces (h = {r['h']:.5g}) ==")
+    for k, v in [
+        ("pieces", f"{r['pieces']}  ({r['covers']} covers)"),
+        ("event redid", f"{st['triangles_recut']} triangles, {st['pieces_recut']} pieces, "
+                        f"{st['covers_refound']} covers"),
+        ("full rebuild s", f"{f['total']:.4f}  ({split(f)})"),
+        ("event s", f"{e['total']:.4f}  ({split(e)}; assembly "
+                    f"{'patched' if e['reused'] else 'in full'})"),
+        ("event/rebuild", f"{r['ratio']:.3f}  (target < 0.10 at 100k)"),
+        ("same system", "yes" if r["same_system"] else "NO"),
+    ]:
+        print(f"  {k:<20s} {v}")
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="10k,100k,500k",
-                    help="comma-separated piece counts, e.g. 10k,100k,500k or 25000")
+                    help="comma-separated piece counts, e.g. 10k,100k,500k or 25000 "
+                         "('none': no static benchmark)")
+    ap.add_argument("--events", default="", metavar="SIZES",
+                    help="also run the growth-event benchmark at these piece counts, e.g. 100k")
     ap.add_argument("--repeat", type=int, default=3,
                     help="best of this many runs for geometry and assembly (default 3)")
     ap.add_argument("--json", metavar="FILE", help="also write the numbers as JSON")
@@ -354,7 +458,8 @@ def main(argv: list[str]) -> int:
         sys.stdout.flush()
 
     rows = []
-    for s in args.sizes.split(","):
+    sizes = [] if args.sizes.strip().lower() in ("", "none") else args.sizes.split(",")
+    for s in sizes:
         r = run_size(parse_size(s), comm, args.repeat, do_skfem)
         if comm.size > 1:  # the slowest rank sets the pace
             from mpi4py import MPI
@@ -368,9 +473,22 @@ def main(argv: list[str]) -> int:
             sys.stdout.flush()
         if args.profile:
             profile_size(parse_size(s), comm, args.profile, root)
-    failed = any("solve_error" in r for r in rows)
+    events = []
+    for s in [x for x in args.events.split(",") if x.strip()]:
+        events.append(run_event(parse_size(s), comm, args.repeat))
+        if root:
+            print_event(events[-1])
+            sys.stdout.flush()
+    failed = any("solve_error" in r for r in rows) or any(not e["same_system"] for e in events
+                                                          if comm.size == 1)
     if root:
-        print_summary(rows)
+        if rows:
+            print_summary(rows)
+        if events:
+            print("\nevent size | pieces | rebuild s | event s | event/rebuild")
+            for e in events:
+                print(f"{label(e['target'])} | {e['pieces']} | {e['full']['total']:.4f} | "
+                      f"{e['event']['total']:.4f} | {e['ratio']:.3f}")
         if args.json:
             meta = {"python": platform.python_version(), "numpy": np.__version__,
                     "petsc4py": petsc4py.__version__, "ranks": comm.size,
@@ -378,7 +496,7 @@ def main(argv: list[str]) -> int:
                     "solver": options, "repeat": args.repeat,
                     "column": {"width": WIDTH, "height": HEIGHT, "offset": OFFSET}}
             with open(args.json, "w") as f:
-                json.dump(_plain({"meta": meta, "sizes": rows}), f, indent=2)
+                json.dump(_plain({"meta": meta, "sizes": rows, "events": events}), f, indent=2)
             print(f"\nwrote {args.json}")
     return 1 if failed else 0
 
