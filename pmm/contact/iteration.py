@@ -9,7 +9,7 @@ import numpy as np
 from ..discretize import Discretization
 from ..problem import Problem
 from ..solvers.static import ExtraElements, SolverError, StaticSolution, solve_static
-from .law import STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states
+from .law import SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
 
@@ -74,7 +74,15 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
     for it in range(1, max_iterations + 1):
         K, f = contact_terms(points, state, sign, law, pressure)
         extra = ExtraElements(points.piece_a, covers, K, f)
-        sol = solve_static(problem, disc, comm, gather_all=True, extra=extra, face_loads=False)
+        try:
+            sol = solve_static(problem, disc, comm, gather_all=True, extra=extra, face_loads=False)
+        except SolverError as err:
+            if np.any(state == SLIP):
+                raise ContactError(
+                    f"no static equilibrium: with {int(np.sum(state == SLIP))} contact point(s) "
+                    f"slipping (open-close iteration {it}) the solve fails ({err}); the friction "
+                    "cannot hold the bodies: a dynamic analysis is needed") from err
+            raise
         for key in timings:
             timings[key] += sol.timings[key]
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
