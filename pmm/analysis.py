@@ -24,6 +24,7 @@ from .scene import Scene, SceneError, scene_to_toml
 from .fracture.growth import apply_events, new_segment, wrap_degrees
 from .fracture.tips import crack_length, evaluate_tips
 from .contact.iteration import scene_law, solve_with_contact
+from .parallel.petsc import assemble_static, reassemble_static
 from .snapshot import crack_faces, piece_fields, probe_values
 from .solvers.options import apply_solver_options
 from .solvers.static import SolverError, solve_static
@@ -133,10 +134,23 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
     grows, at max_events, or when a body separates. Every solved state is a step."""
     fracture = scene.fracture
     initial_length = [crack_length(c.points) for c in problem.cracks]
+    law = scene_law(scene, problem) if scene.contact is not None else None
+    held: dict = {}     # the bulk system, kept from one step to the next (PETSc objects)
+    try:
+        return _static_steps(scene, problem, outputs, summary, comm, timings, t_start,
+                             initial_length, law, held)
+    finally:
+        if held.get("bulk") is not None:
+            held["bulk"].destroy()
+
+
+def _static_steps(scene: Scene, problem: Problem, outputs: Outputs, summary: Summary,
+                  comm: MPI.Comm, timings: dict[str, float], t_start: float,
+                  initial_length: list[float], law, held: dict) -> Problem:
+    fracture = scene.fracture
     events: list[dict] = []
     step, parts0 = 0, None
-    disc, new_segments = None, []
-    law = scene_law(scene, problem) if scene.contact is not None else None
+    disc, new_segments, bulk = None, [], None
     while True:
         t0 = time.perf_counter()
         if disc is None:
@@ -168,16 +182,25 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
                                "at separation")
             return problem
 
+        t0 = time.perf_counter()
+        previous = bulk
+        bulk = (assemble_static(problem, disc, PETSc.COMM_WORLD, face_loads=law is None)
+                if previous is None else reassemble_static(problem, disc, previous, PETSc.COMM_WORLD))
+        if previous is not None:
+            previous.destroy()
+        held["bulk"] = bulk
+        timings["assemble"] += time.perf_counter() - t0
         contact = None
-        if scene.contact is not None:
+        if law is not None:
             contact = solve_with_contact(
                 problem, disc, PETSc.COMM_WORLD, law, scene.contact.max_iterations,
                 log=lambda it, changed, n: logger.info(
                     "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
-                    n["stick"], n["slip"], changed))
+                    n["stick"], n["slip"], changed), assembly=bulk)
             sol, solve_times = contact.solution, contact.timings
         else:
-            sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None)
+            sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None,
+                               assembly=bulk)
             solve_times = sol.timings
         timings["assemble"] += solve_times["assemble"]
         timings["solve"] += solve_times["solve"]

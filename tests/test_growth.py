@@ -491,7 +491,8 @@ def slope_scene(wet: bool) -> str:
     if not wet:
         text, n = re.subn(r"\[water\][^\[]*", "", text)
         assert n == 1
-    return text + '\n[fracture]\nmethod = "sampled_stress"\n'
+    assert "[fracture]" in text and 'method = "sampled_stress"' in text   # the example grows
+    return text
 
 
 @pytest.mark.parametrize("wet", [False, True], ids=["dry", "wet"])

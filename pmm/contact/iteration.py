@@ -8,6 +8,7 @@ import numpy as np
 
 from ..discretize import Discretization
 from ..problem import Problem
+from ..parallel.petsc import assemble_static
 from ..solvers.static import ExtraElements, SolverError, StaticSolution, solve_static
 from .law import SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
@@ -61,8 +62,21 @@ def jumps(points: ContactPoints, cover_u: np.ndarray, piece_covers: np.ndarray) 
 
 
 def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointLaw,
-                       max_iterations: int, log=None) -> ContactResult:
-    """Static solve with contact on the crack faces and body interfaces, to a settled state."""
+                       max_iterations: int, log=None, assembly=None) -> ContactResult:
+    """Static solve with contact on the crack faces and body interfaces, to a settled state.
+
+    ``assembly``: the bulk system without face loads, kept by the caller; else built here."""
+    own = assembly is None
+    if own:
+        assembly = assemble_static(problem, disc, comm, face_loads=False)
+    try:
+        return _iterate(problem, disc, comm, law, max_iterations, log, assembly)
+    finally:
+        if own:
+            assembly.destroy()
+
+
+def _iterate(problem, disc, comm, law, max_iterations, log, assembly) -> ContactResult:
     points = contact_points(problem, disc)
     state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
     sign = np.zeros(len(points))
@@ -75,7 +89,8 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
         K, f = contact_terms(points, state, sign, law, pressure)
         extra = ExtraElements(points.piece_a, covers, K, f)
         try:
-            sol = solve_static(problem, disc, comm, gather_all=True, extra=extra, face_loads=False)
+            sol = solve_static(problem, disc, comm, gather_all=True, extra=extra,
+                               assembly=assembly)
         except SolverError as err:
             if np.any(state == SLIP):
                 raise ContactError(

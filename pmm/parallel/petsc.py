@@ -234,6 +234,7 @@ class Assembly:
     A: PETSc.Mat
     b: PETSc.Vec
     timings: dict
+    face_loads: bool = True
 
     def destroy(self) -> None:
         self.A.destroy()
@@ -241,15 +242,16 @@ class Assembly:
         self.dist.destroy()
 
 
-def assemble_static(problem, disc, comm: PETSc.Comm) -> Assembly:
+def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True) -> Assembly:
     """Layout, element contributions, matrix and right-hand side of the static system (the
-    steps of the static solve)."""
+    steps of the static solve); without ``face_loads`` the crack-face pressures are left to
+    the contact terms."""
     from ..system import static_contributions
 
     t0 = time.perf_counter()
     layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
     t1 = time.perf_counter()
-    contrib = static_contributions(problem, disc, layout.pieces)
+    contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
     t2 = time.perf_counter()
     dist = Distributed(layout, comm)
     local_of_piece = np.full(len(disc.pieces), -1)
@@ -259,7 +261,8 @@ def assemble_static(problem, disc, comm: PETSc.Comm) -> Assembly:
     b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
-                                         "matrix": t3 - t2, "vector": t4 - t3, "reused": False})
+                                         "matrix": t3 - t2, "vector": t4 - t3, "reused": False},
+                    face_loads)
 
 
 def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm) -> Assembly:
@@ -273,13 +276,13 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm) -> As
     if (comm.size > 1 or event is None or not event.edges_kept
             or getattr(previous.dist, "csr", None) is None
             or previous.layout.n_covers != len(event.covers.old_to_new)):
-        return assemble_static(problem, disc, comm)
+        return assemble_static(problem, disc, comm, previous.face_loads)
     change = event.covers
     n = disc.covers.n
     t0 = time.perf_counter()
     layout = build_layout(disc.covers.piece_covers, n, comm.rank, comm.size)
     t1 = time.perf_counter()
-    contrib = static_contributions(problem, disc, change.star)
+    contrib = static_contributions(problem, disc, change.star, face_loads=previous.face_loads)
     t2 = time.perf_counter()
     dist = Distributed(layout, comm)
     pc = disc.covers.piece_covers
@@ -292,4 +295,5 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm) -> As
     b = dist.vector_from_local(A, dist.rhs)
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
-                                         "matrix": t3 - t2, "vector": t4 - t3, "reused": True})
+                                         "matrix": t3 - t2, "vector": t4 - t3, "reused": True},
+                    previous.face_loads)

@@ -9,10 +9,9 @@ import numpy as np
 from petsc4py import PETSc
 
 from ..discretize import Discretization
-from ..parallel.layout import Layout, build_layout
-from ..parallel.petsc import Distributed
+from ..parallel.layout import Layout
+from ..parallel.petsc import Assembly, assemble_static
 from ..problem import Problem
-from ..system import static_contributions
 
 
 class SolverError(RuntimeError):
@@ -68,23 +67,23 @@ class StaticSolution:
 
 def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                  gather_all: bool = False, extra: ExtraElements | None = None,
-                 face_loads: bool = True) -> StaticSolution:
+                 face_loads: bool = True, assembly: Assembly | None = None) -> StaticSolution:
     """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted.
 
     ``gather_all`` also gives every rank the whole solution (crack tips need their surroundings).
-    ``extra``: more elements (contact); ``face_loads`` False leaves the crack-face pressures to
-    them.
+    ``extra``: more elements (contact), added to a copy of the bulk system; ``face_loads`` False
+    leaves the crack-face pressures to them. ``assembly``: the bulk system, when the caller
+    keeps it (open-close iterations, growth events); otherwise it is built and freed here.
     """
     t0 = time.perf_counter()
-    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
-    contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
-    dist = Distributed(layout, comm)
-    local_of_piece = np.full(len(disc.pieces), -1)
-    local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
-    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K)
-    b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
+    own = assembly is None
+    if own:
+        assembly = assemble_static(problem, disc, comm, face_loads)
+    A, b = assembly.A, assembly.b
     if extra is not None:
-        _add_extra(A, b, extra, layout.pieces)
+        A, b = A.duplicate(copy=True), b.copy()
+        _add_extra(A, b, extra, assembly.layout.pieces)
+    layout, dist = assembly.layout, assembly.dist
     t1 = time.perf_counter()
 
     ksp = PETSc.KSP().create(comm=comm)
@@ -113,9 +112,13 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
         cover_u = dist.local_values(x)
         all_u = gather_everywhere(x) if gather_all else None
     finally:
-        for obj in (ksp, A, b, x, r):
+        for obj in (ksp, x, r):
             obj.destroy()
-        dist.destroy()
+        if extra is not None:
+            A.destroy()
+            b.destroy()
+        if own:
+            assembly.destroy()
     return StaticSolution(layout, cover_u, float(residual), int(iterations),
                           {"assemble": t1 - t0, "solve": t2 - t1}, all_u)
 
