@@ -69,8 +69,9 @@ def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
         law = contact.law
         closed = state != 0
         sigma_n = np.where(closed, -law.k_n * g_n, 0.0)
+        # the shear stress carried, signed like the tangential gap g_t
         tau = np.where(state == 1, law.k_s * g_t, np.where(
-            state == 2, -contact.slip_sign[on] * (law.cohesion + np.maximum(sigma_n, 0) * law.tan_phi), 0.0))
+            state == 2, contact.slip_sign[on] * (law.cohesion + np.maximum(sigma_n, 0) * law.tan_phi), 0.0))
         fields = {"state": state.astype(np.int32), "water_pressure": face_pressure(problem, p)[on],
                   "gap_normal": g_n, "sigma_n": sigma_n, "tau": tau}
     return PolyData(points=xy, offsets=offsets, cell_data={"crack": crack, **fields})

@@ -384,10 +384,6 @@ def test_incline_below_friction_angle_never_answers(geometry, phi):
     assert "no static equilibrium" in msg or "did not settle" in msg
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the open-close iteration cycles (closing points re-enter STICK, reversed slips return to "
-    "STICK) and ends with 'did not settle in 30 iterations ... raise max_iterations, or check "
-    "the penalty and the supports' instead of reporting that there is no static equilibrium"))
 def test_slab_on_incline_reports_no_equilibrium():
     problem = slab_problem()
     with pytest.raises(ContactError, match="no static equilibrium"):
@@ -716,10 +712,6 @@ def test_cli_closed_joint_outputs(tmp_path):
 
 # ------------------------------------------------------------------------ output of the faces
 
-@pytest.mark.xfail(strict=True, reason=(
-    "the crack output writes tau = k_s g_t at stick points but -s (c + mu sigma_n) at slip "
-    "points (s = sign g_t): the shear stress changes sign between stick and slip points of the "
-    "same crack sheared the same way"))
 def test_face_output_shear_sign_is_continuous():
     from pmm.snapshot import crack_faces
 

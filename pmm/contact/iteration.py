@@ -84,6 +84,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly) -> Contact
     covers = np.concatenate([disc.covers.piece_covers[points.piece_a],
                              disc.covers.piece_covers[points.piece_b]], axis=1)
     history = []
+    seen: dict[bytes, int] = {}
     timings = {"assemble": 0.0, "solve": 0.0}
     for it in range(1, max_iterations + 1):
         K, f = contact_terms(points, state, sign, law, pressure)
@@ -109,9 +110,21 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly) -> Contact
             log(it, changed, counts)
         if changed == 0:
             return ContactResult(sol, points, state, sign, g, it, history, timings, law)
+        key = new_state.tobytes() + np.sign(new_sign).astype(np.int8).tobytes()
+        if key in seen:
+            slipping = int(np.sum(new_state == SLIP))
+            raise ContactError(
+                f"the open-close iteration cycles: iteration {it} returns to the contact states of "
+                f"iteration {seen[key]} ({slipping} point(s) slipping, {changed} changing)"
+                + ("; the friction cannot hold the bodies: no static equilibrium (a dynamic "
+                   "analysis is needed)" if slipping else "; try another [contact] penalty"))
+        seen[key] = it
         state, sign = new_state, new_sign
+    slipping = int(np.sum(state == SLIP))
+    cause = (f"; {slipping} point(s) slip: the friction may not hold the bodies (no static "
+             "equilibrium: a dynamic analysis is needed)" if slipping else "")
     raise ContactError(f"the open-close iteration did not settle in {max_iterations} iterations "
-                       f"({changed} contact point(s) still changing state); raise "
+                       f"({changed} contact point(s) still changing state){cause}; else raise "
                        "[contact] max_iterations, or check the penalty and the supports")
 
 
