@@ -49,7 +49,7 @@ def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarr
     if np.any(weight != 0):
         force = np.stack([np.zeros_like(weight), -weight], -1)
         fs.append(body_force(grid, pieces.tri[owned], pieces.area[owned],
-                             pieces.centroid[owned], force))
+                             pieces.centroid[owned], force, whole=~pieces.cut[owned]))
         fp.append(owned)
     if problem.body_force is not None:
         fs.append(body_force(grid, pieces.tri[owned], pieces.area[owned], pieces.centroid[owned],

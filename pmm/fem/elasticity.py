@@ -61,9 +61,17 @@ def shape_values(grid: Grid, tri: np.ndarray, xy: np.ndarray) -> np.ndarray:
 
 
 def body_force(grid: Grid, tri: np.ndarray, area: np.ndarray, centroid: np.ndarray,
-               force: np.ndarray) -> np.ndarray:
-    """f_k = A_P phi_k(x_P) b (n, 6) for a body force b (n, 2) per unit volume, exact for linear phi."""
-    phi = shape_values(grid, tri, centroid) * area[:, None]
+               force: np.ndarray, whole: np.ndarray | None = None) -> np.ndarray:
+    """f_k = A_P phi_k(x_P) b (n, 6) for a body force b (n, 2) per unit volume, exact for linear phi.
+
+    ``whole`` (n,) marks pieces that are their whole triangle: phi_k(x_P) = 1/3 there."""
+    if whole is None:
+        phi = shape_values(grid, tri, centroid)
+    else:
+        phi = np.full((len(tri), 3), 1.0 / 3.0)
+        cut = np.flatnonzero(~whole)
+        phi[cut] = shape_values(grid, tri[cut], centroid[cut])
+    phi = phi * area[:, None]
     f = np.zeros((len(tri), 6))
     f[:, 0::2] = phi * force[:, :1]
     f[:, 1::2] = phi * force[:, 1:]
