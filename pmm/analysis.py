@@ -132,7 +132,6 @@ def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summ
                  comm: MPI.Comm, timings: dict[str, float], t_start: float) -> Problem:
     """Solve, evaluate the tips, grow those that reach the strength, repeat; stop when no tip
     grows, at max_events, or when a body separates. Every solved state is a step."""
-    fracture = scene.fracture
     initial_length = [crack_length(c.points) for c in problem.cracks]
     law = scene_law(scene, problem) if scene.contact is not None else None
     held: dict = {}     # the bulk system, kept from one step to the next (PETSc objects)

@@ -48,13 +48,11 @@ from pmm.fem.edges import crack_faces, cut_edges, on_segments  # noqa: E402
 from pmm.geometry.covers import build_covers  # noqa: E402
 from pmm.geometry.grid import SQRT3, grid_covering  # noqa: E402
 from pmm.geometry.pieces import build_pieces  # noqa: E402
-from pmm.parallel.layout import build_layout  # noqa: E402
-from pmm.parallel.petsc import Distributed, assemble_static, reassemble_static  # noqa: E402
+from pmm.parallel.petsc import assemble_static, reassemble_static  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import SolverError, solve_static  # noqa: E402
-from pmm.system import static_contributions  # noqa: E402
 
 try:
     import skfem
@@ -145,24 +143,13 @@ def _geometry_steps(problem: Problem) -> dict[str, float]:
 
 
 def assembly_split(problem: Problem, disc, comm) -> dict[str, float]:
-    """The assembly steps of ``solve_static`` (same calls), timed one by one."""
+    """The assembly steps of ``solve_static`` (the same call), timed one by one."""
     t0 = time.perf_counter()
-    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
-    t1 = time.perf_counter()
-    contrib = static_contributions(problem, disc, layout.pieces)
-    t2 = time.perf_counter()
-    dist = Distributed(layout, comm)
-    local_of_piece = np.full(len(disc.pieces), -1)
-    local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
-    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K)
-    t3 = time.perf_counter()
-    b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
-    t4 = time.perf_counter()
-    for obj in (A, b):
-        obj.destroy()
-    dist.destroy()
-    return {"layout": t1 - t0, "contributions": t2 - t1, "matrix": t3 - t2, "vector": t4 - t3,
-            "total": t4 - t0}
+    assembly = assemble_static(problem, disc, comm)
+    total = time.perf_counter() - t0
+    assembly.destroy()
+    split = {k: v for k, v in assembly.timings.items() if k != "reused"}
+    return {**split, "total": total}
 
 
 def column_check(problem: Problem, disc, sol) -> float:

@@ -8,7 +8,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 import shapely
 
-from ..problem import CrackData, Problem
+from ..problem import Problem
 from .tips import TipState
 
 
