@@ -23,7 +23,7 @@ from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
 from .fracture.growth import apply_events, new_segment, wrap_degrees
 from .fracture.tips import crack_length, evaluate_tips
-from .contact.iteration import scene_law, solve_with_contact
+from .contact.iteration import contact_points, couplings, scene_law, solve_with_contact
 from .parallel.petsc import assemble_static, reassemble_static
 from .snapshot import crack_faces, piece_fields, probe_values
 from .solvers.options import apply_solver_options
@@ -182,9 +182,12 @@ def _static_steps(scene: Scene, problem: Problem, outputs: Outputs, summary: Sum
             return problem
 
         t0 = time.perf_counter()
+        points = contact_points(problem, disc) if law is not None else None
+        pairs = couplings(points, disc) if points is not None else None
         previous = bulk
-        bulk = (assemble_static(problem, disc, PETSc.COMM_WORLD, face_loads=law is None)
-                if previous is None else reassemble_static(problem, disc, previous, PETSc.COMM_WORLD))
+        bulk = (assemble_static(problem, disc, PETSc.COMM_WORLD, law is None, pairs)
+                if previous is None else
+                reassemble_static(problem, disc, previous, PETSc.COMM_WORLD, pairs))
         if previous is not None:
             previous.destroy()
         held["bulk"] = bulk
@@ -195,7 +198,7 @@ def _static_steps(scene: Scene, problem: Problem, outputs: Outputs, summary: Sum
                 problem, disc, PETSc.COMM_WORLD, law, scene.contact.max_iterations,
                 log=lambda it, changed, n: logger.info(
                     "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
-                    n["stick"], n["slip"], changed), assembly=bulk)
+                    n["stick"], n["slip"], changed), assembly=bulk, points=points)
             sol, solve_times = contact.solution, contact.timings
         else:
             sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None,

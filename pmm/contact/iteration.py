@@ -61,28 +61,36 @@ def jumps(points: ContactPoints, cover_u: np.ndarray, piece_covers: np.ndarray) 
     return ub - ua
 
 
+def couplings(points: ContactPoints, disc: Discretization) -> tuple[np.ndarray, np.ndarray]:
+    """(owner piece, global covers (m, 6)) of the contact pairs, for the layout."""
+    return points.piece_a, np.concatenate([disc.covers.piece_covers[points.piece_a],
+                                           disc.covers.piece_covers[points.piece_b]], axis=1)
+
+
 def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointLaw,
-                       max_iterations: int, log=None, assembly=None) -> ContactResult:
+                       max_iterations: int, log=None, assembly=None,
+                       points: ContactPoints | None = None) -> ContactResult:
     """Static solve with contact on the crack faces and body interfaces, to a settled state.
 
-    ``assembly``: the bulk system without face loads, kept by the caller; else built here."""
+    ``assembly``: the bulk system without face loads (built with the points' couplings), kept
+    by the caller; else built here. ``points``: the contact points, if already found."""
+    points = contact_points(problem, disc) if points is None else points
     own = assembly is None
     if own:
-        assembly = assemble_static(problem, disc, comm, face_loads=False)
+        assembly = assemble_static(problem, disc, comm, face_loads=False,
+                                   couplings=couplings(points, disc))
     try:
-        return _iterate(problem, disc, comm, law, max_iterations, log, assembly)
+        return _iterate(problem, disc, comm, law, max_iterations, log, assembly, points)
     finally:
         if own:
             assembly.destroy()
 
 
-def _iterate(problem, disc, comm, law, max_iterations, log, assembly) -> ContactResult:
-    points = contact_points(problem, disc)
+def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) -> ContactResult:
     state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
     sign = np.zeros(len(points))
     pressure = face_pressure(problem, points)
-    covers = np.concatenate([disc.covers.piece_covers[points.piece_a],
-                             disc.covers.piece_covers[points.piece_b]], axis=1)
+    _, covers = couplings(points, disc)
     history = []
     seen: dict[bytes, int] = {}
     timings = {"assemble": 0.0, "solve": 0.0}

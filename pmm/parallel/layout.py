@@ -26,6 +26,10 @@ class Layout:
     pieces: np.ndarray         # ids of the pieces this rank owns
     piece_covers: np.ndarray   # (len(pieces), 3) local cover ids of those pieces
     all_piece_covers: np.ndarray = field(repr=False)   # (npieces, 3) global, every piece
+    couplings: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    coupling_covers: np.ndarray = field(default_factory=lambda: np.zeros((0, 6), np.int64))
+    all_coupling_covers: np.ndarray = field(default_factory=lambda: np.zeros((0, 6), np.int64),
+                                            repr=False)
 
     @property
     def n_owned(self) -> int:
@@ -33,7 +37,7 @@ class Layout:
 
     @cached_property
     def _nnz(self) -> tuple[np.ndarray, np.ndarray]:
-        return _preallocation(self.all_piece_covers, self.lo, self.hi)
+        return _preallocation([self.all_piece_covers, self.all_coupling_covers], self.lo, self.hi)
 
     @property
     def d_nnz(self) -> np.ndarray:
@@ -61,38 +65,54 @@ def cover_ranges(n_covers: int, size: int) -> np.ndarray:
     return (np.arange(size + 1) * n_covers) // size
 
 
-def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int) -> Layout:
+def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
+                 couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Layout:
     """Owned covers and pieces of ``rank``; the matrix preallocation of its rows is found
-    when first asked for (a serial matrix built from a ready CSR needs none)."""
+    when first asked for (a serial matrix built from a ready CSR needs none).
+
+    ``couplings``: (owner piece (m,), global covers (m, k)) of elements that join the covers
+    of several pieces (contact pairs); a rank adds those of its pieces, so their covers are
+    among its local covers (ghosts) and their entries are preallocated.
+    """
     bounds = cover_ranges(n_covers, size)
     lo, hi = int(bounds[rank]), int(bounds[rank + 1])
+    owner_piece, cov = couplings if couplings is not None else (
+        np.zeros(0, np.int64), np.zeros((0, 6), np.int64))
     if size == 1:
         return Layout(rank, size, n_covers, lo, hi, np.arange(n_covers),
-                      np.arange(len(piece_covers)), piece_covers, piece_covers)
+                      np.arange(len(piece_covers)), piece_covers, piece_covers,
+                      np.arange(len(owner_piece)), cov, cov)
     owner = np.searchsorted(bounds, piece_covers.min(axis=1), side="right") - 1
     mine = np.flatnonzero(owner == rank)
+    mine_c = np.flatnonzero(owner[owner_piece] == rank) if len(owner_piece) else owner_piece
     used = np.zeros(n_covers, dtype=bool)
     used[piece_covers[mine].ravel()] = True
+    used[cov[mine_c].ravel()] = True
     used[lo:hi] = False
     ghosts = np.flatnonzero(used)
     local = np.concatenate([np.arange(lo, hi), ghosts])
     position = np.full(n_covers, -1, dtype=np.int64)
     position[local] = np.arange(len(local))
     return Layout(rank, size, n_covers, lo, hi, local, mine, position[piece_covers[mine]],
-                  piece_covers)
+                  piece_covers, mine_c, position[cov[mine_c]], cov)
 
 
-def _preallocation(piece_covers: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
-    """Block nonzeros of rows lo..hi, from every piece that touches them (cover adjacency)."""
-    touch = np.flatnonzero(((piece_covers >= lo) & (piece_covers < hi)).any(axis=1))
-    pc = piece_covers[touch]
-    rows = np.repeat(pc, 3, axis=1).ravel()
-    cols = np.tile(pc, (1, 3)).ravel()
-    own = (rows >= lo) & (rows < hi)
-    rows, cols = rows[own] - lo, cols[own]
+def _preallocation(elements: list[np.ndarray], lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """Block nonzeros of rows lo..hi, from every element (pieces, couplings) that touches them."""
+    rows, cols = [], []
+    for el in elements:
+        touch = np.flatnonzero(((el >= lo) & (el < hi)).any(axis=1))
+        pc = el[touch]
+        k = el.shape[1]
+        r = np.repeat(pc, k, axis=1).ravel()
+        c = np.tile(pc, (1, k)).ravel()
+        own = (r >= lo) & (r < hi)
+        rows.append(r[own] - lo)
+        cols.append(c[own])
+    rows, cols = np.concatenate(rows), np.concatenate(cols)
     n = max(hi - lo, 0)
-    pattern = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)),
-                         shape=(n, int(piece_covers.max(initial=0)) + 1)).tocsr()
+    ncols = int(max((el.max(initial=0) for el in elements), default=0)) + 1
+    pattern = coo_matrix((np.ones(len(rows), np.int8), (rows, cols)), shape=(n, ncols)).tocsr()
     pattern.sum_duplicates()
     total = np.diff(pattern.indptr)
     diag_cols = (pattern.indices >= lo) & (pattern.indices < hi)

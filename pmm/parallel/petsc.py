@@ -21,8 +21,9 @@ BS = 2  # unknowns per cover (u_x, u_y)
 
 
 def element_dofs(cover_ids: np.ndarray) -> np.ndarray:
-    """Local dofs (m, 6) of elements given their (m, 3) local cover ids."""
-    return (BS * cover_ids[:, :, None] + np.arange(BS)).reshape(len(cover_ids), 6)
+    """Local dofs (m, 2k) of elements given their (m, k) local cover ids."""
+    k = cover_ids.shape[1]
+    return (BS * cover_ids[:, :, None] + np.arange(BS)).reshape(len(cover_ids), BS * k)
 
 
 class Distributed:
@@ -42,11 +43,20 @@ class Distributed:
 
     def local_csr(self, elem_covers: np.ndarray, Ke: np.ndarray) -> csr_matrix:
         """Sum of element matrices Ke (m, 6, 6) on local covers (m, 3), as a local CSR with
-        sorted columns."""
+        sorted columns; the layout's couplings (contact pairs) are in its pattern as zeros, so
+        that their terms later go into room already made."""
         dofs = element_dofs(elem_covers)
         rows = np.repeat(dofs, 6, axis=1).ravel()
         cols = np.tile(dofs, (1, 6)).ravel()
-        local = csr_matrix((Ke.ravel(), (rows, cols)), shape=(self.n_local_dofs,) * 2)
+        vals = Ke.ravel()
+        cc = self.layout.coupling_covers
+        if len(cc):
+            cd = element_dofs(cc)
+            k = cd.shape[1]
+            rows = np.concatenate([rows, np.repeat(cd, k, axis=1).ravel()])
+            cols = np.concatenate([cols, np.tile(cd, (1, k)).ravel()])
+            vals = np.concatenate([vals, np.zeros(len(cd) * k * k)])
+        local = csr_matrix((vals, (rows, cols)), shape=(self.n_local_dofs,) * 2)
         local.sum_duplicates()
         return local
 
@@ -242,14 +252,17 @@ class Assembly:
         self.dist.destroy()
 
 
-def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True) -> Assembly:
+def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
+                    couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """Layout, element contributions, matrix and right-hand side of the static system (the
     steps of the static solve); without ``face_loads`` the crack-face pressures are left to
-    the contact terms."""
+    the contact terms. ``couplings`` (owner piece, global covers) of the contact pairs make
+    room for them in the layout and the matrix."""
     from ..system import static_contributions
 
     t0 = time.perf_counter()
-    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size)
+    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size,
+                          couplings)
     t1 = time.perf_counter()
     contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
     t2 = time.perf_counter()
@@ -265,18 +278,19 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True) ->
                     face_loads)
 
 
-def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm) -> Assembly:
+def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
+                      couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """The static system after a growth event (``disc`` from ``rediscretize``), reusing the
     ``previous`` one's CSR and right-hand side: only the re-found nodes' star pieces are
     integrated again. Serial only; otherwise, or when the event changed more than covers,
-    a full assembly."""
+    a full assembly (with ``couplings`` as in ``assemble_static``)."""
     from ..system import static_contributions
 
     event = disc.event
     if (comm.size > 1 or event is None or not event.edges_kept
             or getattr(previous.dist, "csr", None) is None
             or previous.layout.n_covers != len(event.covers.old_to_new)):
-        return assemble_static(problem, disc, comm, previous.face_loads)
+        return assemble_static(problem, disc, comm, previous.face_loads, couplings)
     change = event.covers
     n = disc.covers.n
     t0 = time.perf_counter()

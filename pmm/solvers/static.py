@@ -10,7 +10,7 @@ from petsc4py import PETSc
 
 from ..discretize import Discretization
 from ..parallel.layout import Layout
-from ..parallel.petsc import Assembly, assemble_static
+from ..parallel.petsc import Assembly, assemble_static, element_dofs
 from ..problem import Problem
 
 
@@ -32,17 +32,25 @@ class ExtraElements:
     f: np.ndarray
 
 
-def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, owned_pieces: np.ndarray) -> None:
-    """Add extra elements by global indices (their covers need not be local to this rank)."""
-    mine = np.isin(extra.owner_piece, owned_pieces)
-    cov = extra.covers[mine]
-    dofs = (2 * cov[:, :, None] + np.arange(2)).reshape(len(cov), 2 * cov.shape[1])
-    dofs = dofs.astype(PETSc.IntType)
-    # contact couplings are few (along cracks and interfaces): let PETSc place them
+def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, assembly: Assembly) -> None:
+    """Add the extra elements this rank owns, through the LGMap (the layout made their covers
+    local when it was built with them as couplings; else they are added by global index)."""
+    layout, lgmap = assembly.layout, assembly.dist.lgmap
     A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
-    if len(cov):
-        A.setValuesRCV(dofs, dofs, extra.K[mine], addv=PETSc.InsertMode.ADD_VALUES)
-        b.setValues(dofs.ravel(), extra.f[mine].ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+    if np.array_equal(layout.all_coupling_covers, extra.covers):
+        own = layout.couplings
+        dofs = element_dofs(layout.coupling_covers).astype(PETSc.IntType)
+        A.setLGMap(lgmap, lgmap)
+        b.setLGMap(lgmap)
+        if len(own):
+            A.setValuesLocalRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
+            b.setValuesLocal(dofs.ravel(), extra.f[own].ravel(), addv=PETSc.InsertMode.ADD_VALUES)
+    else:   # the bulk system was built without these couplings (after a growth event)
+        own = np.flatnonzero(np.isin(extra.owner_piece, layout.pieces))
+        dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
+        if len(own):
+            A.setValuesRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
+            b.setValues(dofs.ravel(), extra.f[own].ravel(), addv=PETSc.InsertMode.ADD_VALUES)
     A.assemble()
     b.assemble()
 
@@ -82,7 +90,7 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     A, b = assembly.A, assembly.b
     if extra is not None:
         A, b = A.duplicate(copy=True), b.copy()
-        _add_extra(A, b, extra, assembly.layout.pieces)
+        _add_extra(A, b, extra, assembly)
     layout, dist = assembly.layout, assembly.dist
     t1 = time.perf_counter()
 
