@@ -80,7 +80,7 @@ def main(argv: list[str] | None = None) -> int:
     from mpi4py import MPI
 
     from .analysis import RunFailed, check, run
-    from .log import logger, setup_logging
+    from .log import setup_logging
     from .scene import SceneError, load_scene
 
     comm = MPI.COMM_WORLD
@@ -98,7 +98,6 @@ def main(argv: list[str] | None = None) -> int:
             print(f"pmm: error: {err}", file=sys.stderr)
         return 2
     except RunFailed as err:
-        logger.error("run failed: %s", err)
         if comm.rank == 0:
             print(f"pmm: error: run failed: {err}", file=sys.stderr)
         return 1
