@@ -1,7 +1,8 @@
-"""The stages of a run: build the covers, solve the static state, write the results.
+"""A run: check the scene, set up the outputs, run the stages, record success or failure.
 
-Only what the scene asks for is done: a scene without cracks does no crack work; the static
-stage of this version solves the initial state (crack growth and dynamics come later).
+Only what the scene asks for is done: a scene without cracks does no crack or contact work,
+one without [fracture] judges no tips. The static stage is pmm.static_stage; the dynamic stage
+is not implemented yet (a run stops at separation).
 """
 
 from __future__ import annotations
@@ -12,22 +13,18 @@ from pathlib import Path
 
 import numpy as np
 from mpi4py import MPI
-from petsc4py import PETSc
 
-from .discretize import Discretization, discretize, rediscretize
+from .discretize import Discretization, discretize
 from .geometry.covers import count_parts
 from .io import SeriesWriter, Summary
 from .io.vtk import write_atomic
 from .log import logger
 from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
-from .fracture.growth import apply_events, new_segment, wrap_degrees
-from .fracture.tips import crack_length, evaluate_tips
-from .contact.iteration import contact_points, couplings, scene_law, solve_with_contact
-from .parallel.petsc import assemble_static, reassemble_static
-from .snapshot import crack_faces, piece_fields, probe_values
+from .snapshot import crack_faces, piece_fields
 from .solvers.options import apply_solver_options
-from .solvers.static import SolverError, solve_static
+from .solvers.static import SolverError
+from .static_stage import StaticStage, mesh_counts
 
 
 class RunFailed(RuntimeError):
@@ -47,10 +44,6 @@ def build(scene: Scene) -> tuple[Problem, Discretization, float]:
     problem = problem_from_scene(scene)
     disc = discretize(problem)
     return problem, disc, time.perf_counter() - t0
-
-
-def mesh_counts(disc: Discretization) -> dict[str, int]:
-    return {"elements": len(disc.pieces), "covers": disc.covers.n, "dofs": disc.n_dofs}
 
 
 def check(scene: Scene) -> dict[str, int]:
@@ -95,7 +88,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
                     scene.mesh.size, "plane " + scene.plane,
                     " ".join(f"-{k} {v}" for k, v in sorted(options.items()) if v))
         outputs = Outputs(out_dir, scene.name, comm, with_cracks=bool(scene.cracks))
-        static_stage(scene, problem_from_scene(scene), outputs, summary, comm, timings, t_start)
+        StaticStage(scene, problem_from_scene(scene), outputs, summary, comm, timings,
+                    t_start).run()
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         summary.complete()
@@ -126,149 +120,3 @@ class Outputs:
         self.pieces.write(time, piece_fields(problem, disc, sol, self.comm.rank, self.comm.size))
         if self.cracks is not None:
             self.cracks.write(time, crack_faces(problem, contact, self.comm.rank))
-
-
-def static_stage(scene: Scene, problem: Problem, outputs: Outputs, summary: Summary,
-                 comm: MPI.Comm, timings: dict[str, float], t_start: float) -> Problem:
-    """Solve, evaluate the tips, grow those that reach the strength, repeat; stop when no tip
-    grows, at max_events, or when a body separates. Every solved state is a step."""
-    initial_length = [crack_length(c.points) for c in problem.cracks]
-    law = scene_law(scene, problem) if scene.contact is not None else None
-    held: dict = {}     # the bulk system, kept from one step to the next (PETSc objects)
-    try:
-        return _static_steps(scene, problem, outputs, summary, comm, timings, t_start,
-                             initial_length, law, held)
-    finally:
-        if held.get("bulk") is not None:
-            held["bulk"].destroy()
-
-
-def _static_steps(scene: Scene, problem: Problem, outputs: Outputs, summary: Summary,
-                  comm: MPI.Comm, timings: dict[str, float], t_start: float,
-                  initial_length: list[float], law, held: dict) -> Problem:
-    fracture = scene.fracture
-    events: list[dict] = []
-    step, parts0 = 0, None
-    disc, new_segments, bulk = None, [], None
-    while True:
-        t0 = time.perf_counter()
-        if disc is None:
-            disc = discretize(problem)
-        else:
-            disc, redone = rediscretize(problem, disc, new_segments)
-            logger.info("static step %d: re-cut %d triangle(s), re-found %d cover(s)", step,
-                        redone["triangles_recut"], redone["covers_refound"])
-        timings["geometry"] += time.perf_counter() - t0
-        parts = count_parts(disc.covers)
-        parts0 = parts if parts0 is None else parts0
-        separated = parts > parts0
-        summary.update(mesh=mesh_counts(disc), bodies=parts,
-                       cracks=[{"points": c.points.tolist()} for c in problem.cracks])
-        logger.info("static step %d: %d pieces, %d covers, %d unknowns, %d part(s)", step,
-                    len(disc.pieces), disc.covers.n, disc.n_dofs, parts)
-        if separated:
-            # the detached part has no equilibrium without contact: stop before solving
-            logger.info("static step %d: a crack path cut the body into %d parts: the static "
-                        "stage ends", step, parts)
-            t0 = time.perf_counter()
-            outputs.write(float(step), problem, disc, None)
-            timings["output"] += time.perf_counter() - t0
-            summary.update(static={"steps": step + 1, "events": len(events), "separated": True},
-                           tips=[])
-            _save(summary, timings, t_start)
-            if scene.analysis.dynamic != "off":
-                logger.warning("the dynamic stage is not implemented in this version: stopping "
-                               "at separation")
-            return problem
-
-        t0 = time.perf_counter()
-        points = contact_points(problem, disc) if law is not None else None
-        pairs = couplings(points, disc) if points is not None else None
-        previous = bulk
-        bulk = (assemble_static(problem, disc, PETSc.COMM_WORLD, law is None, pairs)
-                if previous is None else
-                reassemble_static(problem, disc, previous, PETSc.COMM_WORLD, pairs))
-        if previous is not None:
-            previous.destroy()
-        held["bulk"] = bulk
-        timings["assemble"] += time.perf_counter() - t0
-        contact = None
-        if law is not None:
-            contact = solve_with_contact(
-                problem, disc, PETSc.COMM_WORLD, law, scene.contact.max_iterations,
-                log=lambda it, changed, n: logger.info(
-                    "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
-                    n["stick"], n["slip"], changed), assembly=bulk, points=points)
-            sol, solve_times = contact.solution, contact.timings
-        else:
-            sol = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=fracture is not None,
-                               assembly=bulk)
-            solve_times = sol.timings
-        timings["assemble"] += solve_times["assemble"]
-        timings["solve"] += solve_times["solve"]
-        logger.info("static step %d: solved, relative residual %.2e, %d iteration(s) "
-                    "(assemble %.2f s, solve %.2f s)", step, sol.residual, sol.iterations,
-                    solve_times["assemble"], solve_times["solve"])
-        states = []
-        if fracture is not None:
-            states = evaluate_tips(problem, disc, sol.all_piece_u(disc.covers.piece_covers),
-                                   fracture.method, fracture.r0, initial_length)
-            for st in states:
-                logger.info("  tip of crack %d at (%.3f, %.3f): sigma_theta_max %.4g Pa of %.4g, "
-                            "kink %.1f deg%s%s", st.tip.crack, *st.tip.point, st.sigma_theta_max,
-                            st.strength, np.degrees(st.kink),
-                            "" if st.K_I is None else f", K_I {st.K_I:.4g}, K_II {st.K_II:.4g}",
-                            ": grows" if st.grows else "")
-        t0 = time.perf_counter()
-        outputs.write(float(step), problem, disc, sol, contact)
-        record_probes(scene, problem, disc, sol, summary, comm, stage="static", step=step,
-                      time=float(step))
-        timings["output"] += time.perf_counter() - t0
-        summary.update(static={"steps": step + 1, "events": len(events), "separated": False},
-                       tips=[st.record() for st in states])
-        if contact is not None:
-            summary.update(contact={"iterations": contact.iterations, **contact.counts()})
-        _save(summary, timings, t_start)
-
-        growing = [st for st in states if st.grows]
-        if fracture is None or not growing:
-            if fracture is not None:
-                logger.info("static stage: no tip reaches the strength after %d event(s)",
-                            len(events))
-            return problem
-        if len(events) >= fracture.max_events:
-            logger.warning("static stage: max_events = %d reached with tips still growing",
-                           fracture.max_events)
-            return problem
-        new = [new_segment(problem, st, fracture.growth_length)
-               for st in growing][:fracture.max_events - len(events)]
-        problem = apply_events(problem, new)
-        new_segments = [np.stack([ev.start, ev.end]) for ev in new]
-        step += 1
-        for ev in new:
-            events.append(ev.record(step))
-            logger.info("event %d: crack %d grows from (%.3f, %.3f) to (%.3f, %.3f) at %.1f deg%s",
-                        len(events), ev.crack, *ev.start, *ev.end, wrap_degrees(np.degrees(ev.angle)),
-                        " and runs out" if ev.clipped else "")
-        summary.update(events=events)
-
-
-def _save(summary: Summary, timings: dict[str, float], t_start: float) -> None:
-    timings["total"] = time.perf_counter() - t_start
-    summary.set_timings(timings)
-    summary.write()
-
-
-def record_probes(scene: Scene, problem: Problem, disc: Discretization, sol, summary: Summary,
-                  comm: MPI.Comm, stage: str, step: int, time: float) -> None:
-    """Gather each probe's values from the rank that holds it into the summary."""
-    if not scene.probes:
-        return
-    local = probe_values(problem, disc, sol, [np.asarray(p.point, float) for p in scene.probes])
-    gathered = comm.allgather(local)
-    for k, probe in enumerate(scene.probes):
-        found = next((g[k] for g in gathered if g[k] is not None), None)
-        record = {"stage": stage, "step": step, "time": time,
-                  "displacement": found["displacement"] if found else None,
-                  "stress": found["stress"] if found else None}
-        summary.add_probe(probe.name, record)
