@@ -87,7 +87,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
                     len(scene.bodies), "y" if len(scene.bodies) == 1 else "ies", len(scene.cracks),
                     scene.mesh.size, "plane " + scene.plane,
                     " ".join(f"-{k} {v}" for k, v in sorted(options.items()) if v))
-        outputs = Outputs(out_dir, scene.name, comm, with_cracks=bool(scene.cracks))
+        outputs = Outputs(out_dir, scene.name, comm,
+                          with_cracks=bool(scene.cracks) or len(scene.bodies) > 1)
         StaticStage(scene, problem_from_scene(scene), outputs, summary, comm, timings,
                     t_start).run()
         timings["total"] = time.perf_counter() - t_start

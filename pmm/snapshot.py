@@ -42,10 +42,11 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
 
 
 def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
-    """Crack faces (on rank 0): one short segment per contact point with its state (0 open,
-    1 stick, 2 slip), water pressure, normal gap and contact stresses; without a contact
-    result (a state that was not solved), the crack polylines with zero fields."""
-    if rank != 0 or not problem.cracks:
+    """Contact faces (on rank 0): one short segment per contact point, on a crack (its index)
+    or between bodies (crack -1), with its state (0 open, 1 stick, 2 slip), water pressure,
+    normal gap and contact stresses; without a contact result (a state that was not solved),
+    the crack polylines with zero fields."""
+    if rank != 0 or (not problem.cracks and contact is None):
         return PolyData.empty()
     if contact is None:
         pts = [np.asarray(c.points, float) for c in problem.cracks]
@@ -58,7 +59,7 @@ def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
     else:
         from .contact.iteration import face_pressure
         p = contact.points
-        on = p.crack >= 0
+        on = np.ones(len(p), dtype=bool)        # crack faces, and body interfaces (crack -1)
         half = 0.5 * (p.weight[on])[:, None] * p.tangent[on]
         xy = np.stack([p.xy[on] - half, p.xy[on] + half], axis=1).reshape(-1, 2)
         offsets = np.arange(0, 2 * on.sum() + 1, 2)

@@ -722,3 +722,44 @@ def test_face_output_shear_sign_is_continuous():
     _, g_t = gaps(r)
     closed = data["state"] != 0
     assert np.all(data["tau"][closed] * g_t[closed] > 0)
+
+
+FRICTIONLESS_BLOCK = """
+[scene]
+name = "two"
+[mesh]
+size = 0.25
+[materials.rock]
+young = 1e7
+poisson = 0.3
+unit_weight = 2e4
+[[bodies]]
+name = "base"
+material = "rock"
+boundary = [[0.01, 0.02], [4.01, 0.02], [4.01, 1.02], [0.01, 1.02]]
+[[bodies]]
+name = "block"
+material = "rock"
+boundary = [[1.01, 1.02], [3.01, 1.02], [3.01, 2.02], [1.01, 2.02]]
+[[supports]]
+body = "base"
+[[supports]]
+segment = [[1.01, 1.02], [1.01, 2.02]]
+fix = "x"
+"""
+
+
+def test_frictionless_block_on_a_base_settles_slipping(tmp_path):
+    """No friction, no cohesion: every interface point slips (closing points must not stick
+    first, or a corner point flips between stick and open forever); the block sits on the base
+    with its weight carried by the contact, and the interface is in the faces' output."""
+    scene = tmp_path / "two.toml"
+    scene.write_text(FRICTIONLESS_BLOCK)
+    r = subprocess.run([sys.executable, "-m", "pmm", str(scene), "--out", str(tmp_path / "o"),
+                        "--quiet"], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    c = summary["contact"]
+    assert c["slip"] > 0 and c["stick"] == 0 and c["iterations"] <= 5
+    vtu = (tmp_path / "o" / "two_cracks" / "two_cracks_000000.vtu").read_text()
+    assert f'NumberOfCells="{c["open"] + c["slip"]}"' in vtu

@@ -124,8 +124,9 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
             raise ContactError(
                 f"the open-close iteration cycles: iteration {it} returns to the contact states of "
                 f"iteration {seen[key]} ({slipping} point(s) slipping, {changed} changing)"
-                + ("; the friction cannot hold the bodies: no static equilibrium (a dynamic "
-                   "analysis is needed)" if slipping else "; try another [contact] penalty"))
+                + ("; the friction may not hold the bodies (no static equilibrium: a dynamic "
+                   "analysis is needed), or the states oscillate: try another [contact] penalty"
+                   if slipping else "; try another [contact] penalty"))
         seen[key] = it
         state, sign = new_state, new_sign
     slipping = int(np.sum(state == SLIP))

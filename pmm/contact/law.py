@@ -75,16 +75,25 @@ def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarra
     sigma_n = -law.k_n * g_n
     new = state.copy()
     sign = slip_sign.copy()
+    limit = law.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+    # a closing point sticks if a shear spring could hold it there, else it closes slipping
+    # (a frictionless joint always slips: sticking first would pull it open again)
     closing = (state == OPEN) & (g_n < 0)
+    closing_slip = closing & (np.abs(law.k_s * g_t) > limit)
     new[closing] = STICK
+    new[closing_slip] = SLIP
+    sign[closing_slip] = np.sign(g_t[closing_slip])
     closed = state != OPEN
     torn = closed & (sigma_n < -law.tensile)
     new[torn] = OPEN
-    limit = law.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
     stick = (state == STICK) & ~torn
     slips = stick & (np.abs(law.k_s * g_t) > limit)
     new[slips] = SLIP
     sign[slips] = np.sign(g_t[slips])
+    # a slip that reverses goes back to stick, unless the joint has no strength to stick
+    # with (frictionless and cohesionless there): then it just slides the other way
     reverse = (state == SLIP) & ~torn & (slip_sign * g_t < 0)
-    new[reverse] = STICK
+    new[reverse & (limit > 0)] = STICK
+    free = reverse & (limit <= 0)
+    sign[free] = np.sign(g_t[free])
     return new, sign
