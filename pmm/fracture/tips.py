@@ -10,7 +10,9 @@ Two ways to evaluate a tip (SCENE.md [fracture] method):
   (tensile_strength, or K_IC / sqrt(2 pi r0) when a toughness is given).
 - ``interaction_integral``: K_I, K_II by the domain interaction integral, then the closed-form
   MTS kink and K_eq; growth when K_eq >= K_IC (K_IC = fracture_toughness, or
-  tensile_strength * sqrt(2 pi r0)). sigma_theta_max is reported as K_eq / sqrt(2 pi r0).
+  tensile_strength * sqrt(2 pi r0)). sigma_theta_max is reported as K_eq / sqrt(2 pi r0). A
+  negative K_I (faces pressed together) enters the criterion as 0: the kink is then the
+  shear one (up to 70.5 degrees), never a crack turned backwards.
 """
 
 from __future__ import annotations
@@ -186,8 +188,11 @@ def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, m
             radius = min(SIF_RADIUS_H * problem.h, 0.8 * crack_length(problem.cracks[tip.crack].points))
             kI, kII = stress_intensity(problem, disc, np.arange(len(disc.pieces)), piece_u,
                                        tip.point, tip.direction, radius)
-            kink = float(kink_angle(kI, kII))
-            k_eq = float(equivalent_sif(kI, kII, kink))
+            # a closing K_I means the faces press on each other: the criterion then sees the
+            # shear alone (K_I = 0), not a crack pulled open backwards
+            kI_open = max(float(kI), 0.0)
+            kink = float(kink_angle(kI_open, kII))
+            k_eq = float(equivalent_sif(kI_open, kII, kink))
             smax = k_eq / np.sqrt(2 * np.pi * r)
             strength = toughness / np.sqrt(2 * np.pi * r)
             kI, kII = float(kI), float(kII)
