@@ -547,3 +547,16 @@ def test_two_ranks_grow_the_same_crack(tmp_path, method):
                     assert _close(a[f], b[f], abs(a[f])), f
     for c1, c2 in zip(s1["cracks"], s2["cracks"]):
         assert _close(c1["points"], c2["points"], 5.0)
+
+
+def test_closed_crack_kinks_in_shear_not_backwards():
+    """Under compression the faces press together (K_I < 0, no contact here): the criterion
+    takes K_I as 0, so the kink is the pure-shear one, -+70.5 degrees, never beyond."""
+    problem = inclined_plate(np.radians(30.0), 0.1, s=-1.0e5)
+    disc, u = _solve_all(problem)
+    states = evaluate_tips(problem, disc, u, "interaction_integral", None, [2.0])
+    assert len(states) == 2
+    for st in states:
+        assert st.K_I < 0
+        assert abs(np.degrees(st.kink)) == pytest.approx(70.53, abs=0.05)
+        assert np.sign(st.kink) == -np.sign(st.K_II)
