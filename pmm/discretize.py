@@ -2,11 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .fem.edges import Edges, crack_faces, cut_edges, on_segments
+from .fem.ghost import ghost_pairs
 from .geometry.covers import CoverChange, Covers, build_covers, update_covers
 from .geometry.grid import Grid, grid_covering
 from .geometry.pieces import Pieces, Splice, build_pieces, recut, triangles_near
@@ -34,6 +35,8 @@ class Discretization:
     faces: Edges                       # crack faces
     face_crack: np.ndarray             # (nfaces,) crack index of each face
     event: Event | None = None         # set by rediscretize: what changed since ``old``
+    ghost: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
+    # (k, 2) ghost-penalty pairs (weak piece, neighbour): see pmm.fem.ghost
 
     @property
     def n_dofs(self) -> int:
@@ -78,7 +81,7 @@ def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) ->
              for n in problem.neumann]
     faces, face_crack = crack_faces(edges, cracks, problem.h)
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
-                          loads, faces, face_crack)
+                          loads, faces, face_crack, None, ghost_pairs(grid, pieces, covers))
 
 
 def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, covers: Covers,
@@ -142,4 +145,5 @@ def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, cover
                             & ~np.isin(old_e.piece, splice.removed()))
         for new_e, old_e in zip(supports + loads + [faces], old.supports + old.loads + [old.faces]))
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
-                          loads, faces, face_crack, Event(change, kept_same))
+                          loads, faces, face_crack, Event(change, kept_same),
+                          ghost_pairs(grid, pieces, covers))

@@ -285,8 +285,9 @@ def test_slivers_are_finite_and_accurate(solve, where):
     ref = top_settlement(reference, SLIVER_X0, SLIVER_Y0)
     top = top_settlement(solved, SLIVER_X0, SLIVER_Y0)
     assert abs(top - ref) < 1e-6 * abs(ref), (top, ref)
-    # every piece, slivers included, keeps a stress close to the exact one
-    assert stress_error(solved).max() < 0.02
+    # every piece, slivers included, keeps a stress close to the exact one (a sliver on a weak
+    # cover takes its neighbours' strain through the ghost penalty: within O(h) of the exact)
+    assert stress_error(solved).max() < 0.03
     _, _, u = solved.vertex_values()
     assert np.abs(u).max() < 1.01 * abs(column_exact(10.0))
 
@@ -297,17 +298,16 @@ def test_sliver_corner_stress_bounded_base_and_side(solve):
     origin = (SLIVER_X0 + SLIVER * h, SLIVER_Y0 + SLIVER * h)
     solved = solve(column_problem(h, SLIVER_X0, SLIVER_Y0, origin=origin))
     assert solved.solution.residual < 1e-10
-    assert stress_error(solved).max() < 0.02
+    assert stress_error(solved).max() < 0.03
     exact = column_exact(10.0)
     assert abs(top_settlement(solved, SLIVER_X0, SLIVER_Y0) / exact - 1) < 1e-3
 
 
-@pytest.mark.xfail(strict=True, reason="a cover whose only piece is a sliver corner with a "
-                   "Nitsche edge is coupled through the consistency term at O(edge length) but "
-                   "held only at O(area): its value and the sliver's stress grow as 1/size")
 def test_sliver_corner_at_a_supported_wall(solve):
     """Top 1e-4 h above a row and the roller wall through a node of that row: the corner piece
-    at the wall (6.7e-9 of a triangle) must still carry a stress close to the exact one."""
+    at the wall (6.7e-9 of a triangle) must still carry a stress close to the exact one. Its
+    cover lives on slivers only; without the ghost penalty the corner's stress error was
+    1.65 gamma H (and grows as the corner shrinks)."""
     solved = solve(sliver_column(sliver_origin("top+", 1e-4)))
     rel_area = solved.disc.pieces.area / solved.disc.grid.triangle_area
     assert rel_area.min() > 1e-9

@@ -41,10 +41,12 @@ class Distributed:
         self._local_is = PETSc.IS().createGeneral(ghost_dofs.astype(PETSc.IntType),
                                                   comm=PETSc.COMM_SELF)
 
-    def local_csr(self, elem_covers: np.ndarray, Ke: np.ndarray) -> csr_matrix:
+    def local_csr(self, elem_covers: np.ndarray, Ke: np.ndarray,
+                  coupling_K: np.ndarray | None = None) -> csr_matrix:
         """Sum of element matrices Ke (m, 6, 6) on local covers (m, 3), as a local CSR with
-        sorted columns; the layout's couplings (contact pairs) are in its pattern as zeros, so
-        that their terms later go into room already made."""
+        sorted columns. The layout's couplings are in its pattern, with the values
+        ``coupling_K`` (one per owned coupling) or zeros (contact pairs, whose terms later go
+        into room already made)."""
         dofs = element_dofs(elem_covers)
         rows = np.repeat(dofs, 6, axis=1).ravel()
         cols = np.tile(dofs, (1, 6)).ravel()
@@ -55,16 +57,19 @@ class Distributed:
             k = cd.shape[1]
             rows = np.concatenate([rows, np.repeat(cd, k, axis=1).ravel()])
             cols = np.concatenate([cols, np.tile(cd, (1, k)).ravel()])
-            vals = np.concatenate([vals, np.zeros(len(cd) * k * k)])
+            cvals = np.zeros(len(cd) * k * k) if coupling_K is None else coupling_K.ravel()
+            vals = np.concatenate([vals, cvals])
         local = csr_matrix((vals, (rows, cols)), shape=(self.n_local_dofs,) * 2)
         local.sum_duplicates()
         return local
 
-    def matrix(self, elem_covers: np.ndarray, Ke: np.ndarray) -> PETSc.Mat:
-        """Assemble sum of element matrices Ke (m, 6, 6) on local covers (m, 3) into MPIAIJ.
+    def matrix(self, elem_covers: np.ndarray, Ke: np.ndarray,
+               coupling_K: np.ndarray | None = None) -> PETSc.Mat:
+        """Assemble sum of element matrices Ke (m, 6, 6) on local covers (m, 3) into MPIAIJ,
+        with the couplings' matrices (see local_csr).
 
         The local CSR stays in ``self.csr`` (to patch after a growth event)."""
-        self.csr = self.local_csr(elem_covers, Ke)
+        self.csr = self.local_csr(elem_covers, Ke, coupling_K)
         if self.comm.size == 1:
             return self.matrix_from_csr(self.csr)
         return self._insert(self.csr)
@@ -245,6 +250,7 @@ class Assembly:
     b: PETSc.Vec
     timings: dict
     face_loads: bool = True
+    n_ghost: int = 0            # the first n_ghost couplings are ghost-penalty pairs
 
     def destroy(self) -> None:
         self.A.destroy()
@@ -257,37 +263,55 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     """Layout, element contributions, matrix and right-hand side of the static system (the
     steps of the static solve); without ``face_loads`` the crack-face pressures are left to
     the contact terms. ``couplings`` (owner piece, global covers) of the contact pairs make
-    room for them in the layout and the matrix."""
+    room for them in the layout and the matrix; the ghost-penalty pairs of ``disc`` come
+    first among the layout's couplings, with their values."""
+    from ..fem.ghost import ghost_matrices
     from ..system import static_contributions
 
     t0 = time.perf_counter()
-    layout = build_layout(disc.covers.piece_covers, disc.covers.n, comm.rank, comm.size,
-                          couplings)
+    pc = disc.covers.piece_covers
+    ghost = disc.ghost
+    n_ghost = len(ghost)
+    g_owner = ghost[:, 0]
+    g_cov = np.concatenate([pc[ghost[:, 0]], pc[ghost[:, 1]]], axis=1).reshape(-1, 6)
+    c_owner, c_cov = couplings if couplings is not None else (g_owner[:0], g_cov[:0])
+    all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
+    layout = build_layout(pc, disc.covers.n, comm.rank, comm.size,
+                          all_couplings if len(all_couplings[0]) else None)
     t1 = time.perf_counter()
     contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
+    own = layout.couplings
+    coupling_K = np.zeros((len(own), 12, 12))
+    is_ghost = own < n_ghost
+    if is_ghost.any():
+        pairs = ghost[own[is_ghost]]
+        coupling_K[is_ghost] = ghost_matrices(disc.grid, disc.pieces.tri, pairs,
+                                              problem.D()[disc.material[pairs[:, 0]]])
     t2 = time.perf_counter()
     dist = Distributed(layout, comm)
     local_of_piece = np.full(len(disc.pieces), -1)
     local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
-    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K)
+    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K, coupling_K)
     t3 = time.perf_counter()
     b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": False},
-                    face_loads)
+                    face_loads, n_ghost)
 
 
 def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
                       couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """The static system after a growth event (``disc`` from ``rediscretize``), reusing the
     ``previous`` one's CSR and right-hand side: only the re-found nodes' star pieces are
-    integrated again. Serial only; otherwise, or when the event changed more than covers,
-    a full assembly (with ``couplings`` as in ``assemble_static``)."""
+    integrated again. Serial only; otherwise, when the event changed more than covers, or
+    when ghost-penalty pairs are involved, a full assembly (``couplings`` as in
+    ``assemble_static``)."""
     from ..system import static_contributions
 
     event = disc.event
-    if (comm.size > 1 or event is None or not event.edges_kept
+    if (comm.size > 1 or event is None or not event.edges_kept or len(disc.ghost)
+            or previous.n_ghost
             or getattr(previous.dist, "csr", None) is None
             or previous.layout.n_covers != len(event.covers.old_to_new)):
         return assemble_static(problem, disc, comm, previous.face_loads, couplings)

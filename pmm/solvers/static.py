@@ -37,9 +37,11 @@ def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, assembly: Assem
     local when it was built with them as couplings; else they are added by global index)."""
     layout, lgmap = assembly.layout, assembly.dist.lgmap
     A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
-    if np.array_equal(layout.all_coupling_covers, extra.covers):
-        own = layout.couplings
-        dofs = element_dofs(layout.coupling_covers).astype(PETSc.IntType)
+    g = assembly.n_ghost
+    if np.array_equal(layout.all_coupling_covers[g:], extra.covers):
+        mine = layout.couplings >= g              # the owned contact pairs (after the ghosts)
+        own = layout.couplings[mine] - g
+        dofs = element_dofs(layout.coupling_covers[mine]).astype(PETSc.IntType)
         A.setLGMap(lgmap, lgmap)
         b.setLGMap(lgmap)
         if len(own):

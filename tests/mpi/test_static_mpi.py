@@ -38,3 +38,21 @@ def test_distributed_equals_serial():
     assert owned == len(disc.pieces)              # every piece is owned by exactly one rank
     if comm.size > 1:
         assert len(par.layout.pieces) < len(disc.pieces)
+
+
+def test_ghost_penalty_pairs_on_two_ranks_equal_one_rank():
+    """A column whose top sits 1e-4 h above a grid row: slivers on weak covers, tied to their
+    neighbours by ghost-penalty pairs that may cross the ranks' boundary."""
+    import sys
+    from pathlib import Path
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    import test_elasticity as te
+
+    apply_solver_options({})
+    problem = te.sliver_column(te.sliver_origin("top+", 1e-4))
+    disc = discretize(problem)
+    assert len(disc.ghost) > 0
+    par = solve_static(problem, disc, PETSc.COMM_WORLD, gather_all=True)
+    ser = solve_static(problem, disc, PETSc.COMM_SELF, gather_all=True)
+    scale = np.abs(ser.all_cover_u).max()
+    assert np.abs(par.all_cover_u - ser.all_cover_u).max() <= 1e-10 * scale
