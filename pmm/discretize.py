@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fem.edges import Edges, crack_faces, cut_edges, on_segments
-from .fem.ghost import ghost_pairs
+from .fem.ghost import ghost_pairs, updated_weak_covers, weak_covers
 from .geometry.covers import CoverChange, Covers, build_covers, update_covers
 from .geometry.grid import Grid, grid_covering
 from .geometry.pieces import Pieces, Splice, build_pieces, recut, triangles_near
@@ -37,6 +37,7 @@ class Discretization:
     event: Event | None = None         # set by rediscretize: what changed since ``old``
     ghost: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
     # (k, 2) ghost-penalty pairs (weak piece, neighbour): see pmm.fem.ghost
+    weak_cover: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))   # (ncovers,)
 
     @property
     def n_dofs(self) -> int:
@@ -80,8 +81,10 @@ def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) ->
     loads = [edges.subset(on_segments(edges, pieces.body, n.segments, tol))
              for n in problem.neumann]
     faces, face_crack = crack_faces(edges, cracks, problem.h)
+    weak = weak_covers(grid, pieces, covers)
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
-                          loads, faces, face_crack, None, ghost_pairs(grid, pieces, covers))
+                          loads, faces, face_crack, None,
+                          ghost_pairs(grid, pieces, covers, weak), weak)
 
 
 def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, covers: Covers,
@@ -144,6 +147,8 @@ def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, cover
         == np.count_nonzero(np.isin(old_e.piece, old_redo)
                             & ~np.isin(old_e.piece, splice.removed()))
         for new_e, old_e in zip(supports + loads + [faces], old.supports + old.loads + [old.faces]))
+    weak = updated_weak_covers(grid, pieces, covers, old.weak_cover, change.old_to_new,
+                               change.refound, change.star)
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
                           loads, faces, face_crack, Event(change, kept_same),
-                          ghost_pairs(grid, pieces, covers))
+                          ghost_pairs(grid, pieces, covers, weak), weak)

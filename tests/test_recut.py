@@ -43,6 +43,8 @@ def assert_same(d, fresh) -> None:
     assert np.array_equal(oa, ob) and np.allclose(pa, pb, rtol=0, atol=1e-12)
     assert np.array_equal(d.covers.piece_covers, fresh.covers.piece_covers)
     assert np.array_equal(d.covers.node, fresh.covers.node)
+    assert np.array_equal(d.weak_cover, fresh.weak_cover)
+    assert np.array_equal(d.ghost, fresh.ghost)
     assert np.array_equal(d.material, fresh.material)
     for ea, eb in zip(d.supports + d.loads + [d.faces], fresh.supports + fresh.loads + [fresh.faces]):
         assert np.array_equal(ea.piece, eb.piece)

@@ -26,35 +26,71 @@ WEAK_COVER = 1e-3
 GAMMA = 1e-3
 
 
-def ghost_pairs(grid: Grid, pieces: Pieces, covers: Covers) -> np.ndarray:
+def weak_covers(grid: Grid, pieces: Pieces, covers: Covers) -> np.ndarray:
+    """(ncovers,) bool: covers whose pieces add up to less than WEAK_COVER of a triangle."""
+    support = np.zeros(covers.n)
+    for k in range(3):
+        support += np.bincount(covers.piece_covers[:, k], weights=pieces.area, minlength=covers.n)
+    return support < WEAK_COVER * grid.triangle_area
+
+
+def updated_weak_covers(grid: Grid, pieces: Pieces, covers: Covers, old_weak: np.ndarray,
+                        old_to_new: np.ndarray, refound: np.ndarray,
+                        star: np.ndarray) -> np.ndarray:
+    """The weak flags after a growth event: carried over, found again for the re-found covers
+    (all of whose pieces are in the re-found nodes' stars)."""
+    weak = np.zeros(covers.n, dtype=bool)
+    kept = old_to_new >= 0
+    weak[old_to_new[kept]] = old_weak[kept]
+    pc = covers.piece_covers[star]
+    support = np.zeros(covers.n)
+    for k in range(3):
+        support += np.bincount(pc[:, k], weights=pieces.area[star], minlength=covers.n)
+    weak[refound] = support[refound] < WEAK_COVER * grid.triangle_area
+    return weak
+
+
+def _pieces_on_covers(grid: Grid, pieces: Pieces, covers: Covers,
+                      cover_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(index into cover_ids, piece) for every piece that uses each cover: a search of the
+    pieces of the cells around the cover's node, never of the whole table."""
+    nodes = covers.node[cover_ids]
+    jr, ir = nodes // grid.nx, nodes % grid.nx
+    di, dj = np.meshgrid([-1, 0], [-1, 0])
+    ci = ir[:, None] + di.ravel()
+    cj = jr[:, None] + dj.ravel()
+    ok = (ci >= 0) & (ci < grid.nx - 1) & (cj >= 0) & (cj < grid.ny - 1)
+    cells = np.where(ok, cj * (grid.nx - 1) + ci, -1)
+    tris = np.concatenate([2 * cells, 2 * cells + 1], axis=1)          # (k, 8)
+    tris = np.where(np.concatenate([ok, ok], axis=1), tris, -1)
+    owner = np.repeat(np.arange(len(cover_ids)), tris.shape[1])
+    tris = tris.ravel()
+    lo = np.searchsorted(pieces.tri, tris, side="left")
+    hi = np.searchsorted(pieces.tri, tris, side="right")
+    counts = np.where(tris >= 0, hi - lo, 0)
+    own = np.repeat(owner, counts)
+    piece = (np.repeat(lo, counts) + np.arange(counts.sum())
+             - np.repeat(np.cumsum(counts) - counts, counts))
+    uses = (covers.piece_covers[piece] == cover_ids[own][:, None]).any(axis=1)
+    return own[uses], piece[uses]
+
+
+def ghost_pairs(grid: Grid, pieces: Pieces, covers: Covers, weak_cover: np.ndarray) -> np.ndarray:
     """(k, 2) pairs (weak piece, neighbour sharing one of its sound covers), same body."""
-    pc = covers.piece_covers
-    support = np.bincount(pc.ravel(), weights=np.repeat(pieces.area, 3), minlength=covers.n)
-    weak_cover = support < WEAK_COVER * grid.triangle_area
-    if not weak_cover.any():
+    weak_ids = np.flatnonzero(weak_cover)
+    if len(weak_ids) == 0:
         return np.zeros((0, 2), np.int64)
-    weak = np.flatnonzero(weak_cover[pc].any(axis=1))
-    is_weak = np.zeros(len(pc), dtype=bool)
-    is_weak[weak] = True
-    # pieces of each cover, by a sort of the (cover, piece) incidences
-    inc_cover = pc.ravel()
-    inc_piece = np.repeat(np.arange(len(pc)), 3)
-    order = np.argsort(inc_cover, kind="stable")
-    inc_cover, inc_piece = inc_cover[order], inc_piece[order]
-    start = np.searchsorted(inc_cover, np.arange(covers.n))
-    end = np.searchsorted(inc_cover, np.arange(covers.n), side="right")
-    # the sound covers of the weak pieces, then every piece on them
+    _, weak = _pieces_on_covers(grid, pieces, covers, weak_ids)
+    weak = np.unique(weak)
+    pc = covers.piece_covers
     wp = np.repeat(weak, 3)
     wc = pc[weak].ravel()
     sound = ~weak_cover[wc]
     wp, wc = wp[sound], wc[sound]
-    counts = end[wc] - start[wc]
-    a = np.repeat(wp, counts)
-    b = inc_piece[np.repeat(start[wc], counts) + np.arange(counts.sum())
-                  - np.repeat(np.cumsum(counts) - counts, counts)]
-    keep = (b != a) & ~is_weak[b] & (pieces.body[a] == pieces.body[b])
-    pairs = np.unique(np.stack([a[keep], b[keep]], axis=1), axis=0)
-    return pairs.reshape(-1, 2)
+    k, b = _pieces_on_covers(grid, pieces, covers, wc)
+    a = wp[k]
+    keep = (b != a) & ~np.isin(b, weak) & (pieces.body[a] == pieces.body[b])
+    return np.unique(np.stack([a[keep], b[keep]], axis=1), axis=0).reshape(-1, 2)
 
 
 def ghost_matrices(grid: Grid, tri: np.ndarray, pairs: np.ndarray, D: np.ndarray) -> np.ndarray:

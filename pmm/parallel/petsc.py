@@ -258,6 +258,30 @@ class Assembly:
         self.dist.destroy()
 
 
+def _ghost_couplings(disc) -> tuple[np.ndarray, np.ndarray]:
+    """(owner piece, global covers (k, 6)) of the ghost-penalty pairs."""
+    pc = disc.covers.piece_covers
+    g = disc.ghost
+    return g[:, 0], np.concatenate([pc[g[:, 0]], pc[g[:, 1]]], axis=1).reshape(-1, 6)
+
+
+def _ghosts_carried(previous: Assembly, disc) -> bool:
+    """Whether the previous CSR's ghost-penalty entries hold as they are after the event: the
+    same pairs, none on a cover whose rows the patch builds again."""
+    old = previous.layout.all_coupling_covers[:previous.n_ghost]
+    if len(old) != len(disc.ghost):
+        return False
+    if len(old) == 0:
+        return True
+    change = disc.event.covers
+    mapped = change.old_to_new[old]
+    new = _ghost_couplings(disc)[1]
+    if (mapped < 0).any() or np.isin(new, disc.covers.piece_covers[change.star]).any():
+        return False
+    rows = lambda a: a[np.lexsort(a.T[::-1])]  # noqa: E731
+    return bool(np.array_equal(rows(mapped), rows(new)))
+
+
 def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
                     couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """Layout, element contributions, matrix and right-hand side of the static system (the
@@ -272,8 +296,7 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     pc = disc.covers.piece_covers
     ghost = disc.ghost
     n_ghost = len(ghost)
-    g_owner = ghost[:, 0]
-    g_cov = np.concatenate([pc[ghost[:, 0]], pc[ghost[:, 1]]], axis=1).reshape(-1, 6)
+    g_owner, g_cov = _ghost_couplings(disc)
     c_owner, c_cov = couplings if couplings is not None else (g_owner[:0], g_cov[:0])
     all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
     layout = build_layout(pc, disc.covers.n, comm.rank, comm.size,
@@ -304,21 +327,22 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
                       couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """The static system after a growth event (``disc`` from ``rediscretize``), reusing the
     ``previous`` one's CSR and right-hand side: only the re-found nodes' star pieces are
-    integrated again. Serial only; otherwise, when the event changed more than covers, or
-    when ghost-penalty pairs are involved, a full assembly (``couplings`` as in
-    ``assemble_static``)."""
+    integrated again (ghost-penalty entries are carried when the event leaves their pairs
+    alone). Serial only; otherwise, or when the event changed more than covers or touched a
+    ghost pair, a full assembly (``couplings`` as in ``assemble_static``)."""
     from ..system import static_contributions
 
     event = disc.event
-    if (comm.size > 1 or event is None or not event.edges_kept or len(disc.ghost)
-            or previous.n_ghost
+    if (comm.size > 1 or event is None or not event.edges_kept
             or getattr(previous.dist, "csr", None) is None
-            or previous.layout.n_covers != len(event.covers.old_to_new)):
+            or previous.layout.n_covers != len(event.covers.old_to_new)
+            or not _ghosts_carried(previous, disc)):
         return assemble_static(problem, disc, comm, previous.face_loads, couplings)
     change = event.covers
     n = disc.covers.n
     t0 = time.perf_counter()
-    layout = build_layout(disc.covers.piece_covers, n, comm.rank, comm.size)
+    layout = build_layout(disc.covers.piece_covers, n, comm.rank, comm.size,
+                          _ghost_couplings(disc) if len(disc.ghost) else None)
     t1 = time.perf_counter()
     contrib = static_contributions(problem, disc, change.star, face_loads=previous.face_loads)
     t2 = time.perf_counter()
@@ -334,4 +358,4 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": True},
-                    previous.face_loads)
+                    previous.face_loads, len(disc.ghost))
