@@ -3,18 +3,15 @@
 from __future__ import annotations
 
 import json
-import os
 import shutil
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import meshio
 import numpy as np
 import pytest
+from runner import ROOT, run_pmm  # noqa: E402
 
-ROOT = Path(__file__).resolve().parents[1]
 
 BASE = """
 [scene]
@@ -39,14 +36,6 @@ fix = "x"
 name = "top"
 point = [1.0, 4.02]
 """
-
-
-def run_pmm(args: list[str], cwd: Path, ranks: int = 1) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "pmm", *args]
-    if ranks > 1:
-        cmd = ["mpirun", "-n", str(ranks), *cmd]
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
 def write(tmp_path: Path, text: str, name: str = "scene.toml") -> Path:

@@ -12,9 +12,6 @@ from __future__ import annotations
 
 import base64
 import json
-import os
-import subprocess
-import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -27,10 +24,10 @@ from pmm.discretize import discretize
 from pmm.fields import displacement_at, piece_at, piece_stress
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,
                          body_polygon)
+from runner import run_pmm  # noqa: E402
 
 PETSc = pytest.importorskip("petsc4py.PETSc")
 
-ROOT = Path(__file__).resolve().parents[1]
 E, NU = 1.0e7, 0.3
 LATERAL = NU / (1 - NU)           # sigma_xx / sigma_yy under lateral confinement (plane strain)
 
@@ -593,12 +590,6 @@ def test_closed_crack_extreme_penalties(crack_penalty_sweep, phi):
 
 # -------------------------------------------------------------------------- the command line
 
-def run_pmm(args: list[str], cwd: Path) -> subprocess.CompletedProcess:
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run([sys.executable, "-m", "pmm", *args], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=300)
-
-
 def _xy(p) -> str:
     return f"[{float(p[0])!r}, {float(p[1])!r}]"
 
@@ -755,8 +746,7 @@ def test_frictionless_block_on_a_base_settles_slipping(tmp_path):
     with its weight carried by the contact, and the interface is in the faces' output."""
     scene = tmp_path / "two.toml"
     scene.write_text(FRICTIONLESS_BLOCK)
-    r = subprocess.run([sys.executable, "-m", "pmm", str(scene), "--out", str(tmp_path / "o"),
-                        "--quiet"], capture_output=True, text=True, timeout=300)
+    r = run_pmm([str(scene), "--out", str(tmp_path / "o"), "--quiet"], tmp_path)
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     c = summary["contact"]

@@ -24,10 +24,8 @@ higher-order terms that the GMTS leaves out, the differences are +0.8, +1.2 and 
 from __future__ import annotations
 
 import json
-import os
 import re
 import shutil
-import subprocess
 import sys
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -48,10 +46,10 @@ from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
+from runner import ROOT, run_pmm  # noqa: E402
 
 apply_solver_options({})
 
-ROOT = Path(__file__).resolve().parents[1]
 
 
 def _solve_all(problem: Problem):
@@ -59,14 +57,6 @@ def _solve_all(problem: Problem):
     disc = discretize(problem)
     sol = solve_static(problem, disc, PETSc.COMM_SELF, gather_all=True)
     return disc, sol.all_piece_u(disc.covers.piece_covers)
-
-
-def run_pmm(args: list[str], cwd: Path, ranks: int = 1) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "pmm", *args]
-    if ranks > 1:
-        cmd = ["mpirun", "-n", str(ranks), *cmd]
-    env = dict(os.environ, PYTHONPATH=str(ROOT))
-    return subprocess.run(cmd, cwd=cwd, env=env, capture_output=True, text=True, timeout=300)
 
 
 def run_scene(tmp_path: Path, text: str, name: str, ranks: int = 1) -> tuple[dict, Path, str]:
