@@ -9,13 +9,18 @@ import numpy as np
 from ..discretize import Discretization
 from ..problem import Problem
 from ..parallel.petsc import assemble_static
-from ..solvers.static import ExtraElements, SolverError, StaticSolution, solve_static
+from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
+                              solve_static)
 from .law import SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
 
 class ContactError(SolverError):
     """The open-close iteration did not settle."""
+
+
+class SlipMechanism(ContactError, NoStaticEquilibrium):
+    """The solve fails with points slipping: the friction cannot hold the bodies."""
 
 
 @dataclass
@@ -102,7 +107,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
                                assembly=assembly)
         except SolverError as err:
             if np.any(state == SLIP):
-                raise ContactError(
+                raise SlipMechanism(
                     f"no static equilibrium: with {int(np.sum(state == SLIP))} contact point(s) "
                     f"slipping (open-close iteration {it}) the solve fails ({err}); the friction "
                     "cannot hold the bodies: a dynamic analysis is needed") from err

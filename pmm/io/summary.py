@@ -35,6 +35,7 @@ def skeleton(scene_name: str, ranks: int) -> dict[str, Any]:
         "events": [],
         "probes": {},
         "timings": {key: 0.0 for key in TIMING_KEYS},
+        "warnings": [],
     }
 
 
@@ -77,6 +78,12 @@ class Summary:
     def add_probe(self, name: str, record: dict) -> None:
         """Append one record to the history of the named probe."""
         self.data["probes"].setdefault(name, []).append(copy.deepcopy(record))
+
+    def warn(self, message: str) -> None:
+        """Add a warning (small-strain validity, unused options, ...) once; it is written with
+        the next write()."""
+        if message not in self.data["warnings"]:
+            self.data["warnings"].append(str(message))
 
     def set_timings(self, timings: Mapping[str, float]) -> None:
         """Store wall times as their maximum over ranks (collective over comm)."""

@@ -18,6 +18,21 @@ class SolverError(RuntimeError):
     """The linear solver failed or gave an answer that does not satisfy the equations."""
 
 
+class NoStaticEquilibrium(SolverError):
+    """A static solve found a free motion: some body or group of bodies is not held by the
+    supports and the contact states in force, and the load drives it.
+
+    ``motions`` are plain descriptions ("body 'block' slides along (0.866, -0.5)"); the message
+    always contains "no static equilibrium". With ``analysis.dynamic = "auto"`` the dynamic stage
+    takes over from here; otherwise the run fails with this message."""
+
+    def __init__(self, message: str, motions: list[str] | None = None):
+        if "no static equilibrium" not in message:
+            message = f"no static equilibrium: {message}"
+        super().__init__(message)
+        self.motions = list(motions or [])
+
+
 _REASONS = {v: k for k, v in vars(PETSc.KSP.ConvergedReason).items() if isinstance(v, int)}
 
 
