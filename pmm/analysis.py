@@ -16,13 +16,15 @@ from mpi4py import MPI
 
 from .discretize import Discretization, discretize
 from .geometry.covers import count_parts
+from .agree import arm
+from .refuse import refuse_fragments
 from .io import SeriesWriter, Summary
 from .io.vtk import write_atomic
 from .log import logger
 from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
 from .snapshot import crack_faces, piece_fields
-from .solvers.options import apply_solver_options
+from .solvers.options import apply_solver_options, unused_options_warning
 from .solvers.static import SolverError
 from .static_stage import StaticStage, mesh_counts
 
@@ -49,7 +51,8 @@ def build(scene: Scene) -> tuple[Problem, Discretization, float]:
 def check(scene: Scene) -> dict[str, int]:
     """--check: validate, build the covers, report their counts."""
     check_solvable(scene)
-    _, disc, seconds = build(scene)
+    problem, disc, seconds = build(scene)
+    refuse_fragments(scene, problem, disc)
     counts = mesh_counts(disc)
     logger.info("check: %d pieces in %d triangles, %d covers, %d unknowns, %d part(s) (%.2f s)",
                 counts["elements"], len(np.unique(disc.pieces.tri)), counts["covers"],
@@ -68,15 +71,40 @@ def check_fracture(scene: Scene) -> None:
                              "[fracture] needs tensile_strength or fracture_toughness")
 
 
-def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
-    """Run the scene; write every output into out_dir. Raises RunFailed after writing the failure."""
+def _make_out_dir(scene: Scene, out_dir: Path, comm: MPI.Comm) -> None:
+    """Rank 0 creates the directory and writes the resolved scene; every rank learns whether
+    that worked (a broadcast, not a barrier, so a failure ends every rank alike)."""
+    error = None
+    if comm.rank == 0:
+        try:
+            out_dir.mkdir(parents=True, exist_ok=True)
+            write_atomic(out_dir / "scene.toml", scene_to_toml(scene))
+        except OSError as err:
+            error = f"cannot write the output directory {out_dir}: {err.strerror or err}"
+    error = comm.bcast(error, root=0)
+    if error is not None:
+        raise RunFailed(error)
+
+
+def _warn_unused_options(summary: Summary, command_line: frozenset[str] | set[str],
+                         solver: dict[str, str]) -> None:
+    """Name the PETSc options that nothing used (log and summary.json warnings)."""
+    message = unused_options_warning(set(command_line), solver)
+    if message:
+        logger.warning("warning: %s", message)
+        summary.warn(message)
+
+
+def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
+        command_line: frozenset[str] | set[str] = frozenset()) -> Summary:
+    """Run the scene; write every output into out_dir. Raises RunFailed after writing the failure.
+
+    ``command_line``: the PETSc option names given there (to say where an unused one came from).
+    """
     check_solvable(scene)
     check_fracture(scene)
     t_start = time.perf_counter()
-    if comm.rank == 0:
-        out_dir.mkdir(parents=True, exist_ok=True)
-        write_atomic(out_dir / "scene.toml", scene_to_toml(scene))
-    comm.Barrier()
+    _make_out_dir(scene, out_dir, comm)
     summary = Summary(out_dir / "summary.json", scene.name, comm.size, comm=comm)
     summary.update(cracks=[{"points": [list(p) for p in c.points]} for c in scene.cracks])
     summary.write()
@@ -93,17 +121,22 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
                     t_start).run()
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
+        _warn_unused_options(summary, command_line, scene.solver)
         summary.complete()
         logger.info("done: %s (%.2f s)", out_dir / f"{scene.name}.pvd", timings["total"])
         return summary
     except Exception as err:  # noqa: BLE001 - every failure must reach summary.json
+        arm(2 if isinstance(err, SceneError) else 1, str(err))   # tidying up is collective
         if os.environ.get("PMM_DEBUG"):
             raise
-        message = str(err) if isinstance(err, (SolverError, RunFailed)) else \
+        message = str(err) if isinstance(err, (SolverError, RunFailed, SceneError)) else \
             f"{type(err).__name__}: {err} (set PMM_DEBUG=1 for a traceback)"
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
+        _warn_unused_options(summary, command_line, scene.solver)
         summary.fail(message)
+        if isinstance(err, SceneError):     # found while building the geometry: bad input
+            raise
         raise RunFailed(message) from err
 
 

@@ -4,15 +4,54 @@ Arguments that start with a single dash are PETSc options (with the value that f
 does not start with a dash and is not the scene file); the rest are pmm's own, long options only
 so that PETSc flags are never taken for abbreviations. Exit status: 0 done, 1 the run failed,
 2 the scene or the command line is wrong.
+
+A run has two phases. First everything that can be checked before any geometry is built (the
+scene, --out, the memory the mesh needs, the PETSc options), by every rank on its own; then the
+geometry and the solves. After each phase the ranks agree on the status (pmm.agree), so a
+failure on any rank ends every rank, with the same status.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
+import traceback
 from pathlib import Path
 
 USAGE = "python -m pmm SCENE.toml [--out DIR] [--check] [--quiet] [PETSc options ...]"
+
+HELP = f"""usage: {USAGE}
+
+Run the numerical manifold method on a scene: the static stage (solve, judge the crack tips,
+grow them, repeat) and, when the scene asks for it, the dynamic stage.
+
+arguments:
+  SCENE.toml            the scene file (its format: python -m pmm --scene-reference)
+  --out DIR             write the results to DIR instead of the scene's [output] dir
+  --check               validate the scene and the options, build the covers, print their
+                        counts and exit without solving (writes nothing)
+  --quiet               log warnings only
+  --help                show this help and exit
+  --version             print pmm's version and exit
+  --scene-reference     print the scene reference (every key, its default and unit, the
+                        outputs and the error messages) and exit
+  -NAME [VALUE]         anything with a single dash is a PETSc option, e.g. -ksp_type cg
+                        -pc_type gamg -ksp_monitor -log_view; the command line beats the
+                        scene's [solver] table, which beats pmm's default (-ksp_type preonly
+                        -pc_type lu -pc_factor_mat_solver_type mumps). A wrong type or solver
+                        package is refused before the mesh is built; options that PETSc never
+                        used are named in a warning at the end of the run.
+
+exit status:
+  0   the run finished (or --check, --help, --version, --scene-reference)
+  1   the run failed: the message says why; summary.json has "status": "failed" and "error"
+  2   the scene or the command line is wrong: one line naming the file, the TOML key (or the
+      option) and what is wrong; nothing is computed
+
+Every rank ends with the same status; a failure on one rank ends the others within seconds.
+PMM_DEBUG=1 shows the traceback of an unexpected failure.
+"""
 
 
 class UsageError(Exception):
@@ -48,19 +87,56 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
     parser.add_argument("--quiet", action="store_true")
     parser.add_argument("--help", action="store_true")
     parser.add_argument("--version", action="store_true")
+    parser.add_argument("--scene-reference", action="store_true")
     try:
         args, unknown = parser.parse_known_args(own)
     except argparse.ArgumentError as err:
         raise UsageError(str(err)) from err
     if unknown:
         raise UsageError(f"unknown argument {unknown[0]!r}")
-    if args.scene is None and not (args.help or args.version):
+    if args.scene is None and not (args.help or args.version or args.scene_reference):
         raise UsageError("no scene file given")
+    if args.out is not None and not args.out.strip():
+        raise UsageError("--out: an empty directory name")
     return args, petsc
 
 
+def petsc_names(petsc_args: list[str]) -> set[str]:
+    """The option names (without the dash) given on the command line."""
+    return {a.lstrip("-") for a in petsc_args if a.startswith("-") and len(a) > 1
+            and not _is_number(a)}
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+        return True
+    except ValueError:
+        return False
+
+
+def check_out_dir(out: Path) -> str | None:
+    """Why the output directory cannot be created or written, or None (creates nothing)."""
+    path = out if out.is_absolute() else Path.cwd() / out
+    probe = path
+    while not probe.exists():
+        if probe.is_symlink():
+            return f"{probe} is a broken symbolic link"
+        if probe.parent == probe:
+            return f"no existing parent directory of {out}"
+        probe = probe.parent
+    if not probe.is_dir():
+        what = "exists and is a file, not a directory" if probe == path else \
+            f"cannot be created: {probe} is a file, not a directory"
+        return f"{out} {what}"
+    if not os.access(probe, os.W_OK | os.X_OK):
+        return f"{out} cannot be {'written' if probe == path else 'created'}: no permission " \
+               f"to write in {probe}"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Run pmm; returns the exit status."""
+    """Run pmm; returns the exit status (the same on every rank)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     try:
         args, petsc_args = parse_args(argv)
@@ -68,41 +144,115 @@ def main(argv: list[str] | None = None) -> int:
         print(f"pmm: error: {err}\nusage: {USAGE}", file=sys.stderr)
         return 2
     if args.help:
-        print(f"usage: {USAGE}\n\nSee docs/scene.md for the scene format and the outputs.")
+        print(HELP, end="")
         return 0
     if args.version:
         from . import __version__
         print(f"pmm {__version__}")
+        return 0
+    if args.scene_reference:
+        from .reference import scene_reference
+        print(scene_reference(), end="")
         return 0
 
     import petsc4py
     petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
     from mpi4py import MPI
 
-    from .analysis import RunFailed, check, run
+    from .agree import Agreement
     from .log import setup_logging
-    from .scene import SceneError, load_scene
 
     comm = MPI.COMM_WORLD
+    agreement = Agreement(comm)
+    ranks_on_node = _ranks_on_node(comm)
     setup_logging(comm.rank, args.quiet)
     try:
-        scene = load_scene(args.scene)
-        if args.check:
-            check(scene)
-            return 0
-        out = Path(args.out) if args.out else Path(scene.output.dir)
-        run(scene, out, comm)
-        return 0
-    except SceneError as err:
-        if comm.rank == 0:
-            print(f"pmm: error: {err}", file=sys.stderr)
-        return 2
-    except RunFailed as err:
-        if comm.rank == 0:
-            print(f"pmm: error: run failed: {err}", file=sys.stderr)
-        return 1
-    except KeyboardInterrupt:
-        return 1
+        scene, out, status, message = None, None, 0, None
+        try:
+            scene, out = prepare(args, petsc_names(petsc_args), ranks_on_node)
+        except Exception as err:  # noqa: BLE001 - each rank reports, then the ranks agree
+            status, message = _failure(err)
+        status = agreement.settle(status, message)
+        if status != 0:
+            return status
+        try:
+            execute(args, scene, out, comm, petsc_names(petsc_args))
+        except BaseException as err:  # noqa: BLE001
+            status, message = _failure(err)
+        return agreement.settle(status, message)
+    finally:
+        agreement.free()
+
+
+def _ranks_on_node(comm) -> int:
+    """How many ranks share this node's memory (collective, before anything can fail)."""
+    from mpi4py import MPI
+
+    node = comm.Split_type(MPI.COMM_TYPE_SHARED)
+    n = node.size
+    node.Free()
+    return n
+
+
+def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int):
+    """Everything checked before the geometry, on this rank alone (no collectives)."""
+    from .analysis import check_fracture, check_solvable
+    from .resources import check_resources
+    from .scene import SceneError, load_scene
+    from .solvers.options import OptionError, apply_solver_options, check_solver_options
+
+    scene = load_scene(args.scene)
+    out = Path(args.out) if args.out else Path(scene.output.dir)
+    problem = check_out_dir(out)
+    if problem is not None:
+        if args.out:
+            raise UsageError(f"--out: {problem}")
+        raise SceneError(scene.path, "output.dir", problem)
+    check_solvable(scene)
+    check_fracture(scene)
+    check_resources(scene, ranks_on_node)
+    apply_solver_options(scene.solver)
+    try:
+        check_solver_options(command_line, scene.solver)
+    except OptionError as err:
+        if err.source == "command line":
+            raise UsageError(f"-{err.name}: {err.message}") from None
+        if err.source == "scene":
+            raise SceneError(scene.path, f"solver.{err.name}", err.message) from None
+        if err.name:
+            raise UsageError(f"pmm's default -{err.name}: {err.message}; choose another with "
+                             f"-{err.name} or [solver] {err.name}") from None
+        raise UsageError(err.message) from None
+    return scene, out
+
+
+def execute(args, scene, out: Path, comm, command_line: set[str]) -> None:
+    """--check, or the run."""
+    from .analysis import check, run
+
+    if args.check:
+        check(scene)
+    else:
+        run(scene, out, comm, command_line)
+
+
+def _failure(err: BaseException) -> tuple[int, str]:
+    """Exit status and one-line message of an exception."""
+    from .analysis import RunFailed
+    from .scene import SceneError
+
+    if isinstance(err, (SceneError, UsageError)):
+        return 2, f"pmm: error: {err}"
+    if isinstance(err, RunFailed):
+        return 1, f"pmm: error: run failed: {err}"
+    if isinstance(err, KeyboardInterrupt):
+        return 1, "pmm: interrupted"
+    if os.environ.get("PMM_DEBUG"):
+        traceback.print_exc()
+    text = f"{type(err).__name__}: {err}".rstrip(": ")
+    if isinstance(err, MemoryError):
+        text = "out of memory (MemoryError); use a larger mesh.size or more nodes"
+    return 1, f"pmm: error: unexpected failure: {text} (set PMM_DEBUG=1 for a traceback)"
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .fem.edges import Edges, crack_faces, cut_edges, on_segments
+from .fem.edges import Edges, clip_to_segments, crack_faces, cut_edges
 from .fem.ghost import ghost_pairs, updated_weak_covers, weak_covers
 from .geometry.covers import CoverChange, Covers, build_covers, update_covers
 from .geometry.grid import Grid, grid_covering
@@ -76,10 +76,8 @@ def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) ->
     cracks = [c.points for c in problem.cracks]
     edges = cut_edges(pieces)
     tol = boundary_tolerance(problem)
-    supports = [edges.subset(on_segments(edges, pieces.body, d.segments, tol))
-                for d in problem.dirichlet]
-    loads = [edges.subset(on_segments(edges, pieces.body, n.segments, tol))
-             for n in problem.neumann]
+    supports = [clip_to_segments(edges, pieces.body, d.segments, tol) for d in problem.dirichlet]
+    loads = [clip_to_segments(edges, pieces.body, n.segments, tol) for n in problem.neumann]
     faces, face_crack = crack_faces(edges, cracks, problem.h)
     weak = weak_covers(grid, pieces, covers)
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
@@ -123,11 +121,9 @@ def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, cover
     edges = Edges(piece, xy)
     edges = edges.subset(edges.length > 0)
     tol = boundary_tolerance(problem)
-    supports = [merged(carried(old_e), edges.subset(on_segments(edges, pieces.body,
-                                                                d.segments, tol)))[0]
+    supports = [merged(carried(old_e), clip_to_segments(edges, pieces.body, d.segments, tol))[0]
                 for d, old_e in zip(problem.dirichlet, old.supports)]
-    loads = [merged(carried(old_e), edges.subset(on_segments(edges, pieces.body,
-                                                             n.segments, tol)))[0]
+    loads = [merged(carried(old_e), clip_to_segments(edges, pieces.body, n.segments, tol))[0]
              for n, old_e in zip(problem.neumann, old.loads)]
     new_faces, new_crack = crack_faces(edges, [c.points for c in problem.cracks], problem.h)
     # carried faces keep their crack ids

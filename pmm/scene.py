@@ -18,6 +18,7 @@ from typing import Any, Callable, Iterable
 import shapely
 import tomli_w
 
+from pmm.geometry.narrow import narrowest_feature
 from pmm.selectors import select_segments  # it needs this module's types for type checking only
 
 Point = tuple[float, float]
@@ -220,6 +221,12 @@ SELECTOR_KEYS = ("side", "segment", "body")
 DEFAULT_MATERIAL = "default"
 DOMAIN_BODY = "domain"
 
+#: the largest coordinate accepted, m: far beyond any slope, far below where areas and grid
+#: indices overflow
+COORDINATE_LIMIT = 1.0e9
+#: features of a body narrower than this fraction of mesh.size are refused (see pmm.geometry.narrow)
+MIN_FEATURE = 1.0e-4
+
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _OPTION_RE = re.compile(r"[A-Za-z0-9_]+")
 _REQUIRED: Any = object()
@@ -300,10 +307,19 @@ def _point(file: str, key: str, value: Any) -> Point:
     return (float(value[0]), float(value[1]))
 
 
+def _position(file: str, key: str, value: Any) -> Point:
+    """A point of the geometry: within COORDINATE_LIMIT of the origin."""
+    p = _point(file, key, value)
+    if max(abs(p[0]), abs(p[1])) > COORDINATE_LIMIT:
+        raise SceneError(file, key, f"the coordinate {max(p, key=abs):g} is beyond +-{COORDINATE_LIMIT:g} m "
+                                    "(areas and grid indices would overflow); shift the geometry")
+    return p
+
+
 def _points(file: str, key: str, value: Any) -> tuple[Point, ...]:
     if not isinstance(value, list):
         raise SceneError(file, key, f"must be an array of points [[x, y], ...], got {_describe(value)}")
-    return tuple(_point(file, f"{key}[{j}]", p) for j, p in enumerate(value))
+    return tuple(_position(file, f"{key}[{j}]", p) for j, p in enumerate(value))
 
 
 class _Table:
@@ -460,7 +476,7 @@ def _read_head(doc: _Table) -> tuple[str, str, float]:
 
 def _read_mesh(doc: _Table) -> Mesh:
     t = doc.table("mesh", _KEYS["mesh"], required=True)
-    return Mesh(size=t.number("size", gt=0.0), origin=t.point("origin", (0.0, 0.0)))
+    return Mesh(size=t.number("size", gt=0.0), origin=t.read("origin", (0.0, 0.0), _position))
 
 
 def _read_analysis(doc: _Table) -> Analysis:
@@ -516,20 +532,37 @@ def _body_material(t: _Table, materials: dict[str, Material]) -> str:
     return t.string("material", choices=materials)
 
 
-def _read_body(t: _Table, name: str, materials: dict[str, Material]) -> Body:
+def _read_body(t: _Table, name: str, materials: dict[str, Material], mesh: Mesh) -> Body:
     material = _body_material(t, materials)
     boundary = t.read("boundary", _REQUIRED, _ring)
     holes = _holes(t.file, t.path("holes"), t.data.get("holes", []), boundary)
+    _check_narrow(t, boundary, holes, mesh)
     return Body(name=name, material=material, boundary=boundary, holes=holes)
 
 
-def _read_bodies(doc: _Table, materials: dict[str, Material]) -> tuple[tuple[Body, ...], list[str]]:
+def _check_narrow(t: _Table, boundary: Ring, holes: tuple[Ring, ...], mesh: Mesh) -> None:
+    """Refuse needles, slits, thin walls and necks narrower than MIN_FEATURE * mesh.size."""
+    width = MIN_FEATURE * mesh.size
+    found = narrowest_feature([boundary, *holes], width)
+    if found is None:
+        return
+    key = t.path("boundary") if found.ring == 0 else t.path(f"holes[{found.ring - 1}]")
+    other = "its boundary" if found.other_ring == 0 else f"holes[{found.other_ring - 1}]"
+    raise SceneError(t.file, key, f"a feature {found.width:.3g} m wide near "
+                                  f"({found.point[0]:g}, {found.point[1]:g}) (the vertex is that close "
+                                  f"to an edge of {other}): narrower than {MIN_FEATURE:g} x mesh.size = "
+                                  f"{width:.3g} m, which the mesh cannot resolve; widen it or model "
+                                  "a slit as a crack")
+
+
+def _read_bodies(doc: _Table, materials: dict[str, Material],
+                 mesh: Mesh) -> tuple[tuple[Body, ...], list[str]]:
     """[domain] -> one body named "domain"; [[bodies]] -> several. Also returns their key paths."""
     if doc.has("domain") and doc.has("bodies"):
         raise doc.error("bodies", "give either [domain] (one body) or [[bodies]] (several), not both")
     if doc.has("domain"):
         t = doc.table("domain", _KEYS["domain"])
-        return (_read_body(t, DOMAIN_BODY, materials),), ["domain"]
+        return (_read_body(t, DOMAIN_BODY, materials, mesh),), ["domain"]
     if not doc.has("bodies"):
         raise doc.error("domain", "required: a [domain] table or [[bodies]] tables")
     tables = doc.array_of_tables("bodies", _KEYS["bodies"])
@@ -541,7 +574,7 @@ def _read_bodies(doc: _Table, materials: dict[str, Material]) -> tuple[tuple[Bod
         for j, other in enumerate(bodies):
             if other.name == name:
                 raise t.error("name", f"duplicate body name {json.dumps(name)} (also bodies[{j}])")
-        bodies.append(_read_body(t, name, materials))
+        bodies.append(_read_body(t, name, materials, mesh))
     keys = [t.key for t in tables]
     _check_bodies_disjoint(doc.file, keys, tuple(bodies))
     return tuple(bodies), keys
@@ -675,7 +708,7 @@ def _read_probes(doc: _Table, polygons: list[shapely.Polygon]) -> tuple[Probe, .
         for j, other in enumerate(probes):
             if other.name == name:
                 raise t.error("name", f"duplicate probe name {json.dumps(name)} (also probes[{j}])")
-        point = t.point("point")
+        point = t.read("point", _REQUIRED, _position)
         if not any(p.covers(shapely.Point(point)) for p in polygons):
             raise t.error("point", f"the point {list(point)} lies outside every body")
         probes.append(Probe(name=name, point=point))
@@ -712,7 +745,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
     mesh = _read_mesh(doc)
     analysis = _read_analysis(doc)
     materials = _read_materials(doc, needs_density=gravity == 0.0 and analysis.dynamic == "on")
-    bodies, _ = _read_bodies(doc, materials)
+    bodies, _ = _read_bodies(doc, materials, mesh)
     polygons = [body_polygon(b) for b in bodies]
     water = _read_water(doc)
     cracks = tuple(_read_crack(t, water is not None, polygons)

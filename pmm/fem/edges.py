@@ -1,8 +1,8 @@
 """Boundary edges of pieces: which lie on a selected body boundary, which on a crack face.
 
 Only cut pieces have edges on a boundary or a crack (whole triangles touch neither). An edge is
-taken when both its ends lie within a tolerance of the target; each keeps its piece and the
-piece's outward unit normal.
+taken when both its ends lie within a tolerance of the target; on a selected part of a boundary
+it is clipped to that part. Each keeps its piece and the piece's outward unit normal.
 """
 
 from __future__ import annotations
@@ -67,6 +67,45 @@ def on_segments(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: float
                 & (point_segment_distance(edges.xy[:, 1], a, b) < tol))
         mask |= near & (eb == int(s[0]))
     return mask
+
+
+def clip_to_segments(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: float) -> Edges:
+    """The parts of the edges that lie on the (k, 6) segments [body, ring, x0, y0, x1, y1].
+
+    An edge on a segment's line (both ends within ``tol`` of it) is clipped to the segment, so
+    a load or support acts on exactly the selected part of a boundary, wherever the grid cuts
+    it and however short the part is. Clipped edges keep their orientation and piece, in piece
+    order (stable); an edge overlapping several segments gives one part per segment."""
+    eb = body[edges.piece]
+    a, b = edges.xy[:, 0], edges.xy[:, 1]
+    pieces, parts, order = [], [], []
+    for s in segments:
+        p, q = s[2:4], s[4:6]
+        length = float(np.hypot(*(q - p)))
+        if length == 0.0:
+            continue
+        u = (q - p) / length
+        n = np.array([-u[1], u[0]])
+        on_line = (eb == int(s[0])) & (np.abs((a - p) @ n) <= tol) & (np.abs((b - p) @ n) <= tol)
+        ta, tb = (a - p) @ u, (b - p) @ u
+        lo = np.maximum(np.minimum(ta, tb), 0.0)
+        hi = np.minimum(np.maximum(ta, tb), length)
+        keep = on_line & (hi - lo > tol)
+        span = np.where(keep, tb - ta, 1.0)
+        s_lo, s_hi = (lo - ta) / span, (hi - ta) / span   # in the edge's own parameter
+        s0 = np.minimum(s_lo, s_hi)[:, None]
+        s1 = np.maximum(s_lo, s_hi)[:, None]
+        x0 = np.where(s0 <= 0.0, a, a + s0 * (b - a))     # unclipped ends stay exact
+        x1 = np.where(s1 >= 1.0, b, a + s1 * (b - a))
+        k = np.flatnonzero(keep)
+        pieces.append(edges.piece[k])
+        parts.append(np.stack([x0[k], x1[k]], axis=1))
+        order.append(k)
+    if not pieces:
+        return Edges(np.zeros(0, np.int64), np.zeros((0, 2, 2)))
+    idx = np.concatenate(order)
+    o = np.argsort(idx, kind="stable")          # back to the edges' order, hence piece order
+    return Edges(np.concatenate(pieces)[o], np.concatenate(parts)[o])
 
 
 def crack_faces(edges: Edges, cracks: list[np.ndarray], h: float) -> tuple[Edges, np.ndarray]:

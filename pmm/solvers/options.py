@@ -1,10 +1,35 @@
-"""PETSc options: the command line beats the scene's [solver] table, which beats pmm's defaults."""
+"""PETSc options: the command line beats the scene's [solver] table, which beats pmm's defaults.
+
+They are checked before any geometry is built: a KSP on a tiny matrix (on this rank alone) is
+set up from them, so a wrong type or solver package is refused at once, naming the option. At
+the end of a run the options PETSc never looked at (a typo, an option of a solver not in use)
+are named, as -options_left does.
+"""
 
 from __future__ import annotations
 
+import ctypes
+
+import numpy as np
 from petsc4py import PETSc
 
 DEFAULTS = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
+#: the options checked one by one, in this order, before the whole set
+TYPE_OPTIONS = ("ksp_type", "pc_type", "pc_factor_mat_solver_type")
+
+
+class OptionError(Exception):
+    """A PETSc option that cannot work: its name, where it came from, and what is wrong."""
+
+    def __init__(self, name: str, source: str, message: str):
+        super().__init__(name, source, message)
+        self.name, self.source, self.message = name, source, message
+
+
+def _database() -> dict[str, str]:
+    """Every option set, without marking any as used (a query by name would)."""
+    return {k.lstrip("-"): ("" if v is None else str(v))
+            for k, v in PETSc.Options().getAll().items()}
 
 
 def apply_solver_options(scene_solver: dict[str, str]) -> dict[str, str]:
@@ -12,6 +37,101 @@ def apply_solver_options(scene_solver: dict[str, str]) -> dict[str, str]:
     opts = PETSc.Options()
     for table in (scene_solver, DEFAULTS):
         for key, value in table.items():
-            if not opts.hasName(key):
+            if key not in _database():
                 opts.setValue(key, value)
-    return {k: opts.getString(k, "") for k in set(scene_solver) | set(DEFAULTS)}
+    db = _database()
+    return {k: db.get(k, "") for k in set(scene_solver) | set(DEFAULTS)}
+
+
+def _tiny_setup() -> None:
+    """A KSP set up from the options on a 2 x 2 SPD matrix on this rank; raises PETSc.Error."""
+    A = PETSc.Mat().createAIJ([2, 2], nnz=2, comm=PETSc.COMM_SELF)
+    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+    try:
+        A.setValues([0, 1], [0, 1], np.array([[2.0, -1.0], [-1.0, 2.0]]))
+        A.assemble()
+        ksp.setOperators(A)
+        ksp.setFromOptions()
+        ksp.setUp()             # factors (LU with the solver package); no solve, so no monitor
+    finally:
+        ksp.destroy()
+        A.destroy()
+
+
+def _works() -> bool:
+    try:
+        _tiny_setup()
+        return True
+    except PETSc.Error:
+        return False
+
+
+def check_solver_options(command_line: set[str], scene_solver: dict[str, str]) -> None:
+    """Raise OptionError when the options in force cannot set up a solver, naming the one to
+    blame: each option set by the user (command line, then scene) is left out in turn, and the
+    one whose removal makes the set-up work is named. ``command_line``: option names given there.
+    """
+    if _works():
+        return
+    opts = PETSc.Options()
+    db = _database()
+
+    def source(name: str) -> str:
+        if name in command_line:
+            return "command line"
+        return "scene" if name in scene_solver else "default"
+
+    suspects = [n for n in TYPE_OPTIONS if n in db]
+    suspects += sorted(n for n in db if n not in TYPE_OPTIONS
+                       and (n in command_line or n in scene_solver))
+    for name in suspects:
+        value = db[name]
+        opts.delValue(name)
+        try:
+            fixed = _works()
+        finally:
+            opts.setValue(name, value)
+        if fixed:
+            what = "is not known to this PETSc (a misspelling, or a package it was not built with)" \
+                if name in TYPE_OPTIONS else "is not a valid value"
+            raise OptionError(name, source(name), f"{value!r} {what}")
+    raise OptionError("", "", "PETSc cannot set up a linear solver from these options: "
+                      + " ".join(f"-{k} {v}".rstrip() for k, v in sorted(db.items())))
+
+
+def _petsc_library() -> ctypes.CDLL | None:
+    """The PETSc shared library this process has loaded, for the calls petsc4py lacks."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = [line.split()[-1] for line in maps if "libpetsc" in line and ".so" in line]
+        return ctypes.CDLL(paths[0]) if paths else None
+    except (OSError, IndexError):
+        return None
+
+
+def unused_options() -> list[str] | None:
+    """Names of the options that nothing has looked up so far (PetscOptionsLeftGet), or None
+    when the library cannot be reached."""
+    lib = _petsc_library()
+    if lib is None or not hasattr(lib, "PetscOptionsLeftGet"):
+        return None
+    int_type = ctypes.c_int64 if np.dtype(PETSc.IntType).itemsize == 8 else ctypes.c_int32
+    n = int_type()
+    names = ctypes.POINTER(ctypes.c_char_p)()
+    values = ctypes.POINTER(ctypes.c_char_p)()
+    if lib.PetscOptionsLeftGet(None, ctypes.byref(n), ctypes.byref(names), ctypes.byref(values)):
+        return None
+    left = [names[i].decode() for i in range(n.value)]
+    lib.PetscOptionsLeftRestore(None, ctypes.byref(n), ctypes.byref(names), ctypes.byref(values))
+    return left
+
+
+def unused_options_warning(command_line: set[str], scene_solver: dict[str, str]) -> str | None:
+    """A warning naming the options no solver used, with where each came from, or None."""
+    left = unused_options()
+    if not left:
+        return None
+    named = [f"-{n} (command line)" if n in command_line else
+             f"[solver] {n}" if n in scene_solver else f"-{n}" for n in left]
+    return ("PETSc options never used (misspelt, or for a solver not in use): "
+            + ", ".join(named))

@@ -1,0 +1,89 @@
+"""Every rank ends with the same exit status, and a failure on one rank ends them all.
+
+The ranks agree on the status (the largest) over a communicator of their own, so the agreement
+never matches a collective of the run. A rank that failed waits for the others at most
+``FAILURE_GRACE`` seconds: when they do not come (they wait in a collective the failed rank
+never enters) it aborts the whole job with its status, so nothing hangs. A rank that fails in
+the middle of the run arms a watchdog (``arm``) before it tidies up, since tidying up (the
+summary's timings) is itself collective; the agreement disarms it. The message of the first
+rank that failed is printed once, by rank 0.
+"""
+
+from __future__ import annotations
+
+import sys
+import threading
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+#: seconds a failed rank waits for the others before it aborts the job
+FAILURE_GRACE = 4.0
+
+
+_watchdog: threading.Timer | None = None
+
+
+def arm(status: int, message: str) -> None:
+    """After a failure on this rank: abort the job with ``status`` unless the ranks agree
+    within FAILURE_GRACE seconds (a no-op on one rank)."""
+    global _watchdog
+    comm = MPI.COMM_WORLD
+    if comm.size == 1 or _watchdog is not None:
+        return
+
+    def abort() -> None:
+        _print(f"pmm: error: {message}", f" (rank {comm.rank}; the other ranks did not respond: "
+                                         "aborting)")
+        comm.Abort(status)
+
+    _watchdog = threading.Timer(FAILURE_GRACE, abort)
+    _watchdog.daemon = True
+    _watchdog.start()
+
+
+def disarm() -> None:
+    global _watchdog
+    if _watchdog is not None:
+        _watchdog.cancel()
+        _watchdog = None
+
+
+class Agreement:
+    """The exit-status agreement of one run (create it on every rank, first thing)."""
+
+    def __init__(self, comm: MPI.Comm):
+        self.comm = comm.Dup()
+        self.rank, self.size = comm.rank, comm.size
+
+    def settle(self, status: int, message: str | None) -> int:
+        """The status every rank ends with (the largest); prints the first failed rank's
+        message on rank 0. Collective; a failed rank aborts the job when the others do not come
+        within FAILURE_GRACE seconds."""
+        if self.size > 1:
+            send = np.array([status], dtype=np.int64)
+            final = np.zeros(1, dtype=np.int64)
+            request = self.comm.Iallreduce(send, final, op=MPI.MAX)
+            deadline = time.monotonic() + FAILURE_GRACE
+            while not request.Test():
+                if status != 0 and time.monotonic() > deadline:
+                    _print(message, f" (rank {self.rank}; the other ranks did not respond: "
+                                    "aborting)")
+                    self.comm.Abort(status)
+                time.sleep(0.01 if status else 0.05)
+            disarm()
+            messages = self.comm.allgather(message if status else None)
+            status = int(final[0])
+            message = next((m for m in messages if m), None)
+        if self.rank == 0 and status != 0 and message:
+            _print(message)
+        return status
+
+    def free(self) -> None:
+        self.comm.Free()
+
+
+def _print(message: str | None, suffix: str = "") -> None:
+    if message:
+        print(f"{message}{suffix}", file=sys.stderr, flush=True)
