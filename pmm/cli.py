@@ -204,6 +204,11 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     scene = load_scene(args.scene)
     out = Path(args.out) if args.out else Path(scene.output.dir)
     problem = check_out_dir(out)
+    if problem is None and not args.check:
+        try:                        # every rank: each writes its own piece of the series
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            problem = f"{out} cannot be created: {err.strerror or err}"
     if problem is not None:
         if args.out:
             raise UsageError(f"--out: {problem}")

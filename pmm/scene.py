@@ -224,6 +224,8 @@ DOMAIN_BODY = "domain"
 #: the largest coordinate accepted, m: far beyond any slope, far below where areas and grid
 #: indices overflow
 COORDINATE_LIMIT = 1.0e9
+#: the largest magnitude of any number: beyond it, squares and norms overflow
+NUMBER_LIMIT = 1.0e100
 #: features of a body narrower than this fraction of mesh.size are refused (see pmm.geometry.narrow)
 MIN_FEATURE = 1.0e-4
 
@@ -269,6 +271,9 @@ def _number(file: str, key: str, value: Any, gt: float | None = None,
             ge: float | None = None, lt: float | None = None) -> float:
     """A finite float within the bounds; ints are accepted, booleans are not."""
     ok = _is_number(value) and math.isfinite(value)
+    if ok and abs(value) > NUMBER_LIMIT:
+        raise SceneError(file, key, f"{value:g} is beyond +-{NUMBER_LIMIT:g} (its squares and the "
+                                    "norms of the solution would overflow)")
     if ok:
         x = float(value)
         ok = (gt is None or x > gt) and (ge is None or x >= ge) and (lt is None or x < lt)
@@ -304,6 +309,9 @@ def _point(file: str, key: str, value: Any) -> Point:
     if not (isinstance(value, list) and len(value) == 2
             and all(_is_number(v) and math.isfinite(v) for v in value)):
         raise SceneError(file, key, f"must be a point [x, y] of two numbers, got {_describe(value)}")
+    if max(abs(value[0]), abs(value[1])) > NUMBER_LIMIT:
+        raise SceneError(file, key, f"{max(value, key=abs):g} is beyond +-{NUMBER_LIMIT:g} (its "
+                                    "squares and the norms of the solution would overflow)")
     return (float(value[0]), float(value[1]))
 
 
@@ -476,7 +484,11 @@ def _read_head(doc: _Table) -> tuple[str, str, float]:
 
 def _read_mesh(doc: _Table) -> Mesh:
     t = doc.table("mesh", _KEYS["mesh"], required=True)
-    return Mesh(size=t.number("size", gt=0.0), origin=t.read("origin", (0.0, 0.0), _position))
+    size = t.number("size", gt=0.0)
+    if size > COORDINATE_LIMIT:
+        raise t.error("size", f"{size:g} m is beyond {COORDINATE_LIMIT:g} m (the grid's nodes and "
+                              "areas would overflow)")
+    return Mesh(size=size, origin=t.read("origin", (0.0, 0.0), _position))
 
 
 def _read_analysis(doc: _Table) -> Analysis:

@@ -14,7 +14,7 @@ import numpy as np
 from petsc4py import PETSc
 
 DEFAULTS = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
-#: the options checked one by one, in this order, before the whole set
+#: the options that choose the solver (checked by name; the others by leaving them out)
 TYPE_OPTIONS = ("ksp_type", "pc_type", "pc_factor_mat_solver_type")
 
 
@@ -66,35 +66,58 @@ def _works() -> bool:
         return False
 
 
+def _known_type(kind: str, value: str) -> bool:
+    """Whether this PETSc knows a KSP or PC type of that name."""
+    obj = (PETSc.KSP() if kind == "ksp_type" else PETSc.PC()).create(comm=PETSc.COMM_SELF)
+    try:
+        obj.setType(value)
+        return True
+    except PETSc.Error:
+        return False
+    finally:
+        obj.destroy()
+
+
+def _works_with(name: str, value: str | None) -> bool:
+    """Whether the set-up works with option ``name`` set to ``value`` (None: left out)."""
+    opts = PETSc.Options()
+    old = _database()[name]
+    if value is None:
+        opts.delValue(name)
+    else:
+        opts.setValue(name, value)
+    try:
+        return _works()
+    finally:
+        opts.setValue(name, old)
+
+
 def check_solver_options(command_line: set[str], scene_solver: dict[str, str]) -> None:
     """Raise OptionError when the options in force cannot set up a solver, naming the one to
-    blame: each option set by the user (command line, then scene) is left out in turn, and the
-    one whose removal makes the set-up work is named. ``command_line``: option names given there.
+    blame: a KSP or PC type this PETSc does not know, a solver package it was not built with
+    (the set-up works with PETSc's own), or else the option set by the user (command line,
+    then scene) whose removal makes the set-up work. ``command_line``: option names given there.
     """
     if _works():
         return
-    opts = PETSc.Options()
     db = _database()
 
-    def source(name: str) -> str:
-        if name in command_line:
-            return "command line"
-        return "scene" if name in scene_solver else "default"
+    def fail(name: str, message: str) -> OptionError:
+        source = "command line" if name in command_line else \
+            "scene" if name in scene_solver else "default"
+        return OptionError(name, source, f"{db[name]!r} {message}")
 
-    suspects = [n for n in TYPE_OPTIONS if n in db]
-    suspects += sorted(n for n in db if n not in TYPE_OPTIONS
-                       and (n in command_line or n in scene_solver))
-    for name in suspects:
-        value = db[name]
-        opts.delValue(name)
-        try:
-            fixed = _works()
-        finally:
-            opts.setValue(name, value)
-        if fixed:
-            what = "is not known to this PETSc (a misspelling, or a package it was not built with)" \
-                if name in TYPE_OPTIONS else "is not a valid value"
-            raise OptionError(name, source(name), f"{value!r} {what}")
+    unknown = "is not known to this PETSc (a misspelling, or a package it was not built with)"
+    for kind in ("ksp_type", "pc_type"):
+        if kind in db and not _known_type(kind, db[kind]):
+            raise fail(kind, unknown)
+    package = "pc_factor_mat_solver_type"
+    if package in db and db[package] != "petsc" and _works_with(package, "petsc"):
+        raise fail(package, "is not a solver package this PETSc can use here (not built with "
+                            "it, or it cannot factor this kind of matrix)")
+    for name in sorted(n for n in db if n in command_line or n in scene_solver):
+        if name not in TYPE_OPTIONS and _works_with(name, None):
+            raise fail(name, "is not a valid value")
     raise OptionError("", "", "PETSc cannot set up a linear solver from these options: "
                       + " ".join(f"-{k} {v}".rstrip() for k, v in sorted(db.items())))
 
