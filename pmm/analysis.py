@@ -17,7 +17,7 @@ from mpi4py import MPI
 from .discretize import Discretization, discretize
 from .geometry.covers import count_parts
 from .agree import arm
-from .refuse import refuse_fragments
+from .refuse import refuse_unsound
 from .io import SeriesWriter, Summary
 from .io.vtk import write_atomic
 from .log import logger
@@ -52,7 +52,7 @@ def check(scene: Scene) -> dict[str, int]:
     """--check: validate, build the covers, report their counts."""
     check_solvable(scene)
     problem, disc, seconds = build(scene)
-    refuse_fragments(scene, problem, disc)
+    refuse_unsound(scene, problem, disc)
     counts = mesh_counts(disc)
     logger.info("check: %d pieces in %d triangles, %d covers, %d unknowns, %d part(s) (%.2f s)",
                 counts["elements"], len(np.unique(disc.pieces.tri)), counts["covers"],

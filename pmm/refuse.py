@@ -8,6 +8,27 @@ from .problem import Problem
 from .scene import Scene, SceneError
 
 
+def refuse_unsound(scene: Scene, problem: Problem, disc: Discretization) -> None:
+    """Refuse what the cut pieces show the mesh cannot handle: fragments, and supports or loads
+    that no piece edge carries (SceneError)."""
+    refuse_fragments(scene, problem, disc)
+    refuse_empty_selections(scene, disc)
+
+
+def refuse_empty_selections(scene: Scene, disc: Discretization) -> None:
+    """Every support and load acts on some length of the pieces' boundaries."""
+    for what, items, edges in (("supports", scene.supports, disc.supports),
+                               ("loads", scene.loads, disc.loads)):
+        for i, (item, e) in enumerate(zip(items, edges)):
+            if e.length.sum() > 0.0:
+                continue
+            sel = item.selector
+            key = "side" if sel.side is not None else "segment" if sel.segment is not None else "body"
+            raise SceneError(scene.path, f"{what}[{i}].{key}",
+                             "selects a part of the boundary that no piece of material lies on "
+                             "(it is cut away by a crack, or shorter than round-off)")
+
+
 def refuse_fragments(scene: Scene, problem: Problem, disc: Discretization) -> None:
     """A part of a body that the mesh left attached to nothing is refused (SceneError naming
     the body's boundary and the fragment's place), never integrated as a free body."""

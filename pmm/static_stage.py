@@ -23,7 +23,7 @@ from .io import Summary
 from .log import logger
 from .parallel.petsc import Assembly, assemble_static, reassemble_static
 from .problem import Problem
-from .refuse import refuse_fragments
+from .refuse import refuse_unsound
 from .scene import Scene
 from .snapshot import probe_values
 from .solvers.static import StaticSolution, solve_static
@@ -76,7 +76,7 @@ class StaticStage:
         t0 = time.perf_counter()
         if self.disc is None:
             self.disc = discretize(self.problem)
-            refuse_fragments(self.scene, self.problem, self.disc)
+            refuse_unsound(self.scene, self.problem, self.disc)
         else:
             self.disc, redone = rediscretize(self.problem, self.disc, new_segments)
             logger.info("static step %d: re-cut %d triangle(s), re-found %d cover(s)", self.step,

@@ -193,6 +193,7 @@ def test_summary_skeleton(tmp_path: Path) -> None:
         "events": [],
         "probes": {},
         "timings": {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0},
+        "warnings": [],
     }
 
 

@@ -216,3 +216,24 @@ def test_two_ranks_end_together(workdir, case, text, extra, status, word):
     assert "Traceback" not in r.stderr + r.stdout
     lines = [ln for ln in r.stderr.splitlines() if ln.startswith("pmm:")]
     assert len(lines) == 1 and word in lines[0], r.stderr
+
+
+def test_fragments_are_refused_when_a_narrow_feature_gets_through(monkeypatch):
+    """The second line of defence: with the width rule switched off, the needle's pieces come
+    out as parts attached to nothing, and the scene is refused naming them (before: 6 parts
+    and displacements of 1.5e13 m, exit 0)."""
+    import tomllib
+
+    import pmm.scene
+    from pmm.analysis import check
+    from pmm.scene import SceneError, parse_scene
+
+    monkeypatch.setattr(pmm.scene, "MIN_FEATURE", 0.0)
+    text = sub(BOX, "[[0, 0], [10, 0], [10, 5], [5.000000001, 5], [5, 8], [4.999999999, 5], "
+                    "[0, 5]]").replace("size = 1.0", "size = 0.5")
+    scene = parse_scene(tomllib.loads(text), "needle.toml")
+    with pytest.raises(SceneError) as err:
+        check(scene)
+    message = str(err.value)
+    assert "domain.boundary" in message and "attached to nothing" in message
+    assert "near (5, " in message

@@ -85,3 +85,62 @@ def test_short_support_holds_the_body(solve):
     far = s.u_at([[5.0, 5.0 - 1e-9], [9.9, 2.5]])
     assert np.all(np.isfinite(far)) and np.abs(far).max() > 1e-4
     assert np.abs(on).max() < 0.05 * np.abs(far).max()
+
+
+CLI_SCENE = """
+[scene]
+name = "seg"
+gravity = 0
+[mesh]
+size = 0.5
+origin = [0.13, 0.07]
+[material]
+young = 1.0e7
+poisson = 0.3
+[domain]
+boundary = BOUNDARY
+[[supports]]
+SUPPORT
+[[loads]]
+segment = [[A, 5], [B, 5]]
+pressure = 1.0e5
+[[probes]]
+name = "mid"
+point = [5.0, 5.0]
+[[probes]]
+name = "corner"
+point = [10.0, 5.0]
+"""
+
+
+def _cli(tmp_path, name, boundary, a, b, support='side = "bottom"'):
+    from runner import run_pmm
+
+    text = (CLI_SCENE.replace("BOUNDARY", boundary).replace("SUPPORT", support)
+            .replace("A, 5", f"{a}, 5").replace("B, 5", f"{b}, 5"))
+    (tmp_path / f"{name}.toml").write_text(text)
+    r = run_pmm([str(tmp_path / f"{name}.toml"), "--out", str(tmp_path / name), "--quiet"],
+                tmp_path, timeout=120)
+    assert r.returncode == 0, r.stderr
+    import json
+    probes = json.loads((tmp_path / name / "summary.json").read_text())["probes"]
+    return {k: np.array(v[-1]["displacement"]) for k, v in probes.items()}
+
+
+def test_command_line_segment_equals_ring_vertices_at_its_ends(tmp_path):
+    """The issue's case: a pressure on [[4, 5], [6, 5]] of a top edge from x = 0 to 10 gives the
+    answer of a ring with vertices at 4 and 6 (before: 177 of 200 kN/m, 11% lost)."""
+    plain = _cli(tmp_path, "plain", "[[0, 0], [10, 0], [10, 5], [0, 5]]", 4, 6)
+    split = _cli(tmp_path, "split", "[[0, 0], [10, 0], [10, 5], [6, 5], [4, 5], [0, 5]]", 4, 6)
+    for k in plain:
+        assert np.allclose(plain[k], split[k], rtol=1e-9, atol=1e-12 * np.abs(split[k]).max())
+    assert plain["mid"][1] < 0
+
+
+def test_command_line_short_segments_act(tmp_path):
+    """A load segment shorter than a piece edge moves the top; a 0.3 m support with h = 0.5 is
+    enough to hold the block (before: displacement 0; and a support with no effect)."""
+    u = _cli(tmp_path, "short", "[[0, 0], [10, 0], [10, 5], [0, 5]]", 4.2, 4.25,
+             support="segment = [[4.1, 0], [4.4, 0]]")
+    assert u["mid"][1] < -1e-6 and np.all(np.isfinite(u["corner"]))
+    assert np.abs(u["corner"]).max() < 1.0
