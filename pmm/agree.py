@@ -14,26 +14,33 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from typing import Callable
 
 import numpy as np
 from mpi4py import MPI
 
 #: seconds a failed rank waits for the others before it aborts the job
-FAILURE_GRACE = 4.0
+FAILURE_GRACE = 3.0
 
 
 _watchdog: threading.Timer | None = None
 
 
-def arm(status: int, message: str) -> None:
+def arm(status: int, message: str, on_abort: Callable[[], None] | None = None) -> None:
     """After a failure on this rank: abort the job with ``status`` unless the ranks agree
-    within FAILURE_GRACE seconds (a no-op on one rank)."""
+    within FAILURE_GRACE seconds (a no-op on one rank); ``on_abort`` runs first (it records
+    the failure)."""
     global _watchdog
     comm = MPI.COMM_WORLD
     if comm.size == 1 or _watchdog is not None:
         return
 
     def abort() -> None:
+        if on_abort is not None:
+            try:
+                on_abort()
+            except Exception:  # noqa: BLE001 - the abort must happen
+                pass
         _print(f"pmm: error: {message}", f" (rank {comm.rank}; the other ranks did not respond: "
                                          "aborting)")
         comm.Abort(status)

@@ -95,6 +95,12 @@ def _warn_unused_options(summary: Summary, command_line: frozenset[str] | set[st
         summary.warn(message)
 
 
+def _record_alone(summary: Summary, message: str) -> None:
+    """summary.json says "failed", written by this rank whatever its number (the job aborts)."""
+    summary.data.update(status="failed", error=message)
+    write_atomic(summary.path, summary.text())
+
+
 def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         command_line: frozenset[str] | set[str] = frozenset()) -> Summary:
     """Run the scene; write every output into out_dir. Raises RunFailed after writing the failure.
@@ -126,11 +132,14 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         logger.info("done: %s (%.2f s)", out_dir / f"{scene.name}.pvd", timings["total"])
         return summary
     except Exception as err:  # noqa: BLE001 - every failure must reach summary.json
-        arm(2 if isinstance(err, SceneError) else 1, str(err))   # tidying up is collective
-        if os.environ.get("PMM_DEBUG"):
-            raise
         message = str(err) if isinstance(err, (SolverError, RunFailed, SceneError)) else \
             f"{type(err).__name__}: {err} (set PMM_DEBUG=1 for a traceback)"
+        # tidying up is collective: should the other ranks not come, this rank records the
+        # failure and aborts the job
+        arm(2 if isinstance(err, SceneError) else 1, message,
+            on_abort=lambda: _record_alone(summary, f"{message} (on rank {comm.rank} alone)"))
+        if os.environ.get("PMM_DEBUG"):
+            raise
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         _warn_unused_options(summary, command_line, scene.solver)

@@ -237,3 +237,42 @@ def test_fragments_are_refused_when_a_narrow_feature_gets_through(monkeypatch):
     message = str(err.value)
     assert "domain.boundary" in message and "attached to nothing" in message
     assert "near (5, " in message
+
+
+DRIVER = '''
+import sys
+import pmm.static_stage as stage
+
+solve = stage.StaticStage._solve
+
+
+def failing_on_rank_1(self):
+    if self.comm.rank == 1:
+        raise RuntimeError("injected failure on rank 1")
+    return solve(self)
+
+
+stage.StaticStage._solve = failing_on_rank_1
+from pmm.cli import main
+sys.exit(main())
+'''
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+def test_a_failure_on_one_rank_alone_ends_every_rank(workdir):
+    """Rank 1 fails in the middle of the static stage while rank 0 waits in a collective: the
+    job ends with status 1 within seconds, and summary.json says failed."""
+    import subprocess
+    import sys
+
+    (workdir / "driver.py").write_text(DRIVER)
+    (workdir / "scene.toml").write_text(BASE)
+    out = workdir / "out"
+    r = subprocess.run(["mpirun", "-n", "2", sys.executable, str(workdir / "driver.py"),
+                        str(workdir / "scene.toml"), "--out", str(out), "--quiet"],
+                       cwd=workdir, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                       capture_output=True, text=True, timeout=10)
+    assert r.returncode == 1, r.stderr
+    assert "injected failure on rank 1" in r.stderr and "Traceback" not in r.stderr
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and "injected failure" in summary["error"]

@@ -32,12 +32,21 @@ def _database() -> dict[str, str]:
             for k, v in PETSc.Options().getAll().items()}
 
 
+#: the preconditioners that pmm's default solver package applies to
+FACTOR_PCS = ("lu", "cholesky")
+
+
 def apply_solver_options(scene_solver: dict[str, str]) -> dict[str, str]:
-    """Fill the global options database below what the command line set; return the result."""
+    """Fill the global options database below what the command line set; return the result.
+    pmm's default solver package (MUMPS) is put in only for a direct factorization (it has no
+    ILU or ICC)."""
     opts = PETSc.Options()
     for table in (scene_solver, DEFAULTS):
         for key, value in table.items():
-            if key not in _database():
+            db = _database()
+            if key == "pc_factor_mat_solver_type" and db.get("pc_type") not in FACTOR_PCS:
+                continue
+            if key not in db:
                 opts.setValue(key, value)
     db = _database()
     return {k: db.get(k, "") for k in set(scene_solver) | set(DEFAULTS)}
@@ -150,11 +159,11 @@ def unused_options() -> list[str] | None:
 
 
 def unused_options_warning(command_line: set[str], scene_solver: dict[str, str]) -> str | None:
-    """A warning naming the options no solver used, with where each came from, or None."""
-    left = unused_options()
+    """A warning naming the options the user set (command line, scene) that no solver used,
+    with where each came from, or None."""
+    left = [n for n in unused_options() or [] if n in command_line or n in scene_solver]
     if not left:
         return None
-    named = [f"-{n} (command line)" if n in command_line else
-             f"[solver] {n}" if n in scene_solver else f"-{n}" for n in left]
+    named = [f"-{n} (command line)" if n in command_line else f"[solver] {n}" for n in left]
     return ("PETSc options never used (misspelt, or for a solver not in use): "
             + ", ".join(named))
