@@ -47,7 +47,7 @@ exit status:
   0   the run finished (or --check, --help, --version, --scene-reference)
   1   the run failed: the message says why; summary.json has "status": "failed" and "error"
   2   the scene or the command line is wrong: one line naming the file, the TOML key (or the
-      option) and what is wrong; nothing is computed
+      option) and what is wrong; nothing is solved
 
 Every rank ends with the same status; a failure on one rank ends the others within seconds.
 PMM_DEBUG=1 shows the traceback of an unexpected failure.

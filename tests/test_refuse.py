@@ -276,3 +276,15 @@ def test_a_failure_on_one_rank_alone_ends_every_rank(workdir):
     assert "injected failure on rank 1" in r.stderr and "Traceback" not in r.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and "injected failure" in summary["error"]
+
+
+@pytest.mark.parametrize("options", [["-ksp_type", "gmres", "-pc_type", "ilu"],
+                                     ["-ksp_type", "cg", "-pc_type", "gamg"],
+                                     ["-pc_type", "bjacobi", "-sub_pc_type", "lu"]],
+                         ids=["ilu", "gamg", "bjacobi"])
+def test_usual_solver_options_are_accepted(workdir, options):
+    """The early check refuses nothing that works (MUMPS, pmm's default package, is only put in
+    for LU and Cholesky: it has no ILU)."""
+    (workdir / "scene.toml").write_text(BASE)
+    r = run_pmm([str(workdir / "scene.toml"), "--check", *options], workdir, timeout=60)
+    assert r.returncode == 0, r.stderr

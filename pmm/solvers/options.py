@@ -42,9 +42,10 @@ def apply_solver_options(scene_solver: dict[str, str]) -> dict[str, str]:
     ILU or ICC)."""
     opts = PETSc.Options()
     for table in (scene_solver, DEFAULTS):
-        for key, value in table.items():
+        for key, value in table.items():        # DEFAULTS has pc_type before the package
             db = _database()
-            if key == "pc_factor_mat_solver_type" and db.get("pc_type") not in FACTOR_PCS:
+            if (table is DEFAULTS and key == "pc_factor_mat_solver_type"
+                    and db.get("pc_type") not in FACTOR_PCS):
                 continue
             if key not in db:
                 opts.setValue(key, value)
