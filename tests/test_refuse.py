@@ -112,7 +112,12 @@ CASES = [
     ("output.dir is a file", BASE + '[output]\ndir = "FILE"\n', ["--no-out"], 2,
      ["output.dir", "is a file"]),
     ("--out is a file with --check", BASE, ["--out", "FILE", "--check"], 2, ["--out"]),
+    ("gravity 1e200", sub("[scene]", "[scene]\ngravity = 1e200"), [], 2, ["scene.gravity"]),
+    ("mesh.size 1e-9 with --check", sub("size = 1.0", "size = 1e-9"), ["--check"], 2,
+     ["mesh.size", "1.15e+20 pieces"]),
     # a run that fails is exit 1 with the cause
+    ("contact penalty 1e99", BASE + "[[cracks]]\npoints = [[5, 5], [5, 3]]\n[contact]\n"
+     "penalty = 1e99\n", [], 1, ["run failed", "not accurate"]),
     ("solver gives up", BASE + '[solver]\nksp_type = "cg"\npc_type = "none"\nksp_max_it = 1\n',
      [], 1, ["run failed", "did not converge"]),
 ]
@@ -142,6 +147,17 @@ def test_refused_with_a_message_naming_the_cause(workdir, case, text, extra, sta
     assert len(err.splitlines()) == 1, err
     for w in words:
         assert w in err, (w, err)
+
+
+@pytest.mark.parametrize("kind", ["directory", "binary"])
+def test_unreadable_scene_file(workdir, kind):
+    scene = workdir / "scene.toml"
+    if kind == "directory":
+        scene.mkdir()
+    else:
+        scene.write_bytes(b"\xff\xfe\x00")
+    r = run_pmm([str(scene)], workdir, timeout=60)
+    assert r.returncode == 2 and str(scene) in r.stderr and "Traceback" not in r.stderr
 
 
 def test_unused_options_are_named_at_the_end(workdir):
