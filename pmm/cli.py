@@ -170,7 +170,7 @@ def main(argv: list[str] | None = None) -> int:
         scene, out, status, message = None, None, 0, None
         try:
             scene, out = prepare(args, petsc_names(petsc_args), ranks_on_node)
-        except Exception as err:  # noqa: BLE001 - each rank reports, then the ranks agree
+        except BaseException as err:  # noqa: BLE001 - each rank reports, then the ranks agree
             status, message = _failure(err)
         status = agreement.settle(status, message)
         if status != 0:
