@@ -305,10 +305,15 @@ def _string(file: str, key: str, value: Any, choices: Iterable[str] | None = Non
     return value
 
 
-def _point(file: str, key: str, value: Any) -> Point:
+def _two_numbers(file: str, key: str, value: Any) -> Point:
     if not (isinstance(value, list) and len(value) == 2
             and all(_is_number(v) and math.isfinite(v) for v in value)):
         raise SceneError(file, key, f"must be a point [x, y] of two numbers, got {_describe(value)}")
+    return (float(value[0]), float(value[1]))
+
+
+def _point(file: str, key: str, value: Any) -> Point:
+    value = _two_numbers(file, key, value)
     if max(abs(value[0]), abs(value[1])) > NUMBER_LIMIT:
         raise SceneError(file, key, f"{max(value, key=abs):g} is beyond +-{NUMBER_LIMIT:g} (its "
                                     "squares and the norms of the solution would overflow)")
@@ -317,7 +322,7 @@ def _point(file: str, key: str, value: Any) -> Point:
 
 def _position(file: str, key: str, value: Any) -> Point:
     """A point of the geometry: within COORDINATE_LIMIT of the origin."""
-    p = _point(file, key, value)
+    p = _two_numbers(file, key, value)
     if max(abs(p[0]), abs(p[1])) > COORDINATE_LIMIT:
         raise SceneError(file, key, f"the coordinate {max(p, key=abs):g} is beyond +-{COORDINATE_LIMIT:g} m "
                                     "(areas and grid indices would overflow); shift the geometry")
