@@ -187,8 +187,6 @@ def test_scene_reference_is_printed_and_is_docs_scene_md(workdir):
     assert r.stdout == (ROOT / "docs" / "scene.md").read_text()
 
 
-@pytest.mark.skipif(shutil.which("pip") is None and not (Path(os.__file__).parent).exists(),
-                    reason="needs pip")
 def test_built_package_ships_the_scene_reference(tmp_path):
     """The wheel carries docs/scene.md as pmm/docs/scene.md, byte for byte."""
     import subprocess
@@ -257,18 +255,20 @@ def test_fragments_are_refused_when_a_narrow_feature_gets_through(monkeypatch):
 
 DRIVER = '''
 import sys
+from mpi4py import MPI
 import pmm.static_stage as stage
 
-solve = stage.StaticStage._solve
+refuse = stage.refuse_unsound
 
 
-def failing_on_rank_1(self):
-    if self.comm.rank == 1:
+def failing_on_rank_1(*args):
+    """Rank 1 fails right after the pieces are cut; rank 0 goes on to the assembly."""
+    if MPI.COMM_WORLD.rank == 1:
         raise RuntimeError("injected failure on rank 1")
-    return solve(self)
+    return refuse(*args)
 
 
-stage.StaticStage._solve = failing_on_rank_1
+stage.refuse_unsound = failing_on_rank_1
 from pmm.cli import main
 sys.exit(main())
 '''
@@ -276,7 +276,7 @@ sys.exit(main())
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
 def test_a_failure_on_one_rank_alone_ends_every_rank(workdir):
-    """Rank 1 fails in the middle of the static stage while rank 0 waits in a collective: the
+    """Rank 1 fails in the static stage while rank 0 waits in a collective of the assembly: the
     job ends with status 1 within seconds, and summary.json says failed."""
     import subprocess
     import sys
