@@ -1,17 +1,170 @@
-"""PETSc options: the command line beats the scene's [solver] table, which beats pmm's defaults."""
+"""PETSc options: the command line beats the scene's [solver] table, which beats pmm's defaults.
+
+They are checked before any geometry is built: a KSP on a tiny matrix (on this rank alone) is
+set up from them, so a wrong type or solver package is refused at once, naming the option. At
+the end of a run the options PETSc never looked at (a typo, an option of a solver not in use)
+are named, as -options_left does.
+"""
 
 from __future__ import annotations
 
+import ctypes
+
+import numpy as np
 from petsc4py import PETSc
 
 DEFAULTS = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
+#: the options that choose the solver (checked by name; the others by leaving them out)
+TYPE_OPTIONS = ("ksp_type", "pc_type", "pc_factor_mat_solver_type")
+
+
+class OptionError(Exception):
+    """A PETSc option that cannot work: its name, where it came from, and what is wrong."""
+
+    def __init__(self, name: str, source: str, message: str):
+        super().__init__(name, source, message)
+        self.name, self.source, self.message = name, source, message
+
+
+def _database() -> dict[str, str]:
+    """Every option set, without marking any as used (a query by name would)."""
+    return {k.lstrip("-"): ("" if v is None else str(v))
+            for k, v in PETSc.Options().getAll().items()}
+
+
+#: the preconditioners that pmm's default solver package applies to
+FACTOR_PCS = ("lu", "cholesky")
 
 
 def apply_solver_options(scene_solver: dict[str, str]) -> dict[str, str]:
-    """Fill the global options database below what the command line set; return the result."""
+    """Fill the global options database below what the command line set; return the result.
+    pmm's default solver package (MUMPS) is put in only for a direct factorization (it has no
+    ILU or ICC)."""
     opts = PETSc.Options()
     for table in (scene_solver, DEFAULTS):
-        for key, value in table.items():
-            if not opts.hasName(key):
+        for key, value in table.items():        # DEFAULTS has pc_type before the package
+            db = _database()
+            if (table is DEFAULTS and key == "pc_factor_mat_solver_type"
+                    and db.get("pc_type") not in FACTOR_PCS):
+                continue
+            if key not in db:
                 opts.setValue(key, value)
-    return {k: opts.getString(k, "") for k in set(scene_solver) | set(DEFAULTS)}
+    db = _database()
+    return {k: db.get(k, "") for k in set(scene_solver) | set(DEFAULTS)}
+
+
+def _tiny_setup() -> None:
+    """A KSP set up from the options on a 2 x 2 SPD matrix on this rank; raises PETSc.Error."""
+    A = PETSc.Mat().createAIJ([2, 2], nnz=2, comm=PETSc.COMM_SELF)
+    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+    try:
+        A.setValues([0, 1], [0, 1], np.array([[2.0, -1.0], [-1.0, 2.0]]))
+        A.assemble()
+        ksp.setOperators(A)
+        ksp.setFromOptions()
+        ksp.setUp()             # factors (LU with the solver package); no solve, so no monitor
+    finally:
+        ksp.destroy()
+        A.destroy()
+
+
+def _works() -> bool:
+    try:
+        _tiny_setup()
+        return True
+    except PETSc.Error:
+        return False
+
+
+def _known_type(kind: str, value: str) -> bool:
+    """Whether this PETSc knows a KSP or PC type of that name."""
+    obj = (PETSc.KSP() if kind == "ksp_type" else PETSc.PC()).create(comm=PETSc.COMM_SELF)
+    try:
+        obj.setType(value)
+        return True
+    except PETSc.Error:
+        return False
+    finally:
+        obj.destroy()
+
+
+def _works_with(name: str, value: str | None) -> bool:
+    """Whether the set-up works with option ``name`` set to ``value`` (None: left out)."""
+    opts = PETSc.Options()
+    old = _database()[name]
+    if value is None:
+        opts.delValue(name)
+    else:
+        opts.setValue(name, value)
+    try:
+        return _works()
+    finally:
+        opts.setValue(name, old)
+
+
+def check_solver_options(command_line: set[str], scene_solver: dict[str, str]) -> None:
+    """Raise OptionError when the options in force cannot set up a solver, naming the one to
+    blame: a KSP or PC type this PETSc does not know, a solver package it was not built with
+    (the set-up works with PETSc's own), or else the option set by the user (command line,
+    then scene) whose removal makes the set-up work. ``command_line``: option names given there.
+    """
+    if _works():
+        return
+    db = _database()
+
+    def fail(name: str, message: str) -> OptionError:
+        source = "command line" if name in command_line else \
+            "scene" if name in scene_solver else "default"
+        return OptionError(name, source, f"{db[name]!r} {message}")
+
+    unknown = "is not known to this PETSc (a misspelling, or a package it was not built with)"
+    for kind in ("ksp_type", "pc_type"):
+        if kind in db and not _known_type(kind, db[kind]):
+            raise fail(kind, unknown)
+    package = "pc_factor_mat_solver_type"
+    if package in db and db[package] != "petsc" and _works_with(package, "petsc"):
+        raise fail(package, "is not a solver package this PETSc can use here (not built with "
+                            "it, or it cannot factor this kind of matrix)")
+    for name in sorted(n for n in db if n in command_line or n in scene_solver):
+        if name not in TYPE_OPTIONS and _works_with(name, None):
+            raise fail(name, "is not a valid value")
+    raise OptionError("", "", "PETSc cannot set up a linear solver from these options: "
+                      + " ".join(f"-{k} {v}".rstrip() for k, v in sorted(db.items())))
+
+
+def _petsc_library() -> ctypes.CDLL | None:
+    """The PETSc shared library this process has loaded, for the calls petsc4py lacks."""
+    try:
+        with open("/proc/self/maps") as maps:
+            paths = [line.split()[-1] for line in maps if "libpetsc" in line and ".so" in line]
+        return ctypes.CDLL(paths[0]) if paths else None
+    except (OSError, IndexError):
+        return None
+
+
+def unused_options() -> list[str] | None:
+    """Names of the options that nothing has looked up so far (PetscOptionsLeftGet), or None
+    when the library cannot be reached."""
+    lib = _petsc_library()
+    if lib is None or not hasattr(lib, "PetscOptionsLeftGet"):
+        return None
+    int_type = ctypes.c_int64 if np.dtype(PETSc.IntType).itemsize == 8 else ctypes.c_int32
+    n = int_type()
+    names = ctypes.POINTER(ctypes.c_char_p)()
+    values = ctypes.POINTER(ctypes.c_char_p)()
+    if lib.PetscOptionsLeftGet(None, ctypes.byref(n), ctypes.byref(names), ctypes.byref(values)):
+        return None
+    left = [names[i].decode() for i in range(n.value)]
+    lib.PetscOptionsLeftRestore(None, ctypes.byref(n), ctypes.byref(names), ctypes.byref(values))
+    return left
+
+
+def unused_options_warning(command_line: set[str], scene_solver: dict[str, str]) -> str | None:
+    """A warning naming the options the user set (command line, scene) that no solver used,
+    with where each came from, or None."""
+    left = [n for n in unused_options() or [] if n in command_line or n in scene_solver]
+    if not left:
+        return None
+    named = [f"-{n} (command line)" if n in command_line else f"[solver] {n}" for n in left]
+    return ("PETSc options never used (misspelt, or for a solver not in use): "
+            + ", ".join(named))
