@@ -1,0 +1,278 @@
+"""Problems of the reference set (BENCHMARKS.md), built as plain pmm Problems.
+
+Each builder takes the mesh size h first and places the body off the grid (a generic origin), so
+the boundaries cut the math triangles into pieces of every shape. Other modules (the benchmark
+cases, the stability cases, the tests) build their problems here: one way to build each.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..problem import CrackData, Dirichlet, MaterialData, Neumann, Problem, body_polygon
+from . import exact
+
+#: the grid origin as a fraction of h: no grid node or edge on a benchmark's lines
+ORIGIN = (0.1371, 0.2913)
+
+
+def generic_origin(h: float) -> tuple[float, float]:
+    return (ORIGIN[0] * h, ORIGIN[1] * h)
+
+
+def segment(p, q, body: int = 0, ring: int = 0) -> np.ndarray:
+    """One boundary segment (1, 6) [body, ring, x0, y0, x1, y1]."""
+    return np.array([[float(body), float(ring), p[0], p[1], q[0], q[1]]])
+
+
+def polyline(points, body: int = 0, ring: int = 0) -> np.ndarray:
+    """The segments (k, 6) of an open polyline."""
+    p = np.asarray(points, float)
+    k = len(p) - 1
+    return np.hstack([np.tile([float(body), float(ring)], (k, 1)), p[:-1], p[1:]])
+
+
+def arc(radius: float, start_deg: float, end_deg: float, n: int) -> np.ndarray:
+    """n + 1 points on a circular arc about the origin (vertices exactly on the circle)."""
+    t = np.radians(np.linspace(start_deg, end_deg, n + 1))
+    return radius * np.stack([np.cos(t), np.sin(t)], -1)
+
+
+# -- elasticity ---------------------------------------------------------------------------------
+
+COLUMN = dict(E=1.0e7, nu=0.3, gamma=2.0e4, B=2.0, H=10.0)
+
+
+def column(h: float, E: float = COLUMN["E"], nu: float = COLUMN["nu"],
+           gamma: float = COLUMN["gamma"], B: float = COLUMN["B"], H: float = COLUMN["H"],
+           corner=(0.013, 0.017), origin=None, plane: str = "strain") -> Problem:
+    """Laterally confined gravity column (BENCHMARKS 2): base fixed, rollers on both sides."""
+    x0, y0 = corner
+    c = [(x0, y0), (x0 + B, y0), (x0 + B, y0 + H), (x0, y0 + H)]
+    return Problem(h=h, bodies=[body_polygon(c)], body_material=np.array([0]),
+                   materials=[MaterialData(E, nu, gamma)], plane=plane,
+                   origin=generic_origin(h) if origin is None else tuple(origin),
+                   dirichlet=[Dirichlet(segment(c[0], c[1]), "xy"),
+                              Dirichlet(segment(c[1], c[2]), "x"),
+                              Dirichlet(segment(c[3], c[0]), "x")])
+
+
+def column_top(corner=(0.013, 0.017), B: float = COLUMN["B"], H: float = COLUMN["H"]):
+    """The middle of the column's top."""
+    return np.array([corner[0] + 0.5 * B, corner[1] + H])
+
+
+KIRSCH = dict(E=2.0e7, nu=0.3, p=1.0e4, a=1.0, L=4.0, arc_segments=256)
+
+
+def kirsch(h: float, a: float = KIRSCH["a"], L: float = KIRSCH["L"], p: float = KIRSCH["p"],
+           E: float = KIRSCH["E"], nu: float = KIRSCH["nu"],
+           n_arc: int = KIRSCH["arc_segments"]) -> Problem:
+    """Quarter of a plate with a circular hole (BENCHMARKS 4): symmetry rollers on the axes, the
+    exact Kirsch displacement on the two outer sides, the hole free (plane strain)."""
+    hole = arc(a, 90.0, 0.0, n_arc)
+    ring = [*hole, (L, 0.0), (L, L), (0.0, L)]
+    field = lambda x: exact.kirsch_displacement(x, a, p, E, nu, "strain")  # noqa: E731
+    return Problem(h=h, bodies=[body_polygon(ring)], body_material=np.array([0]),
+                   materials=[MaterialData(E, nu)], origin=generic_origin(h),
+                   dirichlet=[Dirichlet(segment((a, 0.0), (L, 0.0)), "y"),
+                              Dirichlet(segment((0.0, L), (0.0, a)), "x"),
+                              Dirichlet(polyline([(L, 0.0), (L, L), (0.0, L)]), "xy", field)])
+
+
+LAME = dict(E=2.0e7, nu=0.3, a=1.0, b=2.0, p_in=1.0e5, arc_segments=256)
+
+
+def lame(h: float, a: float = LAME["a"], b: float = LAME["b"], p_in: float = LAME["p_in"],
+         E: float = LAME["E"], nu: float = LAME["nu"], n_arc: int = LAME["arc_segments"]) -> Problem:
+    """Quarter of a thick cylinder under inner pressure (BENCHMARKS 5): rollers on the axes."""
+    inner, outer = arc(a, 0.0, 90.0, n_arc), arc(b, 0.0, 90.0, n_arc)
+    ring = [*outer, *inner[::-1]]
+    return Problem(h=h, bodies=[body_polygon(ring)], body_material=np.array([0]),
+                   materials=[MaterialData(E, nu)], origin=generic_origin(h),
+                   dirichlet=[Dirichlet(segment((a, 0.0), (b, 0.0)), "y"),
+                              Dirichlet(segment((0.0, b), (0.0, a)), "x")],
+                   neumann=[Neumann(polyline(inner[::-1]), pressure=p_in)])
+
+
+TIMOSHENKO = dict(L=48.0, D=12.0, P=1000.0, E=3.0e7, nu=0.3, end_segments=48)
+
+
+def timoshenko(h: float, L: float = TIMOSHENKO["L"], D: float = TIMOSHENKO["D"],
+               P: float = TIMOSHENKO["P"], E: float = TIMOSHENKO["E"],
+               nu: float = TIMOSHENKO["nu"], plane: str = "stress",
+               n_end: int = TIMOSHENKO["end_segments"]) -> Problem:
+    """Cantilever with parabolic end shear (BENCHMARKS 3): the exact displacement at x = 0, the
+    exact end traction at x = L (its mean over each of n_end segments), faces free."""
+    y = np.linspace(-D / 2, D / 2, n_end + 1)
+    # the loaded end has a vertex at every segment end: a load acts on the piece edges that
+    # lie on its segment, so the pieces must break where the traction steps
+    c = [(0.0, -D / 2), *[(L, yk) for yk in y], (0.0, D / 2)]
+    field = lambda x: exact.timoshenko_displacement(x, L, D, P, E, nu, plane)  # noqa: E731
+    I = D**3 / 12
+    # mean of P / (2 I) (D^2/4 - y^2) over [y0, y1]
+    prim = P / (2 * I) * (D**2 / 4 * y - y**3 / 3)
+    mean = np.diff(prim) / np.diff(y)
+    loads = [Neumann(segment((L, y0), (L, y1)), traction=(0.0, float(t)))
+             for y0, y1, t in zip(y[:-1], y[1:], mean)]
+    return Problem(h=h, bodies=[body_polygon(c)], body_material=np.array([0]),
+                   materials=[MaterialData(E, nu)], plane=plane, origin=generic_origin(h),
+                   dirichlet=[Dirichlet(segment(c[-1], c[0]), "xy", field)], neumann=loads)
+
+
+# -- cracks -------------------------------------------------------------------------------------
+
+GRIFFITH = dict(E=1.0e4, nu=0.25, p=1.0, a=1.0, half_width=10.0)
+GRIFFITH_CENTRE = (0.0123, 0.0345)        # off the grid's lines at every benchmark h
+#: traction segments per side of a cracked plate loaded by the exact infinite-plate field
+PLATE_SIDE_SEGMENTS = 40
+
+
+def cracked_plate(h: float, a: float, beta_deg: float, remote, pressure: float, half_width: float,
+                  E: float, nu: float, centre=(0.0, 0.0), origin=None,
+                  n_side: int = PLATE_SIDE_SEGMENTS, uniform=(0.0, 0.0, 0.0)) -> Problem:
+    """A square plate [-w, w]^2 with one straight crack, its sides loaded by the tractions of the
+    exact infinite-plate field (``exact.crack_plate_stress``, the mean of each of n_side
+    segments a side), plus a ``uniform`` stress (one a closed crack carries), so the plate stands
+    for the infinite one: no finite-width effect. One short
+    fixed segment at the middle of the base removes the rigid motions."""
+    w = half_width
+    beta = np.radians(beta_deg)
+    t = np.array([np.cos(beta), np.sin(beta)])
+    ctr = np.asarray(centre, float)
+    corners = np.array([(-w, -w), (w, -w), (w, w), (-w, w)])
+    s = np.linspace(0.0, 1.0, n_side + 1)[:-1]
+    ring = np.concatenate([p + s[:, None] * (q - p) for p, q in zip(corners, np.roll(corners, -1, 0))])
+    nxt = np.roll(ring, -1, 0)
+    d = nxt - ring
+    normal = np.stack([d[:, 1], -d[:, 0]], -1) / np.linalg.norm(d, axis=1)[:, None]
+    gauss = 0.5 + 0.5 * np.array([-np.sqrt(0.6), 0.0, np.sqrt(0.6)])
+    wts = np.array([5.0, 8.0, 5.0]) / 18.0
+    sig = sum(wk * exact.crack_plate_stress(ring + gk * d, ctr, beta, a, remote, pressure)
+              for gk, wk in zip(gauss, wts)) + np.asarray(uniform, float)
+    trac = np.stack([sig[:, 0] * normal[:, 0] + sig[:, 2] * normal[:, 1],
+                     sig[:, 2] * normal[:, 0] + sig[:, 1] * normal[:, 1]], -1)
+    loads = [Neumann(segment(p, q), traction=(float(tx), float(ty)))
+             for p, q, (tx, ty) in zip(ring, nxt, trac)]
+    return Problem(h=h, bodies=[body_polygon(ring)], body_material=np.array([0]),
+                   materials=[MaterialData(E, nu, tensile_strength=1.0)],
+                   origin=generic_origin(h) if origin is None else tuple(origin),
+                   cracks=[CrackData(np.array([ctr - a * t, ctr + a * t]), pressure=pressure)],
+                   dirichlet=[Dirichlet(segment((-0.5, -w), (0.5, -w)), "xy")], neumann=loads)
+
+
+def griffith(h: float, a: float = GRIFFITH["a"], p: float = GRIFFITH["p"],
+             half_width: float = GRIFFITH["half_width"], E: float = GRIFFITH["E"],
+             nu: float = GRIFFITH["nu"], centre=GRIFFITH_CENTRE, origin=None) -> Problem:
+    """Pressurized Griffith crack of half length a along x (BENCHMARKS 6), in a plate that stands
+    for the infinite one."""
+    return cracked_plate(h, a, 0.0, (0.0, 0.0, 0.0), p, half_width, E, nu, centre, origin)
+
+
+EDGE = dict(E=1.0e7, nu=0.3, s=1.0e4, W=1.0, height=2.0, ratio=0.5, y0=0.0037)
+
+
+def edge_crack(h: float, ratio: float = EDGE["ratio"], W: float = EDGE["W"],
+               height: float = EDGE["height"], s: float = EDGE["s"],
+               y0: float = EDGE["y0"]) -> Problem:
+    """Edge crack of depth ratio W from (0, y0) in a strip under end tension s (BENCHMARKS 7);
+    supports that only remove the rigid motions of the symmetric field."""
+    a = ratio * W
+    yb, yt, xc = y0 - height / 2, y0 + height / 2, W / 2
+    body = body_polygon([(0, yb), (W, yb), (W, yt), (0, yt)])
+    return Problem(h=h, bodies=[body], body_material=np.array([0]),
+                   materials=[MaterialData(EDGE["E"], EDGE["nu"], tensile_strength=1.0e3)],
+                   origin=generic_origin(h),
+                   cracks=[CrackData(np.array([[0.0, y0], [a, y0]]))],
+                   dirichlet=[Dirichlet(segment((xc - h, yb), (xc + h, yb)), "x"),
+                              Dirichlet(segment((xc + h, yt), (xc - h, yt)), "x"),
+                              Dirichlet(segment((W, y0 - h), (W, y0 + h)), "y")],
+                   neumann=[Neumann(segment((W, yt), (0, yt)), traction=(0.0, s)),
+                            Neumann(segment((0, yb), (W, yb)), traction=(0.0, -s))])
+
+
+INCLINED = dict(E=2.0e7, nu=0.3, s=1.0e4, a=1.0, half_width=10.0, beta_deg=45.0,
+                centre=(0.0123, 0.0071))
+
+
+def inclined_crack(h: float, beta_deg: float = INCLINED["beta_deg"], a: float = INCLINED["a"],
+                   half_width: float = INCLINED["half_width"], s: float = INCLINED["s"]) -> Problem:
+    """Centre crack at beta from x under remote tension s along y (BENCHMARKS 8), in a plate that
+    stands for the infinite one."""
+    return cracked_plate(h, a, beta_deg, (0.0, s, 0.0), 0.0, half_width, INCLINED["E"],
+                         INCLINED["nu"], INCLINED["centre"])
+
+
+HYDRO = dict(E=1.0e7, nu=0.2, gamma=2.0e4, gamma_w=9810.0, a=1.0, B=10.0, H=8.0)
+
+
+def hydro_edge_crack(h: float, a: float = HYDRO["a"], B: float = HYDRO["B"], H: float = HYDRO["H"],
+                     gamma: float = HYDRO["gamma"], nu: float = HYDRO["nu"]) -> Problem:
+    """A confined body under gravity, a vertical edge crack of depth a from the middle of its
+    surface, water standing to the surface in the crack (BENCHMARKS 19)."""
+    x0, y0 = 0.0, -H
+    c = [(x0, y0), (x0 + B, y0), (x0 + B, 0.0), (x0, 0.0)]
+    xc = x0 + B / 2 + 0.0123
+    return Problem(h=h, bodies=[body_polygon(c)], body_material=np.array([0]),
+                   materials=[MaterialData(HYDRO["E"], nu, gamma, tensile_strength=1.0)],
+                   origin=generic_origin(h),
+                   cracks=[CrackData(np.array([(xc, 0.0), (xc, -a)]), water=True)],
+                   water_level=0.0, water_unit_weight=HYDRO["gamma_w"],
+                   dirichlet=[Dirichlet(segment(c[0], c[1]), "xy"),
+                              Dirichlet(segment(c[1], c[2]), "x"),
+                              Dirichlet(segment(c[3], c[0]), "x")])
+
+
+FRICTION = dict(E=1.0e7, nu=0.3, sigma=1.0e5, tau=4.0e4, phi_deg=20.0, cohesion=0.0, a=1.0,
+                half_width=4.0, centre=(0.0123, 0.0345))
+
+
+def friction_driving_shear() -> float:
+    """tau - c - mu sigma_n: the shear the friction leaves to slide the closed crack."""
+    F = FRICTION
+    return max(F["tau"] - F["cohesion"] - np.tan(np.radians(F["phi_deg"])) * F["sigma"], 0.0)
+
+
+def sheared_crack(h: float, a: float = FRICTION["a"],
+                  half_width: float = FRICTION["half_width"]) -> Problem:
+    """A closed horizontal crack under sigma_xx = sigma_yy = -sigma and shear tau with Coulomb
+    friction (BENCHMARKS 12): the exact infinite-plate field on the sides, which is the uniform
+    field plus a mode II crack driven by tau - c - mu sigma_n (the faces carry c + mu sigma)."""
+    F = FRICTION
+    t_eff = friction_driving_shear()
+    return cracked_plate(h, a, 0.0, (0.0, 0.0, t_eff), 0.0, half_width, F["E"], F["nu"],
+                         F["centre"], uniform=(-F["sigma"], -F["sigma"], F["tau"] - t_eff))
+
+
+# -- extremes -----------------------------------------------------------------------------------
+
+def stacked(h: float, E_bottom: float, E_top: float, p: float = 1.0e5, nu: float = 0.3,
+            corner=(0.011, 0.017), width: float = 2.0, height: float = 1.0) -> Problem:
+    """Two bodies stacked on y = y0 + height, touching only by contact: base held in y, every
+    side held in x, pressure p on top; uniform sigma_yy = -p in both (BENCHMARKS 13)."""
+    x0, y0 = corner
+    ym, y1 = y0 + height, y0 + 2 * height
+    x1 = x0 + width
+    bodies = [body_polygon([(x0, y0), (x1, y0), (x1, ym), (x0, ym)]),
+              body_polygon([(x0, ym), (x1, ym), (x1, y1), (x0, y1)])]
+    sides = np.vstack([segment((x0, y0), (x0, ym), 0), segment((x1, y0), (x1, ym), 0),
+                       segment((x0, ym), (x0, y1), 1), segment((x1, ym), (x1, y1), 1)])
+    return Problem(h=h, bodies=bodies, body_material=np.array([0, 1]),
+                   materials=[MaterialData(E_bottom, nu), MaterialData(E_top, nu)],
+                   origin=generic_origin(h),
+                   dirichlet=[Dirichlet(segment((x0, y0), (x1, y0), 0), "y"),
+                              Dirichlet(sides, "x")],
+                   neumann=[Neumann(segment((x1, y1), (x0, y1), 1), pressure=p)])
+
+
+def bar(h: float, L: float, Bw: float, t: float, E: float = 3.0e7, nu: float = 0.3,
+        corner=(0.0731, -0.0419), plane: str = "strain") -> Problem:
+    """A bar with rollers on its left end and its base and the traction t on its right end:
+    sigma_xx = t everywhere."""
+    x0, y0 = corner
+    c = [(x0, y0), (x0 + L, y0), (x0 + L, y0 + Bw), (x0, y0 + Bw)]
+    return Problem(h=h, bodies=[body_polygon(c)], body_material=np.array([0]),
+                   materials=[MaterialData(E, nu)], plane=plane, origin=generic_origin(h),
+                   dirichlet=[Dirichlet(segment(c[3], c[0]), "x"),
+                              Dirichlet(segment(c[0], c[1]), "y")],
+                   neumann=[Neumann(segment(c[1], c[2]), traction=(t, 0.0))])

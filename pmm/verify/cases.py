@@ -1,0 +1,253 @@
+"""The benchmark registry: each reference problem, the quantity read off it, its closed form and
+its source, the mesh sizes of the quick and the full run, and (where cheap) the same problem by
+plain P1 finite elements for the error-against-run-time comparison.
+
+A benchmark's ``measure(h)`` builds the problem at mesh size h, solves it on one rank and returns
+the quantity. Solves shared by two benchmarks (the Griffith crack's K_I and opening) are cached,
+and both report the wall time of the solve and of their own evaluation.
+
+The dynamic benchmarks are registered with ``needs = "the dynamic stage"`` and no ``measure``:
+once the dynamic stage is on main, give them a measure against dt (``step`` instead of h).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from typing import Callable
+
+import numpy as np
+
+from . import builders as B
+from . import exact
+from .solve import Solved, solve, solve_contact
+
+
+@dataclass(frozen=True)
+class Benchmark:
+    name: str
+    quantity: str
+    reference: float
+    source: str
+    full: tuple[float, ...]                 # mesh sizes h (or time steps dt) of the full run
+    quick: tuple[float, ...]                # of --quick
+    measure: Callable[[float], float] | None = None
+    resolution: str = "h"                   # "h" or "dt": what the rate is fitted against
+    fem: Callable[[float], float] | None = None     # the same quantity by P1 finite elements
+    fem_full: tuple[float, ...] = ()
+    fem_quick: tuple[float, ...] = ()
+    needs: str | None = None                # what must land before it can run
+    note: str = ""
+    tags: tuple[str, ...] = field(default_factory=tuple)
+
+
+# -- cached solves -------------------------------------------------------------------------------
+
+@lru_cache(maxsize=2)
+def _solved(builder: str, h: float) -> tuple[Solved, float]:
+    t0 = time.perf_counter()
+    s = solve(getattr(B, builder)(h))
+    return s, time.perf_counter() - t0
+
+
+def _friction_law(h: float):
+    from ..contact.law import joint_law
+
+    F = B.FRICTION
+    return joint_law(F["E"], h, 0.0, F["phi_deg"], F["cohesion"], 0.0)
+
+
+@lru_cache(maxsize=2)
+def _solved_friction(h: float) -> tuple[Solved, float]:
+    t0 = time.perf_counter()
+    s = solve_contact(B.sheared_crack(h), _friction_law(h))
+    return s, time.perf_counter() - t0
+
+
+# -- the quantities ------------------------------------------------------------------------------
+
+def column_settlement(h: float) -> float:
+    s, _ = _solved("column", h)
+    return float(s.u_at([B.column_top()])[0, 1])
+
+
+def _kirsch_hole_top() -> np.ndarray:
+    return np.array([[1e-9, B.KIRSCH["a"] + 1e-9]])
+
+
+def kirsch_concentration(h: float) -> float:
+    s, _ = _solved("kirsch", h)
+    return float(s.smoothed_stress_at(_kirsch_hole_top())[0, 0])
+
+
+def kirsch_hole_displacement(h: float) -> float:
+    s, _ = _solved("kirsch", h)
+    return float(s.u_at(_kirsch_hole_top())[0, 1])
+
+
+def lame_inner_displacement(h: float) -> float:
+    s, _ = _solved("lame", h)
+    return float(s.u_at([(B.LAME["a"] + 1e-9, 1e-9)])[0, 0])
+
+
+def timoshenko_tip(h: float) -> float:
+    s, _ = _solved("timoshenko", h)
+    return float(s.u_at([(B.TIMOSHENKO["L"] - 1e-9, 0.0)])[0, 1])
+
+
+def _mean_tip_K(s: Solved) -> tuple[float, float]:
+    states = s.tips("interaction_integral")
+    return (float(np.mean([t.K_I for t in states])), float(np.mean([t.K_II for t in states])))
+
+
+def griffith_K(h: float) -> float:
+    s, _ = _solved("griffith", h)
+    return _mean_tip_K(s)[0]
+
+
+def griffith_opening(h: float) -> float:
+    s, _ = _solved("griffith", h)
+    return float(s.jump(B.GRIFFITH_CENTRE, (0.0, 1.0))[1])
+
+
+def edge_crack_K(h: float) -> float:
+    s, _ = _solved("edge_crack", h)
+    (state,) = s.tips("interaction_integral")
+    return float(state.K_I)
+
+
+def inclined_kink(h: float) -> float:
+    s, _ = _solved("inclined_crack", h)
+    return float(np.degrees(np.mean([t.kink for t in s.tips("interaction_integral")])))
+
+
+def hydro_K(h: float) -> float:
+    s, _ = _solved("hydro_edge_crack", h)
+    (state,) = s.tips("interaction_integral")
+    return float(state.K_I)
+
+
+def friction_slip(h: float) -> float:
+    s, _ = _solved_friction(h)
+    return float(s.jump(B.FRICTION["centre"], (0.0, 1.0))[0])
+
+
+def friction_K_II(h: float) -> float:
+    s, _ = _solved_friction(h)
+    return _mean_tip_K(s)[1]
+
+
+# -- the references ------------------------------------------------------------------------------
+
+def _inclined_reference() -> float:
+    I = B.INCLINED
+    beta = np.radians(I["beta_deg"])
+    K0 = I["s"] * np.sqrt(np.pi * I["a"])
+    return float(np.degrees(exact.mts_kink(K0 * np.cos(beta) ** 2, K0 * np.sin(beta) * np.cos(beta))))
+
+
+def _edge_reference() -> float:
+    E = B.EDGE
+    a = E["ratio"] * E["W"]
+    return float(E["s"] * np.sqrt(np.pi * a) * exact.brown_srawley(E["ratio"]))
+
+
+C, K, L, T, G = B.COLUMN, B.KIRSCH, B.LAME, B.TIMOSHENKO, B.GRIFFITH
+H_, F = B.HYDRO, B.FRICTION
+
+
+def _fem(name: str):
+    def run(h: float) -> float:
+        from . import fem_p1
+
+        return getattr(fem_p1, name)(h)
+    return run
+
+
+BENCHMARKS: list[Benchmark] = [
+    Benchmark("gravity column", "top settlement u_y (m)",
+              exact.column_settlement(C["gamma"], C["H"], C["E"], C["nu"]),
+              "BENCHMARKS 2: laterally confined column, -gamma H^2 / (2 M)",
+              full=(1.0, 0.5, 0.25, 0.125, 0.0625), quick=(1.0, 0.5, 0.25, 0.125),
+              measure=column_settlement, fem=_fem("column_settlement"),
+              fem_full=(1.0, 0.5, 0.25, 0.125, 0.0625), fem_quick=(1.0, 0.5, 0.25, 0.125)),
+    Benchmark("Kirsch plate, stress concentration", "sigma_xx at (0, a), smoothed stress (Pa)",
+              3.0 * K["p"], "BENCHMARKS 4: Kirsch (1898), sigma_tt(a, 90 deg) = 3 p",
+              full=(0.2, 0.1, 0.05, 0.025, 0.0125), quick=(0.2, 0.1, 0.05),
+              measure=kirsch_concentration,
+              note="cover-averaged stress (what sampled_stress uses) at the hole's edge: one-sided "
+                   "averaging at a boundary makes it first order"),
+    Benchmark("Kirsch plate, hole displacement", "u_y at (0, a) (m)",
+              float(exact.kirsch_displacement(np.array([[0.0, K["a"]]]), K["a"], K["p"], K["E"],
+                                              K["nu"])[0, 1]),
+              "BENCHMARKS 4: Kirsch displacement field (Sukumar et al. 2001 form)",
+              full=(0.2, 0.1, 0.05, 0.025, 0.0125), quick=(0.2, 0.1, 0.05),
+              measure=kirsch_hole_displacement),
+    Benchmark("Lame cylinder", "inner radial displacement u_r(a) (m)",
+              float(exact.lame_radial_displacement(L["a"], L["a"], L["b"], L["p_in"], 0.0, L["E"],
+                                                   L["nu"])),
+              "BENCHMARKS 5: Lame thick cylinder, plane strain",
+              full=(0.2, 0.1, 0.05, 0.025, 0.0125), quick=(0.2, 0.1, 0.05, 0.025),
+              measure=lame_inner_displacement, fem=_fem("lame_inner_displacement"),
+              fem_full=(0.2, 0.1, 0.05, 0.025, 0.0125), fem_quick=(0.2, 0.1, 0.05, 0.025),
+              note="quarter annulus, arcs of 256 segments (geometric error ~2e-5)"),
+    Benchmark("Timoshenko cantilever", "tip deflection v(L, 0) (m)",
+              float(exact.timoshenko_displacement(np.array([[T["L"], 0.0]]), T["L"], T["D"],
+                                                  T["P"], T["E"], T["nu"], "stress")[0, 1]),
+              "BENCHMARKS 3: Timoshenko & Goodier, L = 48, D = 12, plane stress (0.0089)",
+              full=(4.0, 2.0, 1.0, 0.5, 0.25), quick=(4.0, 2.0, 1.0, 0.5),
+              measure=timoshenko_tip, fem=_fem("timoshenko_tip"),
+              fem_full=(4.0, 2.0, 1.0, 0.5, 0.25), fem_quick=(4.0, 2.0, 1.0, 0.5)),
+    Benchmark("Griffith crack, K_I", "K_I, mean of the two tips (Pa m^0.5)",
+              exact.griffith_K(G["p"], G["a"]),
+              "BENCHMARKS 6: pressurized Griffith crack, p sqrt(pi a); plate 20 a wide loaded "
+              "by the exact infinite-plate tractions",
+              full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
+              measure=griffith_K),
+    Benchmark("Griffith crack, opening", "opening at the centre (m)",
+              float(exact.griffith_opening(0.0, G["p"], G["a"], G["E"], G["nu"])),
+              "BENCHMARKS 6: 4 (1 - nu^2) p a / E",
+              full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
+              measure=griffith_opening),
+    Benchmark("edge crack, K_I", "K_I at a/W = 0.5 (Pa m^0.5)", _edge_reference(),
+              "BENCHMARKS 7: Brown-Srawley F(a/W) (Tada's F is 0.8% higher at most)",
+              full=(0.04, 0.02, 0.01, 0.005), quick=(0.04, 0.02, 0.01),
+              measure=edge_crack_K),
+    Benchmark("inclined crack, kink", "MTS kink angle at beta = 45 deg (deg)",
+              _inclined_reference(),
+              "BENCHMARKS 8: Erdogan & Sih MTS with the exact K_I, K_II (K_II/K_I = 1: -53.13 deg)",
+              full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
+              measure=inclined_kink, note="interaction-integral K_I, K_II, then the MTS angle"),
+    Benchmark("hydro-gravity edge crack, K_I", "K_I, water to the surface (Pa m^0.5)",
+              exact.hydro_edge_crack_K(H_["gamma_w"], H_["gamma"], H_["nu"], H_["a"]),
+              "BENCHMARKS 19: 0.683 (gamma_w - K0 gamma) a sqrt(pi a) (Tada, half-space)",
+              full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
+              measure=hydro_K,
+              note="main's interaction integral has no body-force term (added on another "
+                   "branch); its share shrinks with the integration radius (4 h); the 10 x 8 "
+                   "body stands for the half-space"),
+    Benchmark("closed crack with friction, slip", "slip at the centre (m)",
+              exact.frictional_slip(F["tau"], F["sigma"], F["phi_deg"], F["cohesion"], F["a"],
+                                    F["E"], F["nu"]),
+              "BENCHMARKS 12: Coulomb slip, 4 (1 - nu^2) (tau - c - mu sigma_n) a / E",
+              full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
+              measure=friction_slip),
+    Benchmark("closed crack with friction, K_II", "K_II, mean of the two tips (Pa m^0.5)",
+              B.friction_driving_shear() * np.sqrt(np.pi * F["a"]),
+              "BENCHMARKS 12: K_II = (tau - c - mu sigma_n) sqrt(pi a)",
+              full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
+              measure=friction_K_II,
+              note="the interaction integral leaves out the contact tractions on closed faces"),
+    # -- once the dynamic stage is on main: give these a measure against dt
+    Benchmark("block on an incline", "slide d(1 s), alpha = 30, phi = 20 deg (m)", 0.906,
+              "BENCHMARKS 10: g (sin alpha - cos alpha tan phi) t^2 / 2", full=(), quick=(),
+              resolution="dt", needs="the dynamic stage"),
+    Benchmark("column, first period", "T_1 of the confined column (s)",
+              4 * C["H"] / np.sqrt(exact.constrained_modulus(C["E"], C["nu"]) / (C["gamma"] / 9.81)),
+              "BENCHMARKS 17: T_1 = 4 L / c, c = sqrt(M / rho)", full=(), quick=(),
+              resolution="dt", needs="the dynamic stage"),
+    Benchmark("column, energy", "0.5 v'Mv + 0.5 u'Ku drift over 10 periods (relative)", 0.0,
+              "BENCHMARKS 16: Newmark average acceleration conserves energy", full=(), quick=(),
+              resolution="dt", needs="the dynamic stage"),
+]

@@ -1,0 +1,123 @@
+"""The same problems by plain P1 finite elements on body-fitted meshes (scikit-fem, the ``bench``
+extra), for the error-against-run-time comparison. Each function takes the element size h and
+returns the benchmark's quantity; the time it takes is meshing, assembly and a sparse direct
+solve (scipy), as pmm's includes cutting, assembly and MUMPS.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import builders as B
+from . import exact
+
+
+def available() -> bool:
+    try:
+        import skfem  # noqa: F401
+    except ImportError:
+        return False
+    return True
+
+
+def _lame_parameters(E: float, nu: float, plane: str) -> tuple[float, float]:
+    lam, mu = E * nu / ((1 + nu) * (1 - 2 * nu)), E / (2 * (1 + nu))
+    if plane == "stress":
+        lam = 2 * lam * mu / (lam + 2 * mu)
+    return lam, mu
+
+
+def _system(mesh, E: float, nu: float, plane: str):
+    from skfem import Basis, ElementTriP1, ElementVector, asm
+    from skfem.models.elasticity import linear_elasticity
+
+    basis = Basis(mesh, ElementVector(ElementTriP1()))
+    return basis, asm(linear_elasticity(*_lame_parameters(E, nu, plane)), basis)
+
+
+def _node_dofs(basis, mask: np.ndarray, component: int) -> np.ndarray:
+    """Global dofs of one displacement component at the mesh nodes selected by ``mask``."""
+    return basis.nodal_dofs[component, np.flatnonzero(mask)]
+
+
+def _solve(K, f, fixed: np.ndarray, values: np.ndarray) -> np.ndarray:
+    from skfem import condense, solve
+
+    x = np.zeros(K.shape[0])
+    x[fixed] = values
+    return solve(*condense(K, f, x=x, D=fixed))
+
+
+def _node(mesh, point) -> int:
+    return int(np.argmin(np.hypot(mesh.p[0] - point[0], mesh.p[1] - point[1])))
+
+
+def column_settlement(h: float) -> float:
+    from skfem import LinearForm, MeshTri, asm
+
+    C = B.COLUMN
+    nx, ny = 2 * max(1, int(np.ceil(C["B"] / (2 * h)))), int(np.ceil(C["H"] / h))
+    mesh = MeshTri.init_tensor(np.linspace(0, C["B"], nx + 1), np.linspace(0, C["H"], ny + 1))
+    basis, K = _system(mesh, C["E"], C["nu"], "strain")
+
+    @LinearForm
+    def gravity(v, w):
+        return -C["gamma"] * v.value[1]
+
+    f = asm(gravity, basis)
+    x, y = mesh.p
+    base, side = np.isclose(y, 0.0), np.isclose(x, 0.0) | np.isclose(x, C["B"])
+    fixed = np.unique(np.concatenate([_node_dofs(basis, base, 0), _node_dofs(basis, base, 1),
+                                      _node_dofs(basis, side, 0)]))
+    u = _solve(K, f, fixed, np.zeros(len(fixed)))
+    return float(u[basis.nodal_dofs[1, _node(mesh, (C["B"] / 2, C["H"]))]])
+
+
+def lame_inner_displacement(h: float) -> float:
+    from skfem import FacetBasis, LinearForm, MeshTri, asm
+
+    L = B.LAME
+    a, b = L["a"], L["b"]
+    nr = max(1, int(np.ceil((b - a) / h)))
+    nt = max(1, int(np.ceil(0.25 * np.pi * (a + b) / h)))
+    ref = MeshTri.init_tensor(np.linspace(a, b, nr + 1), np.linspace(0, 0.5 * np.pi, nt + 1))
+    r, t = ref.p
+    mesh = MeshTri(np.stack([r * np.cos(t), r * np.sin(t)]), ref.t)
+    basis, K = _system(mesh, L["E"], L["nu"], "strain")
+    inner = mesh.facets_satisfying(lambda x: np.hypot(x[0], x[1]) < a + 1e-9 * a)
+    fb = FacetBasis(mesh, basis.elem, facets=inner)
+
+    @LinearForm
+    def pressure(v, w):
+        n = w.n                                   # outward normal of the body
+        return -L["p_in"] * (n[0] * v.value[0] + n[1] * v.value[1])
+
+    f = asm(pressure, fb)
+    x, y = mesh.p
+    fixed = np.unique(np.concatenate([_node_dofs(basis, np.isclose(y, 0.0, atol=1e-12), 1),
+                                      _node_dofs(basis, np.isclose(x, 0.0, atol=1e-12), 0)]))
+    u = _solve(K, f, fixed, np.zeros(len(fixed)))
+    return float(u[basis.nodal_dofs[0, _node(mesh, (a, 0.0))]])
+
+
+def timoshenko_tip(h: float) -> float:
+    from skfem import FacetBasis, LinearForm, MeshTri, asm
+
+    T = B.TIMOSHENKO
+    Lb, D = T["L"], T["D"]
+    nx, ny = int(np.ceil(Lb / h)), 2 * max(1, int(np.ceil(D / (2 * h))))
+    mesh = MeshTri.init_tensor(np.linspace(0, Lb, nx + 1), np.linspace(-D / 2, D / 2, ny + 1))
+    basis, K = _system(mesh, T["E"], T["nu"], "stress")
+    end = mesh.facets_satisfying(lambda x: np.isclose(x[0], Lb))
+    fb = FacetBasis(mesh, basis.elem, facets=end)
+
+    @LinearForm
+    def shear(v, w):
+        return exact.timoshenko_shear(w.x[1], D, T["P"]) * v.value[1]
+
+    f = asm(shear, fb)
+    clamp = np.isclose(mesh.p[0], 0.0)
+    ue = exact.timoshenko_displacement(mesh.p[:, clamp].T, Lb, D, T["P"], T["E"], T["nu"], "stress")
+    fixed = np.concatenate([_node_dofs(basis, clamp, 0), _node_dofs(basis, clamp, 1)])
+    u = _solve(K, f, fixed, np.concatenate([ue[:, 0], ue[:, 1]]))
+    return float(u[basis.nodal_dofs[1, _node(mesh, (Lb, 0.0))]])

@@ -1,0 +1,104 @@
+"""Serial solves of a Problem for the verification suite, and the values read off them.
+
+Every case here runs on one rank (PETSc.COMM_SELF) with pmm's default direct solver, so that
+the timings are comparable between cases and with the plain finite element runs.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def petsc():
+    """PETSc, initialised without command-line options, with pmm's default solver options."""
+    import petsc4py
+
+    if "petsc4py.PETSc" not in sys.modules:
+        petsc4py.init([])
+    from petsc4py import PETSc
+
+    from ..solvers.options import apply_solver_options
+
+    apply_solver_options({})
+    return PETSc
+
+
+@dataclass
+class Solved:
+    """A problem, its discretization and the cover values (npieces, 6) of every piece."""
+
+    problem: object
+    disc: object
+    piece_u: np.ndarray
+    residual: float
+    contact: object = None          # the ContactResult when solved with contact
+
+    def u_at(self, xy) -> np.ndarray:
+        """u (m, 2) at points (m, 2), each in the piece that holds it."""
+        from ..fields import displacement_at, piece_at
+
+        xy = np.atleast_2d(np.asarray(xy, float))
+        pieces = np.array([piece_at(self.disc, p) for p in xy], dtype=np.int64)
+        if np.any(pieces < 0):
+            raise ValueError("a point lies outside every piece")
+        return displacement_at(self.disc, pieces, self.piece_u[pieces], xy)
+
+    def jump(self, point, normal, offset: float = 1e-6) -> np.ndarray:
+        """Displacement jump (2,) across a crack at a point of it: side +normal minus -normal."""
+        p, n = np.asarray(point, float), np.asarray(normal, float)
+        return self.u_at([p + offset * n])[0] - self.u_at([p - offset * n])[0]
+
+    def stress(self) -> np.ndarray:
+        """Constant stress (npieces, 3) (xx, yy, xy) of every piece."""
+        from ..fields import piece_stress
+
+        return piece_stress(self.disc, self.problem.D(), np.arange(len(self.disc.pieces)),
+                            self.piece_u)
+
+    def smoothed_stress_at(self, xy) -> np.ndarray:
+        """The cover-averaged stress field (what sampled_stress uses) at points (m, 2)."""
+        from ..fracture.tips import cover_stress, smoothed_stress_at
+
+        sigma_c = cover_stress(self.disc, self.problem.D(), self.piece_u)
+        return smoothed_stress_at(self.disc, sigma_c, np.atleast_2d(np.asarray(xy, float)))
+
+    def tips(self, method: str = "interaction_integral", r0: float | None = None):
+        """TipState of every tip, by the method of the scene's [fracture] table."""
+        from ..fracture.tips import crack_length, evaluate_tips
+
+        lengths = [crack_length(np.asarray(c.points, float)) for c in self.problem.cracks]
+        return evaluate_tips(self.problem, self.disc, self.piece_u, method, r0, lengths)
+
+
+def solve(problem) -> Solved:
+    """Discretize and solve a Problem without contact on one rank."""
+    PETSc = petsc()
+    from ..discretize import discretize
+    from ..solvers.static import solve_static
+
+    disc = discretize(problem)
+    sol = solve_static(problem, disc, PETSc.COMM_SELF, gather_all=True)
+    return Solved(problem, disc, sol.all_piece_u(disc.covers.piece_covers), sol.residual)
+
+
+def solve_contact(problem, law, max_iterations: int = 30) -> Solved:
+    """Discretize and run the open-close iteration on one rank."""
+    PETSc = petsc()
+    from ..contact.iteration import solve_with_contact
+    from ..discretize import discretize
+
+    disc = discretize(problem)
+    r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, max_iterations)
+    u = r.solution.all_piece_u(disc.covers.piece_covers)
+    return Solved(problem, disc, u, r.solution.residual, r)
+
+
+def timed(fn, *args, **kwargs):
+    """(fn(*args, **kwargs), wall seconds)."""
+    t0 = time.perf_counter()
+    out = fn(*args, **kwargs)
+    return out, time.perf_counter() - t0
