@@ -13,7 +13,7 @@ once the dynamic stage is on main, give them a measure against dt (``step`` inst
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import lru_cache
 from typing import Callable
 
@@ -39,16 +39,28 @@ class Benchmark:
     fem_quick: tuple[float, ...] = ()
     needs: str | None = None                # what must land before it can run
     note: str = ""
-    tags: tuple[str, ...] = field(default_factory=tuple)
+    reuse: bool = False                     # reads the solves of the benchmark before it
 
 
 # -- cached solves -------------------------------------------------------------------------------
 
-@lru_cache(maxsize=2)
+#: the wall time of every solve done, by (builder, h): a benchmark that reads a cached solve
+#: reports that solve's time plus its own evaluation
+SOLVE_SECONDS: dict[tuple[str, float], float] = {}
+
+
+def clear_solves() -> None:
+    _solved.cache_clear()
+    _solved_friction.cache_clear()
+    SOLVE_SECONDS.clear()
+
+
+@lru_cache(maxsize=8)
 def _solved(builder: str, h: float) -> tuple[Solved, float]:
     t0 = time.perf_counter()
     s = solve(getattr(B, builder)(h))
-    return s, time.perf_counter() - t0
+    SOLVE_SECONDS[builder, h] = time.perf_counter() - t0
+    return s, SOLVE_SECONDS[builder, h]
 
 
 def _friction_law(h: float):
@@ -58,11 +70,12 @@ def _friction_law(h: float):
     return joint_law(F["E"], h, 0.0, F["phi_deg"], F["cohesion"], 0.0)
 
 
-@lru_cache(maxsize=2)
+@lru_cache(maxsize=8)
 def _solved_friction(h: float) -> tuple[Solved, float]:
     t0 = time.perf_counter()
     s = solve_contact(B.sheared_crack(h), _friction_law(h))
-    return s, time.perf_counter() - t0
+    SOLVE_SECONDS["sheared_crack", h] = time.perf_counter() - t0
+    return s, SOLVE_SECONDS["sheared_crack", h]
 
 
 # -- the quantities ------------------------------------------------------------------------------
@@ -183,7 +196,7 @@ BENCHMARKS: list[Benchmark] = [
                                               K["nu"])[0, 1]),
               "BENCHMARKS 4: Kirsch displacement field (Sukumar et al. 2001 form)",
               full=(0.2, 0.1, 0.05, 0.025, 0.0125), quick=(0.2, 0.1, 0.05),
-              measure=kirsch_hole_displacement),
+              measure=kirsch_hole_displacement, reuse=True),
     Benchmark("Lame cylinder", "inner radial displacement u_r(a) (m)",
               float(exact.lame_radial_displacement(L["a"], L["a"], L["b"], L["p_in"], 0.0, L["E"],
                                                    L["nu"])),
@@ -209,7 +222,7 @@ BENCHMARKS: list[Benchmark] = [
               float(exact.griffith_opening(0.0, G["p"], G["a"], G["E"], G["nu"])),
               "BENCHMARKS 6: 4 (1 - nu^2) p a / E",
               full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
-              measure=griffith_opening),
+              measure=griffith_opening, reuse=True),
     Benchmark("edge crack, K_I", "K_I at a/W = 0.5 (Pa m^0.5)", _edge_reference(),
               "BENCHMARKS 7: Brown-Srawley F(a/W) (Tada's F is 0.8% higher at most)",
               full=(0.04, 0.02, 0.01, 0.005), quick=(0.04, 0.02, 0.01),
@@ -237,7 +250,7 @@ BENCHMARKS: list[Benchmark] = [
               B.friction_driving_shear() * np.sqrt(np.pi * F["a"]),
               "BENCHMARKS 12: K_II = (tau - c - mu sigma_n) sqrt(pi a)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
-              measure=friction_K_II,
+              measure=friction_K_II, reuse=True,
               note="the interaction integral leaves out the contact tractions on closed faces"),
     # -- once the dynamic stage is on main: give these a measure against dt
     Benchmark("block on an incline", "slide d(1 s), alpha = 30, phi = 20 deg (m)", 0.906,

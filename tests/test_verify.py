@@ -1,0 +1,87 @@
+"""The verification report (python -m pmm.verify): its numbers against the closed forms of two
+benchmarks, written out here independently of pmm.verify, and the schema of verify.json."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from pmm.verify import cases, report, stability
+
+pytest.importorskip("petsc4py")
+
+
+def benchmark(name: str) -> cases.Benchmark:
+    return next(b for b in cases.BENCHMARKS if b.name == name)
+
+
+def tiny(name: str, steps: tuple[float, ...]) -> dict:
+    b = replace(benchmark(name), quick=steps, fem=None)
+    return report.run_benchmark(b, quick=True, log=lambda s: None)
+
+
+def test_gravity_column_against_its_closed_form():
+    """-gamma H^2 / (2 M), M = E (1 - nu) / ((1 + nu)(1 - 2 nu)), for the registry's column."""
+    E, nu, gamma, H = 1.0e7, 0.3, 2.0e4, 10.0
+    M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+    closed = -gamma * H**2 / (2 * M)
+    entry = tiny("gravity column", (1.0, 0.5))
+    assert entry["reference"] == pytest.approx(closed, rel=1e-14)
+    for run in entry["runs"]:
+        assert run["error"] == pytest.approx(run["value"] / closed - 1, rel=1e-12)
+        assert abs(run["value"] / closed - 1) < 1e-3
+        assert run["seconds"] > 0 and run["ranks"] == 1 and run["dt"] is None
+    assert abs(entry["runs"][1]["error"]) < abs(entry["runs"][0]["error"])
+    assert entry["rate"] > 1.5
+
+
+def test_lame_cylinder_against_its_closed_form():
+    """u_r(a) = (1 + nu) / E [(1 - 2 nu) A a + B / a], A = p a^2 / (b^2 - a^2), B = A b^2."""
+    E, nu, a, b, p = 2.0e7, 0.3, 1.0, 2.0, 1.0e5
+    A = p * a**2 / (b**2 - a**2)
+    closed = (1 + nu) / E * ((1 - 2 * nu) * A * a + A * b**2 / a)
+    entry = tiny("Lame cylinder", (0.2, 0.1))
+    assert entry["reference"] == pytest.approx(closed, rel=1e-14)
+    errors = [run["value"] / closed - 1 for run in entry["runs"]]
+    assert abs(errors[0]) < 0.02 and abs(errors[1]) < 0.005
+    assert abs(errors[1]) < abs(errors[0])
+    assert [r["error"] for r in entry["runs"]] == pytest.approx(errors, rel=1e-12)
+
+
+def test_rate_is_the_log_log_slope():
+    h = np.array([0.4, 0.2, 0.1])
+    assert report.fitted_rate(h, -3.0 * h**2) == pytest.approx(2.0)
+    assert report.fitted_rate([0.1], [0.01]) is None
+
+
+def test_report_schema_markdown_and_plots(tmp_path):
+    """verify.json has the contract's keys and types; a dynamic benchmark and case are listed as
+    not run; the Markdown names every benchmark and case."""
+    benchmarks = [tiny("gravity column", (1.0, 0.5)),
+                  report.run_benchmark(benchmark("block on an incline"), True, lambda s: None)]
+    picked = [c for c in stability.CASES if c.case in ("Young's modulus of 1 Pa", "long dynamic run")]
+    data = {"benchmarks": benchmarks, "stability": [stability.run_case(c) for c in picked],
+            "mode": "quick", "seconds": 1.0}
+    report.write_json(data, tmp_path)
+    loaded = json.loads((tmp_path / "verify.json").read_text())
+    for b in loaded["benchmarks"]:
+        assert {"name", "quantity", "reference", "source", "runs", "rate"} <= set(b)
+        assert isinstance(b["reference"], float) and isinstance(b["source"], str) and b["source"]
+        for r in b["runs"]:
+            assert set(r) == {"h", "dt", "ranks", "value", "error", "seconds"}
+            assert all(isinstance(r[k], float) for k in ("h", "value", "error", "seconds"))
+    assert loaded["benchmarks"][1]["runs"] == [] and loaded["benchmarks"][1]["rate"] is None
+    assert loaded["benchmarks"][1]["status"] == "not run: needs the dynamic stage"
+    ran, skipped = loaded["stability"]
+    assert {"case", "check", "value", "passed"} <= set(ran)
+    assert ran["passed"] is True and isinstance(ran["value"], float)
+    assert skipped["passed"] is None and "not run" in skipped["detail"]
+    images = report.plots(loaded, tmp_path)
+    text = report.markdown(loaded, images)
+    assert all(b["name"] in text for b in loaded["benchmarks"])
+    assert all(c["case"] in text for c in loaded["stability"])
+    for img in images:
+        assert (tmp_path / img).stat().st_size > 1000
