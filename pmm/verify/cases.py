@@ -40,6 +40,7 @@ class Benchmark:
     needs: str | None = None                # what must land before it can run
     note: str = ""
     reuse: bool = False                     # reads the solves of the benchmark before it
+    a: float | None = None                  # the crack's (half) length: h is also given as a/N
 
 
 # -- cached solves -------------------------------------------------------------------------------
@@ -135,6 +136,16 @@ def inclined_kink(h: float) -> float:
     return float(np.degrees(np.mean([t.kink for t in s.tips("interaction_integral")])))
 
 
+#: r0 of the sampled-stress kink, in crack half lengths: at least 1.5 h at every h of the runs
+SAMPLED_R0 = 0.6
+
+
+def inclined_sampled_kink(h: float) -> float:
+    s, _ = _solved("inclined_crack", h)
+    states = s.tips("sampled_stress", r0=SAMPLED_R0 * B.INCLINED["a"])
+    return float(np.degrees(np.mean([t.kink for t in states])))
+
+
 def hydro_K(h: float) -> float:
     s, _ = _solved("hydro_edge_crack", h)
     (state,) = s.tips("interaction_integral")
@@ -158,6 +169,13 @@ def _inclined_reference() -> float:
     beta = np.radians(I["beta_deg"])
     K0 = I["s"] * np.sqrt(np.pi * I["a"])
     return float(np.degrees(exact.mts_kink(K0 * np.cos(beta) ** 2, K0 * np.sin(beta) * np.cos(beta))))
+
+
+def _inclined_sampled_reference() -> float:
+    I = B.INCLINED
+    return float(np.degrees(exact.sampled_kink_exact(I["centre"], np.radians(I["beta_deg"]), I["a"],
+                                                     (0.0, I["s"], 0.0), 0.0,
+                                                     SAMPLED_R0 * I["a"])))
 
 
 def _edge_reference() -> float:
@@ -217,26 +235,36 @@ BENCHMARKS: list[Benchmark] = [
               "BENCHMARKS 6: pressurized Griffith crack, p sqrt(pi a); plate 20 a wide loaded "
               "by the exact infinite-plate tractions",
               full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
-              measure=griffith_K),
+              measure=griffith_K, a=1.0),
     Benchmark("Griffith crack, opening", "opening at the centre (m)",
               float(exact.griffith_opening(0.0, G["p"], G["a"], G["E"], G["nu"])),
               "BENCHMARKS 6: 4 (1 - nu^2) p a / E",
               full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
-              measure=griffith_opening, reuse=True),
+              measure=griffith_opening, reuse=True, a=1.0),
     Benchmark("edge crack, K_I", "K_I at a/W = 0.5 (Pa m^0.5)", _edge_reference(),
               "BENCHMARKS 7: Brown-Srawley F(a/W) (Tada's F is 0.8% higher at most)",
-              full=(0.04, 0.02, 0.01, 0.005), quick=(0.04, 0.02, 0.01),
-              measure=edge_crack_K),
+              full=(0.04, 0.02, 0.01, 0.005, 0.0035), quick=(0.04, 0.02, 0.01),
+              measure=edge_crack_K, a=B.EDGE["ratio"] * B.EDGE["W"]),
     Benchmark("inclined crack, kink", "MTS kink angle at beta = 45 deg (deg)",
               _inclined_reference(),
               "BENCHMARKS 8: Erdogan & Sih MTS with the exact K_I, K_II (K_II/K_I = 1: -53.13 deg)",
               full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
-              measure=inclined_kink, note="interaction-integral K_I, K_II, then the MTS angle"),
+              measure=inclined_kink, a=1.0, note="interaction-integral K_I, K_II, then the MTS angle"),
+    Benchmark("inclined crack, sampled kink", "sampled-stress kink at r0 = 0.6 a, beta = 45 deg "
+              "(deg)", _inclined_sampled_reference(),
+              "BENCHMARKS 8: the direction of the largest sigma_tt at r0 in the exact "
+              "infinite-plate field (Westergaard); the GMTS angle (Smith, Ayatollahi & Pavier "
+              "2001) keeps only its K and T terms and is -53.13 deg here (T = 0 at 45 deg)",
+              full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
+              measure=inclined_sampled_kink, reuse=True, a=1.0,
+              note="Lin & Ku's criterion (the scene's default method): the largest sigma_tt of "
+                   "the cover-averaged stress on a circle of radius r0, 1-degree steps; the GMTS "
+                   "keeps only the K and T terms of the exact field at r0"),
     Benchmark("hydro-gravity edge crack, K_I", "K_I, water to the surface (Pa m^0.5)",
               exact.hydro_edge_crack_K(H_["gamma_w"], H_["gamma"], H_["nu"], H_["a"]),
               "BENCHMARKS 19: 0.683 (gamma_w - K0 gamma) a sqrt(pi a) (Tada, half-space)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
-              measure=hydro_K,
+              measure=hydro_K, a=1.0,
               note="main's interaction integral has no body-force term (added on another "
                    "branch); its share shrinks with the integration radius (4 h); the 10 x 8 "
                    "body stands for the half-space"),
@@ -245,12 +273,12 @@ BENCHMARKS: list[Benchmark] = [
                                     F["E"], F["nu"]),
               "BENCHMARKS 12: Coulomb slip, 4 (1 - nu^2) (tau - c - mu sigma_n) a / E",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
-              measure=friction_slip),
+              measure=friction_slip, a=1.0),
     Benchmark("closed crack with friction, K_II", "K_II, mean of the two tips (Pa m^0.5)",
               B.friction_driving_shear() * np.sqrt(np.pi * F["a"]),
               "BENCHMARKS 12: K_II = (tau - c - mu sigma_n) sqrt(pi a)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
-              measure=friction_K_II, reuse=True,
+              measure=friction_K_II, reuse=True, a=1.0,
               note="the interaction integral leaves out the contact tractions on closed faces"),
     # -- once the dynamic stage is on main: give these a measure against dt
     Benchmark("block on an incline", "slide d(1 s), alpha = 30, phi = 20 deg (m)", 0.906,

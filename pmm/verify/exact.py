@@ -152,3 +152,20 @@ def crack_plate_stress(xy: np.ndarray, centre, beta: float, a: float, remote, pr
     T = np.stack([np.stack([sl[:, 0], sl[:, 2]], -1), np.stack([sl[:, 2], sl[:, 1]], -1)], -2)
     G = np.einsum("ia,mab,bj->mij", Q.T, T, Q)
     return np.stack([G[:, 0, 0], G[:, 1, 1], G[:, 0, 1]], -1)
+
+
+
+def sampled_kink_exact(centre, beta: float, a: float, remote, pressure: float, r0: float) -> float:
+    """Direction (rad, from the crack's direction at its tip centre + a t) of the largest
+    sigma_tt on the circle of radius r0 about that tip, in the exact infinite-plate field
+    (``crack_plate_stress``): what the sampled-stress criterion estimates, with every term of the
+    field (the generalized MTS keeps only K and T, BENCHMARKS 8)."""
+    t = np.array([np.cos(beta), np.sin(beta)])
+    tip = np.asarray(centre, float) + a * t
+    th = np.linspace(-0.5 * np.pi, 0.5 * np.pi, 180_001)
+    ang = beta + th
+    pts = tip + r0 * np.stack([np.cos(ang), np.sin(ang)], -1)
+    s = crack_plate_stress(pts, centre, beta, a, remote, pressure)
+    c, sn = np.cos(ang), np.sin(ang)
+    s_tt = s[:, 0] * sn * sn + s[:, 1] * c * c - 2.0 * s[:, 2] * sn * c
+    return float(th[np.argmax(s_tt)])

@@ -132,11 +132,15 @@ def _bar_u(t: float, E: float) -> np.ndarray:
 def huge_load() -> tuple[float, bool, str]:
     u1, u12 = _bar_u(1.0, 3.0e7), _bar_u(1.0e12, 3.0e7)
     diff = float(np.abs(u12 / 1e12 - u1).max() / np.abs(u1).max())
-    warned = _cli_warns_small_strain()
-    ok = diff < 1e-10 and warned
-    return diff, ok, (f"u(1e12 Pa) / 1e12 - u(1 Pa) = {diff:.1e} relative; "
-                      + ("summary.json warns of small strain" if warned else
-                         "summary.json has no small-strain warning (strain 3e4)"))
+    summary = _run_cli(HUGE_LOAD)
+    if summary is None or summary["status"] != "completed":
+        said = "the command-line run did not complete"
+        warned = False
+    else:
+        warned = any("strain" in w.lower() for w in summary.get("warnings", []))
+        said = ("summary.json warns of small strain" if warned else
+                "summary.json has no small-strain warning (strain 3e4)")
+    return diff, diff < 1e-10 and warned, f"u(1e12 Pa) / 1e12 - u(1 Pa) = {diff:.1e} relative; {said}"
 
 
 def tiny_modulus() -> tuple[float, bool, str]:
@@ -211,9 +215,66 @@ def tiny_body() -> tuple[float, bool, str]:
     return err, abs(err) < 0.1, f"a 0.1 x 0.2 column on h = 1: settlement error {err:+.2%}"
 
 
-def _cli_warns_small_strain() -> bool:
-    """Run the command line on a bar under 1e12 Pa; does summary.json warn of small strain?"""
-    scene = """
+def _run_cli(scene: str, ranks: int = 1) -> dict | None:
+    """Run ``python -m pmm`` on a scene text (on ``ranks`` MPI ranks); its summary.json or None."""
+    with tempfile.TemporaryDirectory(prefix="pmm-verify-") as tmp:
+        path = Path(tmp) / "scene.toml"
+        path.write_text(scene)
+        env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
+        cmd = [sys.executable, "-m", "pmm", str(path), "--out", str(Path(tmp) / "out"), "--quiet"]
+        if ranks > 1:
+            cmd = ["mpirun", "-n", str(ranks), *cmd]
+        subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=600)
+        summary = Path(tmp) / "out" / "summary.json"
+        return json.loads(summary.read_text()) if summary.exists() else None
+
+
+WET_BLOCK = """
+[scene]
+name = "wet"
+[mesh]
+size = 0.2
+origin = [0.0071, 0.0113]
+[material]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+tensile_strength = 1.0e9
+[domain]
+boundary = [[0.0, 0.0], [6.0, 0.0], [6.0, 5.0], [0.0, 5.0]]
+[[cracks]]
+points = [[3.0137, 5.0], [3.0137, 2.7]]
+[water]
+level = 5.0
+[fracture]
+method = "interaction_integral"
+[[supports]]
+side = "bottom"
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[probes]]
+name = "mouth"
+point = [3.1, 4.9]
+"""
+
+
+def two_ranks() -> tuple[float, bool, str]:
+    one, two = _run_cli(WET_BLOCK, 1), _run_cli(WET_BLOCK, 2)
+    if one is None or two is None or one["status"] != "completed" or two["status"] != "completed":
+        return float("nan"), False, "a run did not complete"
+    u1 = np.array(one["probes"]["mouth"][-1]["displacement"])
+    u2 = np.array(two["probes"]["mouth"][-1]["displacement"])
+    k1, k2 = one["tips"][0]["K_I"], two["tips"][0]["K_I"]
+    diff = float(max(np.abs(u2 - u1).max() / np.abs(u1).max(), abs(k2 / k1 - 1)))
+    return diff, diff < 1e-8, (f"probe displacement and K_I ({k1:.6g}) of a water-filled crack "
+                               f"under gravity differ by {diff:.1e} between 1 and 2 ranks")
+
+
+HUGE_LOAD = """
 [scene]
 name = "strain"
 gravity = 0.0
@@ -234,17 +295,6 @@ fix = "y"
 side = "right"
 traction = [1.0e12, 0.0]
 """
-    with tempfile.TemporaryDirectory(prefix="pmm-verify-") as tmp:
-        path = Path(tmp) / "strain.toml"
-        path.write_text(scene)
-        env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2]))
-        subprocess.run([sys.executable, "-m", "pmm", str(path), "--out", str(Path(tmp) / "out"),
-                        "--quiet"], env=env, capture_output=True, text=True, timeout=300)
-        summary = Path(tmp) / "out" / "summary.json"
-        if not summary.exists():
-            return False
-        warnings = json.loads(summary.read_text()).get("warnings", [])
-    return any("strain" in w.lower() for w in warnings)
 
 
 DYNAMIC = "the dynamic stage"
@@ -283,6 +333,7 @@ CASES: list[StabilityCase] = [
     StabilityCase("crack 1e-9 h above a row of grid nodes",
                   "opening within 5% of a generic position's, K_I within 5%", crack_near_row),
     StabilityCase("body smaller than one triangle", "settlement within 10%", tiny_body),
+    StabilityCase("two MPI ranks against one", "probe and K_I equal to 1e-8", two_ranks),
     StabilityCase("dynamic steps from 1e-5 to 1e-1 s",
                   "energy does not grow (average acceleration)", needs=DYNAMIC),
     StabilityCase("long dynamic run", "energy drift over 1e4 steps", needs=DYNAMIC),
