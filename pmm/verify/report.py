@@ -128,6 +128,11 @@ def _fmt(x, spec: str = ".4g") -> str:
     return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else format(x, spec)
 
 
+def _cell(text: str) -> str:
+    """Text for a Markdown table cell (a bar would end the cell)."""
+    return text.replace("|", "\\|")
+
+
 def one_percent_h(entry: dict) -> float | None:
     """The largest h whose run and every finer run are within 1%."""
     runs = sorted(entry["runs"], key=lambda r: -r["h"])
@@ -188,8 +193,8 @@ def markdown(report: dict, images: list[str]) -> str:
               "| case | check | value | result | what was measured |", "|---|---|---|---|---|"]
     for c in st:
         res = "not run" if c["passed"] is None else ("pass" if c["passed"] else "**FAIL**")
-        lines.append(f"| {c['case']} | {c['check']} | {_fmt(c['value'], '.3g')} | {res} | "
-                     f"{c['detail']} |")
+        lines.append(f"| {_cell(c['case'])} | {_cell(c['check'])} | {_fmt(c['value'], '.3g')} | "
+                     f"{res} | {_cell(c['detail'])} |")
     lines += ["", "## Reading", ""] + reading(report)
     return "\n".join(lines) + "\n"
 
