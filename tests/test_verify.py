@@ -85,3 +85,50 @@ def test_report_schema_markdown_and_plots(tmp_path):
     assert all(c["case"] in text for c in loaded["stability"])
     for img in images:
         assert (tmp_path / img).stat().st_size > 1000
+
+
+def _strain(field, xy: np.ndarray, d: float = 1e-6) -> np.ndarray:
+    """Voigt strain (m, 3) of a displacement field by central differences."""
+    g = np.zeros((len(xy), 2, 2))
+    for j in range(2):
+        dx = np.zeros(2)
+        dx[j] = d
+        g[:, :, j] = (field(xy + dx) - field(xy - dx)) / (2 * d)
+    return np.stack([g[:, 0, 0], g[:, 1, 1], g[:, 0, 1] + g[:, 1, 0]], -1)
+
+
+def test_closed_forms_are_consistent():
+    """The reference fields themselves: Kirsch's and Timoshenko's displacements give their
+    stresses, and the Westergaard field has K_I, K_II = s sqrt(pi a) (cos^2, sin cos) beta."""
+    from pmm.fem.elasticity import elastic_matrix
+    from pmm.verify import exact
+
+    E, nu, a, p = 2.0e7, 0.3, 1.0, 1.0e4
+    xy = np.array([[1.3, 0.7], [0.2, 2.1], [-1.5, 1.1]])
+    eps = _strain(lambda x: exact.kirsch_displacement(x, a, p, E, nu), xy)
+    np.testing.assert_allclose(eps @ elastic_matrix(E, nu, "strain").T,
+                               exact.kirsch_stress(xy, a, p), rtol=1e-6, atol=1e-6 * p)
+    assert exact.kirsch_stress(np.array([[0.0, a]]), a, p)[0, 0] == pytest.approx(3 * p)
+    L, D, P, E = 48.0, 12.0, 1000.0, 3.0e7
+    xy = np.array([[5.0, 3.0], [30.0, -4.0], [47.0, 1.0]])
+    eps = _strain(lambda x: exact.timoshenko_displacement(x, L, D, P, E, nu), xy)
+    sigma = eps @ elastic_matrix(E, nu, "stress").T
+    np.testing.assert_allclose(sigma[:, 0], -P * (L - xy[:, 0]) * xy[:, 1] / (D**3 / 12), rtol=1e-6)
+    np.testing.assert_allclose(sigma[:, 2], exact.timoshenko_shear(xy[:, 1], D, P), rtol=1e-6)
+    assert exact.timoshenko_displacement(np.array([[L, 0.0]]), L, D, P, E, nu)[0, 1] == \
+        pytest.approx(0.0089, abs=1e-6)
+    beta, r = np.radians(30.0), 1e-7
+    t = np.array([np.cos(beta), np.sin(beta)])
+    s = exact.crack_plate_stress(((a + r) * t)[None], (0.0, 0.0), beta, a, (0.0, 1.0, 0.0), 0.0)[0]
+    Q = np.array([t, [-t[1], t[0]]])
+    local = Q @ np.array([[s[0], s[2]], [s[2], s[1]]]) @ Q.T
+    K = np.sqrt(2 * np.pi * r) * np.array([local[1, 1], local[0, 1]]) / np.sqrt(np.pi * a)
+    np.testing.assert_allclose(K, [np.cos(beta)**2, np.sin(beta) * np.cos(beta)], rtol=1e-5)
+
+
+def test_command_line_refuses_an_unusable_out(tmp_path):
+    from pmm.verify.__main__ import main
+
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["--quick", "--out", str(blocker / "out")]) == 2
