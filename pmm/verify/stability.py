@@ -150,10 +150,17 @@ def tiny_modulus() -> tuple[float, bool, str]:
 
 
 def far_coordinates() -> tuple[float, bool, str]:
-    ref = _column_error(0.5)
-    off = _column_error(0.5, corner=(1e9 + 0.013, 1e9 + 0.017))
+    """The column and its grid moved together by 1e9 m (and 1e6 m): the same cut pattern, so any
+    change is round-off."""
+    o = B.generic_origin(0.5)
+
+    def moved(off: float) -> float:
+        return _column_error(0.5, corner=(off + 0.013, off + 0.017), origin=(off + o[0], off + o[1]))
+
+    ref, mid, off = moved(0.0), moved(1e6), moved(1e9)
     diff = abs(off - ref)
-    return diff, diff < 1e-4, f"settlement error {off:+.3e} at 1e9 m vs {ref:+.3e} at the origin"
+    return diff, diff < 1e-4, (f"settlement error {off:+.3e} at 1e9 m, {mid:+.3e} at 1e6 m, "
+                               f"{ref:+.3e} at the origin (same grid placement)")
 
 
 def scale(factor: float) -> Callable[[], tuple[float, bool, str]]:
