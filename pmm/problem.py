@@ -67,6 +67,7 @@ class Problem:
     dirichlet: list[Dirichlet] = field(default_factory=list)
     neumann: list[Neumann] = field(default_factory=list)
     body_force: Field | None = None     # extra body force per unit volume (tests)
+    body_names: tuple[str, ...] = ()    # the scene's names of the bodies (messages)
 
     def D(self) -> np.ndarray:
         """Elastic matrices (nmaterials, 3, 3)."""
@@ -102,4 +103,4 @@ def problem_from_scene(scene) -> Problem:
         plane=scene.plane, origin=tuple(scene.mesh.origin), cracks=cracks,
         water_level=scene.water.level if scene.water else None,
         water_unit_weight=scene.water.unit_weight if scene.water else 9810.0,
-        dirichlet=dirichlet, neumann=neumann)
+        dirichlet=dirichlet, neumann=neumann, body_names=tuple(b.name for b in scene.bodies))

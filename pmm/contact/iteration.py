@@ -11,7 +11,8 @@ from ..problem import Problem
 from ..parallel.petsc import assemble_static
 from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
                               solve_static)
-from .law import SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states
+from .law import (SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, holding_stiffness, joint_law,
+                  update_states)
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
 
@@ -101,12 +102,12 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
     timings = {"assemble": 0.0, "solve": 0.0}
     for it in range(1, max_iterations + 1):
         K, f = contact_terms(points, state, sign, law, pressure)
-        extra = ExtraElements(points.piece_a, covers, K, f)
+        extra = ExtraElements(points.piece_a, covers, K, f, holding_stiffness(points, state, law))
         try:
             sol = solve_static(problem, disc, comm, gather_all=True, extra=extra,
-                               assembly=assembly)
+                               assembly=assembly, judge=False)
         except SolverError as err:
-            if np.any(state == SLIP):
+            if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium):
                 raise SlipMechanism(
                     f"no static equilibrium: with {int(np.sum(state == SLIP))} contact point(s) "
                     f"slipping (open-close iteration {it}) the solve fails ({err}); the friction "
@@ -122,6 +123,14 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
         if log is not None:
             log(it, changed, counts)
         if changed == 0:
+            if sol.driven:
+                slipping = int(np.sum(state == SLIP))
+                raise SlipMechanism(
+                    f"no static equilibrium: {'; '.join(sol.driven)}: the contact states settled "
+                    f"(open-close iteration {it}, {slipping} point(s) slipping, "
+                    f"{int(np.sum(state == STICK))} sticking) and nothing holds this motion "
+                    "against the load and the friction: a dynamic analysis is needed",
+                    sol.driven)
             return ContactResult(sol, points, state, sign, g, it, history, timings, law)
         key = new_state.tobytes() + np.sign(new_sign).astype(np.int8).tobytes()
         if key in seen:

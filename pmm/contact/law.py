@@ -50,14 +50,9 @@ def contact_terms(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarra
     ``face_pressure`` (m,): water (and uniform) pressure in the crack, pushing the faces apart
     whether they touch or not: the springs carry the effective contact stress (Terzaghi).
     """
-    G = points.jump_operator()
-    n, t = points.normal, points.tangent
+    Gn, Gt = _normal_tangent_operators(points)
     w = points.weight
-    Gn = np.einsum("mak,ma->mk", G, n)            # (m, 12): g_n = Gn . u
-    Gt = np.einsum("mak,ma->mk", G, t)
-    closed = state != OPEN
-    K = (w * law.k_n * closed)[:, None, None] * Gn[:, :, None] * Gn[:, None, :]
-    K += (w * law.k_s * (state == STICK))[:, None, None] * Gt[:, :, None] * Gt[:, None, :]
+    K = holding_stiffness(points, state, law)
     slip = state == SLIP
     # tractions on face b: -k_n g_n n from the normal spring, tau t from friction with
     # tau = -s (c + tan_phi sigma_n) = -s c + s tan_phi k_n g_n; the u-dependent parts go to K
@@ -65,6 +60,22 @@ def contact_terms(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarra
     f = -(w * slip_sign * law.cohesion * slip)[:, None] * Gt
     f += (w * face_pressure)[:, None] * Gn          # water pushes the faces apart, open or not
     return K, f
+
+
+def _normal_tangent_operators(points: ContactPoints) -> tuple[np.ndarray, np.ndarray]:
+    """Gn, Gt (m, 12): g_n = Gn . u and g_t = Gt . u from the pair's covers."""
+    G = points.jump_operator()
+    return (np.einsum("mak,ma->mk", G, points.normal), np.einsum("mak,ma->mk", G, points.tangent))
+
+
+def holding_stiffness(points: ContactPoints, state: np.ndarray, law: JointLaw) -> np.ndarray:
+    """K (m, 12, 12) of the springs that hold: normal springs of closed points, shear springs of
+    sticking ones (a slipping point's shear is fixed by Coulomb: it holds nothing)."""
+    Gn, Gt = _normal_tangent_operators(points)
+    w = points.weight
+    K = (w * law.k_n * (state != OPEN))[:, None, None] * Gn[:, :, None] * Gn[:, None, :]
+    K += (w * law.k_s * (state == STICK))[:, None, None] * Gt[:, :, None] * Gt[:, None, :]
+    return K
 
 
 def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,

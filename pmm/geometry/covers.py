@@ -231,13 +231,25 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
             CoverChange(old_to_new, np.sort(new_id), star))
 
 
-def count_parts(covers: Covers) -> int:
-    """Number of separate parts of the material: pieces joined through shared covers."""
+def part_labels(covers: Covers) -> tuple[np.ndarray, np.ndarray]:
+    """Part of each piece (npieces,) and of each cover (ncovers,): pieces joined through shared
+    covers form a part, numbered 0, 1, ... in the order of their lowest piece."""
     n = len(covers.piece_covers)
-    if n == 0:
-        return 0
     pieces = np.repeat(np.arange(n), 3)
     graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (pieces, n + covers.piece_covers.ravel())),
                        shape=(n + covers.n, n + covers.n))
-    ncomp, label = connected_components(graph, directed=False)
-    return len(np.unique(label[:n]))
+    _, label = connected_components(graph, directed=False)
+    _, first, part = np.unique(label[:n], return_index=True, return_inverse=True)
+    rank = np.empty(len(first), dtype=np.int64)
+    rank[np.argsort(first)] = np.arange(len(first))
+    piece_part = rank[part]
+    cover_part = np.zeros(covers.n, dtype=np.int64)
+    cover_part[covers.piece_covers.ravel()] = np.repeat(piece_part, 3)
+    return piece_part, cover_part
+
+
+def count_parts(covers: Covers) -> int:
+    """Number of separate parts of the material: pieces joined through shared covers."""
+    if len(covers.piece_covers) == 0:
+        return 0
+    return int(part_labels(covers)[0].max()) + 1

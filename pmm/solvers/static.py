@@ -6,9 +6,13 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 from petsc4py import PETSc
 
 from ..discretize import Discretization
+from ..log import logger
+from ..mechanisms import (DRIVEN_TOL, RigidModes, describe, element_mode_matrix, free_motions,
+                          rigid_modes)
 from ..parallel.layout import Layout
 from ..parallel.petsc import Assembly, assemble_static, element_dofs
 from ..problem import Problem
@@ -39,12 +43,15 @@ _REASONS = {v: k for k, v in vars(PETSc.KSP.ConvergedReason).items() if isinstan
 @dataclass(frozen=True)
 class ExtraElements:
     """Elements on any covers (contact pairs): owner piece (m,), global covers (m, k),
-    K (m, 2k, 2k), f (m, 2k); each is added by the rank that owns its piece."""
+    K (m, 2k, 2k), f (m, 2k); each is added by the rank that owns its piece. ``K_hold``: the
+    part of K that holds the bodies (springs; without the friction of slipping points), for
+    the rigid-motion test; None when that is K itself."""
 
     owner_piece: np.ndarray
     covers: np.ndarray
     K: np.ndarray
     f: np.ndarray
+    K_hold: np.ndarray | None = None
 
 
 def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, assembly: Assembly) -> None:
@@ -80,6 +87,9 @@ class StaticSolution:
     iterations: int
     timings: dict[str, float] = field(default_factory=dict)
     all_cover_u: np.ndarray | None = None   # (ncovers, 2) on every rank, when asked for
+    warnings: list[str] = field(default_factory=list)   # for the log and summary.json
+    driven: list[str] = field(default_factory=list)     # free motions the load drives (when
+    # the caller asked to judge them itself: solve_static(..., judge=False))
 
     def piece_u(self) -> np.ndarray:
         """(n_owned_pieces, 6) cover displacements of the rank's pieces."""
@@ -90,15 +100,32 @@ class StaticSolution:
         return self.all_cover_u[piece_covers].reshape(-1, 6)
 
 
+#: accept a solve whose relative residual fails when its normwise backward error
+#: ||r|| / (||K|| ||u|| + ||f||) (infinity norms) is below this: the residual is then at the
+#: round-off floor of the arithmetic (an ill-conditioned, not a singular, operator)
+BACKWARD_TOL = 1e-13
+#: GMRES iterations, preconditioned by the direct solver's factorization, to refine an answer
+REFINE_ITERATIONS = 20
+
+
 def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                  gather_all: bool = False, extra: ExtraElements | None = None,
-                 face_loads: bool = True, assembly: Assembly | None = None) -> StaticSolution:
+                 face_loads: bool = True, assembly: Assembly | None = None,
+                 judge: bool = True) -> StaticSolution:
     """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted.
 
     ``gather_all`` also gives every rank the whole solution (crack tips need their surroundings).
     ``extra``: more elements (contact), added to a copy of the bulk system; ``face_loads`` False
     leaves the crack-face pressures to them. ``assembly``: the bulk system, when the caller
     keeps it (open-close iterations, growth events); otherwise it is built and freed here.
+
+    Before the solve, every rigid motion of every part and group of parts is tested against
+    what holds it (pmm.mechanisms); a free one is pinned at a few unknowns so the factorization
+    stays regular. After it, a free motion the load drives (net load along it, friction of
+    slipping points included, above DRIVEN_TOL of the load) raises NoStaticEquilibrium naming
+    it (``judge`` False: listed in ``driven`` for the caller, the open-close iteration, to
+    judge when it has settled); an undriven one is removed from the answer (zero mean motion
+    along it, the same on any number of ranks) with a warning.
     """
     t0 = time.perf_counter()
     own = assembly is None
@@ -109,43 +136,201 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
         A, b = A.duplicate(copy=True), b.copy()
         _add_extra(A, b, extra, assembly)
     layout, dist = assembly.layout, assembly.dist
+    mpi = comm.tompi4py()
+    modes = rigid_modes(disc, problem.body_names)
+    M, scale = _bulk_mode_matrix(assembly.A, modes, layout, mpi)
+    if extra is not None:
+        M += element_mode_matrix(modes, extra.covers,
+                                 extra.K if extra.K_hold is None else extra.K_hold)
+    V = free_motions(M, scale)
     t1 = time.perf_counter()
 
+    A_s = _pinned(A, modes, V, scale, layout) if V.shape[1] else A
     ksp = PETSc.KSP().create(comm=comm)
-    ksp.setOperators(A)
+    ksp.setOperators(A_s)
     ksp.setFromOptions()
     x = A.createVecRight()
-    ksp.solve(b, x)
-    reason = ksp.getConvergedReason()
-    iterations = ksp.getIterationNumber()
     r = b.duplicate()
-    A.mult(x, r)
-    r.axpy(-1.0, b)
-    bnorm = b.norm()
-    residual = r.norm() / bnorm if bnorm > 0 else r.norm()
-    rtol = ksp.getTolerances()[0]
-    t2 = time.perf_counter()
+    warnings: list[str] = []
+    driven: list[str] = []
     try:
+        ksp.solve(b, x)
+        reason = ksp.getConvergedReason()
+        iterations = ksp.getIterationNumber()
+        bnorm = b.norm()
+        residual = _residual(A_s, x, b, r, bnorm)
+        tol = max(10 * ksp.getTolerances()[0], 1e-8)
         if reason < 0:
-            raise SolverError(f"the linear solver did not converge: {_REASONS.get(reason, reason)} "
-                              f"after {iterations} iterations (relative residual {residual:.3g})")
-        if not np.isfinite(residual) or residual > max(10 * rtol, 1e-8):
-            raise SolverError(f"the linear solve is not accurate: relative residual {residual:.3g} "
-                              f"(tolerance {max(10 * rtol, 1e-8):.3g}); an iterative solver may "
-                              "need -ksp_norm_type unpreconditioned, or the system is singular: "
-                              "check that the supports hold every body")
+            raise SolverError(_diverged_message(ksp, reason, iterations, residual))
+        if not (residual <= tol) and ksp.getType() == PETSc.KSP.Type.PREONLY:
+            residual, iterations = _refine(ksp, b, x, r, bnorm, tol, residual, iterations)
+        if not (residual <= tol):
+            eta = _backward_error(A_s, x, b, r)
+            if not eta <= BACKWARD_TOL:
+                raise SolverError(_inaccurate_message(ksp, residual, tol, eta))
+            warnings.append(f"the system is ill-conditioned: relative residual {residual:.3g} "
+                            f"(tolerance {tol:.3g}) is at the round-off floor (backward error "
+                            f"{eta:.2g}); the answer is accepted, but its softest motions "
+                            "carry a large relative error")
+            logger.warning(warnings[-1])
+        if V.shape[1]:
+            driven, notes = _judge_free(A, b, x, r, modes, V, layout, mpi, judge)
+            warnings += notes
+            if not driven:
+                residual = _residual(A, x, b, r, bnorm)
         cover_u = dist.local_values(x)
         all_u = gather_everywhere(x) if gather_all else None
     finally:
         for obj in (ksp, x, r):
             obj.destroy()
+        if A_s is not A:
+            A_s.destroy()
         if extra is not None:
             A.destroy()
             b.destroy()
         if own:
             assembly.destroy()
+    t2 = time.perf_counter()
     return StaticSolution(layout, cover_u, float(residual), int(iterations),
-                          {"assemble": t1 - t0, "solve": t2 - t1}, all_u)
+                          {"assemble": t1 - t0, "solve": t2 - t1}, all_u, warnings, driven)
+
+
+def _residual(A: PETSc.Mat, x: PETSc.Vec, b: PETSc.Vec, r: PETSc.Vec, bnorm: float) -> float:
+    """||b - A x|| / ||b|| (||r|| when b = 0); r holds b - A x."""
+    A.mult(x, r)
+    r.aypx(-1.0, b)
+    return r.norm() / bnorm if bnorm > 0 else r.norm()
+
+
+def _backward_error(A: PETSc.Mat, x: PETSc.Vec, b: PETSc.Vec, r: PETSc.Vec) -> float:
+    """Normwise backward error ||r|| / (||A|| ||x|| + ||b||), infinity norms (r = b - A x)."""
+    inf = PETSc.NormType.INFINITY
+    den = A.norm(inf) * x.norm(inf) + b.norm(inf)
+    return r.norm(inf) / den if den > 0 else 0.0
+
+
+def _refine(ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, bnorm: float,
+            tol: float, residual: float, iterations: int) -> tuple[float, int]:
+    """A direct solve whose residual fails: GMRES preconditioned by the same factorization,
+    from the answer, on the true residual (iterative refinement that cannot diverge)."""
+    before = residual
+    ksp.setType(PETSc.KSP.Type.GMRES)
+    ksp.setPCSide(PETSc.PC.Side.RIGHT)
+    ksp.setNormType(PETSc.KSP.NormType.UNPRECONDITIONED)
+    ksp.setInitialGuessNonzero(True)
+    ksp.setTolerances(rtol=0.1 * tol, atol=0.0, max_it=REFINE_ITERATIONS)
+    ksp.solve(b, x)
+    its = ksp.getIterationNumber()
+    residual = _residual(ksp.getOperators()[0], x, b, r, bnorm)
+    logger.info("  refined the direct solve with %d GMRES iteration(s) preconditioned by its "
+                "factorization: relative residual %.3g -> %.3g", its, before, residual)
+    return residual, iterations + its
+
+
+def _diverged_message(ksp: PETSc.KSP, reason: int, iterations: int, residual: float) -> str:
+    name = _REASONS.get(reason, reason)
+    msg = (f"the linear solver did not converge: {name} after {iterations} iterations "
+           f"(relative residual {residual:.3g})")
+    if name == "DIVERGED_PC_FAILED":
+        msg += ("; the preconditioner or factorization failed: every rigid motion of every "
+                "body is held (checked), so the matrix may be singular in another way (a piece "
+                "attached to the rest at a point only) or too ill-conditioned for it")
+    return msg
+
+
+def _inaccurate_message(ksp: PETSc.KSP, residual: float, tol: float, eta: float) -> str:
+    msg = (f"the linear solve is not accurate: relative residual {residual:.3g} (tolerance "
+           f"{tol:.3g}, backward error {eta:.2g}); every rigid motion of every body is held "
+           "(checked), so the operator is not singular through a free body but ")
+    if ksp.getType() != PETSc.KSP.Type.PREONLY and ksp.getPC().getType() not in ("lu", "cholesky"):
+        return msg + ("the iterative solver stopped early or is too weak: try "
+                      "-ksp_norm_type unpreconditioned, a smaller -ksp_rtol, or "
+                      "-ksp_type gmres -pc_type lu")
+    return msg + ("ill-conditioned beyond what refining the factorization gave: try "
+                  "-ksp_type gmres -pc_type lu -ksp_pc_side right, or a mesh without slivers")
+
+
+def _bulk_mode_matrix(A: PETSc.Mat, modes: RigidModes, layout: Layout,
+                      mpi) -> tuple[np.ndarray, np.ndarray]:
+    """R^T A R (3 nparts, 3 nparts) and each motion's scale R^T diag(A) R (3 nparts,), from
+    three products with A (its parts are uncoupled: block diagonal), summed over ranks."""
+    P = modes.n_parts
+    owned = np.arange(layout.lo, layout.hi)
+    vals = modes.values(owned)
+    part = modes.cover_part[owned]
+    local = np.zeros((P, 3, 3))
+    sc = np.zeros((P, 3))
+    r, y = A.createVecs()
+    d = A.getDiagonal()
+    diag = d.getArray().reshape(-1, 2)
+    try:
+        for j in range(3):
+            r.getArray()[:] = vals[:, :, j].ravel()
+            A.mult(r, y)
+            yl = y.getArray().reshape(-1, 2)
+            for i in range(3):
+                local[:, i, j] = np.bincount(part, np.einsum("nd,nd->n", vals[:, :, i], yl), P)
+            sc[:, j] = np.bincount(part, np.einsum("nd,nd->n", diag, vals[:, :, j] ** 2), P)
+    finally:
+        for v in (r, y, d):
+            v.destroy()
+    local = mpi.allreduce(local)
+    sc = mpi.allreduce(sc)
+    M = np.zeros((3 * P, 3 * P))
+    for k in range(3):
+        for j in range(3):
+            M[3 * np.arange(P) + k, 3 * np.arange(P) + j] = local[:, k, j]
+    return M, sc.ravel()
+
+
+def _pinned(A: PETSc.Mat, modes: RigidModes, V: np.ndarray, scale: np.ndarray,
+            layout: Layout) -> PETSc.Mat:
+    """A copy of A with one spring per free motion, at the unknowns that pin them best (QR
+    with column pivoting of the motions' cover values), of the parts' mean diagonal stiffness."""
+    k = V.shape[1]
+    B = modes.vectors(np.arange(len(modes.cover_part)), V).reshape(-1, k)
+    dofs = scipy.linalg.qr(B.T, mode="r", pivoting=True)[1][:k]
+    count = np.bincount(modes.cover_part, minlength=modes.n_parts)
+    involved = np.abs(V.reshape(modes.n_parts, 3, k)).sum(axis=(1, 2)) > 0
+    sc = scale.reshape(-1, 3)[:, :2].sum(axis=1) / (2 * count)
+    beta = float(sc[involved].max())
+    A_s = A.duplicate(copy=True)
+    A_s.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+    for dof in dofs:
+        if 2 * layout.lo <= dof < 2 * layout.hi:
+            A_s.setValue(int(dof), int(dof), beta, addv=PETSc.InsertMode.ADD_VALUES)
+    A_s.assemble()
+    return A_s
+
+
+def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: RigidModes,
+                V: np.ndarray, layout: Layout, mpi, judge: bool) -> tuple[list[str], list[str]]:
+    """The free motions V after a pinned solve x: the net load along them q = B^T (b - A x)
+    (A with the friction of slipping points: q includes it). Driven (|q| > DRIVEN_TOL ||b||_1):
+    raise NoStaticEquilibrium naming the motion the load pushes (or return it, ``judge``
+    False). Else remove them from x (B^T x = 0) and return a warning per motion."""
+    k = V.shape[1]
+    Bo = modes.vectors(np.arange(layout.lo, layout.hi), V).reshape(-1, k)
+    A.mult(x, r)
+    r.aypx(-1.0, b)
+    local = np.concatenate([Bo.T @ r.getArray(), Bo.T @ x.getArray(), (Bo.T @ Bo).ravel()])
+    total = mpi.allreduce(local)
+    q, bx, G = total[:k], total[k:2 * k], total[2 * k:].reshape(k, k)
+    load = b.norm(PETSc.NormType.NORM_1)
+    if np.abs(q).max() > DRIVEN_TOL * load:
+        motion = describe(modes, V @ np.linalg.solve(G, q), driven=True)
+        if judge:
+            raise NoStaticEquilibrium(
+                f"no static equilibrium: {motion}: nothing holds it and the load along it is "
+                f"unbalanced ({np.abs(q).max() / load:.2g} of the total load)", [motion])
+        return [motion], []
+    a = np.linalg.solve(G, bx)
+    x.getArray()[:] -= Bo @ a
+    notes = [f"{describe(modes, V[:, j], driven=False)}: nothing holds it, but no load acts "
+             "along it; its mean motion is set to zero" for j in range(k)]
+    for n in notes:
+        logger.warning(n)
+    return [], notes
 
 
 def gather_everywhere(x: PETSc.Vec) -> np.ndarray:

@@ -1,0 +1,168 @@
+"""Rigid motions of the parts of the material: which of them nothing holds, and their names.
+
+A part is a set of pieces joined through shared covers: a body, or a piece of one that cracks cut
+off. Its rigid motions in cover space are u_c = t + theta e_z x (x_c - x0) at the covers' math
+nodes x_c: a linear field, which every piece interpolates exactly, so it has no strain and the
+bulk stiffness does nothing to it. Only supports and contact springs (normal springs of closed
+points, shear springs of sticking ones; a slipping point's shear is fixed by Coulomb and holds
+nothing) can resist it. The small matrix M = R^T K_hold R (three generalized motions per part:
+t_x, t_y and theta L, L the part's size) says which combinations are resisted; its null space,
+relative to each motion's bulk stiffness scale, are the free motions of bodies and of groups of
+bodies moved together (glued by sticking contact). Numpy only: the products with the assembled
+PETSc matrix are made in pmm.solvers.static.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .geometry.covers import part_labels
+
+#: a generalized motion is free when its stiffness is below this fraction of its bulk scale
+FREE_TOL = 1e-10
+#: a free motion is driven when the load along it exceeds this fraction of the total load
+DRIVEN_TOL = 1e-8
+
+
+@dataclass(frozen=True)
+class RigidModes:
+    """The rigid motions of every part, in cover space."""
+
+    cover_part: np.ndarray      # (ncovers,) part of each cover
+    xy: np.ndarray              # (ncovers, 2) the covers' math nodes
+    center: np.ndarray          # (nparts, 2) x0 of each part
+    size: np.ndarray            # (nparts,) L of each part, m
+    names: tuple[str, ...]      # (nparts,) "body 'block'", "part 2 of body 'domain' near (x, y)"
+
+    @property
+    def n_parts(self) -> int:
+        return len(self.size)
+
+    def values(self, covers: np.ndarray) -> np.ndarray:
+        """(m, 2, 3): the displacement of each cover under its part's t_x, t_y and theta L."""
+        p = self.cover_part[covers]
+        d = (self.xy[covers] - self.center[p]) / self.size[p][:, None]
+        out = np.zeros((len(covers), 2, 3))
+        out[:, 0, 0] = 1.0
+        out[:, 1, 1] = 1.0
+        out[:, 0, 2] = -d[:, 1]
+        out[:, 1, 2] = d[:, 0]
+        return out
+
+    def vectors(self, covers: np.ndarray, V: np.ndarray) -> np.ndarray:
+        """(m, 2, k): the displacement of each cover under generalized motions V (3 nparts, k)."""
+        Vp = V.reshape(self.n_parts, 3, -1)[self.cover_part[covers]]
+        return np.einsum("mij,mjk->mik", self.values(covers), Vp)
+
+
+def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
+    """The parts of a discretization, their rigid motions and their names."""
+    piece_part, cover_part = part_labels(disc.covers)
+    n_parts = int(piece_part.max()) + 1 if len(piece_part) else 0
+    xy = disc.grid.node_xy(disc.covers.node)
+    count = np.bincount(cover_part, minlength=n_parts)
+    center = np.stack([np.bincount(cover_part, xy[:, k], n_parts) / count for k in (0, 1)], 1)
+    lo = np.full((n_parts, 2), np.inf)
+    hi = np.full((n_parts, 2), -np.inf)
+    np.minimum.at(lo, cover_part, xy)
+    np.maximum.at(hi, cover_part, xy)
+    size = np.maximum(np.hypot(*(hi - lo).T), disc.grid.h)
+    body = np.zeros(n_parts, dtype=np.int64)
+    body[piece_part[::-1]] = disc.pieces.body[::-1]
+    names = []
+    for p in range(n_parts):
+        b = int(body[p])
+        name = body_names[b] if b < len(body_names) else f"body{b}"
+        same = np.flatnonzero(body == b)
+        if len(same) == 1:
+            names.append(f"body '{name}'")
+        else:
+            k = int(np.searchsorted(same, p))
+            names.append(f"part {k + 1} of body '{name}' near ({_g(center[p, 0])}, "
+                         f"{_g(center[p, 1])})")
+    return RigidModes(cover_part, xy, center, size, tuple(names))
+
+
+def element_mode_matrix(modes: RigidModes, covers: np.ndarray, K: np.ndarray) -> np.ndarray:
+    """Sum over elements of R_e^T K_e R_e (3 nparts, 3 nparts), elements on covers (m, k)
+    with matrices K (m, 2k, 2k) (dofs x, y per cover)."""
+    P = modes.n_parts
+    M = np.zeros((P, P, 3, 3))
+    m, k = covers.shape
+    if m == 0:
+        return np.zeros((3 * P, 3 * P))
+    phi = modes.values(covers.ravel()).reshape(m, k, 2, 3)
+    part = modes.cover_part[covers]
+    Kb = K.reshape(m, k, 2, k, 2)
+    for a in range(k):
+        for b in range(k):
+            blk = np.einsum("mix,mij,mjy->mxy", phi[:, a], Kb[:, a, :, b, :], phi[:, b])
+            np.add.at(M, (part[:, a], part[:, b]), blk)
+    return M.transpose(0, 2, 1, 3).reshape(3 * P, 3 * P)
+
+
+def free_motions(M: np.ndarray, scale: np.ndarray) -> np.ndarray:
+    """Generalized motions (3 nparts, k) that M (3 nparts, 3 nparts) does not resist: the
+    eigenvectors of M / sqrt(scale scale^T) below FREE_TOL, ``scale`` (3 nparts,) each motion's
+    bulk stiffness scale (R^T diag(K) R). Each column is scaled so that no cover moves by more
+    than about 1 (the largest |t| + |theta L| of a part is 1)."""
+    s = np.sqrt(np.maximum(scale, np.finfo(float).tiny))
+    Ms = M / s[:, None] / s[None, :]
+    w, Q = np.linalg.eigh(0.5 * (Ms + Ms.T))
+    V = Q[:, w < FREE_TOL] / s[:, None]
+    if V.shape[1] == 0:
+        return V
+    amp = np.abs(V.reshape(-1, 3, V.shape[1])).sum(axis=1).max(axis=0)
+    return V / amp
+
+
+def _g(x: float) -> str:
+    return f"{x:.4g}" if abs(x) > 1e-12 else "0"
+
+
+def describe(modes: RigidModes, v: np.ndarray, driven: bool) -> str:
+    """Plain words for the generalized motion v (3 nparts,): who moves and how ("body 'block'
+    slides along (0.866, -0.5)", "body 'domain' is free to move in x", "... rotates about
+    (x, y)"). ``driven``: v points the way the load pushes."""
+    v3 = v.reshape(-1, 3)
+    amp = np.abs(v3).sum(axis=1)
+    moving = np.flatnonzero(amp > 1e-6 * amp.max())
+    # each part's motion as (translation at the origin T, angle omega)
+    omega = v3[moving, 2] / modes.size[moving]
+    c = modes.center[moving]
+    T = v3[moving, :2] - omega[:, None] * np.stack([-c[:, 1], c[:, 0]], 1)
+    L = modes.size[moving].max()
+    ref = np.abs(T).max() + np.abs(omega).max() * (L + np.abs(c).max())
+    together = (np.abs(T - T[0]).max() + np.abs(omega - omega[0]).max() * L) <= 1e-6 * ref
+    names = [modes.names[p] for p in moving]
+    if len(moving) == 1:
+        who = names[0]
+    elif together:
+        who = "bodies " + " and ".join(n.removeprefix("body ") for n in names) + " together"
+    else:
+        return "; ".join(describe(modes, _only(v, p), driven) for p in moving) + \
+            " (relative to each other)"
+    T, w = T[0], float(omega[0])
+    # the motion of the centre of the moving set decides translation or rotation
+    x0 = c.mean(axis=0)
+    t = T + w * np.array([-x0[1], x0[0]])
+    if abs(w) * L <= 1e-6 * np.linalg.norm(t):
+        d = t / np.linalg.norm(t)
+        if not driven and (d[0] < -1e-12 or (abs(d[0]) <= 1e-12 and d[1] < 0)):
+            d = -d
+        for k, axis in enumerate("xy"):
+            if abs(d[1 - k]) <= 1e-9:
+                push = f" (pushed towards {'+' if d[k] > 0 else '-'}{axis})" if driven else ""
+                return f"{who} is free to move in {axis}{push}"
+        return f"{who} slides along ({_g(d[0])}, {_g(d[1])})"
+    centre = np.array([-T[1], T[0]]) / w
+    sense = (" counter-clockwise" if w > 0 else " clockwise") if driven else ""
+    return f"{who} rotates{sense} about ({_g(centre[0])}, {_g(centre[1])})"
+
+
+def _only(v: np.ndarray, p: int) -> np.ndarray:
+    out = np.zeros_like(v)
+    out[3 * p:3 * p + 3] = v[3 * p:3 * p + 3]
+    return out
