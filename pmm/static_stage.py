@@ -24,6 +24,7 @@ from .log import logger
 from .parallel.petsc import Assembly, assemble_static, reassemble_static
 from .problem import Problem
 from .scene import Scene
+from .small_strain import largest, small_strain_warning
 from .snapshot import probe_values
 from .solvers.static import StaticSolution, solve_static
 
@@ -134,7 +135,20 @@ class StaticStage:
         logger.info("static step %d: solved, relative residual %.2e, %d iteration(s) "
                     "(assemble %.2f s, solve %.2f s)", self.step, sol.residual, sol.iterations,
                     times["assemble"], times["solve"])
+        for note in sol.warnings:
+            self.summary.warn(note)
+        self._check_small_strain(sol)
         return sol, contact
+
+    def _check_small_strain(self, sol: StaticSolution) -> None:
+        """Warn when the largest strain or rotation is beyond small-strain validity."""
+        mine = largest(self.disc, sol.layout.pieces, sol.piece_u())
+        found = {key: max((g[key] for g in self.comm.allgather(mine)), key=lambda v: v[0])
+                 for key in mine}
+        note = small_strain_warning(self.disc, self.problem.body_names, found, self.step)
+        if note is not None:
+            logger.warning(note)
+            self.summary.warn(note)
 
     def _judge_tips(self, sol: StaticSolution) -> list[TipState]:
         if self.fracture is None:

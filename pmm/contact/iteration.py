@@ -99,6 +99,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
     _, covers = couplings(points, disc)
     history = []
     seen: dict[bytes, int] = {}
+    driven: list[list[str]] = [[]]     # per iteration (from 1): the free motions the load drove
     timings = {"assemble": 0.0, "solve": 0.0}
     for it in range(1, max_iterations + 1):
         K, f = contact_terms(points, state, sign, law, pressure)
@@ -133,6 +134,13 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
                     sol.driven)
             return ContactResult(sol, points, state, sign, g, it, history, timings, law)
         key = new_state.tobytes() + np.sign(new_sign).astype(np.int8).tobytes()
+        driven.append(sol.driven)
+        if key in seen and all(driven[seen[key] + 1:]):   # the states of the cycle
+            raise SlipMechanism(
+                f"no static equilibrium: {'; '.join(sol.driven)}: the open-close iteration cycles "
+                f"(iteration {it} returns to the contact states of iteration {seen[key]}) and in "
+                "every state of the cycle nothing holds this motion against the load and the "
+                "friction: a dynamic analysis is needed", sol.driven)
         if key in seen:
             slipping = int(np.sum(new_state == SLIP))
             raise ContactError(

@@ -104,6 +104,9 @@ class StaticSolution:
 #: ||r|| / (||K|| ||u|| + ||f||) (infinity norms) is below this: the residual is then at the
 #: round-off floor of the arithmetic (an ill-conditioned, not a singular, operator)
 BACKWARD_TOL = 1e-13
+#: ... unless the growth ||K|| ||u|| / ||f|| (a lower bound of the condition number) is beyond
+#: this: then round-off may change the answer by more than 10%: numerically singular
+SINGULAR_GROWTH = 0.1 / np.finfo(float).eps
 #: GMRES iterations, preconditioned by the direct solver's factorization, to refine an answer
 REFINE_ITERATIONS = 20
 
@@ -165,13 +168,21 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
         if not (residual <= tol) and ksp.getType() == PETSc.KSP.Type.PREONLY:
             residual, iterations = _refine(ksp, b, x, r, bnorm, tol, residual, iterations)
         if not (residual <= tol):
-            eta = _backward_error(A_s, x, b, r)
+            eta, growth = _backward_error(A_s, x, b, r)
             if not eta <= BACKWARD_TOL:
                 raise SolverError(_inaccurate_message(ksp, residual, tol, eta))
+            if growth > SINGULAR_GROWTH:
+                raise SolverError(
+                    f"the linear solve is not accurate: relative residual {residual:.3g} "
+                    f"(tolerance {tol:.3g}) with ||K|| ||u|| / ||f|| = {growth:.2g}: the operator "
+                    "is numerically singular (round-off may change the answer by more than 10%), "
+                    "yet every rigid motion of every body is held (checked): a piece may be "
+                    "attached to the rest at a point only, a feature may be far thinner than "
+                    "mesh.size, or the structure is too slender for double precision")
             warnings.append(f"the system is ill-conditioned: relative residual {residual:.3g} "
                             f"(tolerance {tol:.3g}) is at the round-off floor (backward error "
-                            f"{eta:.2g}); the answer is accepted, but its softest motions "
-                            "carry a large relative error")
+                            f"{eta:.2g}); the answer is accepted, but round-off may change "
+                            f"its softest motions by up to {growth * np.finfo(float).eps:.1%}")
             logger.warning(warnings[-1])
         if V.shape[1]:
             driven, notes = _judge_free(A, b, x, r, modes, V, layout, mpi, judge)
@@ -202,11 +213,13 @@ def _residual(A: PETSc.Mat, x: PETSc.Vec, b: PETSc.Vec, r: PETSc.Vec, bnorm: flo
     return r.norm() / bnorm if bnorm > 0 else r.norm()
 
 
-def _backward_error(A: PETSc.Mat, x: PETSc.Vec, b: PETSc.Vec, r: PETSc.Vec) -> float:
-    """Normwise backward error ||r|| / (||A|| ||x|| + ||b||), infinity norms (r = b - A x)."""
+def _backward_error(A: PETSc.Mat, x: PETSc.Vec, b: PETSc.Vec,
+                    r: PETSc.Vec) -> tuple[float, float]:
+    """Normwise backward error ||r|| / (||A|| ||x|| + ||b||) (r = b - A x) and the growth
+    ||A|| ||x|| / ||b||, infinity norms."""
     inf = PETSc.NormType.INFINITY
-    den = A.norm(inf) * x.norm(inf) + b.norm(inf)
-    return r.norm(inf) / den if den > 0 else 0.0
+    ax, bn = A.norm(inf) * x.norm(inf), b.norm(inf)
+    return (r.norm(inf) / (ax + bn) if ax + bn > 0 else 0.0), (ax / bn if bn > 0 else 0.0)
 
 
 def _refine(ksp: PETSc.KSP, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, bnorm: float,
