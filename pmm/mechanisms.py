@@ -137,10 +137,12 @@ def describe(modes: RigidModes, v: np.ndarray, driven: bool) -> str:
     ref = np.abs(T).max() + np.abs(omega).max() * (L + np.abs(c).max())
     together = (np.abs(T - T[0]).max() + np.abs(omega - omega[0]).max() * L) <= 1e-6 * ref
     names = [modes.names[p] for p in moving]
-    if len(moving) == 1:
+    many = len(moving) > 1
+    if not many:
         who = names[0]
     elif together:
-        who = "bodies " + " and ".join(n.removeprefix("body ") for n in names) + " together"
+        who = "bodies " + ", ".join(n.removeprefix("body ") for n in names[:-1]) + \
+            " and " + names[-1].removeprefix("body ") + " together"
     else:
         return "; ".join(describe(modes, _only(v, p), driven) for p in moving) + \
             " (relative to each other)"
@@ -155,11 +157,11 @@ def describe(modes: RigidModes, v: np.ndarray, driven: bool) -> str:
         for k, axis in enumerate("xy"):
             if abs(d[1 - k]) <= 1e-9:
                 push = f" (pushed towards {'+' if d[k] > 0 else '-'}{axis})" if driven else ""
-                return f"{who} is free to move in {axis}{push}"
-        return f"{who} slides along ({_g(d[0])}, {_g(d[1])})"
+                return f"{who} {'are' if many else 'is'} free to move in {axis}{push}"
+        return f"{who} slide{'' if many else 's'} along ({_g(d[0])}, {_g(d[1])})"
     centre = np.array([-T[1], T[0]]) / w
     sense = (" counter-clockwise" if w > 0 else " clockwise") if driven else ""
-    return f"{who} rotates{sense} about ({_g(centre[0])}, {_g(centre[1])})"
+    return f"{who} rotate{'' if many else 's'}{sense} about ({_g(centre[0])}, {_g(centre[1])})"
 
 
 def _only(v: np.ndarray, p: int) -> np.ndarray:

@@ -82,12 +82,17 @@ SCENES = {
     + '[[loads]]\nside = "left"\ntraction = [1.0, 0.0]\n' + OFF,
     "tilted": HEAD.format(name="tilted", h=0.25, young=1e7) + block_on_base(1e-5) + OFF,
     "incline": HEAD.format(name="incline", h=0.25, young=1e7) + incline_block() + OFF,
+    "group": HEAD.format(name="group", h=0.25, young=1e7)
+    + block_on_base().replace('body = "base"', 'side = "bottom"\nfix = "y"')
+    + '[[loads]]\nsegment = [[1.01, 1.02], [1.01, 2.02]]\ntraction = [1.0, 0.0]\n'
+    + '[joints]\nfriction_angle = 30.0\n' + OFF,
 }
 MOTION = {
     "push": "body 'block' is free to move in x (pushed towards +x)",
     "rollers-push": "body 'domain' is free to move in x (pushed towards +x)",
     "tilted": "body 'block' slides along (-1, -1e-05)",
     "incline": "body 'block' slides along (-0.866, -0.5)",
+    "group": "bodies 'base' and 'block' together are free to move in x (pushed towards +x)",
 }
 
 
@@ -176,6 +181,19 @@ def test_undriven_free_body_is_answered_with_a_warning(tmp_path):
     # Poisson: the sides move apart, symmetrically about zero mean motion
     assert left < 0 < right
     assert abs(left + right) < 0.05 * (right - left)
+
+
+@pytest.mark.parametrize("case,motion", [
+    ("group", "bodies 'base' and 'block' together are free to move in x"),
+    ("push", "body 'block' is free to move in x")])
+def test_undriven_free_motions_of_contact_are_named(tmp_path, case, motion):
+    """Without the push: the block glued to its base by friction, both on y rollers, may move
+    in x together; the frictionless block may slide on its fixed base. Both are answered."""
+    text = SCENES[case].replace("traction = [1.0, 0.0]", "traction = [0.0, 0.0]")
+    res, summary = run(tmp_path, text)
+    assert res.returncode == 0, res.stderr
+    assert [w for w in summary["warnings"] if "free to move" in w] == \
+        [f"{motion}: nothing holds it, but no load acts along it; its mean motion is set to zero"]
 
 
 def test_held_body_has_no_warning(tmp_path):
