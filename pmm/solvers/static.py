@@ -275,12 +275,12 @@ def _bulk_mode_matrix(A: PETSc.Mat, modes: RigidModes, layout: Layout,
     sc = np.zeros((P, 3))
     r, y = A.createVecs()
     d = A.getDiagonal()
-    diag = d.getArray().reshape(-1, 2)
+    diag = d.getArray(readonly=True).reshape(-1, 2)
     try:
         for j in range(3):
-            r.getArray()[:] = vals[:, :, j].ravel()
+            r.setArray(vals[:, :, j].ravel())
             A.mult(r, y)
-            yl = y.getArray().reshape(-1, 2)
+            yl = y.getArray(readonly=True).reshape(-1, 2)
             for i in range(3):
                 local[:, i, j] = np.bincount(part, np.einsum("nd,nd->n", vals[:, :, i], yl), P)
             sc[:, j] = np.bincount(part, np.einsum("nd,nd->n", diag, vals[:, :, j] ** 2), P)
@@ -326,11 +326,17 @@ def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: R
     Bo = modes.vectors(np.arange(layout.lo, layout.hi), V).reshape(-1, k)
     A.mult(x, r)
     r.aypx(-1.0, b)
-    local = np.concatenate([Bo.T @ r.getArray(), Bo.T @ x.getArray(), (Bo.T @ Bo).ravel()])
+    xl = x.getArray(readonly=True)
+    local = np.concatenate([Bo.T @ r.getArray(readonly=True), Bo.T @ xl, (Bo.T @ Bo).ravel(),
+                            np.abs(Bo).sum(axis=0)])
     total = mpi.allreduce(local)
-    q, bx, G = total[:k], total[k:2 * k], total[2 * k:].reshape(k, k)
+    q, bx = total[:k], total[k:2 * k]
+    G, B1 = total[2 * k:2 * k + k * k].reshape(k, k), total[2 * k + k * k:]
     load = b.norm(PETSc.NormType.NORM_1)
-    if np.abs(q).max() > DRIVEN_TOL * load:
+    # the round-off floor of q: each entry of A x is computed to about eps ||A|| ||x||
+    inf = PETSc.NormType.INFINITY
+    floor = 100 * np.finfo(float).eps * A.norm(inf) * x.norm(inf) * B1
+    if np.any(np.abs(q) > np.maximum(DRIVEN_TOL * load, floor)):
         motion = describe(modes, V @ np.linalg.solve(G, q), driven=True)
         if judge:
             raise NoStaticEquilibrium(
@@ -338,7 +344,7 @@ def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: R
                 f"unbalanced ({np.abs(q).max() / load:.2g} of the total load)", [motion])
         return [motion], []
     a = np.linalg.solve(G, bx)
-    x.getArray()[:] -= Bo @ a
+    x.setArray(xl - Bo @ a)
     notes = [f"{describe(modes, V[:, j], driven=False)}: nothing holds it, but no load acts "
              "along it; its mean motion is set to zero" for j in range(k)]
     for n in notes:
