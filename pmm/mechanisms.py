@@ -17,6 +17,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
 
 from .geometry.covers import part_labels
 
@@ -106,16 +108,46 @@ def element_mode_matrix(modes: RigidModes, covers: np.ndarray, K: np.ndarray) ->
 def free_motions(M: np.ndarray, scale: np.ndarray) -> np.ndarray:
     """Generalized motions (3 nparts, k) that M (3 nparts, 3 nparts) does not resist: the
     eigenvectors of M / sqrt(scale scale^T) below FREE_TOL, ``scale`` (3 nparts,) each motion's
-    bulk stiffness scale (R^T diag(K) R). Each column is scaled so that no cover moves by more
-    than about 1 (the largest |t| + |theta L| of a part is 1)."""
+    bulk stiffness scale (R^T diag(K) R). Found per cluster of parts that M couples (contact), so
+    that each motion involves one cluster only; each column is scaled so that no cover moves by
+    more than about 1 (the largest |t| + |theta L| of a part is 1)."""
+    P = len(scale) // 3
     s = np.sqrt(np.maximum(scale, np.finfo(float).tiny))
     Ms = M / s[:, None] / s[None, :]
-    w, Q = np.linalg.eigh(0.5 * (Ms + Ms.T))
-    V = Q[:, w < FREE_TOL] / s[:, None]
-    if V.shape[1] == 0:
-        return V
-    amp = np.abs(V.reshape(-1, 3, V.shape[1])).sum(axis=1).max(axis=0)
-    return V / amp
+    Ms = 0.5 * (Ms + Ms.T)
+    coupled = np.abs(Ms.reshape(P, 3, P, 3)).max(axis=(1, 3)) > 0
+    _, cluster = connected_components(csr_matrix(coupled), directed=False)
+    columns = []
+    for c in np.unique(cluster):
+        dofs = (3 * np.flatnonzero(cluster == c)[:, None] + np.arange(3)).ravel()
+        w, Q = np.linalg.eigh(Ms[np.ix_(dofs, dofs)])
+        for q in Q[:, w < FREE_TOL].T:
+            v = np.zeros(3 * P)
+            v[dofs] = q / s[dofs]
+            columns.append(v / np.abs(v.reshape(P, 3)).sum(axis=1).max())
+    return np.array(columns).T.reshape(3 * P, len(columns))
+
+
+def describe_free(modes: RigidModes, V: np.ndarray) -> list[str]:
+    """Plain words for the free motions V (3 nparts, k) from ``free_motions``: a part with all
+    three free "is held by nothing", one free in both translations "is free to move in x and
+    y"; any other motion as ``describe`` says it."""
+    parts = [tuple(np.flatnonzero(np.abs(v.reshape(-1, 3)).sum(axis=1) > 1e-9)) for v in V.T]
+    out = []
+    for who in dict.fromkeys(parts):
+        cols = V[:, [k for k, p in enumerate(parts) if p == who]]
+        if len(who) == 1:
+            block = cols[3 * who[0]:3 * who[0] + 3]
+            rank = np.linalg.matrix_rank(block, tol=1e-9)
+            if rank == 3:
+                out.append(f"{modes.names[who[0]]} is held by nothing (free to move in x and y "
+                           "and to rotate)")
+                continue
+            if rank == 2 and abs(np.linalg.svd(block)[0][2, 2]) > 1 - 1e-9:
+                out.append(f"{modes.names[who[0]]} is free to move in x and y")
+                continue
+        out += [describe(modes, v, driven=False) for v in cols.T]
+    return out
 
 
 def _g(x: float) -> str:

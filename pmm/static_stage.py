@@ -136,6 +136,7 @@ class StaticStage:
                     "(assemble %.2f s, solve %.2f s)", self.step, sol.residual, sol.iterations,
                     times["assemble"], times["solve"])
         for note in sol.warnings:
+            logger.warning(note)
             self.summary.warn(note)
         self._check_small_strain(sol)
         return sol, contact

@@ -15,7 +15,8 @@ import pytest
 
 from pmm.discretize import discretize
 from pmm.fem.elasticity import piece_strain
-from pmm.mechanisms import describe, element_mode_matrix, free_motions, rigid_modes
+from pmm.mechanisms import (describe, describe_free, element_mode_matrix, free_motions,
+                            rigid_modes)
 from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon
 from runner import run_pmm  # noqa: E402
 
@@ -142,6 +143,26 @@ def test_free_motions_and_their_names():
     assert describe(modes, v, driven=True) == "body 'slab' slides along (0.9553, -0.2955)"
 
 
+def test_free_motions_found_per_body_and_named_together():
+    """Two bodies that nothing couples: one held by nothing, one held in y and in rotation,
+    one free in both translations; each motion involves one body only."""
+    problem = box()
+    other = body_polygon([(5.03, 0.02), (6.03, 0.02), (6.03, 1.02), (5.03, 1.02)])
+    problem = Problem(h=0.5, bodies=[problem.bodies[0], other], body_material=np.array([0, 0]),
+                      materials=problem.materials, body_names=("slab", "rock"))
+    modes = rigid_modes(discretize(problem), problem.body_names)
+    assert modes.names == ("body 'slab'", "body 'rock'")
+    for held, said in [([0.0, 0.0, 0.0], "body 'rock' is held by nothing (free to move in x "
+                                        "and y and to rotate)"),
+                       ([0.0, 0.0, 2.0], "body 'rock' is free to move in x and y"),
+                       ([0.0, 2.0, 2.0], "body 'rock' is free to move in x")]:
+        M = np.diag([1.0, 1.0, 1.0] + held)
+        V = free_motions(M, np.ones(6))
+        assert V.shape[1] == 3 - np.count_nonzero(held)
+        assert np.all(V[:3] == 0)
+        assert describe_free(modes, V) == [said]
+
+
 def test_element_mode_matrix_of_a_spring():
     """One x spring on one cover: only x translation and the rotation are resisted."""
     disc = discretize(box())
@@ -193,7 +214,7 @@ def test_undriven_free_motions_of_contact_are_named(tmp_path, case, motion):
     res, summary = run(tmp_path, text)
     assert res.returncode == 0, res.stderr
     assert [w for w in summary["warnings"] if "free to move" in w] == \
-        [f"{motion}: nothing holds it, but no load acts along it; its mean motion is set to zero"]
+        [f"{motion}, and no load acts along it: its mean motion is set to zero"]
 
 
 def test_held_body_has_no_warning(tmp_path):

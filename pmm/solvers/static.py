@@ -11,8 +11,8 @@ from petsc4py import PETSc
 
 from ..discretize import Discretization
 from ..log import logger
-from ..mechanisms import (DRIVEN_TOL, RigidModes, describe, element_mode_matrix, free_motions,
-                          rigid_modes)
+from ..mechanisms import (DRIVEN_TOL, RigidModes, describe, describe_free, element_mode_matrix,
+                          free_motions, rigid_modes)
 from ..parallel.layout import Layout
 from ..parallel.petsc import Assembly, assemble_static, element_dofs
 from ..problem import Problem
@@ -87,7 +87,8 @@ class StaticSolution:
     iterations: int
     timings: dict[str, float] = field(default_factory=dict)
     all_cover_u: np.ndarray | None = None   # (ncovers, 2) on every rank, when asked for
-    warnings: list[str] = field(default_factory=list)   # for the log and summary.json
+    warnings: list[str] = field(default_factory=list)   # for the log and summary.json (the
+    # caller logs them: the open-close iteration keeps only its last solve's)
     driven: list[str] = field(default_factory=list)     # free motions the load drives (when
     # the caller asked to judge them itself: solve_static(..., judge=False))
 
@@ -183,7 +184,6 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                             f"(tolerance {tol:.3g}) is at the round-off floor (backward error "
                             f"{eta:.2g}); the answer is accepted, but round-off may change "
                             f"its softest motions by up to {growth * np.finfo(float).eps:.1%}")
-            logger.warning(warnings[-1])
         if V.shape[1]:
             driven, notes = _judge_free(A, b, x, r, modes, V, layout, mpi, judge)
             warnings += notes
@@ -345,10 +345,8 @@ def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: R
         return [motion], []
     a = np.linalg.solve(G, bx)
     x.setArray(xl - Bo @ a)
-    notes = [f"{describe(modes, V[:, j], driven=False)}: nothing holds it, but no load acts "
-             "along it; its mean motion is set to zero" for j in range(k)]
-    for n in notes:
-        logger.warning(n)
+    notes = [f"{motion}, and no load acts along it: its mean motion is set to zero"
+             for motion in describe_free(modes, V)]
     return [], notes
 
 
