@@ -91,18 +91,27 @@ def element_mode_matrix(modes: RigidModes, covers: np.ndarray, K: np.ndarray) ->
     """Sum over elements of R_e^T K_e R_e (3 nparts, 3 nparts), elements on covers (m, k)
     with matrices K (m, 2k, 2k) (dofs x, y per cover)."""
     P = modes.n_parts
-    M = np.zeros((P, P, 3, 3))
+    M = np.zeros((P * P, 9))
     m, k = covers.shape
     if m == 0:
         return np.zeros((3 * P, 3 * P))
-    phi = modes.values(covers.ravel()).reshape(m, k, 2, 3)
     part = modes.cover_part[covers]
-    Kb = K.reshape(m, k, 2, k, 2)
-    for a in range(k):
-        for b in range(k):
-            blk = np.einsum("mix,mij,mjy->mxy", phi[:, a], Kb[:, a, :, b, :], phi[:, b])
-            np.add.at(M, (part[:, a], part[:, b]), blk)
-    return M.transpose(0, 2, 1, 3).reshape(3 * P, 3 * P)
+    phi = modes.values(covers.ravel()).reshape(m, 2 * k, 3)
+    # slots that lie in one part in every element (a contact pair: its two pieces' covers)
+    # are taken together: a few batched products, never a loop over elements
+    h = k // 2
+    paired = (k % 2 == 0 and (part[:, :h] == part[:, :1]).all()
+              and (part[:, h:] == part[:, h:h + 1]).all())
+    groups = [(0, h), (h, k)] if paired else [(a, a + 1) for a in range(k)]
+    for a0, a1 in groups:
+        da = slice(2 * a0, 2 * a1)
+        for b0, b1 in groups:
+            db = slice(2 * b0, 2 * b1)
+            blk = np.matmul(phi[:, da].transpose(0, 2, 1), K[:, da, db] @ phi[:, db])
+            key = part[:, a0] * P + part[:, b0]
+            for e in range(9):
+                M[:, e] += np.bincount(key, blk.reshape(m, 9)[:, e], P * P)
+    return M.reshape(P, P, 3, 3).transpose(0, 2, 1, 3).reshape(3 * P, 3 * P)
 
 
 def free_motions(M: np.ndarray, scale: np.ndarray) -> np.ndarray:
