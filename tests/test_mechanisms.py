@@ -6,8 +6,10 @@ are flagged. Through the command line, on one rank and, where it matters, on two
 from __future__ import annotations
 
 import json
+import os
 import shutil
-import time
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,7 +20,7 @@ from pmm.fem.elasticity import piece_strain
 from pmm.mechanisms import (describe, describe_free, element_mode_matrix, free_motions,
                             rigid_modes)
 from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon
-from runner import run_pmm  # noqa: E402
+from runner import ROOT, run_pmm  # noqa: E402
 
 MPIRUN = pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
 
@@ -271,10 +273,16 @@ def test_large_strain_is_flagged(tmp_path):
 @MPIRUN
 @pytest.mark.parametrize("case", ["rollers-push", "incline"])
 def test_mechanism_on_two_ranks_ends_every_rank(tmp_path, case):
-    t0 = time.monotonic()
-    res, summary = run(tmp_path, SCENES[case], ranks=2)
-    assert time.monotonic() - t0 < 10.0
+    """Every rank decides alike (the rigid-motion test is reduced over the ranks) and ends
+    with exit 1: no rank waits for another (measured 3-7 s in all, start-up included; a hang
+    would run into the timeout)."""
+    (tmp_path / "scene.toml").write_text(SCENES[case])
+    cmd = ["mpirun", "-n", "2", sys.executable, "-m", "pmm", "scene.toml", "--out", "out",
+           "--quiet"]
+    res = subprocess.run(cmd, cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                         capture_output=True, text=True, timeout=60)
     assert res.returncode == 1
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert MOTION[case] in summary["error"]
 
 
