@@ -22,7 +22,7 @@ from .log import logger
 from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
 from .snapshot import crack_faces, piece_fields
-from .solvers.options import apply_solver_options
+from .solvers.options import apply_solver_options, choose_default_solver
 from .solvers.static import SolverError
 from .static_stage import StaticStage, mesh_counts
 
@@ -82,6 +82,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
     summary.write()
     timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
     try:
+        logger.info("solver: %s", choose_default_solver(expected_unknowns(scene), scene.solver,
+                                                        symmetric=scene.contact is None))
         options = apply_solver_options(scene.solver)
         logger.info("scene %s: %d bod%s, %d crack(s), h = %g m, %s, solver %s", scene.name,
                     len(scene.bodies), "y" if len(scene.bodies) == 1 else "ies", len(scene.cracks),
@@ -105,6 +107,14 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
         summary.set_timings(timings)
         summary.fail(message)
         raise RunFailed(message) from err
+
+
+def expected_unknowns(scene: Scene) -> int:
+    """About how many unknowns the scene gives, before the geometry is built: two per grid node
+    in the bodies, a node for every two triangles of area sqrt(3)/4 h^2."""
+    from .scene import body_polygon
+    area = sum(body_polygon(b).area for b in scene.bodies)
+    return int(round(area / (np.sqrt(3.0) / 4.0 * scene.mesh.size ** 2)))
 
 
 class Outputs:

@@ -84,6 +84,7 @@ class Distributed:
             ((n, n), (n, n)), (local.indptr.astype(PETSc.IntType, copy=False),
                                local.indices.astype(PETSc.IntType, copy=False),
                                local.data.copy()), bsize=BS, comm=self.comm)
+        A.setBlockSizes(BS, BS)     # createAIJWithArrays leaves 1: GAMG needs the 2
         A.setLGMap(self.lgmap, self.lgmap)
         A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
         A.assemble()
@@ -131,6 +132,18 @@ class Distributed:
         sc.destroy()
         out.destroy()
         return vals
+
+    def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray) -> None:
+        """Give A the plane rigid-body motions (2 translations, 1 rotation) at the owned covers'
+        positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
+        (GAMG) builds its coarse spaces from; a direct solver ignores it."""
+        coords = A.createVecLeft()
+        coords.setBlockSize(BS)
+        coords.setArray(np.ascontiguousarray(owned_xy, dtype=PETSc.ScalarType).ravel())
+        modes = PETSc.NullSpace().createRigidBody(coords)
+        A.setNearNullSpace(modes)
+        modes.destroy()
+        coords.destroy()
 
     def destroy(self) -> None:
         self.lgmap.destroy()
@@ -258,6 +271,11 @@ class Assembly:
         self.dist.destroy()
 
 
+def owned_cover_xy(disc, layout: Layout) -> np.ndarray:
+    """Positions (n_owned, 2) of the rank's owned covers: a cover sits at its math node."""
+    return disc.grid.node_xy(disc.covers.node[layout.local_covers[:layout.n_owned]])
+
+
 def _ghost_couplings(disc) -> tuple[np.ndarray, np.ndarray]:
     """(owner piece, global covers (k, 6)) of the ghost-penalty pairs."""
     pc = disc.covers.piece_covers
@@ -315,6 +333,7 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     local_of_piece = np.full(len(disc.pieces), -1)
     local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
     A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K, coupling_K)
+    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
     b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
     t4 = time.perf_counter()
@@ -351,6 +370,7 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     dist.csr = patch_csr(previous.dist.csr, change.old_to_new, n, change.refound,
                          pc[contrib.k_piece], contrib.K)
     A = dist.matrix_from_csr(dist.csr)
+    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
     dist.rhs = patch_rhs(previous.dist.rhs, change.old_to_new, n, change.refound,
                          pc[contrib.f_piece], contrib.f)

@@ -107,6 +107,7 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     A, b = assembly.A, assembly.b
     if extra is not None:
         A, b = A.duplicate(copy=True), b.copy()
+        A.setNearNullSpace(assembly.A.getNearNullSpace())   # a copy does not carry it
         _add_extra(A, b, extra, assembly)
     layout, dist = assembly.layout, assembly.dist
     t1 = time.perf_counter()
