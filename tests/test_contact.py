@@ -10,7 +10,6 @@ shear traction on face b is -k_s g_t at a stick point, -s (c + tan(phi) sigma_n)
 
 from __future__ import annotations
 
-import base64
 import json
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -661,21 +660,12 @@ pressure = 1.0e5
 friction_angle = 30.0
 """
 
-_VTK_TYPES = {"Int32": "<i4", "Int64": "<i8", "UInt8": "<u1", "UInt64": "<u8",
-              "Float32": "<f4", "Float64": "<f8"}
-
-
 def read_cell_data(path: Path) -> dict[str, np.ndarray]:
-    """The cell data arrays of an uncompressed binary .vtu (base64 of a UInt64 byte count,
-    then the values)."""
-    root = ET.parse(path).getroot()
-    out = {}
-    for arr in root.iter("CellData"):
-        for a in arr.iter("DataArray"):
-            raw = base64.b64decode(a.text)
-            assert int(np.frombuffer(raw[:8], "<u8")[0]) == len(raw) - 8
-            out[a.get("Name")] = np.frombuffer(raw[8:], _VTK_TYPES[a.get("type")])
-    return out
+    """The cell data arrays of a .vtu of line segments, read with meshio."""
+    import meshio
+    mesh = meshio.read(path)
+    return {name: np.concatenate([np.asarray(b).ravel() for b in blocks])
+            for name, blocks in mesh.cell_data.items()}
 
 
 def test_cli_closed_joint_outputs(tmp_path):

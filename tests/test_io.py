@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
-import base64
 import json
+import re
+import zlib
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -41,11 +42,36 @@ def cell_data_in_file_order(mesh, name: str) -> np.ndarray:
     return np.concatenate([np.asarray(block).reshape(len(block), -1) for block in mesh.cell_data[name]])
 
 
-def decode(element: ET.Element, dtype: type) -> np.ndarray:
-    """Values of an inline binary DataArray: base64 of a UInt64 byte count, then the data."""
-    raw = base64.b64decode(element.text)
-    assert int(np.frombuffer(raw[:8], "<u8")[0]) == len(raw) - 8
-    return np.frombuffer(raw[8:], np.dtype(dtype).newbyteorder("<"))
+def vtu_parts(path: Path) -> tuple[ET.Element, bytes]:
+    """The XML of a .vtu without its appended section, and the appended bytes after the '_'."""
+    raw = path.read_bytes()
+    start = re.search(rb'<AppendedData encoding="raw">\s*_', raw)
+    assert start is not None, "no appended raw section"
+    stop = raw.rindex(b"\n</AppendedData>")
+    return ET.fromstring(raw[:start.start()] + raw[stop + 17:]), raw[start.end():stop]
+
+
+def vtu_root(path: Path) -> ET.Element:
+    return vtu_parts(path)[0]
+
+
+def appended(path: Path, name: str, dtype: type) -> np.ndarray:
+    """Values of the appended, zlib-compressed DataArray ``name``: a UInt64 header (blocks,
+    block size, last block size, compressed sizes), then the blocks."""
+    root, data = vtu_parts(path)
+    assert root.get("compressor") == "vtkZLibDataCompressor"
+    element = next(a for a in root.iter("DataArray") if a.get("Name") == name)
+    assert element.get("format") == "appended"
+    at = int(element.get("offset"))
+    nblocks = int(np.frombuffer(data[at:at + 8], "<u8")[0])
+    header = np.frombuffer(data[at:at + 8 * (3 + nblocks)], "<u8")
+    at += 8 * (3 + nblocks)
+    out = b""
+    for size in header[3:]:
+        out += zlib.decompress(data[at:at + int(size)])
+        at += int(size)
+    assert len(out) == (nblocks - 1) * int(header[1]) + int(header[2]) if nblocks else not out
+    return np.frombuffer(out, np.dtype(dtype).newbyteorder("<"))
 
 
 def read_pvd(path: Path) -> list[tuple[float, str]]:
@@ -110,13 +136,14 @@ def test_vtu_reads_back_with_meshio(series) -> None:
 
 def test_vtu_declares_types_and_component_names(series) -> None:
     _, files = series
-    arrays = {a.get("Name"): a for a in ET.parse(files[0]).getroot().iter("DataArray")}
+    arrays = {a.get("Name"): a for a in vtu_root(files[0]).iter("DataArray")}
     assert arrays["displacement"].get("NumberOfComponents") == "3"
     assert arrays["stress"].get("NumberOfComponents") == "3"
     assert [arrays["stress"].get(f"ComponentName{i}") for i in range(3)] == ["xx", "yy", "xy"]
     assert arrays["body"].get("type") == "Int64"
     assert arrays["von_mises"].get("type") == "Float64"
-    assert all(a.get("format") == "binary" for a in arrays.values())
+    assert all(a.get("format") == "appended" for a in arrays.values())
+    assert arrays["connectivity"].get("type") == "Int32"
 
 
 def test_pvd_lists_both_steps(series, tmp_path: Path) -> None:
@@ -141,16 +168,29 @@ def test_other_series_in_same_directory_kept(series, tmp_path: Path) -> None:
     segment = PolyData.from_polygons([np.array([[0.0, 0.0], [1.0, -1.0]])], cell_data={"state": np.array([1])})
     path = cracks.write(0.0, segment)
     assert (tmp_path / "slope.pvd").is_file() and len(list((tmp_path / "slope").iterdir())) == 2
-    arrays = {a.get("Name"): a for a in ET.parse(path).getroot().iter("DataArray")}
-    np.testing.assert_array_equal(decode(arrays["types"], np.uint8), [4])  # VTK_POLY_LINE
-    np.testing.assert_array_equal(decode(arrays["offsets"], np.int64), [2])
+    np.testing.assert_array_equal(appended(path, "types", np.uint8), [3])  # VTK_LINE
+    np.testing.assert_array_equal(appended(path, "offsets", np.int32), [2])
+
+
+def test_polylines_are_line_segments_that_meshio_reads(tmp_path: Path) -> None:
+    """A polyline of k points is written as k - 1 VTK_LINE segments carrying its cell data."""
+    cracks = SeriesWriter(tmp_path, "cracks", cell_kind="polyline")
+    lines = [np.array([[0.0, 0.0], [1.0, -1.0]]), np.array([[2.0, 0.0], [2.5, 1.0], [3.0, 1.5]])]
+    path = cracks.write(0.0, PolyData.from_polygons(lines, cell_data={"crack": np.array([4, 7])},
+                                                    point_data={"gap": np.arange(5.0)}))
+    mesh = meshio.read(path)
+    assert [block.type for block in mesh.cells] == ["line"]
+    np.testing.assert_array_equal(mesh.cells[0].data, [[0, 1], [2, 3], [3, 4]])
+    np.testing.assert_array_equal(mesh.cell_data["crack"][0].ravel(), [4, 7, 7])
+    np.testing.assert_array_equal(mesh.point_data["gap"].ravel(), np.arange(5.0))
 
 
 def test_empty_step_serial(tmp_path: Path) -> None:
     writer = SeriesWriter(tmp_path, "empty")
     path = writer.write(0.0, PolyData.empty())
-    root = ET.parse(path).getroot()
+    root = vtu_root(path)
     assert root.find("UnstructuredGrid/Piece").get("NumberOfCells") == "0"
+    assert len(appended(path, "connectivity", np.int32)) == 0
 
 
 def test_merge_specs_from_empty_rank() -> None:
@@ -193,6 +233,7 @@ def test_summary_skeleton(tmp_path: Path) -> None:
         "events": [],
         "probes": {},
         "timings": {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0},
+        "warnings": [],
     }
 
 
@@ -240,3 +281,39 @@ def test_summary_fail_and_complete(tmp_path: Path) -> None:
     data = read_json(path)
     assert data["status"] == "completed" and data["error"] is None
     assert not list(path.parent.glob("*.tmp"))
+
+
+def test_meshio_reads_arrays_of_any_size(tmp_path: Path) -> None:
+    """Compressed arrays of many sizes in one appended section (meshio finds each by offset)."""
+    rng = np.random.default_rng(7)
+    writer = SeriesWriter(tmp_path, "sizes")
+    for n in (1, 2, 5, 17, 40):
+        polygons = [TRIANGLE + [3.0 * k, 0.0] for k in range(n)]
+        cells = {"a": rng.random(n), "b": rng.integers(0, 9, n).astype(np.int32),
+                 "c": rng.random((n, 3))}
+        data = PolyData.from_polygons(polygons, point_data={"u": rng.random((3 * n, 2))},
+                                      cell_data=cells)
+        mesh = meshio.read(writer.write(float(n), data))
+        np.testing.assert_array_equal(mesh.points[:, :2], data.points)
+        np.testing.assert_array_equal(mesh.point_data["u"][:, :2], data.point_data["u"])
+        for name, values in cells.items():
+            np.testing.assert_array_equal(cell_data_in_file_order(mesh, name).reshape(values.shape),
+                                          values)
+
+
+def test_vtk_reads_the_series(series) -> None:
+    """VTK's own XML reader (what ParaView uses) reads the compressed appended pieces."""
+    vtk = pytest.importorskip("vtk")
+    from vtk.util.numpy_support import vtk_to_numpy
+    _, files = series
+    reader = vtk.vtkXMLUnstructuredGridReader()
+    reader.SetFileName(str(files[1]))
+    reader.Update()
+    grid = reader.GetOutput()
+    assert grid.GetNumberOfCells() == 3 and grid.GetNumberOfPoints() == 12
+    expected = three_polygons(2.0)
+    np.testing.assert_array_equal(vtk_to_numpy(grid.GetCellData().GetArray("stress")),
+                                  expected.cell_data["stress"])
+    np.testing.assert_array_equal(vtk_to_numpy(grid.GetPointData().GetArray("displacement"))[:, :2],
+                                  expected.point_data["displacement"])
+    assert [grid.GetCellType(c) for c in range(3)] == [7, 7, 7]

@@ -1,4 +1,4 @@
-"""A small VTK XML writer for time series of polygon (or polyline) cells, serial or MPI.
+"""A small VTK XML writer for time series of polygon (or line) cells, serial or MPI.
 
 Files written by ``SeriesWriter(DIR, NAME, comm)``::
 
@@ -8,21 +8,26 @@ Files written by ``SeriesWriter(DIR, NAME, comm)``::
     DIR/NAME/NAME_000000_r0000.vtu      step 0, the piece of rank 0 (one file per rank)
 
 Every cell owns its vertices (no point is shared between cells), so an opened crack shows as
-a gap. A rank with no cells in a step writes no piece for it: the .pvtu lists only the pieces
-written (if every rank is empty, rank 0 writes an empty piece). Arrays are inline binary:
-base64 of a little-endian UInt64 byte count followed by the raw little-endian values, which
-is what VTK, ParaView and meshio read. 2-component fields are written with 3 components
-(z = 0) so that ParaView treats them as vectors. Every file is written to a temporary name
-and renamed, and the .pvd is rewritten after each step, so the series is valid while a run
-goes on and after a crash.
+a gap. A rank writes only the cells it is given (its own pieces); a rank with no cells in a
+step writes no piece for it: the .pvtu lists only the pieces written (if every rank is empty,
+rank 0 writes an empty piece). Polyline cells are written as VTK_LINE segments (a cell of k
+points gives k - 1 segments, each with the cell's data), which meshio and ParaView both read.
+
+Arrays are binary, zlib-compressed, in one appended raw section at the end of the file
+(``<AppendedData encoding="raw">``): each array is a UInt64 header (number of blocks, block
+size, size of the last block, compressed size of each block) followed by the compressed blocks,
+as VTK, ParaView and meshio read it. Connectivity and offsets are Int32 when the piece has
+fewer than 2^31 points. 2-component fields are written with 3 components (z = 0) so that
+ParaView treats them as vectors. Every file is written to a temporary name and renamed, and the
+.pvd is rewritten after each step, so the series is valid while a run goes on and after a crash.
 """
 
 from __future__ import annotations
 
-import base64
 import os
 import re
 import secrets
+import zlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -31,9 +36,12 @@ from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
-VTK_POLY_LINE = 4
+VTK_LINE = 3
 VTK_POLYGON = 7
-CELL_TYPES = {"polygon": VTK_POLYGON, "polyline": VTK_POLY_LINE}
+CELL_TYPES = {"polygon": VTK_POLYGON, "polyline": VTK_LINE}
+#: uncompressed bytes per zlib block of an appended array, and the zlib level
+BLOCK_SIZE = 1 << 20
+ZLIB_LEVEL = 6
 
 _VTK_TYPE_NAMES = {
     "f4": "Float32", "f8": "Float64",
@@ -41,6 +49,7 @@ _VTK_TYPE_NAMES = {
     "u1": "UInt8", "u2": "UInt16", "u4": "UInt32", "u8": "UInt64",
 }
 _HEADER = ' version="1.0" byte_order="LittleEndian" header_type="UInt64"'
+_COMPRESSED = _HEADER + ' compressor="vtkZLibDataCompressor"'
 DEFAULT_COMPONENT_NAMES: dict[str, tuple[str, ...]] = {"stress": ("xx", "yy", "xy")}
 
 
@@ -109,13 +118,17 @@ def _check_lengths(arrays: Mapping[str, np.ndarray], n: int, where: str) -> None
 # ---------------------------------------------------------------------------- file helpers
 
 
-def write_atomic(path: str | Path, text: str) -> None:
-    """Write text to path through a temporary file and os.replace, so readers never see half."""
+def write_atomic(path: str | Path, text: str | bytes) -> None:
+    """Write text (or bytes) to path through a temporary file and os.replace, so readers never
+    see half."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     try:
-        tmp.write_text(text, encoding="utf-8")
+        if isinstance(text, bytes):
+            tmp.write_bytes(text)
+        else:
+            tmp.write_text(text, encoding="utf-8")
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -208,11 +221,43 @@ def _file_values(values: np.ndarray | None, rows: int, spec: ArraySpec) -> np.nd
     return out
 
 
-def encode(values: np.ndarray) -> str:
-    """Inline binary payload: base64 of the UInt64 byte count and the raw values together."""
+def compressed_block(values: np.ndarray) -> bytes:
+    """One appended array: the UInt64 header (blocks, block size, last block size, compressed
+    sizes) and the zlib-compressed blocks of the raw little-endian values."""
     raw = np.ascontiguousarray(values).tobytes()
-    header = np.array([len(raw)], dtype="<u8").tobytes()
-    return base64.b64encode(header + raw).decode("ascii")
+    blocks = [zlib.compress(raw[k:k + BLOCK_SIZE], ZLIB_LEVEL)
+              for k in range(0, len(raw), BLOCK_SIZE)]
+    last = len(raw) - (len(blocks) - 1) * BLOCK_SIZE if blocks else 0
+    header = np.array([len(blocks), BLOCK_SIZE, last, *map(len, blocks)], dtype="<u8")
+    return header.tobytes() + b"".join(blocks)
+
+
+class _Appended:
+    """The appended section of one file and the DataArray elements that point into it.
+
+    The arrays lie in the section in the reverse of their order in the document: meshio's
+    reader of raw appended data looks each array up by offset among elements it has already
+    renumbered, and only this order keeps it from taking the wrong one."""
+
+    def __init__(self) -> None:
+        self.elements: list[str] = []
+        self.blocks: list[bytes] = []
+
+    def data_array(self, attrs: str, values: np.ndarray) -> int:
+        """Add one array; returns its place in ``elements`` (filled in by ``document``)."""
+        self.elements.append(f"<DataArray{attrs} format=\"appended\" offset=\"{{}}\"/>\n")
+        self.blocks.append(compressed_block(values))
+        return len(self.blocks) - 1
+
+    def document(self, parts: list[str | int], tail: str) -> bytes:
+        """The file: ``parts`` (text, or the place of an array), the appended section, ``tail``."""
+        sizes = np.array([len(b) for b in self.blocks], dtype=np.int64)
+        offsets = np.cumsum(sizes[::-1])[::-1] - sizes          # reversed layout
+        text = "".join(p if isinstance(p, str) else self.elements[p].format(offsets[p])
+                       for p in parts)
+        # meshio drops what follows the last newline before </AppendedData>
+        return (text.encode("utf-8") + b'<AppendedData encoding="raw">\n_'
+                + b"".join(self.blocks[::-1]) + b"\n</AppendedData>\n" + tail.encode("utf-8"))
 
 
 def _attributes(spec: ArraySpec, component_names: Mapping[str, Sequence[str]]) -> str:
@@ -223,11 +268,18 @@ def _attributes(spec: ArraySpec, component_names: Mapping[str, Sequence[str]]) -
     return attrs
 
 
-def _data_array(attrs: str, values: np.ndarray) -> str:
-    return f'<DataArray{attrs} format="binary">{encode(values)}</DataArray>\n'
-
-
 # ------------------------------------------------------------------------------ documents
+
+
+def line_segments(data: PolyData) -> tuple[np.ndarray, np.ndarray, dict[str, np.ndarray]]:
+    """(connectivity, cell of each segment, cell data per segment) of polyline cells written as
+    VTK_LINE segments: a cell of k points gives the k - 1 segments joining them in order."""
+    n_seg = np.maximum(np.diff(data.offsets) - 1, 0)
+    cell = np.repeat(np.arange(data.ncells), n_seg)
+    first = np.repeat(data.offsets[:-1], n_seg) + (np.arange(n_seg.sum()) -
+                                                   np.repeat(np.cumsum(n_seg) - n_seg, n_seg))
+    connectivity = np.stack([first, first + 1], axis=1).ravel()
+    return connectivity, cell, {k: np.asarray(v)[cell] for k, v in data.cell_data.items()}
 
 
 def vtu_document(
@@ -237,33 +289,44 @@ def vtu_document(
     cell_specs: Sequence[ArraySpec],
     time: float | None = None,
     component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
-) -> str:
-    """The .vtu text of one piece."""
+) -> bytes:
+    """The .vtu file of one piece (XML with an appended raw section)."""
     points = np.zeros((data.npoints, 3), dtype="<f8")
     points[:, : data.points.shape[1]] = data.points
-    parts = [f'<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid"{_HEADER}>\n<UnstructuredGrid>\n']
+    if cell_type == VTK_LINE:
+        connectivity, _, cell_data = line_segments(data)
+        offsets = np.arange(2, len(connectivity) + 1, 2)
+    else:
+        connectivity, cell_data = np.arange(data.npoints), data.cell_data
+        offsets = data.offsets[1:]
+    ncells = len(offsets)
+    index = "<i4" if data.npoints < 2**31 - 1 else "<i8"
+    appended = _Appended()
+    parts: list[str | int] = [
+        f'<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid"{_COMPRESSED}>\n<UnstructuredGrid>\n']
     if time is not None:
         parts.append("<FieldData>\n")
-        parts.append(_data_array(' type="Float64" Name="TimeValue" NumberOfTuples="1"', np.array([time], "<f8")))
+        parts.append(appended.data_array(' type="Float64" Name="TimeValue" NumberOfTuples="1"', np.array([time], "<f8")))
         parts.append("</FieldData>\n")
-    parts.append(f'<Piece NumberOfPoints="{data.npoints}" NumberOfCells="{data.ncells}">\n')
+    parts.append(f'<Piece NumberOfPoints="{data.npoints}" NumberOfCells="{ncells}">\n')
     for tag, specs, arrays, rows in (
         ("PointData", point_specs, data.point_data, data.npoints),
-        ("CellData", cell_specs, data.cell_data, data.ncells),
+        ("CellData", cell_specs, cell_data, ncells),
     ):
         parts.append(f"<{tag}>\n")
         for spec in specs:
             values = _file_values(arrays.get(spec.name), rows, spec)
-            parts.append(_data_array(_attributes(spec, component_names), values))
+            parts.append(appended.data_array(_attributes(spec, component_names), values))
         parts.append(f"</{tag}>\n")
     parts.append("<Points>\n")
-    parts.append(_data_array(' type="Float64" Name="Points" NumberOfComponents="3"', points))
+    parts.append(appended.data_array(' type="Float64" Name="Points" NumberOfComponents="3"', points))
     parts.append("</Points>\n<Cells>\n")
-    parts.append(_data_array(' type="Int64" Name="connectivity"', np.arange(data.npoints, dtype="<i8")))
-    parts.append(_data_array(' type="Int64" Name="offsets"', data.offsets[1:].astype("<i8")))
-    parts.append(_data_array(' type="UInt8" Name="types"', np.full(data.ncells, cell_type, dtype="<u1")))
-    parts.append("</Cells>\n</Piece>\n</UnstructuredGrid>\n</VTKFile>\n")
-    return "".join(parts)
+    itype = _VTK_TYPE_NAMES[index[1:]]
+    parts.append(appended.data_array(f' type="{itype}" Name="connectivity"', connectivity.astype(index)))
+    parts.append(appended.data_array(f' type="{itype}" Name="offsets"', offsets.astype(index)))
+    parts.append(appended.data_array(' type="UInt8" Name="types"', np.full(ncells, cell_type, dtype="<u1")))
+    parts.append("</Cells>\n</Piece>\n</UnstructuredGrid>\n")
+    return appended.document(parts, "</VTKFile>\n")
 
 
 def pvtu_document(

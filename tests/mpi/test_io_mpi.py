@@ -66,6 +66,15 @@ def rank_cells(rank: int, scale: float = 1.0, body_dtype: type = np.int64) -> Po
     )
 
 
+def xml_root(path: Path) -> ET.Element:
+    """The XML of a VTK file, without the appended raw section of a .vtu."""
+    raw = path.read_bytes()
+    start, stop = raw.find(b"<AppendedData"), raw.rfind(b"</AppendedData>")
+    if start >= 0:
+        raw = raw[:start] + raw[stop + len(b"</AppendedData>"):]
+    return ET.fromstring(raw)
+
+
 def pvtu_pieces(path: Path) -> list[Path]:
     root = ET.parse(path).getroot()
     assert root.get("type") == "PUnstructuredGrid"
@@ -74,7 +83,7 @@ def pvtu_pieces(path: Path) -> list[Path]:
 
 def declarations(path: Path, tags: tuple[str, str]) -> dict[str, list[tuple[str, str, str]]]:
     """(Name, type, NumberOfComponents) of the arrays under each of the given section tags."""
-    root = ET.parse(path).getroot()
+    root = xml_root(path)
     return {
         tag: [(a.get("Name"), a.get("type"), a.get("NumberOfComponents")) for a in section]
         for tag in tags
@@ -155,7 +164,7 @@ def test_all_ranks_empty(shared_dir: Path) -> None:
             path_piece = pieces[0]
         else:
             path_piece = path
-        piece = ET.parse(path_piece).getroot().find("UnstructuredGrid/Piece")
+        piece = xml_root(path_piece).find("UnstructuredGrid/Piece")
         assert piece.get("NumberOfCells") == "0" and piece.get("NumberOfPoints") == "0"
 
     check_on_root(check)
