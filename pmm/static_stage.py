@@ -23,6 +23,7 @@ from .io import Summary
 from .log import logger
 from .parallel.petsc import Assembly, assemble_static, reassemble_static
 from .problem import Problem
+from .profiling import phase
 from .scene import Scene
 from .snapshot import probe_values
 from .solvers.static import StaticSolution, solve_static
@@ -70,6 +71,7 @@ class StaticStage:
 
     # -- the steps ------------------------------------------------------------------------------
 
+    @phase("geometry")
     def _discretize(self, new_segments: list[np.ndarray]) -> int:
         """Build (first step) or update the discretization; returns the number of parts."""
         t0 = time.perf_counter()
@@ -88,6 +90,7 @@ class StaticStage:
                     len(disc.pieces), disc.covers.n, disc.n_dofs, parts)
         return parts
 
+    @phase("output")
     def _stop_separated(self, parts: int) -> None:
         """A crack path cut a body apart: write the cut geometry (unsolved: the detached part
         has no static equilibrium) and end the stage."""
@@ -103,12 +106,13 @@ class StaticStage:
             logger.warning("the dynamic stage is not implemented in this version: stopping at "
                            "separation")
 
+    @phase("solve")
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:
         """Assemble (or patch) the bulk system and solve, with the open-close iteration when
         something can touch."""
         problem, disc, world = self.problem, self.disc, PETSc.COMM_WORLD
         t0 = time.perf_counter()
-        points = contact_points(problem, disc) if self.law is not None else None
+        points = phase("contact")(contact_points)(problem, disc) if self.law is not None else None
         pairs = couplings(points, disc) if points is not None else None
         previous = self.bulk
         self.bulk = (assemble_static(problem, disc, world, self.law is None, pairs)
@@ -119,7 +123,7 @@ class StaticStage:
         self.timings["assemble"] += time.perf_counter() - t0
         contact = None
         if self.law is not None:
-            contact = solve_with_contact(
+            contact = phase("contact")(solve_with_contact)(
                 problem, disc, world, self.law, self.scene.contact.max_iterations,
                 log=lambda it, changed, n: logger.info(
                     "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
@@ -136,6 +140,7 @@ class StaticStage:
                     times["assemble"], times["solve"])
         return sol, contact
 
+    @phase("criterion")
     def _judge_tips(self, sol: StaticSolution) -> list[TipState]:
         if self.fracture is None:
             return []
@@ -151,6 +156,7 @@ class StaticStage:
                         ": grows" if st.grows else "")
         return states
 
+    @phase("output")
     def _write(self, sol: StaticSolution, contact: ContactResult | None,
                states: list[TipState]) -> None:
         t0 = time.perf_counter()
@@ -181,6 +187,7 @@ class StaticStage:
         return [new_segment(self.problem, st, self.fracture.growth_length)
                 for st in growing][:room]
 
+    @phase("events")
     def _grow(self, new: list[Event]) -> list[np.ndarray]:
         """Apply the events; returns their segments (what the discretization must re-cut)."""
         self.problem = apply_events(self.problem, new)

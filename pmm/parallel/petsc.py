@@ -15,6 +15,7 @@ import numpy as np
 from petsc4py import PETSc
 from scipy.sparse import csr_matrix
 
+from ..profiling import phase
 from .layout import Layout, build_layout
 
 BS = 2  # unknowns per cover (u_x, u_y)
@@ -300,6 +301,7 @@ def _ghosts_carried(previous: Assembly, disc) -> bool:
     return bool(np.array_equal(rows(mapped), rows(new)))
 
 
+@phase("assembly")
 def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
                     couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """Layout, element contributions, matrix and right-hand side of the static system (the
@@ -342,6 +344,7 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
                     face_loads, n_ghost)
 
 
+@phase("assembly")
 def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
                       couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
     """The static system after a growth event (``disc`` from ``rediscretize``), reusing the
