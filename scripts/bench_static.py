@@ -15,11 +15,17 @@ assembly (layout, contributions, matrix, vector), against (b) the event, rediscr
 patched assembly (reassemble_static), and checks that both give the same matrix and
 right-hand side. The target: (b) under 10% of (a) at 100k pieces.
 
+Each size also reports the output of one step (the pieces' .vtu files of every rank: bytes per
+piece, and the time to write them) and the peak resident memory of each rank. With
+``-pc_type gamg`` pmm's GAMG defaults apply (pmm.solvers.options.GAMG_DEFAULTS), as in a run.
+
     python scripts/bench_static.py                          # 10k, 100k, 500k
     python scripts/bench_static.py --sizes 10k,100k --json bench.json
     python scripts/bench_static.py --sizes 100k -ksp_type cg -pc_type gamg \
         -ksp_norm_type unpreconditioned       # the solver checks the true residual
     python scripts/bench_static.py --sizes none --events 100k,500k   # growth events only
+    mpirun -n 2 python scripts/bench_static.py --sizes 59k --no-skfem -ksp_type cg \
+        -pc_type gamg -ksp_norm_type unpreconditioned -ksp_rtol 1e-10   # GAMG on 2 ranks
 
 Unknown arguments go to PETSc (the default solver is MUMPS LU). scikit-fem is optional
 (``pip install -e '.[bench]'``); without it the comparison is skipped.
@@ -33,8 +39,12 @@ import io
 import json
 import pstats
 import platform
+import resource
+import shutil
 import sys
+import tempfile
 import time
+from pathlib import Path
 
 import petsc4py
 
@@ -51,7 +61,10 @@ from pmm.geometry.pieces import build_pieces  # noqa: E402
 from pmm.parallel.petsc import assemble_static, reassemble_static  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
-from pmm.solvers.options import apply_solver_options  # noqa: E402
+from pmm.io import SeriesWriter  # noqa: E402
+from pmm.snapshot import piece_fields  # noqa: E402
+from pmm.solvers.options import (GAMG_DEFAULTS, ITERATIVE, apply_solver_options,  # noqa: E402
+                                 choose_default_solver)
 from pmm.solvers.static import SolverError, solve_static  # noqa: E402
 
 try:
@@ -186,6 +199,35 @@ def skfem_assembly(disc, repeat: int) -> dict[str, float]:
             "asm": min(t_asm), "asm_first": t_asm[0], "nnz": int(K.nnz)}
 
 
+def output_step(problem: Problem, disc, sol, comm) -> dict:
+    """One step of the pieces' series, as a run writes it: bytes (all ranks' .vtu files) per
+    piece, and the seconds to write it (the slowest rank)."""
+    mpi = comm.tompi4py()
+    tmp = Path(mpi.bcast(tempfile.mkdtemp(prefix="pmm-bench-") if mpi.rank == 0 else None))
+    try:
+        writer = SeriesWriter(tmp, "column", comm=mpi)
+        t0 = time.perf_counter()
+        writer.write(0.0, piece_fields(problem, disc, sol, mpi.rank, mpi.size))
+        seconds = mpi.allreduce(time.perf_counter() - t0, op=_mpi_max())
+        size = sum(f.stat().st_size for f in (tmp / "column").glob("*.vtu"))
+        mpi.barrier()
+    finally:
+        if mpi.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+    return {"bytes": size, "bytes_per_piece": size / len(disc.pieces), "seconds": seconds}
+
+
+def _mpi_max():
+    from mpi4py import MPI
+    return MPI.MAX
+
+
+def peak_rss_mib(comm) -> list[float]:
+    """Peak resident memory (MiB) of each rank so far."""
+    mine = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0    # KiB on Linux
+    return comm.tompi4py().allgather(mine)
+
+
 def run_size(target: int, comm, repeat: int, do_skfem: bool) -> dict:
     problem = column_problem(target)
     t_geom, disc = best_of(repeat, lambda: discretize(problem))
@@ -210,7 +252,8 @@ def run_size(target: int, comm, repeat: int, do_skfem: bool) -> dict:
     if sol is not None:
         row.update({"solve_static_assemble": sol.timings["assemble"],
                     "solve": sol.timings["solve"], "iterations": sol.iterations,
-                    "residual": sol.residual, "column_error": column_check(problem, disc, sol)})
+                    "residual": sol.residual, "column_error": column_check(problem, disc, sol),
+                    "output": output_step(problem, disc, sol, comm)})
     else:
         row.update({"solve_static_assemble": float("nan"), "solve": float("nan"),
                     "iterations": -1, "residual": float("nan"), "column_error": float("nan"),
@@ -220,6 +263,7 @@ def run_size(target: int, comm, repeat: int, do_skfem: bool) -> dict:
         row["skfem"] = sk
         row["skfem_over_pmm"] = sk["asm"] / row["assembly"]
     row["pre_over_solve"] = (row["geometry"] + row["assembly"]) / row["solve"]
+    row["peak_rss_mib"] = peak_rss_mib(comm)
     return row
 
 
@@ -296,6 +340,12 @@ def print_row(r: dict) -> None:
         lines += [("skfem assembly s", f"skipped ({why})"),
                   ("skfem/pmm assembly", "-")]
     lines.append(("(geom+asm)/solve", f"{r['pre_over_solve']:.3f}  (target < 0.25 at 500k)"))
+    if "output" in r:
+        o = r["output"]
+        lines.append(("output step", f"{o['bytes_per_piece']:.1f} bytes/piece  ({o['bytes']} bytes, "
+                                     f"written in {fmt(o['seconds'])} s; target <= 100)"))
+    lines.append(("peak RSS MiB", " ".join(f"{m:.0f}" for m in r["peak_rss_mib"])
+                  + "  (per rank, this process so far)"))
     for k, v in lines:
         print(f"  {k:<20s} {v}")
 
@@ -425,7 +475,10 @@ def main(argv: list[str]) -> int:
         ap.error("--repeat must be at least 1")
 
     comm = PETSc.COMM_WORLD
+    choose_default_solver(0, {})          # as a run: -pc_type gamg gets pmm's GAMG defaults
     options = apply_solver_options({})
+    db = PETSc.Options()
+    options.update({k: db.getString(k) for k in (*ITERATIVE, *GAMG_DEFAULTS) if db.hasName(k)})
     root = comm.rank == 0
     do_skfem = skfem is not None and not args.no_skfem and comm.size == 1
     if root:

@@ -41,7 +41,7 @@ VTK_POLYGON = 7
 CELL_TYPES = {"polygon": VTK_POLYGON, "polyline": VTK_LINE}
 #: uncompressed bytes per zlib block of an appended array, and the zlib level
 BLOCK_SIZE = 1 << 20
-ZLIB_LEVEL = 6
+ZLIB_LEVEL = 1          # level 6 saves 5% of the bytes for twice the time
 
 _VTK_TYPE_NAMES = {
     "f4": "Float32", "f8": "Float64",
