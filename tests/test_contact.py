@@ -741,5 +741,5 @@ def test_frictionless_block_on_a_base_settles_slipping(tmp_path):
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     c = summary["contact"]
     assert c["slip"] > 0 and c["stick"] == 0 and c["iterations"] <= 5
-    vtu = (tmp_path / "o" / "two_cracks" / "two_cracks_000000.vtu").read_text()
-    assert f'NumberOfCells="{c["open"] + c["slip"]}"' in vtu
+    vtu = (tmp_path / "o" / "two_cracks" / "two_cracks_000000.vtu").read_bytes()
+    assert f'NumberOfCells="{c["open"] + c["slip"]}"'.encode() in vtu
