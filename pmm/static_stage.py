@@ -21,7 +21,7 @@ from .fracture.tips import TipState, crack_length, evaluate_tips
 from .geometry.covers import count_parts
 from .io import Summary
 from .log import logger
-from .parallel.petsc import Assembly, assemble_static, reassemble_static
+from .static_assembly import Assembly, assemble_static, reassemble_static
 from .problem import Problem
 from .profiling import phase
 from .scene import Scene

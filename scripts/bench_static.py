@@ -58,7 +58,7 @@ from pmm.fem.edges import crack_faces, cut_edges, on_segments  # noqa: E402
 from pmm.geometry.covers import build_covers  # noqa: E402
 from pmm.geometry.grid import SQRT3, grid_covering  # noqa: E402
 from pmm.geometry.pieces import build_pieces  # noqa: E402
-from pmm.parallel.petsc import assemble_static, reassemble_static  # noqa: E402
+from pmm.static_assembly import assemble_static, reassemble_static  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
 from pmm.io import SeriesWriter  # noqa: E402

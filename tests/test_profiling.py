@@ -36,7 +36,7 @@ def test_assembly_is_a_phase(tmp_path):
     import numpy as np
 
     from pmm.discretize import discretize
-    from pmm.parallel.petsc import assemble_static
+    from pmm.static_assembly import assemble_static
     from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon
     PETSc.Log.begin()
     problem = Problem(h=0.5, bodies=[body_polygon([(0, 0), (2, 0), (2, 2), (0, 2)])],

@@ -9,7 +9,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from pmm.discretize import discretize, rediscretize
-from pmm.parallel.petsc import assemble_static, reassemble_static
+from pmm.static_assembly import assemble_static, reassemble_static
 from pmm.problem import CrackData, Dirichlet, MaterialData, Neumann, Problem, body_polygon
 from pmm.solvers.static import solve_static
 

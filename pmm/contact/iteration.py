@@ -8,7 +8,7 @@ import numpy as np
 
 from ..discretize import Discretization
 from ..problem import Problem
-from ..parallel.petsc import assemble_static
+from ..static_assembly import assemble_static
 from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
                               solve_static)
 from .law import SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, joint_law, update_states

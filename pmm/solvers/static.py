@@ -10,8 +10,9 @@ from petsc4py import PETSc
 
 from ..discretize import Discretization
 from ..parallel.layout import Layout
-from ..parallel.petsc import Assembly, assemble_static, element_dofs
+from ..parallel.petsc import element_dofs
 from ..problem import Problem
+from ..static_assembly import Assembly, assemble_static
 
 
 class SolverError(RuntimeError):

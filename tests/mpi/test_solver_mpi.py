@@ -13,7 +13,7 @@ petsc4py.init([])
 from petsc4py import PETSc  # noqa: E402
 
 from pmm.discretize import discretize  # noqa: E402
-from pmm.parallel.petsc import assemble_static, owned_cover_xy  # noqa: E402
+from pmm.static_assembly import assemble_static, owned_cover_xy  # noqa: E402
 from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon  # noqa: E402
 from pmm.solvers.options import GAMG_DEFAULTS, ITERATIVE, choose_default_solver  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
