@@ -149,6 +149,14 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         raise RunFailed(message) from err
 
 
+def expected_unknowns(scene: Scene) -> int:
+    """About how many unknowns the scene gives, before the geometry is built: two per grid node
+    in the bodies, a node for every two triangles of area sqrt(3)/4 h^2."""
+    from .scene import body_polygon
+    area = sum(body_polygon(b).area for b in scene.bodies)
+    return int(round(area / (np.sqrt(3.0) / 4.0 * scene.mesh.size ** 2)))
+
+
 class Outputs:
     """The pieces' series and, with cracks, the cracks' series."""
 

@@ -199,7 +199,10 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     from .analysis import check_fracture, check_solvable
     from .resources import check_resources
     from .scene import SceneError, load_scene
-    from .solvers.options import OptionError, apply_solver_options, check_solver_options
+    from .analysis import expected_unknowns
+    from .log import logger
+    from .solvers.options import (OptionError, apply_solver_options, check_solver_options,
+                                  choose_default_solver)
 
     scene = load_scene(args.scene)
     out = Path(args.out) if args.out else Path(scene.output.dir)
@@ -216,6 +219,8 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     check_solvable(scene)
     check_fracture(scene)
     check_resources(scene, ranks_on_node)
+    logger.info("solver: %s", choose_default_solver(expected_unknowns(scene), scene.solver,
+                                                    symmetric=scene.contact is None))
     apply_solver_options(scene.solver)
     try:
         check_solver_options(command_line, scene.solver)

@@ -14,8 +14,9 @@ from ..log import logger
 from ..mechanisms import (DRIVEN_TOL, RigidModes, describe, describe_free, element_mode_matrix,
                           free_motions, rigid_modes)
 from ..parallel.layout import Layout
-from ..parallel.petsc import Assembly, assemble_static, element_dofs
+from ..parallel.petsc import element_dofs
 from ..problem import Problem
+from ..static_assembly import Assembly, assemble_static
 
 
 class SolverError(RuntimeError):
@@ -138,6 +139,7 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     A, b = assembly.A, assembly.b
     if extra is not None:
         A, b = A.duplicate(copy=True), b.copy()
+        A.setNearNullSpace(assembly.A.getNearNullSpace())   # a copy does not carry it
         _add_extra(A, b, extra, assembly)
     layout, dist = assembly.layout, assembly.dist
     mpi = comm.tompi4py()
