@@ -103,6 +103,7 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
             f"{type(err).__name__}: {err} (set PMM_DEBUG=1 for a traceback)"
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
+        summary.update(static={"outcome": "failed", "reason": message})
         summary.fail(message)
         raise RunFailed(message) from err
 

@@ -81,6 +81,15 @@ class Crack:
 class Water:
     level: float
     unit_weight: float
+    start_level: float | None = None   # None: the water stands at ``level`` from the start
+    increments: int = 1                 # equal rises from start_level up to level
+
+    def levels(self) -> tuple[float, ...]:
+        """The water levels of the run, rising: start_level, ..., level (one level without rain)."""
+        if self.start_level is None or self.start_level == self.level:
+            return (self.level,)
+        step = (self.level - self.start_level) / self.increments
+        return tuple(self.start_level + k * step for k in range(self.increments)) + (self.level,)
 
 
 @dataclass(frozen=True)
@@ -200,7 +209,7 @@ _KEYS = {
     "domain": ("boundary", "holes", "material"),
     "bodies": ("name", "material", "boundary", "holes"),
     "cracks": ("points", "grow", "water", "pressure"),
-    "water": ("level", "unit_weight"),
+    "water": ("level", "unit_weight", "start_level", "increments"),
     "supports": ("side", "segment", "body", "fix"),
     "loads": ("side", "segment", "body", "traction", "pressure"),
     "fracture": ("method", "r0", "growth_length", "max_events"),
@@ -551,7 +560,15 @@ def _read_water(doc: _Table) -> Water | None:
     t = doc.table("water", _KEYS["water"])
     if t is None:
         return None
-    return Water(level=t.number("level"), unit_weight=t.number("unit_weight", 9810.0, ge=0.0))
+    level = t.number("level")
+    start = t.number("start_level", None)
+    if start is not None and start > level:
+        raise t.error("start_level", f"must not be above level = {level:g} (the water rises)")
+    increments = t.integer("increments", 1, ge=1)
+    if t.has("increments") and start is None:
+        raise t.error("increments", "needs start_level (the level the water rises from)")
+    return Water(level=level, unit_weight=t.number("unit_weight", 9810.0, ge=0.0),
+                 start_level=start, increments=increments)
 
 
 def _read_crack(t: _Table, has_water: bool, polygons: list[shapely.Polygon]) -> Crack:
@@ -815,7 +832,11 @@ def scene_document(scene: Scene) -> dict[str, Any]:
         doc["cracks"] = [{"points": _coords(c.points), "grow": c.grow, "water": c.water,
                           "pressure": c.pressure} for c in scene.cracks]
     if scene.water is not None:
-        doc["water"] = {"level": scene.water.level, "unit_weight": scene.water.unit_weight}
+        w = scene.water
+        doc["water"] = _without_none({"level": w.level, "unit_weight": w.unit_weight,
+                                      "start_level": w.start_level,
+                                      "increments": w.increments if w.start_level is not None
+                                      else None})
     if scene.supports:
         doc["supports"] = [{**_selector_table(s.selector), "fix": s.fix} for s in scene.supports]
     if scene.loads:

@@ -1,13 +1,18 @@
 """The static stage: solve, judge the tips, grow those that reach the strength, repeat.
 
-It stops when no tip grows, at ``max_events``, or when a crack path cuts a body apart. Every
-solved state is a step of the output series. Between steps the discretization is updated in
+With ``[water] start_level`` the water in the cracks rises in equal increments up to
+``level``: at each level the stage solves, judges the tips and grows while any tip reaches the
+criterion, then raises the water (new crack faces take the current level). It stops when no tip
+grows at the top level, at ``max_events``, or when a crack path cuts a body apart; the summary
+says which and why (``static.outcome``, ``static.reason``). Every solved state is a step of the
+output series. Between steps the discretization is updated in
 place of being rebuilt (only what a new segment touches), and the bulk system is kept and
 patched; with contact, the open-close iteration runs on top of it.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import numpy as np
@@ -46,32 +51,78 @@ class StaticStage:
         self.step = 0
         self.disc: Discretization | None = None
         self.bulk: Assembly | None = None      # kept from one step to the next (PETSc objects)
+        self.bulk_current = False              # the bulk system matches the discretization
+        self.levels = scene.water.levels() if scene.water is not None else (None,)
+        self.critical_level: float | None = None   # the level at which growth first started
+        self.max_events_reached = False
+        self.last: tuple | None = None         # (solution, contact, tip states) of the last solve
+        self.last_disc: Discretization | None = None   # the discretization it was solved on
 
     def run(self) -> Problem:
         try:
             new_segments: list[np.ndarray] = []
             parts0 = None
-            while True:
-                parts = self._discretize(new_segments)
-                parts0 = parts if parts0 is None else parts0
-                if parts > parts0:
-                    self._stop_separated(parts)
-                    return self.problem
-                sol, contact = self._solve()
-                states = self._judge_tips(sol)
-                self._write(sol, contact, states)
-                new = self._growth(states)
-                if not new:
-                    return self.problem
-                new_segments = self._grow(new)
+            for i, level in enumerate(self.levels):
+                self._raise_water(i, level)
+                while True:
+                    if self.disc is None or new_segments:
+                        parts = self._discretize(new_segments)
+                        new_segments = []
+                        parts0 = parts if parts0 is None else parts0
+                        if parts > parts0:
+                            self._stop_separated(parts)
+                            return self.problem
+                    sol, contact = self._solve()
+                    states = self._judge_tips(sol)
+                    self.last, self.last_disc = (sol, contact, states), self.disc
+                    self._write(sol, contact, states)
+                    new = self._growth(states)
+                    if not new:
+                        break
+                    new_segments = self._grow(new)
+                if self.max_events_reached:
+                    break
+            self._stands()
+            return self.problem
         finally:
             if self.bulk is not None:
                 self.bulk.destroy()
 
     # -- the steps ------------------------------------------------------------------------------
 
+    def _raise_water(self, i: int, level: float | None) -> None:
+        """Set the water in the cracks to the i-th level (a new step after the first)."""
+        self.summary.update(static={"water_level": level,
+                                    "critical_water_level": self.critical_level})
+        if level is None:
+            return
+        self.problem = dataclasses.replace(self.problem, water_level=level)
+        if i > 0:
+            self.step += 1
+        if len(self.levels) > 1:
+            logger.info("static step %d: water level %g m (%d of %d)", self.step, level, i + 1,
+                        len(self.levels))
+
+    def _stands(self) -> None:
+        """The stage ended with the body whole: record why in the log and the summary."""
+        if self.max_events_reached:
+            outcome = "max_events"
+            reason = (f"max_events = {self.fracture.max_events} reached with tips still growing "
+                      f"at water level {self.problem.water_level:g} m"
+                      if self.problem.water_level is not None else
+                      f"max_events = {self.fracture.max_events} reached with tips still growing")
+        else:
+            outcome = "stands"
+            sol, contact, states = self.last
+            reason = why_it_stands(self.problem, self.fracture is not None, contact, states)
+        logger.info("static stage: the slope %s: %s", "stands" if outcome == "stands" else
+                    "stays whole", reason)
+        self.summary.update(static={"outcome": outcome, "reason": reason})
+        self._save()
+
     def _discretize(self, new_segments: list[np.ndarray]) -> int:
         """Build (first step) or update the discretization; returns the number of parts."""
+        self.bulk_current = False
         t0 = time.perf_counter()
         if self.disc is None:
             self.disc = discretize(self.problem)
@@ -110,12 +161,14 @@ class StaticStage:
         t0 = time.perf_counter()
         points = contact_points(problem, disc) if self.law is not None else None
         pairs = couplings(points, disc) if points is not None else None
-        previous = self.bulk
-        self.bulk = (assemble_static(problem, disc, world, self.law is None, pairs)
-                     if previous is None else
-                     reassemble_static(problem, disc, previous, world, pairs))
-        if previous is not None:
-            previous.destroy()
+        if not self.bulk_current:      # else only the water rose: the bulk system stands
+            previous = self.bulk
+            self.bulk = (assemble_static(problem, disc, world, self.law is None, pairs)
+                         if previous is None else
+                         reassemble_static(problem, disc, previous, world, pairs))
+            if previous is not None:
+                previous.destroy()
+            self.bulk_current = self.law is not None or not problem.cracks
         self.timings["assemble"] += time.perf_counter() - t0
         contact = None
         if self.law is not None:
@@ -175,6 +228,7 @@ class StaticStage:
             return []
         room = self.fracture.max_events - len(self.events)
         if room <= 0:
+            self.max_events_reached = True
             logger.warning("static stage: max_events = %d reached with tips still growing",
                            self.fracture.max_events)
             return []
@@ -185,6 +239,11 @@ class StaticStage:
         """Apply the events; returns their segments (what the discretization must re-cut)."""
         self.problem = apply_events(self.problem, new)
         self.step += 1
+        if self.critical_level is None and self.problem.water_level is not None:
+            self.critical_level = self.problem.water_level
+            logger.info("static stage: growth starts at water level %g m (critical)",
+                        self.critical_level)
+            self.summary.update(static={"critical_water_level": self.critical_level})
         for ev in new:
             self.events.append(ev.record(self.step))
             logger.info("event %d: crack %d grows from (%.3f, %.3f) to (%.3f, %.3f) at %.1f deg%s",
@@ -197,6 +256,31 @@ class StaticStage:
         self.timings["total"] = time.perf_counter() - self.t_start
         self.summary.set_timings(self.timings)
         self.summary.write()
+
+
+def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,
+                  states: list[TipState]) -> str:
+    """Why no tip grows, one clause per tip: how much of its crack is in contact, and its
+    sigma_theta against the strength, at the current water level."""
+    if not judged:
+        return "no [fracture]: the tips are not judged"
+    if not states:
+        return "no crack tip inside a body" if problem.cracks else "no crack"
+    at = (f" at water level {problem.water_level:g} m" if problem.water_level is not None
+          else "")
+    clauses = []
+    for st in states:
+        k = st.tip.crack
+        stress = (f"sigma_theta {st.sigma_theta_max / 1e3:.1f} kPa against "
+                  f"{st.strength / 1e3:.1f}{at}")
+        if contact is None:
+            clauses.append(f"crack {k}: {stress}")
+            continue
+        on = contact.points.crack == k
+        n, closed = int(on.sum()), int(np.sum(contact.state[on] != 0))
+        shut = "closed" if closed == n else "open" if closed == 0 else "partly open"
+        clauses.append(f"crack {k} {shut}: {closed} of {n} points in contact, {stress}")
+    return "; ".join(clauses)
 
 
 def record_probes(scene: Scene, problem: Problem, disc: Discretization, sol, summary: Summary,

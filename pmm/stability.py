@@ -1,0 +1,283 @@
+"""Limit-equilibrium factor of safety of a separated mass on the surface that cut it off.
+
+The mass is a polygon; its failure surface is a polyline (the crack path, from its mouth at the
+ground surface to where it leaves the body). Each surface segment has its own Mohr-Coulomb
+strength (c, tan phi) and the water pressure is given at the polyline's vertices (linear in
+between), so the same code serves the model's hydrostatic crack water and Hoek & Bray's uplift.
+
+- A surface whose sliding part is one straight segment: the planar closed form of Hoek & Bray
+  (BENCHMARKS 14): FS = [c A + (W cos psi - U - V sin psi) tan phi] / (W sin psi + V cos psi),
+  with the water force in the tension crack resolved on the plane.
+- Otherwise: Spencer's method (1967) with vertical slices: interslice forces parallel at one
+  angle theta, force and moment equilibrium both met; the base of a slice is the mass's lowest
+  boundary there. Vertical parts of the surface (a tension crack) carry no shear: their water
+  force acts on the slice beside them.
+
+Numpy only; the mass moves towards +x (the slope faces +x).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+#: surface segments steeper than this (degrees) are tension-crack walls, not slice bases
+VERTICAL_DEG = 89.0
+
+
+@dataclass(frozen=True)
+class Safety:
+    factor: float
+    method: str                 # "planar (Hoek & Bray)" or "Spencer"
+    weight: float               # N/m
+    water_force: float          # N/m, magnitude of the resultant water force on the surface
+    theta_deg: float | None     # Spencer's interslice angle
+
+    def record(self) -> dict:
+        return {"factor": self.factor, "method": self.method, "weight": self.weight,
+                "water_force": self.water_force, "theta_deg": self.theta_deg}
+
+
+def polygon_area_centroid(ring: np.ndarray) -> tuple[float, np.ndarray]:
+    """Area and centroid of a simple polygon (vertices (n, 2), either orientation)."""
+    x, y = ring[:, 0], ring[:, 1]
+    xs, ys = np.roll(x, -1), np.roll(y, -1)
+    cross = x * ys - xs * y
+    a = 0.5 * cross.sum()
+    c = np.array([((x + xs) * cross).sum(), ((y + ys) * cross).sum()]) / (6.0 * a)
+    return abs(a), c
+
+
+def split_at_level(surface: np.ndarray, level: float | None, *per_segment: np.ndarray):
+    """Insert a vertex where the surface crosses the water level (so that water pressures given
+    at the vertices are exact); per-segment arrays are repeated for the split segments."""
+    surface = np.asarray(surface, float)
+    arrays = [np.broadcast_to(np.asarray(a, float), (len(surface) - 1,)) for a in per_segment]
+    if level is None:
+        return (surface, *arrays)
+    y0, y1 = surface[:-1, 1], surface[1:, 1]
+    cut = np.flatnonzero((y0 - level) * (y1 - level) < 0)
+    t = (level - y0[cut]) / (y1[cut] - y0[cut])
+    pts = surface[cut] + t[:, None] * (surface[cut + 1] - surface[cut])
+    return (np.insert(surface, cut + 1, pts, axis=0),
+            *[np.insert(a, cut, a[cut]) for a in arrays])
+
+
+def hydrostatic(surface: np.ndarray, level: float | None, unit_weight: float) -> np.ndarray:
+    """Water pressure at the surface's vertices from a free surface at ``level`` (the model's
+    crack water: every face below the level takes gamma_w (level - y)); split the surface at
+    the level first (``split_at_level``)."""
+    if level is None:
+        return np.zeros(len(surface))
+    return unit_weight * np.maximum(level - surface[:, 1], 0.0)
+
+
+def crack_then_drain(surface: np.ndarray, crack_end: int, level: float,
+                     unit_weight: float) -> np.ndarray:
+    """Hoek & Bray's water: hydrostatic down the tension crack (vertices 0..crack_end), then
+    falling linearly along the sliding surface to zero where it daylights."""
+    p = hydrostatic(surface, level, unit_weight)
+    seg = np.linalg.norm(np.diff(surface[crack_end:], axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    p[crack_end:] = p[crack_end] * (1.0 - s / s[-1])
+    return p
+
+
+def _segment_water(surface: np.ndarray, pressure: np.ndarray):
+    """Per segment: water force vector on the mass and its point of application."""
+    a, b = surface[:-1], surface[1:]
+    d = b - a
+    length = np.linalg.norm(d, axis=1)
+    normal = np.stack([-d[:, 1], d[:, 0]], axis=1) / length[:, None]     # left of a->b
+    pa, pb = pressure[:-1], pressure[1:]
+    force = 0.5 * (pa + pb) * length
+    frac = np.where(pa + pb > 0, (pa + 2 * pb) / (3 * np.where(pa + pb > 0, pa + pb, 1)), 0.5)
+    at = a + frac[:, None] * d
+    return normal, force, at, length
+
+
+def _into_mass(surface: np.ndarray, normal: np.ndarray, mass: np.ndarray) -> np.ndarray:
+    """Flip each segment normal to point into the mass (tested just beside the midpoint)."""
+    mid = 0.5 * (surface[:-1] + surface[1:])
+    probe = mid + 1e-6 * max(np.ptp(mass[:, 0]), np.ptp(mass[:, 1])) * normal
+    inside = _contains(mass, probe)
+    return np.where(inside[:, None], normal, -normal)
+
+
+def _contains(ring: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Even-odd point-in-polygon test, vectorized over points."""
+    x, y = ring[:, 0][None], ring[:, 1][None]
+    xs, ys = np.roll(ring[:, 0], -1)[None], np.roll(ring[:, 1], -1)[None]
+    px, py = pts[:, 0][:, None], pts[:, 1][:, None]
+    crosses = (y > py) != (ys > py)
+    xint = x + (py - y) * (xs - x) / np.where(ys != y, ys - y, 1.0)
+    return np.sum(crosses & (px < xint), axis=1) % 2 == 1
+
+
+def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray,
+                     tan_phi: np.ndarray, pressure: np.ndarray, unit_weight: float,
+                     slices: int = 60, method: str = "auto") -> Safety:
+    """Factor of safety of the ``mass`` polygon sliding on ``surface`` (a polyline along part of
+    its boundary, from the ground surface down to the exit); ``cohesion`` and ``tan_phi`` per
+    segment, water ``pressure`` per vertex (Pa). ``method``: "auto" (planar when the sliding
+    part is one plane of one strength, else Spencer) or "spencer"."""
+    mass, surface = np.asarray(mass, float), np.asarray(surface, float)
+    cohesion = np.broadcast_to(np.asarray(cohesion, float), (len(surface) - 1,))
+    tan_phi = np.broadcast_to(np.asarray(tan_phi, float), (len(surface) - 1,))
+    area, centroid = polygon_area_centroid(mass)
+    W = unit_weight * area
+    normal, force, at, length = _segment_water(surface, np.asarray(pressure, float))
+    normal = _into_mass(surface, normal, mass)
+    water = normal * force[:, None]                     # (nseg, 2) on the mass
+    steep = np.degrees(np.arctan2(np.abs(np.diff(surface[:, 1])),
+                                  np.abs(np.diff(surface[:, 0])))) > VERTICAL_DEG
+    slide = ~steep
+    water_total = float(np.linalg.norm(water.sum(axis=0)))
+    dirs = np.diff(surface, axis=0)[slide]
+    dirs = dirs / np.linalg.norm(dirs, axis=1)[:, None]
+    planar = slide.sum() > 0 and np.allclose(np.abs(dirs @ dirs[0]), 1.0, atol=1e-9)
+    if method == "auto" and planar and np.allclose(cohesion[slide], cohesion[slide][0]) \
+            and np.allclose(tan_phi[slide], tan_phi[slide][0]):
+        return _planar(W, water, slide, normal, length, cohesion, tan_phi, dirs[0], water_total)
+    return _spencer(mass, surface, W, centroid, water, at, steep, cohesion, tan_phi,
+                    np.asarray(pressure, float), unit_weight, slices, water_total)
+
+
+def _planar(W, water, slide, normal, length, cohesion, tan_phi, direction, water_total) -> Safety:
+    """Hoek & Bray's plane: resolve weight and water on the plane; the tension crack's water
+    drives, the plane's water lifts."""
+    t = direction if direction[1] < 0 else -direction          # down the plane
+    n = normal[slide][0]                                       # into the mass (up)
+    crack = water[~slide].sum(axis=0)
+    U = float(np.sum(water[slide] @ n))                        # uplift on the plane (>= 0)
+    gravity = np.array([0.0, -W])
+    drive = float((gravity + crack) @ t)
+    normal_force = float(-(gravity + crack) @ n) - U
+    A = float(length[slide].sum())
+    resist = cohesion[slide][0] * A + max(normal_force, 0.0) * tan_phi[slide][0]
+    factor = resist / drive if drive > 0 else float("inf")
+    return Safety(float(factor), "planar (Hoek & Bray)", float(W), water_total, None)
+
+
+def _lower_boundary(ring: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """The lowest point of the polygon on each vertical line x (nan where it misses)."""
+    a, b = ring, np.roll(ring, -1, axis=0)
+    xa, xb = a[:, 0][None], b[:, 0][None]
+    lo, hi = np.minimum(xa, xb), np.maximum(xa, xb)
+    xx = x[:, None]
+    hit = (xx >= lo) & (xx <= hi) & (hi > lo)
+    t = (xx - xa) / np.where(xb != xa, xb - xa, 1.0)
+    y = a[:, 1][None] + t * (b[:, 1] - a[:, 1])[None]
+    return np.where(hit, y, np.inf).min(axis=1)
+
+
+def _nearest_segment(surface: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index of the surface segment nearest each point, and the parameter along it."""
+    a, d = surface[:-1][None], np.diff(surface, axis=0)[None]
+    t = np.clip(np.einsum("mkc,mkc->mk", pts[:, None] - a, d) / np.einsum("mkc,mkc->mk", d, d),
+                0, 1)
+    dist = np.linalg.norm(pts[:, None] - (a + t[..., None] * d), axis=2)
+    k = dist.argmin(axis=1)
+    return k, t[np.arange(len(pts)), k]
+
+
+def _spencer(mass, surface, W_total, centroid, water, at, steep, cohesion, tan_phi, pressure,
+             unit_weight, n_slices, water_total) -> Safety:
+    """Spencer's method on vertical slices between the mass's leftmost and rightmost points."""
+    x0, x1 = mass[:, 0].min(), mass[:, 0].max()
+    # slice edges at every vertex of the mass as well, so that each base is straight
+    xe = np.unique(np.concatenate([np.linspace(x0, x1, n_slices + 1), mass[:, 0]]))
+    xe = xe[np.concatenate([[True], np.diff(xe) > 1e-9 * (x1 - x0)])]
+    n_slices = len(xe) - 1
+    eps = 1e-9 * (x1 - x0)
+    ye = _lower_boundary(mass, np.clip(xe, x0 + eps, x1 - eps))
+    xm = 0.5 * (xe[:-1] + xe[1:])
+    # slice weights: the mass above the base in each strip (area between the polygon's top and
+    # bottom on the strip's centre line, times its width)
+    top = -_lower_boundary(mass * [1, -1], xm)
+    bottom = _lower_boundary(mass, xm)
+    width = np.diff(xe)
+    W = unit_weight * (top - bottom) * width
+    W *= W_total / W.sum()                     # the polygon's own area: the strips' rule error out
+    base = np.stack([xe, ye], axis=1)
+    db = np.diff(base, axis=0)
+    l = np.linalg.norm(db, axis=1)
+    alpha = np.arctan2(-db[:, 1], db[:, 0])    # > 0: the base dips towards +x
+    mid = 0.5 * (base[:-1] + base[1:])
+    k, t = _nearest_segment(surface, mid)
+    on_surface = np.linalg.norm(mid - (surface[k] + t[:, None] * (surface[k + 1] - surface[k])),
+                                axis=1) < 1e-3 * l.max() + 1e-6 * (x1 - x0)
+    c = np.where(on_surface, cohesion[k], 0.0)
+    tp = np.where(on_surface, tan_phi[k], 0.0)
+    u = np.where(on_surface, pressure[k] + t * (pressure[k + 1] - pressure[k]), 0.0)
+    U = u * l
+    # the water on the tension-crack walls acts on the slice beside them
+    Fext = np.zeros((n_slices, 2))
+    rext = mid.copy()
+    if steep.any():
+        wx = at[steep, 0]
+        s = np.clip(np.searchsorted(xe, wx) - 1, 0, n_slices - 1)
+        np.add.at(Fext, s, water[steep])
+        rext[s] = at[steep]               # one wall per slice is the case that occurs
+    rW = np.stack([xm, 0.5 * (top + bottom)], axis=1)
+    sa, ca = np.sin(alpha), np.cos(alpha)
+    Wn = W * ca - Fext[:, 0] * sa - Fext[:, 1] * ca
+    Wd = W * sa + Fext[:, 0] * ca - Fext[:, 1] * sa
+
+    def Q(F, theta):
+        num = Wd - (c * l + (Wn - U) * tp) / F
+        den = np.cos(alpha + theta) + np.sin(alpha + theta) * tp / F
+        return num / den
+
+    def cross(r, f):
+        return r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]
+
+    def force_residual(F, theta):
+        return Q(F, theta).sum()
+
+    def moment_residual(F, theta):
+        e = np.array([np.cos(theta), np.sin(theta)])
+        q = Q(F, theta)[:, None] * e[None]
+        g = np.stack([np.zeros_like(W), -W], axis=1)
+        return float(np.sum(cross(rW - mid, g) + cross(rext - mid, Fext) + cross(mid, q)))
+
+    def solve_F(residual, theta):
+        """F in the range where every slice's denominator stays positive (m_alpha > 0)."""
+        cos, sin = np.cos(alpha + theta), np.sin(alpha + theta)
+        if np.any(cos <= 0):
+            return np.nan
+        lo, hi = max(1e-3, 1.001 * float(np.max(-sin * tp / cos))), 1e3
+        if lo >= hi:
+            return np.nan
+        rlo, rhi = residual(lo, theta), residual(hi, theta)
+        if np.sign(rlo) == np.sign(rhi):
+            return np.nan
+        for _ in range(100):
+            m = np.sqrt(lo * hi)
+            rm = residual(m, theta)
+            if np.sign(rm) == np.sign(rlo):
+                lo, rlo = m, rm
+            else:
+                hi = m
+        return np.sqrt(lo * hi)
+
+    thetas = np.radians(np.linspace(-85, 85, 171))
+    gap = np.array([solve_F(force_residual, th) - solve_F(moment_residual, th) for th in thetas])
+    ok = np.isfinite(gap)
+    sign_change = np.flatnonzero(ok[:-1] & ok[1:] & (np.sign(gap[:-1]) != np.sign(gap[1:])))
+    if len(sign_change) == 0:
+        raise ValueError("Spencer's method found no interslice angle meeting both equilibria")
+    i = sign_change[np.argmin(np.abs(thetas[sign_change]))]
+    a, b = thetas[i], thetas[i + 1]
+    ga = gap[i]
+    for _ in range(60):
+        m = 0.5 * (a + b)
+        gm = solve_F(force_residual, m) - solve_F(moment_residual, m)
+        if np.sign(gm) == np.sign(ga):
+            a, ga = m, gm
+        else:
+            b = m
+    theta = 0.5 * (a + b)
+    return Safety(float(solve_F(force_residual, theta)), "Spencer", float(W_total), water_total,
+                  float(np.degrees(theta)))
