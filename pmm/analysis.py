@@ -20,8 +20,8 @@ from .io import SeriesWriter, Summary
 from .io.vtk import write_atomic
 from .log import logger
 from .problem import Problem, problem_from_scene
-from .scene import Scene, SceneError, scene_to_toml
-from .snapshot import crack_faces, piece_fields
+from .scene import Scene, SceneError, run_record_toml, scene_to_toml
+from .snapshot import carried_fields, crack_faces, piece_fields
 from .solvers.options import apply_solver_options
 from .solvers.static import SolverError
 from .static_stage import StaticStage, mesh_counts
@@ -68,6 +68,34 @@ def check_fracture(scene: Scene) -> None:
                              "[fracture] needs tensile_strength or fracture_toughness")
 
 
+def run_record(scene: Scene, out_dir: Path, comm: MPI.Comm) -> dict:
+    """What this run uses beyond the scene: r0 per crack, the contact penalty, the output
+    directory, the PETSc options of the command line, the versions (the resolved scene's [run])."""
+    import petsc4py
+    from petsc4py import PETSc
+
+    from . import __version__
+    from .contact.law import joint_law
+    from .fracture.tips import crack_length
+
+    r0 = None
+    if scene.fracture is not None and scene.cracks:
+        r0 = [float(scene.fracture.r0) if scene.fracture.r0 is not None
+              else 0.05 * crack_length(np.asarray(c.points, float)) for c in scene.cracks]
+    penalty = None
+    if scene.contact is not None:
+        j = scene.joints
+        penalty = joint_law(max(m.young for m in scene.materials.values()), scene.mesh.size,
+                            scene.contact.penalty, j.friction_angle, j.cohesion,
+                            j.tensile_strength).k_n
+    options = {k: v for k, v in PETSc.Options().getAll().items()}
+    return {"out": str(out_dir), "ranks": comm.size,
+            "petsc_options": " ".join(f"-{k} {v}".rstrip() for k, v in sorted(options.items())),
+            "r0": r0, "penalty": penalty, "pmm": __version__,
+            "petsc": ".".join(map(str, PETSc.Sys.getVersion())) + f" (petsc4py {petsc4py.__version__})",
+            "numpy": np.__version__}
+
+
 def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
     """Run the scene; write every output into out_dir. Raises RunFailed after writing the failure."""
     check_solvable(scene)
@@ -75,7 +103,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
     t_start = time.perf_counter()
     if comm.rank == 0:
         out_dir.mkdir(parents=True, exist_ok=True)
-        write_atomic(out_dir / "scene.toml", scene_to_toml(scene))
+        write_atomic(out_dir / "scene.toml",
+                     scene_to_toml(scene) + run_record_toml(run_record(scene, out_dir, comm)))
     comm.Barrier()
     summary = Summary(out_dir / "summary.json", scene.name, comm.size, comm=comm)
     summary.update(cracks=[{"points": [list(p) for p in c.points]} for c in scene.cracks])
@@ -118,7 +147,14 @@ class Outputs:
                        if with_cracks else None)
 
     def write(self, time: float, problem: Problem, disc: Discretization, sol,
-              contact=None) -> None:
-        self.pieces.write(time, piece_fields(problem, disc, sol, self.comm.rank, self.comm.size))
+              contact=None, carried: tuple[Discretization, np.ndarray] | None = None) -> None:
+        """One step; ``carried`` = (the last solved discretization, every piece's cover values)
+        fills a state that was not solved (``sol`` None) with the last solved fields."""
+        rank, size = self.comm.rank, self.comm.size
+        pieces = (carried_fields(problem, disc, *carried, rank, size)
+                  if sol is None and carried is not None else
+                  piece_fields(problem, disc, sol, rank, size))
+        self.pieces.write(time, pieces)
         if self.cracks is not None:
-            self.cracks.write(time, crack_faces(problem, contact, self.comm.rank))
+            self.cracks.write(time, crack_faces(problem, contact, rank, disc,
+                                                carried if sol is None else None))

@@ -199,7 +199,7 @@ class Scene:
 SECTIONS = (
     "scene", "mesh", "material", "materials", "domain", "bodies", "cracks", "water",
     "supports", "loads", "fracture", "joints", "contact", "analysis", "dynamic", "output",
-    "solver", "probes",
+    "solver", "probes", "run",
 )
 _KEYS = {
     "scene": ("name", "plane", "gravity"),
@@ -219,6 +219,7 @@ _KEYS = {
     "dynamic": ("duration", "time_step", "beta", "gamma"),
     "output": ("dir", "every"),
     "probes": ("name", "point"),
+    "run": ("out", "petsc_options", "r0", "penalty", "ranks", "pmm", "petsc", "numpy"),
 }
 PLANES = ("strain", "stress")
 SIDES = ("left", "right", "bottom", "top")
@@ -753,6 +754,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
         probes=_read_probes(doc, polygons),
     )
     _check_selectors(file, scene)
+    doc.table("run", _KEYS["run"])       # a record of an earlier run: read, checked, unused
     return scene
 
 
@@ -882,6 +884,11 @@ def _section_toml(name: str, value: dict[str, Any] | list[dict[str, Any]]) -> st
     if isinstance(value, list):
         return "\n".join(f"[[{name}]]\n" + tomli_w.dumps(item) for item in value)
     return tomli_w.dumps({name: value})
+
+
+def run_record_toml(record: dict[str, Any]) -> str:
+    """The [run] table that a resolved scene ends with: what a run actually used."""
+    return "\n" + _compact_number_arrays(_section_toml("run", _without_none(record)))
 
 
 def scene_to_toml(scene: Scene) -> str:

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import shapely
 
 from .discretize import Discretization
 from .fem.elasticity import von_mises
 from .fields import displacement_at, piece_at, piece_stress
+from .geometry.covers import part_labels
 from .io import PolyData
 from .problem import Problem
 from .solvers.static import StaticSolution
@@ -38,14 +40,84 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
         point_data={"displacement": u},
         cell_data={"stress": stress, "von_mises": von_mises(stress, nu, problem.plane),
                    "body": disc.pieces.body[owned].astype(np.int32),
-                   "material": disc.material[owned].astype(np.int32)})
+                   "material": disc.material[owned].astype(np.int32),
+                   "part": part_labels(disc.covers)[owned].astype(np.int32)})
 
 
-def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
+def source_pieces(old: Discretization, new: Discretization) -> np.ndarray:
+    """For each piece of ``new`` (after cracks grew), the piece of ``old`` that holds it: the
+    old piece of the same triangle that contains the new piece's representative point (a new
+    piece is a part of exactly one old piece)."""
+    old_order = np.argsort(old.pieces.tri, kind="stable")
+    old_tri = old.pieces.tri[old_order]
+    lo = np.searchsorted(old_tri, new.pieces.tri, side="left")
+    hi = np.searchsorted(old_tri, new.pieces.tri, side="right")
+    src = old_order[np.minimum(lo, len(old_order) - 1)]
+    many = np.flatnonzero(hi - lo > 1)
+    if len(many):
+        pts, offsets = new.pieces.outer_rings()
+        polys = _polygons(pts, offsets, many)
+        rep = shapely.get_coordinates(shapely.point_on_surface(polys))
+        counts = hi[many] - lo[many]
+        cand = old_order[np.repeat(lo[many], counts) + _ramp(counts)]
+        opts, ooff = old.pieces.outer_rings()
+        cand_polys = _polygons(opts, ooff, cand)
+        inside = shapely.contains_xy(cand_polys, *np.repeat(rep, counts, axis=0).T)
+        owner = np.repeat(np.arange(len(many)), counts)
+        first = np.full(len(many), -1)
+        hit = np.flatnonzero(inside)
+        first[owner[hit][::-1]] = cand[hit][::-1]
+        src[many] = np.where(first >= 0, first, src[many])
+    return src
+
+
+def carried_fields(problem: Problem, new: Discretization, old: Discretization,
+                   old_piece_u: np.ndarray, rank: int = 0, size: int = 1) -> PolyData:
+    """The geometry of ``new`` (a state that was not solved, e.g. just cut apart) carrying the
+    last solved fields of ``old`` (``old_piece_u``: (npieces_old, 6) of every old piece): each
+    new piece shows its source piece's displacement field and stress."""
+    n = len(new.pieces)
+    owned = np.arange(n * rank // size, n * (rank + 1) // size)
+    src = source_pieces(old, new)[owned]
+    pts, offsets = new.pieces.outer_rings()
+    counts = np.diff(offsets)[owned]
+    local_off = np.concatenate([[0], np.cumsum(counts)])
+    idx = (np.repeat(offsets[:-1][owned] - local_off[:-1], counts) + np.arange(local_off[-1])
+           if len(owned) else np.zeros(0, np.int64))
+    xy = pts[idx]
+    vertex_piece = np.repeat(np.arange(len(owned)), counts)
+    pu = old_piece_u[src]
+    u = displacement_at(old, src[vertex_piece], pu[vertex_piece], xy)
+    stress = piece_stress(old, problem.D(), src, pu)
+    nu = np.array([m.poisson for m in problem.materials])[new.material[owned]]
+    return PolyData(
+        points=xy, offsets=local_off, point_data={"displacement": u},
+        cell_data={"stress": stress, "von_mises": von_mises(stress, nu, problem.plane),
+                   "body": new.pieces.body[owned].astype(np.int32),
+                   "material": new.material[owned].astype(np.int32),
+                   "part": part_labels(new.covers)[owned].astype(np.int32)})
+
+
+def _polygons(pts: np.ndarray, offsets: np.ndarray, which: np.ndarray) -> np.ndarray:
+    """Shapely polygons of the rings ``which`` of (pts, offsets)."""
+    counts = offsets[which + 1] - offsets[which]
+    idx = np.repeat(offsets[which], counts) + _ramp(counts)
+    rings = shapely.linearrings(pts[idx], indices=np.repeat(np.arange(len(which)), counts))
+    return shapely.polygons(rings)
+
+
+def _ramp(counts: np.ndarray) -> np.ndarray:
+    return np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | None = None,
+                carried: tuple[Discretization, np.ndarray] | None = None) -> PolyData:
     """Contact faces (on rank 0): one short segment per contact point, on a crack (its index)
     or between bodies (crack -1), with its state (0 open, 1 stick, 2 slip), water pressure,
-    normal gap and contact stresses; without a contact result (a state that was not solved),
-    the crack polylines with zero fields."""
+    normal gap and contact stresses, and point data ``displacement`` (of the face the point
+    lies on, from ``disc``); without a contact result (a state that was not solved), the crack
+    polylines with zero fields, and with ``carried`` = (old discretization, its every piece's
+    cover values) the displacement of the last solved state."""
     if rank != 0 or (not problem.cracks and contact is None):
         return PolyData.empty()
     if contact is None:
@@ -56,6 +128,12 @@ def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
         crack = np.arange(n, dtype=np.int32)
         fields = {"state": np.zeros(n, np.int32), "water_pressure": np.zeros(n),
                   "gap_normal": np.zeros(n), "sigma_n": np.zeros(n), "tau": np.zeros(n)}
+        u = np.zeros((len(xy), 2))
+        if carried is not None:
+            old, old_u = carried
+            k = np.array([piece_at(old, p) for p in xy])    # a few crack vertices
+            ok = k >= 0
+            u[ok] = displacement_at(old, k[ok], old_u[k[ok]], xy[ok])
     else:
         from .contact.iteration import face_pressure
         p = contact.points
@@ -75,7 +153,14 @@ def crack_faces(problem: Problem, contact, rank: int) -> PolyData:
             state == 2, contact.slip_sign[on] * (law.cohesion + np.maximum(sigma_n, 0) * law.tan_phi), 0.0))
         fields = {"state": state.astype(np.int32), "water_pressure": face_pressure(problem, p)[on],
                   "gap_normal": g_n, "sigma_n": sigma_n, "tau": tau}
-    return PolyData(points=xy, offsets=offsets, cell_data={"crack": crack, **fields})
+        u = np.zeros((len(xy), 2))
+        all_u = contact.solution.all_cover_u
+        if disc is not None and all_u is not None:
+            piece = np.repeat(p.piece_a[on], 2)
+            u = displacement_at(disc, piece, all_u[disc.covers.piece_covers[piece]].reshape(-1, 6),
+                                xy)
+    return PolyData(points=xy, offsets=offsets, point_data={"displacement": u},
+                    cell_data={"crack": crack, **fields})
 
 
 def probe_values(problem: Problem, disc: Discretization, sol: StaticSolution,
@@ -109,4 +194,24 @@ def _unsolved_fields(disc: Discretization, rank: int, size: int) -> PolyData:
                     cell_data={"stress": np.zeros((len(owned), 3)),
                                "von_mises": np.zeros(len(owned)),
                                "body": disc.pieces.body[owned].astype(np.int32),
-                               "material": disc.material[owned].astype(np.int32)})
+                               "material": disc.material[owned].astype(np.int32),
+                               "part": part_labels(disc.covers)[owned].astype(np.int32)})
+
+
+def detached_outlines(disc: Discretization) -> list[np.ndarray]:
+    """Outer rings (counter-clockwise, unclosed) of every separate part but the largest: the
+    masses a crack path cut off."""
+    labels = part_labels(disc.covers)
+    if len(labels) == 0 or labels.max() == 0:
+        return []
+    area = np.bincount(labels, weights=disc.pieces.area)
+    pts, offsets = disc.pieces.outer_rings()
+    polys = _polygons(pts, offsets, np.arange(len(labels)))
+    out = []
+    for part in np.flatnonzero(np.arange(len(area)) != np.argmax(area)):
+        merged = shapely.union_all(shapely.buffer(polys[labels == part], 1e-9 * disc.grid.h))
+        if merged.geom_type != "Polygon":
+            merged = max(merged.geoms, key=lambda g: g.area)
+        ring = shapely.get_coordinates(shapely.orient_polygons(merged).exterior)[:-1]
+        out.append(ring)
+    return out

@@ -11,7 +11,9 @@ between), so the same code serves the model's hydrostatic crack water and Hoek &
 - Otherwise: Spencer's method (1967) with vertical slices: interslice forces parallel at one
   angle theta, force and moment equilibrium both met; the base of a slice is the mass's lowest
   boundary there. Vertical parts of the surface (a tension crack) carry no shear: their water
-  force acts on the slice beside them.
+  force acts on the slice beside them. Where no interslice angle meets both equilibria, the
+  force equilibrium with horizontal interslice forces (simplified Janbu, uncorrected) is given
+  and named so.
 
 Numpy only; the mass moves towards +x (the slope faces +x).
 """
@@ -29,7 +31,7 @@ VERTICAL_DEG = 89.0
 @dataclass(frozen=True)
 class Safety:
     factor: float
-    method: str                 # "planar (Hoek & Bray)" or "Spencer"
+    method: str                 # "planar (Hoek & Bray)", "Spencer" or the Janbu fallback
     weight: float               # N/m
     water_force: float          # N/m, magnitude of the resultant water force on the surface
     theta_deg: float | None     # Spencer's interslice angle
@@ -155,7 +157,7 @@ def _planar(W, water, slide, normal, length, cohesion, tan_phi, direction, water
     drive = float((gravity + crack) @ t)
     normal_force = float(-(gravity + crack) @ n) - U
     A = float(length[slide].sum())
-    resist = cohesion[slide][0] * A + max(normal_force, 0.0) * tan_phi[slide][0]
+    resist = cohesion[slide][0] * A + normal_force * tan_phi[slide][0]
     factor = resist / drive if drive > 0 else float("inf")
     return Safety(float(factor), "planar (Hoek & Bray)", float(W), water_total, None)
 
@@ -199,7 +201,8 @@ def _spencer(mass, surface, W_total, centroid, water, at, steep, cohesion, tan_p
     bottom = _lower_boundary(mass, xm)
     width = np.diff(xe)
     W = unit_weight * (top - bottom) * width
-    W *= W_total / W.sum()                     # the polygon's own area: the strips' rule error out
+    if W.sum() > 0:
+        W *= W_total / W.sum()                 # the polygon's own area: the strips' rule error out
     base = np.stack([xe, ye], axis=1)
     db = np.diff(base, axis=0)
     l = np.linalg.norm(db, axis=1)
@@ -262,12 +265,24 @@ def _spencer(mass, surface, W_total, centroid, water, at, steep, cohesion, tan_p
                 hi = m
         return np.sqrt(lo * hi)
 
-    thetas = np.radians(np.linspace(-85, 85, 171))
+    thetas = np.radians(np.linspace(-85.3, 84.7, 171))   # off whole degrees: theta = -alpha
     gap = np.array([solve_F(force_residual, th) - solve_F(moment_residual, th) for th in thetas])
     ok = np.isfinite(gap)
     sign_change = np.flatnonzero(ok[:-1] & ok[1:] & (np.sign(gap[:-1]) != np.sign(gap[1:])))
     if len(sign_change) == 0:
-        raise ValueError("Spencer's method found no interslice angle meeting both equilibria")
+        # interslice forces parallel to a base (a plane with nothing turning the mass): the
+        # moments balance for any F there, so the force equilibrium alone decides
+        for th in np.unique(-alpha):
+            F = solve_F(force_residual, th)
+            if np.isfinite(F) and abs(moment_residual(F, th)) <= 1e-8 * W_total * (x1 - x0):
+                return Safety(float(F), "Spencer", float(W_total), water_total,
+                              float(np.degrees(th)))
+        # no interslice angle meets both: force equilibrium with horizontal interslice forces
+        F = solve_F(force_residual, 0.0)
+        if not np.isfinite(F):
+            raise ValueError("neither Spencer's method nor simplified Janbu has a solution")
+        return Safety(float(F), "simplified Janbu (Spencer found no interslice angle)",
+                      float(W_total), water_total, 0.0)
     i = sign_change[np.argmin(np.abs(thetas[sign_change]))]
     a, b = thetas[i], thetas[i + 1]
     ga = gap[i]

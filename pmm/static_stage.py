@@ -29,7 +29,8 @@ from .log import logger
 from .parallel.petsc import Assembly, assemble_static, reassemble_static
 from .problem import Problem
 from .scene import Scene
-from .snapshot import probe_values
+from .snapshot import detached_outlines, probe_values
+from .stability import Safety, factor_of_safety, hydrostatic, split_at_level
 from .solvers.static import StaticSolution, solve_static
 
 
@@ -93,7 +94,8 @@ class StaticStage:
     def _raise_water(self, i: int, level: float | None) -> None:
         """Set the water in the cracks to the i-th level (a new step after the first)."""
         self.summary.update(static={"water_level": level,
-                                    "critical_water_level": self.critical_level})
+                                    "critical_water_level": self.critical_level,
+                                    "factor_of_safety": None})
         if level is None:
             return
         self.problem = dataclasses.replace(self.problem, water_level=level)
@@ -145,10 +147,30 @@ class StaticStage:
         logger.info("static step %d: a crack path cut the body into %d parts: the static stage "
                     "ends", self.step, parts)
         t0 = time.perf_counter()
-        self.outputs.write(float(self.step), self.problem, self.disc, None)
+        carried = None
+        if self.last is not None and self.last[0].all_cover_u is not None:
+            carried = (self.last_disc,
+                       self.last[0].all_piece_u(self.last_disc.covers.piece_covers))
+        self.outputs.write(float(self.step), self.problem, self.disc, None, carried=carried)
         self.timings["output"] += time.perf_counter() - t0
+        safety = separated_safety(self.scene, self.problem, self.disc,
+                                  self.events[-1]["crack"] if self.events else 0)
+        at = (f" at water level {self.problem.water_level:g} m"
+              if self.problem.water_level is not None else "")
+        reason = (f"separated: a crack path cut the body into {parts} parts after "
+                  f"{len(self.events)} event(s){at}")
+        if safety is not None:
+            reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
+            logger.info("static stage: the separated mass weighs %.4g kN/m; its factor of "
+                        "safety on the crack path is %.3f (%s; water force %.4g kN/m)",
+                        safety.weight / 1e3, safety.factor, safety.method,
+                        safety.water_force / 1e3)
         self.summary.update(static={"steps": self.step + 1, "events": len(self.events),
-                                    "separated": True}, tips=[])
+                                    "separated": True, "outcome": "separated",
+                                    "reason": reason,
+                                    "factor_of_safety": None if safety is None else safety.factor,
+                                    "safety": None if safety is None else safety.record()},
+                            tips=[])
         self._save()
         if self.scene.analysis.dynamic != "off":
             logger.warning("the dynamic stage is not implemented in this version: stopping at "
@@ -256,6 +278,32 @@ class StaticStage:
         self.timings["total"] = time.perf_counter() - self.t_start
         self.summary.set_timings(self.timings)
         self.summary.write()
+
+
+def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
+                     crack: int) -> Safety | None:
+    """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
+    off: [joints] c and phi on every segment, the model's crack water (hydrostatic from the
+    current level). The lowest over the detached masses; None when it cannot be formed."""
+    masses = detached_outlines(disc)
+    if not masses or scene.joints is None:
+        return None
+    surface = np.asarray(problem.cracks[crack].points, float)
+    flip = surface[-1, 0] < surface[0, 0]             # the mass moves towards -x: mirror
+    mirror = np.array([-1.0 if flip else 1.0, 1.0])
+    surface, c, tp = split_at_level(surface * mirror, problem.water_level,
+                                    scene.joints.cohesion,
+                                    np.tan(np.radians(scene.joints.friction_angle)))
+    water = (hydrostatic(surface, problem.water_level, problem.water_unit_weight)
+             if problem.cracks[crack].water else np.zeros(len(surface)))
+    gamma = problem.materials[int(problem.body_material[0])].unit_weight
+    results = []
+    for ring in masses:
+        try:
+            results.append(factor_of_safety(ring * mirror, surface, c, tp, water, gamma))
+        except ValueError as err:
+            logger.warning("static stage: no factor of safety for a separated mass: %s", err)
+    return min(results, key=lambda r: r.factor) if results else None
 
 
 def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,

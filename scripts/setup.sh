@@ -30,7 +30,14 @@ if [ ! -x "$venv/bin/python" ]; then
   echo "setup: creating $venv"
   /usr/bin/python3 -m venv --system-site-packages "$venv"
 fi
+# The venv finds Debian's petsc4py without scripts/env.sh: a .pth sets PETSC_DIR at start-up
+# when it is unset and Debian's PETSc directory exists (python and mpirun ... python alike).
+site=$("$venv/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
+cat > "$site/pmm_petsc_dir.pth" <<'PTH'
+import os, glob; os.environ.get("PETSC_DIR") or os.path.exists("/usr/lib/petsc") or [os.environ.setdefault("PETSC_DIR", d) for d in sorted(glob.glob("/usr/lib/petscdir/petsc3.*/x86_64-linux-gnu-real") + glob.glob("/usr/lib/petscdir/petsc3.*/*-real"))[:1]]
+PTH
 "$venv/bin/python" -m pip install -q --upgrade pip >/dev/null
 echo "setup: installing pmm[$extras]"
 "$venv/bin/python" -m pip install -q -e ".[$extras]"
+case ",$extras," in *,draw,*) "$venv/bin/python" -c "import pyvista; print('setup: pyvista', pyvista.__version__)" ;; esac
 "$venv/bin/python" -c "import petsc4py, mpi4py, shapely, numpy; from petsc4py import PETSc; print('setup: ok, PETSc', '.'.join(map(str, PETSc.Sys.getVersion())), 'numpy', numpy.__version__, 'shapely', shapely.__version__)"

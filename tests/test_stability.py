@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from pmm.stability import crack_then_drain, factor_of_safety, split_at_level
+from pmm.stability import crack_then_drain, factor_of_safety, hydrostatic, split_at_level
 
 H, PSI_F, PSI_P, Z, ZW, C, PHI, GAMMA, GW = 30.0, 60.0, 30.0, 15.0, 3.75, 20e3, 30.0, 25e3, 9810.0
 
@@ -78,3 +78,19 @@ def test_two_planes_spencer_against_two_wedges():
     Q2 = wedge(knee, mass[0], GAMMA * area(lower), r.factor, (0.0, 0.0), p_k, 0.0)
     assert abs(Q1 + Q2) < 1e-6 * GAMMA * area(mass)
     assert 1.0 < r.factor < 1.2                    # the knee adds a flatter, stronger toe
+
+
+@pytest.mark.parametrize("level", [None, 15.0, 22.0, 30.0])
+def test_model_water_planar_and_spencer_agree(level):
+    """The model's crack water (hydrostatic from the level on every face below it, uplift on
+    the whole plane): Spencer on the plane gives the planar value; more water, lower FS."""
+    mass, surface, _ = priest()
+    tp = np.tan(np.radians(PHI))
+    s, = split_at_level(surface[[0, 2, 3]], level)
+    w = hydrostatic(s, level, GW)
+    planar = factor_of_safety(mass, s, C, tp, w, GAMMA)
+    spencer = factor_of_safety(mass, s, C, tp, w, GAMMA, method="spencer")
+    assert spencer.method == "Spencer"
+    assert spencer.factor == pytest.approx(planar.factor, rel=1e-7)
+    dry = factor_of_safety(mass, surface[[0, 2, 3]], C, tp, np.zeros(3), GAMMA)
+    assert planar.factor <= dry.factor

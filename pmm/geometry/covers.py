@@ -231,13 +231,19 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
             CoverChange(old_to_new, np.sort(new_id), star))
 
 
-def count_parts(covers: Covers) -> int:
-    """Number of separate parts of the material: pieces joined through shared covers."""
+def part_labels(covers: Covers) -> np.ndarray:
+    """The separate part (0, 1, ...) each piece belongs to: pieces joined through shared covers."""
     n = len(covers.piece_covers)
     if n == 0:
-        return 0
+        return np.zeros(0, np.int64)
     pieces = np.repeat(np.arange(n), 3)
     graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (pieces, n + covers.piece_covers.ravel())),
                        shape=(n + covers.n, n + covers.n))
-    ncomp, label = connected_components(graph, directed=False)
-    return len(np.unique(label[:n]))
+    _, label = connected_components(graph, directed=False)
+    return np.unique(label[:n], return_inverse=True)[1]
+
+
+def count_parts(covers: Covers) -> int:
+    """Number of separate parts of the material: pieces joined through shared covers."""
+    labels = part_labels(covers)
+    return int(labels.max()) + 1 if len(labels) else 0

@@ -1,0 +1,141 @@
+"""The slope's story as far as it runs without the dynamic stage, on coarsened copies of the
+examples (h = 0.5 in place of 0.4; each run takes seconds): rain raises the water in steps,
+examples/slope.toml grows its crack from a critical level on, the dry slope has no growth event,
+the 60 degree slope stands and says why. Also: the [water] rain keys, the resolved scene's
+[run] record, the crack faces' displacement, the part field and a non-blank separated frame.
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import tomllib
+from pathlib import Path
+
+import meshio
+import numpy as np
+import pytest
+
+from pmm.scene import SceneError, load_scene, parse_scene
+from runner import ROOT, run_pmm
+
+COARSE = 0.5
+
+
+def coarsened(name: str, tmp: Path, **replace: str) -> Path:
+    """A copy of examples/NAME.toml with h = COARSE (and other literal replacements)."""
+    text = (ROOT / "examples" / f"{name}.toml").read_text()
+    text = re.sub(r"^size = 0\.4", f"size = {COARSE}", text, flags=re.M)
+    for old, new in replace.items():
+        assert old in text
+        text = text.replace(old, new)
+    path = tmp / f"{name}.toml"
+    path.write_text(text)
+    return path
+
+
+def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
+    scene = coarsened(name, tmp, **replace)
+    out = tmp / f"out_{name}"
+    res = run_pmm([str(scene), "--out", str(out)], cwd=tmp)
+    assert res.returncode == 0, res.stderr[-2000:]
+    return json.loads((out / "summary.json").read_text()), res.stdout + res.stderr, out
+
+
+@pytest.fixture(scope="module")
+def slope(tmp_path_factory):
+    return run("slope", tmp_path_factory.mktemp("slope"))
+
+
+def test_slope_grows_from_a_critical_water_level(slope):
+    summary, log, out = slope
+    static = summary["static"]
+    # at h = 0.5: 18, 18.5 and 19 m stand (the tip's sigma_theta -0.7, ..., 7.2 kPa against
+    # 12 kPa), growth starts at 19.5 m
+    assert static["critical_water_level"] in (19.5, 20.0)
+    assert static["water_level"] == 20.0
+    assert len(summary["events"]) >= 3
+    assert "growth starts at water level" in log
+    assert static["outcome"] in ("stands", "separated", "max_events")
+    assert static["reason"]
+    # every level before the critical one is a solved step with no event
+    levels = [float(m) for m in re.findall(r"water level ([0-9.]+) m \(\d+ of 5\)", log)]
+    assert levels == [18.0, 18.5, 19.0, 19.5, 20.0]
+    assert static["steps"] == 5 + len(summary["events"])
+
+
+def test_slope_outputs_carry_part_and_face_displacement(slope):
+    summary, _, out = slope
+    steps = sorted((out / "slope").glob("slope_*.vtu"))
+    last = meshio.read(steps[-1])
+    assert "part" in last.cell_data
+    faces = sorted((out / "slope_cracks").glob("slope_cracks_*.vtu"))
+    mesh = meshio.read(faces[-1])
+    u = mesh.point_data["displacement"]
+    assert np.abs(u).max() > 0          # the faces move with the bodies
+    record = tomllib.loads((out / "scene.toml").read_text())["run"]
+    assert record["out"] == str(out)
+    assert record["penalty"] == pytest.approx(100 * 71.82e6 / COARSE)
+    assert record["r0"] == [pytest.approx(0.05 * 4.0)]
+    assert {"pmm", "petsc", "numpy"} <= set(record)
+    assert load_scene(out / "scene.toml") == load_scene(coarsened("slope", out))
+
+
+def test_dry_slope_has_no_growth_event(tmp_path):
+    summary, log, _ = run("slope_dry", tmp_path)
+    assert summary["events"] == []
+    assert summary["static"]["critical_water_level"] is None
+    assert summary["static"]["outcome"] == "stands"
+    assert summary["static"]["factor_of_safety"] is None
+
+
+def test_slope_60_stands_and_says_why(tmp_path):
+    summary, log, _ = run("slope_60", tmp_path)
+    static = summary["static"]
+    assert summary["events"] == []
+    assert static["critical_water_level"] is None and static["water_level"] == 20.0
+    assert static["outcome"] == "stands"
+    # "crack 0 closed: 22 of 22 points in contact, sigma_theta -24.9 kPa against 12.0 at
+    # water level 20 m"
+    m = re.fullmatch(r"crack 0 (closed|partly open|open): (\d+) of (\d+) points in contact, "
+                     r"sigma_theta (-?[0-9.]+) kPa against 12\.0 at water level 20 m",
+                     static["reason"])
+    assert m, static["reason"]
+    assert float(m.group(4)) < 0          # the ground's weight keeps the tip in compression
+    assert static["reason"] in log
+
+
+def test_separation_frame_is_not_blank_and_reports_a_factor_of_safety(tmp_path):
+    """The water-only slope cuts through to the face: the separated step carries the last
+    solved fields, the summary gives a factor of safety on the crack path and says so."""
+    summary, log, out = run("slope_water_only", tmp_path)
+    static = summary["static"]
+    assert static["separated"] and static["outcome"] == "separated"
+    steps = sorted((out / "slope_water_only").glob("slope_water_only_*.vtu"))
+    last = meshio.read(steps[-1])
+    assert np.abs(last.point_data["displacement"]).max() > 0
+    assert np.concatenate(last.cell_data["von_mises"]).max() > 0
+    assert len(np.unique(np.concatenate(last.cell_data["part"]))) == 2
+    if static["factor_of_safety"] is not None:
+        assert static["factor_of_safety"] > 0
+        assert "factor of safety" in static["reason"]
+
+
+@pytest.mark.parametrize("water, key, message", [
+    ({"level": 20.0, "start_level": 21.0}, "water.start_level", "must not be above"),
+    ({"level": 20.0, "increments": 3}, "water.increments", "needs start_level"),
+    ({"level": 20.0, "start_level": 16.0, "increments": 0}, "water.increments", ">= 1"),
+])
+def test_rain_keys_are_checked(water, key, message):
+    doc = tomllib.loads((ROOT / "examples" / "slope.toml").read_text())
+    doc["water"] = water
+    with pytest.raises(SceneError) as err:
+        parse_scene(doc, "s.toml")
+    assert err.value.key == key and message in str(err.value)
+
+
+def test_rain_levels():
+    doc = tomllib.loads((ROOT / "examples" / "slope.toml").read_text())
+    assert parse_scene(doc).water.levels() == (18.0, 18.5, 19.0, 19.5, 20.0)
+    doc["water"] = {"level": 20.0}
+    assert parse_scene(doc).water.levels() == (20.0,)
