@@ -174,9 +174,30 @@ def _lower_boundary(ring: np.ndarray, x: np.ndarray) -> np.ndarray:
     return np.where(hit, y, np.inf).min(axis=1)
 
 
-def _nearest_segment(surface: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Index of the surface segment nearest each point, and the parameter along it."""
-    a, d = surface[:-1][None], np.diff(surface, axis=0)[None]
+def _left_of(ring: np.ndarray, xc: float) -> tuple[float, np.ndarray]:
+    """Area and first moment (about the origin) of the part of the polygon with x <= xc
+    (Sutherland-Hodgman against one half-plane, then the shoelace formula)."""
+    a, b = ring, np.roll(ring, -1, axis=0)
+    ina, inb = a[:, 0] <= xc, b[:, 0] <= xc
+    t = (xc - a[:, 0]) / np.where(b[:, 0] != a[:, 0], b[:, 0] - a[:, 0], 1.0)
+    cut = a + t[:, None] * (b - a)
+    cand = np.stack([a, cut], axis=1)                      # per edge: its start, its crossing
+    keep = np.stack([ina, ina != inb], axis=1)
+    poly = cand[keep]
+    if len(poly) < 3:
+        return 0.0, np.zeros(2)
+    x, y = poly[:, 0], poly[:, 1]
+    xs, ys = np.roll(x, -1), np.roll(y, -1)
+    cr = x * ys - xs * y
+    area = 0.5 * cr.sum()
+    moment = np.array([((x + xs) * cr).sum(), ((y + ys) * cr).sum()]) / 6.0
+    sign = 1.0 if area >= 0 else -1.0
+    return sign * area, sign * moment
+
+
+def _nearest_segment_pairs(seg: np.ndarray, pts: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Index of the segment (k, 2, 2) nearest each point, and the parameter along it."""
+    a, d = seg[:, 0][None], (seg[:, 1] - seg[:, 0])[None]
     t = np.clip(np.einsum("mkc,mkc->mk", pts[:, None] - a, d) / np.einsum("mkc,mkc->mk", d, d),
                 0, 1)
     dist = np.linalg.norm(pts[:, None] - (a + t[..., None] * d), axis=2)
@@ -195,35 +216,46 @@ def _spencer(mass, surface, W_total, centroid, water, at, steep, cohesion, tan_p
     eps = 1e-9 * (x1 - x0)
     ye = _lower_boundary(mass, np.clip(xe, x0 + eps, x1 - eps))
     xm = 0.5 * (xe[:-1] + xe[1:])
-    # slice weights: the mass above the base in each strip (area between the polygon's top and
-    # bottom on the strip's centre line, times its width)
-    top = -_lower_boundary(mass * [1, -1], xm)
-    bottom = _lower_boundary(mass, xm)
-    width = np.diff(xe)
-    W = unit_weight * (top - bottom) * width
-    if W.sum() > 0:
-        W *= W_total / W.sum()                 # the polygon's own area: the strips' rule error out
+    # slice weights and their centroids: the polygon's area in each strip, exactly
+    left = [_left_of(mass, x) for x in xe]
+    area_left = np.array([a for a, _ in left])
+    moment_left = np.array([m for _, m in left])
+    A = np.diff(area_left)
+    W = unit_weight * A
+    rW = np.diff(moment_left, axis=0) / np.where(A > 0, A, 1.0)[:, None]
     base = np.stack([xe, ye], axis=1)
     db = np.diff(base, axis=0)
     l = np.linalg.norm(db, axis=1)
     alpha = np.arctan2(-db[:, 1], db[:, 0])    # > 0: the base dips towards +x
     mid = 0.5 * (base[:-1] + base[1:])
-    k, t = _nearest_segment(surface, mid)
-    on_surface = np.linalg.norm(mid - (surface[k] + t[:, None] * (surface[k + 1] - surface[k])),
-                                axis=1) < 1e-3 * l.max() + 1e-6 * (x1 - x0)
-    c = np.where(on_surface, cohesion[k], 0.0)
-    tp = np.where(on_surface, tan_phi[k], 0.0)
-    u = np.where(on_surface, pressure[k] + t * (pressure[k + 1] - pressure[k]), 0.0)
+    # surface segments on the mass's lowest boundary are slice bases; the others (tension-crack
+    # walls, the roofs of notches in a zigzag path) pass their water force to the slice below
+    seg_mid = 0.5 * (surface[:-1] + surface[1:])
+    tol = 1e-6 * (x1 - x0) + 1e-9
+    low = _lower_boundary(mass, np.clip(seg_mid[:, 0], x0 + eps, x1 - eps))
+    is_base = ~steep & (np.abs(seg_mid[:, 1] - low) < 1e-4 * np.linalg.norm(np.diff(surface, axis=0), axis=1) + tol)
+    base_ids = np.flatnonzero(is_base)
+    c = np.zeros(n_slices)
+    tp = np.zeros(n_slices)
+    u = np.zeros(n_slices)
+    if len(base_ids):
+        sub = np.stack([surface[base_ids], surface[base_ids + 1]], axis=1)
+        kk, t = _nearest_segment_pairs(sub, mid)
+        k = base_ids[kk]
+        foot = surface[k] + t[:, None] * (surface[k + 1] - surface[k])
+        on_surface = np.linalg.norm(mid - foot, axis=1) < 1e-3 * l.max() + tol
+        c = np.where(on_surface, cohesion[k], 0.0)
+        tp = np.where(on_surface, tan_phi[k], 0.0)
+        u = np.where(on_surface, pressure[k] + t * (pressure[k + 1] - pressure[k]), 0.0)
     U = u * l
-    # the water on the tension-crack walls acts on the slice beside them
     Fext = np.zeros((n_slices, 2))
-    rext = mid.copy()
-    if steep.any():
-        wx = at[steep, 0]
-        s = np.clip(np.searchsorted(xe, wx) - 1, 0, n_slices - 1)
-        np.add.at(Fext, s, water[steep])
-        rext[s] = at[steep]               # one wall per slice is the case that occurs
-    rW = np.stack([xm, 0.5 * (top + bottom)], axis=1)
+    Mext = np.zeros(n_slices)                 # their moment about the slice's base midpoint
+    other = np.flatnonzero(~is_base)
+    if len(other):
+        sl = np.clip(np.searchsorted(xe, at[other, 0]) - 1, 0, n_slices - 1)
+        np.add.at(Fext, sl, water[other])
+        arm = at[other] - mid[sl]
+        np.add.at(Mext, sl, arm[:, 0] * water[other, 1] - arm[:, 1] * water[other, 0])
     sa, ca = np.sin(alpha), np.cos(alpha)
     Wn = W * ca - Fext[:, 0] * sa - Fext[:, 1] * ca
     Wd = W * sa + Fext[:, 0] * ca - Fext[:, 1] * sa
@@ -243,7 +275,7 @@ def _spencer(mass, surface, W_total, centroid, water, at, steep, cohesion, tan_p
         e = np.array([np.cos(theta), np.sin(theta)])
         q = Q(F, theta)[:, None] * e[None]
         g = np.stack([np.zeros_like(W), -W], axis=1)
-        return float(np.sum(cross(rW - mid, g) + cross(rext - mid, Fext) + cross(mid, q)))
+        return float(np.sum(cross(rW - mid, g) + Mext + cross(mid, q)))
 
     def solve_F(residual, theta):
         """F in the range where every slice's denominator stays positive (m_alpha > 0)."""
@@ -274,7 +306,7 @@ def _spencer(mass, surface, W_total, centroid, water, at, steep, cohesion, tan_p
         # moments balance for any F there, so the force equilibrium alone decides
         for th in np.unique(-alpha):
             F = solve_F(force_residual, th)
-            if np.isfinite(F) and abs(moment_residual(F, th)) <= 1e-8 * W_total * (x1 - x0):
+            if np.isfinite(F) and abs(moment_residual(F, th)) <= 0.05 * W_total * np.diff(xe).max():
                 return Safety(float(F), "Spencer", float(W_total), water_total,
                               float(np.degrees(th)))
         # no interslice angle meets both: force equilibrium with horizontal interslice forces

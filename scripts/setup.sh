@@ -31,10 +31,11 @@ if [ ! -x "$venv/bin/python" ]; then
   /usr/bin/python3 -m venv --system-site-packages "$venv"
 fi
 # The venv finds Debian's petsc4py without scripts/env.sh: a .pth sets PETSC_DIR at start-up
-# when it is unset and Debian's PETSc directory exists (python and mpirun ... python alike).
+# when it is unset and Debian's PETSc directory exists (python and mpirun ... python alike),
+# and a PATH when there is none at all (OpenMPI's singleton start looks for its daemon there).
 site=$("$venv/bin/python" -c "import sysconfig; print(sysconfig.get_paths()['purelib'])")
 cat > "$site/pmm_petsc_dir.pth" <<'PTH'
-import os, glob; os.environ.get("PETSC_DIR") or os.path.exists("/usr/lib/petsc") or [os.environ.setdefault("PETSC_DIR", d) for d in sorted(glob.glob("/usr/lib/petscdir/petsc3.*/x86_64-linux-gnu-real") + glob.glob("/usr/lib/petscdir/petsc3.*/*-real"))[:1]]
+import os, glob; os.environ.setdefault("PATH", os.defpath); os.environ.get("PETSC_DIR") or os.path.exists("/usr/lib/petsc") or [os.environ.setdefault("PETSC_DIR", d) for d in sorted(glob.glob("/usr/lib/petscdir/petsc3.*/x86_64-linux-gnu-real") + glob.glob("/usr/lib/petscdir/petsc3.*/*-real"))[:1]]
 PTH
 "$venv/bin/python" -m pip install -q --upgrade pip >/dev/null
 echo "setup: installing pmm[$extras]"
