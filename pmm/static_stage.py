@@ -159,7 +159,9 @@ class StaticStage:
               if self.problem.water_level is not None else "")
         reason = (f"separated: a crack path cut the body into {parts} parts after "
                   f"{len(self.events)} event(s){at}")
-        if safety is not None:
+        if safety is None:
+            reason += "; no limit-equilibrium factor of safety on this path (see the log)"
+        else:
             reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
             logger.info("static stage: the separated mass weighs %.4g kN/m; its factor of "
                         "safety on the crack path is %.3f (%s; water force %.4g kN/m)",

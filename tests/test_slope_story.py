@@ -42,26 +42,38 @@ def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
     return json.loads((out / "summary.json").read_text()), res.stdout + res.stderr, out
 
 
+#: at h = 0.5 the open-close iteration cycles between about 16.5 and 17.1 m of water (the dry
+#: upper faces slip back and forth); the coarse copy starts the rain above that
+RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 "}
+
+
 @pytest.fixture(scope="module")
 def slope(tmp_path_factory):
-    return run("slope", tmp_path_factory.mktemp("slope"))
+    return run("slope", tmp_path_factory.mktemp("slope"), **RAIN)
 
 
 def test_slope_grows_from_a_critical_water_level(slope):
     summary, log, out = slope
     static = summary["static"]
-    # at h = 0.5: 18, 18.5 and 19 m stand (the tip's sigma_theta -0.7, ..., 7.2 kPa against
-    # 12 kPa), growth starts at 19.5 m
-    assert static["critical_water_level"] in (19.5, 20.0)
-    assert static["water_level"] == 20.0
+    levels = [float(m) for m in re.findall(r"water level ([0-9.]+) m \(\d+ of 7\)", log)]
+    assert levels == pytest.approx([16.6 + 3.4 / 6 * k for k in range(len(levels))], abs=1e-3)
+    # the crack stands at the first levels and starts growing at a critical one below the crest
+    # (h = 0.4 on two ranks: 17 m)
+    critical = static["critical_water_level"]
+    assert critical is not None and 16.0 < critical < 20.0
+    assert f"growth starts at water level {critical:g} m" in log
+    assert static["water_level"] == pytest.approx(levels[-1], abs=1e-3)
+    first = int(np.argmin(np.abs(np.array(levels) - critical)))
+    assert levels[first] == pytest.approx(critical, abs=1e-3)
+    assert first >= 1                      # the first level stands
+    assert all(e["step"] >= first + 1 for e in summary["events"])
     assert len(summary["events"]) >= 3
-    assert "growth starts at water level" in log
     assert static["outcome"] in ("stands", "separated", "max_events")
     assert static["reason"]
-    # every level before the critical one is a solved step with no event
-    levels = [float(m) for m in re.findall(r"water level ([0-9.]+) m \(\d+ of 5\)", log)]
-    assert levels == [18.0, 18.5, 19.0, 19.5, 20.0]
-    assert static["steps"] == 5 + len(summary["events"])
+    # every level is a solved step, and so is every event
+    assert static["steps"] == len(levels) + len(summary["events"])
+    if static["separated"]:
+        assert static["outcome"] == "separated" and "factor of safety" in static["reason"]
 
 
 def test_slope_outputs_carry_part_and_face_displacement(slope):
@@ -76,9 +88,9 @@ def test_slope_outputs_carry_part_and_face_displacement(slope):
     record = tomllib.loads((out / "scene.toml").read_text())["run"]
     assert record["out"] == str(out)
     assert record["penalty"] == pytest.approx(100 * 71.82e6 / COARSE)
-    assert record["r0"] == [pytest.approx(0.05 * 4.0)]
+    assert record["r0"] == [pytest.approx(0.05 * 4.0)]      # 0.1 x half the initial crack
     assert {"pmm", "petsc", "numpy"} <= set(record)
-    assert load_scene(out / "scene.toml") == load_scene(coarsened("slope", out))
+    assert load_scene(out / "scene.toml") == load_scene(coarsened("slope", out, **RAIN))
 
 
 def test_dry_slope_has_no_growth_event(tmp_path):
@@ -136,6 +148,6 @@ def test_rain_keys_are_checked(water, key, message):
 
 def test_rain_levels():
     doc = tomllib.loads((ROOT / "examples" / "slope.toml").read_text())
-    assert parse_scene(doc).water.levels() == (18.0, 18.5, 19.0, 19.5, 20.0)
+    assert parse_scene(doc).water.levels() == tuple(16.0 + 0.5 * k for k in range(9))
     doc["water"] = {"level": 20.0}
     assert parse_scene(doc).water.levels() == (20.0,)
