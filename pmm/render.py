@@ -98,7 +98,8 @@ def render(out_dir: str | Path) -> list[Path]:
     p = pv.Plotter(off_screen=True, window_size=(1400, 700))
     _add_state(pv, p, pieces[-1], cracks[-1], scale, clim)
     static = summary.get("static", {})
-    reason = textwrap.fill(f"{static.get('outcome', '')}: {static.get('reason', '')}", 110)
+    outcome, why = static.get("outcome") or "", static.get("reason") or ""
+    reason = textwrap.fill(why if why.startswith(outcome) else f"{outcome}: {why}", 110)
     p.add_text(f"{name}: last state, displacement x {scale:.3g}\n{reason}", font_size=9)
     if cracks[-1] is not None and cracks[-1].n_cells:
         p.add_legend(bcolor="white", size=(0.1, 0.12))

@@ -130,10 +130,7 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
                   "gap_normal": np.zeros(n), "sigma_n": np.zeros(n), "tau": np.zeros(n)}
         u = np.zeros((len(xy), 2))
         if carried is not None:
-            old, old_u = carried
-            k = np.array([piece_at(old, p) for p in xy])    # a few crack vertices
-            ok = k >= 0
-            u[ok] = displacement_at(old, k[ok], old_u[k[ok]], xy[ok])
+            u = _mid_gap_displacement(*carried, pts, problem.h)
     else:
         from .contact.iteration import face_pressure
         p = contact.points
@@ -161,6 +158,28 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
                                 xy)
     return PolyData(points=xy, offsets=offsets, point_data={"displacement": u},
                     cell_data={"crack": crack, **fields})
+
+
+def _mid_gap_displacement(old: Discretization, old_u: np.ndarray, lines: list[np.ndarray],
+                          h: float) -> np.ndarray:
+    """Displacement of the crack polylines' vertices in the last solved state: the mean of the
+    two faces (points just either side), so that a drawn crack runs down the middle of its gap;
+    one side where the other has no material (the crack's mouth at a free surface)."""
+    out = []
+    for line in lines:                                     # a few cracks, a few vertices each
+        d = np.gradient(line, axis=0)
+        n = np.stack([-d[:, 1], d[:, 0]], axis=1) / np.linalg.norm(d, axis=1)[:, None]
+        sides = []
+        for sign in (1.0, -1.0):
+            p = line + sign * 0.05 * h * n
+            k = np.array([piece_at(old, q) for q in p])
+            u = np.full((len(p), 2), np.nan)
+            ok = k >= 0
+            u[ok] = displacement_at(old, k[ok], old_u[k[ok]], p[ok])
+            sides.append(u)
+        u = np.nanmean(np.stack(sides), axis=0)
+        out.append(np.nan_to_num(u))
+    return np.concatenate(out)
 
 
 def probe_values(problem: Problem, disc: Discretization, sol: StaticSolution,
