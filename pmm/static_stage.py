@@ -117,8 +117,8 @@ class StaticStage:
             outcome = "stands"
             sol, contact, states = self.last
             reason = why_it_stands(self.problem, self.fracture is not None, contact, states)
-        logger.info("static stage: the slope %s: %s", "stands" if outcome == "stands" else
-                    "stays whole", reason)
+        logger.info("static stage ends, %s: %s", "standing" if outcome == "stands" else
+                    "at max_events", reason)
         self.summary.update(static={"outcome": outcome, "reason": reason})
         self._save()
 

@@ -141,7 +141,7 @@ def test_command_line_petsc_options_beat_the_scene(tmp_path):
 
 @pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
 def test_two_ranks_give_the_same_probes(tmp_path):
-    scene = write(tmp_path, (ROOT / "examples" / "slope.toml").read_text()
+    scene = write(tmp_path, (ROOT / "examples" / "slope_60.toml").read_text()
                   .replace("size = 0.4", "size = 0.8"))
     r1 = run_pmm([str(scene), "--out", str(tmp_path / "n1"), "--quiet"], tmp_path)
     r2 = run_pmm([str(scene), "--out", str(tmp_path / "n2"), "--quiet"], tmp_path, ranks=2)
@@ -156,4 +156,4 @@ def test_two_ranks_give_the_same_probes(tmp_path):
         scale = np.abs(a[:2]).max()
         assert np.abs(a[:2] - b[:2]).max() <= 1e-8 * scale
         assert np.abs(a[2:] - b[2:]).max() <= 1e-8 * np.abs(a[2:]).max()
-    assert (tmp_path / "n2" / "slope" / "slope_000000.pvtu").exists()
+    assert (tmp_path / "n2" / "slope_60" / "slope_60_000000.pvtu").exists()

@@ -477,7 +477,7 @@ def test_max_events_is_respected(tmp_path):
 
 
 def slope_scene(wet: bool) -> str:
-    text = (ROOT / "examples" / "slope.toml").read_text()
+    text = (ROOT / "examples" / "slope_60.toml").read_text()     # the paper's 60 degree slope
     if not wet:
         text, n = re.subn(r"\[water\][^\[]*", "", text)
         assert n == 1
