@@ -43,8 +43,10 @@ def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
 
 
 #: at h = 0.5 the open-close iteration cycles between about 16.5 and 17.1 m of water (the dry
-#: upper faces slip back and forth); the coarse copy starts the rain above that
-RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 "}
+#: upper faces slip back and forth); the coarse copy starts the rain above that, and stops after
+#: 6 events (separation and its factor of safety: the water-only slope below)
+RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 ",
+        "max_events = 30 ": "max_events = 6 "}
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +70,7 @@ def test_slope_grows_from_a_critical_water_level(slope):
     assert first >= 1                      # the first level stands
     assert all(e["step"] >= first + 1 for e in summary["events"])
     assert len(summary["events"]) >= 3
-    assert static["outcome"] in ("stands", "separated", "max_events")
+    assert static["outcome"] == "max_events" and "max_events = 6 reached" in static["reason"]
     assert static["reason"]
     # every level is a solved step, and so is every event
     assert static["steps"] == len(levels) + len(summary["events"])
