@@ -117,6 +117,17 @@ def _contains(ring: np.ndarray, pts: np.ndarray) -> np.ndarray:
     return np.sum(crosses & (px < xint), axis=1) % 2 == 1
 
 
+def turns_back(surface: np.ndarray) -> bool:
+    """Whether the path, below its tension-crack walls, steps back against the direction it
+    runs out in: a zigzag whose teeth lock the mass into the ground (limit equilibrium then
+    counts the teeth as strength)."""
+    d = np.diff(np.asarray(surface, float), axis=0)
+    length = np.linalg.norm(d, axis=1)
+    steep = np.degrees(np.arctan2(np.abs(d[:, 1]), np.abs(d[:, 0]))) > VERTICAL_DEG
+    way = np.sign(surface[-1, 0] - surface[0, 0]) or 1.0
+    return bool(np.any(~steep & (way * d[:, 0] < -1e-3 * length)))
+
+
 def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray,
                      tan_phi: np.ndarray, pressure: np.ndarray, unit_weight: float,
                      slices: int = 60, method: str = "auto") -> Safety:

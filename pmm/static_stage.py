@@ -16,6 +16,7 @@ import dataclasses
 import time
 
 import numpy as np
+import shapely
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -30,7 +31,7 @@ from .parallel.petsc import Assembly, assemble_static, reassemble_static
 from .problem import Problem
 from .scene import Scene
 from .snapshot import detached_outlines, probe_values
-from .stability import Safety, factor_of_safety, hydrostatic, split_at_level
+from .stability import Safety, factor_of_safety, hydrostatic, split_at_level, turns_back
 from .solvers.static import StaticSolution, solve_static
 
 
@@ -153,8 +154,9 @@ class StaticStage:
                        self.last[0].all_piece_u(self.last_disc.covers.piece_covers))
         self.outputs.write(float(self.step), self.problem, self.disc, None, carried=carried)
         self.timings["output"] += time.perf_counter() - t0
-        safety = separated_safety(self.scene, self.problem, self.disc,
-                                  self.events[-1]["crack"] if self.events else 0)
+        found = separated_safety(self.scene, self.problem, self.disc,
+                                 self.events[-1]["crack"] if self.events else 0)
+        safety, record = found if found is not None else (None, None)
         at = (f" at water level {self.problem.water_level:g} m"
               if self.problem.water_level is not None else "")
         reason = (f"separated: a crack path cut the body into {parts} parts after "
@@ -163,6 +165,11 @@ class StaticStage:
             reason += "; no limit-equilibrium factor of safety on this path (see the log)"
         else:
             reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
+            if record["interlocked"]:
+                reason += (" on a path that turns back on itself (its teeth count as strength)"
+                           + (f"; {record['chord_factor']:.3f} on the straight chord from the "
+                              f"initial tip to the exit ({record['chord_method']})"
+                              if "chord_factor" in record else ""))
             logger.info("static stage: the separated mass weighs %.4g kN/m; its factor of "
                         "safety on the crack path is %.3f (%s; water force %.4g kN/m)",
                         safety.weight / 1e3, safety.factor, safety.method,
@@ -171,7 +178,7 @@ class StaticStage:
                                     "separated": True, "outcome": "separated",
                                     "reason": reason,
                                     "factor_of_safety": None if safety is None else safety.factor,
-                                    "safety": None if safety is None else safety.record()},
+                                    "safety": record},
                             tips=[])
         self._save()
         if self.scene.analysis.dynamic != "off":
@@ -283,29 +290,65 @@ class StaticStage:
 
 
 def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
-                     crack: int) -> Safety | None:
+                     crack: int) -> tuple[Safety, dict] | None:
     """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
     off: [joints] c and phi on every segment, the model's crack water (hydrostatic from the
-    current level). The lowest over the detached masses; None when it cannot be formed."""
+    current level). The lowest over the detached masses, with its summary record; None when
+    it cannot be formed. A path that turns back on itself also gets the factor on the straight
+    chord from the initial crack's tip to where the path leaves the body (``chord_factor``)."""
     masses = detached_outlines(disc)
     if not masses or scene.joints is None:
         return None
-    surface = np.asarray(problem.cracks[crack].points, float)
-    flip = surface[-1, 0] < surface[0, 0]             # the mass moves towards -x: mirror
+    path = np.asarray(problem.cracks[crack].points, float)
+    flip = path[-1, 0] < path[0, 0]                   # the mass moves towards -x: mirror
     mirror = np.array([-1.0 if flip else 1.0, 1.0])
-    surface, c, tp = split_at_level(surface * mirror, problem.water_level,
-                                    scene.joints.cohesion,
-                                    np.tan(np.radians(scene.joints.friction_angle)))
-    water = (hydrostatic(surface, problem.water_level, problem.water_unit_weight)
-             if problem.cracks[crack].water else np.zeros(len(surface)))
+    c, tp = scene.joints.cohesion, np.tan(np.radians(scene.joints.friction_angle))
     gamma = problem.materials[int(problem.body_material[0])].unit_weight
+    wet = problem.cracks[crack].water
+
+    def fs(ring: np.ndarray, line: np.ndarray) -> Safety:
+        surface, cs, ts = split_at_level(line * mirror, problem.water_level, c, tp)
+        water = (hydrostatic(surface, problem.water_level, problem.water_unit_weight)
+                 if wet else np.zeros(len(surface)))
+        return factor_of_safety(ring * mirror, surface, cs, ts, water, gamma)
+
     results = []
     for ring in masses:
         try:
-            results.append(factor_of_safety(ring * mirror, surface, c, tp, water, gamma))
+            results.append((fs(ring, path), ring))
         except ValueError as err:
             logger.warning("static stage: no factor of safety for a separated mass: %s", err)
-    return min(results, key=lambda r: r.factor) if results else None
+    if not results:
+        return None
+    safety, ring = min(results, key=lambda r: r[0].factor)
+    record = {**safety.record(), "interlocked": turns_back(path * mirror)}
+    if record["interlocked"]:
+        tip = np.asarray(scene.cracks[crack].points[-1], float)
+        chord = np.array([path[0], tip, path[-1]])
+        mass = chord_mass(problem, chord, ring)
+        if mass is not None:
+            try:
+                alt = fs(mass, chord)
+                record.update(chord_factor=alt.factor, chord_method=alt.method)
+            except ValueError as err:
+                logger.warning("static stage: no factor of safety on the chord: %s", err)
+    return safety, record
+
+
+def chord_mass(problem: Problem, chord: np.ndarray, ring: np.ndarray) -> np.ndarray | None:
+    """The outline of the part of the body that the polyline ``chord`` cuts off on the side of
+    the detached mass ``ring`` (None when the chord does not cut the body in two)."""
+    from shapely.ops import split
+
+    body = next((b for b in problem.bodies if b.intersects(shapely.Polygon(ring))), None)
+    if body is None:
+        return None
+    parts = split(body, shapely.LineString(chord)).geoms
+    if len(parts) < 2:
+        return None
+    mass = shapely.Polygon(ring).buffer(0)
+    best = max(parts, key=lambda g: g.intersection(mass).area)
+    return shapely.get_coordinates(shapely.orient_polygons(best).exterior)[:-1]
 
 
 def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,

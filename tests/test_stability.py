@@ -94,3 +94,12 @@ def test_model_water_planar_and_spencer_agree(level):
     assert spencer.factor == pytest.approx(planar.factor, rel=1e-7)
     dry = factor_of_safety(mass, surface[[0, 2, 3]], C, tp, np.zeros(3), GAMMA)
     assert planar.factor <= dry.factor
+
+
+def test_a_zigzag_path_turns_back():
+    from pmm.stability import turns_back
+    _, surface, _ = priest()
+    assert not turns_back(surface)
+    zigzag = np.array([[27.0, 20.0], [27.0, 16.0], [26.3, 15.0], [27.1, 14.0], [26.6, 13.0],
+                       [31.3, 5.0]])
+    assert turns_back(zigzag) and turns_back(zigzag * [-1, 1])
