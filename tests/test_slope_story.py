@@ -153,3 +153,14 @@ def test_rain_levels():
     assert parse_scene(doc).water.levels() == tuple(16.0 + 0.5 * k for k in range(9))
     doc["water"] = {"level": 20.0}
     assert parse_scene(doc).water.levels() == (20.0,)
+
+
+def test_run_record_is_read_but_checked():
+    doc = tomllib.loads((ROOT / "examples" / "slope.toml").read_text())
+    plain = parse_scene(doc)
+    doc["run"] = {"out": "somewhere", "r0": [0.2], "penalty": 1.0e10, "pmm": "0.1.0"}
+    assert parse_scene(doc) == plain                  # a record only: the scene is the same
+    doc["run"]["seed"] = 3
+    with pytest.raises(SceneError) as err:
+        parse_scene(doc, "s.toml")
+    assert err.value.key == "run.seed"
