@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import re
+import shutil
 import tomllib
 from pathlib import Path
 
@@ -164,3 +165,16 @@ def test_run_record_is_read_but_checked():
     with pytest.raises(SceneError) as err:
         parse_scene(doc, "s.toml")
     assert err.value.key == "run.seed"
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
+def test_two_ranks_tell_the_same_story(tmp_path):
+    """The rain loop and the reason on two ranks are those of one rank (slope_60, coarse)."""
+    scene = coarsened("slope_60", tmp_path)
+    r1 = run_pmm([str(scene), "--out", str(tmp_path / "n1")], cwd=tmp_path)
+    r2 = run_pmm([str(scene), "--out", str(tmp_path / "n2")], cwd=tmp_path, ranks=2)
+    assert r1.returncode == 0 and r2.returncode == 0, r2.stderr[-2000:]
+    s1, s2 = (json.loads((tmp_path / n / "summary.json").read_text()) for n in ("n1", "n2"))
+    assert s2["ranks"] == 2
+    assert s1["static"] == s2["static"]
+    assert tomllib.loads((tmp_path / "n2" / "scene.toml").read_text())["run"]["ranks"] == 2
