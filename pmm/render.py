@@ -60,10 +60,12 @@ def _warp(mesh, scale: float):
     return out
 
 
-def _add_state(pv, plotter, pieces, cracks, scale: float, clim, bar: bool = True) -> None:
+def _add_state(pv, plotter, pieces, cracks, scale: float, clim, bar: bool = True,
+               bar_args: dict | None = None) -> None:
     plotter.add_mesh(_warp(pieces, scale), scalars="von_mises", cmap="viridis", clim=clim,
                      show_scalar_bar=bar,
-                     scalar_bar_args={"title": "von Mises (Pa)", "vertical": True})
+                     scalar_bar_args={"title": "von Mises (Pa)", "vertical": True,
+                                      **(bar_args or {})})
     if cracks is not None and cracks.n_cells:
         warped = _warp(cracks, scale)
         state = np.asarray(warped.cell_data.get("state", np.zeros(warped.n_cells)), int)
@@ -114,7 +116,9 @@ def render(out_dir: str | Path) -> list[Path]:
                    border=False)
     for j, k in enumerate(picks):
         p.subplot(0, j)
-        _add_state(pv, p, pieces[k], cracks[k], scale, clim, bar=j == len(picks) - 1)
+        _add_state(pv, p, pieces[k], cracks[k], scale, clim, bar=j == len(picks) - 1,
+                   bar_args={"position_x": 0.8, "position_y": 0.1, "height": 0.6,
+                             "title": "von Mises"})
         p.add_text(f"step {k}", font_size=10)
         p.view_xy()
         p.camera.zoom(1.6)
