@@ -114,8 +114,8 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
                 carried: tuple[Discretization, np.ndarray] | None = None) -> PolyData:
     """Contact faces (on rank 0): one short segment per contact point, on a crack (its index)
     or between bodies (crack -1), with its state (0 open, 1 stick, 2 slip), water pressure,
-    normal gap and contact stresses, and point data ``displacement`` (of the face the point
-    lies on, from ``disc``); without a contact result (a state that was not solved), the crack
+    normal gap and contact stresses, and point data ``displacement`` (the mean of the two
+    faces, from ``disc``: a warped segment runs down the middle of an opened gap); without a contact result (a state that was not solved), the crack
     polylines with zero fields, and with ``carried`` = (old discretization, its every piece's
     cover values) the displacement of the last solved state."""
     if rank != 0 or (not problem.cracks and contact is None):
@@ -152,10 +152,11 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
                   "gap_normal": g_n, "sigma_n": sigma_n, "tau": tau}
         u = np.zeros((len(xy), 2))
         all_u = contact.solution.all_cover_u
-        if disc is not None and all_u is not None:
-            piece = np.repeat(p.piece_a[on], 2)
-            u = displacement_at(disc, piece, all_u[disc.covers.piece_covers[piece]].reshape(-1, 6),
+        if disc is not None and all_u is not None:      # the mean of the two faces: mid-gap
+            u = 0.5 * sum(
+                displacement_at(disc, piece, all_u[disc.covers.piece_covers[piece]].reshape(-1, 6),
                                 xy)
+                for piece in (np.repeat(p.piece_a[on], 2), np.repeat(p.piece_b[on], 2)))
     return PolyData(points=xy, offsets=offsets, point_data={"displacement": u},
                     cell_data={"crack": crack, **fields})
 
