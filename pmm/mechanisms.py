@@ -20,7 +20,7 @@ import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import connected_components
 
-from .geometry.covers import part_labels
+from .geometry.covers import cover_part_labels, part_labels
 
 #: a generalized motion is free when its stiffness is below this fraction of its bulk scale
 FREE_TOL = 1e-10
@@ -61,7 +61,8 @@ class RigidModes:
 
 def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
     """The parts of a discretization, their rigid motions and their names."""
-    piece_part, cover_part = part_labels(disc.covers)
+    piece_part = part_labels(disc.covers)
+    cover_part = cover_part_labels(disc.covers, piece_part)
     n_parts = int(piece_part.max()) + 1 if len(piece_part) else 0
     xy = disc.grid.node_xy(disc.covers.node)
     count = np.bincount(cover_part, minlength=n_parts)

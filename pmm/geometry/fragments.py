@@ -12,10 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
-from .covers import Covers
+from .covers import Covers, part_labels
 from .pieces import CRACK_GAP, MIN_PIECE, Pieces
 
 
@@ -26,17 +24,6 @@ class Fragment:
     point: tuple[float, float]     # the centroid of its largest piece
     parts: int                     # parts the mesh made of the body
     regions: int                   # parts the body's geometry has
-
-
-def part_labels(covers: Covers) -> np.ndarray:
-    """The part (connected component through shared covers) of each piece."""
-    n = len(covers.piece_covers)
-    rows = np.repeat(np.arange(n), 3)
-    graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (rows, n + covers.piece_covers.ravel())),
-                       shape=(n + covers.n, n + covers.n))
-    _, label = connected_components(graph, directed=False)
-    _, part = np.unique(label[:n], return_inverse=True)
-    return part
 
 
 def regions(body: shapely.Polygon, cracks: list[np.ndarray], h: float) -> int:
