@@ -58,7 +58,7 @@ class StaticStage:
                     self._stop_separated(parts)
                     return self.problem
                 sol, contact = self._solve()
-                states = self._judge_tips(sol)
+                states = self._judge_tips(sol, contact)
                 self._write(sol, contact, states)
                 new = self._growth(states)
                 if not new:
@@ -136,19 +136,23 @@ class StaticStage:
                     times["assemble"], times["solve"])
         return sol, contact
 
-    def _judge_tips(self, sol: StaticSolution) -> list[TipState]:
+    def _judge_tips(self, sol: StaticSolution, contact: ContactResult | None) -> list[TipState]:
         if self.fracture is None:
             return []
         f = self.fracture
         states = evaluate_tips(self.problem, self.disc,
                                sol.all_piece_u(self.disc.covers.piece_covers), f.method, f.r0,
-                               self.initial_length)
+                               self.initial_length, contact)
         for st in states:
-            logger.info("  tip of crack %d at (%.3f, %.3f): sigma_theta_max %.4g Pa of %.4g, "
-                        "kink %.1f deg%s%s", st.tip.crack, *st.tip.point, st.sigma_theta_max,
-                        st.strength, np.degrees(st.kink),
-                        "" if st.K_I is None else f", K_I {st.K_I:.4g}, K_II {st.K_II:.4g}",
-                        ": grows" if st.grows else "")
+            logger.info("  tip of crack %d at (%.3f, %.3f)%s: sigma_theta_max %.4g Pa of %.4g, "
+                        "kink %.1f deg, K_I %.4g, K_II %.4g, T %.4g%s", st.tip.crack,
+                        *st.tip.point, " (closed: the faces touch)" if st.closed else "",
+                        st.sigma_theta_max, st.strength, np.degrees(st.kink), st.K_I, st.K_II,
+                        st.T, ": grows" if st.grows else "")
+            if st.kink_at_edge:
+                logger.warning("  tip of crack %d: the largest sigma_theta is at the edge of the "
+                               "search range (%.0f deg): the kink is limited to it", st.tip.crack,
+                               np.degrees(st.kink))
         return states
 
     def _write(self, sol: StaticSolution, contact: ContactResult | None,
@@ -189,7 +193,9 @@ class StaticStage:
             self.events.append(ev.record(self.step))
             logger.info("event %d: crack %d grows from (%.3f, %.3f) to (%.3f, %.3f) at %.1f deg%s",
                         len(self.events), ev.crack, *ev.start, *ev.end,
-                        wrap_degrees(np.degrees(ev.angle)), " and runs out" if ev.clipped else "")
+                        wrap_degrees(np.degrees(ev.angle)),
+                        (" and runs out (extended to meet what lay just beyond)" if ev.extended
+                         else " and runs out") if ev.clipped else "")
         self.summary.update(events=self.events)
         return [np.stack([ev.start, ev.end]) for ev in new]
 

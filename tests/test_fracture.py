@@ -171,3 +171,39 @@ def test_inclined_centre_crack(beta_deg):
         # the direction can also be given as an angle
         angle = np.arctan2(direction[1], direction[0])
         assert stress_intensity(problem, disc, pieces, u, tip, angle, 0.5)[0] == pytest.approx(k1)
+        # T = -s cos(2 beta) by the point-force field: measured within 0.9 % of s
+        T = interaction_integrals(problem, disc, pieces, u, tip, direction, 0.5).T
+        assert T == pytest.approx(-s * np.cos(2 * beta), abs=0.03 * s)
+
+
+def _all_pieces(disc, pieces, u) -> np.ndarray:
+    full = np.zeros((len(disc.pieces), 6))
+    full[pieces] = u
+    return full
+
+
+def test_t_stress_of_the_pressurised_crack(griffith):
+    """T = -p (the constant sigma_11 at the tip), whatever the radius; measured -1.02 p."""
+    problem, crack, K0, (disc, pieces, u) = griffith
+    p = K0 / np.sqrt(np.pi)
+    for radius in (0.2, 0.3):
+        r = interaction_integrals(problem, disc, pieces, u, crack[1], (1.0, 0.0), radius)
+        assert r.T == pytest.approx(-p, rel=0.04)
+        assert r.face_sigma_22 == pytest.approx(-p)
+
+
+def test_sampled_stress_of_the_pressurised_crack(griffith):
+    """BENCHMARKS 20: sigma_theta at r0 = 0.1 a, h = a/20, against p [x / sqrt(x^2 - a^2) - 1]:
+    measured 0.951-0.970 over tip positions (the K field alone gives 1.60 of it); both tips,
+    straight ahead. At h = a/40 (too slow here): 0.98-0.99."""
+    from pmm.fracture.tips import evaluate_tip, find_tips
+
+    problem, crack, K0, (disc, pieces, u) = griffith
+    p, a, r0 = K0 / np.sqrt(np.pi), 1.0, 0.1
+    x = a + r0
+    exact = p * (x / np.sqrt(x * x - a * a) - 1.0)
+    full = _all_pieces(disc, pieces, u)
+    for tip in find_tips(problem):
+        st = evaluate_tip(problem, disc, full, tip, "sampled_stress", r0)
+        assert st.sigma_theta_max == pytest.approx(exact, rel=0.08)
+        assert abs(np.degrees(st.kink)) <= 1.0

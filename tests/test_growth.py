@@ -41,7 +41,7 @@ from petsc4py import PETSc  # noqa: E402
 
 from pmm.discretize import discretize  # noqa: E402
 from pmm.fracture import kink_angle, max_sigma_theta, stress_intensity  # noqa: E402
-from pmm.fracture.tips import evaluate_tips, find_tips, sampling_radius  # noqa: E402
+from pmm.fracture.tips import evaluate_tips, find_tips  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
@@ -141,14 +141,20 @@ def westergaard_stress(z: np.ndarray, a: float, s11: float, s22: float, s12: flo
     return sxx, syy, sxy
 
 
-def exact_sampled_kink(beta: float, a: float, s: float, r0: float) -> float:
-    """Direction (radians, from the crack direction) of the largest sigma_tt at r0 from the tip
-    of the exact infinite-plate field."""
+def exact_sampled_max(beta: float, a: float, s: float, r0: float) -> tuple[float, float]:
+    """Direction (radians, from the crack direction) and value of the largest sigma_tt at r0
+    from the tip of the exact infinite-plate field."""
     s11, s22, s12 = s * np.sin(beta)**2, s * np.cos(beta)**2, s * np.sin(beta) * np.cos(beta)
     th = np.linspace(-np.pi + 1e-3, np.pi - 1e-3, 100001)
     sxx, syy, sxy = westergaard_stress(a + r0 * np.exp(1j * th), a, s11, s22, s12)
     stt = sxx * np.sin(th)**2 + syy * np.cos(th)**2 - 2 * sxy * np.sin(th) * np.cos(th)
-    return float(th[np.argmax(stt)])
+    k = int(np.argmax(stt))
+    return float(th[k]), float(stt[k])
+
+
+def exact_sampled_kink(beta: float, a: float, s: float, r0: float) -> float:
+    """Direction of the largest sigma_tt at r0 of the exact field (see exact_sampled_max)."""
+    return exact_sampled_max(beta, a, s, r0)[0]
 
 
 def test_westergaard_field_has_the_closed_form_intensities():
@@ -188,6 +194,7 @@ def inclined_plate(beta: float, h: float, a: float = 1.0, s: float = 1.0e5, half
 
 
 KINK_BOUND_EXACT_DEG = 5.0     # measured at most 2.5
+SIGMA_BOUND_EXACT = 0.08       # sampled sigma_theta_max against the exact field at h = r0 = a/10
 
 
 @pytest.mark.parametrize("beta_deg", [30.0, 45.0, 60.0])
@@ -198,26 +205,27 @@ def test_sampled_kink_against_generalized_mts(beta_deg):
     disc, u = _solve_all(problem)
     states = evaluate_tips(problem, disc, u, "sampled_stress", None, [2 * a])
     assert len(states) == 2
-    # the default r0 is 0.1 x half the length; the stress is sampled no closer than 1.5 h
-    r0 = sampling_radius(problem, 0.1 * a)
+    # the default r0 is 0.1 x half the length: sampled there (the singular field plus the
+    # regular stress fitted farther out)
+    r0 = 0.1 * a
     K0 = s * np.sqrt(np.pi * a)
     KI, KII, T = K0 * np.cos(beta)**2, K0 * np.sin(beta) * np.cos(beta), -s * np.cos(2 * beta)
     th_gmts, s_gmts = max_sigma_theta(KI, KII, T, r0)
     th_mts = float(kink_angle(KI, KII))
-    th_exact = exact_sampled_kink(beta, a, s, r0)
+    th_exact, s_exact = exact_sampled_max(beta, a, s, r0)
     for st in states:
-        assert st.K_I is None and st.grows
+        assert st.grows
         d_gmts = np.degrees(st.kink - th_gmts)
         d_exact = np.degrees(st.kink - th_exact)
         print(f"beta = {beta_deg}: sampled kink {np.degrees(st.kink):.2f}, GMTS "
               f"{np.degrees(th_gmts):.2f} (diff {d_gmts:+.2f}), MTS {np.degrees(th_mts):.2f}, "
               f"exact field {np.degrees(th_exact):.2f} (diff {d_exact:+.2f}); sigma_theta_max "
-              f"{st.sigma_theta_max:.4g} vs GMTS {s_gmts:.4g}")
-        # at r0/a = 0.15 the two-term generalized MTS is itself several degrees off the exact
+              f"{st.sigma_theta_max:.4g} vs GMTS {s_gmts:.4g}, exact field {s_exact:.4g}")
+        # at r0/a = 0.1 the two-term generalized MTS is itself several degrees off the exact
         # field, so the sampled kink is held to the exact field, and to GMTS within that gap
         assert abs(d_exact) <= KINK_BOUND_EXACT_DEG
         assert abs(d_gmts) <= KINK_BOUND_EXACT_DEG + abs(np.degrees(th_exact - th_gmts))
-        assert st.sigma_theta_max == pytest.approx(s_gmts, rel=0.12)   # measured within 7.7 %
+        assert st.sigma_theta_max == pytest.approx(s_exact, rel=SIGMA_BOUND_EXACT)
         # the T-stress moves the angle the way the generalized criterion says
         if T < -1e-6 * s:
             assert abs(st.kink) < abs(th_mts) - np.radians(5.0)

@@ -1,5 +1,10 @@
 """Growth events: extend a crack at a tip by a straight segment, clipped where it meets a body
-boundary or another crack (the crack then runs out there and that end is no longer a tip)."""
+boundary or another crack (the crack then runs out there and that end is no longer a tip).
+
+A segment that would end closer than max(length / 2, h) to a boundary or another crack is
+extended to meet it (along its direction if it reaches there, else straight to the nearest
+point): a ligament thinner than that cannot be resolved by the mesh, and leaving it would keep
+the body from separating."""
 
 from __future__ import annotations
 
@@ -20,13 +25,16 @@ class Event:
     angle: float              # absolute direction of the new segment, radians from +x
     clipped: bool             # it reached a boundary or another crack
     state: TipState
+    extended: bool = False    # it was lengthened (or turned) to meet what lies just beyond
 
     def record(self, step: int) -> dict:
         s = self.state
         return {"step": step, "crack": self.crack, "from": self.start.tolist(),
                 "to": self.end.tolist(), "angle_deg": wrap_degrees(np.degrees(self.angle)),
-                "K_I": s.K_I, "K_II": s.K_II, "sigma_theta_max": float(s.sigma_theta_max),
-                "reached": "boundary or crack" if self.clipped else None}
+                "K_I": s.K_I, "K_II": s.K_II, "T": s.T, "closed": s.closed,
+                "sigma_theta_max": float(s.sigma_theta_max),
+                "reached": "boundary or crack" if self.clipped else None,
+                "extended": self.extended}
 
 
 def wrap_degrees(angle: float) -> float:
@@ -35,26 +43,44 @@ def wrap_degrees(angle: float) -> float:
 
 
 def new_segment(problem: Problem, state: TipState, length: float) -> Event:
-    """The segment a growing tip adds, clipped at the first boundary or other crack it meets."""
+    """The segment a growing tip adds: clipped at the first boundary or other crack it meets,
+    and run out to one that it would end closer to than max(length / 2, h)."""
     tip = state.tip
     angle = tip.direction + state.kink
     start = tip.point
-    end = start + length * np.array([np.cos(angle), np.sin(angle)])
-    seg = shapely.LineString([start, end])
+    d = np.array([np.cos(angle), np.sin(angle)])
+    reach = max(0.5 * length, problem.h)
+    obstacles = _obstacles(problem, tip)
+    seg = shapely.LineString([start, start + (length + reach) * d])
+    hits = [h for o in obstacles for h in _points(seg.intersection(o))]
+    far = [h for h in hits if np.hypot(*(h - start)) > 1e-9 * length]
+    if far:
+        hit = min(far, key=lambda h: np.hypot(*(h - start)))
+        return Event(tip.crack, start, hit, float(angle), True, state,
+                     extended=bool(np.hypot(*(hit - start)) > length * (1 + 1e-12)))
+    end = start + length * d
+    p_end = shapely.Point(end)
+    near = min(((o.distance(p_end), o) for o in obstacles), key=lambda t: t[0])
+    if near[0] < reach:
+        target = np.asarray(shapely.get_coordinates(
+            shapely.shortest_line(p_end, near[1]))[1], float)
+        v = target - start
+        return Event(tip.crack, start, target, float(np.arctan2(v[1], v[0])), True, state,
+                     extended=True)
+    return Event(tip.crack, start, end, float(angle), False, state)
+
+
+def _obstacles(problem: Problem, tip) -> list:
+    """The body's boundary and the cracks, less the crack's own last segment at this tip."""
     obstacles = [problem.bodies[tip.body].boundary]
     for j, c in enumerate(problem.cracks):
         pts = np.asarray(c.points, float)
-        if j == tip.crack:    # the crack itself, less its last segment at this tip
+        if j == tip.crack:
             pts = pts[:-1] if tip.end == -1 else pts[1:]
             if len(pts) < 2:
                 continue
         obstacles.append(shapely.LineString(pts))
-    hits = [h for o in obstacles for h in _points(seg.intersection(o))]
-    far = [h for h in hits if np.hypot(*(h - start)) > 1e-9 * length]
-    if not far:
-        return Event(tip.crack, start, end, float(angle), False, state)
-    hit = min(far, key=lambda h: np.hypot(*(h - start)))
-    return Event(tip.crack, start, hit, float(angle), True, state)
+    return obstacles
 
 
 def _points(geom) -> list[np.ndarray]:

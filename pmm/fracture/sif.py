@@ -36,6 +36,7 @@ import numpy as np
 import shapely
 
 from ..fem.elasticity import piece_strain
+from .faces import crack_contact_tractions, face_pressure
 
 #: Dunavant degree-5 rule: barycentric points (7, 3), weights (7,) summing to 1
 _A1, _B1 = 0.059715871789770, 0.470142064105115
@@ -50,6 +51,8 @@ FACE_GAUSS = 8
 QUAD_SEGS = 32
 #: inner radius of the plateau relative to the outer radius
 R_IN_FRACTION = 0.5
+#: wedges of the disc quadrature of the body-force term (the tip is a vertex of each part)
+WEDGES = 16
 
 
 @dataclass(frozen=True)
@@ -60,8 +63,12 @@ class TipIntegrals:
     E_prime: float
     r_in: float
     r_out: float
-    I_domain: np.ndarray      # (2,) domain part of the interaction integrals (mode I, II)
-    I_faces: np.ndarray       # (2,) crack-face pressure part
+    I_domain: np.ndarray      # (3,) domain part of the interaction integrals (I, II, point force)
+    I_faces: np.ndarray       # (3,) crack-face traction part (pressure, water, contact springs)
+    T: float = 0.0            # T-stress: the constant sigma_11 ahead of the tip
+    I_body: np.ndarray | None = None   # (3,) body-force part
+    face_sigma_22: float = 0.0         # normal stress the faces impose at the tip (-p - contact)
+    face_sigma_12: float = 0.0         # shear stress the faces impose at the tip (contact)
 
     @property
     def J_from_K(self) -> float:
@@ -109,7 +116,7 @@ def williams_fields(xl: np.ndarray, mode: int, mu: float, kappa: float,
     return u, grad, stress
 
 
-def _frame(direction) -> np.ndarray:
+def tip_frame(direction) -> np.ndarray:
     """Rotation R (2, 2) whose rows are the local axes e1 (the crack direction) and e2."""
     d = np.asarray(direction, float)
     if d.ndim == 0:
@@ -169,30 +176,47 @@ def _crack_of_tip(problem, tip: np.ndarray, tol: float):
     return best
 
 
-def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
-    """Pressure (m,) on the faces of a crack at points xy: uniform plus water below its level."""
-    c = problem.cracks[crack]
-    p = np.full(len(xy), float(c.pressure))
-    if c.water and problem.water_level is not None:
-        p += problem.water_unit_weight * np.maximum(problem.water_level - xy[:, 1], 0.0)
-    return p
+def point_force_fields(xl: np.ndarray, mu: float, kappa: float, theta: np.ndarray | None = None):
+    """Field of a unit point force along x1 at the tip of a semi-infinite crack (Kfouri 1986).
+
+    The auxiliary field of the T-stress: sigma_11 = -cos^3(t) / (pi r), sigma_22 =
+    -cos(t) sin^2(t) / (pi r), sigma_12 = -cos^2(t) sin(t) / (pi r); traction free on the faces.
+    Returns (u, grad u, stress) like ``williams_fields`` (u up to a rigid motion)."""
+    r = np.hypot(xl[:, 0], xl[:, 1])
+    th = np.arctan2(xl[:, 1], xl[:, 0]) if theta is None else np.asarray(theta, float)
+    s, c = np.sin(th), np.cos(th)
+    a, b, e = (1 + kappa) / (8 * np.pi * mu), (kappa - 1) / (8 * np.pi * mu), 1 / (4 * np.pi * mu)
+    u = np.stack([-a * np.log(r) - e * s * s, -b * th + e * s * c], -1)
+    # d/dx1 = c d/dr - (s/r) d/dt, d/dx2 = s d/dr + (c/r) d/dt
+    du1_dr, du1_dt = -a / r, -2 * e * s * c
+    du2_dr, du2_dt = 0.0 * r, -b + e * np.cos(2 * th)
+    grad = np.stack([np.stack([c * du1_dr - s / r * du1_dt, s * du1_dr + c / r * du1_dt], -1),
+                     np.stack([c * du2_dr - s / r * du2_dt, s * du2_dr + c / r * du2_dt], -1)], -2)
+    amp = -1.0 / (np.pi * r)
+    s11, s22, s12 = amp * c**3, amp * c * s * s, amp * c * c * s
+    stress = np.stack([np.stack([s11, s12], -1), np.stack([s12, s22], -1)], -2)
+    return u, grad, stress
 
 
-def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out, mu, kappa):
-    """int_faces p (m . u^aux_,1) q ds over both faces, for modes I and II (2,)."""
-    seg_a, seg_b = ordered[:-1], ordered[1:]
-    seg_len = np.linalg.norm(seg_b - seg_a, axis=1)
+def _aux_fields(xl, mu, kappa, theta=None):
+    """The three auxiliary fields (mode I, mode II, point force): list of (u, grad, stress)."""
+    return [williams_fields(xl, 1, mu, kappa, theta), williams_fields(xl, 2, mu, kappa, theta),
+            point_force_fields(xl, mu, kappa, theta)]
+
+
+def _face_quadrature(problem, ordered: np.ndarray, crack: int, tip, r_in, r_out):
+    """Points (k, 2), weights (k,) and segment index along the crack from the tip out to r_out,
+    in s = sqrt(distance) on the tip's segment (u^aux_,1 ~ 1/sqrt(r) there)."""
     x_gl, w_gl = np.polynomial.legendre.leggauss(FACE_GAUSS)
-    out = np.zeros(2)
-    for a, b, L in zip(seg_a, seg_b, seg_len):
-        if L == 0.0 or np.min([np.hypot(*(a - tip)), np.hypot(*(b - tip))]) > r_out + L:
+    xs, ws, segs = [], [], []
+    for k, (a, b) in enumerate(zip(ordered[:-1], ordered[1:])):
+        L = float(np.hypot(*(b - a)))
+        if L == 0.0 or min(np.hypot(*(a - tip)), np.hypot(*(b - tip))) > r_out + L:
             continue
         d = (b - a) / L
-        # break points along the segment: where r crosses r_in, r_out, and the water level
         t_break = [0.0, L]
         rel = a - tip
-        for rad in (r_in, r_out):
-            # |rel + t d|^2 = rad^2
+        for rad in (r_in, r_out):                 # |rel + t d| = rad
             bq, cq = 2 * rel @ d, rel @ rel - rad**2
             disc_ = bq * bq - 4 * cq
             if disc_ > 0:
@@ -201,49 +225,132 @@ def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out
         if problem.cracks[crack].water and lvl is not None and d[1] != 0:
             t_break.append((lvl - a[1]) / d[1])
         tb = np.unique(np.clip(t_break, 0.0, L))
-        # substitution t = t0 + s^2 on the first segment (singular at the tip), plain Gauss after
-        first = np.allclose(a, tip)
-        pts_t, wts = [], []
+        first = k == 0
         for t0, t1 in zip(tb[:-1], tb[1:]):
             if first:
                 s0, s1 = np.sqrt(t0), np.sqrt(t1)
                 s = 0.5 * (s0 + s1) + 0.5 * (s1 - s0) * x_gl
-                pts_t.append(s * s)
-                wts.append(0.5 * (s1 - s0) * w_gl * 2 * s)
+                t, w = s * s, 0.5 * (s1 - s0) * w_gl * 2 * s
             else:
-                pts_t.append(0.5 * (t0 + t1) + 0.5 * (t1 - t0) * x_gl)
-                wts.append(0.5 * (t1 - t0) * w_gl)
-        if not pts_t:
-            continue
-        t, w = np.concatenate(pts_t), np.concatenate(wts)
-        x = a + t[:, None] * d
-        xl = (x - tip) @ R.T
-        q, _ = _weight(xl, r_in, r_out)
-        p = face_pressure(problem, crack, x)
-        nrm = np.array([-d[1], d[0]])
-        for side in (1.0, -1.0):                  # material on the side +side * nrm
-            m_local = R @ (-side * nrm)
-            r = np.hypot(xl[:, 0], xl[:, 1])
-            off = xl + 1e-7 * r[:, None] * (R @ (side * nrm))[None, :]
-            theta = np.arctan2(off[:, 1], off[:, 0])
-            for mode in (1, 2):
-                _, grad, _ = williams_fields(xl, mode, mu, kappa, theta)
-                out[mode - 1] += np.sum(w * p * q * (grad[:, :, 0] @ m_local))
+                t, w = 0.5 * (t0 + t1) + 0.5 * (t1 - t0) * x_gl, 0.5 * (t1 - t0) * w_gl
+            xs.append(a + t[:, None] * d)
+            ws.append(w)
+            segs.append(np.full(len(t), k))
+    if not xs:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64)
+    return np.concatenate(xs), np.concatenate(ws), np.concatenate(segs)
+
+
+def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out, mu, kappa,
+                   springs=None) -> np.ndarray:
+    """-int_faces t . u^aux_,1 q ds over both faces for the three auxiliary fields (3,).
+
+    t: the traction on each face, -p m from the pressure (m the material's outward normal)
+    plus the contact springs (``springs``: a ContactTractions of this crack, or None). The
+    point-force field takes the normal tractions only: a shear traction on the faces adds a
+    log(r) term to sigma_11, and T is not defined there."""
+    x, w, seg = _face_quadrature(problem, ordered, crack, tip, r_in, r_out)
+    out = np.zeros(3)
+    if len(x) == 0:
+        return out
+    d = ordered[seg + 1] - ordered[seg]
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    nrm = np.stack([-d[:, 1], d[:, 0]], 1)
+    xl = (x - tip) @ R.T
+    q, _ = _weight(xl, r_in, r_out)
+    p = face_pressure(problem, crack, x)
+    r = np.hypot(xl[:, 0], xl[:, 1])
+    if springs is not None:
+        line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
+        s = shapely.line_locate_point(line, shapely.points(x))
+        t_left = springs.at(s)
+        left = _left_unit(np.asarray(problem.cracks[crack].points, float), s)
+    for side in (1.0, -1.0):                  # material on the side +side * nrm
+        m = -side * nrm                       # its outward normal
+        t = -p[:, None] * m
+        if springs is not None:
+            on_left = np.einsum("mk,mk->m", side * nrm, left) > 0
+            t = t + np.where(on_left[:, None], t_left, -t_left)
+        t_l, m_l = t @ R.T, m @ R.T
+        t_n = np.einsum("mk,mk->m", t_l, m_l)[:, None] * m_l
+        off = xl + 1e-7 * r[:, None] * (-m_l)
+        theta = np.arctan2(off[:, 1], off[:, 0])
+        for k, (_, grad, _) in enumerate(_aux_fields(xl, mu, kappa, theta)):
+            tk = t_n if k == 2 else t_l
+            out[k] -= np.sum(w * q * np.einsum("mi,mi->m", tk, grad[:, :, 0]))
     return out
 
 
+def _left_unit(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+    d = np.diff(points, axis=0)
+    L = np.linalg.norm(d, axis=1)
+    seg = np.clip(np.searchsorted(np.cumsum(L), s, side="left"), 0, len(L) - 1)
+    u = d[seg] / L[seg, None]
+    return np.stack([-u[:, 1], u[:, 0]], axis=1)
+
+
+def _disc_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_out: float):
+    """Quadrature of the disc r < r_out over the pieces, cut into wedges at the tip so that
+    every part has the tip as a vertex (the integrands are singular there)."""
+    n = 4 * QUAD_SEGS
+    ang = np.linspace(0.0, 2 * np.pi, WEDGES + 1)
+    rad = r_out / np.cos(np.pi / n)
+    wedges = []
+    for a0, a1 in zip(ang[:-1], ang[1:]):
+        arc = np.linspace(a0, a1, n // WEDGES + 1)
+        ring = np.vstack([tip, tip + rad * np.stack([np.cos(arc), np.sin(arc)], 1), tip])
+        wedges.append(shapely.Polygon(ring))
+    polys = _piece_polygons(disc, pieces)
+    clipped = shapely.intersection(polys[:, None], np.array(wedges, dtype=object)[None, :])
+    owner = np.repeat(np.arange(len(pieces)), WEDGES)
+    clipped = clipped.ravel()
+    tris = shapely.constrained_delaunay_triangles(clipped)
+    parts, idx = shapely.get_parts(tris, return_index=True)
+    keep = shapely.get_type_id(parts) == 3
+    parts, owner = parts[keep], owner[idx[keep]]
+    if len(parts) == 0:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64)
+    xy = shapely.get_coordinates(shapely.get_exterior_ring(parts)).reshape(len(parts), 4, 2)[:, :3]
+    area = 0.5 * np.abs((xy[:, 1, 0] - xy[:, 0, 0]) * (xy[:, 2, 1] - xy[:, 0, 1])
+                        - (xy[:, 2, 0] - xy[:, 0, 0]) * (xy[:, 1, 1] - xy[:, 0, 1]))
+    pts = np.einsum("qk,tkc->tqc", TRI_POINTS, xy).reshape(-1, 2)
+    w = (area[:, None] * TRI_WEIGHTS[None, :]).ravel()
+    return pts, w, np.repeat(owner, len(TRI_WEIGHTS))
+
+
+def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa) -> np.ndarray:
+    """-int_A b . u^aux_,1 q dA for the three auxiliary fields (3,): the body force (unit
+    weight along -y, and the problem's extra body force) enters the domain form because
+    div sigma = -b does not vanish."""
+    gamma = np.array([m.unit_weight for m in problem.materials])[disc.material[pieces]]
+    if not np.any(gamma) and problem.body_force is None:
+        return np.zeros(3)
+    pts, w, owner = _disc_quadrature(disc, pieces, tip, r_out)
+    b = np.zeros((len(pts), 2))
+    b[:, 1] = -gamma[owner]
+    if problem.body_force is not None:
+        b += np.asarray(problem.body_force(pts), float)
+    xl = (pts - tip) @ R.T
+    q, _ = _weight(xl, r_in, r_out)
+    b_l = b @ R.T
+    return np.array([-np.sum(w * q * np.einsum("mi,mi->m", b_l, grad[:, :, 0]))
+                     for _, grad, _ in _aux_fields(xl, mu, kappa)])
+
+
 def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
-                          radius: float) -> TipIntegrals:
-    """K_I, K_II (and J) at a crack tip from the pieces ``piece_ids`` with cover values ``piece_u``.
+                          radius: float, contact=None) -> TipIntegrals:
+    """K_I, K_II, T (and J) at a crack tip from the pieces ``piece_ids`` with cover values
+    ``piece_u``.
 
     ``direction``: the crack's direction at the tip (pointing ahead of the crack), a vector (2,)
     or an angle in radians counter-clockwise from +x. ``radius``: the outer radius r_out of the
-    weight q (r_in = radius / 2).
+    weight q (r_in = radius / 2). ``contact``: the converged ContactResult, whose spring
+    tractions on the crack's faces enter the face term.
     """
     tip = np.asarray(tip, float)
     piece_ids = np.asarray(piece_ids)
     piece_u = np.asarray(piece_u, float)
-    R = _frame(direction)
+    R = tip_frame(direction)
     r_out = float(radius)
     r_in = R_IN_FRACTION * r_out
     h = disc.grid.h
@@ -275,28 +382,52 @@ def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
     xl = (pts - tip) @ R.T
     _, dq = _weight(xl, r_in, r_out)
     s, g, e = Sl[owner], Gl[owner], El[owner]
-    I_dom = np.zeros(2)
-    for mode in (1, 2):
-        _, ga, sa = williams_fields(xl, mode, mu, kappa)
+    I_dom = np.zeros(3)
+    for k, (_, ga, sa) in enumerate(_aux_fields(xl, mu, kappa)):
         integrand = (np.einsum("pij,pi,pj->p", s, ga[:, :, 0], dq)
                      + np.einsum("pij,pi,pj->p", sa, g[:, :, 0], dq)
                      - np.einsum("pij,pij->p", sa, e) * dq[:, 0])
-        I_dom[mode - 1] = np.sum(w * integrand)
+        I_dom[k] = np.sum(w * integrand)
     J_dom = np.sum(w * (np.einsum("pij,pi,pj->p", s, g[:, :, 0], dq)
                         - 0.5 * np.einsum("pij,pij->p", s, e) * dq[:, 0]))
+    I_body = _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa)
 
-    # crack-face pressure terms
-    I_face = np.zeros(2)
+    # crack-face tractions
+    I_face = np.zeros(3)
     J_face = 0.0
+    face_normal = face_shear = 0.0
     found = _crack_of_tip(problem, tip, 1e-6 * max(h, r_out))
     if found is not None:
         k, ordered = found
-        I_face = _face_aux_term(problem, ordered, k, tip, R, r_in, r_out, mu, kappa)
+        springs = crack_contact_tractions(problem, contact, k) if contact is not None else None
+        I_face = _face_aux_term(problem, ordered, k, tip, R, r_in, r_out, mu, kappa, springs)
         J_face = _face_fe_term(problem, disc, k, pieces, Gl, tip, R, r_in, r_out)
-    I = I_dom + I_face
-    K = 0.5 * E_prime * I
+        face_normal, face_shear = _tip_face_traction(problem, ordered, k, R, springs)
+    I = I_dom + I_face + I_body
+    K = 0.5 * E_prime * I[:2]
+    # the point-force integral gives E' I = sigma_11 - sigma_22 of the constant stress at the
+    # tip; sigma_22 there is the normal stress the faces impose (-p, less any contact)
+    T = E_prime * I[2] + face_normal
     return TipIntegrals(float(K[0]), float(K[1]), float(J_dom + J_face), float(E_prime),
-                        r_in, r_out, I_dom, I_face)
+                        r_in, r_out, I_dom, I_face, float(T), I_body, float(face_normal),
+                        float(face_shear))
+
+
+def _tip_face_traction(problem, ordered: np.ndarray, crack: int, R, springs) -> tuple[float, float]:
+    """(sigma_22, sigma_12) in tip coordinates that the faces impose at the tip: minus the
+    pressure minus the contact compression, and the contact shear."""
+    tip = ordered[0]
+    sigma_22 = -float(face_pressure(problem, crack, tip[None])[0])
+    sigma_12 = 0.0
+    if springs is not None and len(springs.s):
+        line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
+        s = float(shapely.line_locate_point(line, shapely.Point(tip)))
+        t_left = springs.at(np.array([s]))[0]
+        left = _left_unit(np.asarray(problem.cracks[crack].points, float), np.array([s]))[0]
+        t_up = R @ (t_left if left @ R[1] > 0 else -t_left)   # upper face (x2 > 0), m = -e2
+        sigma_22 -= float(t_up[1])
+        sigma_12 = -float(t_up[0])
+    return sigma_22, sigma_12
 
 
 def _face_fe_term(problem, disc, crack, pieces, Gl, tip, R, r_in, r_out) -> float:
@@ -322,7 +453,7 @@ def _face_fe_term(problem, disc, crack, pieces, Gl, tip, R, r_in, r_out) -> floa
 
 
 def stress_intensity(problem, disc, piece_ids, piece_u, tip, direction,
-                     radius: float) -> tuple[float, float]:
+                     radius: float, contact=None) -> tuple[float, float]:
     """(K_I, K_II) at a crack tip by the domain interaction integral; see ``interaction_integrals``."""
-    res = interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction, radius)
+    res = interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction, radius, contact)
     return res.K_I, res.K_II

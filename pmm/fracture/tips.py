@@ -24,17 +24,21 @@ import shapely
 
 from ..discretize import Discretization
 from ..fields import piece_stress
-from ..geometry.grid import barycentric
 from ..problem import Problem
 from .criterion import equivalent_sif, kink_angle
-from .sif import stress_intensity
+from .sif import TRI_POINTS, TRI_WEIGHTS, TipIntegrals, tip_frame, interaction_integrals, williams_fields
 
 #: directions sampled around a tip by sampled_stress: ahead of the crack. Behind +-90 deg the
 #: smoothed stress next to the faces still carries the stress ahead (the tip's covers span
 #: both faces), and MTS kinks of a tensile crack stay within +-70.5 deg anyway.
 SAMPLE_DEG = np.linspace(-90.0, 90.0, 181)
-#: the smoothed stress cannot resolve distances below the tip triangle: sample at least here
-MIN_SAMPLE_H = 1.5
+#: the regular stress is fitted on whole triangles from this distance to the tip (in h) ...
+FIT_INNER_H = 2.5
+#: ... out to this far beyond max(r0, FIT_INNER_H h) (in h) ...
+FIT_REACH_H = 6.0
+#: ... and within this angle of the crack's direction (degrees): behind, across the faces, the
+#: regular stress jumps
+FIT_DEG = 120.0
 #: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length)
 SIF_RADIUS_H = 4.0
 
@@ -57,13 +61,17 @@ class TipState:
     kink: float               # radians, relative to the tip direction, counter-clockwise
     strength: float           # what sigma_theta_max is compared with
     grows: bool
+    T: float = 0.0            # T-stress, Pa
+    r0: float = 0.0           # where sigma_theta is taken, m
+    closed: bool = False      # the faces touch next to the tip (converged contact state)
+    kink_at_edge: bool = False  # the largest sigma_theta is at the edge of the search range
 
     def record(self) -> dict:
         """The summary.json entry."""
         return {"crack": self.tip.crack, "point": self.tip.point.tolist(),
                 "direction_deg": float(np.degrees(self.tip.direction)),  # atan2: (-180, 180]
-                "K_I": self.K_I, "K_II": self.K_II,
-                "sigma_theta_max": float(self.sigma_theta_max),
+                "K_I": self.K_I, "K_II": self.K_II, "T": self.T, "r0": self.r0,
+                "closed": self.closed, "sigma_theta_max": float(self.sigma_theta_max),
                 "kink_deg": float(np.degrees(self.kink)), "strength": float(self.strength),
                 "grows": bool(self.grows)}
 
@@ -121,32 +129,11 @@ def pieces_at(disc: Discretization, xy: np.ndarray) -> np.ndarray:
     return out
 
 
-def cover_stress(disc: Discretization, D: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
-    """Area-weighted mean (ncovers, 3) of the constant stresses of each cover's pieces."""
-    pieces = np.arange(len(disc.pieces))
-    s = piece_stress(disc, D, pieces, piece_u)
-    w = np.repeat(disc.pieces.area, 3)
-    pc = disc.covers.piece_covers.ravel()
-    total = np.bincount(pc, weights=w, minlength=disc.covers.n)
-    out = np.stack([np.bincount(pc, weights=w * np.repeat(s[:, i], 3), minlength=disc.covers.n)
-                    for i in range(3)], axis=1)
-    return out / np.maximum(total, np.finfo(float).tiny)[:, None]
-
-
-def smoothed_stress_at(disc: Discretization, covers_sigma: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Cover-averaged stress (m, 3) at points; NaN outside the material."""
-    p = pieces_at(disc, xy)
-    out = np.full((len(xy), 3), np.nan)
-    ok = p >= 0
-    phi = barycentric(disc.grid.triangle_xy(disc.pieces.tri[p[ok]]), xy[ok])
-    out[ok] = np.einsum("mk,mki->mi", phi, covers_sigma[disc.covers.piece_covers[p[ok]]])
-    return out
-
-
 def tangential_stress(sigma: np.ndarray, angle: np.ndarray) -> np.ndarray:
     """sigma_tt (m,) of stresses (m, 3) on the radial line at absolute angle ``angle``."""
     c, s = np.cos(angle), np.sin(angle)
     return sigma[:, 0] * s * s + sigma[:, 1] * c * c - 2.0 * sigma[:, 2] * s * c
+
 
 
 def tip_r0(problem: Problem, tip: Tip, r0: float | None, initial_length: list[float]) -> float:
@@ -154,49 +141,123 @@ def tip_r0(problem: Problem, tip: Tip, r0: float | None, initial_length: list[fl
     return float(r0) if r0 is not None else 0.05 * initial_length[tip.crack]
 
 
-def sampling_radius(problem: Problem, r0: float) -> float:
-    """Where sampled_stress samples: r0, but no closer to the tip than MIN_SAMPLE_H * h."""
-    return max(r0, MIN_SAMPLE_H * problem.h)
+def sif_radius(problem: Problem, tip: Tip) -> float:
+    """Outer radius of the interaction integral's weight: SIF_RADIUS_H h, below 0.8 of the crack."""
+    return min(SIF_RADIUS_H * problem.h, 0.8 * crack_length(problem.cracks[tip.crack].points))
+
+
+def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
+                       ii: TipIntegrals, reach: float) -> np.ndarray:
+    """Coefficients C (3, 4) of the regular stress in tip coordinates:
+    sigma_reg(x) = C @ regular_basis(x) (global xx, yy, xy), ahead of the tip.
+
+    The regular stress is what is left of the computed stress when the singular K_I, K_II
+    field is taken out: per whole triangle, its constant stress minus the mean of the K field
+    over it. Triangles between FIT_INNER_H h and ``reach`` from the tip, ahead of the crack
+    (within FIT_DEG of its direction), enter a least-squares fit weighted by area. The
+    regular stress is smooth there, so a linear fit is accurate where the raw stress of
+    linear elements (constant per triangle) is not."""
+    R = tip_frame(tip.direction)
+    cen = disc.pieces.centroid
+    d = cen - tip.point
+    dist = np.hypot(d[:, 0], d[:, 1])
+    ahead = np.cos(np.radians(FIT_DEG)) * dist <= d @ R[0]
+    sel = np.flatnonzero(~disc.pieces.cut & (dist >= FIT_INNER_H * problem.h) & (dist <= reach)
+                         & ahead & (disc.material >= 0))
+    if len(sel) < 8:
+        return np.zeros((3, 4))
+    xy = disc.grid.triangle_xy(disc.pieces.tri[sel])                    # (n, 3, 2)
+    pts = np.einsum("qk,nkc->nqc", TRI_POINTS, xy)                     # (n, 7, 2)
+    singular = k_field_stress(problem, disc, tip, ii, pts.reshape(-1, 2)).reshape(len(sel), -1, 3)
+    mean_k = np.einsum("q,nqi->ni", TRI_WEIGHTS, singular)
+    reg = piece_stress(disc, problem.D(), sel, piece_u[sel]) - mean_k
+    A = regular_basis((cen[sel] - tip.point) @ R.T)
+    w = np.sqrt(disc.pieces.area[sel])[:, None]
+    C, *_ = np.linalg.lstsq(A * w, reg * w, rcond=None)
+    return C.T
+
+
+def regular_basis(xl: np.ndarray) -> np.ndarray:
+    """The functions (m, 4) the regular stress is fitted with, at tip coordinates xl (m, 2):
+    1, x1, x2 and sqrt(r) (the order of the next Williams terms)."""
+    return np.column_stack([np.ones(len(xl)), xl, np.sqrt(np.hypot(xl[:, 0], xl[:, 1]))])
+
+
+def k_field_stress(problem: Problem, disc: Discretization, tip: Tip, ii: TipIntegrals,
+                   xy: np.ndarray) -> np.ndarray:
+    """Global stress (m, 3) of the singular Williams field K_I, K_II of a tip at points xy."""
+    R = tip_frame(tip.direction)
+    xl = (xy - tip.point) @ R.T
+    s = (ii.K_I * williams_fields(xl, 1, 1.0, 1.0)[2] + ii.K_II * williams_fields(xl, 2, 1.0, 1.0)[2])
+    g = np.einsum("ai,mab,bj->mij", R, s, R)                          # back to global axes
+    return np.stack([g[:, 0, 0], g[:, 1, 1], g[:, 0, 1]], axis=1)
+
+
+def sampled_sigma_theta(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
+                        ii: TipIntegrals, r0: float, theta: np.ndarray) -> np.ndarray:
+    """sigma_tt (m,) at distance r0 and angles theta (from the tip direction) of the whole
+    stress field: the singular K_I, K_II field plus the fitted regular stress."""
+    C = regular_stress_fit(problem, disc, piece_u, tip, ii, max(r0, FIT_INNER_H * problem.h)
+                           + FIT_REACH_H * problem.h)
+    ang = tip.direction + np.asarray(theta, float)
+    pts = tip.point + r0 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    xl = np.stack([r0 * np.cos(theta), r0 * np.sin(theta)], axis=1)
+    sigma = k_field_stress(problem, disc, tip, ii, pts) + regular_basis(xl) @ C.T
+    return tangential_stress(sigma, ang)
 
 
 def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, method: str,
-                  r0: float | None, initial_length: list[float]) -> list[TipState]:
-    """Evaluate every tip on the solved state; ``piece_u`` (npieces, 6) for all pieces."""
-    tips = find_tips(problem)
-    if not tips:
-        return []
-    D = problem.D()
-    sigma_c = cover_stress(disc, D, piece_u) if method == "sampled_stress" else None
+                  r0: float | None, initial_length: list[float], contact=None) -> list[TipState]:
+    """Evaluate every tip on the solved state; ``piece_u`` (npieces, 6) for all pieces;
+    ``contact``: the converged open-close state (its springs load the crack faces)."""
     states = []
-    for tip in tips:
-        mat = problem.materials[problem.body_material[tip.body]]
-        r = tip_r0(problem, tip, r0, initial_length)
-        if method == "sampled_stress":
-            rs = sampling_radius(problem, r)
-            strength = (mat.fracture_toughness / np.sqrt(2 * np.pi * rs)
-                        if mat.fracture_toughness is not None else mat.tensile_strength)
-            theta = np.radians(SAMPLE_DEG)
-            ang = tip.direction + theta
-            pts = tip.point + rs * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-            stt = tangential_stress(smoothed_stress_at(disc, sigma_c, pts), ang)
-            k = int(np.nanargmax(stt)) if np.isfinite(stt).any() else len(theta) // 2
-            smax, kink = float(stt[k]) if np.isfinite(stt[k]) else 0.0, float(theta[k])
-            kI = kII = None
-        else:
-            toughness = (mat.fracture_toughness if mat.fracture_toughness is not None
-                         else mat.tensile_strength * np.sqrt(2 * np.pi * r))
-            radius = min(SIF_RADIUS_H * problem.h, 0.8 * crack_length(problem.cracks[tip.crack].points))
-            kI, kII = stress_intensity(problem, disc, np.arange(len(disc.pieces)), piece_u,
-                                       tip.point, tip.direction, radius)
-            # a closing K_I means the faces press on each other: the criterion then sees the
-            # shear alone (K_I = 0), not a crack pulled open backwards
-            kI_open = max(float(kI), 0.0)
-            kink = float(kink_angle(kI_open, kII))
-            k_eq = float(equivalent_sif(kI_open, kII, kink))
-            smax = k_eq / np.sqrt(2 * np.pi * r)
-            strength = toughness / np.sqrt(2 * np.pi * r)
-            kI, kII = float(kI), float(kII)
-        grows = strength is not None and smax >= strength
-        states.append(TipState(tip, kI, kII, smax, kink,
-                               float(strength) if strength is not None else float("inf"), grows))
+    for tip in find_tips(problem):
+        states.append(evaluate_tip(problem, disc, piece_u, tip, method,
+                                   tip_r0(problem, tip, r0, initial_length), contact))
     return states
+
+
+def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
+                 method: str, r: float, contact=None) -> TipState:
+    """One tip by one criterion (both start from the interaction integral's K_I, K_II, T)."""
+    mat = problem.materials[problem.body_material[tip.body]]
+    ii = interaction_integrals(problem, disc, np.arange(len(disc.pieces)), piece_u, tip.point,
+                               tip.direction, sif_radius(problem, tip), contact)
+    closed = tip_is_closed(problem, tip, contact)
+    toughness = (mat.fracture_toughness if mat.fracture_toughness is not None
+                 else mat.tensile_strength * np.sqrt(2 * np.pi * r)
+                 if mat.tensile_strength is not None else None)
+    if method == "sampled_stress":
+        strength = (mat.fracture_toughness / np.sqrt(2 * np.pi * r)
+                    if mat.fracture_toughness is not None else mat.tensile_strength)
+        theta = np.radians(SAMPLE_DEG)
+        stt = sampled_sigma_theta(problem, disc, piece_u, tip, ii, r, theta)
+        k = int(np.argmax(stt))
+        smax, kink = float(stt[k]), float(theta[k])
+        edge = k in (0, len(theta) - 1)
+    else:
+        # a closing K_I means the faces press on each other: the criterion then sees the
+        # shear alone (K_I = 0), not a crack pulled open backwards
+        kI_open = max(ii.K_I, 0.0)
+        kink = float(kink_angle(kI_open, ii.K_II))
+        smax = float(equivalent_sif(kI_open, ii.K_II, kink)) / np.sqrt(2 * np.pi * r)
+        strength = toughness / np.sqrt(2 * np.pi * r) if toughness is not None else None
+        edge = False
+    grows = strength is not None and smax >= strength
+    return TipState(tip, ii.K_I, ii.K_II, smax, kink,
+                    float(strength) if strength is not None else float("inf"), grows,
+                    T=ii.T, r0=r, closed=closed, kink_at_edge=edge)
+
+
+def tip_is_closed(problem: Problem, tip: Tip, contact) -> bool:
+    """Whether the faces touch next to the tip in the converged contact state: the contact
+    point of its crack nearest the tip (within 2 h) is closed."""
+    if contact is None:
+        return False
+    pts = contact.points
+    sel = np.flatnonzero(pts.crack == tip.crack)
+    if len(sel) == 0:
+        return False
+    d = np.hypot(*(pts.xy[sel] - tip.point).T)
+    k = int(np.argmin(d))
+    return bool(d[k] <= 2.0 * problem.h and contact.state[sel[k]] != 0)
