@@ -558,3 +558,73 @@ def test_closed_crack_kinks_in_shear_not_backwards():
         assert st.K_I < 0
         assert abs(np.degrees(st.kink)) == pytest.approx(70.53, abs=0.05)
         assert np.sign(st.kink) == -np.sign(st.K_II)
+
+
+# -- 6. a crack runs out; a symmetric mode-I crack grows straight -------------------------------
+
+RUN_OUT = STRIP.replace("growth_length = 0.8", "growth_length = 0.35")
+
+
+@pytest.mark.parametrize("method", ["interaction_integral", "sampled_stress"])
+def test_crack_runs_out_across_the_strip(tmp_path, method):
+    """0.5 + 3 x 0.35 = 1.55; the next segment would end 0.1 m (< 0.35 / 2) short of the far
+    edge, so it is extended to meet it and the strip separates (it once stopped 1.2e-4 m short
+    with sampled stress). Two ranks give the same events."""
+    text = RUN_OUT.replace("FRACTURE", f'method = "{method}"')
+    summary, _, log = run_scene(tmp_path, text, "one")
+    assert summary["static"]["separated"] is True and summary["bodies"] == 2
+    events = summary["events"]
+    assert len(events) == 4
+    assert events[-1]["to"][0] == pytest.approx(2.0, abs=1e-9)
+    assert events[-1]["extended"] is True and events[-1]["reached"] is not None
+    assert not any(e["extended"] for e in events[:-1])
+    assert all(abs(e["angle_deg"]) < 5.0 for e in events)
+    assert "extended to meet" in log
+    for e in events:
+        assert set(e) >= {"K_I", "K_II", "T", "closed"}
+    if method == "sampled_stress":
+        s2, _, _ = run_scene(tmp_path, text, "two", ranks=2)
+        assert len(s2["events"]) == len(events)
+        for a, b in zip(events, s2["events"]):
+            np.testing.assert_allclose(a["to"], b["to"], atol=1e-9)
+            assert a["K_I"] == pytest.approx(b["K_I"], rel=1e-8)
+
+
+WATER_CRACK = """
+[scene]
+name = "wet"
+gravity = 0.0
+[mesh]
+size = 0.1
+origin = ORIGIN
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 1.0e3
+[domain]
+boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
+[[cracks]]
+points = [[2.013, 4.0], [2.013, 3.0]]
+[water]
+level = 4.0
+[[supports]]
+side = "bottom"
+fix = "xy"
+[fracture]
+method = "METHOD"
+growth_length = 0.3
+max_events = 2
+"""
+
+
+@pytest.mark.parametrize("origin", ["[0.0, 0.0]", "[0.037, 0.061]"])
+@pytest.mark.parametrize("method", ["interaction_integral", "sampled_stress"])
+def test_water_filled_crack_grows_straight_down(tmp_path, method, origin):
+    """Pure mode I by symmetry: every segment within 2 degrees of -90 (sampled stress once
+    turned to -104 and -144 degrees here, and zigzagged by +-90 with growth_length = h)."""
+    text = WATER_CRACK.replace("METHOD", method).replace("ORIGIN", origin)
+    summary, _, _ = run_scene(tmp_path, text, "wet")
+    events = summary["events"]
+    assert len(events) == 2
+    for e in events:
+        assert e["angle_deg"] == pytest.approx(-90.0, abs=2.0)
