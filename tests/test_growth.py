@@ -628,3 +628,21 @@ def test_water_filled_crack_grows_straight_down(tmp_path, method, origin):
     assert len(events) == 2
     for e in events:
         assert e["angle_deg"] == pytest.approx(-90.0, abs=2.0)
+
+
+@pytest.mark.parametrize("beta_deg", [30.0, 60.0])
+def test_the_criteria_agree_where_the_singular_field_dominates(beta_deg):
+    """At r0 = 0.005 a the singular field dominates sigma_theta: both criteria grow the tips
+    and kink within 5 degrees of each other (measured 3.0 and 2.1), sampled stress within 2
+    degrees of the exact field's direction (measured 0.4 and 0.5)."""
+    a, s, h, r0 = 1.0, 1.0e5, 0.1, 0.005
+    beta = np.radians(beta_deg)
+    problem = inclined_plate(beta, h, a, s)
+    disc, u = _solve_all(problem)
+    ii = evaluate_tips(problem, disc, u, "interaction_integral", r0, [2 * a])
+    ss = evaluate_tips(problem, disc, u, "sampled_stress", r0, [2 * a])
+    th_exact = exact_sampled_kink(beta, a, s, r0)
+    for i, j in zip(ii, ss):
+        assert i.grows and j.grows
+        assert abs(np.degrees(i.kink - j.kink)) <= 5.0
+        assert abs(np.degrees(j.kink - th_exact)) <= 2.0

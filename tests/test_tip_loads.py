@@ -195,3 +195,65 @@ def test_closed_inclined_crack_with_friction(compressed_block, phi):
         # K_IC = 9 kPa sqrt(2 pi 0.05) = 5.0 kPa m^0.5: the slipping tips' K_II (11.8) reaches
         # it in shear, the sticking ones' (below 0.2) do not
         assert st.grows == slips
+
+
+CLOSED_SCENE = """
+[scene]
+name = "closed"
+gravity = 0.0
+[mesh]
+size = 0.1
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 9.0e3
+[domain]
+boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
+[[cracks]]
+points = [[1.5670, 1.7500], [2.4330, 2.2500]]
+[[supports]]
+side = "bottom"
+fix = "y"
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[loads]]
+side = "top"
+pressure = 1.0e5
+[joints]
+friction_angle = FRICTION
+[fracture]
+method = "interaction_integral"
+r0 = 0.05
+max_events = 1
+growth_length = 0.2
+"""
+
+
+@pytest.mark.parametrize("friction, grows", [("40.0", False), ("10.0", True)])
+def test_cli_says_the_tip_is_closed_and_grows_in_shear(tmp_path, friction, grows):
+    """The compressed inclined crack of the test above through the command line (h = a/5):
+    the log and the summary say the tips are closed; sticking faces hold (no event), slipping
+    faces let the tips kink in shear (about 70 degrees from the crack)."""
+    import json
+
+    from runner import run_pmm
+
+    scene = tmp_path / "closed.toml"
+    scene.write_text(CLOSED_SCENE.replace("FRICTION", friction))
+    r = run_pmm([str(scene), "--out", str(tmp_path / "out")], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "(closed: the faces touch)" in r.stdout + r.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    events = summary["events"]
+    assert bool(events) == grows
+    if grows:
+        assert events[0]["closed"] is True
+        crack_deg = 30.0 if events[0]["from"][0] > 2 else -150.0
+        turn = (events[0]["angle_deg"] - crack_deg + 180) % 360 - 180
+        assert abs(turn) == pytest.approx(70.5, abs=8.0)
+    else:
+        assert all(t["closed"] and not t["grows"] for t in summary["tips"])

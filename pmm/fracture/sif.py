@@ -5,12 +5,16 @@ coordinates (x1 along the crack's direction at the tip, x2 to its left) the inte
 of the computed field (sigma, eps, u) with an auxiliary Williams field (aux) is
 
     I = int_A [sigma_ij u^aux_i,1 + sigma^aux_ij u_i,1 - sigma^aux_ij eps_ij delta_1j] q,j dA
-        + int_faces p (m . u^aux_,1) q ds,
+        - int_faces t . u^aux_,1 q ds - int_A b . u^aux_,1 q dA,
 
 and K = E' I / 2 with the mode I (K_I) or mode II (K_II) auxiliary field of unit intensity;
-E' = E (plane stress) or E / (1 - nu^2) (plane strain). The second term is the crack-face
-pressure p (m the outward normal of the material at the face, both faces); the auxiliary fields
-are traction free on the faces, so only the computed tractions t = -p m enter.
+E' = E (plane stress) or E / (1 - nu^2) (plane strain). The second term carries the tractions t
+on both crack faces: the pressure, -p m (m the outward normal of the material at the face), and
+the contact springs of a converged open-close state; the auxiliary fields are traction free on
+the faces, so only the computed tractions enter. The third is the body force b (gravity): the
+domain form assumes div sigma = 0 otherwise. With the field of a unit point force at the tip
+(Kfouri 1986) as the auxiliary field, E' I = sigma_11 - sigma_22 of the constant stress at the
+tip, which gives the T-stress (sigma_22 there is the faces' normal stress).
 
 Weight q (the "plateau"): q = 1 for r < r_in = radius / 2, falling linearly to 0 at
 r_out = radius. q,j vanishes outside the annulus, so only pieces in the annulus contribute and the

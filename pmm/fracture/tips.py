@@ -1,18 +1,17 @@
 """Crack tips: where they are, and whether and where they grow (maximum tangential stress).
 
-Two ways to evaluate a tip (SCENE.md [fracture] method):
+Two ways to evaluate a tip (SCENE.md [fracture] method); both start from the interaction
+integral's K_I, K_II and T (with the body force and every face traction, contact included):
 
-- ``sampled_stress`` (Lin & Ku): the tangential stress sigma_tt on a circle of radius r0 around
-  the tip (at least 1.5 h: closer, the smoothed field cannot tell the tip's surroundings apart), from the cover-averaged stress field (each cover takes the area-weighted mean of its
-  pieces' constant stresses; a point's stress is the partition-of-unity blend of its piece's
-  three covers, so the field is continuous but does not cross cracks). The largest sigma_tt over
-  the directions ahead of the tip gives the kink; growth when it reaches the strength
-  (tensile_strength, or K_IC / sqrt(2 pi r0) when a toughness is given).
-- ``interaction_integral``: K_I, K_II by the domain interaction integral, then the closed-form
-  MTS kink and K_eq; growth when K_eq >= K_IC (K_IC = fracture_toughness, or
-  tensile_strength * sqrt(2 pi r0)). sigma_theta_max is reported as K_eq / sqrt(2 pi r0). A
-  negative K_I (faces pressed together) enters the criterion as 0: the kink is then the
-  shear one (up to 70.5 degrees), never a crack turned backwards.
+- ``sampled_stress`` (Lin & Ku): the tangential stress sigma_tt of the whole field at distance r0
+  over the directions ahead of the tip: the singular K_I, K_II field plus the regular stress
+  fitted on the triangles around the tip (``regular_stress_fit``); the largest value gives the
+  kink, growth when it reaches the strength (tensile_strength, or K_IC / sqrt(2 pi r0)).
+- ``interaction_integral``: the closed-form MTS kink and K_eq from K_I and K_II; growth when
+  K_eq >= K_IC (K_IC = fracture_toughness, or tensile_strength * sqrt(2 pi r0)).
+  sigma_theta_max is reported as K_eq / sqrt(2 pi r0). A negative K_I (faces pressed
+  together) enters the criterion as 0: the kink is then the shear one (up to 70.5 degrees),
+  never a crack turned backwards.
 """
 
 from __future__ import annotations
@@ -28,9 +27,8 @@ from ..problem import Problem
 from .criterion import equivalent_sif, kink_angle
 from .sif import TRI_POINTS, TRI_WEIGHTS, TipIntegrals, tip_frame, interaction_integrals, williams_fields
 
-#: directions sampled around a tip by sampled_stress: ahead of the crack. Behind +-90 deg the
-#: smoothed stress next to the faces still carries the stress ahead (the tip's covers span
-#: both faces), and MTS kinks of a tensile crack stay within +-70.5 deg anyway.
+#: directions sampled around a tip by sampled_stress: ahead of the crack (the regular stress is
+#: fitted ahead of it, and MTS kinks of a tensile crack stay within +-70.5 deg anyway)
 SAMPLE_DEG = np.linspace(-90.0, 90.0, 181)
 #: the regular stress is fitted on whole triangles from this distance to the tip (in h) ...
 FIT_INNER_H = 2.5
