@@ -150,9 +150,11 @@ class StaticStage:
                         st.sigma_theta_max, st.strength, np.degrees(st.kink), st.K_I, st.K_II,
                         st.T, ": grows" if st.grows else "")
             if st.kink_at_edge:
-                logger.warning("  tip of crack %d: the largest sigma_theta is at the edge of the "
-                               "search range (%.0f deg): the kink is limited to it", st.tip.crack,
-                               np.degrees(st.kink))
+                message = (f"static step {self.step}: tip of crack {st.tip.crack}: the largest "
+                           f"sigma_theta is at the edge of the search range "
+                           f"({np.degrees(st.kink):.0f} deg): the kink is limited to it")
+                logger.warning("  %s", message)
+                self.summary.warn(message)
         return states
 
     def _write(self, sol: StaticSolution, contact: ContactResult | None,

@@ -194,8 +194,8 @@ def test_t_stress_of_the_pressurised_crack(griffith):
 
 def test_sampled_stress_of_the_pressurised_crack(griffith):
     """BENCHMARKS 20: sigma_theta at r0 = 0.1 a, h = a/20, against p [x / sqrt(x^2 - a^2) - 1]:
-    measured 0.951-0.970 over tip positions (the K field alone gives 1.60 of it); both tips,
-    straight ahead. At h = a/40 (too slow here): 0.98-0.99."""
+    measured 0.990-0.993 over tip positions (the K field alone gives 1.60 of it); both tips,
+    straight ahead. At h = a/40 (300k pieces: too slow here): 0.974."""
     from pmm.fracture.tips import evaluate_tip, find_tips
 
     problem, crack, K0, (disc, pieces, u) = griffith
@@ -205,5 +205,5 @@ def test_sampled_stress_of_the_pressurised_crack(griffith):
     full = _all_pieces(disc, pieces, u)
     for tip in find_tips(problem):
         st = evaluate_tip(problem, disc, full, tip, "sampled_stress", r0)
-        assert st.sigma_theta_max == pytest.approx(exact, rel=0.08)
+        assert st.sigma_theta_max == pytest.approx(exact, rel=0.03)
         assert abs(np.degrees(st.kink)) <= 1.0

@@ -351,16 +351,13 @@ def test_inclined_crack_grows_perpendicular_to_the_load(tmp_path, method):
         assert np.degrees(np.arctan2(d[1], d[0])) == pytest.approx(ev["angle_deg"], abs=1e-9)
         assert -180.0 < ev["angle_deg"] <= 180.0
         assert ev["sigma_theta_max"] >= 1.0e3
-        if method == "sampled_stress":
-            assert ev["K_I"] is None and ev["K_II"] is None
-        else:
-            assert ev["K_I"] > 0
+        assert ev["K_I"] > 0                  # both criteria start from the interaction integral
     assert len(tips) == 2
     for tp in tips:
         assert set(tp) >= {"crack", "point", "direction_deg", "K_I", "K_II", "sigma_theta_max",
                            "kink_deg"}
         assert tp["crack"] == 0 and abs(tp["kink_deg"]) < 10.0 and tp["sigma_theta_max"] > 1.0e3
-        assert (tp["K_I"] is None) == (method == "sampled_stress")
+        assert tp["K_I"] > 0 and {"T", "r0", "closed"} <= set(tp)
 
     # a step holds the events of every tip that grew: two per step here, one series step per
     # solved state

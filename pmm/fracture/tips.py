@@ -31,9 +31,9 @@ from .sif import TRI_POINTS, TRI_WEIGHTS, TipIntegrals, tip_frame, interaction_i
 #: fitted ahead of it, and MTS kinks of a tensile crack stay within +-70.5 deg anyway)
 SAMPLE_DEG = np.linspace(-90.0, 90.0, 181)
 #: the regular stress is fitted on whole triangles from this distance to the tip (in h) ...
-FIT_INNER_H = 2.5
+FIT_INNER_H = 5.0
 #: ... out to this far beyond max(r0, FIT_INNER_H h) (in h) ...
-FIT_REACH_H = 6.0
+FIT_REACH_H = 8.0
 #: ... and within this angle of the crack's direction (degrees): behind, across the faces, the
 #: regular stress jumps
 FIT_DEG = 120.0
