@@ -53,7 +53,7 @@ def slope_scene(base: dict, angle: float, left: str, level: float, h: float) -> 
     data["water"]["level"] = level
     data["supports"] = [{"side": "left", "fix": left}, {"side": "bottom", "fix": "xy"}]
     data.pop("probes", None)
-    data["output"] = {"dir": "/dev/null"}
+    data["output"] = {"dir": "out/slope_study"}     # never written: the study solves in memory
     return data
 
 
