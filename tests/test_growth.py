@@ -41,7 +41,7 @@ from petsc4py import PETSc  # noqa: E402
 
 from pmm.discretize import discretize  # noqa: E402
 from pmm.fracture import kink_angle, max_sigma_theta, stress_intensity  # noqa: E402
-from pmm.fracture.tips import evaluate_tips, find_tips, sampling_radius  # noqa: E402
+from pmm.fracture.tips import evaluate_tips, find_tips  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
@@ -141,14 +141,20 @@ def westergaard_stress(z: np.ndarray, a: float, s11: float, s22: float, s12: flo
     return sxx, syy, sxy
 
 
-def exact_sampled_kink(beta: float, a: float, s: float, r0: float) -> float:
-    """Direction (radians, from the crack direction) of the largest sigma_tt at r0 from the tip
-    of the exact infinite-plate field."""
+def exact_sampled_max(beta: float, a: float, s: float, r0: float) -> tuple[float, float]:
+    """Direction (radians, from the crack direction) and value of the largest sigma_tt at r0
+    from the tip of the exact infinite-plate field."""
     s11, s22, s12 = s * np.sin(beta)**2, s * np.cos(beta)**2, s * np.sin(beta) * np.cos(beta)
     th = np.linspace(-np.pi + 1e-3, np.pi - 1e-3, 100001)
     sxx, syy, sxy = westergaard_stress(a + r0 * np.exp(1j * th), a, s11, s22, s12)
     stt = sxx * np.sin(th)**2 + syy * np.cos(th)**2 - 2 * sxy * np.sin(th) * np.cos(th)
-    return float(th[np.argmax(stt)])
+    k = int(np.argmax(stt))
+    return float(th[k]), float(stt[k])
+
+
+def exact_sampled_kink(beta: float, a: float, s: float, r0: float) -> float:
+    """Direction of the largest sigma_tt at r0 of the exact field (see exact_sampled_max)."""
+    return exact_sampled_max(beta, a, s, r0)[0]
 
 
 def test_westergaard_field_has_the_closed_form_intensities():
@@ -188,6 +194,7 @@ def inclined_plate(beta: float, h: float, a: float = 1.0, s: float = 1.0e5, half
 
 
 KINK_BOUND_EXACT_DEG = 5.0     # measured at most 2.5
+SIGMA_BOUND_EXACT = 0.08       # sampled sigma_theta_max against the exact field at h = r0 = a/10
 
 
 @pytest.mark.parametrize("beta_deg", [30.0, 45.0, 60.0])
@@ -198,26 +205,27 @@ def test_sampled_kink_against_generalized_mts(beta_deg):
     disc, u = _solve_all(problem)
     states = evaluate_tips(problem, disc, u, "sampled_stress", None, [2 * a])
     assert len(states) == 2
-    # the default r0 is 0.1 x half the length; the stress is sampled no closer than 1.5 h
-    r0 = sampling_radius(problem, 0.1 * a)
+    # the default r0 is 0.1 x half the length: sampled there (the singular field plus the
+    # regular stress fitted farther out)
+    r0 = 0.1 * a
     K0 = s * np.sqrt(np.pi * a)
     KI, KII, T = K0 * np.cos(beta)**2, K0 * np.sin(beta) * np.cos(beta), -s * np.cos(2 * beta)
     th_gmts, s_gmts = max_sigma_theta(KI, KII, T, r0)
     th_mts = float(kink_angle(KI, KII))
-    th_exact = exact_sampled_kink(beta, a, s, r0)
+    th_exact, s_exact = exact_sampled_max(beta, a, s, r0)
     for st in states:
-        assert st.K_I is None and st.grows
+        assert st.grows
         d_gmts = np.degrees(st.kink - th_gmts)
         d_exact = np.degrees(st.kink - th_exact)
         print(f"beta = {beta_deg}: sampled kink {np.degrees(st.kink):.2f}, GMTS "
               f"{np.degrees(th_gmts):.2f} (diff {d_gmts:+.2f}), MTS {np.degrees(th_mts):.2f}, "
               f"exact field {np.degrees(th_exact):.2f} (diff {d_exact:+.2f}); sigma_theta_max "
-              f"{st.sigma_theta_max:.4g} vs GMTS {s_gmts:.4g}")
-        # at r0/a = 0.15 the two-term generalized MTS is itself several degrees off the exact
+              f"{st.sigma_theta_max:.4g} vs GMTS {s_gmts:.4g}, exact field {s_exact:.4g}")
+        # at r0/a = 0.1 the two-term generalized MTS is itself several degrees off the exact
         # field, so the sampled kink is held to the exact field, and to GMTS within that gap
         assert abs(d_exact) <= KINK_BOUND_EXACT_DEG
         assert abs(d_gmts) <= KINK_BOUND_EXACT_DEG + abs(np.degrees(th_exact - th_gmts))
-        assert st.sigma_theta_max == pytest.approx(s_gmts, rel=0.12)   # measured within 7.7 %
+        assert st.sigma_theta_max == pytest.approx(s_exact, rel=SIGMA_BOUND_EXACT)
         # the T-stress moves the angle the way the generalized criterion says
         if T < -1e-6 * s:
             assert abs(st.kink) < abs(th_mts) - np.radians(5.0)
@@ -343,16 +351,13 @@ def test_inclined_crack_grows_perpendicular_to_the_load(tmp_path, method):
         assert np.degrees(np.arctan2(d[1], d[0])) == pytest.approx(ev["angle_deg"], abs=1e-9)
         assert -180.0 < ev["angle_deg"] <= 180.0
         assert ev["sigma_theta_max"] >= 1.0e3
-        if method == "sampled_stress":
-            assert ev["K_I"] is None and ev["K_II"] is None
-        else:
-            assert ev["K_I"] > 0
+        assert ev["K_I"] > 0                  # both criteria start from the interaction integral
     assert len(tips) == 2
     for tp in tips:
         assert set(tp) >= {"crack", "point", "direction_deg", "K_I", "K_II", "sigma_theta_max",
                            "kink_deg"}
         assert tp["crack"] == 0 and abs(tp["kink_deg"]) < 10.0 and tp["sigma_theta_max"] > 1.0e3
-        assert (tp["K_I"] is None) == (method == "sampled_stress")
+        assert tp["K_I"] > 0 and {"T", "r0", "closed"} <= set(tp)
 
     # a step holds the events of every tip that grew: two per step here, one series step per
     # solved state
@@ -550,3 +555,91 @@ def test_closed_crack_kinks_in_shear_not_backwards():
         assert st.K_I < 0
         assert abs(np.degrees(st.kink)) == pytest.approx(70.53, abs=0.05)
         assert np.sign(st.kink) == -np.sign(st.K_II)
+
+
+# -- 6. a crack runs out; a symmetric mode-I crack grows straight -------------------------------
+
+RUN_OUT = STRIP.replace("growth_length = 0.8", "growth_length = 0.35")
+
+
+@pytest.mark.parametrize("method", ["interaction_integral", "sampled_stress"])
+def test_crack_runs_out_across_the_strip(tmp_path, method):
+    """0.5 + 3 x 0.35 = 1.55; the next segment would end 0.1 m (< 0.35 / 2) short of the far
+    edge, so it is extended to meet it and the strip separates (it once stopped 1.2e-4 m short
+    with sampled stress). Two ranks give the same events."""
+    text = RUN_OUT.replace("FRACTURE", f'method = "{method}"')
+    summary, _, log = run_scene(tmp_path, text, "one")
+    assert summary["static"]["separated"] is True and summary["bodies"] == 2
+    events = summary["events"]
+    assert len(events) == 4
+    assert events[-1]["to"][0] == pytest.approx(2.0, abs=1e-9)
+    assert events[-1]["extended"] is True and events[-1]["reached"] is not None
+    assert not any(e["extended"] for e in events[:-1])
+    assert all(abs(e["angle_deg"]) < 5.0 for e in events)
+    assert "extended to meet" in log
+    for e in events:
+        assert set(e) >= {"K_I", "K_II", "T", "closed"}
+    if method == "sampled_stress":
+        s2, _, _ = run_scene(tmp_path, text, "two", ranks=2)
+        assert len(s2["events"]) == len(events)
+        for a, b in zip(events, s2["events"]):
+            np.testing.assert_allclose(a["to"], b["to"], atol=1e-9)
+            assert a["K_I"] == pytest.approx(b["K_I"], rel=1e-8)
+
+
+WATER_CRACK = """
+[scene]
+name = "wet"
+gravity = 0.0
+[mesh]
+size = 0.1
+origin = ORIGIN
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 1.0e3
+[domain]
+boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
+[[cracks]]
+points = [[2.013, 4.0], [2.013, 3.0]]
+[water]
+level = 4.0
+[[supports]]
+side = "bottom"
+fix = "xy"
+[fracture]
+method = "METHOD"
+growth_length = 0.3
+max_events = 2
+"""
+
+
+@pytest.mark.parametrize("origin", ["[0.0, 0.0]", "[0.037, 0.061]"])
+@pytest.mark.parametrize("method", ["interaction_integral", "sampled_stress"])
+def test_water_filled_crack_grows_straight_down(tmp_path, method, origin):
+    """Pure mode I by symmetry: every segment within 2 degrees of -90 (sampled stress once
+    turned to -104 and -144 degrees here, and zigzagged by +-90 with growth_length = h)."""
+    text = WATER_CRACK.replace("METHOD", method).replace("ORIGIN", origin)
+    summary, _, _ = run_scene(tmp_path, text, "wet")
+    events = summary["events"]
+    assert len(events) == 2
+    for e in events:
+        assert e["angle_deg"] == pytest.approx(-90.0, abs=2.0)
+
+
+@pytest.mark.parametrize("beta_deg", [30.0, 60.0])
+def test_the_criteria_agree_where_the_singular_field_dominates(beta_deg):
+    """At r0 = 0.005 a the singular field dominates sigma_theta: both criteria grow the tips
+    and kink within 5 degrees of each other (measured 3.0 and 2.1), sampled stress within 2
+    degrees of the exact field's direction (measured 0.4 and 0.5)."""
+    a, s, h, r0 = 1.0, 1.0e5, 0.1, 0.005
+    beta = np.radians(beta_deg)
+    problem = inclined_plate(beta, h, a, s)
+    disc, u = _solve_all(problem)
+    ii = evaluate_tips(problem, disc, u, "interaction_integral", r0, [2 * a])
+    ss = evaluate_tips(problem, disc, u, "sampled_stress", r0, [2 * a])
+    th_exact = exact_sampled_kink(beta, a, s, r0)
+    for i, j in zip(ii, ss):
+        assert i.grows and j.grows
+        assert abs(np.degrees(i.kink - j.kink)) <= 5.0
+        assert abs(np.degrees(j.kink - th_exact)) <= 2.0
