@@ -1,8 +1,8 @@
 """A run: check the scene, set up the outputs, run the stages, record success or failure.
 
 Only what the scene asks for is done: a scene without cracks does no crack or contact work,
-one without [fracture] judges no tips. The static stage is pmm.static_stage; the dynamic stage
-is not implemented yet (a run stops at separation).
+one without [fracture] judges no tips. The static stage is pmm.static_stage, the dynamic stage
+pmm.dynamic_stage; ``run_stages`` composes them (analysis.static, analysis.dynamic).
 """
 
 from __future__ import annotations
@@ -23,7 +23,7 @@ from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, scene_to_toml
 from .snapshot import crack_faces, piece_fields
 from .solvers.options import apply_solver_options
-from .solvers.static import SolverError
+from .solvers.static import NoStaticEquilibrium, SolverError
 from .static_stage import StaticStage, mesh_counts
 
 
@@ -32,7 +32,8 @@ class RunFailed(RuntimeError):
 
 
 def check_solvable(scene: Scene) -> None:
-    """Refuse scenes whose static problem has no supports (it has no unique solution)."""
+    """Refuse scenes whose static problem has no supports (it has no unique solution); a
+    dynamic-only run (static = false) needs none: a free body falls."""
     if scene.analysis.static and not scene.supports:
         raise SceneError(scene.path, "supports",
                          "a static analysis needs at least one [[supports]] entry to hold the bodies")
@@ -89,8 +90,7 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
                     " ".join(f"-{k} {v}" for k, v in sorted(options.items()) if v))
         outputs = Outputs(out_dir, scene.name, comm,
                           with_cracks=bool(scene.cracks) or len(scene.bodies) > 1)
-        StaticStage(scene, problem_from_scene(scene), outputs, summary, comm, timings,
-                    t_start).run()
+        run_stages(scene, outputs, summary, comm, timings, t_start)
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         summary.complete()
@@ -105,6 +105,50 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm) -> Summary:
         summary.set_timings(timings)
         summary.fail(message)
         raise RunFailed(message) from err
+
+
+def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
+               timings: dict[str, float], t_start: float) -> None:
+    """The static stage (analysis.static), then the dynamic one: always with dynamic = "on"
+    (from the last static state, or from rest without a static stage); with "auto" when the
+    static stage cut a body apart or found no static equilibrium (from rest then)."""
+    from .dynamic_stage import DynamicStage
+    problem = problem_from_scene(scene)
+    mode = scene.analysis.dynamic
+    disc, start, why = None, None, None
+    if scene.analysis.static:
+        stage = StaticStage(scene, problem, outputs, summary, comm, timings, t_start)
+        try:
+            problem = stage.run()
+            if stage.separated:
+                why = "a crack path cut a body apart"
+            elif stage.solved is not None:
+                start = _all_covers(stage.solved, comm)
+        except NoStaticEquilibrium as err:
+            if mode == "off":
+                raise
+            problem, why = stage.problem, str(err)
+            summary.warn(f"static stage: {err}; the dynamic stage takes over")
+            summary.update(static={"steps": len(outputs.pieces.steps), "events": len(stage.events),
+                                   "separated": False, "equilibrium": False})
+        disc = stage.disc
+    if mode == "off" or (mode == "auto" and why is None):
+        return
+    if why is not None:
+        logger.info("static stage ends: %s; the dynamic stage starts from rest", why)
+    if disc is None:
+        disc = discretize(problem)
+        summary.update(mesh=mesh_counts(disc), bodies=count_parts(disc.covers))
+    DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
+                 offset=len(outputs.pieces.steps), start=start).run()
+
+
+def _all_covers(sol, comm: MPI.Comm) -> np.ndarray:
+    """The static solution at every cover, on every rank (ncovers, 2)."""
+    if sol.all_cover_u is not None:
+        return sol.all_cover_u
+    lay = sol.layout
+    return np.concatenate(comm.allgather(sol.cover_u[:lay.n_owned]))
 
 
 class Outputs:

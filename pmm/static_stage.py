@@ -46,6 +46,8 @@ class StaticStage:
         self.step = 0
         self.disc: Discretization | None = None
         self.bulk: Assembly | None = None      # kept from one step to the next (PETSc objects)
+        self.separated = False                 # the stage ended because a body was cut apart
+        self.solved: StaticSolution | None = None   # the last solved state (on self.disc)
 
     def run(self) -> Problem:
         try:
@@ -99,9 +101,8 @@ class StaticStage:
         self.summary.update(static={"steps": self.step + 1, "events": len(self.events),
                                     "separated": True}, tips=[])
         self._save()
-        if self.scene.analysis.dynamic != "off":
-            logger.warning("the dynamic stage is not implemented in this version: stopping at "
-                           "separation")
+        self.separated = True
+        self.solved = None
 
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:
         """Assemble (or patch) the bulk system and solve, with the open-close iteration when
@@ -154,6 +155,7 @@ class StaticStage:
     def _write(self, sol: StaticSolution, contact: ContactResult | None,
                states: list[TipState]) -> None:
         t0 = time.perf_counter()
+        self.solved = sol
         self.outputs.write(float(self.step), self.problem, self.disc, sol, contact)
         record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
                       stage="static", step=self.step, time=float(self.step))

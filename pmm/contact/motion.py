@@ -1,0 +1,212 @@
+"""Contact between moving parts in one time step: penalty springs on the pairs of
+pmm.contact.search, Mohr-Coulomb open / stick / slip (pmm.contact.law's springs and signs).
+
+The unknown of a step is the increment du. A pair has the current normal gap g0_n (from the
+search) and a shear offset g0_t (the tangential displacement its shear spring has taken since
+it stuck, carried from step to step while it sticks; at the friction limit when it slips), so
+that in the step g_n = g0_n + Gn du and g_t = g0_t + Gt du, with G the jump operator u_b - u_a
+of pmm.contact.points. A closed pair carries sigma_n = -k_n g_n; a sticking one also
+tau = -k_s g_t; a slipping one tau = -s (c + tan(phi) sigma_n), s the slip direction.
+
+Strength once broken: cohesion and tensile strength ([joints]) belong only to the pairs that
+touch when the dynamic stage starts (a joint that has not moved yet). A pair that opens or
+slips loses both for good (its point is broken: friction only, no tension); pairs that form
+later, between parts that met in motion, never have them.
+
+Energies: the penalty energy of the springs, and the friction work (dissipated, positive)
+summed over the accepted steps.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..discretize import Discretization
+from ..problem import Problem
+from ..solvers.static import ExtraElements
+from .iteration import scene_law
+from .law import OPEN, SLIP, STATE_NAMES, STICK
+from .points import ContactPoints
+from .search import Boundary, Pairs, boundary, find_pairs
+from ..geometry.grid import barycentric
+
+#: the search reaches this multiple of the largest predicted move of the step ...
+REACH_MOVES = 3.0
+#: ... and at least this fraction of h
+REACH_MIN = 0.02
+
+
+@dataclass
+class _Active:
+    """The pairs of the current step and their trial states."""
+
+    pairs: Pairs
+    points: ContactPoints
+    covers: np.ndarray          # (m, 6) global covers [a's three, b's three]
+    Gn: np.ndarray              # (m, 12)
+    Gt: np.ndarray
+    g0n: np.ndarray
+    g0t: np.ndarray
+    cohesion: np.ndarray        # (m,) per pair: the joint's, or 0 once broken
+    tensile: np.ndarray
+    state: np.ndarray
+    sign: np.ndarray
+    g_n: np.ndarray             # after the last solve
+    g_t: np.ndarray
+    dgt: np.ndarray             # tangential increment of the last solve
+
+
+class MovingContact:
+    """Pairs found at every step; per sample point, the state carried between steps."""
+
+    def __init__(self, scene, problem: Problem, disc: Discretization):
+        self.law = scene_law(scene, problem)
+        self.h = problem.h
+        self.disc = disc
+        self.pc = disc.covers.piece_covers
+        self.bnd: Boundary = boundary(problem, disc)
+        s = len(self.bnd)
+        self.state = np.full(s, OPEN, dtype=np.int8)      # carried per sample point
+        self.sign = np.zeros(s)
+        self.g_t = np.zeros(s)
+        self.partner = np.full(s, -1, dtype=np.int64)     # part of the edge it touched
+        self.strong = None                                # set by the first search
+        self.active: _Active | None = None
+        self._penalty = 0.0
+
+    # -- a step ---------------------------------------------------------------------------------
+
+    def search(self, u: np.ndarray, pred: np.ndarray) -> None:
+        """The pairs at the positions u (global array), reaching past the step's predicted
+        move ``pred``; their states start from the last accepted ones."""
+        U = u.reshape(-1, 2)
+        move = float(np.max(np.linalg.norm(pred.reshape(-1, 2), axis=1), initial=0.0))
+        reach = max(REACH_MOVES * move, REACH_MIN * self.h)
+        b = self.bnd
+        pairs = find_pairs(b, U, self.pc, reach)
+        s, e = pairs.sample, pairs.edge
+        if self.strong is None:       # the joints that touch at the start keep their strength
+            self.strong = np.zeros(len(b), dtype=bool)
+            self.strong[s[pairs.gap <= REACH_MIN * self.h]] = True
+        same = self.partner[s] == b.edge_part[e]
+        state = np.where(same, self.state[s], OPEN).astype(np.int8)
+        state[(state == OPEN) & (pairs.gap <= 0)] = STICK
+        g0t = np.where(same & (state != OPEN), self.g_t[s], 0.0)
+        sign = np.where(same, self.sign[s], 0.0)
+        pa, pb = b.piece[s], b.edge_piece[e]
+        Xb = b.edge_X[e, 0] + pairs.t[:, None] * (b.edge_X[e, 1] - b.edge_X[e, 0])
+        phi_b = barycentric(self.disc.grid.triangle_xy(self.disc.pieces.tri[pb]), Xb)
+        pts = ContactPoints(pairs.x, pa, pb, b.phi[s], phi_b, pairs.normal, b.weight[s],
+                            b.edge_crack[b.edge[s]])
+        G = pts.jump_operator()
+        Gn = np.einsum("mak,ma->mk", G, pts.normal)
+        Gt = np.einsum("mak,ma->mk", G, pts.tangent)
+        coh = np.where(self.strong[s], self.law.cohesion, 0.0)
+        ten = np.where(self.strong[s], self.law.tensile, 0.0)
+        m = len(s)
+        self.active = _Active(pairs, pts, np.concatenate([self.pc[pa], self.pc[pb]], axis=1),
+                              Gn, Gt, pairs.gap.copy(), g0t, coh, ten, state, sign,
+                              pairs.gap.copy(), g0t.copy(), np.zeros(m))
+
+    def reset_step(self) -> None:
+        """The step is taken again (smaller dt): the next search starts from the accepted states."""
+        self.active = None
+
+    def terms(self) -> ExtraElements:
+        """K (m, 12, 12) and f (m, 12) of the pairs for their trial states."""
+        A, law = self.active, self.law
+        w = A.points.weight
+        closed = A.state != OPEN
+        stick = A.state == STICK
+        slip = A.state == SLIP
+        kn, ks = law.k_n * w * closed, law.k_s * w * stick
+        K = kn[:, None, None] * A.Gn[:, :, None] * A.Gn[:, None, :]
+        K += ks[:, None, None] * A.Gt[:, :, None] * A.Gt[:, None, :]
+        fr = w * A.sign * law.tan_phi * law.k_n * slip
+        K -= fr[:, None, None] * A.Gt[:, :, None] * A.Gn[:, None, :]
+        f = -(kn * A.g0n)[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
+        f += (-(w * A.sign * A.cohesion * slip) + fr * A.g0n)[:, None] * A.Gt
+        return ExtraElements(A.points.piece_a, A.covers, K, f)
+
+    def update(self, du: np.ndarray) -> int:
+        """New trial states from the increment of the last solve; the number that changed."""
+        A, law = self.active, self.law
+        g_cov = du.reshape(-1, 2)[A.covers].reshape(-1, 12)
+        dgn = np.einsum("mk,mk->m", A.Gn, g_cov)
+        dgt = np.einsum("mk,mk->m", A.Gt, g_cov)
+        g_n, g_t = A.g0n + dgn, A.g0t + dgt
+        sigma_n = -law.k_n * g_n
+        state, sign = A.state, A.sign
+        new, new_sign = state.copy(), sign.copy()
+        limit = A.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+        closing = (state == OPEN) & (g_n < 0)
+        closing_slip = closing & (np.abs(law.k_s * dgt) > limit)
+        new[closing] = STICK
+        new[closing_slip] = SLIP
+        new_sign[closing_slip] = np.sign(dgt[closing_slip])
+        torn = (state != OPEN) & (sigma_n < -A.tensile)
+        new[torn] = OPEN
+        slips = (state == STICK) & ~torn & (np.abs(law.k_s * g_t) > limit)
+        new[slips] = SLIP
+        new_sign[slips] = np.sign(g_t[slips])
+        reverse = (state == SLIP) & ~torn & (sign * dgt < 0)
+        new[reverse & (limit > 0)] = STICK
+        free = reverse & (limit <= 0)
+        new_sign[free] = np.sign(dgt[free])
+        changed = int(np.sum(new != state))
+        # a point that re-sticks after slipping holds the limit it slipped at
+        back = (state == SLIP) & (new == STICK)
+        A.g0t = np.where(back, sign * limit / law.k_s, A.g0t)
+        A.state, A.sign = new, new_sign
+        A.g_n, A.g_t, A.dgt = g_n, g_t, dgt
+        return changed
+
+    def accept(self, du: np.ndarray) -> float:
+        """Keep the step's states per sample point; returns the friction work of the step."""
+        A, law = self.active, self.law
+        s = A.pairs.sample
+        self.state[:] = OPEN
+        self.partner[:] = -1
+        self.g_t[:] = 0.0
+        closed = A.state != OPEN
+        sigma_n = np.where(closed, -law.k_n * A.g_n, 0.0)
+        limit = A.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+        slip = A.state == SLIP
+        stick = A.state == STICK
+        self.state[s] = A.state
+        self.sign[s] = A.sign
+        self.partner[s] = self.bnd.edge_part[A.pairs.edge]
+        self.g_t[s] = np.where(stick, A.g_t, np.where(slip, A.sign * limit / law.k_s, 0.0))
+        broken = slip | (A.state == OPEN)
+        self.strong[s[broken]] = False
+        w = A.points.weight
+        self._penalty = float(np.sum(0.5 * w * (law.k_n * A.g_n**2 * closed
+                                                + law.k_s * A.g_t**2 * stick)))
+        self._last = A
+        self.active = None
+        return float(np.sum(w * limit * np.abs(A.dgt) * slip))
+
+    # -- what is recorded -----------------------------------------------------------------------
+
+    def penalty_energy(self) -> float:
+        return self._penalty
+
+    def counts(self) -> dict[str, int]:
+        A = getattr(self, "_last", None)
+        if A is None:
+            return {name: 0 for name in STATE_NAMES}
+        return {name: int(np.sum(A.state == k)) for k, name in enumerate(STATE_NAMES)}
+
+    def result(self):
+        """The last accepted pairs in the form of the crack-face output (a ContactResult's
+        fields: points, jump = g_n n + g_t t, state, slip_sign, law)."""
+        A = getattr(self, "_last", None)
+        if A is None:
+            return None
+        from types import SimpleNamespace
+        p = A.points
+        jump = A.g_n[:, None] * p.normal + A.g_t[:, None] * p.tangent
+        return SimpleNamespace(points=p, jump=jump, state=A.state, slip_sign=A.sign,
+                               law=self.law)

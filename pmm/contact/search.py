@@ -1,0 +1,153 @@
+"""Contact search between moving parts: sample points of the boundaries against the edges of
+the other parts, at the current positions (numpy and a k-d tree, never all pairs).
+
+A part is a connected set of pieces (joined through shared covers): a body, or a piece of one
+that a crack cut off. Its boundary is the body-boundary edges and the crack faces of its
+pieces. Each boundary edge is sampled at its 2 Gauss points (the weights are then exact, so a
+flat contact passes the penalty patch); DDA's vertex-to-edge test is done with these points
+against the edges of the other parts. Points and edges move with their pieces: a point's
+current position is its reference position plus the interpolation of its piece's three cover
+displacements (the affine image of the reference piece).
+
+A point and an edge are a pair when they face each other (their outward normals opposed), the
+point's projection falls on the edge, and the signed distance along the edge's outward normal
+lies within ``reach`` (a penetration counts, down to ``-reach``). Each point keeps its nearest
+edge. The candidates come from a k-d tree query of the points around the edges' midpoints
+within ``reach`` plus the longest half edge.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+from scipy.spatial import cKDTree
+
+from ..discretize import Discretization
+from ..fem.edges import Edges, cut_edges, on_segments
+from ..fem.supports import GAUSS_T, GAUSS_W
+from ..geometry.grid import barycentric
+from ..problem import Problem
+from .points import _body_boundary_segments
+
+#: facing: the two outward normals make at least this angle's cosine, negated
+FACING = 0.5
+#: a projection may fall this fraction of the edge beyond its ends (corners)
+END_SLACK = 1e-6
+
+
+def part_labels(disc: Discretization) -> np.ndarray:
+    """Part of each piece (pieces joined through shared covers), 0..nparts-1."""
+    pc = disc.covers.piece_covers
+    n = len(pc)
+    graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (np.repeat(np.arange(n), 3),
+                                                         n + pc.ravel())),
+                       shape=(n + disc.covers.n,) * 2)
+    _, label = connected_components(graph, directed=False)
+    _, part = np.unique(label[:n], return_inverse=True)
+    return part
+
+
+@dataclass(frozen=True)
+class Boundary:
+    """The parts' boundary edges and their sample points, in the reference configuration."""
+
+    edge_piece: np.ndarray      # (e,)
+    edge_X: np.ndarray          # (e, 2, 2) reference end points (piece on the left)
+    edge_phi: np.ndarray        # (e, 2, 3) shape values of the piece's triangle at the ends
+    edge_part: np.ndarray       # (e,)
+    edge_crack: np.ndarray      # (e,) crack index of a crack face, -1 on a body boundary
+    piece: np.ndarray           # (s,) piece of each sample point
+    X: np.ndarray               # (s, 2)
+    phi: np.ndarray             # (s, 3)
+    weight: np.ndarray          # (s,) length the point stands for
+    part: np.ndarray            # (s,)
+    edge: np.ndarray            # (s,) the edge it samples
+
+    def __len__(self) -> int:
+        return len(self.piece)
+
+
+def boundary(problem: Problem, disc: Discretization) -> Boundary:
+    """Body-boundary edges and crack faces of every piece, with their Gauss points."""
+    edges = cut_edges(disc.pieces)
+    segs = _body_boundary_segments(problem)
+    outer = edges.subset(on_segments(edges, disc.pieces.body, segs, 1e-9 * problem.h))
+    faces = disc.faces.subset(disc.faces.length > 0)
+    crack = disc.face_crack[disc.faces.length > 0]
+    e = Edges.concat([outer, faces])
+    e_crack = np.concatenate([np.full(len(outer.piece), -1), crack]).astype(np.int64)
+    part = part_labels(disc)
+    tri = disc.grid.triangle_xy(disc.pieces.tri[e.piece])
+    phi = np.stack([barycentric(tri, e.xy[:, 0]), barycentric(tri, e.xy[:, 1])], axis=1)
+    k = len(GAUSS_T)
+    s_edge = np.tile(np.arange(len(e.piece)), k)
+    t = np.repeat(np.asarray(GAUSS_T, float), len(e.piece))
+    X = e.xy[s_edge, 0] + t[:, None] * (e.xy[s_edge, 1] - e.xy[s_edge, 0])
+    w = np.repeat(np.asarray(GAUSS_W, float), len(e.piece)) * e.length[s_edge]
+    s_phi = (1 - t)[:, None] * phi[s_edge, 0] + t[:, None] * phi[s_edge, 1]
+    return Boundary(e.piece, e.xy, phi, part[e.piece], e_crack, e.piece[s_edge], X, s_phi, w,
+                    part[e.piece[s_edge]], s_edge)
+
+
+@dataclass(frozen=True)
+class Pairs:
+    """Sample points facing an edge of another part, at the current positions."""
+
+    sample: np.ndarray          # (m,) sample point ids
+    edge: np.ndarray            # (m,) edge ids
+    t: np.ndarray               # (m,) position of the foot on the edge, 0..1
+    x: np.ndarray               # (m, 2) current position of the sample point
+    normal: np.ndarray          # (m, 2) unit, from the point's part into the edge's part
+    gap: np.ndarray             # (m,) signed distance, negative when the point penetrates
+
+    def __len__(self) -> int:
+        return len(self.sample)
+
+
+def current_edges(b: Boundary, cover_u: np.ndarray, piece_covers: np.ndarray) -> np.ndarray:
+    """(e, 2, 2) current end points of the boundary edges, from cover displacements (n, 2)."""
+    u = cover_u[piece_covers[b.edge_piece]]                    # (e, 3, 2)
+    return b.edge_X + np.einsum("eak,ekc->eac", b.edge_phi, u)
+
+
+def current_points(b: Boundary, cover_u: np.ndarray, piece_covers: np.ndarray) -> np.ndarray:
+    u = cover_u[piece_covers[b.piece]]
+    return b.X + np.einsum("sk,skc->sc", b.phi, u)
+
+
+def find_pairs(b: Boundary, cover_u: np.ndarray, piece_covers: np.ndarray,
+               reach: float) -> Pairs:
+    """Each sample point's nearest facing edge of another part within ``reach``."""
+    xe = current_edges(b, cover_u, piece_covers)
+    xs = current_points(b, cover_u, piece_covers)
+    d = xe[:, 1] - xe[:, 0]
+    length = np.linalg.norm(d, axis=1)
+    n_edge = np.stack([d[:, 1], -d[:, 0]], -1) / length[:, None]        # outward
+    n_point = n_edge[b.edge]
+    mid = 0.5 * (xe[:, 0] + xe[:, 1])
+    radius = reach + 0.5 * float(length.max(initial=0.0))
+    if len(xs) == 0:
+        return _none()
+    found = cKDTree(xs).sparse_distance_matrix(cKDTree(mid), radius, output_type="ndarray")
+    i, j = found["i"].astype(np.int64), found["j"].astype(np.int64)
+    ok = b.part[i] != b.edge_part[j]
+    ok &= np.einsum("mk,mk->m", n_point[i], n_edge[j]) < -FACING
+    i, j = i[ok], j[ok]
+    rel = xs[i] - xe[j, 0]
+    t = np.einsum("mk,mk->m", rel, d[j]) / length[j] ** 2
+    gap = np.einsum("mk,mk->m", rel, n_edge[j])
+    ok = (t >= -END_SLACK) & (t <= 1 + END_SLACK) & (gap < reach) & (gap > -reach)
+    i, j, t, gap = i[ok], j[ok], np.clip(t[ok], 0.0, 1.0), gap[ok]
+    order = np.lexsort((np.abs(gap), i))
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = i[order][1:] != i[order][:-1]
+    k = order[first]
+    return Pairs(i[k], j[k], t[k], xs[i[k]], -n_edge[j[k]], gap[k])
+
+
+def _none() -> Pairs:
+    z = np.zeros(0)
+    return Pairs(z.astype(np.int64), z.astype(np.int64), z, np.zeros((0, 2)), np.zeros((0, 2)), z)

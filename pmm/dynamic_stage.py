@@ -1,0 +1,267 @@
+"""The dynamic stage: Newmark time stepping of M a + K u = f + f_contact, bodies in contact.
+
+One method per step of the loop (``run``): find the contact pairs at the current positions,
+take the Newmark step with the open-close iteration inside it, control the step size, record
+(probes every step, energy and the series every ``output.every`` steps), show progress.
+
+Newmark in increments: with the predictor p = dt v_n + dt^2 (1/2 - beta) a_n, the step solves
+
+    (K + M / (beta dt^2) + C) du = f - K u_n + M p / (beta dt^2) + f_C
+
+(C, f_C: the contact springs and forces of the step's states, pmm.contact.motion), then
+a_{n+1} = (du - p) / (beta dt^2), v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1}),
+u_{n+1} = u_n + du (sfepy's NewmarkTS has the same predictor / corrector on a cached
+effective matrix). Why a loop on one KSP and not a TS: pmm.solvers.dynamic.
+
+Time: the stage's own time t runs from 0 to ``[dynamic] duration``; the series and the probes
+get the physical time ``offset + t``, with ``offset`` the number of static steps before it
+(0 without a static stage), so the time axis continues after the static steps (0, 1, 2, ...).
+
+Start: from the last solved static state when the static stage ended in equilibrium on the
+same discretization; otherwise (the static stage cut a body apart, or found no equilibrium,
+or there was none) from rest at u = 0 with the loads applied at t = 0.
+
+The bulk is linear (small strain on the reference geometry: K is built once). Bodies move by
+their cover displacements: the current position of a point of a piece is its reference
+position plus the piece's interpolated displacement (the affine image of the reference piece
+under its three covers), and contact is found on those positions at every step.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from .contact.law import STATE_NAMES
+from .contact.motion import MovingContact
+from .discretize import Discretization
+from .io import Summary
+from .log import logger
+from .problem import Problem
+from .scene import Scene
+from .solvers.dynamic import DynamicSolver, dynamic_options
+from .solvers.static import SolverError, StaticSolution
+from .static_stage import record_probes
+
+#: a step is cut by this factor when it does not settle or moves too far
+CUT = 0.3
+#: a step must not move any point more than this fraction of h
+MAX_MOVE = 0.25
+#: after this many quiet steps the step grows back (by 1 / CUT, at most to time_step)
+QUIET_STEPS = 10
+#: smallest step, relative to time_step, before the stage gives up
+MIN_STEP = 1e-6
+#: seconds of wall clock between two progress lines
+PROGRESS_EVERY = 3.0
+
+
+def densities(scene: Scene, problem: Problem) -> np.ndarray:
+    """Density of each material: given, or unit_weight / gravity."""
+    out = []
+    for name, m in scene.materials.items():
+        if m.density is not None:
+            out.append(m.density)
+        elif scene.gravity > 0 and m.unit_weight > 0:
+            out.append(m.unit_weight / scene.gravity)
+        else:
+            raise SolverError(f"material '{name}' has no mass for the dynamic stage: give "
+                              "density (it cannot come from unit_weight / gravity here)")
+    return np.array(out, float)
+
+
+class DynamicStage:
+    """One run of the dynamic stage from a state of ``disc`` (``start``: cover displacements
+    (ncovers, 2) of every cover, or None for rest at u = 0)."""
+
+    def __init__(self, scene: Scene, problem: Problem, disc: Discretization, outputs,
+                 summary: Summary, comm: MPI.Comm, timings: dict[str, float],
+                 offset: float, start: np.ndarray | None = None, world=None):
+        from petsc4py import PETSc
+        self.scene, self.problem, self.disc, self.outputs = scene, problem, disc, outputs
+        self.summary, self.comm, self.timings = summary, comm, timings
+        self.offset = float(offset)
+        self.cfg = scene.dynamic
+        self.every = scene.output.every
+        self.beta, self.gamma = self.cfg.beta, self.cfg.gamma
+        dynamic_options()
+        t0 = time.perf_counter()
+        self.solver = DynamicSolver(problem, disc, world or PETSc.COMM_WORLD,
+                                    densities(scene, problem))
+        n = disc.n_dofs
+        self.u = np.zeros(n) if start is None else np.asarray(start, float).ravel().copy()
+        self.v = np.zeros(n)
+        self.f = self.solver.external()
+        self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u))
+        self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
+                        else None)
+        self.timings["assemble"] += time.perf_counter() - t0
+        self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
+        self.energy: list[dict] = []
+        self.friction_work = 0.0
+        self.history: list[list[float]] = []
+        self.probe_rows_written = 0
+
+    def run(self) -> None:
+        try:
+            logger.info("dynamic stage: %d covers, duration %g s, time step %g s, beta %g, "
+                        "gamma %g%s", self.disc.covers.n, self.cfg.duration, self.dt, self.beta,
+                        self.gamma, ", contact search on" if self.contact else "")
+            self._record(written=True)
+            wall0 = last = time.perf_counter()
+            end = self.cfg.duration * (1 - 1e-12)
+            while self.t < end:
+                self._advance(self.cfg.duration - self.t)
+                self._record(written=self.step % self.every == 0 or self.t >= end)
+                now = time.perf_counter()
+                if now - last >= PROGRESS_EVERY:
+                    self._progress(now - wall0)
+                    last = now
+            self._progress(time.perf_counter() - wall0)
+        finally:
+            self.solver.destroy()
+
+    # -- the steps ------------------------------------------------------------------------------
+
+    def _advance(self, room: float) -> None:
+        """One accepted step (at most ``room`` long): search, solve with the open-close
+        iteration, cut and retry when it does not settle or moves too far."""
+        while True:
+            dt = min(self.dt, room)
+            du, reason = self._try(dt)
+            if reason is None:
+                break
+            self._cut(reason)
+        c0 = 1.0 / (self.beta * dt * dt)
+        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+        a_new = c0 * (du - pred)
+        self.v = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+        self.a = a_new
+        self.u = self.u + du
+        if self.contact is not None:
+            self.friction_work += self.contact.accept(du)
+        self.t += dt
+        self.step += 1
+        self.quiet += 1
+        if self.quiet >= QUIET_STEPS and self.dt < self.cfg.time_step:
+            new = min(self.cfg.time_step, self.dt / CUT)
+            logger.info("dynamic step %d: t = %.4g s, time step grows from %.3g to %.3g s",
+                        self.step, self.t, self.dt, new)
+            self.dt, self.quiet = new, 0
+
+    def _try(self, dt: float) -> tuple[np.ndarray | None, str | None]:
+        """The increment du of a step of size dt, or why the step must be cut."""
+        c0 = 1.0 / (self.beta * dt * dt)
+        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+        t0 = time.perf_counter()
+        rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
+        if self.contact is None:
+            self.solver.set_step(c0, None)
+            du = self.solver.solve(rhs)
+        else:
+            self.contact.search(self.u, pred)
+            max_it = self.scene.contact.max_iterations
+            for it in range(1, max_it + 1):
+                extra = self.contact.terms()
+                self.solver.set_step(c0, extra)
+                du = self.solver.solve(rhs + self.solver.contact_vector(extra))
+                changed = self.contact.update(du)
+                if changed == 0:
+                    break
+            else:
+                self.timings["solve"] += time.perf_counter() - t0
+                return None, (f"the open-close iteration did not settle in {max_it} iterations "
+                              f"({changed} point(s) changing)")
+        self.timings["solve"] += time.perf_counter() - t0
+        move = float(np.max(np.abs(du))) if len(du) else 0.0
+        if move > MAX_MOVE * self.problem.h:
+            return None, f"a point moves {move:.3g} m > {MAX_MOVE} h in one step"
+        return du, None
+
+    def _cut(self, reason: str) -> None:
+        new = CUT * self.dt
+        if new < MIN_STEP * self.cfg.time_step:
+            raise SolverError(f"dynamic step {self.step} at t = {self.t:.4g} s: the time step "
+                              f"fell below {MIN_STEP:g} x time_step ({reason})")
+        logger.info("dynamic step %d: t = %.4g s, time step cut from %.3g to %.3g s: %s",
+                    self.step, self.t, self.dt, new, reason)
+        self.dt, self.quiet = new, 0
+        if self.contact is not None:
+            self.contact.reset_step()
+
+    # -- what a step records --------------------------------------------------------------------
+
+    def solution(self) -> StaticSolution:
+        """The current state in the form the outputs take (each rank's local covers)."""
+        lay = self.solver.layout
+        U = self.u.reshape(-1, 2)
+        return StaticSolution(lay, U[lay.local_covers], 0.0, 0, {}, U)
+
+    def energies(self) -> dict[str, float]:
+        """Kinetic, strain, gravity (minus the work of the loads), penalty, friction work."""
+        e = {"time": self.offset + self.t,
+             "kinetic": 0.5 * float(self.v @ self.solver.mult("M", self.v)),
+             "strain": 0.5 * float(self.u @ self.solver.mult("K", self.u)),
+             "gravity": -float(self.f @ self.u),
+             "penalty": self.contact.penalty_energy() if self.contact else 0.0,
+             "friction": self.friction_work}
+        e["total"] = e["kinetic"] + e["strain"] + e["gravity"] + e["penalty"] + e["friction"]
+        return e
+
+    def _record(self, written: bool) -> None:
+        t0 = time.perf_counter()
+        sol = self.solution()
+        time_now = self.offset + self.t
+        record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
+                      stage="dynamic", step=self.step, time=time_now)
+        if self.scene.probes:
+            last = [self.summary.data["probes"][p.name][-1] for p in self.scene.probes]
+            self.history.append([time_now] + [x for r in last for x in
+                                              (r["displacement"] or [np.nan] * 2)
+                                              + (r["stress"] or [np.nan] * 3)])
+        if written:
+            self.outputs.write(time_now, self.problem, self.disc, sol,
+                               self.contact.result() if self.contact else None)
+            self.energy.append(self.energies())
+            self.summary.update(dynamic={"steps": self.step, "time": self.t,
+                                         "offset": self.offset, "energy": self.energy,
+                                         "factorizations": self.solver.factorizations})
+            if self.contact is not None:
+                self.summary.update(contact=self.contact.counts())
+            self._write_probe_csv()
+            self.summary.write()
+        self.timings["output"] += time.perf_counter() - t0
+
+    def _write_probe_csv(self) -> None:
+        """probes.csv: time and ux, uy, sxx, syy, sxy of each probe, one row per dynamic step."""
+        if not self.scene.probes or self.comm.rank != 0:
+            return
+        path = self.summary.path.parent / "probes.csv"
+        rows = self.history[self.probe_rows_written:]
+        mode = "a" if self.probe_rows_written else "w"
+        with open(path, mode) as fh:
+            if not self.probe_rows_written:
+                cols = ["time"] + [f"{p.name}_{c}" for p in self.scene.probes
+                                   for c in ("ux", "uy", "sxx", "syy", "sxy")]
+                fh.write(",".join(cols) + "\n")
+            for r in rows:
+                fh.write(",".join(repr(float(x)) for x in r) + "\n")
+        self.probe_rows_written = len(self.history)
+
+    def _progress(self, wall: float) -> None:
+        rate = self.step / wall if wall > 0 else 0.0
+        left = (self.cfg.duration - self.t) / max(self.t, 1e-300) * wall
+        extra = ""
+        if self.contact is not None:
+            counts = self.contact.counts()
+            extra = ", " + ", ".join(f"{counts[k]} {k}" for k in STATE_NAMES)
+        logger.info("dynamic: t = %.4g of %.4g s, %d steps, %.1f steps/s, dt = %.3g s, about "
+                    "%.0f s left%s", self.t, self.cfg.duration, self.step, rate, self.dt, left,
+                    extra)
+
+
+def _can_touch(scene: Scene, problem: Problem, disc: Discretization) -> bool:
+    """Contact is searched when the material is in more than one part."""
+    from .geometry.covers import count_parts
+    return scene.contact is not None and count_parts(disc.covers) > 1

@@ -1,0 +1,181 @@
+"""The linear algebra of the dynamic stage: M, K and f once, and one persistent KSP on the
+effective operator K + M / (beta dt^2) (+ the contact springs of the step).
+
+Why a Newmark loop on one KSP and not a PETSc TS: the open-close iteration changes the operator
+inside a time step (each iteration adds or removes contact springs, and a step that does not
+settle is taken again with a smaller dt), and the contact pairs are found again at every step
+from the current positions. A TS owns its step and its Jacobian; here the stage decides, per
+step, whether the operator is the one already factored. While dt and the contact terms do not
+change, ``solve`` is a back-substitution with the factors PETSc keeps (the matrix is not
+touched, so its state does not change and the PC is not set up again).
+
+The KSP has the options prefix ``dyn_``; every ``ksp_``, ``pc_`` and ``mat_`` option of the
+static solve (pmm's defaults, the scene's [solver] table, the command line) is copied to the
+``dyn_`` prefix unless a ``-dyn_...`` option was given, so the command line wins.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from petsc4py import PETSc
+
+from ..discretize import Discretization
+from ..fem.mass import central_second_moments, piece_mass
+from ..parallel.petsc import Assembly, assemble_static, element_dofs
+from ..problem import Problem
+from .static import _REASONS, ExtraElements, SolverError, gather_everywhere
+
+PREFIX = "dyn_"
+_COPIED = ("ksp_", "pc_", "mat_")
+
+
+def dynamic_options() -> dict[str, str]:
+    """Fill the ``dyn_`` options from the static ones (below any given ``-dyn_`` option)."""
+    opts = PETSc.Options()
+    every = opts.getAll()
+    for key, value in every.items():
+        if key.startswith(_COPIED) and not opts.hasName(PREFIX + key):
+            opts.setValue(PREFIX + key, value)
+    return {k: v for k, v in opts.getAll().items() if k.startswith(PREFIX)}
+
+
+class DynamicSolver:
+    """K, M and f of a discretization on ``comm`` and the KSP of the effective operator.
+
+    Vectors go in and out as global numpy arrays (2 * ncovers,) on every rank, so that the
+    time stepping and the contact search are the same arrays on every rank."""
+
+    def __init__(self, problem: Problem, disc: Discretization, comm: PETSc.Comm,
+                 density: np.ndarray, lumped: bool = False):
+        t0 = time.perf_counter()
+        self.comm = comm
+        self.static: Assembly = assemble_static(problem, disc, comm, face_loads=True)
+        self.layout, dist = self.static.layout, self.static.dist
+        self.K, self.f = self.static.A, self.static.b
+        lay = self.layout
+        Me = piece_mass(disc.grid, disc.pieces, lay.pieces, density[disc.material[lay.pieces]],
+                        lumped, J=central_second_moments(disc.pieces))
+        csr = dist.csr if hasattr(dist, "csr") else None
+        self.M = dist.matrix(lay.piece_covers, Me)
+        if csr is not None:
+            dist.csr = csr          # the stiffness's CSR stays the one kept for patching
+        self.lo, self.hi = self.K.getOwnershipRange()
+        self.base: PETSc.Mat | None = None      # K + c0 M for the current dt
+        self.A: PETSc.Mat | None = None          # base + contact springs
+        self.c0 = None
+        self._contact_key = None
+        self.factorizations = 0
+        self.ksp = PETSc.KSP().create(comm=comm)
+        self.ksp.setOptionsPrefix(PREFIX)
+        self.ksp.setFromOptions()
+        self._x = self.K.createVecRight()
+        self._b = self.K.createVecRight()
+        self._w = self.K.createVecRight()
+        self.timings = {"assemble": time.perf_counter() - t0, "solve": 0.0, "factor": 0.0}
+
+    # -- vectors ---------------------------------------------------------------------------
+
+    def _set(self, vec: PETSc.Vec, values: np.ndarray) -> PETSc.Vec:
+        vec.setArray(values[self.lo:self.hi])
+        return vec
+
+    def gather(self, vec: PETSc.Vec) -> np.ndarray:
+        return gather_everywhere(vec).ravel()
+
+    def mult(self, which: str, values: np.ndarray) -> np.ndarray:
+        """K or M times a global array, as a global array."""
+        mat = self.K if which == "K" else self.M
+        mat.mult(self._set(self._w, values), self._b)
+        return self.gather(self._b)
+
+    def external(self) -> np.ndarray:
+        """f (gravity, tractions, supports' values, crack-face pressures) as a global array."""
+        return self.gather(self.f)
+
+    # -- operators -------------------------------------------------------------------------
+
+    def set_step(self, c0: float, contact: ExtraElements | None) -> bool:
+        """Make the operator K + c0 M + contact; returns whether it had to be factored again."""
+        key = None if contact is None else (contact.covers.tobytes(), contact.K.tobytes())
+        if c0 == self.c0 and key == self._contact_key and self.A is not None:
+            return False
+        t0 = time.perf_counter()
+        if c0 != self.c0 or self.base is None:
+            if self.base is not None:
+                self.base.destroy()
+            self.base = self.K.duplicate(copy=True)
+            self.base.axpy(c0, self.M, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            self.c0 = c0
+        if self.A is not None and self.A is not self.base:
+            self.A.destroy()
+        if contact is None or len(contact.covers) == 0:
+            self.A = self.base
+        else:
+            self.A = self.base.duplicate(copy=True)
+            self._add(self.A, contact)
+        self._contact_key = key
+        self.ksp.setOperators(self.A)
+        self.ksp.setUp()
+        self.factorizations += 1
+        self.timings["factor"] += time.perf_counter() - t0
+        return True
+
+    def _add(self, A: PETSc.Mat, extra: ExtraElements) -> None:
+        """Contact springs by global index, each added by the rank that owns its first piece."""
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+        own = np.flatnonzero(np.isin(extra.owner_piece, self.layout.pieces))
+        if len(own):
+            dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
+            A.setValuesRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
+        A.assemble()
+
+    def contact_vector(self, extra: ExtraElements | None) -> np.ndarray:
+        """The contact terms' right-hand side (global array), summed over the ranks."""
+        self._b.set(0.0)
+        if extra is not None and len(extra.covers):
+            own = np.flatnonzero(np.isin(extra.owner_piece, self.layout.pieces))
+            dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
+            self._b.setValues(dofs.ravel(), extra.f[own].ravel(),
+                              addv=PETSc.InsertMode.ADD_VALUES)
+        self._b.assemble()
+        return self.gather(self._b)
+
+    def solve(self, rhs: np.ndarray) -> np.ndarray:
+        """x = A^-1 rhs (global arrays) with the operator of ``set_step``."""
+        t0 = time.perf_counter()
+        b = self._set(self._b, rhs)
+        self.ksp.solve(b, self._x)
+        reason = self.ksp.getConvergedReason()
+        if reason < 0:
+            raise SolverError(f"the dynamic step's linear solve did not converge: "
+                              f"{_REASONS.get(reason, reason)}")
+        x = self.gather(self._x)
+        self.timings["solve"] += time.perf_counter() - t0
+        if not np.all(np.isfinite(x)):
+            raise SolverError("the dynamic step's linear solve gave non-finite values")
+        return x
+
+    def initial_acceleration(self, force: np.ndarray) -> np.ndarray:
+        """a0 = M^-1 force (M a0 + K u0 = f at t = 0), with its own KSP on M (same options)."""
+        ksp = PETSc.KSP().create(comm=self.comm)
+        ksp.setOptionsPrefix(PREFIX)
+        ksp.setOperators(self.M)
+        ksp.setFromOptions()
+        b = self._set(self.M.createVecRight(), force)
+        x = self.M.createVecRight()
+        ksp.solve(b, x)
+        a = self.gather(x)
+        for obj in (ksp, b, x):
+            obj.destroy()
+        return a
+
+    def destroy(self) -> None:
+        for obj in (self.ksp, self._x, self._b, self._w, self.M):
+            obj.destroy()
+        if self.A is not None and self.A is not self.base:
+            self.A.destroy()
+        if self.base is not None:
+            self.base.destroy()
+        self.static.destroy()

@@ -1,0 +1,186 @@
+"""The dynamic stage: the mass matrix, Newmark time stepping (BENCHMARKS 16-18), the switch from
+the static stage, bodies in contact in motion (BENCHMARKS 10, 11), rigid rotation.
+
+The runs go through the command line (as a user runs them) on coarse meshes; the numbers in
+the comments are what this version measures.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pmm.discretize import discretize
+from pmm.fem.mass import central_second_moments, piece_mass
+from pmm.problem import MaterialData, Problem, body_polygon
+from runner import run_pmm
+
+G = 9.81
+
+
+def run(tmp_path: Path, text: str, name: str = "scene", ranks: int = 1) -> dict:
+    (tmp_path / f"{name}.toml").write_text(text)
+    res = run_pmm([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path, ranks)
+    assert res.returncode == 0, res.stdout + res.stderr
+    return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())
+
+
+def probes_csv(tmp_path: Path, name: str = "scene") -> np.ndarray:
+    return np.loadtxt(tmp_path / f"out_{name}" / "probes.csv", delimiter=",", skiprows=1, ndmin=2)
+
+
+# ------------------------------------------------------------------------------ mass matrix
+
+def test_mass_of_cut_pieces_is_exact():
+    """u^T M u over a body with a hole, for u = 1 and u = x: rho A and rho integral x^2 (the
+    second moments of the cut pieces in closed form), consistent and lumped row sums."""
+    ring = [[0.05, 0.03], [3.1, 0.07], [2.7, 2.2], [0.2, 1.9]]
+    hole = [[1.0, 0.8], [1.6, 0.9], [1.3, 1.4]]
+    body = body_polygon(ring, [hole])
+    problem = Problem(h=0.37, bodies=[body], body_material=np.array([0]),
+                      materials=[MaterialData(1e7, 0.3)])
+    disc = discretize(problem)
+    rho = 2500.0
+    allp = np.arange(len(disc.pieces))
+    M = piece_mass(disc.grid, disc.pieces, allp, np.full(len(allp), rho))
+    ML = piece_mass(disc.grid, disc.pieces, allp, np.full(len(allp), rho), lumped=True)
+    X = disc.grid.node_xy(disc.pieces.nodes)                       # (n, 3, 2) cover nodes
+    one = np.tile([1.0, 0.0], 3)
+    ux = np.zeros((len(allp), 6))
+    ux[:, 0::2] = X[..., 0]                                         # u_x = x, exactly linear
+    mass = np.einsum("i,mij,j->", one, M, one)
+    assert mass == pytest.approx(rho * body.area, rel=1e-12)
+    assert np.einsum("i,mij,j->", one, ML, one) == pytest.approx(rho * body.area, rel=1e-12)
+    # integral of x^2 over the body: shapely-free, from the polygon formula over its rings
+    def ixx(coords, sign=1.0):
+        p = np.asarray(coords, float)
+        q = np.roll(p, -1, axis=0)
+        c = p[:, 0] * q[:, 1] - q[:, 0] * p[:, 1]
+        return sign * np.sum(c * (p[:, 0] ** 2 + p[:, 0] * q[:, 0] + q[:, 0] ** 2)) / 12.0
+    exact = abs(ixx(ring)) - abs(ixx(hole))
+    assert np.einsum("mi,mij,mj->", ux, M, ux) == pytest.approx(rho * exact, rel=1e-10)
+    J = central_second_moments(disc.pieces)
+    assert np.all(np.linalg.eigvalsh(J) > 0)
+
+
+# ------------------------------------------------------------------- Newmark (16, 17, 18)
+
+def free_body(dynamic: str = 'dynamic = "on"') -> str:
+    return f"""
+[scene]
+name = "fall"
+[mesh]
+size = 0.5
+[material]
+young = 1.0e7
+poisson = 0.25
+unit_weight = 2.0e4
+[domain]
+boundary = [[0.1, 0.1], [2.1, 0.1], [2.1, 1.3], [0.1, 1.3]]
+[analysis]
+static = false
+{dynamic}
+[dynamic]
+duration = 0.5
+time_step = 0.01
+[output]
+every = 10
+[[probes]]
+name = "c"
+point = [1.0, 0.7]
+"""
+
+
+def test_free_fall_is_exact(tmp_path):
+    """An unsupported body falls from rest: y = -g t^2 / 2 to round-off (measured 1e-14 m);
+    no supports are needed without a static stage."""
+    s = run(tmp_path, free_body())
+    assert s["status"] == "completed"
+    assert s["dynamic"]["steps"] == 50
+    assert s["dynamic"]["time"] == pytest.approx(0.5)
+    h = probes_csv(tmp_path)
+    t, ux, uy = h[:, 0], h[:, 1], h[:, 2]
+    assert len(t) == 51
+    np.testing.assert_allclose(uy, -0.5 * G * t**2, rtol=0, atol=1e-12)
+    assert np.max(np.abs(ux)) < 1e-12
+    assert np.max(np.abs(h[:, 3:])) < 1e-3          # stress: round-off of E * 1e-14 strains
+    probes = s["probes"]["c"]
+    assert [p["stage"] for p in probes] == ["dynamic"] * 51
+    assert len(list((tmp_path / "out_scene" / "fall").glob("*.vtu"))) == 6   # every 10 steps
+
+
+COLUMN_H, COLUMN_E, COLUMN_NU, COLUMN_W = 10.0, 1.0e7, 0.25, 19620.0
+COLUMN_M = COLUMN_E * (1 - COLUMN_NU) / ((1 + COLUMN_NU) * (1 - 2 * COLUMN_NU))   # P-wave modulus
+COLUMN_T = 4 * COLUMN_H / np.sqrt(COLUMN_M / (COLUMN_W / G))                       # first period
+COLUMN_SETTLEMENT = COLUMN_W * COLUMN_H**2 / (2 * COLUMN_M)
+
+
+def column(duration: float, dt: float, every: int, beta: float = 0.25, gamma: float = 0.5) -> str:
+    return f"""
+[scene]
+name = "column"
+[mesh]
+size = 0.5
+[material]
+young = {COLUMN_E!r}
+poisson = {COLUMN_NU!r}
+unit_weight = {COLUMN_W!r}
+[domain]
+boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {COLUMN_H!r}], [0.0, {COLUMN_H!r}]]
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[supports]]
+side = "bottom"
+fix = "xy"
+[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+beta = {beta!r}
+gamma = {gamma!r}
+[output]
+every = {every}
+[[probes]]
+name = "top"
+point = [0.5, {COLUMN_H!r}]
+"""
+
+
+def test_column_under_sudden_gravity(tmp_path):
+    """Gravity applied at t = 0 to the confined column (BENCHMARKS 18): the top reaches twice
+    the static settlement at T/2 = 2H/c (measured: time +4e-6, value +1e-4 relative), and is
+    back near 0 at T."""
+    run(tmp_path, column(COLUMN_T, COLUMN_T / 400, 1000))
+    h = probes_csv(tmp_path)
+    t, uy = h[:, 0], h[:, 2]
+    k = np.argmin(uy)
+    assert t[k] == pytest.approx(COLUMN_T / 2, rel=0.02)
+    assert -uy[k] == pytest.approx(2 * COLUMN_SETTLEMENT, rel=0.02)
+    assert abs(uy[-1]) < 0.02 * COLUMN_SETTLEMENT
+
+
+@pytest.mark.parametrize("beta, gamma", [(0.25, 0.5), (0.5, 1.0)])
+def test_column_energy(tmp_path, beta, gamma):
+    """Kinetic + strain - work of gravity over 20 periods: constant to 1e-6 of the work of
+    gravity with average acceleration (measured 6e-14), decaying with DDA's beta = 1/2,
+    gamma = 1 (measured: a quarter of it gone)."""
+    s = run(tmp_path, column(20 * COLUMN_T, COLUMN_T / 100, 50, beta, gamma))
+    e = s["dynamic"]["energy"]
+    assert len(e) == 41
+    total = np.array([x["total"] for x in e])
+    scale = np.max(np.abs([x["gravity"] for x in e]))
+    if beta == 0.25:
+        assert max(x["kinetic"] for x in e) > 1e-4 * scale      # it moves
+        assert np.max(np.abs(total - total[0])) < 1e-6 * scale
+    else:
+        assert np.all(np.diff(total) <= 1e-9 * scale)          # never gains energy
+        assert total[-1] - total[0] < -0.1 * scale
