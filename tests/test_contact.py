@@ -617,6 +617,8 @@ boundary = [{", ".join(_xy(p) for p in block)}]
 side = "bottom"
 [joints]
 friction_angle = {phi!r}
+[analysis]
+dynamic = "off"
 """
 
 

@@ -184,3 +184,156 @@ def test_column_energy(tmp_path, beta, gamma):
     else:
         assert np.all(np.diff(total) <= 1e-9 * scale)          # never gains energy
         assert total[-1] - total[0] < -0.1 * scale
+
+
+# ------------------------------------------------------- contact in motion (BENCHMARKS 10, 11)
+
+ALPHA = np.radians(30.0)
+S_UP = np.array([np.cos(ALPHA), np.sin(ALPHA)])
+N_UP = np.array([-np.sin(ALPHA), np.cos(ALPHA)])
+
+
+def _xy(points) -> str:
+    return ", ".join(f"[{p[0]!r}, {p[1]!r}]" for p in points)
+
+
+def incline(phi: float, analysis: str = 'static = false\ndynamic = "on"', blocks: int = 1) -> str:
+    """Blocks 1 m x 0.6 m (E = 1e7) on a stiff 30 degree incline (E = 1e9) held at its bottom;
+    probes just above the interface in the (first) block and just below it in the base."""
+    L, b = 6.0, 0.5
+    o = np.array([0.013, 0.021])
+    A, B = o + [0.0, b], o + [L, b + L * np.tan(ALPHA)]
+    P0 = A + 0.62 * (B - A)
+    bodies = []
+    for k in range(blocks):
+        p, q = P0 + k * S_UP, P0 + (k + 1) * S_UP
+        bodies.append(f"""[[bodies]]
+name = "block{k}"
+material = "block"
+boundary = [{_xy([p, q, q + 0.6 * N_UP, p + 0.6 * N_UP])}]
+""")
+    c = P0 + 0.5 * S_UP
+    return f"""
+[scene]
+name = "incline"
+[mesh]
+size = 0.3
+[materials.rock]
+young = 1.0e9
+poisson = 0.3
+unit_weight = 2.0e4
+[materials.block]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+[[bodies]]
+name = "base"
+material = "rock"
+boundary = [{_xy([o, o + [L, 0.0], B, A])}]
+{"".join(bodies)}
+[[supports]]
+side = "bottom"
+[joints]
+friction_angle = {phi!r}
+[analysis]
+{analysis}
+[dynamic]
+duration = 1.0
+time_step = 0.01
+beta = 0.5
+gamma = 1.0
+[output]
+every = 50
+[[probes]]
+name = "block"
+point = [{_xy([c + 0.05 * N_UP])[1:-1]}]
+[[probes]]
+name = "base"
+point = [{_xy([c - 0.05 * N_UP])[1:-1]}]
+"""
+
+
+def slide(h: np.ndarray) -> np.ndarray:
+    """Displacement of the block relative to the base, down the slope, per row."""
+    return -((h[:, 1:3] - h[:, 6:8]) @ S_UP)
+
+
+def sliding(phi: float) -> float:
+    return G * (np.sin(ALPHA) - np.cos(ALPHA) * np.tan(np.radians(phi))) / 2
+
+
+@pytest.mark.parametrize("phi, exact", [(10.0, 1.704), (20.0, 0.906)])
+def test_block_slides_down_incline(tmp_path, phi, exact):
+    """From rest, phi < 30: d(1 s) = g (sin a - cos a tan phi) / 2 within 3% (measured:
+    1.70321 of 1.70349 m and 0.90612 of 0.90641 m, 0.02% and 0.03%)."""
+    s = run(tmp_path, incline(phi))
+    assert sliding(phi) == pytest.approx(exact, abs=1e-3)
+    h = probes_csv(tmp_path)
+    assert h[-1, 0] == pytest.approx(1.0)
+    assert slide(h)[-1] == pytest.approx(sliding(phi), rel=0.03)
+    assert s["contact"]["slip"] > 0
+    assert len(s["dynamic"]["energy"]) == 3
+
+
+def test_block_stays_on_incline_above_friction_angle(tmp_path):
+    """phi = 40 > 30: the block stays (measured 0.6 mm, the elastic shear offset of a load
+    applied at once)."""
+    run(tmp_path, incline(40.0))
+    assert np.max(np.abs(slide(probes_csv(tmp_path)))) < 1e-3
+
+
+def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
+    """static = true, dynamic = "auto": the static stage finds no equilibrium, the dynamic
+    stage starts from rest after it and the block slides as from t = 0."""
+    s = run(tmp_path, incline(20.0, 'static = true\ndynamic = "auto"'))
+    assert s["status"] == "completed"
+    assert any("no static equilibrium" in w for w in s["warnings"])
+    offset = s["dynamic"]["offset"]
+    assert offset == s["static"]["steps"]
+    h = probes_csv(tmp_path)
+    assert h[0, 0] == offset and h[-1, 0] == pytest.approx(offset + 1.0)
+    assert slide(h)[-1] == pytest.approx(sliding(20.0), rel=0.03)
+
+
+def test_auto_off_keeps_failing_without_equilibrium(tmp_path):
+    (tmp_path / "scene.toml").write_text(incline(20.0, 'static = true\ndynamic = "off"'))
+    res = run_pmm(["scene.toml", "--out", "out", "--quiet"], tmp_path)
+    assert res.returncode == 1 and "no static equilibrium" in res.stderr
+
+
+def test_two_block_train(tmp_path):
+    """BENCHMARKS 11: the upper block (phi 10) pushes the lower one (phi 20); they slide
+    together with a = g [sin a - cos a (tan 10 + tan 20) / 2] within 5% (measured below).
+    The scene has one [joints] table: the test gives the parts their friction via the API."""
+    from mpi4py import MPI
+
+    from pmm.analysis import Outputs
+    from pmm.contact.search import part_labels
+    from pmm.discretize import discretize
+    from pmm.dynamic_stage import DynamicStage
+    from pmm.io import Summary
+    from pmm.problem import problem_from_scene
+    from pmm.scene import load_scene
+
+    path = tmp_path / "train.toml"
+    path.write_text(incline(20.0, blocks=2))
+    scene = load_scene(path)
+    problem = problem_from_scene(scene)
+    disc = discretize(problem)
+    comm = MPI.COMM_SELF
+    summary = Summary(tmp_path / "summary.json", scene.name, 1)
+    outputs = Outputs(tmp_path, scene.name, comm, with_cracks=True)
+    timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
+    from petsc4py import PETSc
+    stage = DynamicStage(scene, problem, disc, outputs, summary, comm, timings, 0.0,
+                         world=PETSc.COMM_SELF)
+    part = part_labels(disc)
+    body_part = [int(part[np.flatnonzero(disc.pieces.body == k)[0]]) for k in range(3)]
+    tan = stage.contact.part_tan_phi
+    tan[body_part[0]] = np.tan(np.radians(80.0))     # the base: the blocks' values count
+    tan[body_part[1]] = np.tan(np.radians(20.0))     # block0, the lower one
+    tan[body_part[2]] = np.tan(np.radians(10.0))     # block1, behind it
+    stage.run()
+    h = np.loadtxt(tmp_path / "probes.csv", delimiter=",", skiprows=1)
+    a = G * (np.sin(ALPHA) - np.cos(ALPHA) * (np.tan(np.radians(10)) + np.tan(np.radians(20))) / 2)
+    assert 2 * slide(h)[-1] == pytest.approx(a, rel=0.05)

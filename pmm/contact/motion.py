@@ -50,6 +50,7 @@ class _Active:
     g0n: np.ndarray
     g0t: np.ndarray
     cohesion: np.ndarray        # (m,) per pair: the joint's, or 0 once broken
+    tan_phi: np.ndarray         # (m,)
     tensile: np.ndarray
     state: np.ndarray
     sign: np.ndarray
@@ -75,6 +76,10 @@ class MovingContact:
         self.strong = None                                # set by the first search
         self.active: _Active | None = None
         self._penalty = 0.0
+        # friction per part (the scene's [joints] for all; a pair takes the lower of its two
+        # parts' values: the API lets a test give the parts of one scene different ones)
+        nparts = int(max(self.bnd.part.max(initial=-1), self.bnd.edge_part.max(initial=-1))) + 1
+        self.part_tan_phi = np.full(nparts, self.law.tan_phi)
 
     # -- a step ---------------------------------------------------------------------------------
 
@@ -106,8 +111,9 @@ class MovingContact:
         coh = np.where(self.strong[s], self.law.cohesion, 0.0)
         ten = np.where(self.strong[s], self.law.tensile, 0.0)
         m = len(s)
+        tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
         self.active = _Active(pairs, pts, np.concatenate([self.pc[pa], self.pc[pb]], axis=1),
-                              Gn, Gt, pairs.gap.copy(), g0t, coh, ten, state, sign,
+                              Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten, state, sign,
                               pairs.gap.copy(), g0t.copy(), np.zeros(m))
 
     def reset_step(self) -> None:
@@ -124,7 +130,7 @@ class MovingContact:
         kn, ks = law.k_n * w * closed, law.k_s * w * stick
         K = kn[:, None, None] * A.Gn[:, :, None] * A.Gn[:, None, :]
         K += ks[:, None, None] * A.Gt[:, :, None] * A.Gt[:, None, :]
-        fr = w * A.sign * law.tan_phi * law.k_n * slip
+        fr = w * A.sign * A.tan_phi * law.k_n * slip
         K -= fr[:, None, None] * A.Gt[:, :, None] * A.Gn[:, None, :]
         f = -(kn * A.g0n)[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
         f += (-(w * A.sign * A.cohesion * slip) + fr * A.g0n)[:, None] * A.Gt
@@ -140,7 +146,7 @@ class MovingContact:
         sigma_n = -law.k_n * g_n
         state, sign = A.state, A.sign
         new, new_sign = state.copy(), sign.copy()
-        limit = A.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+        limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
         closing = (state == OPEN) & (g_n < 0)
         closing_slip = closing & (np.abs(law.k_s * dgt) > limit)
         new[closing] = STICK
@@ -172,7 +178,7 @@ class MovingContact:
         self.g_t[:] = 0.0
         closed = A.state != OPEN
         sigma_n = np.where(closed, -law.k_n * A.g_n, 0.0)
-        limit = A.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+        limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
         slip = A.state == SLIP
         stick = A.state == STICK
         self.state[s] = A.state
