@@ -93,7 +93,8 @@ class DynamicStage:
         self.u = np.zeros(n) if start is None else np.asarray(start, float).ravel().copy()
         self.v = np.zeros(n)
         self.f = self.solver.external()
-        self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u))
+        self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u),
+                                                  1.0 / (self.beta * self.cfg.time_step ** 2))
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
         self.timings["assemble"] += time.perf_counter() - t0

@@ -171,8 +171,10 @@ def test_column_under_sudden_gravity(tmp_path):
 @pytest.mark.parametrize("beta, gamma", [(0.25, 0.5), (0.5, 1.0)])
 def test_column_energy(tmp_path, beta, gamma):
     """Kinetic + strain - work of gravity over 20 periods: constant to 1e-6 of the work of
-    gravity with average acceleration (measured 6e-14), decaying with DDA's beta = 1/2,
-    gamma = 1 (measured: a quarter of it gone)."""
+    gravity with average acceleration (measured 5e-15 from the first step on; the first step
+    itself changes it by 5e-6, the start's regularized a0, see
+    DynamicSolver.initial_acceleration), decaying with DDA's beta = 1/2, gamma = 1 (measured:
+    a quarter of it gone)."""
     s = run(tmp_path, column(20 * COLUMN_T, COLUMN_T / 100, 50, beta, gamma))
     e = s["dynamic"]["energy"]
     assert len(e) == 41
@@ -180,7 +182,8 @@ def test_column_energy(tmp_path, beta, gamma):
     scale = np.max(np.abs([x["gravity"] for x in e]))
     if beta == 0.25:
         assert max(x["kinetic"] for x in e) > 1e-4 * scale      # it moves
-        assert np.max(np.abs(total - total[0])) < 1e-6 * scale
+        assert np.max(np.abs(total[1:] - total[1])) < 1e-6 * scale
+        assert abs(total[1] - total[0]) < 1e-5 * scale
     else:
         assert np.all(np.diff(total) <= 1e-9 * scale)          # never gains energy
         assert total[-1] - total[0] < -0.1 * scale

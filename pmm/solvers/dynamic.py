@@ -157,19 +157,13 @@ class DynamicSolver:
             raise SolverError("the dynamic step's linear solve gave non-finite values")
         return x
 
-    def initial_acceleration(self, force: np.ndarray) -> np.ndarray:
-        """a0 = M^-1 force (M a0 + K u0 = f at t = 0), with its own KSP on M (same options)."""
-        ksp = PETSc.KSP().create(comm=self.comm)
-        ksp.setOptionsPrefix(PREFIX)
-        ksp.setOperators(self.M)
-        ksp.setFromOptions()
-        b = self._set(self.M.createVecRight(), force)
-        x = self.M.createVecRight()
-        ksp.solve(b, x)
-        a = self.gather(x)
-        for obj in (ksp, b, x):
-            obj.destroy()
-        return a
+    def initial_acceleration(self, force: np.ndarray, c0: float) -> np.ndarray:
+        """a0 from (M + K / c0) a0 = force (= f - K u0), c0 = 1 / (beta dt^2): the equation of
+        motion at t = 0 with the step's own regularization. M alone is nearly singular where a
+        cover's support is a sliver (a crack-face load on it would start it at 1e6 m/s^2);
+        for a rigid motion (K a0 = 0, as in a free fall) a0 is exact."""
+        self.set_step(c0, None)
+        return self.solve(c0 * force)
 
     def destroy(self) -> None:
         for obj in (self.ksp, self._x, self._b, self._w, self.M):
