@@ -103,6 +103,7 @@ class DynamicStage:
         self.friction_work = 0.0
         self.history: list[list[float]] = []
         self.probe_rows_written = 0
+        self.iterations = 0             # open-close iterations, summed over the steps
 
     def run(self) -> None:
         try:
@@ -166,8 +167,9 @@ class DynamicStage:
             for it in range(1, max_it + 1):
                 extra = self.contact.terms()
                 self.solver.set_step(c0, extra)
-                du = self.solver.solve(rhs + self.solver.contact_vector(extra))
+                du = self.solver.solve(rhs + self.solver.contact_vector(extra, len(rhs)), extra)
                 changed = self.contact.update(du)
+                self.iterations += 1
                 if changed == 0:
                     break
             else:
@@ -227,7 +229,9 @@ class DynamicStage:
             self.energy.append(self.energies())
             self.summary.update(dynamic={"steps": self.step, "time": self.t,
                                          "offset": self.offset, "energy": self.energy,
-                                         "factorizations": self.solver.factorizations})
+                                         "factorizations": self.solver.factorizations,
+                                         "back_substitutions": self.solver.back_substitutions,
+                                         "open_close_iterations": self.iterations})
             if self.contact is not None:
                 self.summary.update(contact=self.contact.counts())
             self._write_probe_csv()

@@ -134,7 +134,7 @@ class MovingContact:
         K -= fr[:, None, None] * A.Gt[:, :, None] * A.Gn[:, None, :]
         f = -(kn * A.g0n)[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
         f += (-(w * A.sign * A.cohesion * slip) + fr * A.g0n)[:, None] * A.Gt
-        return ExtraElements(A.points.piece_a, A.covers, K, f)
+        return ExtraElements(A.points.piece_a[closed], A.covers[closed], K[closed], f[closed])
 
     def update(self, du: np.ndarray) -> int:
         """New trial states from the increment of the last solve; the number that changed."""

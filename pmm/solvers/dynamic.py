@@ -28,6 +28,10 @@ from ..problem import Problem
 from .static import _REASONS, ExtraElements, SolverError, gather_everywhere
 
 PREFIX = "dyn_"
+#: iterative refinement against changed contact springs: at most this many corrections ...
+REFINE_MAX = 12
+#: ... to this relative residual
+REFINE_RTOL = 1e-10
 _COPIED = ("ksp_", "pc_", "mat_")
 
 
@@ -65,8 +69,9 @@ class DynamicSolver:
         self.base: PETSc.Mat | None = None      # K + c0 M for the current dt
         self.A: PETSc.Mat | None = None          # base + contact springs
         self.c0 = None
-        self._contact_key = None
+        self.factored_contact: ExtraElements | None = None
         self.factorizations = 0
+        self.back_substitutions = 0
         self.ksp = PETSc.KSP().create(comm=comm)
         self.ksp.setOptionsPrefix(PREFIX)
         self.ksp.setFromOptions()
@@ -96,11 +101,20 @@ class DynamicSolver:
 
     # -- operators -------------------------------------------------------------------------
 
-    def set_step(self, c0: float, contact: ExtraElements | None) -> bool:
-        """Make the operator K + c0 M + contact; returns whether it had to be factored again."""
-        key = None if contact is None else (contact.covers.tobytes(), contact.K.tobytes())
-        if c0 == self.c0 and key == self._contact_key and self.A is not None:
+    def set_step(self, c0: float, contact: ExtraElements | None = None) -> bool:
+        """Factor K + c0 M + contact; returns whether it had to be factored again (a new dt).
+
+        The contact springs change from one step, or one open-close iteration, to the next
+        (pairs slide along edges, states change): ``solve`` takes the current ones and uses
+        the factored operator as the preconditioner of an iterative refinement, so the
+        factorization is redone only for a new dt or when the refinement does not converge
+        (``refactor``)."""
+        if c0 == self.c0 and self.A is not None:
             return False
+        self.refactor(c0, contact)
+        return True
+
+    def refactor(self, c0: float, contact: ExtraElements | None) -> None:
         t0 = time.perf_counter()
         if c0 != self.c0 or self.base is None:
             if self.base is not None:
@@ -115,12 +129,11 @@ class DynamicSolver:
         else:
             self.A = self.base.duplicate(copy=True)
             self._add(self.A, contact)
-        self._contact_key = key
+        self.factored_contact = contact
         self.ksp.setOperators(self.A)
         self.ksp.setUp()
         self.factorizations += 1
         self.timings["factor"] += time.perf_counter() - t0
-        return True
 
     def _add(self, A: PETSc.Mat, extra: ExtraElements) -> None:
         """Contact springs by global index, each added by the rank that owns its first piece."""
@@ -131,31 +144,62 @@ class DynamicSolver:
             A.setValuesRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
         A.assemble()
 
-    def contact_vector(self, extra: ExtraElements | None) -> np.ndarray:
-        """The contact terms' right-hand side (global array), summed over the ranks."""
-        self._b.set(0.0)
-        if extra is not None and len(extra.covers):
-            own = np.flatnonzero(np.isin(extra.owner_piece, self.layout.pieces))
-            dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
-            self._b.setValues(dofs.ravel(), extra.f[own].ravel(),
-                              addv=PETSc.InsertMode.ADD_VALUES)
-        self._b.assemble()
-        return self.gather(self._b)
+    @staticmethod
+    def contact_vector(extra: ExtraElements | None, n: int) -> np.ndarray:
+        """The contact terms' right-hand side (global array of length n)."""
+        if extra is None or len(extra.covers) == 0:
+            return np.zeros(n)
+        return np.bincount(element_dofs(extra.covers).ravel(), extra.f.ravel(), n)
 
-    def solve(self, rhs: np.ndarray) -> np.ndarray:
-        """x = A^-1 rhs (global arrays) with the operator of ``set_step``."""
-        t0 = time.perf_counter()
+    @staticmethod
+    def _contact_mult(extra: ExtraElements | None, x: np.ndarray) -> np.ndarray:
+        if extra is None or len(extra.covers) == 0:
+            return np.zeros_like(x)
+        dofs = element_dofs(extra.covers)
+        return np.bincount(dofs.ravel(), np.einsum("mij,mj->mi", extra.K, x[dofs]).ravel(),
+                           len(x))
+
+    def _back(self, rhs: np.ndarray) -> np.ndarray:
         b = self._set(self._b, rhs)
         self.ksp.solve(b, self._x)
         reason = self.ksp.getConvergedReason()
         if reason < 0:
             raise SolverError(f"the dynamic step's linear solve did not converge: "
                               f"{_REASONS.get(reason, reason)}")
-        x = self.gather(self._x)
+        self.back_substitutions += 1
+        return self.gather(self._x)
+
+    def solve(self, rhs: np.ndarray, contact: ExtraElements | None = None) -> np.ndarray:
+        """x with (K + c0 M + contact) x = rhs (global arrays): back-substitution with the
+        factored operator, refined against the current contact springs (each refinement one
+        more back-substitution and a product); refactored when it does not converge."""
+        t0 = time.perf_counter()
+        x = self._back(rhs)
+        if contact is not self.factored_contact:
+            bnorm = float(np.linalg.norm(rhs)) or 1.0
+            last = np.inf
+            for _ in range(REFINE_MAX):
+                r = rhs - self.mult_base(x) - self._contact_mult(contact, x)
+                rn = float(np.linalg.norm(r))
+                if rn <= REFINE_RTOL * bnorm:
+                    break
+                if rn > 0.5 * last:         # not converging fast enough: factor again
+                    self.refactor(self.c0, contact)
+                    x = self._back(rhs)
+                    break
+                last = rn
+                x = x + self._back(r)
+            else:
+                self.refactor(self.c0, contact)
+                x = self._back(rhs)
         self.timings["solve"] += time.perf_counter() - t0
         if not np.all(np.isfinite(x)):
             raise SolverError("the dynamic step's linear solve gave non-finite values")
         return x
+
+    def mult_base(self, x: np.ndarray) -> np.ndarray:
+        self.base.mult(self._set(self._w, x), self._b)
+        return self.gather(self._b)
 
     def initial_acceleration(self, force: np.ndarray, c0: float) -> np.ndarray:
         """a0 from (M + K / c0) a0 = force (= f - K u0), c0 = 1 / (beta dt^2): the equation of

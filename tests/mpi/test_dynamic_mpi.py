@@ -1,0 +1,57 @@
+"""Run with mpirun -n 2: the dynamic stage (a block sliding on an incline, contact found again
+at every step) gives the one-rank probe histories on two ranks."""
+
+from __future__ import annotations
+
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import petsc4py
+
+petsc4py.init([])
+from mpi4py import MPI  # noqa: E402
+from petsc4py import PETSc  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from test_dynamics import incline  # noqa: E402
+
+from pmm.analysis import Outputs  # noqa: E402
+from pmm.discretize import discretize  # noqa: E402
+from pmm.dynamic_stage import DynamicStage  # noqa: E402
+from pmm.io import Summary  # noqa: E402
+from pmm.problem import problem_from_scene  # noqa: E402
+from pmm.scene import load_scene  # noqa: E402
+from pmm.solvers.options import apply_solver_options  # noqa: E402
+
+
+def history(comm: MPI.Comm, world, directory: Path) -> np.ndarray:
+    """Probe rows (time, ux, uy, sxx, syy, sxy per probe) of 0.2 s of sliding."""
+    directory.mkdir(parents=True, exist_ok=True)
+    path = directory / "incline.toml"
+    if comm.rank == 0:
+        path.write_text(incline(10.0).replace("duration = 1.0", "duration = 0.2"))
+    comm.Barrier()
+    scene = load_scene(path)
+    problem = problem_from_scene(scene)
+    disc = discretize(problem)
+    summary = Summary(directory / "summary.json", scene.name, comm.size, comm=comm)
+    outputs = Outputs(directory, scene.name, comm, with_cracks=True)
+    timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
+    stage = DynamicStage(scene, problem, disc, outputs, summary, comm, timings, 0.0, world=world)
+    stage.run()
+    return np.array(stage.history)
+
+
+def test_dynamic_two_ranks_equal_one_rank():
+    apply_solver_options({})
+    world = MPI.COMM_WORLD
+    root = Path(world.bcast(tempfile.mkdtemp(prefix="pmm-dyn-") if world.rank == 0 else None))
+    par = history(world, PETSc.COMM_WORLD, root / "par")
+    ser = history(MPI.COMM_SELF, PETSc.COMM_SELF, root / f"ser{world.rank}")
+    assert par.shape == ser.shape and len(ser) == 21
+    u = slice(1, None)
+    scale = np.abs(ser[:, u]).max(axis=0)
+    assert np.all(np.abs(par[:, u] - ser[:, u]) <= 1e-6 * scale + 1e-12)
+    assert np.abs(ser[-1, 1]) > 0.01               # it slid
