@@ -29,7 +29,7 @@ from .static import _REASONS, ExtraElements, SolverError, gather_everywhere
 
 PREFIX = "dyn_"
 #: iterative refinement against changed contact springs: at most this many corrections ...
-REFINE_MAX = 12
+REFINE_MAX = 20
 #: ... to this relative residual
 REFINE_RTOL = 1e-10
 _COPIED = ("ksp_", "pc_", "mat_")
@@ -170,26 +170,17 @@ class DynamicSolver:
         return self.gather(self._x)
 
     def solve(self, rhs: np.ndarray, contact: ExtraElements | None = None) -> np.ndarray:
-        """x with (K + c0 M + contact) x = rhs (global arrays): back-substitution with the
-        factored operator, refined against the current contact springs (each refinement one
-        more back-substitution and a product); refactored when it does not converge."""
+        """x with (K + c0 M + contact) x = rhs (global arrays): a back-substitution with the
+        factored operator; when the contact springs differ from the factored ones (pairs that
+        slid, states that changed: a low-rank change), GMRES on the current operator with the
+        factored one as its preconditioner, each iteration one back-substitution and one
+        product; factored again only when that does not converge in ``REFINE_MAX``."""
         t0 = time.perf_counter()
         x = self._back(rhs)
         if contact is not self.factored_contact:
-            bnorm = float(np.linalg.norm(rhs)) or 1.0
-            last = np.inf
-            for _ in range(REFINE_MAX):
-                r = rhs - self.mult_base(x) - self._contact_mult(contact, x)
-                rn = float(np.linalg.norm(r))
-                if rn <= REFINE_RTOL * bnorm:
-                    break
-                if rn > 0.5 * last:         # not converging fast enough: factor again
-                    self.refactor(self.c0, contact)
-                    x = self._back(rhs)
-                    break
-                last = rn
-                x = x + self._back(r)
-            else:
+            op = lambda v: self.mult_base(v) + self._contact_mult(contact, v)  # noqa: E731
+            x, ok = _gmres(op, self._back, rhs, x, REFINE_RTOL, REFINE_MAX)
+            if not ok:
                 self.refactor(self.c0, contact)
                 x = self._back(rhs)
         self.timings["solve"] += time.perf_counter() - t0
@@ -217,3 +208,32 @@ class DynamicSolver:
         if self.base is not None:
             self.base.destroy()
         self.static.destroy()
+
+
+def _gmres(op, prec, b: np.ndarray, x0: np.ndarray, rtol: float, maxit: int):
+    """Right-preconditioned GMRES on global arrays (the same numbers on every rank): x with
+    op(x) = b from x0, prec an approximate inverse; returns (x, converged)."""
+    bnorm = float(np.linalg.norm(b)) or 1.0
+    r = b - op(x0)
+    beta = float(np.linalg.norm(r))
+    if beta <= rtol * bnorm:
+        return x0, True
+    V = [r / beta]
+    Z = []
+    H = np.zeros((maxit + 1, maxit))
+    for k in range(maxit):
+        z = prec(V[k])
+        Z.append(z)
+        w = op(z)
+        for i in range(k + 1):          # modified Gram-Schmidt
+            H[i, k] = float(w @ V[i])
+            w = w - H[i, k] * V[i]
+        H[k + 1, k] = float(np.linalg.norm(w))
+        e1 = np.zeros(k + 2)
+        e1[0] = beta
+        y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1, rcond=None)
+        res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1))
+        if res <= rtol * bnorm or H[k + 1, k] == 0.0:
+            return x0 + np.stack(Z, axis=1) @ y, True
+        V.append(w / H[k + 1, k])
+    return x0, False
