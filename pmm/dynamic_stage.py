@@ -53,6 +53,12 @@ MAX_MOVE = 0.25
 QUIET_STEPS = 10
 #: smallest step, relative to time_step, before the stage gives up
 MIN_STEP = 1e-6
+#: the rotation correction's fixed point: at most this many iterations (without contact) ...
+ROTATION_IT = 30
+#: ... to this change of the correction relative to the step's right-hand side
+ROTATION_RTOL = 1e-8
+#: the operator is built again with the pieces' rotation when one turned this much (rad)
+TURN = 0.05
 #: seconds of wall clock between two progress lines
 PROGRESS_EVERY = 3.0
 
@@ -95,6 +101,8 @@ class DynamicStage:
         self.f = self.solver.external()
         self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u),
                                                   1.0 / (self.beta * self.cfg.time_step ** 2))
+        self.rotation = Rotation(problem, disc)
+        self.turned = np.zeros(len(disc.pieces))     # the rotations the operator was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
         self.timings["assemble"] += time.perf_counter() - t0
@@ -158,29 +166,53 @@ class DynamicStage:
         pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
         t0 = time.perf_counter()
         rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
-        if self.contact is None:
-            self.solver.set_step(c0, None)
-            du = self.solver.solve(rhs)
-        else:
+        # the rotation correction of the internal force, at the latest guess of the step's
+        # end (a fixed point with the step's operator, together with the open-close iteration)
+        guess = pred
+        g_used = self.rotation.force(self.u + guess)[0]
+        scale = float(np.linalg.norm(rhs)) or 1.0
+        if self.contact is not None:
             self.contact.search(self.u, pred)
-            max_it = self.scene.contact.max_iterations
-            for it in range(1, max_it + 1):
-                extra = self.contact.terms()
-                self.solver.set_step(c0, extra)
-                du = self.solver.solve(rhs + self.solver.contact_vector(extra, len(rhs)), extra)
-                changed = self.contact.update(du)
-                self.iterations += 1
-                if changed == 0:
-                    break
-            else:
-                self.timings["solve"] += time.perf_counter() - t0
-                return None, (f"the open-close iteration did not settle in {max_it} iterations "
-                              f"({changed} point(s) changing)")
+        max_it = self.scene.contact.max_iterations if self.contact is not None else ROTATION_IT
+        self._turn_tangent()
+        self.solver.set_step(c0, None)
+        for it in range(1, max_it + 1):
+            extra = self.contact.terms() if self.contact is not None else None
+            b = rhs - g_used + self.solver.turn_mult(guess)     # the turned tangent's share
+            if extra is not None:
+                b = b + self.solver.contact_vector(extra, len(rhs))
+            du = self.solver.solve(b, extra)
+            changed = self.contact.update(du) if self.contact is not None else 0
+            self.iterations += 1
+            g_new = self.rotation.force(self.u + du)[0]
+            guess = du
+            settled = float(np.linalg.norm(g_new - g_used)) <= ROTATION_RTOL * scale
+            g_used = g_new
+            if changed == 0 and settled:
+                break
+        else:
+            self.timings["solve"] += time.perf_counter() - t0
+            return None, (f"the open-close iteration did not settle in {max_it} iterations "
+                          f"({changed} point(s) changing)" if changed else
+                          f"the rotation correction did not settle in {max_it} iterations")
         self.timings["solve"] += time.perf_counter() - t0
         move = float(np.max(np.abs(du))) if len(du) else 0.0
         if move > MAX_MOVE * self.problem.h:
             return None, f"a point moves {move:.3g} m > {MAX_MOVE} h in one step"
         return du, None
+
+    def _turn_tangent(self) -> None:
+        """When pieces have turned by more than TURN since the operator was built, build it
+        with their turned stiffness R K_P R^T (a factorization), so that the rotation
+        correction's fixed point converges in a few iterations however far a body turns."""
+        theta = self.rotation.angles(self.u)
+        if np.max(np.abs(theta - self.turned), initial=0.0) <= TURN:
+            return
+        self.turned = theta
+        lay = self.solver.layout
+        self.solver.turn(self.rotation.turned_stiffness(lay.pieces, theta[lay.pieces]))
+        logger.info("dynamic step %d: t = %.4g s, the operator takes the pieces' rotation "
+                    "(up to %.1f degrees)", self.step, self.t, np.degrees(np.abs(theta).max()))
 
     def _cut(self, reason: str) -> None:
         new = CUT * self.dt
@@ -199,13 +231,14 @@ class DynamicStage:
         """The current state in the form the outputs take (each rank's local covers)."""
         lay = self.solver.layout
         U = self.u.reshape(-1, 2)
-        return StaticSolution(lay, U[lay.local_covers], 0.0, 0, {}, U)
+        return MovingSolution(lay, U[lay.local_covers], 0.0, 0, {}, U, self.rotation)
 
     def energies(self) -> dict[str, float]:
         """Kinetic, strain, gravity (minus the work of the loads), penalty, friction work."""
         e = {"time": self.offset + self.t,
              "kinetic": 0.5 * float(self.v @ self.solver.mult("M", self.v)),
-             "strain": 0.5 * float(self.u @ self.solver.mult("K", self.u)),
+             "strain": 0.5 * float(self.u @ self.solver.mult("K", self.u))
+             + self.rotation.force(self.u)[1],
              "gravity": -float(self.f @ self.u),
              "penalty": self.contact.penalty_energy() if self.contact else 0.0,
              "friction": self.friction_work}
@@ -264,6 +297,58 @@ class DynamicStage:
         logger.info("dynamic: t = %.4g of %.4g s, %d steps, %.1f steps/s, dt = %.3g s, about "
                     "%.0f s left%s", self.t, self.cfg.duration, self.step, rate, self.dt, left,
                     extra)
+
+
+class Rotation:
+    """The rigid-rotation correction of every piece (pmm.fem.rotation) as global arrays."""
+
+    def __init__(self, problem: Problem, disc: Discretization):
+        from .fem.elasticity import piece_stiffness
+        from .parallel.petsc import element_dofs
+        p = disc.pieces
+        self.grid, self.tri, self.nodes = disc.grid, p.tri, p.nodes
+        self.pc = disc.covers.piece_covers
+        self.D = problem.D()[disc.material]
+        self.Ke = piece_stiffness(disc.grid, p.tri, p.area, disc.material, problem.D())
+        self.dofs = element_dofs(self.pc)
+        self.n = disc.n_dofs
+
+    def force(self, u: np.ndarray) -> tuple[np.ndarray, float]:
+        """(internal force minus K u (global array), strain energy minus 1/2 u K u)."""
+        from .fem.rotation import internal_correction
+        pu = u.reshape(-1, 2)[self.pc].reshape(-1, 6)
+        f, e = internal_correction(self.grid, self.tri, self.nodes, pu, self.Ke)
+        return np.bincount(self.dofs.ravel(), f.ravel(), self.n), float(e.sum())
+
+    def angles(self, u: np.ndarray) -> np.ndarray:
+        from .fem.rotation import rotations
+        return rotations(self.grid, self.tri, u.reshape(-1, 2)[self.pc].reshape(-1, 6))
+
+    def turned_stiffness(self, pieces: np.ndarray, theta: np.ndarray) -> np.ndarray:
+        """R K_P R^T - K_P (m, 6, 6) of the pieces turned by theta."""
+        c, s = np.cos(theta), np.sin(theta)
+        T = np.zeros((len(pieces), 6, 6))
+        for k in range(3):
+            T[:, 2 * k, 2 * k], T[:, 2 * k, 2 * k + 1] = c, -s
+            T[:, 2 * k + 1, 2 * k], T[:, 2 * k + 1, 2 * k + 1] = s, c
+        Ke = self.Ke[pieces]
+        return np.einsum("mij,mjk,mlk->mil", T, Ke, T) - Ke
+
+    def stress(self, pieces: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
+        from .fem.rotation import corotated_stress
+        return corotated_stress(self.grid, self.tri[pieces], self.nodes[pieces], piece_u,
+                                self.D[pieces])
+
+
+class MovingSolution(StaticSolution):
+    """A dynamic state for the outputs: its stresses carry the rotation correction."""
+
+    def __init__(self, *args):
+        *base, self.rotation = args
+        super().__init__(*base)
+
+    def stress(self, pieces: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
+        return self.rotation.stress(pieces, piece_u)
 
 
 def _can_touch(scene: Scene, problem: Problem, disc: Discretization) -> bool:

@@ -31,7 +31,8 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
     pu = sol.piece_u()
     u = displacement_at(disc, owned[vertex_piece], pu[vertex_piece], xy)
     D = problem.D()
-    stress = piece_stress(disc, D, owned, pu)
+    stress = (sol.stress(owned, pu) if hasattr(sol, "stress")   # with a rotation correction
+              else piece_stress(disc, D, owned, pu))
     nu = np.array([m.poisson for m in problem.materials])[disc.material[owned]]
     return PolyData(
         points=xy, offsets=local_off,
@@ -92,7 +93,8 @@ def probe_values(problem: Problem, disc: Discretization, sol: StaticSolution,
             out.append(None)
             continue
         u = displacement_at(disc, np.array([k]), pu[loc], np.asarray(p, float)[None])[0]
-        s = piece_stress(disc, D, np.array([k]), pu[loc])[0]
+        s = (sol.stress(np.array([k]), pu[loc]) if hasattr(sol, "stress")
+             else piece_stress(disc, D, np.array([k]), pu[loc]))[0]
         out.append({"displacement": u.tolist(), "stress": s.tolist()})
     return out
 

@@ -340,3 +340,105 @@ def test_two_block_train(tmp_path):
     h = np.loadtxt(tmp_path / "probes.csv", delimiter=",", skiprows=1)
     a = G * (np.sin(ALPHA) - np.cos(ALPHA) * (np.tan(np.radians(10)) + np.tan(np.radians(20))) / 2)
     assert 2 * slide(h)[-1] == pytest.approx(a, rel=0.05)
+
+
+# -------------------------------------------------------------- rotation correction (item 4)
+
+def rotated_square():
+    body = body_polygon([[0.013, 0.021], [2.013, 0.021], [2.013, 2.021], [0.013, 2.021]])
+    problem = Problem(h=0.45, bodies=[body], body_material=np.array([0]),
+                      materials=[MaterialData(1.0e7, 0.3)])
+    return problem, discretize(problem)
+
+
+def rigid(disc, theta: float, center) -> np.ndarray:
+    """Cover displacements (ncovers, 2) of a rigid rotation by theta about center."""
+    c, s = np.cos(theta), np.sin(theta)
+    R = np.array([[c, -s], [s, c]])
+    X = disc.grid.node_xy(disc.covers.node) - center
+    return X @ R.T - X
+
+
+def test_rigid_rotation_by_90_degrees_keeps_zero_stress():
+    """The co-rotated stress and internal force of a body turned rigidly by 90 degrees are zero
+    to round-off (measured 1e-8 Pa of E = 1e7 Pa), where the linear ones are of the order of E."""
+    from pmm.fem.elasticity import piece_stiffness
+    from pmm.fem.rotation import corotated_stress, internal_correction
+    from pmm.fields import piece_stress
+
+    problem, disc = rotated_square()
+    p = disc.pieces
+    U = rigid(disc, np.pi / 2, np.array([1.0, 1.0]))
+    pu = U[disc.covers.piece_covers].reshape(-1, 6)
+    D = problem.D()
+    assert np.abs(piece_stress(disc, D, np.arange(len(p)), pu)).max() > 0.5 * 1e7
+    s = corotated_stress(disc.grid, p.tri, p.nodes, pu, D[disc.material])
+    assert np.abs(s).max() < 1e-6
+    Ke = piece_stiffness(disc.grid, p.tri, p.area, disc.material, D)
+    f_corr, e_corr = internal_correction(disc.grid, p.tri, p.nodes, pu, Ke)
+    f_total = np.einsum("mij,mj->mi", Ke, pu) + f_corr            # R K u' per piece
+    assert np.abs(f_total).max() < 1e-6 * 1e7
+    energy = 0.5 * np.einsum("mi,mij,mj->", pu, Ke, pu) + e_corr.sum()
+    assert abs(energy) < 1e-12 * 1e7
+    # a small rotation is the linear theory
+    U = rigid(disc, 1e-7, np.array([1.0, 1.0])) + 1e-7 * disc.grid.node_xy(disc.covers.node)
+    pu = U[disc.covers.piece_covers].reshape(-1, 6)
+    lin = piece_stress(disc, D, np.arange(len(p)), pu)
+    np.testing.assert_allclose(corotated_stress(disc.grid, p.tri, p.nodes, pu, D[disc.material]),
+                               lin, rtol=1e-5, atol=1e-5 * np.abs(lin).max())
+
+
+def test_spinning_body_keeps_zero_stress(tmp_path):
+    """A free body given a rigid spin (no gravity) turns by 90 degrees in 1 s: its corner goes
+    where the rotation takes it (measured within 5e-4 m of 2 m), and its stress stays at the centrifugal level rho w^2 r^2, far
+    below the E-sized stress of the linear theory."""
+    from mpi4py import MPI
+    from petsc4py import PETSc
+
+    from pmm.analysis import Outputs
+    from pmm.dynamic_stage import DynamicStage
+    from pmm.io import Summary
+    from pmm.problem import problem_from_scene
+    from pmm.scene import load_scene
+
+    (tmp_path / "spin.toml").write_text("""
+[scene]
+name = "spin"
+gravity = 0.0
+[mesh]
+size = 0.45
+[material]
+young = 1.0e7
+poisson = 0.3
+density = 2000.0
+[domain]
+boundary = [[0.013, 0.021], [2.013, 0.021], [2.013, 2.021], [0.013, 2.021]]
+[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = 1.0
+time_step = 0.005
+[output]
+every = 100
+[[probes]]
+name = "corner"
+point = [2.013, 2.021]
+""")
+    scene = load_scene(tmp_path / "spin.toml")
+    problem = problem_from_scene(scene)
+    disc = discretize(problem)
+    timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
+    stage = DynamicStage(scene, problem, disc, Outputs(tmp_path, "spin", MPI.COMM_SELF, False),
+                         Summary(tmp_path / "summary.json", "spin", 1), MPI.COMM_SELF, timings,
+                         0.0, world=PETSc.COMM_SELF)
+    w = np.pi / 2
+    c = np.array([1.013, 1.021])
+    X = disc.grid.node_xy(disc.covers.node) - c
+    stage.v = (w * np.stack([-X[:, 1], X[:, 0]], 1)).ravel()
+    stage.run()
+    h = np.loadtxt(tmp_path / "probes.csv", delimiter=",", skiprows=1)
+    corner = np.array([1.0, 1.0])
+    turned = np.array([-1.0, 1.0])
+    np.testing.assert_allclose(h[-1, 1:3], turned - corner, atol=0.01)     # measured 5e-4
+    assert np.abs(h[:, 3:6]).max() < 2000.0 * w**2 * 2.0                    # measured 1.4 kPa

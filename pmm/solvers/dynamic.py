@@ -70,6 +70,7 @@ class DynamicSolver:
         self.A: PETSc.Mat | None = None          # base + contact springs
         self.c0 = None
         self.factored_contact: ExtraElements | None = None
+        self.K_turn: PETSc.Mat | None = None     # the turned pieces' tangent minus K
         self.factorizations = 0
         self.back_substitutions = 0
         self.ksp = PETSc.KSP().create(comm=comm)
@@ -121,6 +122,9 @@ class DynamicSolver:
                 self.base.destroy()
             self.base = self.K.duplicate(copy=True)
             self.base.axpy(c0, self.M, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            if self.K_turn is not None:
+                self.base.axpy(1.0, self.K_turn,
+                               structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
             self.c0 = c0
         if self.A is not None and self.A is not self.base:
             self.A.destroy()
@@ -143,6 +147,26 @@ class DynamicSolver:
             dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
             A.setValuesRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
         A.assemble()
+
+    def turn(self, dKe: np.ndarray) -> None:
+        """The tangent of pieces that turned: add R K_P R^T - K_P (dKe, one per owned piece,
+        laid out like the mass) to the operator, which is factored again at the next step."""
+        t0 = time.perf_counter()
+        if self.K_turn is not None:
+            self.K_turn.destroy()
+        csr = getattr(self.static.dist, "csr", None)
+        self.K_turn = self.static.dist.matrix(self.layout.piece_covers, dKe)
+        if csr is not None:
+            self.static.dist.csr = csr
+        self.c0 = None                     # the base is built again with it
+        self.timings["factor"] += time.perf_counter() - t0
+
+    def turn_mult(self, x: np.ndarray) -> np.ndarray:
+        """The turned pieces' tangent minus K, times x (zero while nothing turned)."""
+        if self.K_turn is None:
+            return np.zeros_like(x)
+        self.K_turn.mult(self._set(self._w, x), self._b)
+        return self.gather(self._b)
 
     @staticmethod
     def contact_vector(extra: ExtraElements | None, n: int) -> np.ndarray:
@@ -189,6 +213,7 @@ class DynamicSolver:
         return x
 
     def mult_base(self, x: np.ndarray) -> np.ndarray:
+        """(K + c0 M (+ the turned pieces' tangent)) x."""
         self.base.mult(self._set(self._w, x), self._b)
         return self.gather(self._b)
 
@@ -203,6 +228,8 @@ class DynamicSolver:
     def destroy(self) -> None:
         for obj in (self.ksp, self._x, self._b, self._w, self.M):
             obj.destroy()
+        if self.K_turn is not None:
+            self.K_turn.destroy()
         if self.A is not None and self.A is not self.base:
             self.A.destroy()
         if self.base is not None:
