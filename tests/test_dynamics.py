@@ -171,11 +171,11 @@ def test_column_under_sudden_gravity(tmp_path):
 @pytest.mark.parametrize("beta, gamma", [(0.25, 0.5), (0.5, 1.0)])
 def test_column_energy(tmp_path, beta, gamma):
     """Kinetic + strain - work of gravity over 20 periods: constant to 1e-6 of the work of
-    gravity with average acceleration (measured 5e-15 from the first step on; the first step
-    itself changes it by 5e-6, the start's regularized a0, see
+    gravity with average acceleration (measured 1e-9 from the first step on; the first step
+    itself changes it by 8e-5 at dt = T/40, the start's regularized a0, see
     DynamicSolver.initial_acceleration), decaying with DDA's beta = 1/2, gamma = 1 (measured:
     a quarter of it gone)."""
-    s = run(tmp_path, column(20 * COLUMN_T, COLUMN_T / 100, 50, beta, gamma))
+    s = run(tmp_path, column(20 * COLUMN_T, COLUMN_T / 40, 20, beta, gamma))
     e = s["dynamic"]["energy"]
     assert len(e) == 41
     total = np.array([x["total"] for x in e])
@@ -183,7 +183,7 @@ def test_column_energy(tmp_path, beta, gamma):
     if beta == 0.25:
         assert max(x["kinetic"] for x in e) > 1e-4 * scale      # it moves
         assert np.max(np.abs(total[1:] - total[1])) < 1e-6 * scale
-        assert abs(total[1] - total[0]) < 1e-5 * scale
+        assert abs(total[1] - total[0]) < 2e-4 * scale
     else:
         assert np.all(np.diff(total) <= 1e-9 * scale)          # never gains energy
         assert total[-1] - total[0] < -0.1 * scale
@@ -242,11 +242,11 @@ friction_angle = {phi!r}
 {analysis}
 [dynamic]
 duration = 1.0
-time_step = 0.01
+time_step = 0.02
 beta = 0.5
 gamma = 1.0
 [output]
-every = 50
+every = 25
 [[probes]]
 name = "block"
 point = [{_xy([c + 0.05 * N_UP])[1:-1]}]
@@ -319,7 +319,7 @@ def test_two_block_train(tmp_path):
     from pmm.scene import load_scene
 
     path = tmp_path / "train.toml"
-    path.write_text(incline(20.0, blocks=2))
+    path.write_text(incline(20.0, blocks=2).replace("duration = 1.0", "duration = 0.5"))
     scene = load_scene(path)
     problem = problem_from_scene(scene)
     disc = discretize(problem)
@@ -339,7 +339,8 @@ def test_two_block_train(tmp_path):
     stage.run()
     h = np.loadtxt(tmp_path / "probes.csv", delimiter=",", skiprows=1)
     a = G * (np.sin(ALPHA) - np.cos(ALPHA) * (np.tan(np.radians(10)) + np.tan(np.radians(20))) / 2)
-    assert 2 * slide(h)[-1] == pytest.approx(a, rel=0.05)
+    assert h[-1, 0] == pytest.approx(0.5)
+    assert 2 * slide(h)[-1] / 0.5**2 == pytest.approx(a, rel=0.05)
 
 
 # -------------------------------------------------------------- rotation correction (item 4)

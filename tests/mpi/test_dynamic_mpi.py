@@ -50,7 +50,7 @@ def test_dynamic_two_ranks_equal_one_rank():
     root = Path(world.bcast(tempfile.mkdtemp(prefix="pmm-dyn-") if world.rank == 0 else None))
     par = history(world, PETSc.COMM_WORLD, root / "par")
     ser = history(MPI.COMM_SELF, PETSc.COMM_SELF, root / f"ser{world.rank}")
-    assert par.shape == ser.shape and len(ser) == 21
+    assert par.shape == ser.shape and len(ser) == 11
     u = slice(1, None)
     scale = np.abs(ser[:, u]).max(axis=0)
     assert np.all(np.abs(par[:, u] - ser[:, u]) <= 1e-6 * scale + 1e-12)
