@@ -268,7 +268,7 @@ def sliding(phi: float) -> float:
 @pytest.mark.parametrize("phi, exact", [(10.0, 1.704), (20.0, 0.906)])
 def test_block_slides_down_incline(tmp_path, phi, exact):
     """From rest, phi < 30: d(1 s) = g (sin a - cos a tan phi) / 2 within 3% (measured:
-    1.70321 of 1.70349 m and 0.90612 of 0.90641 m, 0.02% and 0.03%)."""
+    1.70314 of 1.70349 m and 0.90611 of 0.90641 m, -0.02% and -0.03%)."""
     s = run(tmp_path, incline(phi))
     assert sliding(phi) == pytest.approx(exact, abs=1e-3)
     h = probes_csv(tmp_path)
@@ -279,7 +279,7 @@ def test_block_slides_down_incline(tmp_path, phi, exact):
 
 
 def test_block_stays_on_incline_above_friction_angle(tmp_path):
-    """phi = 40 > 30: the block stays (measured 0.6 mm, the elastic shear offset of a load
+    """phi = 40 > 30: the block stays (measured 0.1 mm, the elastic shear offset of a load
     applied at once)."""
     run(tmp_path, incline(40.0))
     assert np.max(np.abs(slide(probes_csv(tmp_path)))) < 1e-3
@@ -306,7 +306,8 @@ def test_auto_off_keeps_failing_without_equilibrium(tmp_path):
 
 def test_two_block_train(tmp_path):
     """BENCHMARKS 11: the upper block (phi 10) pushes the lower one (phi 20); they slide
-    together with a = g [sin a - cos a (tan 10 + tan 20) / 2] within 5% (measured below).
+    together with a = g [sin a - cos a (tan 10 + tan 20) / 2] within 5% (measured 2.6104 of
+    2.6099 m/s^2, +0.02%).
     The scene has one [joints] table: the test gives the parts their friction via the API."""
     from mpi4py import MPI
 
