@@ -59,6 +59,8 @@ ROTATION_IT = 30
 ROTATION_RTOL = 1e-8
 #: the operator is built again with the pieces' rotation when one turned this much (rad)
 TURN = 0.05
+#: pieces turned by less than this (rad) take no rotation correction
+THETA_MIN = 1e-6
 #: seconds of wall clock between two progress lines
 PROGRESS_EVERY = 3.0
 
@@ -101,8 +103,8 @@ class DynamicStage:
         self.f = self.solver.external()
         self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u),
                                                   1.0 / (self.beta * self.cfg.time_step ** 2))
-        self.rotation = Rotation(problem, disc)
-        self.turned = np.zeros(len(disc.pieces))     # the rotations the operator was built at
+        self.rotation = Rotation(problem, disc, self.solver.layout.pieces, comm)
+        self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
         self.timings["assemble"] += time.perf_counter() - t0
@@ -205,14 +207,13 @@ class DynamicStage:
         """When pieces have turned by more than TURN since the operator was built, build it
         with their turned stiffness R K_P R^T (a factorization), so that the rotation
         correction's fixed point converges in a few iterations however far a body turns."""
-        theta = self.rotation.angles(self.u)
-        if np.max(np.abs(theta - self.turned), initial=0.0) <= TURN:
+        theta, change, largest = self.rotation.max_turn(self.u, self.turned)
+        if change <= TURN:
             return
         self.turned = theta
-        lay = self.solver.layout
-        self.solver.turn(self.rotation.turned_stiffness(lay.pieces, theta[lay.pieces]))
+        self.solver.turn(self.rotation.turned_stiffness(theta))
         logger.info("dynamic step %d: t = %.4g s, the operator takes the pieces' rotation "
-                    "(up to %.1f degrees)", self.step, self.t, np.degrees(np.abs(theta).max()))
+                    "(up to %.1f degrees)", self.step, self.t, np.degrees(largest))
 
     def _cut(self, reason: str) -> None:
         new = CUT * self.dt
@@ -300,39 +301,63 @@ class DynamicStage:
 
 
 class Rotation:
-    """The rigid-rotation correction of every piece (pmm.fem.rotation) as global arrays."""
+    """The rigid-rotation correction (pmm.fem.rotation) of the rank's pieces, summed over the
+    ranks into global arrays. Pieces turned by less than THETA_MIN are left to the linear
+    theory (their correction is of the order of the strain squared)."""
 
-    def __init__(self, problem: Problem, disc: Discretization):
+    def __init__(self, problem: Problem, disc: Discretization, owned: np.ndarray, comm: MPI.Comm):
         from .fem.elasticity import piece_stiffness
         from .parallel.petsc import element_dofs
         p = disc.pieces
+        self.comm = comm
         self.grid, self.tri, self.nodes = disc.grid, p.tri, p.nodes
-        self.pc = disc.covers.piece_covers
         self.D = problem.D()[disc.material]
-        self.Ke = piece_stiffness(disc.grid, p.tri, p.area, disc.material, problem.D())
+        self.owned = owned
+        self.pc = disc.covers.piece_covers[owned]
+        self.Ke = piece_stiffness(disc.grid, p.tri[owned], p.area[owned], disc.material[owned],
+                                  problem.D())
         self.dofs = element_dofs(self.pc)
         self.n = disc.n_dofs
 
+    def _sum(self, local: np.ndarray) -> np.ndarray:
+        if self.comm.size == 1:
+            return local
+        out = np.empty_like(local)
+        self.comm.Allreduce(local, out, op=MPI.SUM)
+        return out
+
     def force(self, u: np.ndarray) -> tuple[np.ndarray, float]:
         """(internal force minus K u (global array), strain energy minus 1/2 u K u)."""
-        from .fem.rotation import internal_correction
+        from .fem.rotation import internal_correction, rotations
         pu = u.reshape(-1, 2)[self.pc].reshape(-1, 6)
-        f, e = internal_correction(self.grid, self.tri, self.nodes, pu, self.Ke)
-        return np.bincount(self.dofs.ravel(), f.ravel(), self.n), float(e.sum())
+        tri = self.tri[self.owned]
+        sel = np.flatnonzero(np.abs(rotations(self.grid, tri, pu)) > THETA_MIN)
+        f, e = internal_correction(self.grid, tri[sel], self.nodes[self.owned[sel]], pu[sel],
+                                   self.Ke[sel])
+        local = np.append(np.bincount(self.dofs[sel].ravel(), f.ravel(), self.n), e.sum())
+        total = self._sum(local)
+        return total[:-1], float(total[-1])
 
-    def angles(self, u: np.ndarray) -> np.ndarray:
+    def max_turn(self, u: np.ndarray, since: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """(angles of the rank's pieces, largest change since ``since``, largest angle), the
+        maxima over every rank."""
         from .fem.rotation import rotations
-        return rotations(self.grid, self.tri, u.reshape(-1, 2)[self.pc].reshape(-1, 6))
+        theta = rotations(self.grid, self.tri[self.owned],
+                          u.reshape(-1, 2)[self.pc].reshape(-1, 6))
+        local = [float(np.max(np.abs(theta - since), initial=0.0)),
+                 float(np.max(np.abs(theta), initial=0.0))]
+        both = local if self.comm.size == 1 else [self.comm.allreduce(x, op=MPI.MAX)
+                                                  for x in local]
+        return theta, both[0], both[1]
 
-    def turned_stiffness(self, pieces: np.ndarray, theta: np.ndarray) -> np.ndarray:
-        """R K_P R^T - K_P (m, 6, 6) of the pieces turned by theta."""
+    def turned_stiffness(self, theta: np.ndarray) -> np.ndarray:
+        """R K_P R^T - K_P (m, 6, 6) of the rank's pieces turned by theta."""
         c, s = np.cos(theta), np.sin(theta)
-        T = np.zeros((len(pieces), 6, 6))
+        T = np.zeros((len(theta), 6, 6))
         for k in range(3):
             T[:, 2 * k, 2 * k], T[:, 2 * k, 2 * k + 1] = c, -s
             T[:, 2 * k + 1, 2 * k], T[:, 2 * k + 1, 2 * k + 1] = s, c
-        Ke = self.Ke[pieces]
-        return np.einsum("mij,mjk,mlk->mil", T, Ke, T) - Ke
+        return np.einsum("mij,mjk,mlk->mil", T, self.Ke, T) - self.Ke
 
     def stress(self, pieces: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
         from .fem.rotation import corotated_stress

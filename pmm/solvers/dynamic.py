@@ -25,7 +25,7 @@ from ..discretize import Discretization
 from ..fem.mass import central_second_moments, piece_mass
 from ..parallel.petsc import Assembly, assemble_static, element_dofs
 from ..problem import Problem
-from .static import _REASONS, ExtraElements, SolverError, gather_everywhere
+from .static import _REASONS, ExtraElements, SolverError
 
 PREFIX = "dyn_"
 #: iterative refinement against changed contact springs: at most this many corrections ...
@@ -79,6 +79,8 @@ class DynamicSolver:
         self._x = self.K.createVecRight()
         self._b = self.K.createVecRight()
         self._w = self.K.createVecRight()
+        self._scatter: PETSc.Scatter | None = None
+        self._full: PETSc.Vec | None = None
         self.timings = {"assemble": time.perf_counter() - t0, "solve": 0.0, "factor": 0.0}
 
     # -- vectors ---------------------------------------------------------------------------
@@ -88,7 +90,12 @@ class DynamicSolver:
         return vec
 
     def gather(self, vec: PETSc.Vec) -> np.ndarray:
-        return gather_everywhere(vec).ravel()
+        """The whole vector on every rank (one scatter, made once)."""
+        if self._scatter is None:
+            self._scatter, self._full = PETSc.Scatter.toAll(vec)
+        self._scatter.scatter(vec, self._full, addv=PETSc.InsertMode.INSERT_VALUES,
+                              mode=PETSc.ScatterMode.FORWARD)
+        return self._full.getArray().copy()
 
     def mult(self, which: str, values: np.ndarray) -> np.ndarray:
         """K or M times a global array, as a global array."""
@@ -230,6 +237,9 @@ class DynamicSolver:
             obj.destroy()
         if self.K_turn is not None:
             self.K_turn.destroy()
+        if self._scatter is not None:
+            self._scatter.destroy()
+            self._full.destroy()
         if self.A is not None and self.A is not self.base:
             self.A.destroy()
         if self.base is not None:
