@@ -21,10 +21,14 @@ Start: from the last solved static state when the static stage ended in equilibr
 same discretization; otherwise (the static stage cut a body apart, or found no equilibrium,
 or there was none) from rest at u = 0 with the loads applied at t = 0.
 
-The bulk is linear (small strain on the reference geometry: K is built once). Bodies move by
-their cover displacements: the current position of a point of a piece is its reference
-position plus the piece's interpolated displacement (the affine image of the reference piece
-under its three covers), and contact is found on those positions at every step.
+Bodies move by their cover displacements: the current position of a point of a piece is its
+reference position plus the piece's interpolated displacement (the affine image of the
+reference piece under its three covers), and contact is found on those positions at every
+step. K is built once on the reference geometry; the internal force adds each piece's rigid-
+rotation correction (pmm.fem.rotation: co-rotated strain, so a rigid turn leaves no stress),
+solved as a fixed point together with the open-close iteration, and the operator takes the
+turned stiffness when pieces have turned by TURN since it was built. The loads keep their
+reference directions.
 """
 
 from __future__ import annotations
@@ -45,6 +49,8 @@ from .solvers.dynamic import DynamicSolver, dynamic_options
 from .solvers.static import SolverError, StaticSolution
 from .static_stage import record_probes
 
+#: m/s^2: turns a unit weight into a density when the scene's gravity is 0
+STANDARD_GRAVITY = 9.81
 #: a step is cut by this factor when it does not settle or moves too far
 CUT = 0.3
 #: a step must not move any point more than this fraction of h
@@ -65,17 +71,24 @@ THETA_MIN = 1e-6
 PROGRESS_EVERY = 3.0
 
 
-def densities(scene: Scene, problem: Problem) -> np.ndarray:
-    """Density of each material: given, or unit_weight / gravity."""
+def densities(scene: Scene, summary: Summary | None = None) -> np.ndarray:
+    """Density of each material: given, or unit_weight / gravity; with gravity = 0,
+    unit_weight / 9.81 (standard gravity), with a warning; a material without either fails."""
     out = []
     for name, m in scene.materials.items():
         if m.density is not None:
             out.append(m.density)
         elif scene.gravity > 0 and m.unit_weight > 0:
             out.append(m.unit_weight / scene.gravity)
+        elif m.unit_weight > 0:
+            out.append(m.unit_weight / STANDARD_GRAVITY)
+            if summary is not None:
+                summary.warn(f"material '{name}': gravity = 0, so the dynamic stage takes the "
+                             f"density unit_weight / {STANDARD_GRAVITY} = {out[-1]:.6g} kg/m^3 "
+                             "(give density to set it)")
         else:
             raise SolverError(f"material '{name}' has no mass for the dynamic stage: give "
-                              "density (it cannot come from unit_weight / gravity here)")
+                              "density (or set analysis.dynamic = \"off\")")
     return np.array(out, float)
 
 
@@ -96,7 +109,7 @@ class DynamicStage:
         dynamic_options()
         t0 = time.perf_counter()
         self.solver = DynamicSolver(problem, disc, world or PETSc.COMM_WORLD,
-                                    densities(scene, problem))
+                                    densities(scene, summary))
         n = disc.n_dofs
         self.u = np.zeros(n) if start is None else np.asarray(start, float).ravel().copy()
         self.v = np.zeros(n)

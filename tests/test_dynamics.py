@@ -444,3 +444,40 @@ point = [2.013, 2.021]
     turned = np.array([-1.0, 1.0])
     np.testing.assert_allclose(h[-1, 1:3], turned - corner, atol=0.01)     # measured 5e-4
     assert np.abs(h[:, 3:6]).max() < 2000.0 * w**2 * 2.0                    # measured 1.4 kPa
+
+
+def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
+    """The strip of test_growth: its crack runs across it, the static stage ends separated and
+    the dynamic stage starts from rest after the 3 static steps; the traction on the top pulls
+    the upper part away (a = F / m: 3 cm in 0.05 s), the lower part stays."""
+    import sys
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_growth import STRIP
+
+    scene = (STRIP.replace("FRACTURE", 'method = "interaction_integral"')
+             .replace('[analysis]\ndynamic = "off"', "")
+             .replace("tensile_strength = 1.0e3", "tensile_strength = 1.0e3\ndensity = 2000.0")
+             + """[dynamic]
+duration = 0.05
+time_step = 0.005
+[output]
+every = 5
+[[probes]]
+name = "top"
+point = [1.0, 4.0]
+[[probes]]
+name = "bottom"
+point = [1.0, 0.5]
+""")
+    s = run(tmp_path, scene)
+    assert s["static"]["separated"] is True and s["static"]["steps"] == 3
+    assert s["dynamic"]["offset"] == 3 and s["dynamic"]["steps"] == 10
+    h = probes_csv(tmp_path)
+    assert h[0, 0] == 3.0 and h[-1, 0] == pytest.approx(3.05)
+    accel = 1.0e5 * 2.0 / (2000.0 * 2.0 * (4.0 - 2.03))      # traction force / upper mass
+    assert h[-1, 2] == pytest.approx(accel * 0.05**2 / 2, rel=0.15)
+    assert abs(h[-1, 7]) < 0.1 * h[-1, 2]
+    steps = [float(x) for x in
+             __import__("re").findall(r'timestep="([^"]+)"',
+                                      (tmp_path / "out_scene" / "strip.pvd").read_text())]
+    assert steps[:4] == [0.0, 1.0, 2.0, 3.0] and steps[-1] == pytest.approx(3.05)

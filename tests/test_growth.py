@@ -425,6 +425,8 @@ traction = [0.0, 1.0e5]
 FRACTURE
 growth_length = 0.8
 max_events = 10
+[analysis]
+dynamic = "off"
 """
 
 
