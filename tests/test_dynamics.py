@@ -481,3 +481,16 @@ point = [1.0, 0.5]
              __import__("re").findall(r'timestep="([^"]+)"',
                                       (tmp_path / "out_scene" / "strip.pvd").read_text())]
     assert steps[:4] == [0.0, 1.0, 2.0, 3.0] and steps[-1] == pytest.approx(3.05)
+
+
+def test_on_starts_from_the_static_state(tmp_path):
+    """static = true, dynamic = "on": the dynamic stage starts from the static equilibrium of
+    the column (time offset 1, the static step) and stays there (measured: 1e-9 of it)."""
+    text = column(COLUMN_T / 2, COLUMN_T / 40, 5).replace("static = false", "static = true")
+    s = run(tmp_path, text)
+    assert s["static"]["steps"] == 1 and s["dynamic"]["offset"] == 1.0
+    static_top = s["probes"]["top"][0]["displacement"][1]
+    assert static_top == pytest.approx(-COLUMN_SETTLEMENT, rel=0.02)
+    h = probes_csv(tmp_path)
+    assert h[0, 0] == 1.0
+    np.testing.assert_allclose(h[:, 2], static_top, rtol=1e-6)
