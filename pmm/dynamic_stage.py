@@ -331,6 +331,11 @@ class Rotation:
                                   problem.D())
         self.dofs = element_dofs(self.pc)
         self.n = disc.n_dofs
+        from .fem.rotation import node_positions
+        self.X = node_positions(disc.grid, p.nodes[owned])
+        self.owned_tri = p.tri[owned]
+        from .fem.rotation import gradients
+        self.grad = gradients(disc.grid, self.owned_tri)
 
     def _sum(self, local: np.ndarray) -> np.ndarray:
         if self.comm.size == 1:
@@ -343,10 +348,10 @@ class Rotation:
         """(internal force minus K u (global array), strain energy minus 1/2 u K u)."""
         from .fem.rotation import internal_correction, rotations
         pu = u.reshape(-1, 2)[self.pc].reshape(-1, 6)
-        tri = self.tri[self.owned]
-        sel = np.flatnonzero(np.abs(rotations(self.grid, tri, pu)) > THETA_MIN)
-        f, e = internal_correction(self.grid, tri[sel], self.nodes[self.owned[sel]], pu[sel],
-                                   self.Ke[sel])
+        tri = self.owned_tri
+        sel = np.flatnonzero(np.abs(rotations(self.grid, tri, pu, self.grad)) > THETA_MIN)
+        f, e = internal_correction(self.grid, tri[sel], self.X[sel], pu[sel], self.Ke[sel],
+                                   (self.grad[0][sel], self.grad[1][sel]))
         local = np.append(np.bincount(self.dofs[sel].ravel(), f.ravel(), self.n), e.sum())
         total = self._sum(local)
         return total[:-1], float(total[-1])
@@ -355,8 +360,8 @@ class Rotation:
         """(angles of the rank's pieces, largest change since ``since``, largest angle), the
         maxima over every rank."""
         from .fem.rotation import rotations
-        theta = rotations(self.grid, self.tri[self.owned],
-                          u.reshape(-1, 2)[self.pc].reshape(-1, 6))
+        theta = rotations(self.grid, self.owned_tri, u.reshape(-1, 2)[self.pc].reshape(-1, 6),
+                          self.grad)
         local = [float(np.max(np.abs(theta - since), initial=0.0)),
                  float(np.max(np.abs(theta), initial=0.0))]
         both = local if self.comm.size == 1 else [self.comm.allreduce(x, op=MPI.MAX)

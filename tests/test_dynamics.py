@@ -365,7 +365,7 @@ def test_rigid_rotation_by_90_degrees_keeps_zero_stress():
     """The co-rotated stress and internal force of a body turned rigidly by 90 degrees are zero
     to round-off (measured 1e-8 Pa of E = 1e7 Pa), where the linear ones are of the order of E."""
     from pmm.fem.elasticity import piece_stiffness
-    from pmm.fem.rotation import corotated_stress, internal_correction
+    from pmm.fem.rotation import corotated_stress, internal_correction, node_positions
     from pmm.fields import piece_stress
 
     problem, disc = rotated_square()
@@ -377,7 +377,8 @@ def test_rigid_rotation_by_90_degrees_keeps_zero_stress():
     s = corotated_stress(disc.grid, p.tri, p.nodes, pu, D[disc.material])
     assert np.abs(s).max() < 1e-6
     Ke = piece_stiffness(disc.grid, p.tri, p.area, disc.material, D)
-    f_corr, e_corr = internal_correction(disc.grid, p.tri, p.nodes, pu, Ke)
+    f_corr, e_corr = internal_correction(disc.grid, p.tri, node_positions(disc.grid, p.nodes),
+                                         pu, Ke)
     f_total = np.einsum("mij,mj->mi", Ke, pu) + f_corr            # R K u' per piece
     assert np.abs(f_total).max() < 1e-6 * 1e7
     energy = 0.5 * np.einsum("mi,mij,mj->", pu, Ke, pu) + e_corr.sum()

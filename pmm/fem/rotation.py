@@ -22,49 +22,71 @@ from ..geometry.grid import Grid
 from .elasticity import reference_strain
 
 
-def rotations(grid: Grid, tri: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
-    """Rotation angle (m,) of each piece from its cover values (m, 6)."""
-    B = reference_strain(grid)[tri % 2]                      # (m, 3, 6)
-    dx, dy = B[:, 0, 0::2], B[:, 1, 1::2]                     # (m, 3) grad phi_k
-    u = piece_u.reshape(-1, 3, 2)
-    F = np.eye(2) + np.stack([np.stack([np.einsum("mk,mk->m", u[..., 0], dx),
-                                        np.einsum("mk,mk->m", u[..., 0], dy)], -1),
-                              np.stack([np.einsum("mk,mk->m", u[..., 1], dx),
-                                        np.einsum("mk,mk->m", u[..., 1], dy)], -1)], -2)
-    return np.arctan2(F[:, 1, 0] - F[:, 0, 1], F[:, 0, 0] + F[:, 1, 1])
+def gradients(grid: Grid, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(d phi_k / dx, d phi_k / dy), each (m, 3), of the pieces' triangles."""
+    B = reference_strain(grid)[np.asarray(tri) % 2]           # (m, 3, 6)
+    return B[:, 0, 0::2], B[:, 1, 1::2]
 
 
-def _rot(theta: np.ndarray) -> np.ndarray:
+def rotations(grid: Grid, tri: np.ndarray, piece_u: np.ndarray,
+              grad: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """Rotation angle (m,) of each piece from its cover values (m, 6) (``grad``: the
+    pieces' gradients, when the caller keeps them)."""
+    dx, dy = gradients(grid, tri) if grad is None else grad
+    ux, uy = piece_u[:, 0::2], piece_u[:, 1::2]
+    f11 = 1.0 + (ux * dx).sum(1)
+    f12 = (ux * dy).sum(1)
+    f21 = (uy * dx).sum(1)
+    f22 = 1.0 + (uy * dy).sum(1)
+    return np.arctan2(f21 - f12, f11 + f22)
+
+
+def _turn(c: np.ndarray, s: np.ndarray, v: np.ndarray, inverse: bool = False) -> np.ndarray:
+    """R v (or R^T v) for (m, 6) cover vectors, R = [[c, -s], [s, c]] per row."""
+    if inverse:
+        s = -s
+    x, y = v[:, 0::2], v[:, 1::2]
+    out = np.empty_like(v)
+    out[:, 0::2] = c[:, None] * x - s[:, None] * y
+    out[:, 1::2] = s[:, None] * x + c[:, None] * y
+    return out
+
+
+def corotated(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
+              grad: tuple[np.ndarray, np.ndarray] | None = None):
+    """(angle (m,), u' (m, 6)): each piece's rotation and its co-rotated cover values; X
+    (m, 6) the positions of its triangle's nodes (x0, y0, x1, ...)."""
+    theta = rotations(grid, tri, piece_u, grad)
     c, s = np.cos(theta), np.sin(theta)
-    return np.stack([np.stack([c, -s], -1), np.stack([s, c], -1)], -2)     # (m, 2, 2)
+    return theta, _turn(c, s, X + piece_u, inverse=True) - X
 
 
-def corotated(grid: Grid, tri: np.ndarray, nodes: np.ndarray, piece_u: np.ndarray):
-    """(R (m, 2, 2), u' (m, 6)): each piece's rotation and its co-rotated cover values."""
-    R = _rot(rotations(grid, tri, piece_u))
-    X = grid.node_xy(nodes)                                  # (m, 3, 2)
-    x = X + piece_u.reshape(-1, 3, 2)
-    up = np.einsum("mba,mkb->mka", R, x) - X                 # R^T x - X
-    return R, up.reshape(-1, 6)
+def node_positions(grid: Grid, nodes: np.ndarray) -> np.ndarray:
+    """(m, 6) positions of the nodes (m, 3) of the pieces' triangles."""
+    return grid.node_xy(nodes).reshape(-1, 6)
 
 
 def corotated_stress(grid: Grid, tri: np.ndarray, nodes: np.ndarray, piece_u: np.ndarray,
                      D: np.ndarray) -> np.ndarray:
     """Stress (m, 3) (xx, yy, xy) in the global frame; D (m, 3, 3) per piece."""
-    R, up = corotated(grid, tri, nodes, piece_u)
-    B = reference_strain(grid)[tri % 2]
-    s = np.einsum("mij,mjk,mk->mi", D, B, up)
-    S = np.stack([np.stack([s[:, 0], s[:, 2]], -1), np.stack([s[:, 2], s[:, 1]], -1)], -2)
-    G = np.einsum("mab,mbc,mdc->mad", R, S, R)
-    return np.stack([G[:, 0, 0], G[:, 1, 1], G[:, 0, 1]], -1)
+    theta, up = corotated(grid, tri, node_positions(grid, nodes), piece_u)
+    B = reference_strain(grid)[np.asarray(tri) % 2]
+    sl = np.einsum("mij,mjk,mk->mi", D, B, up)
+    c, s = np.cos(theta), np.sin(theta)
+    sxx, syy, sxy = sl[:, 0], sl[:, 1], sl[:, 2]
+    return np.stack([c * c * sxx - 2 * c * s * sxy + s * s * syy,
+                     s * s * sxx + 2 * c * s * sxy + c * c * syy,
+                     c * s * (sxx - syy) + (c * c - s * s) * sxy], -1)
 
 
-def internal_correction(grid: Grid, tri: np.ndarray, nodes: np.ndarray, piece_u: np.ndarray,
-                        Ke: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(R K_P u' - K_P u (m, 6), 1/2 u'K_P u' - 1/2 u K_P u (m,)) per piece, Ke (m, 6, 6)."""
-    R, up = corotated(grid, tri, nodes, piece_u)
-    f_rot = np.einsum("mij,mj->mi", Ke, up).reshape(-1, 3, 2)
-    f = np.einsum("mab,mkb->mka", R, f_rot).reshape(-1, 6) - np.einsum("mij,mj->mi", Ke, piece_u)
-    e = 0.5 * (np.einsum("mi,mij,mj->m", up, Ke, up)
-               - np.einsum("mi,mij,mj->m", piece_u, Ke, piece_u))
+def internal_correction(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
+                        Ke: np.ndarray, grad: tuple[np.ndarray, np.ndarray] | None = None
+                        ) -> tuple[np.ndarray, np.ndarray]:
+    """(R K_P u' - K_P u (m, 6), 1/2 u'K_P u' - 1/2 u K_P u (m,)) per piece, Ke (m, 6, 6),
+    X (m, 6) the node positions (node_positions)."""
+    theta, up = corotated(grid, tri, X, piece_u, grad)
+    ku = np.matmul(Ke, piece_u[:, :, None])[:, :, 0]
+    kup = np.matmul(Ke, up[:, :, None])[:, :, 0]
+    f = _turn(np.cos(theta), np.sin(theta), kup) - ku
+    e = 0.5 * ((up * kup).sum(1) - (piece_u * ku).sum(1))
     return f, e
