@@ -34,6 +34,9 @@ class RunFailed(RuntimeError):
 def check_solvable(scene: Scene) -> None:
     """Refuse scenes whose static problem has no supports (it has no unique solution); a
     dynamic-only run (static = false) needs none: a free body falls."""
+    if not scene.analysis.static and scene.analysis.dynamic == "off":
+        raise SceneError(scene.path, "analysis.dynamic",
+                         'with static = false, "off" leaves nothing to run (use "on")')
     if scene.analysis.static and not scene.supports:
         raise SceneError(scene.path, "supports",
                          "a static analysis needs at least one [[supports]] entry to hold the bodies")
@@ -111,7 +114,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
                timings: dict[str, float], t_start: float) -> None:
     """The static stage (analysis.static), then the dynamic one: always with dynamic = "on"
     (from the last static state, or from rest without a static stage); with "auto" when the
-    static stage cut a body apart or found no static equilibrium (from rest then)."""
+    static stage cut a body apart or found no static equilibrium (from rest then), or when
+    there is no static stage."""
     from .dynamic_stage import DynamicStage
     problem = problem_from_scene(scene)
     mode = scene.analysis.dynamic
@@ -132,7 +136,7 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
             summary.update(static={"steps": len(outputs.pieces.steps), "events": len(stage.events),
                                    "separated": False, "equilibrium": False})
         disc = stage.disc
-    if mode == "off" or (mode == "auto" and why is None):
+    if mode == "off" or (mode == "auto" and why is None and scene.analysis.static):
         return
     if why is not None:
         logger.info("static stage ends: %s; the dynamic stage starts from rest", why)

@@ -450,7 +450,8 @@ point = [2.013, 2.021]
 def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
     """The strip of test_growth: its crack runs across it, the static stage ends separated and
     the dynamic stage starts from rest after the 3 static steps; the traction on the top pulls
-    the upper part away (a = F / m: 3 cm in 0.05 s), the lower part stays."""
+    the upper part away (a = F / m: 0.51 m in 0.2 s, elastic waves on top), the lower part
+    stays."""
     import sys
     sys.path.insert(0, str(Path(__file__).parent))
     from test_growth import STRIP
@@ -459,10 +460,10 @@ def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
              .replace('[analysis]\ndynamic = "off"', "")
              .replace("tensile_strength = 1.0e3", "tensile_strength = 1.0e3\ndensity = 2000.0")
              + """[dynamic]
-duration = 0.05
-time_step = 0.005
+duration = 0.2
+time_step = 0.004
 [output]
-every = 5
+every = 25
 [[probes]]
 name = "top"
 point = [1.0, 4.0]
@@ -472,16 +473,16 @@ point = [1.0, 0.5]
 """)
     s = run(tmp_path, scene)
     assert s["static"]["separated"] is True and s["static"]["steps"] == 3
-    assert s["dynamic"]["offset"] == 3 and s["dynamic"]["steps"] == 10
+    assert s["dynamic"]["offset"] == 3 and s["dynamic"]["steps"] == 50
     h = probes_csv(tmp_path)
-    assert h[0, 0] == 3.0 and h[-1, 0] == pytest.approx(3.05)
+    assert h[0, 0] == 3.0 and h[-1, 0] == pytest.approx(3.2)
     accel = 1.0e5 * 2.0 / (2000.0 * 2.0 * (4.0 - 2.03))      # traction force / upper mass
-    assert h[-1, 2] == pytest.approx(accel * 0.05**2 / 2, rel=0.15)
+    assert h[-1, 2] == pytest.approx(accel * 0.2**2 / 2, rel=0.05)
     assert abs(h[-1, 7]) < 0.1 * h[-1, 2]
     steps = [float(x) for x in
              __import__("re").findall(r'timestep="([^"]+)"',
                                       (tmp_path / "out_scene" / "strip.pvd").read_text())]
-    assert steps[:4] == [0.0, 1.0, 2.0, 3.0] and steps[-1] == pytest.approx(3.05)
+    assert steps[:4] == [0.0, 1.0, 2.0, 3.0] and steps[-1] == pytest.approx(3.2)
 
 
 def test_on_starts_from_the_static_state(tmp_path):
@@ -495,3 +496,12 @@ def test_on_starts_from_the_static_state(tmp_path):
     h = probes_csv(tmp_path)
     assert h[0, 0] == 1.0
     np.testing.assert_allclose(h[:, 2], static_top, rtol=1e-6)
+
+
+def test_without_static_stage_auto_runs_and_off_is_refused(tmp_path):
+    s = run(tmp_path, free_body('dynamic = "auto"').replace("duration = 0.5", "duration = 0.1"))
+    assert s["dynamic"]["steps"] == 10
+    (tmp_path / "off.toml").write_text(free_body('dynamic = "off"'))
+    res = run_pmm(["off.toml", "--out", "out_off"], tmp_path)
+    assert res.returncode == 2
+    assert "analysis.dynamic" in res.stderr and "Traceback" not in res.stderr
