@@ -505,3 +505,15 @@ def test_without_static_stage_auto_runs_and_off_is_refused(tmp_path):
     res = run_pmm(["off.toml", "--out", "out_off"], tmp_path)
     assert res.returncode == 2
     assert "analysis.dynamic" in res.stderr and "Traceback" not in res.stderr
+
+
+def test_density_from_unit_weight_without_gravity_is_warned(tmp_path):
+    """gravity = 0 with dynamic = "auto": the mass comes from unit_weight / 9.81, said in the
+    summary's warnings; a material with no unit weight and no density fails the run."""
+    text = (free_body('dynamic = "auto"').replace("[scene]\n", "[scene]\ngravity = 0.0\n")
+            .replace("duration = 0.5", "duration = 0.05"))
+    s = run(tmp_path, text)
+    assert any("9.81" in w and "density" in w for w in s["warnings"])
+    (tmp_path / "massless.toml").write_text(text.replace("unit_weight = 2.0e4\n", ""))
+    res = run_pmm(["massless.toml", "--out", "out_m"], tmp_path)
+    assert res.returncode == 1 and "no mass" in res.stderr
