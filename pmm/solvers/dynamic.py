@@ -7,7 +7,11 @@ settle is taken again with a smaller dt), and the contact pairs are found again 
 from the current positions. A TS owns its step and its Jacobian; here the stage decides, per
 step, whether the operator is the one already factored. While dt and the contact terms do not
 change, ``solve`` is a back-substitution with the factors PETSc keeps (the matrix is not
-touched, so its state does not change and the PC is not set up again).
+touched, so its state does not change and the PC is not set up again). When only the contact
+springs changed (pairs slid, states changed: a low-rank change), GMRES on the current
+operator preconditioned by the factored one takes a few back-substitutions; the operator is
+factored again for a new dt, when pieces have turned (pmm.dynamic_stage), or when that GMRES
+does not converge.
 
 The KSP has the options prefix ``dyn_``; every ``ksp_``, ``pc_`` and ``mat_`` option of the
 static solve (pmm's defaults, the scene's [solver] table, the command line) is copied to the
