@@ -174,7 +174,7 @@ def test_column_energy(tmp_path, beta, gamma):
     gravity with average acceleration (measured 1e-9 from the first step on; the first step
     itself changes it by 8e-5 at dt = T/40, the start's regularized a0, see
     DynamicSolver.initial_acceleration), decaying with DDA's beta = 1/2, gamma = 1 (measured:
-    a quarter of it gone)."""
+    more than a tenth of it gone over 20 periods)."""
     s = run(tmp_path, column(20 * COLUMN_T, COLUMN_T / 40, 20, beta, gamma))
     e = s["dynamic"]["energy"]
     assert len(e) == 41
