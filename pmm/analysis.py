@@ -1,8 +1,8 @@
 """A run: check the scene, set up the outputs, run the stages, record success or failure.
 
 Only what the scene asks for is done: a scene without cracks does no crack or contact work,
-one without [fracture] judges no tips. The static stage is pmm.static_stage; the dynamic stage
-is not implemented yet (a run stops at separation).
+one without [fracture] judges no tips. The static stage is pmm.static_stage, the dynamic stage
+pmm.dynamic_stage; ``run_stages`` composes them (analysis.static, analysis.dynamic).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, run_record_toml, scene_to_toml
 from .snapshot import carried_fields, crack_faces, piece_fields
 from .solvers.options import apply_solver_options, unused_options_warning
-from .solvers.static import SolverError
+from .solvers.static import NoStaticEquilibrium, SolverError
 from .static_stage import StaticStage, mesh_counts
 
 
@@ -34,7 +34,11 @@ class RunFailed(RuntimeError):
 
 
 def check_solvable(scene: Scene) -> None:
-    """Refuse scenes whose static problem has no supports (it has no unique solution)."""
+    """Refuse scenes whose static problem has no supports (it has no unique solution); a
+    dynamic-only run (static = false) needs none: a free body falls."""
+    if not scene.analysis.static and scene.analysis.dynamic == "off":
+        raise SceneError(scene.path, "analysis.dynamic",
+                         'with static = false, "off" leaves nothing to run (use "on")')
     if scene.analysis.static and not scene.supports:
         raise SceneError(scene.path, "supports",
                          "a static analysis needs at least one [[supports]] entry to hold the bodies")
@@ -152,8 +156,7 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
                     " ".join(f"-{k} {v}" for k, v in sorted(options.items()) if v))
         outputs = Outputs(out_dir, scene.name, comm,
                           with_cracks=bool(scene.cracks) or len(scene.bodies) > 1)
-        StaticStage(scene, problem_from_scene(scene), outputs, summary, comm, timings,
-                    t_start).run()
+        run_stages(scene, outputs, summary, comm, timings, t_start)
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         _warn_unused_options(summary, command_line, scene.solver)

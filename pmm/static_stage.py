@@ -62,6 +62,8 @@ class StaticStage:
         self.max_events_reached = False
         self.last: tuple | None = None         # (solution, contact, tip states) of the last solve
         self.last_disc: Discretization | None = None   # the discretization it was solved on
+        self.separated = False                 # the stage ended because a body was cut apart
+        self.solved: StaticSolution | None = None   # the last solved state (on self.disc)
 
     def run(self) -> Problem:
         try:
@@ -187,9 +189,8 @@ class StaticStage:
                                     "safety": record},
                             tips=[])
         self._save()
-        if self.scene.analysis.dynamic != "off":
-            logger.warning("the dynamic stage is not implemented in this version: stopping at "
-                           "separation")
+        self.separated = True
+        self.solved = None
 
     @phase("solve")
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:
@@ -267,6 +268,7 @@ class StaticStage:
     def _write(self, sol: StaticSolution, contact: ContactResult | None,
                states: list[TipState]) -> None:
         t0 = time.perf_counter()
+        self.solved = sol
         self.outputs.write(float(self.step), self.problem, self.disc, sol, contact)
         record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
                       stage="static", step=self.step, time=float(self.step))

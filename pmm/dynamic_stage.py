@@ -1,0 +1,400 @@
+"""The dynamic stage: Newmark time stepping of M a + K u = f + f_contact, bodies in contact.
+
+One method per step of the loop (``run``): find the contact pairs at the current positions,
+take the Newmark step with the open-close iteration inside it, control the step size, record
+(probes every step, energy and the series every ``output.every`` steps), show progress.
+
+Newmark in increments: with the predictor p = dt v_n + dt^2 (1/2 - beta) a_n, the step solves
+
+    (K + M / (beta dt^2) + C) du = f - K u_n + M p / (beta dt^2) + f_C
+
+(C, f_C: the contact springs and forces of the step's states, pmm.contact.motion), then
+a_{n+1} = (du - p) / (beta dt^2), v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_{n+1}),
+u_{n+1} = u_n + du (sfepy's NewmarkTS has the same predictor / corrector on a cached
+effective matrix). Why a loop on one KSP and not a TS: pmm.solvers.dynamic.
+
+Time: the stage's own time t runs from 0 to ``[dynamic] duration``; the series and the probes
+get the physical time ``offset + t``, with ``offset`` the number of static steps before it
+(0 without a static stage), so the time axis continues after the static steps (0, 1, 2, ...).
+
+Start: from the last solved static state when the static stage ended in equilibrium on the
+same discretization; otherwise (the static stage cut a body apart, or found no equilibrium,
+or there was none) from rest at u = 0 with the loads applied at t = 0.
+
+Bodies move by their cover displacements: the current position of a point of a piece is its
+reference position plus the piece's interpolated displacement (the affine image of the
+reference piece under its three covers), and contact is found on those positions at every
+step. K is built once on the reference geometry; the internal force adds each piece's rigid-
+rotation correction (pmm.fem.rotation: co-rotated strain, so a rigid turn leaves no stress),
+solved as a fixed point together with the open-close iteration, and the operator takes the
+turned stiffness when pieces have turned by TURN since it was built. The loads keep their
+reference directions.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from mpi4py import MPI
+
+from .contact.law import STATE_NAMES
+from .contact.motion import MovingContact
+from .discretize import Discretization
+from .io import Summary
+from .log import logger
+from .problem import Problem
+from .scene import Scene
+from .solvers.dynamic import DynamicSolver, dynamic_options
+from .solvers.static import SolverError, StaticSolution
+from .static_stage import record_probes
+
+#: m/s^2: turns a unit weight into a density when the scene's gravity is 0
+STANDARD_GRAVITY = 9.81
+#: a step is cut by this factor when it does not settle or moves too far
+CUT = 0.3
+#: a step must not move any point more than this fraction of h
+MAX_MOVE = 0.25
+#: after this many quiet steps the step grows back (by 1 / CUT, at most to time_step)
+QUIET_STEPS = 10
+#: smallest step, relative to time_step, before the stage gives up
+MIN_STEP = 1e-6
+#: the rotation correction's fixed point: at most this many iterations (without contact) ...
+ROTATION_IT = 30
+#: ... to this change of the correction relative to the step's right-hand side
+ROTATION_RTOL = 1e-8
+#: the operator is built again with the pieces' rotation when one turned this much (rad)
+TURN = 0.05
+#: pieces turned by less than this (rad) take no rotation correction
+THETA_MIN = 1e-6
+#: seconds of wall clock between two progress lines
+PROGRESS_EVERY = 3.0
+
+
+def densities(scene: Scene, summary: Summary | None = None) -> np.ndarray:
+    """Density of each material: given, or unit_weight / gravity; with gravity = 0,
+    unit_weight / 9.81 (standard gravity), with a warning; a material without either fails."""
+    out = []
+    for name, m in scene.materials.items():
+        if m.density is not None:
+            out.append(m.density)
+        elif scene.gravity > 0 and m.unit_weight > 0:
+            out.append(m.unit_weight / scene.gravity)
+        elif m.unit_weight > 0:
+            out.append(m.unit_weight / STANDARD_GRAVITY)
+            if summary is not None:
+                summary.warn(f"material '{name}': gravity = 0, so the dynamic stage takes the "
+                             f"density unit_weight / {STANDARD_GRAVITY} = {out[-1]:.6g} kg/m^3 "
+                             "(give density to set it)")
+        else:
+            raise SolverError(f"material '{name}' has no mass for the dynamic stage: give "
+                              "density (or set analysis.dynamic = \"off\")")
+    return np.array(out, float)
+
+
+class DynamicStage:
+    """One run of the dynamic stage from a state of ``disc`` (``start``: cover displacements
+    (ncovers, 2) of every cover, or None for rest at u = 0)."""
+
+    def __init__(self, scene: Scene, problem: Problem, disc: Discretization, outputs,
+                 summary: Summary, comm: MPI.Comm, timings: dict[str, float],
+                 offset: float, start: np.ndarray | None = None, world=None):
+        from petsc4py import PETSc
+        self.scene, self.problem, self.disc, self.outputs = scene, problem, disc, outputs
+        self.summary, self.comm, self.timings = summary, comm, timings
+        self.offset = float(offset)
+        self.cfg = scene.dynamic
+        self.every = scene.output.every
+        self.beta, self.gamma = self.cfg.beta, self.cfg.gamma
+        dynamic_options()
+        t0 = time.perf_counter()
+        self.solver = DynamicSolver(problem, disc, world or PETSc.COMM_WORLD,
+                                    densities(scene, summary))
+        n = disc.n_dofs
+        self.u = np.zeros(n) if start is None else np.asarray(start, float).ravel().copy()
+        self.v = np.zeros(n)
+        self.f = self.solver.external()
+        self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u),
+                                                  1.0 / (self.beta * self.cfg.time_step ** 2))
+        self.rotation = Rotation(problem, disc, self.solver.layout.pieces, comm)
+        self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
+        self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
+                        else None)
+        self.timings["assemble"] += time.perf_counter() - t0
+        self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
+        self.energy: list[dict] = []
+        self.friction_work = 0.0
+        self.history: list[list[float]] = []
+        self.probe_rows_written = 0
+        self.iterations = 0             # open-close iterations, summed over the steps
+
+    def run(self) -> None:
+        try:
+            logger.info("dynamic stage: %d covers, duration %g s, time step %g s, beta %g, "
+                        "gamma %g%s", self.disc.covers.n, self.cfg.duration, self.dt, self.beta,
+                        self.gamma, ", contact search on" if self.contact else "")
+            self._record(written=True)
+            wall0 = last = time.perf_counter()
+            end = self.cfg.duration * (1 - 1e-12)
+            while self.t < end:
+                self._advance(self.cfg.duration - self.t)
+                self._record(written=self.step % self.every == 0 or self.t >= end)
+                now = time.perf_counter()
+                if now - last >= PROGRESS_EVERY:
+                    self._progress(now - wall0)
+                    last = now
+            self._progress(time.perf_counter() - wall0)
+        finally:
+            self.solver.destroy()
+
+    # -- the steps ------------------------------------------------------------------------------
+
+    def _advance(self, room: float) -> None:
+        """One accepted step (at most ``room`` long): search, solve with the open-close
+        iteration, cut and retry when it does not settle or moves too far."""
+        while True:
+            dt = min(self.dt, room)
+            du, reason = self._try(dt)
+            if reason is None:
+                break
+            self._cut(reason)
+        c0 = 1.0 / (self.beta * dt * dt)
+        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+        a_new = c0 * (du - pred)
+        self.v = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+        self.a = a_new
+        self.u = self.u + du
+        if self.contact is not None:
+            self.friction_work += self.contact.accept(du)
+        self.t += dt
+        self.step += 1
+        self.quiet += 1
+        if self.quiet >= QUIET_STEPS and self.dt < self.cfg.time_step:
+            new = min(self.cfg.time_step, self.dt / CUT)
+            logger.info("dynamic step %d: t = %.4g s, time step grows from %.3g to %.3g s",
+                        self.step, self.t, self.dt, new)
+            self.dt, self.quiet = new, 0
+
+    def _try(self, dt: float) -> tuple[np.ndarray | None, str | None]:
+        """The increment du of a step of size dt, or why the step must be cut."""
+        c0 = 1.0 / (self.beta * dt * dt)
+        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+        t0 = time.perf_counter()
+        rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
+        # the rotation correction of the internal force, at the latest guess of the step's
+        # end (a fixed point with the step's operator, together with the open-close iteration)
+        guess = pred
+        g_used = self.rotation.force(self.u + guess)[0]
+        scale = float(np.linalg.norm(rhs)) or 1.0
+        if self.contact is not None:
+            self.contact.search(self.u, pred)
+        max_it = self.scene.contact.max_iterations if self.contact is not None else ROTATION_IT
+        self._turn_tangent()
+        self.solver.set_step(c0, None)
+        for it in range(1, max_it + 1):
+            extra = self.contact.terms() if self.contact is not None else None
+            b = rhs - g_used + self.solver.turn_mult(guess)     # the turned tangent's share
+            if extra is not None:
+                b = b + self.solver.contact_vector(extra, len(rhs))
+            du = self.solver.solve(b, extra)
+            changed = self.contact.update(du) if self.contact is not None else 0
+            self.iterations += 1
+            g_new = self.rotation.force(self.u + du)[0]
+            guess = du
+            settled = float(np.linalg.norm(g_new - g_used)) <= ROTATION_RTOL * scale
+            g_used = g_new
+            if changed == 0 and settled:
+                break
+        else:
+            self.timings["solve"] += time.perf_counter() - t0
+            return None, (f"the open-close iteration did not settle in {max_it} iterations "
+                          f"({changed} point(s) changing)" if changed else
+                          f"the rotation correction did not settle in {max_it} iterations")
+        self.timings["solve"] += time.perf_counter() - t0
+        move = float(np.max(np.abs(du))) if len(du) else 0.0
+        if move > MAX_MOVE * self.problem.h:
+            return None, f"a point moves {move:.3g} m > {MAX_MOVE} h in one step"
+        return du, None
+
+    def _turn_tangent(self) -> None:
+        """When pieces have turned by more than TURN since the operator was built, build it
+        with their turned stiffness R K_P R^T (a factorization), so that the rotation
+        correction's fixed point converges in a few iterations however far a body turns."""
+        theta, change, largest = self.rotation.max_turn(self.u, self.turned)
+        if change <= TURN:
+            return
+        self.turned = theta
+        self.solver.turn(self.rotation.turned_stiffness(theta))
+        logger.info("dynamic step %d: t = %.4g s, the operator takes the pieces' rotation "
+                    "(up to %.1f degrees)", self.step, self.t, np.degrees(largest))
+
+    def _cut(self, reason: str) -> None:
+        new = CUT * self.dt
+        if new < MIN_STEP * self.cfg.time_step:
+            raise SolverError(f"dynamic step {self.step} at t = {self.t:.4g} s: the time step "
+                              f"fell below {MIN_STEP:g} x time_step ({reason})")
+        logger.info("dynamic step %d: t = %.4g s, time step cut from %.3g to %.3g s: %s",
+                    self.step, self.t, self.dt, new, reason)
+        self.dt, self.quiet = new, 0
+        if self.contact is not None:
+            self.contact.reset_step()
+
+    # -- what a step records --------------------------------------------------------------------
+
+    def solution(self) -> StaticSolution:
+        """The current state in the form the outputs take (each rank's local covers)."""
+        lay = self.solver.layout
+        U = self.u.reshape(-1, 2)
+        return MovingSolution(lay, U[lay.local_covers], 0.0, 0, {}, U, self.rotation)
+
+    def energies(self) -> dict[str, float]:
+        """Kinetic, strain, gravity (minus the work of the loads), penalty, friction work."""
+        e = {"time": self.offset + self.t,
+             "kinetic": 0.5 * float(self.v @ self.solver.mult("M", self.v)),
+             "strain": 0.5 * float(self.u @ self.solver.mult("K", self.u))
+             + self.rotation.force(self.u)[1],
+             "gravity": -float(self.f @ self.u),
+             "penalty": self.contact.penalty_energy() if self.contact else 0.0,
+             "friction": self.friction_work}
+        e["total"] = e["kinetic"] + e["strain"] + e["gravity"] + e["penalty"] + e["friction"]
+        return e
+
+    def _record(self, written: bool) -> None:
+        t0 = time.perf_counter()
+        sol = self.solution()
+        time_now = self.offset + self.t
+        record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
+                      stage="dynamic", step=self.step, time=time_now)
+        if self.scene.probes:
+            last = [self.summary.data["probes"][p.name][-1] for p in self.scene.probes]
+            self.history.append([time_now] + [x for r in last for x in
+                                              (r["displacement"] or [np.nan] * 2)
+                                              + (r["stress"] or [np.nan] * 3)])
+        if written:
+            self.outputs.write(time_now, self.problem, self.disc, sol,
+                               self.contact.result() if self.contact else None)
+            self.energy.append(self.energies())
+            self.summary.update(dynamic={"steps": self.step, "time": self.t,
+                                         "offset": self.offset, "energy": self.energy,
+                                         "factorizations": self.solver.factorizations,
+                                         "back_substitutions": self.solver.back_substitutions,
+                                         "open_close_iterations": self.iterations})
+            if self.contact is not None:
+                self.summary.update(contact=self.contact.counts())
+            self._write_probe_csv()
+            self.summary.write()
+        self.timings["output"] += time.perf_counter() - t0
+
+    def _write_probe_csv(self) -> None:
+        """probes.csv: time and ux, uy, sxx, syy, sxy of each probe, one row per dynamic step."""
+        if not self.scene.probes or self.comm.rank != 0:
+            return
+        path = self.summary.path.parent / "probes.csv"
+        rows = self.history[self.probe_rows_written:]
+        mode = "a" if self.probe_rows_written else "w"
+        with open(path, mode) as fh:
+            if not self.probe_rows_written:
+                cols = ["time"] + [f"{p.name}_{c}" for p in self.scene.probes
+                                   for c in ("ux", "uy", "sxx", "syy", "sxy")]
+                fh.write(",".join(cols) + "\n")
+            for r in rows:
+                fh.write(",".join(repr(float(x)) for x in r) + "\n")
+        self.probe_rows_written = len(self.history)
+
+    def _progress(self, wall: float) -> None:
+        rate = self.step / wall if wall > 0 else 0.0
+        left = (self.cfg.duration - self.t) / max(self.t, 1e-300) * wall
+        extra = ""
+        if self.contact is not None:
+            counts = self.contact.counts()
+            extra = ", " + ", ".join(f"{counts[k]} {k}" for k in STATE_NAMES)
+        logger.info("dynamic: t = %.4g of %.4g s, %d steps, %.1f steps/s, dt = %.3g s, about "
+                    "%.0f s left%s", self.t, self.cfg.duration, self.step, rate, self.dt, left,
+                    extra)
+
+
+class Rotation:
+    """The rigid-rotation correction (pmm.fem.rotation) of the rank's pieces, summed over the
+    ranks into global arrays. Pieces turned by less than THETA_MIN are left to the linear
+    theory (their correction is of the order of the strain squared)."""
+
+    def __init__(self, problem: Problem, disc: Discretization, owned: np.ndarray, comm: MPI.Comm):
+        from .fem.elasticity import piece_stiffness
+        from .parallel.petsc import element_dofs
+        p = disc.pieces
+        self.comm = comm
+        self.grid, self.tri, self.nodes = disc.grid, p.tri, p.nodes
+        self.D = problem.D()[disc.material]
+        self.owned = owned
+        self.pc = disc.covers.piece_covers[owned]
+        self.Ke = piece_stiffness(disc.grid, p.tri[owned], p.area[owned], disc.material[owned],
+                                  problem.D())
+        self.dofs = element_dofs(self.pc)
+        self.n = disc.n_dofs
+        from .fem.rotation import node_positions
+        self.X = node_positions(disc.grid, p.nodes[owned])
+        self.owned_tri = p.tri[owned]
+        from .fem.rotation import gradients
+        self.grad = gradients(disc.grid, self.owned_tri)
+
+    def _sum(self, local: np.ndarray) -> np.ndarray:
+        if self.comm.size == 1:
+            return local
+        out = np.empty_like(local)
+        self.comm.Allreduce(local, out, op=MPI.SUM)
+        return out
+
+    def force(self, u: np.ndarray) -> tuple[np.ndarray, float]:
+        """(internal force minus K u (global array), strain energy minus 1/2 u K u)."""
+        from .fem.rotation import internal_correction, rotations
+        pu = u.reshape(-1, 2)[self.pc].reshape(-1, 6)
+        tri = self.owned_tri
+        sel = np.flatnonzero(np.abs(rotations(self.grid, tri, pu, self.grad)) > THETA_MIN)
+        f, e = internal_correction(self.grid, tri[sel], self.X[sel], pu[sel], self.Ke[sel],
+                                   (self.grad[0][sel], self.grad[1][sel]))
+        local = np.append(np.bincount(self.dofs[sel].ravel(), f.ravel(), self.n), e.sum())
+        total = self._sum(local)
+        return total[:-1], float(total[-1])
+
+    def max_turn(self, u: np.ndarray, since: np.ndarray) -> tuple[np.ndarray, float, float]:
+        """(angles of the rank's pieces, largest change since ``since``, largest angle), the
+        maxima over every rank."""
+        from .fem.rotation import rotations
+        theta = rotations(self.grid, self.owned_tri, u.reshape(-1, 2)[self.pc].reshape(-1, 6),
+                          self.grad)
+        local = [float(np.max(np.abs(theta - since), initial=0.0)),
+                 float(np.max(np.abs(theta), initial=0.0))]
+        both = local if self.comm.size == 1 else [self.comm.allreduce(x, op=MPI.MAX)
+                                                  for x in local]
+        return theta, both[0], both[1]
+
+    def turned_stiffness(self, theta: np.ndarray) -> np.ndarray:
+        """R K_P R^T - K_P (m, 6, 6) of the rank's pieces turned by theta."""
+        c, s = np.cos(theta), np.sin(theta)
+        T = np.zeros((len(theta), 6, 6))
+        for k in range(3):
+            T[:, 2 * k, 2 * k], T[:, 2 * k, 2 * k + 1] = c, -s
+            T[:, 2 * k + 1, 2 * k], T[:, 2 * k + 1, 2 * k + 1] = s, c
+        return np.einsum("mij,mjk,mlk->mil", T, self.Ke, T) - self.Ke
+
+    def stress(self, pieces: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
+        from .fem.rotation import corotated_stress
+        return corotated_stress(self.grid, self.tri[pieces], self.nodes[pieces], piece_u,
+                                self.D[pieces])
+
+
+class MovingSolution(StaticSolution):
+    """A dynamic state for the outputs: its stresses carry the rotation correction."""
+
+    def __init__(self, *args):
+        *base, self.rotation = args
+        super().__init__(*base)
+
+    def stress(self, pieces: np.ndarray, piece_u: np.ndarray) -> np.ndarray:
+        return self.rotation.stress(pieces, piece_u)
+
+
+def _can_touch(scene: Scene, problem: Problem, disc: Discretization) -> bool:
+    """Contact is searched when the material is in more than one part."""
+    from .geometry.covers import count_parts
+    return scene.contact is not None and count_parts(disc.covers) > 1

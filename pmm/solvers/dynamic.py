@@ -1,0 +1,280 @@
+"""The linear algebra of the dynamic stage: M, K and f once, and one persistent KSP on the
+effective operator K + M / (beta dt^2) (+ the contact springs of the step).
+
+Why a Newmark loop on one KSP and not a PETSc TS: the open-close iteration changes the operator
+inside a time step (each iteration adds or removes contact springs, and a step that does not
+settle is taken again with a smaller dt), and the contact pairs are found again at every step
+from the current positions. A TS owns its step and its Jacobian; here the stage decides, per
+step, whether the operator is the one already factored. While dt and the contact terms do not
+change, ``solve`` is a back-substitution with the factors PETSc keeps (the matrix is not
+touched, so its state does not change and the PC is not set up again). When only the contact
+springs changed (pairs slid, states changed: a low-rank change), GMRES on the current
+operator preconditioned by the factored one takes a few back-substitutions; the operator is
+factored again for a new dt, when pieces have turned (pmm.dynamic_stage), or when that GMRES
+does not converge.
+
+The KSP has the options prefix ``dyn_``; every ``ksp_``, ``pc_`` and ``mat_`` option of the
+static solve (pmm's defaults, the scene's [solver] table, the command line) is copied to the
+``dyn_`` prefix unless a ``-dyn_...`` option was given, so the command line wins.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from petsc4py import PETSc
+
+from ..discretize import Discretization
+from ..fem.mass import central_second_moments, piece_mass
+from ..parallel.petsc import Assembly, assemble_static, element_dofs
+from ..problem import Problem
+from .static import _REASONS, ExtraElements, SolverError
+
+PREFIX = "dyn_"
+#: iterative refinement against changed contact springs: at most this many corrections ...
+REFINE_MAX = 20
+#: ... to this relative residual
+REFINE_RTOL = 1e-10
+_COPIED = ("ksp_", "pc_", "mat_")
+
+
+def dynamic_options() -> dict[str, str]:
+    """Fill the ``dyn_`` options from the static ones (below any given ``-dyn_`` option)."""
+    opts = PETSc.Options()
+    every = opts.getAll()
+    for key, value in every.items():
+        if key.startswith(_COPIED) and not opts.hasName(PREFIX + key):
+            opts.setValue(PREFIX + key, value)
+    return {k: v for k, v in opts.getAll().items() if k.startswith(PREFIX)}
+
+
+class DynamicSolver:
+    """K, M and f of a discretization on ``comm`` and the KSP of the effective operator.
+
+    Vectors go in and out as global numpy arrays (2 * ncovers,) on every rank, so that the
+    time stepping and the contact search are the same arrays on every rank."""
+
+    def __init__(self, problem: Problem, disc: Discretization, comm: PETSc.Comm,
+                 density: np.ndarray, lumped: bool = False):
+        t0 = time.perf_counter()
+        self.comm = comm
+        self.static: Assembly = assemble_static(problem, disc, comm, face_loads=True)
+        self.layout, dist = self.static.layout, self.static.dist
+        self.K, self.f = self.static.A, self.static.b
+        lay = self.layout
+        Me = piece_mass(disc.grid, disc.pieces, lay.pieces, density[disc.material[lay.pieces]],
+                        lumped, J=central_second_moments(disc.pieces))
+        csr = dist.csr if hasattr(dist, "csr") else None
+        self.M = dist.matrix(lay.piece_covers, Me)
+        if csr is not None:
+            dist.csr = csr          # the stiffness's CSR stays the one kept for patching
+        self.lo, self.hi = self.K.getOwnershipRange()
+        self.base: PETSc.Mat | None = None      # K + c0 M for the current dt
+        self.A: PETSc.Mat | None = None          # base + contact springs
+        self.c0 = None
+        self.factored_contact: ExtraElements | None = None
+        self.K_turn: PETSc.Mat | None = None     # the turned pieces' tangent minus K
+        self.factorizations = 0
+        self.back_substitutions = 0
+        self.ksp = PETSc.KSP().create(comm=comm)
+        self.ksp.setOptionsPrefix(PREFIX)
+        self.ksp.setFromOptions()
+        self._x = self.K.createVecRight()
+        self._b = self.K.createVecRight()
+        self._w = self.K.createVecRight()
+        self._scatter: PETSc.Scatter | None = None
+        self._full: PETSc.Vec | None = None
+        self.timings = {"assemble": time.perf_counter() - t0, "solve": 0.0, "factor": 0.0}
+
+    # -- vectors ---------------------------------------------------------------------------
+
+    def _set(self, vec: PETSc.Vec, values: np.ndarray) -> PETSc.Vec:
+        vec.setArray(values[self.lo:self.hi])
+        return vec
+
+    def gather(self, vec: PETSc.Vec) -> np.ndarray:
+        """The whole vector on every rank (one scatter, made once)."""
+        if self._scatter is None:
+            self._scatter, self._full = PETSc.Scatter.toAll(vec)
+        self._scatter.scatter(vec, self._full, addv=PETSc.InsertMode.INSERT_VALUES,
+                              mode=PETSc.ScatterMode.FORWARD)
+        return self._full.getArray().copy()
+
+    def mult(self, which: str, values: np.ndarray) -> np.ndarray:
+        """K or M times a global array, as a global array."""
+        mat = self.K if which == "K" else self.M
+        mat.mult(self._set(self._w, values), self._b)
+        return self.gather(self._b)
+
+    def external(self) -> np.ndarray:
+        """f (gravity, tractions, supports' values, crack-face pressures) as a global array."""
+        return self.gather(self.f)
+
+    # -- operators -------------------------------------------------------------------------
+
+    def set_step(self, c0: float, contact: ExtraElements | None = None) -> bool:
+        """Factor K + c0 M + contact; returns whether it had to be factored again (a new dt).
+
+        The contact springs change from one step, or one open-close iteration, to the next
+        (pairs slide along edges, states change): ``solve`` takes the current ones and uses
+        the factored operator as the preconditioner of an iterative refinement, so the
+        factorization is redone only for a new dt or when the refinement does not converge
+        (``refactor``)."""
+        if c0 == self.c0 and self.A is not None:
+            return False
+        self.refactor(c0, contact)
+        return True
+
+    def refactor(self, c0: float, contact: ExtraElements | None) -> None:
+        t0 = time.perf_counter()
+        if c0 != self.c0 or self.base is None:
+            if self.base is not None:
+                self.base.destroy()
+            self.base = self.K.duplicate(copy=True)
+            self.base.axpy(c0, self.M, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            if self.K_turn is not None:
+                self.base.axpy(1.0, self.K_turn,
+                               structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            self.c0 = c0
+        if self.A is not None and self.A is not self.base:
+            self.A.destroy()
+        if contact is None or len(contact.covers) == 0:
+            self.A = self.base
+        else:
+            self.A = self.base.duplicate(copy=True)
+            self._add(self.A, contact)
+        self.factored_contact = contact
+        self.ksp.setOperators(self.A)
+        self.ksp.setUp()
+        self.factorizations += 1
+        self.timings["factor"] += time.perf_counter() - t0
+
+    def _add(self, A: PETSc.Mat, extra: ExtraElements) -> None:
+        """Contact springs by global index, each added by the rank that owns its first piece."""
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
+        own = np.flatnonzero(np.isin(extra.owner_piece, self.layout.pieces))
+        if len(own):
+            dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
+            A.setValuesRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
+        A.assemble()
+
+    def turn(self, dKe: np.ndarray) -> None:
+        """The tangent of pieces that turned: add R K_P R^T - K_P (dKe, one per owned piece,
+        laid out like the mass) to the operator, which is factored again at the next step."""
+        t0 = time.perf_counter()
+        if self.K_turn is not None:
+            self.K_turn.destroy()
+        csr = getattr(self.static.dist, "csr", None)
+        self.K_turn = self.static.dist.matrix(self.layout.piece_covers, dKe)
+        if csr is not None:
+            self.static.dist.csr = csr
+        self.c0 = None                     # the base is built again with it
+        self.timings["factor"] += time.perf_counter() - t0
+
+    def turn_mult(self, x: np.ndarray) -> np.ndarray:
+        """The turned pieces' tangent minus K, times x (zero while nothing turned)."""
+        if self.K_turn is None:
+            return np.zeros_like(x)
+        self.K_turn.mult(self._set(self._w, x), self._b)
+        return self.gather(self._b)
+
+    @staticmethod
+    def contact_vector(extra: ExtraElements | None, n: int) -> np.ndarray:
+        """The contact terms' right-hand side (global array of length n)."""
+        if extra is None or len(extra.covers) == 0:
+            return np.zeros(n)
+        return np.bincount(element_dofs(extra.covers).ravel(), extra.f.ravel(), n)
+
+    @staticmethod
+    def _contact_mult(extra: ExtraElements | None, x: np.ndarray) -> np.ndarray:
+        if extra is None or len(extra.covers) == 0:
+            return np.zeros_like(x)
+        dofs = element_dofs(extra.covers)
+        return np.bincount(dofs.ravel(), np.einsum("mij,mj->mi", extra.K, x[dofs]).ravel(),
+                           len(x))
+
+    def _back(self, rhs: np.ndarray) -> np.ndarray:
+        b = self._set(self._b, rhs)
+        self.ksp.solve(b, self._x)
+        reason = self.ksp.getConvergedReason()
+        if reason < 0:
+            raise SolverError(f"the dynamic step's linear solve did not converge: "
+                              f"{_REASONS.get(reason, reason)}")
+        self.back_substitutions += 1
+        return self.gather(self._x)
+
+    def solve(self, rhs: np.ndarray, contact: ExtraElements | None = None) -> np.ndarray:
+        """x with (K + c0 M + contact) x = rhs (global arrays): a back-substitution with the
+        factored operator; when the contact springs differ from the factored ones (pairs that
+        slid, states that changed: a low-rank change), GMRES on the current operator with the
+        factored one as its preconditioner, each iteration one back-substitution and one
+        product; factored again only when that does not converge in ``REFINE_MAX``."""
+        t0 = time.perf_counter()
+        x = self._back(rhs)
+        if contact is not self.factored_contact:
+            op = lambda v: self.mult_base(v) + self._contact_mult(contact, v)  # noqa: E731
+            x, ok = _gmres(op, self._back, rhs, x, REFINE_RTOL, REFINE_MAX)
+            if not ok:
+                self.refactor(self.c0, contact)
+                x = self._back(rhs)
+        self.timings["solve"] += time.perf_counter() - t0
+        if not np.all(np.isfinite(x)):
+            raise SolverError("the dynamic step's linear solve gave non-finite values")
+        return x
+
+    def mult_base(self, x: np.ndarray) -> np.ndarray:
+        """(K + c0 M (+ the turned pieces' tangent)) x."""
+        self.base.mult(self._set(self._w, x), self._b)
+        return self.gather(self._b)
+
+    def initial_acceleration(self, force: np.ndarray, c0: float) -> np.ndarray:
+        """a0 from (M + K / c0) a0 = force (= f - K u0), c0 = 1 / (beta dt^2): the equation of
+        motion at t = 0 with the step's own regularization. M alone is nearly singular where a
+        cover's support is a sliver (a crack-face load on it would start it at 1e6 m/s^2);
+        for a rigid motion (K a0 = 0, as in a free fall) a0 is exact."""
+        self.set_step(c0, None)
+        return self.solve(c0 * force)
+
+    def destroy(self) -> None:
+        for obj in (self.ksp, self._x, self._b, self._w, self.M):
+            obj.destroy()
+        if self.K_turn is not None:
+            self.K_turn.destroy()
+        if self._scatter is not None:
+            self._scatter.destroy()
+            self._full.destroy()
+        if self.A is not None and self.A is not self.base:
+            self.A.destroy()
+        if self.base is not None:
+            self.base.destroy()
+        self.static.destroy()
+
+
+def _gmres(op, prec, b: np.ndarray, x0: np.ndarray, rtol: float, maxit: int):
+    """Right-preconditioned GMRES on global arrays (the same numbers on every rank): x with
+    op(x) = b from x0, prec an approximate inverse; returns (x, converged)."""
+    bnorm = float(np.linalg.norm(b)) or 1.0
+    r = b - op(x0)
+    beta = float(np.linalg.norm(r))
+    if beta <= rtol * bnorm:
+        return x0, True
+    V = [r / beta]
+    Z = []
+    H = np.zeros((maxit + 1, maxit))
+    for k in range(maxit):
+        z = prec(V[k])
+        Z.append(z)
+        w = op(z)
+        for i in range(k + 1):          # modified Gram-Schmidt
+            H[i, k] = float(w @ V[i])
+            w = w - H[i, k] * V[i]
+        H[k + 1, k] = float(np.linalg.norm(w))
+        e1 = np.zeros(k + 2)
+        e1[0] = beta
+        y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1, rcond=None)
+        res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1))
+        if res <= rtol * bnorm or H[k + 1, k] == 0.0:
+            return x0 + np.stack(Z, axis=1) @ y, True
+        V.append(w / H[k + 1, k])
+    return x0, False
