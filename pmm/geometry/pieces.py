@@ -20,6 +20,9 @@ from .grid import Grid
 CRACK_GAP = 1e-8
 #: distance, relative to h, within which a line counts as touching a triangle
 TOUCH_TOL = 1e-10
+#: distance, relative to h, within which a crack touches a triangle: its strip reaches that far,
+#: so a triangle the crack misses by less than the gap (a grid row 1e-9 h below it) is cut too
+CRACK_TOUCH = CRACK_GAP + TOUCH_TOL
 #: pieces smaller than this fraction of a triangle are round-off and dropped
 MIN_PIECE = 1e-13
 
@@ -195,10 +198,16 @@ def cut_triangles(grid: Grid, tris: np.ndarray, bodies: list[shapely.Polygon],
     return np.concatenate(geoms), np.concatenate(tri).astype(np.int64), np.concatenate(body)
 
 
+def crack_touched_triangles(grid: Grid, cracks: list[np.ndarray]) -> np.ndarray:
+    """Ids (sorted) of the triangles that the cracks' strips touch (see CRACK_TOUCH)."""
+    return np.unique(touched_triangles(grid, list(cracks), CRACK_TOUCH))
+
+
 def build_pieces(grid: Grid, bodies: list[shapely.Polygon],
                  cracks: list[np.ndarray]) -> Pieces:
     """Cut the grid by the bodies and cracks into pieces."""
-    touched = np.unique(touched_triangles(grid, _body_lines(bodies) + list(cracks)))
+    touched = np.union1d(touched_triangles(grid, _body_lines(bodies)),
+                         crack_touched_triangles(grid, cracks))
     is_touched = np.zeros(grid.n_triangles, dtype=bool)
     is_touched[touched] = True
     # whole triangles: untouched, centroid inside a body
@@ -274,7 +283,7 @@ def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: lis
     The touch test is the one a build from scratch uses, so the result is the same. Returns the new pieces, the re-cut triangle ids and the splice of the piece table.
     Carried-over pieces are copied slice by slice, nothing is derived again.
     """
-    affected = np.unique(touched_triangles(grid, list(new_segments)))
+    affected = crack_touched_triangles(grid, list(new_segments))
     cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected, bodies, cracks)
     order = np.argsort(cut_tri, kind="stable")
     cut_geoms, cut_tri, cut_body = cut_geoms[order], cut_tri[order], cut_body[order]
