@@ -137,7 +137,10 @@ def _orient_rings(xy: np.ndarray, start: np.ndarray, outer: np.ndarray) -> np.nd
     nxt = np.arange(len(xy)) + 1
     last = start[1:] - 1
     nxt[last] = start[:-1]
-    cross = xy[:, 0] * xy[nxt, 1] - xy[nxt, 0] * xy[:, 1]
+    # relative to each ring's first vertex: far from the origin (1e9 m) the products of
+    # absolute coordinates would swamp the area (and so the orientation) in round-off
+    rel = xy - xy[start[ring]]
+    cross = rel[:, 0] * rel[nxt, 1] - rel[nxt, 0] * rel[:, 1]
     signed = np.bincount(ring, weights=cross, minlength=len(counts))
     flip = (signed > 0) != outer
     pos = np.arange(len(xy)) - start[ring]

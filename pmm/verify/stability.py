@@ -19,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..scene import COORDINATE_LIMIT
 from . import builders as B
 from . import exact
 from .solve import solve, solve_contact
@@ -150,16 +151,16 @@ def tiny_modulus() -> tuple[float, bool, str]:
 
 
 def far_coordinates() -> tuple[float, bool, str]:
-    """The column and its grid moved together by 1e9 m (and 1e6 m): the same cut pattern, so any
-    change is round-off."""
+    """The column and its grid moved together by -1e9 m (and -1e6 m): the same cut pattern, so any
+    change is round-off. -1e9 keeps the body inside the coordinates a scene accepts."""
     o = B.generic_origin(0.5)
 
     def moved(off: float) -> float:
         return _column_error(0.5, corner=(off + 0.013, off + 0.017), origin=(off + o[0], off + o[1]))
 
-    ref, mid, off = moved(0.0), moved(1e6), moved(1e9)
+    ref, mid, off = moved(0.0), moved(-1e6), moved(-COORDINATE_LIMIT)
     diff = abs(off - ref)
-    return diff, diff < 1e-4, (f"settlement error {off:+.3e} at 1e9 m, {mid:+.3e} at 1e6 m, "
+    return diff, diff < 1e-4, (f"settlement error {off:+.3e} at -1e9 m, {mid:+.3e} at -1e6 m, "
                                f"{ref:+.3e} at the origin (same grid placement)")
 
 
