@@ -138,7 +138,7 @@ def huge_load() -> tuple[float, bool, str]:
         said = "the command-line run did not complete"
         warned = False
     else:
-        warned = any("strain" in w.lower() for w in summary.get("warnings", []))
+        warned = any("small-strain" in w for w in summary.get("warnings", []))
         said = ("summary.json warns of small strain" if warned else
                 "summary.json has no small-strain warning (strain 3e4)")
     return diff, diff < 1e-10 and warned, f"u(1e12 Pa) / 1e12 - u(1 Pa) = {diff:.1e} relative; {said}"
