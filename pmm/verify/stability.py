@@ -19,6 +19,7 @@ from typing import Callable
 
 import numpy as np
 
+from ..scene import COORDINATE_LIMIT
 from . import builders as B
 from . import exact
 from .solve import solve, solve_contact
@@ -137,7 +138,7 @@ def huge_load() -> tuple[float, bool, str]:
         said = "the command-line run did not complete"
         warned = False
     else:
-        warned = any("strain" in w.lower() for w in summary.get("warnings", []))
+        warned = any("small-strain" in w for w in summary.get("warnings", []))
         said = ("summary.json warns of small strain" if warned else
                 "summary.json has no small-strain warning (strain 3e4)")
     return diff, diff < 1e-10 and warned, f"u(1e12 Pa) / 1e12 - u(1 Pa) = {diff:.1e} relative; {said}"
@@ -150,16 +151,16 @@ def tiny_modulus() -> tuple[float, bool, str]:
 
 
 def far_coordinates() -> tuple[float, bool, str]:
-    """The column and its grid moved together by 1e9 m (and 1e6 m): the same cut pattern, so any
-    change is round-off."""
+    """The column and its grid moved together by -1e9 m (and -1e6 m): the same cut pattern, so any
+    change is round-off. -1e9 keeps the body inside the coordinates a scene accepts."""
     o = B.generic_origin(0.5)
 
     def moved(off: float) -> float:
         return _column_error(0.5, corner=(off + 0.013, off + 0.017), origin=(off + o[0], off + o[1]))
 
-    ref, mid, off = moved(0.0), moved(1e6), moved(1e9)
+    ref, mid, off = moved(0.0), moved(-1e6), moved(-COORDINATE_LIMIT)
     diff = abs(off - ref)
-    return diff, diff < 1e-4, (f"settlement error {off:+.3e} at 1e9 m, {mid:+.3e} at 1e6 m, "
+    return diff, diff < 1e-4, (f"settlement error {off:+.3e} at -1e9 m, {mid:+.3e} at -1e6 m, "
                                f"{ref:+.3e} at the origin (same grid placement)")
 
 
