@@ -190,6 +190,51 @@ def expected_unknowns(scene: Scene) -> int:
     return int(round(area / (np.sqrt(3.0) / 4.0 * scene.mesh.size ** 2)))
 
 
+def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
+               timings: dict[str, float], t_start: float) -> None:
+    """The static stage (analysis.static), then the dynamic one: always with dynamic = "on"
+    (from the last static state, or from rest without a static stage); with "auto" when the
+    static stage cut a body apart or found no static equilibrium (from rest then), or when
+    there is no static stage."""
+    from .dynamic_stage import DynamicStage
+    problem = problem_from_scene(scene)
+    mode = scene.analysis.dynamic
+    disc, start, why = None, None, None
+    if scene.analysis.static:
+        stage = StaticStage(scene, problem, outputs, summary, comm, timings, t_start)
+        try:
+            problem = stage.run()
+            if stage.separated:
+                why = "a crack path cut a body apart"
+            elif stage.solved is not None:
+                start = _all_covers(stage.solved, comm)
+        except NoStaticEquilibrium as err:
+            if mode == "off":
+                raise
+            problem, why = stage.problem, str(err)
+            summary.warn(f"static stage: {err}; the dynamic stage takes over")
+            summary.update(static={"steps": len(outputs.pieces.steps), "events": len(stage.events),
+                                   "separated": False, "equilibrium": False})
+        disc = stage.disc
+    if mode == "off" or (mode == "auto" and why is None and scene.analysis.static):
+        return
+    if why is not None:
+        logger.info("static stage ends: %s; the dynamic stage starts from rest", why)
+    if disc is None:
+        disc = discretize(problem)
+        summary.update(mesh=mesh_counts(disc), bodies=count_parts(disc.covers))
+    DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
+                 offset=len(outputs.pieces.steps), start=start).run()
+
+
+def _all_covers(sol, comm: MPI.Comm) -> np.ndarray:
+    """The static solution at every cover, on every rank (ncovers, 2)."""
+    if sol.all_cover_u is not None:
+        return sol.all_cover_u
+    lay = sol.layout
+    return np.concatenate(comm.allgather(sol.cover_u[:lay.n_owned]))
+
+
 class Outputs:
     """The pieces' series and, with cracks, the cracks' series."""
 

@@ -272,7 +272,7 @@ class DynamicStage:
                                               + (r["stress"] or [np.nan] * 3)])
         if written:
             self.outputs.write(time_now, self.problem, self.disc, sol,
-                               self.contact.result() if self.contact else None)
+                               self.contact.result(sol) if self.contact else None)
             self.energy.append(self.energies())
             self.summary.update(dynamic={"steps": self.step, "time": self.t,
                                          "offset": self.offset, "energy": self.energy,

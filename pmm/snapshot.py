@@ -152,7 +152,7 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
         fields = {"state": state.astype(np.int32), "water_pressure": face_pressure(problem, p)[on],
                   "gap_normal": g_n, "sigma_n": sigma_n, "tau": tau}
         u = np.zeros((len(xy), 2))
-        all_u = contact.solution.all_cover_u
+        all_u = getattr(contact.solution, "all_cover_u", None)
         if disc is not None and all_u is not None:      # the mean of the two faces: mid-gap
             u = 0.5 * sum(
                 displacement_at(disc, piece, all_u[disc.covers.piece_covers[piece]].reshape(-1, 6),

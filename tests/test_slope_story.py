@@ -47,7 +47,9 @@ def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
 #: upper faces slip back and forth); the coarse copy starts the rain above that, and stops after
 #: 6 events (separation and its factor of safety: the water-only slope below)
 RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 ",
-        "max_events = 30 ": "max_events = 6 "}
+        "max_events = 30 ": "max_events = 6 ", "duration = 1.0 ": "duration = 0.03 "}
+#: a few dynamic steps after separation (the examples run 1 s)
+SHORT = {"duration = 1.0 ": "duration = 0.03 "}
 
 
 @pytest.fixture(scope="module")
@@ -123,8 +125,9 @@ def test_slope_60_stands_and_says_why(tmp_path):
 def test_separation_frame_is_not_blank_and_reports_a_factor_of_safety(tmp_path):
     """The water-only slope cuts through to the face: the separated step carries the last
     solved fields, the summary gives a factor of safety on the crack path and says so."""
-    summary, log, out = run("slope_water_only", tmp_path)
+    summary, log, out = run("slope_water_only", tmp_path, **SHORT)
     static = summary["static"]
+    assert summary["dynamic"]["steps"] >= 3          # the dynamic stage took over
     assert static["separated"] and static["outcome"] == "separated"
     steps = sorted((out / "slope_water_only").glob("slope_water_only_*.vtu"))
     last = meshio.read(steps[-1])

@@ -205,14 +205,19 @@ class MovingContact:
             return {name: 0 for name in STATE_NAMES}
         return {name: int(np.sum(A.state == k)) for k, name in enumerate(STATE_NAMES)}
 
-    def result(self):
+    def result(self, solution=None):
         """The last accepted pairs in the form of the crack-face output (a ContactResult's
-        fields: points, jump = g_n n + g_t t, state, slip_sign, law)."""
+        fields: points, jump = g_n n + g_t t, state, slip_sign, law, solution). The points are
+        put back at their reference positions, so that the output's ``displacement`` (from
+        ``solution``, the current state) warps them like the pieces."""
         A = getattr(self, "_last", None)
         if A is None:
             return None
+        from dataclasses import replace
         from types import SimpleNamespace
         p = A.points
+        tri = self.disc.grid.triangle_xy(self.disc.pieces.tri[p.piece_a])
+        reference = replace(p, xy=np.einsum("mk,mkc->mc", p.phi_a, tri))
         jump = A.g_n[:, None] * p.normal + A.g_t[:, None] * p.tangent
-        return SimpleNamespace(points=p, jump=jump, state=A.state, slip_sign=A.sign,
-                               law=self.law)
+        return SimpleNamespace(points=reference, jump=jump, state=A.state, slip_sign=A.sign,
+                               law=self.law, solution=solution)

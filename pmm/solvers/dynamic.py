@@ -27,7 +27,8 @@ from petsc4py import PETSc
 
 from ..discretize import Discretization
 from ..fem.mass import central_second_moments, piece_mass
-from ..parallel.petsc import Assembly, assemble_static, element_dofs
+from ..parallel.petsc import element_dofs
+from ..static_assembly import Assembly, assemble_static
 from ..problem import Problem
 from .static import _REASONS, ExtraElements, SolverError
 
