@@ -4,7 +4,7 @@
 set -euo pipefail
 here=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$here"
-bash scripts/setup.sh
+PMM_EXTRAS="${PMM_EXTRAS:-test,draw}" bash scripts/setup.sh   # draw: the picture tests
 source scripts/env.sh
 python -m pytest -q --color=no -p no:cacheprovider tests "$@"
 echo "pmm: MPI tests on 2 ranks"
