@@ -131,8 +131,9 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         summary.complete()
         logger.info("done: %s (%.2f s)", out_dir / f"{scene.name}.pvd", timings["total"])
         return summary
-    except Exception as err:  # noqa: BLE001 - every failure must reach summary.json
+    except (Exception, KeyboardInterrupt) as err:  # noqa: BLE001 - every failure must reach summary.json
         message = str(err) if isinstance(err, (SolverError, RunFailed, SceneError)) else \
+            "interrupted" if isinstance(err, KeyboardInterrupt) else \
             f"{type(err).__name__}: {err} (set PMM_DEBUG=1 for a traceback)"
         # tidying up is collective: should the other ranks not come, this rank records the
         # failure and aborts the job

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import traceback
 from pathlib import Path
@@ -163,6 +164,8 @@ def main(argv: list[str] | None = None) -> int:
     from .log import setup_logging
 
     comm = MPI.COMM_WORLD
+    for sig in (signal.SIGINT, signal.SIGTERM):   # mpirun ends its ranks by SIGTERM on Ctrl-C
+        signal.signal(sig, _interrupted)
     agreement = Agreement(comm)
     ranks_on_node = _ranks_on_node(comm)
     setup_logging(comm.rank, args.quiet)
@@ -182,6 +185,15 @@ def main(argv: list[str] | None = None) -> int:
         return agreement.settle(status, message)
     finally:
         agreement.free()
+
+
+def _interrupted(signum, frame) -> None:
+    """SIGINT or SIGTERM: the run records "interrupted" in summary.json and exits 1; a second
+    signal (mpirun sends SIGTERM after the terminal's SIGINT) must not break that record, and
+    the agreement's watchdog still ends a rank whose partners are gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise KeyboardInterrupt
 
 
 def _ranks_on_node(comm) -> int:

@@ -1,0 +1,76 @@
+"""Hostile use of the command line, beyond tests/test_refuse.py: interrupted runs, two runs
+into one output directory, growth and sampling lengths the geometry cannot resolve."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from runner import ROOT, run_pmm  # noqa: E402
+
+BASE = """
+[scene]
+name = "box"
+[mesh]
+size = 1.0
+[material]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+tensile_strength = 1.0
+[domain]
+boundary = [[0, 0], [10, 0], [10, 5], [0, 5]]
+[[supports]]
+side = "bottom"
+"""
+# a crack that grows for many events on a fine mesh: a run that lasts long enough to interrupt
+LONG = BASE.replace("size = 1.0", "size = 0.08") + """
+[[cracks]]
+points = [[5, 5], [5, 3]]
+pressure = 1e5
+[fracture]
+growth_length = 0.01
+"""
+
+
+def _status(out: Path) -> str | None:
+    try:
+        return json.loads((out / "summary.json").read_text())["status"]
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _start(args: list[str], cwd: Path, ranks: int) -> subprocess.Popen:
+    cmd = [sys.executable, "-m", "pmm", *args]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks), *cmd]
+    return subprocess.Popen(cmd, cwd=cwd, env=dict(os.environ, PYTHONPATH=str(ROOT)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+@pytest.mark.parametrize("ranks,sig", [(1, signal.SIGINT), (1, signal.SIGTERM),
+                                       (2, signal.SIGINT)])
+def test_interrupted_run_says_so_in_the_summary(tmp_path, ranks, sig):
+    """Ctrl-C (or a scheduler's SIGTERM, or SIGINT to mpirun) mid-run: exit 1, summary.json
+    "failed" with "interrupted", not a summary left "running"; every rank ends."""
+    (tmp_path / "long.toml").write_text(LONG)
+    out = tmp_path / "out"
+    proc = _start(["long.toml", "--out", str(out)], tmp_path, ranks)
+    deadline = time.monotonic() + 60
+    while _status(out) != "running" and proc.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    time.sleep(0.3)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=20)
+    assert proc.returncode == 1, err
+    assert "Traceback" not in err
+    assert "interrupted" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["error"] == "interrupted"
