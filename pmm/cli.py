@@ -136,6 +136,42 @@ def check_out_dir(out: Path) -> str | None:
     return None
 
 
+#: the open lock file of this run's output directory (held until the process ends)
+_out_lock = None
+
+
+def lock_out_dir(out: Path) -> str | None:
+    """Rank 0 takes the output directory for this run (an exclusive lock on its ``.pmm.lock``,
+    released when the process ends, however it ends); why it cannot, or None. Two runs into one
+    directory would overwrite each other's steps and summary."""
+    global _out_lock
+    import fcntl
+
+    from mpi4py import MPI
+
+    if MPI.COMM_WORLD.rank != 0:
+        return None
+    path = out / ".pmm.lock"
+    try:
+        handle = open(path, "a+")
+    except OSError as err:
+        return f"{out} cannot be written: {err.strerror or err}"
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        pid = handle.read().strip()
+        handle.close()
+        return f"{out} is in use by another pmm run{f' (process {pid})' if pid else ''}; " \
+               "wait for it or choose another directory"
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    _out_lock = handle
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run pmm; returns the exit status (the same on every rank)."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -224,6 +260,8 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
             out.mkdir(parents=True, exist_ok=True)
         except OSError as err:
             problem = f"{out} cannot be created: {err.strerror or err}"
+    if problem is None and not args.check:
+        problem = lock_out_dir(out)
     if problem is not None:
         if args.out:
             raise UsageError(f"--out: {problem}")

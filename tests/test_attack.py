@@ -30,7 +30,7 @@ boundary = [[0, 0], [10, 0], [10, 5], [0, 5]]
 side = "bottom"
 """
 # a crack that grows for many events on a fine mesh: a run that lasts long enough to interrupt
-LONG = BASE.replace("size = 1.0", "size = 0.08") + """
+LONG = BASE.replace("size = 1.0", "size = 0.15") + """
 [[cracks]]
 points = [[5, 5], [5, 3]]
 pressure = 1e5
@@ -74,3 +74,26 @@ def test_interrupted_run_says_so_in_the_summary(tmp_path, ranks, sig):
     assert "interrupted" in err
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "failed" and summary["error"] == "interrupted"
+
+
+def test_second_run_into_a_busy_out_is_refused(tmp_path, ranks=2):
+    """A second run into the --out of a run still going is exit 2 naming --out, and leaves the
+    first run's summary and steps alone; once the first has ended, the directory is free."""
+    (tmp_path / "long.toml").write_text(LONG)
+    (tmp_path / "box.toml").write_text(BASE)
+    out = tmp_path / "out"
+    first = _start(["long.toml", "--out", str(out)], tmp_path, 1)
+    deadline = time.monotonic() + 60
+    while _status(out) != "running" and first.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    try:
+        second = run_pmm(["box.toml", "--out", str(out)], tmp_path, ranks=ranks, timeout=60)
+        assert second.returncode == 2, second.stderr
+        assert "--out" in second.stderr and "in use by another pmm run" in second.stderr
+        assert "Traceback" not in second.stderr
+        assert _status(out) == "running"
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.communicate(timeout=20)
+    assert run_pmm(["box.toml", "--out", str(out)], tmp_path).returncode == 0
+    assert _status(out) == "completed"
