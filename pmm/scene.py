@@ -622,6 +622,26 @@ def _read_crack(t: _Table, has_water: bool, polygons: list[shapely.Polygon]) -> 
                  pressure=t.number("pressure", 0.0))
 
 
+def _check_crack_overlaps(file: str, cracks: tuple[Crack, ...], tol: float) -> None:
+    """Cracks may cross or meet, but not run along each other (or fold back on themselves):
+    the faces there would be doubled, with two pressures and two sets of contact springs."""
+    lines = [shapely.LineString(c.points) for c in cracks]
+    for j, line in enumerate(lines):
+        pts = cracks[j].points
+        drawn = sum(math.dist(a, b) for a, b in zip(pts, pts[1:]))
+        folded = drawn - shapely.unary_union(line).length
+        if folded > tol:
+            raise SceneError(file, f"cracks[{j}].points", f"the crack runs back along itself "
+                             f"for {folded:.4g} m; a crack may not overlap itself")
+        for i in range(j):
+            common = shapely.intersection(lines[i], line)
+            if common.length > tol:
+                x, y = common.representative_point().coords[0]
+                raise SceneError(file, f"cracks[{j}].points", f"the crack runs along cracks[{i}] "
+                                 f"for {common.length:.4g} m near ({x:.6g}, {y:.6g}); cracks may "
+                                 "cross or meet but not overlap: merge them into one")
+
+
 def _read_selector(t: _Table, bodies: tuple[Body, ...]) -> Selector:
     given = [k for k in SELECTOR_KEYS if t.has(k)]
     if len(given) != 1:
@@ -654,10 +674,15 @@ def _read_fracture(doc: _Table, mesh: Mesh) -> Fracture | None:
     t = doc.table("fracture", _KEYS["fracture"])
     if t is None:
         return None
+    growth_length = t.number("growth_length", 3.0 * mesh.size, gt=0.0)
+    if growth_length < MIN_FEATURE * mesh.size:
+        raise t.error("growth_length", f"{growth_length:g} m is shorter than {MIN_FEATURE:g} x "
+                      f"mesh.size = {MIN_FEATURE * mesh.size:g} m, which the mesh cannot resolve "
+                      "(the crack would not grow)")
     return Fracture(
         method=t.string("method", "sampled_stress", FRACTURE_METHODS),
         r0=t.number("r0", None, gt=0.0),
-        growth_length=t.number("growth_length", 3.0 * mesh.size, gt=0.0),
+        growth_length=growth_length,
         max_events=t.integer("max_events", 50, ge=0),
     )
 
@@ -767,6 +792,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
     water = _read_water(doc)
     cracks = tuple(_read_crack(t, water is not None, polygons)
                    for t in doc.array_of_tables("cracks", _KEYS["cracks"]))
+    _check_crack_overlaps(file, cracks, MIN_FEATURE * mesh.size)
     supports = tuple(_read_support(t, bodies) for t in doc.array_of_tables("supports", _KEYS["supports"]))
     loads = tuple(_read_load(t, bodies) for t in doc.array_of_tables("loads", _KEYS["loads"]))
     fracture = _read_fracture(doc, mesh)

@@ -97,3 +97,44 @@ def test_second_run_into_a_busy_out_is_refused(tmp_path, ranks=2):
         first.communicate(timeout=20)
     assert run_pmm(["box.toml", "--out", str(out)], tmp_path).returncode == 0
     assert _status(out) == "completed"
+
+
+CRACK = "[[cracks]]\npoints = {points}\n"
+# (id, scene text, exit status, words the one-line message must hold)
+REFUSED = [
+    ("growth_length below what the mesh resolves",
+     BASE + CRACK.format(points="[[5, 5], [5, 3]]") + "[fracture]\ngrowth_length = 1e-9\n",
+     2, ["fracture.growth_length", "1e-09 m", "mesh.size"]),
+    ("the same crack twice",
+     BASE + CRACK.format(points="[[5, 4], [5, 2]]") + CRACK.format(points="[[5, 4], [5, 2]]"),
+     2, ["cracks[1].points", "runs along cracks[0]", "2 m"]),
+    ("cracks overlapping in part, with different pressures",
+     BASE + CRACK.format(points="[[5, 4], [5, 2]]") + "pressure = 1e4\n"
+     + CRACK.format(points="[[5, 3], [5, 1]]"),
+     2, ["cracks[1].points", "runs along cracks[0]", "1 m"]),
+    ("a crack folding back on itself", BASE + CRACK.format(points="[[5, 4], [5, 2], [5, 3]]"),
+     2, ["cracks[0].points", "back along itself", "1 m"]),
+]
+
+
+@pytest.mark.parametrize("case,text,status,words", REFUSED, ids=[c[0] for c in REFUSED])
+def test_refused_naming_the_key(tmp_path, case, text, status, words):
+    (tmp_path / "scene.toml").write_text(text)
+    r = run_pmm(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
+    err = r.stderr.strip()
+    assert r.returncode == status, err
+    assert "Traceback" not in r.stderr + r.stdout
+    assert len(err.splitlines()) == 1, err
+    assert err.startswith("pmm: error: scene.toml: ")
+    for w in words:
+        assert w in err, (w, err)
+    assert not (tmp_path / "out" / "summary.json").exists()
+
+
+@pytest.mark.parametrize("points", ["[[3, 2.5], [7, 2.5]]\n[[cracks]]\npoints = [[5, 1], [5, 4]]",
+                                    "[[3, 2.5], [7, 2.5]]\n[[cracks]]\npoints = [[5, 5], [5, 2.5]]"],
+                         ids=["crossing", "meeting"])
+def test_cracks_that_cross_or_meet_are_accepted(tmp_path, points):
+    (tmp_path / "scene.toml").write_text(BASE + CRACK.format(points=points))
+    r = run_pmm(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
+    assert r.returncode == 0, r.stderr
