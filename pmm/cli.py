@@ -97,15 +97,53 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
         raise UsageError(f"unknown argument {unknown[0]!r}")
     if args.scene is None and not (args.help or args.version or args.scene_reference):
         raise UsageError("no scene file given")
+    check_options_files(petsc)
     if args.out is not None and not args.out.strip():
         raise UsageError("--out: an empty directory name")
     return args, petsc
 
 
+#: PETSc options that PETSc itself reads while it starts, whose errors it cannot report later
+OPTIONS_FILES = ("-options_file", "-options_file_yaml")
+
+
+def check_options_files(petsc_args: list[str]) -> None:
+    """An options file that PETSc would fail to read at start-up (it would print its own error
+    stack and stop pmm with a traceback) is a usage error naming the option and the line."""
+    for k, arg in enumerate(petsc_args):
+        if arg not in OPTIONS_FILES:
+            continue
+        name = petsc_args[k + 1] if k + 1 < len(petsc_args) else ""
+        if not name or name.startswith("-"):
+            raise UsageError(f"{arg}: needs a file name")
+        try:
+            text = Path(name).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise UsageError(f"{arg}: cannot read {name}: "
+                             f"{getattr(err, 'strerror', None) or err}") from None
+        if arg != "-options_file":
+            continue
+        for n, line in enumerate(text.splitlines(), 1):
+            token = line.split("#", 1)[0].split()
+            if token and not token[0].startswith("-") and token[0] != "alias":
+                raise UsageError(f"{arg}: {name} line {n}: {token[0]!r} is not an option "
+                                 "(options are written with their dash: -ksp_type cg)")
+            if len(token) > 2 and token[0] != "alias":
+                raise UsageError(f"{arg}: {name} line {n}: one option per line (-name value), "
+                                 f"got {len(token)} words")
+
+
 def petsc_names(petsc_args: list[str]) -> set[str]:
-    """The option names (without the dash) given on the command line."""
-    return {a.lstrip("-") for a in petsc_args if a.startswith("-") and len(a) > 1
-            and not _is_number(a)}
+    """The option names (without the dash) given on the command line (or in its -options_file)."""
+    names = {a.lstrip("-") for a in petsc_args if a.startswith("-") and len(a) > 1
+             and not _is_number(a)}
+    for k, arg in enumerate(petsc_args[:-1]):
+        if arg == "-options_file":
+            for line in Path(petsc_args[k + 1]).read_text(encoding="utf-8").splitlines():
+                token = line.split("#", 1)[0].split()
+                if token and token[0].startswith("-"):
+                    names.add(token[0].lstrip("-"))
+    return names
 
 
 def _is_number(text: str) -> bool:
@@ -193,7 +231,13 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     import petsc4py
-    petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
+    try:
+        petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
+        from petsc4py import PETSc  # noqa: F401 - PETSc starts here and reads its options
+    except Exception as err:  # noqa: BLE001 - PETSc has printed why; no collective yet
+        print(f"pmm: error: PETSc could not start with these options ({err}; its message is "
+              f"above)\nusage: {USAGE}", file=sys.stderr)
+        return 2
     from mpi4py import MPI
 
     from .agree import Agreement

@@ -138,3 +138,32 @@ def test_cracks_that_cross_or_meet_are_accepted(tmp_path, points):
     (tmp_path / "scene.toml").write_text(BASE + CRACK.format(points=points))
     r = run_pmm(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
     assert r.returncode == 0, r.stderr
+
+
+@pytest.mark.parametrize("content,args,words", [
+    (None, ["-options_file", "missing.txt"], ["-options_file", "cannot read missing.txt"]),
+    (None, ["-options_file"], ["-options_file", "needs a file name"]),
+    ("ksp_type cg\n", ["-options_file", "opts.txt"], ["-options_file", "line 1", "'ksp_type'"]),
+    ("-ksp_type cg -pc_type jacobi\n", ["-options_file", "opts.txt"], ["line 1", "per line"]),
+    ("-ksp_type nonexistent\n", ["-options_file", "opts.txt"], ["-ksp_type", "nonexistent"]),
+], ids=["missing", "no name", "no dash", "two on a line", "bad type in the file"])
+def test_bad_options_file_exits_2_without_a_traceback(tmp_path, content, args, words):
+    """PETSc reads -options_file while it starts: a file it cannot read stopped pmm with a
+    PETSc error stack and a Python traceback."""
+    (tmp_path / "box.toml").write_text(BASE)
+    if content is not None:
+        (tmp_path / "opts.txt").write_text(content)
+    r = run_pmm(["box.toml", "--quiet", "--out", "out", *args], tmp_path, timeout=60)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stderr and "PETSC ERROR" not in r.stderr
+    for w in words:
+        assert w in r.stderr, (w, r.stderr)
+
+
+def test_options_file_is_used(tmp_path):
+    (tmp_path / "box.toml").write_text(BASE)
+    (tmp_path / "opts.txt").write_text("# the solver\n-ksp_type cg\n-pc_type jacobi\n-bogus 1\n")
+    r = run_pmm(["box.toml", "--out", "out", "-options_file", "opts.txt"], tmp_path, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "-ksp_type cg" in r.stdout + r.stderr
+    assert "-bogus" in " ".join(json.loads((tmp_path / "out" / "summary.json").read_text())["warnings"])
