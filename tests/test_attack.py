@@ -167,3 +167,21 @@ def test_options_file_is_used(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "-ksp_type cg" in r.stdout + r.stderr
     assert "-bogus" in " ".join(json.loads((tmp_path / "out" / "summary.json").read_text())["warnings"])
+
+
+@pytest.mark.parametrize("text,args,words", [
+    (BASE, ["-pc_type", "lu", "-pc_factor_mat_solver_type", "petsc"],
+     ["-pc_factor_mat_solver_type", "'petsc'", "2 ranks", "mumps"]),
+    (BASE, ["-pc_type", "ilu"], ["-pc_type", "'ilu'", "2 ranks", "bjacobi"]),
+    (BASE + '[solver]\npc_type = "icc"\nksp_type = "cg"\n', [], ["solver.pc_type", "'icc'"]),
+], ids=["petsc lu", "ilu", "icc in [solver]"])
+def test_serial_factorization_on_two_ranks_is_refused(tmp_path, text, args, words):
+    """PETSc's own factorizations cannot take a distributed matrix: on 2 ranks this was an
+    exit 1 with PETSc's error stack in summary.json, after the geometry was built."""
+    (tmp_path / "box.toml").write_text(text)
+    r = run_pmm(["box.toml", "--quiet", "--out", "out", *args], tmp_path, ranks=2, timeout=60)
+    assert r.returncode == 2, r.stderr
+    line = next(ln for ln in r.stderr.splitlines() if ln.startswith("pmm: error"))
+    for w in words:
+        assert w in line, (w, line)
+    assert not (tmp_path / "out" / "summary.json").exists()

@@ -53,9 +53,18 @@ def apply_solver_options(scene_solver: dict[str, str]) -> dict[str, str]:
     return {k: db.get(k, "") for k in set(scene_solver) | set(DEFAULTS)}
 
 
-def _tiny_setup() -> None:
-    """A KSP set up from the options on a 2 x 2 SPD matrix on this rank; raises PETSc.Error."""
-    A = PETSc.Mat().createAIJ([2, 2], nnz=2, comm=PETSc.COMM_SELF)
+def _distributed() -> bool:
+    """Whether the run's matrices are distributed (MPIAIJ: more than one rank)."""
+    return PETSc.COMM_WORLD.getSize() > 1
+
+
+def _tiny_setup(distributed: bool | None = None) -> None:
+    """A KSP set up from the options on a 2 x 2 SPD matrix on this rank, of the run's type (MPIAIJ
+    on several ranks, which PETSc's own factorizations cannot take); raises PETSc.Error."""
+    A = PETSc.Mat().create(comm=PETSc.COMM_SELF)
+    A.setSizes([2, 2])
+    A.setType("mpiaij" if (_distributed() if distributed is None else distributed) else "seqaij")
+    A.setPreallocationNNZ(2)
     ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
     try:
         A.setValues([0, 1], [0, 1], np.array([[2.0, -1.0], [-1.0, 2.0]]))
@@ -68,9 +77,9 @@ def _tiny_setup() -> None:
         A.destroy()
 
 
-def _works() -> bool:
+def _works(distributed: bool | None = None) -> bool:
     try:
-        _tiny_setup()
+        _tiny_setup(distributed)
         return True
     except PETSc.Error:
         return False
@@ -88,7 +97,7 @@ def _known_type(kind: str, value: str) -> bool:
         obj.destroy()
 
 
-def _works_with(name: str, value: str | None) -> bool:
+def _works_with(name: str, value: str | None, distributed: bool | None = None) -> bool:
     """Whether the set-up works with option ``name`` set to ``value`` (None: left out)."""
     opts = PETSc.Options()
     old = _database()[name]
@@ -97,7 +106,7 @@ def _works_with(name: str, value: str | None) -> bool:
     else:
         opts.setValue(name, value)
     try:
-        return _works()
+        return _works(distributed)
     finally:
         opts.setValue(name, old)
 
@@ -122,7 +131,14 @@ def check_solver_options(command_line: set[str], scene_solver: dict[str, str]) -
         if kind in db and not _known_type(kind, db[kind]):
             raise fail(kind, unknown)
     package = "pc_factor_mat_solver_type"
-    if package in db and db[package] != "petsc" and _works_with(package, "petsc"):
+    if _distributed() and _works(distributed=False):
+        name = package if package in db else "pc_type"
+        instead = ("-pc_type bjacobi or asm (which factor each rank's block)"
+                   if db.get("pc_type") in ("ilu", "icc") else
+                   "-pc_factor_mat_solver_type mumps (or superlu_dist)")
+        raise fail(name, f"cannot factor a matrix distributed over {PETSc.COMM_WORLD.getSize()} "
+                         f"ranks (PETSc's own LU, Cholesky, ILU and ICC are serial): use {instead}")
+    if package in db and db[package] != "petsc" and _works_with(package, "petsc", False):
         raise fail(package, "is not a solver package this PETSc can use here (not built with "
                             "it, or it cannot factor this kind of matrix)")
     for name in sorted(n for n in db if n in command_line or n in scene_solver):
