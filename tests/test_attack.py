@@ -185,3 +185,18 @@ def test_serial_factorization_on_two_ranks_is_refused(tmp_path, text, args, word
     for w in words:
         assert w in line, (w, line)
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_cholesky_with_slipping_points_names_the_solver_not_a_mechanism(tmp_path):
+    """Slipping points make the system unsymmetric: a Cholesky solve of it fails, and every rigid
+    motion is held, so the cause is the solver, not "no static equilibrium"."""
+    text = BASE + CRACK.format(points="[[2, 5], [8, 1]]") + \
+        '[joints]\nfriction_angle = 10\n[[loads]]\nside = "top"\ntraction = [1e5, -1e5]\n'
+    (tmp_path / "box.toml").write_text(text)
+    r = run_pmm(["box.toml", "--quiet", "--out", "out", "-pc_type", "cholesky"], tmp_path,
+                timeout=60)
+    assert r.returncode == 1, r.stderr
+    error = json.loads((tmp_path / "out" / "summary.json").read_text())["error"]
+    assert "no static equilibrium" not in error
+    assert "unsymmetric" in error and "-pc_type cholesky" in error and "-pc_type lu" in error
+    assert run_pmm(["box.toml", "--quiet", "--out", "out"], tmp_path, timeout=60).returncode == 0

@@ -108,6 +108,13 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
             sol = solve_static(problem, disc, comm, gather_all=True, extra=extra,
                                assembly=assembly, judge=False)
         except SolverError as err:
+            symmetric = _symmetric_solver()
+            if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium) and symmetric:
+                raise SolverError(
+                    f"with {int(np.sum(state == SLIP))} contact point(s) slipping (open-close "
+                    f"iteration {it}) the system is unsymmetric, but {symmetric} assumes a "
+                    f"symmetric one, and the solve fails ({err}): use -pc_type lu (pmm's "
+                    "default with contact) or -ksp_type gmres") from err
             if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium):
                 raise SlipMechanism(
                     f"no static equilibrium: with {int(np.sum(state == SLIP))} contact point(s) "
@@ -157,6 +164,25 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
     raise ContactError(f"the open-close iteration did not settle in {max_iterations} iterations "
                        f"({changed} contact point(s) still changing state){cause}; else raise "
                        "[contact] max_iterations, or check the penalty and the supports")
+
+
+#: PETSc solvers and preconditioners that take the matrix to be symmetric
+SYMMETRIC_ONLY = {"ksp_type": ("cg", "minres", "symmlq", "cr", "pipecg", "pipecr", "groppcg",
+                               "nash", "stcg", "gltr", "qcg"),
+                  "pc_type": ("cholesky", "icc")}
+
+
+def _symmetric_solver() -> str | None:
+    """The option in force that assumes a symmetric matrix ("-pc_type cholesky"), or None:
+    slipping points make the system unsymmetric, so its failure is not a mechanism."""
+    from petsc4py import PETSc
+
+    opts = PETSc.Options()
+    for name, values in SYMMETRIC_ONLY.items():
+        value = opts.getString(name, "")
+        if value in values:
+            return f"-{name} {value}"
+    return None
 
 
 def scene_law(scene, problem: Problem) -> JointLaw:
