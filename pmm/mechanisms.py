@@ -37,6 +37,7 @@ class RigidModes:
     center: np.ndarray          # (nparts, 2) x0 of each part
     size: np.ndarray            # (nparts,) L of each part, m
     names: tuple[str, ...]      # (nparts,) "body 'block'", "part 2 of body 'domain' near (x, y)"
+    inertia: np.ndarray | None = None   # (nparts, 3, 3) each part's area metric in (t_x, t_y, theta L)
 
     @property
     def n_parts(self) -> int:
@@ -52,6 +53,16 @@ class RigidModes:
         out[:, 0, 2] = -d[:, 1]
         out[:, 1, 2] = d[:, 0]
         return out
+
+    def motion_of(self, V: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """The motion (3 nparts,) that the net generalized load q (k,) along the free motions V
+        (3 nparts, k) starts in the material as rigid bodies of uniform density: V a with
+        (V^T I V) a = q, I the parts' area metric (mass centres and polar moments of their
+        pieces), so that a force through the centre translates and a couple rotates."""
+        P = self.n_parts
+        Vp = V.reshape(P, 3, -1)
+        gram = np.einsum("pik,pij,pjl->kl", Vp, self.inertia, Vp)
+        return V @ np.linalg.solve(gram, q)
 
     def vectors(self, covers: np.ndarray, V: np.ndarray) -> np.ndarray:
         """(m, 2, k): the displacement of each cover under generalized motions V (3 nparts, k)."""
@@ -84,7 +95,16 @@ def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
             k = int(np.searchsorted(same, p))
             names.append(f"part {k + 1} of body '{name}' near ({_g(center[p, 0])}, "
                          f"{_g(center[p, 1])})")
-    return RigidModes(cover_part, xy, center, size, tuple(names))
+    # the area metric of each part's rigid motions, from its pieces (their own polar moments
+    # left out: pieces are of mesh size)
+    pieces = disc.pieces
+    d = (pieces.centroid - center[piece_part]) / size[piece_part][:, None]
+    a = pieces.area
+    rows = np.stack([a, 0 * a, -a * d[:, 1], 0 * a, a, a * d[:, 0],
+                     -a * d[:, 1], a * d[:, 0], a * (d ** 2).sum(axis=1)], 1)
+    inertia = np.stack([np.bincount(piece_part, rows[:, e], n_parts) for e in range(9)],
+                       1).reshape(n_parts, 3, 3)
+    return RigidModes(cover_part, xy, center, size, tuple(names), inertia)
 
 
 def element_mode_matrix(modes: RigidModes, covers: np.ndarray, K: np.ndarray) -> np.ndarray:

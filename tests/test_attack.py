@@ -200,3 +200,41 @@ def test_cholesky_with_slipping_points_names_the_solver_not_a_mechanism(tmp_path
     assert "no static equilibrium" not in error
     assert "unsymmetric" in error and "-pc_type cholesky" in error and "-pc_type lu" in error
     assert run_pmm(["box.toml", "--quiet", "--out", "out"], tmp_path, timeout=60).returncode == 0
+
+
+FLOATING = """
+[scene]
+name = "mixed"
+gravity = 0
+[mesh]
+size = 0.5
+[material]
+young = 1.0e7
+poisson = 0.3
+[[bodies]]
+name = "held"
+boundary = [[0, 0], [4, 0], [4, 2], [0, 2]]
+[[bodies]]
+name = "floating"
+boundary = [[6, 0], [8, 0], [8, 2], [6, 2]]
+[[supports]]
+body = "held"
+"""
+
+
+@pytest.mark.parametrize("loads,motion", [
+    ('[[loads]]\nbody = "floating"\ntraction = [100, 0]\n',
+     "body 'floating' is free to move in x (pushed towards +x)"),
+    ('[[loads]]\nsegment = [[6, 2], [8, 2]]\ntraction = [100, 0]\n'
+     '[[loads]]\nsegment = [[6, 0], [8, 0]]\ntraction = [-100, 0]\n',
+     "body 'floating' rotates clockwise about (7, 1)"),
+], ids=["force through the centre", "couple"])
+def test_driven_motion_is_the_one_the_load_starts(tmp_path, loads, motion):
+    """A free body beside a held one: a force through its centre moves it (it was named a
+    rotation about a point 11 m away, from the covers' centre), a couple turns it about its
+    centre of area."""
+    (tmp_path / "mixed.toml").write_text(FLOATING + loads)
+    r = run_pmm(["mixed.toml", "--quiet", "--out", "out"], tmp_path, timeout=60)
+    assert r.returncode == 1, r.stderr
+    error = json.loads((tmp_path / "out" / "summary.json").read_text())["error"]
+    assert error.startswith("no static equilibrium: " + motion), error

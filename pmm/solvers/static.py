@@ -339,7 +339,7 @@ def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: R
     inf = PETSc.NormType.INFINITY
     floor = 100 * np.finfo(float).eps * A.norm(inf) * x.norm(inf) * B1
     if np.any(np.abs(q) > np.maximum(DRIVEN_TOL * load, floor)):
-        motion = describe(modes, V @ np.linalg.solve(G, q), driven=True)
+        motion = describe(modes, modes.motion_of(V, q), driven=True)
         if judge:
             raise NoStaticEquilibrium(
                 f"no static equilibrium: {motion}: nothing holds it and the load along it is "
