@@ -210,6 +210,20 @@ def lock_out_dir(out: Path) -> str | None:
     return None
 
 
+def _overwrites_scene(out: Path, name: str, scene: Path) -> str | None:
+    """Why the run would overwrite its own scene file (``--out`` its directory, and the scene
+    named like one of the outputs), or None."""
+    for output in ("scene.toml", "summary.json", f"{name}.pvd", f"{name}_cracks.pvd"):
+        target = out / output
+        try:
+            if target.exists() and os.path.samefile(target, scene):
+                return f"{target} is the scene file itself: the run would overwrite it with " \
+                       "its own output; choose another directory"
+        except OSError:
+            continue
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run pmm; returns the exit status (the same on every rank)."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -298,7 +312,7 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
 
     scene = load_scene(args.scene)
     out = Path(args.out) if args.out else Path(scene.output.dir)
-    problem = check_out_dir(out)
+    problem = check_out_dir(out) or _overwrites_scene(out, scene.name, Path(args.scene))
     if problem is None and not args.check:
         try:                        # every rank: each writes its own piece of the series
             out.mkdir(parents=True, exist_ok=True)

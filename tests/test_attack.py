@@ -238,3 +238,15 @@ def test_driven_motion_is_the_one_the_load_starts(tmp_path, loads, motion):
     assert r.returncode == 1, r.stderr
     error = json.loads((tmp_path / "out" / "summary.json").read_text())["error"]
     assert error.startswith("no static equilibrium: " + motion), error
+
+
+@pytest.mark.parametrize("file", ["scene.toml", "summary.json"])
+def test_run_never_overwrites_its_own_scene_file(tmp_path, file):
+    """--out the scene's own directory, the scene named like an output: the resolved scene (or
+    the summary) replaced the user's file, comments and all."""
+    text = BASE + "# the user's notes\n"
+    (tmp_path / file).write_text(text)
+    r = run_pmm([file, "--quiet", "--out", "."], tmp_path, timeout=60)
+    assert r.returncode == 2, r.stderr
+    assert "--out" in r.stderr and "is the scene file itself" in r.stderr
+    assert (tmp_path / file).read_text() == text
