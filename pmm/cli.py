@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
 import traceback
 from pathlib import Path
@@ -96,15 +97,53 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
         raise UsageError(f"unknown argument {unknown[0]!r}")
     if args.scene is None and not (args.help or args.version or args.scene_reference):
         raise UsageError("no scene file given")
+    check_options_files(petsc)
     if args.out is not None and not args.out.strip():
         raise UsageError("--out: an empty directory name")
     return args, petsc
 
 
+#: PETSc options that PETSc itself reads while it starts, whose errors it cannot report later
+OPTIONS_FILES = ("-options_file", "-options_file_yaml")
+
+
+def check_options_files(petsc_args: list[str]) -> None:
+    """An options file that PETSc would fail to read at start-up (it would print its own error
+    stack and stop pmm with a traceback) is a usage error naming the option and the line."""
+    for k, arg in enumerate(petsc_args):
+        if arg not in OPTIONS_FILES:
+            continue
+        name = petsc_args[k + 1] if k + 1 < len(petsc_args) else ""
+        if not name or name.startswith("-"):
+            raise UsageError(f"{arg}: needs a file name")
+        try:
+            text = Path(name).read_text(encoding="utf-8")
+        except (OSError, UnicodeDecodeError) as err:
+            raise UsageError(f"{arg}: cannot read {name}: "
+                             f"{getattr(err, 'strerror', None) or err}") from None
+        if arg != "-options_file":
+            continue
+        for n, line in enumerate(text.splitlines(), 1):
+            token = line.split("#", 1)[0].split()
+            if token and not token[0].startswith("-") and token[0] != "alias":
+                raise UsageError(f"{arg}: {name} line {n}: {token[0]!r} is not an option "
+                                 "(options are written with their dash: -ksp_type cg)")
+            if len(token) > 2 and token[0] != "alias":
+                raise UsageError(f"{arg}: {name} line {n}: one option per line (-name value), "
+                                 f"got {len(token)} words")
+
+
 def petsc_names(petsc_args: list[str]) -> set[str]:
-    """The option names (without the dash) given on the command line."""
-    return {a.lstrip("-") for a in petsc_args if a.startswith("-") and len(a) > 1
-            and not _is_number(a)}
+    """The option names (without the dash) given on the command line (or in its -options_file)."""
+    names = {a.lstrip("-") for a in petsc_args if a.startswith("-") and len(a) > 1
+             and not _is_number(a)}
+    for k, arg in enumerate(petsc_args[:-1]):
+        if arg == "-options_file":
+            for line in Path(petsc_args[k + 1]).read_text(encoding="utf-8").splitlines():
+                token = line.split("#", 1)[0].split()
+                if token and token[0].startswith("-"):
+                    names.add(token[0].lstrip("-"))
+    return names
 
 
 def _is_number(text: str) -> bool:
@@ -135,6 +174,56 @@ def check_out_dir(out: Path) -> str | None:
     return None
 
 
+#: the open lock file of this run's output directory (held until the process ends)
+_out_lock = None
+
+
+def lock_out_dir(out: Path) -> str | None:
+    """Rank 0 takes the output directory for this run (an exclusive lock on its ``.pmm.lock``,
+    released when the process ends, however it ends); why it cannot, or None. Two runs into one
+    directory would overwrite each other's steps and summary."""
+    global _out_lock
+    import fcntl
+
+    from mpi4py import MPI
+
+    if MPI.COMM_WORLD.rank != 0:
+        return None
+    path = out / ".pmm.lock"
+    try:
+        handle = open(path, "a+")
+    except OSError as err:
+        return f"{out} cannot be written: {err.strerror or err}"
+    try:
+        fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        handle.seek(0)
+        pid = handle.read().strip()
+        handle.close()
+        return f"{out} is in use by another pmm run{f' (process {pid})' if pid else ''}; " \
+               "wait for it or choose another directory"
+    handle.seek(0)
+    handle.truncate()
+    handle.write(f"{os.getpid()}\n")
+    handle.flush()
+    _out_lock = handle
+    return None
+
+
+def _overwrites_scene(out: Path, name: str, scene: Path) -> str | None:
+    """Why the run would overwrite its own scene file (``--out`` its directory, and the scene
+    named like one of the outputs), or None."""
+    for output in ("scene.toml", "summary.json", f"{name}.pvd", f"{name}_cracks.pvd"):
+        target = out / output
+        try:
+            if target.exists() and os.path.samefile(target, scene):
+                return f"{target} is the scene file itself: the run would overwrite it with " \
+                       "its own output; choose another directory"
+        except OSError:
+            continue
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run pmm; returns the exit status (the same on every rank)."""
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -156,13 +245,21 @@ def main(argv: list[str] | None = None) -> int:
         return 0
 
     import petsc4py
-    petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
+    try:
+        petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
+        from petsc4py import PETSc  # noqa: F401 - PETSc starts here and reads its options
+    except Exception as err:  # noqa: BLE001 - PETSc has printed why; no collective yet
+        print(f"pmm: error: PETSc could not start with these options ({err}; its message is "
+              f"above)\nusage: {USAGE}", file=sys.stderr)
+        return 2
     from mpi4py import MPI
 
     from .agree import Agreement
     from .log import setup_logging
 
     comm = MPI.COMM_WORLD
+    for sig in (signal.SIGINT, signal.SIGTERM):   # mpirun ends its ranks by SIGTERM on Ctrl-C
+        signal.signal(sig, _interrupted)
     agreement = Agreement(comm)
     ranks_on_node = _ranks_on_node(comm)
     setup_logging(comm.rank, args.quiet)
@@ -182,6 +279,15 @@ def main(argv: list[str] | None = None) -> int:
         return agreement.settle(status, message)
     finally:
         agreement.free()
+
+
+def _interrupted(signum, frame) -> None:
+    """SIGINT or SIGTERM: the run records "interrupted" in summary.json and exits 1; a second
+    signal (mpirun sends SIGTERM after the terminal's SIGINT) must not break that record, and
+    the agreement's watchdog still ends a rank whose partners are gone."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    raise KeyboardInterrupt
 
 
 def _ranks_on_node(comm) -> int:
@@ -206,12 +312,14 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
 
     scene = load_scene(args.scene)
     out = Path(args.out) if args.out else Path(scene.output.dir)
-    problem = check_out_dir(out)
+    problem = check_out_dir(out) or _overwrites_scene(out, scene.name, Path(args.scene))
     if problem is None and not args.check:
         try:                        # every rank: each writes its own piece of the series
             out.mkdir(parents=True, exist_ok=True)
         except OSError as err:
             problem = f"{out} cannot be created: {err.strerror or err}"
+    if problem is None and not args.check:
+        problem = lock_out_dir(out)
     if problem is not None:
         if args.out:
             raise UsageError(f"--out: {problem}")
