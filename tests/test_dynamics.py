@@ -16,9 +16,10 @@ import pytest
 from pmm.discretize import discretize
 from pmm.fem.mass import central_second_moments, piece_mass
 from pmm.problem import MaterialData, Problem, body_polygon
+from pmm.verify import builders as B
 from runner import run_pmm
 
-G = 9.81
+G = B.G
 
 
 def run(tmp_path: Path, text: str, name: str = "scene", ranks: int = 1) -> dict:
@@ -68,30 +69,7 @@ def test_mass_of_cut_pieces_is_exact():
 
 # ------------------------------------------------------------------- Newmark (16, 17, 18)
 
-def free_body(dynamic: str = 'dynamic = "on"') -> str:
-    return f"""
-[scene]
-name = "fall"
-[mesh]
-size = 0.5
-[material]
-young = 1.0e7
-poisson = 0.25
-unit_weight = 2.0e4
-[domain]
-boundary = [[0.1, 0.1], [2.1, 0.1], [2.1, 1.3], [0.1, 1.3]]
-[analysis]
-static = false
-{dynamic}
-[dynamic]
-duration = 0.5
-time_step = 0.01
-[output]
-every = 10
-[[probes]]
-name = "c"
-point = [1.0, 0.7]
-"""
+free_body = B.free_body_scene
 
 
 def test_free_fall_is_exact(tmp_path):
@@ -112,47 +90,8 @@ def test_free_fall_is_exact(tmp_path):
     assert len(list((tmp_path / "out_scene" / "fall").glob("*.vtu"))) == 6   # every 10 steps
 
 
-COLUMN_H, COLUMN_E, COLUMN_NU, COLUMN_W = 10.0, 1.0e7, 0.25, 19620.0
-COLUMN_M = COLUMN_E * (1 - COLUMN_NU) / ((1 + COLUMN_NU) * (1 - 2 * COLUMN_NU))   # P-wave modulus
-COLUMN_T = 4 * COLUMN_H / np.sqrt(COLUMN_M / (COLUMN_W / G))                       # first period
-COLUMN_SETTLEMENT = COLUMN_W * COLUMN_H**2 / (2 * COLUMN_M)
-
-
-def column(duration: float, dt: float, every: int, beta: float = 0.25, gamma: float = 0.5) -> str:
-    return f"""
-[scene]
-name = "column"
-[mesh]
-size = 0.5
-[material]
-young = {COLUMN_E!r}
-poisson = {COLUMN_NU!r}
-unit_weight = {COLUMN_W!r}
-[domain]
-boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {COLUMN_H!r}], [0.0, {COLUMN_H!r}]]
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[supports]]
-side = "bottom"
-fix = "xy"
-[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = {duration!r}
-time_step = {dt!r}
-beta = {beta!r}
-gamma = {gamma!r}
-[output]
-every = {every}
-[[probes]]
-name = "top"
-point = [0.5, {COLUMN_H!r}]
-"""
+COLUMN_M, COLUMN_T, COLUMN_SETTLEMENT = B.column_constants()     # P-wave modulus, period, settlement
+column = B.column_scene
 
 
 def test_column_under_sudden_gravity(tmp_path):
@@ -191,78 +130,8 @@ def test_column_energy(tmp_path, beta, gamma):
 
 # ------------------------------------------------------- contact in motion (BENCHMARKS 10, 11)
 
-ALPHA = np.radians(30.0)
-S_UP = np.array([np.cos(ALPHA), np.sin(ALPHA)])
-N_UP = np.array([-np.sin(ALPHA), np.cos(ALPHA)])
-
-
-def _xy(points) -> str:
-    return ", ".join(f"[{p[0]!r}, {p[1]!r}]" for p in points)
-
-
-def incline(phi: float, analysis: str = 'static = false\ndynamic = "on"', blocks: int = 1) -> str:
-    """Blocks 1 m x 0.6 m (E = 1e7) on a stiff 30 degree incline (E = 1e9) held at its bottom;
-    probes just above the interface in the (first) block and just below it in the base."""
-    L, b = 6.0, 0.5
-    o = np.array([0.013, 0.021])
-    A, B = o + [0.0, b], o + [L, b + L * np.tan(ALPHA)]
-    P0 = A + 0.62 * (B - A)
-    bodies = []
-    for k in range(blocks):
-        p, q = P0 + k * S_UP, P0 + (k + 1) * S_UP
-        bodies.append(f"""[[bodies]]
-name = "block{k}"
-material = "block"
-boundary = [{_xy([p, q, q + 0.6 * N_UP, p + 0.6 * N_UP])}]
-""")
-    c = P0 + 0.5 * S_UP
-    return f"""
-[scene]
-name = "incline"
-[mesh]
-size = 0.3
-[materials.rock]
-young = 1.0e9
-poisson = 0.3
-unit_weight = 2.0e4
-[materials.block]
-young = 1.0e7
-poisson = 0.3
-unit_weight = 2.0e4
-[[bodies]]
-name = "base"
-material = "rock"
-boundary = [{_xy([o, o + [L, 0.0], B, A])}]
-{"".join(bodies)}
-[[supports]]
-side = "bottom"
-[joints]
-friction_angle = {phi!r}
-[analysis]
-{analysis}
-[dynamic]
-duration = 1.0
-time_step = 0.02
-beta = 0.5
-gamma = 1.0
-[output]
-every = 25
-[[probes]]
-name = "block"
-point = [{_xy([c + 0.05 * N_UP])[1:-1]}]
-[[probes]]
-name = "base"
-point = [{_xy([c - 0.05 * N_UP])[1:-1]}]
-"""
-
-
-def slide(h: np.ndarray) -> np.ndarray:
-    """Displacement of the block relative to the base, down the slope, per row."""
-    return -((h[:, 1:3] - h[:, 6:8]) @ S_UP)
-
-
-def sliding(phi: float) -> float:
-    return G * (np.sin(ALPHA) - np.cos(ALPHA) * np.tan(np.radians(phi))) / 2
+ALPHA, S_UP = B.INCLINE_ALPHA, B.INCLINE_S_UP
+incline, slide, sliding = B.incline_scene, B.incline_slide, B.incline_sliding
 
 
 @pytest.mark.parametrize("phi, exact", [(10.0, 1.704), (20.0, 0.906)])

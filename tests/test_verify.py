@@ -9,7 +9,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from pmm.verify import cases, report, stability
+from pmm.verify import builders, cases, report, stability
 
 pytest.importorskip("petsc4py")
 
@@ -57,12 +57,34 @@ def test_rate_is_the_log_log_slope():
     assert report.fitted_rate([0.1], [0.01]) is None
 
 
+def test_column_peak_and_period_against_their_closed_forms():
+    """Gravity at t = 0 on the confined column: the top's first lowest point is at T/2 = 2 H / c,
+    c = sqrt(M g / gamma), and is twice the static settlement, gamma H^2 / M (measured at T/80:
+    +1.6e-4 and +1.6e-4)."""
+    E, nu, gamma, H = 1.0e7, 0.25, 19620.0, 10.0
+    M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+    T = 4 * H / np.sqrt(M * 9.81 / gamma)
+    peak = tiny("column, peak", (T / 40, T / 80))
+    assert peak["reference"] == pytest.approx(-gamma * H**2 / M, rel=1e-12)
+    assert peak["resolution"] == "dt" and peak["duration"] == pytest.approx(0.75 * T)
+    for run in peak["runs"]:
+        assert run["h"] is None and run["dt"] > 0
+        assert run["error"] == pytest.approx(run["value"] / (-gamma * H**2 / M) - 1, rel=1e-12)
+    assert abs(peak["runs"][-1]["error"]) < 1e-3
+    cases.clear_solves()
+    period = tiny("column, first period", (T / 80,))
+    assert period["reference"] == pytest.approx(T, rel=1e-12)
+    assert period["runs"][0]["value"] == pytest.approx(T, rel=2e-3)
+
+
 def test_report_schema_markdown_and_plots(tmp_path):
-    """verify.json has the contract's keys and types; a dynamic benchmark and case are listed as
-    not run; the Markdown names every benchmark and case."""
-    benchmarks = [tiny("gravity column", (1.0, 0.5)),
-                  report.run_benchmark(benchmark("block on an incline"), True, lambda s: None)]
-    picked = [c for c in stability.CASES if c.case in ("Young's modulus of 1 Pa", "long dynamic run")]
+    """verify.json has the contract's keys and types (a run is at an h or at a dt); a case
+    registered without a run is listed as not run; the Markdown names every benchmark and
+    case."""
+    _, T, _ = builders.column_constants()
+    benchmarks = [tiny("gravity column", (1.0, 0.5)), tiny("column, peak", (T / 10, T / 20))]
+    picked = [c for c in stability.CASES if c.case == "Young's modulus of 1 Pa"]
+    picked.append(stability.StabilityCase("unbuilt", "nothing", needs="a later stage"))
     data = {"benchmarks": benchmarks, "stability": [stability.run_case(c) for c in picked],
             "mode": "quick", "seconds": 1.0}
     report.write_json(data, tmp_path)
@@ -72,9 +94,10 @@ def test_report_schema_markdown_and_plots(tmp_path):
         assert isinstance(b["reference"], float) and isinstance(b["source"], str) and b["source"]
         for r in b["runs"]:
             assert set(r) == {"h", "dt", "ranks", "value", "error", "seconds"}
-            assert all(isinstance(r[k], float) for k in ("h", "value", "error", "seconds"))
-    assert loaded["benchmarks"][1]["runs"] == [] and loaded["benchmarks"][1]["rate"] is None
-    assert loaded["benchmarks"][1]["status"] == "not run: needs the dynamic stage"
+            assert all(isinstance(r[k], float)
+                       for k in (b["resolution"], "value", "error", "seconds"))
+    assert loaded["benchmarks"][1]["runs"][0]["h"] is None
+    assert isinstance(loaded["benchmarks"][1]["rate"], float)
     ran, skipped = loaded["stability"]
     assert {"case", "check", "value", "passed"} <= set(ran)
     assert ran["passed"] is True and isinstance(ran["value"], float)
@@ -83,6 +106,7 @@ def test_report_schema_markdown_and_plots(tmp_path):
     text = report.markdown(loaded, images)
     assert all(b["name"] in text for b in loaded["benchmarks"])
     assert all(c["case"] in text for c in loaded["stability"])
+    assert "ms a dynamic step" in text
     for img in images:
         assert (tmp_path / img).stat().st_size > 1000
 

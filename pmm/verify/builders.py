@@ -276,3 +276,166 @@ def bar(h: float, L: float, Bw: float, t: float, E: float = 3.0e7, nu: float = 0
                    dirichlet=[Dirichlet(segment(c[3], c[0]), "x"),
                               Dirichlet(segment(c[0], c[1]), "y")],
                    neumann=[Neumann(segment(c[1], c[2]), traction=(t, 0.0))])
+
+
+# -- dynamics: scene texts (the dynamic stage runs a Scene) ---------------------------------------
+
+G = 9.81
+
+
+def _xy(points) -> str:
+    return ", ".join(f"[{p[0]!r}, {p[1]!r}]" for p in points)
+
+
+def free_body_scene(dynamic: str = 'dynamic = "on"') -> str:
+    """An unsupported 2 x 1.2 body falling from rest for 0.5 s in steps of 10 ms."""
+    return f"""
+[scene]
+name = "fall"
+[mesh]
+size = 0.5
+[material]
+young = 1.0e7
+poisson = 0.25
+unit_weight = 2.0e4
+[domain]
+boundary = [[0.1, 0.1], [2.1, 0.1], [2.1, 1.3], [0.1, 1.3]]
+[analysis]
+static = false
+{dynamic}
+[dynamic]
+duration = 0.5
+time_step = 0.01
+[output]
+every = 10
+[[probes]]
+name = "c"
+point = [1.0, 0.7]
+"""
+
+
+DYNAMIC_COLUMN = dict(H=10.0, E=1.0e7, nu=0.25, gamma=19620.0, h=0.5)
+
+
+def column_constants(H: float = DYNAMIC_COLUMN["H"], E: float = DYNAMIC_COLUMN["E"],
+                     nu: float = DYNAMIC_COLUMN["nu"], gamma: float = DYNAMIC_COLUMN["gamma"]):
+    """(P-wave modulus M, first period T = 4 H / c, static settlement gamma H^2 / (2 M)) of the
+    confined column (BENCHMARKS 16-18)."""
+    M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+    return M, 4 * H / np.sqrt(M / (gamma / G)), gamma * H**2 / (2 * M)
+
+
+def column_scene(duration: float, dt: float, every: int, beta: float = 0.25, gamma: float = 0.5,
+                 h: float = DYNAMIC_COLUMN["h"]) -> str:
+    """The laterally confined column 1 m x H under gravity applied at t = 0, no static stage
+    (BENCHMARKS 16-18); a probe "top" at the middle of its top."""
+    C = DYNAMIC_COLUMN
+    return f"""
+[scene]
+name = "column"
+[mesh]
+size = {h!r}
+[material]
+young = {C["E"]!r}
+poisson = {C["nu"]!r}
+unit_weight = {C["gamma"]!r}
+[domain]
+boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {C["H"]!r}], [0.0, {C["H"]!r}]]
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[supports]]
+side = "bottom"
+fix = "xy"
+[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+beta = {beta!r}
+gamma = {gamma!r}
+[output]
+every = {every}
+[[probes]]
+name = "top"
+point = [0.5, {C["H"]!r}]
+"""
+
+
+INCLINE_ALPHA = np.radians(30.0)
+INCLINE_S_UP = np.array([np.cos(INCLINE_ALPHA), np.sin(INCLINE_ALPHA)])
+INCLINE_N_UP = np.array([-np.sin(INCLINE_ALPHA), np.cos(INCLINE_ALPHA)])
+
+
+def incline_scene(phi: float, analysis: str = 'static = false\ndynamic = "on"', blocks: int = 1,
+                  duration: float = 1.0, dt: float = 0.02, every: int = 25) -> str:
+    """Blocks 1 m x 0.6 m (E = 1e7) on a stiff 30 degree incline (E = 1e9) held at its bottom
+    (BENCHMARKS 10, 11); probes just above the interface in the (first) block and just below
+    it in the base."""
+    L, b = 6.0, 0.5
+    o = np.array([0.013, 0.021])
+    A, B = o + [0.0, b], o + [L, b + L * np.tan(INCLINE_ALPHA)]
+    P0 = A + 0.62 * (B - A)
+    S, N = INCLINE_S_UP, INCLINE_N_UP
+    bodies = []
+    for k in range(blocks):
+        p, q = P0 + k * S, P0 + (k + 1) * S
+        bodies.append(f"""[[bodies]]
+name = "block{k}"
+material = "block"
+boundary = [{_xy([p, q, q + 0.6 * N, p + 0.6 * N])}]
+""")
+    c = P0 + 0.5 * S
+    return f"""
+[scene]
+name = "incline"
+[mesh]
+size = 0.3
+[materials.rock]
+young = 1.0e9
+poisson = 0.3
+unit_weight = 2.0e4
+[materials.block]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+[[bodies]]
+name = "base"
+material = "rock"
+boundary = [{_xy([o, o + [L, 0.0], B, A])}]
+{"".join(bodies)}
+[[supports]]
+side = "bottom"
+[joints]
+friction_angle = {phi!r}
+[analysis]
+{analysis}
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+beta = 0.5
+gamma = 1.0
+[output]
+every = {every}
+[[probes]]
+name = "block"
+point = [{_xy([c + 0.05 * N])[1:-1]}]
+[[probes]]
+name = "base"
+point = [{_xy([c - 0.05 * N])[1:-1]}]
+"""
+
+
+def incline_slide(history: np.ndarray) -> np.ndarray:
+    """Displacement of the block relative to the base, down the slope, per row of the probe
+    history (time, then ux, uy, sxx, syy, sxy of "block", then of "base")."""
+    return -((history[:, 1:3] - history[:, 6:8]) @ INCLINE_S_UP)
+
+
+def incline_sliding(phi: float, t: float = 1.0) -> float:
+    """The slide of a block from rest on the incline: g (sin a - cos a tan phi) t^2 / 2."""
+    return G * (np.sin(INCLINE_ALPHA) - np.cos(INCLINE_ALPHA) * np.tan(np.radians(phi))) * t**2 / 2

@@ -6,8 +6,9 @@ A benchmark's ``measure(h)`` builds the problem at mesh size h, solves it on one
 the quantity. Solves shared by two benchmarks (the Griffith crack's K_I and opening) are cached,
 and both report the wall time of the solve and of their own evaluation.
 
-The dynamic benchmarks are registered with ``needs = "the dynamic stage"`` and no ``measure``:
-once the dynamic stage is on main, give them a measure against dt (``step`` instead of h).
+The dynamic benchmarks are measured against the time step dt (``resolution = "dt"``) on a fixed
+mesh; each runs the scene through pmm's stages in this process (``solve.run_dynamic``), and
+``duration`` is the simulated time, so that seconds / (duration / dt) is the cost of a step.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import numpy as np
 
 from . import builders as B
 from . import exact
-from .solve import Solved, solve, solve_contact
+from .solve import Moved, Solved, run_dynamic, solve, solve_contact
 
 
 @dataclass(frozen=True)
@@ -41,6 +42,7 @@ class Benchmark:
     note: str = ""
     reuse: bool = False                     # reads the solves of the benchmark before it
     a: float | None = None                  # the crack's (half) length: h is also given as a/N
+    duration: float | None = None           # simulated seconds of a dynamic run
 
 
 # -- cached solves -------------------------------------------------------------------------------
@@ -52,6 +54,7 @@ SOLVE_SECONDS: dict[tuple[str, float], float] = {}
 
 def clear_solves() -> None:
     _solved.cache_clear()
+    _moved.cache_clear()
     _solved_friction.cache_clear()
     SOLVE_SECONDS.clear()
 
@@ -77,6 +80,62 @@ def _solved_friction(h: float) -> tuple[Solved, float]:
     s = solve_contact(B.sheared_crack(h), _friction_law(h))
     SOLVE_SECONDS["sheared_crack", h] = time.perf_counter() - t0
     return s, SOLVE_SECONDS["sheared_crack", h]
+
+
+@lru_cache(maxsize=8)
+def _moved(builder: str, dt: float) -> Moved:
+    """A dynamic run by builder name: "column" (to 3/4 of the first period), "column_energy"
+    (ten periods, the energy 40 times), "incline" (phi = 20 deg, 1 s)."""
+    _, T, _ = B.column_constants()
+    text = {"column": lambda: B.column_scene(COLUMN_RUN * T, dt, 10**6),
+            "column_energy": lambda: B.column_scene(ENERGY_PERIODS * T, dt,
+                                                    max(1, round(ENERGY_PERIODS * T / dt / 40))),
+            "incline": lambda: B.incline_scene(INCLINE_PHI, dt=dt, every=10**6)}[builder]()
+    m = run_dynamic(text)
+    SOLVE_SECONDS[builder, dt] = m.seconds
+    return m
+
+
+COLUMN_RUN = 0.75                  # the column's runs for its peak: 3/4 of the first period
+ENERGY_PERIODS = 10
+INCLINE_PHI = 20.0
+
+
+def _column_peak(dt: float) -> tuple[float, float]:
+    """(time, value) of the top's first lowest point, by the parabola through the lowest sample
+    and its two neighbours (the samples are dt apart)."""
+    h = _moved("column", dt).history
+    t, u = h[:, 0], h[:, 2]
+    k = int(np.argmin(u))
+    a, b, c = u[k - 1], u[k], u[k + 1]
+    s = 0.5 * (a - c) / (a - 2 * b + c)
+    return float(t[k] + s * dt), float(b - 0.25 * (a - c) * s)
+
+
+def column_period(dt: float) -> float:
+    return 2 * _column_peak(dt)[0]
+
+
+def column_peak(dt: float) -> float:
+    return _column_peak(dt)[1]
+
+
+def column_energy_drift(dt: float) -> float:
+    e = _moved("column_energy", dt).energy
+    total = np.array([x["total"] for x in e])
+    scale = np.max(np.abs([x["gravity"] for x in e]))
+    return float(np.max(np.abs(total - total[0])) / scale)
+
+
+def incline_slide(dt: float) -> float:
+    return float(B.incline_slide(_moved("incline", dt).history)[-1])
+
+
+def newmark_period_ratio(dt: float, T: float) -> float:
+    """Average acceleration's period over the exact one for a mode of period T: (w dt/2) /
+    atan(w dt/2) (BENCHMARKS 17)."""
+    x = np.pi / T * dt
+    return float(x / np.arctan(x))
 
 
 # -- the quantities ------------------------------------------------------------------------------
@@ -184,6 +243,7 @@ def _edge_reference() -> float:
     return float(E["s"] * np.sqrt(np.pi * a) * exact.brown_srawley(E["ratio"]))
 
 
+_, _COLUMN_T, _COLUMN_S = B.column_constants()
 C, K, L, T, G = B.COLUMN, B.KIRSCH, B.LAME, B.TIMOSHENKO, B.GRIFFITH
 H_, F = B.HYDRO, B.FRICTION
 
@@ -280,15 +340,36 @@ BENCHMARKS: list[Benchmark] = [
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=friction_K_II, reuse=True, a=1.0,
               note="the interaction integral leaves out the contact tractions on closed faces"),
-    # -- once the dynamic stage is on main: give these a measure against dt
-    Benchmark("block on an incline", "slide d(1 s), alpha = 30, phi = 20 deg (m)", 0.906,
-              "BENCHMARKS 10: g (sin alpha - cos alpha tan phi) t^2 / 2", full=(), quick=(),
-              resolution="dt", needs="the dynamic stage"),
-    Benchmark("column, first period", "T_1 of the confined column (s)",
-              4 * C["H"] / np.sqrt(exact.constrained_modulus(C["E"], C["nu"]) / (C["gamma"] / 9.81)),
-              "BENCHMARKS 17: T_1 = 4 L / c, c = sqrt(M / rho)", full=(), quick=(),
-              resolution="dt", needs="the dynamic stage"),
-    Benchmark("column, energy", "0.5 v'Mv + 0.5 u'Ku drift over 10 periods (relative)", 0.0,
-              "BENCHMARKS 16: Newmark average acceleration conserves energy", full=(), quick=(),
-              resolution="dt", needs="the dynamic stage"),
+    # -- dynamics: against dt on a fixed mesh
+    Benchmark("block on an incline", f"slide d(1 s), alpha = 30, phi = {INCLINE_PHI:g} deg (m)",
+              B.incline_sliding(INCLINE_PHI),
+              "BENCHMARKS 10: g (sin alpha - cos alpha tan phi) t^2 / 2 (0.906 m)",
+              full=(0.05, 0.02, 0.01, 0.005), quick=(0.05, 0.02, 0.01), measure=incline_slide,
+              resolution="dt", duration=1.0,
+              note="DDA's Newmark (beta = 1/2, gamma = 1) as the test of the dynamic stage runs "
+                   "it; h = 0.3, penalty contact with Coulomb friction; constant acceleration is "
+                   "integrated exactly, the error is the contact's elastic start"),
+    Benchmark("column, first period", "T_1 = 2 x time of the top's first lowest point (s)",
+              _COLUMN_T, "BENCHMARKS 17: T_1 = 4 H / c, c = sqrt(M / rho)",
+              full=tuple(_COLUMN_T / n for n in (10, 20, 40, 80, 160)),
+              quick=tuple(_COLUMN_T / n for n in (10, 20, 40, 80)), measure=column_period,
+              resolution="dt", duration=COLUMN_RUN * _COLUMN_T,
+              note="gravity at t = 0 on the confined column (1 m x 10 m, h = 0.5), average "
+                   "acceleration; Newmark alone predicts T (w dt/2) / atan(w dt/2): "
+                   + ", ".join(f"{newmark_period_ratio(_COLUMN_T / n, _COLUMN_T) - 1:+.2e} at "
+                               f"T/{n}" for n in (10, 20, 40, 80, 160))),
+    Benchmark("column, peak", "top's first lowest u_y (m)", -2 * _COLUMN_S,
+              "BENCHMARKS 18: twice the static settlement, gamma H^2 / M, at T/2",
+              full=tuple(_COLUMN_T / n for n in (10, 20, 40, 80, 160)),
+              quick=tuple(_COLUMN_T / n for n in (10, 20, 40, 80)), measure=column_peak,
+              resolution="dt", duration=COLUMN_RUN * _COLUMN_T, reuse=True,
+              note="the same runs as the period; the parabola's lowest value"),
+    Benchmark("column, energy", f"max |E(t) - E(0)| over {ENERGY_PERIODS} periods / max |work of "
+              "gravity| (E = kinetic + strain - work of gravity)", 0.0,
+              "BENCHMARKS 16: Newmark average acceleration conserves energy",
+              full=tuple(_COLUMN_T / n for n in (10, 20, 40, 80)),
+              quick=tuple(_COLUMN_T / n for n in (10, 20, 40)), measure=column_energy_drift,
+              resolution="dt", duration=ENERGY_PERIODS * _COLUMN_T,
+              note="error = the drift itself; it is the first step's (the start's regularized "
+                   "acceleration, see DynamicSolver.initial_acceleration), constant after it"),
 ]

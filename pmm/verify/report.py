@@ -56,6 +56,8 @@ def run_benchmark(b: Benchmark, quick: bool, log=print) -> dict:
              "note": b.note, "status": "run"}
     if b.a is not None:
         entry["a"] = b.a
+    if b.duration is not None:
+        entry["duration"] = b.duration
     if b.measure is None:
         entry["status"] = f"not run: needs {b.needs}"
         return entry
@@ -151,14 +153,15 @@ def markdown(report: dict, images: list[str]) -> str:
              f"(the {mode} run, {report['seconds']:.0f} s on one rank). Errors are relative, "
              "signed: value / reference - 1 (positive: the magnitude is too large). Seconds are the wall time of one run "
              "(cutting, assembly, MUMPS solve, evaluation), on one rank of a shared 2-core "
-             "machine. Rate: the fitted order of |error| against h (log-log least squares). "
+             "machine. Rate: the fitted order of |error| against h, or against the time step dt for "
+             "the dynamic benchmarks (log-log least squares). "
              "h is pmm's mesh size (edge of the equilateral math triangles); for the P1 "
              "finite elements, the leg of the right triangles of a structured body-fitted mesh.",
              ""]
     for img in images:
         lines += [f"![{img}]({img})", ""]
     lines += ["## Benchmarks", "",
-              "| benchmark | reference | h | value | error | seconds | rate |",
+              "| benchmark | reference | h or dt | value | error | seconds | rate |",
               "|---|---|---|---|---|---|---|"]
     for b in report["benchmarks"]:
         if b["status"] != "run":
@@ -169,7 +172,8 @@ def markdown(report: dict, images: list[str]) -> str:
             name = f"{b['name']} ({b['quantity']})" if k == 0 else ""
             ref = _fmt(b["reference"]) if k == 0 else ""
             rate = _fmt(b["rate"], ".2f") if k == 0 else ""
-            lines.append(f"| {name} | {ref} | {r['h']:g} | {r['value']:.6g} | "
+            step = f"h = {r['h']:g}" if r["h"] is not None else f"dt = {r['dt']:.4g}"
+            lines.append(f"| {name} | {ref} | {step} | {r['value']:.6g} | "
                          f"{r['error']:+.2e} | {r['seconds']:.2f} | {rate} |")
     lines += ["", "Sources and notes:", ""]
     for b in report["benchmarks"]:
@@ -189,7 +193,7 @@ def markdown(report: dict, images: list[str]) -> str:
     passed = sum(c["passed"] for c in ran)
     lines += ["", "## Stability", "",
               f"{passed} of {len(ran)} cases that ran pass; "
-              f"{len(st) - len(ran)} need the dynamic stage and did not run.", "",
+              f"{len(st) - len(ran)} did not run.", "",
               "| case | check | value | result | what was measured |", "|---|---|---|---|---|"]
     for c in st:
         res = "not run" if c["passed"] is None else ("pass" if c["passed"] else "**FAIL**")
@@ -223,21 +227,35 @@ def reading(report: dict) -> list[str]:
         out.append(f"- {b['name']}: at the finest h pmm's error is {pm['error']:+.1e} in "
                    f"{pm['seconds']:.2f} s, P1 finite elements {fe['error']:+.1e} in "
                    f"{fe['seconds']:.3f} s (see the plot for the error per second).")
-    weak = [b for b in by_name.values()
-            if abs(min(b["runs"], key=lambda r: r["h"])["error"]) > 0.02]
+    finest = lambda b: min(b["runs"], key=lambda r: r[b.get("resolution", "h")])  # noqa: E731
+    weak = [b for b in by_name.values() if abs(finest(b)["error"]) > 0.02]
     if weak:
         out.append("- Weak: " + "; ".join(
-            f"{b['name']} ({min(b['runs'], key=lambda r: r['h'])['error']:+.1%} at the finest h"
+            f"{b['name']} ({finest(b)['error']:+.1%} at the finest {b.get('resolution', 'h')}"
             + (f": {b['note']}" if b.get("note") else "") + ")" for b in weak) + ".")
     failed = [c for c in report["stability"] if c["passed"] is False]
     if failed:
         out.append("- Failing stability cases: " + "; ".join(
             f"{c['case']} ({c['detail']})" for c in failed) + ".")
-    skipped = [b["name"] for b in report["benchmarks"] if b["status"].startswith("not run")]
+    out += dynamic_reading(report)
+    skipped = [b["name"] for b in report["benchmarks"] if b["status"] != "run"]
     skipped += [c["case"] for c in report["stability"] if c["passed"] is None]
     if skipped:
-        out.append("- Not run until the dynamic stage is on main (so no figure yet for what a "
-                   "dynamic step costs): " + ", ".join(skipped) + ".")
+        out.append("- Not run: " + ", ".join(skipped) + ".")
+    return out
+
+
+def dynamic_reading(report: dict) -> list[str]:
+    """What a dynamic step costs (seconds / (duration / dt)), and the rates against dt."""
+    out = []
+    for b in report["benchmarks"]:
+        if b.get("resolution") != "dt" or b["status"] != "run" or not b["runs"]:
+            continue
+        cost = [r["seconds"] / max(round(b["duration"] / r["dt"]), 1) for r in b["runs"]]
+        last = min(b["runs"], key=lambda r: r["dt"])
+        out.append(f"- {b['name']}: {1e3 * min(cost):.1f} to {1e3 * max(cost):.1f} ms a dynamic "
+                   f"step (run's wall time / steps); rate {_fmt(b['rate'], '.2f')} against dt, "
+                   f"{last['error']:+.1e} at dt = {last['dt']:.4g} s.")
     return out
 
 
@@ -251,16 +269,20 @@ def plots(report: dict, out: Path, prefix: str = "") -> list[str]:
     except ImportError:
         return []
     run = [b for b in report["benchmarks"] if b["status"] == "run" and b["runs"]]
-    groups = [("bulk elasticity", [b for b in run if "crack" not in b["name"]]),
-              ("cracks and contact", [b for b in run if "crack" in b["name"]])]
+    moving = [b for b in run if b.get("resolution") == "dt"]
+    still = [b for b in run if b.get("resolution") != "dt"]
+    groups = [("bulk elasticity", [b for b in still if "crack" not in b["name"]]),
+              ("cracks and contact", [b for b in still if "crack" in b["name"]]),
+              ("dynamics (against dt)", moving)]
     names = []
     for what, xkey, fname in (("wall time of a run (s)", "seconds", "error_vs_time.png"),
-                              ("mesh size h", "h", "error_vs_h.png")):
-        fig, axes = plt.subplots(1, 2, figsize=(9.5, 3.8), dpi=72)
+                              ("mesh size h (dynamics: time step dt, s)", "h", "error_vs_h.png")):
+        fig, axes = plt.subplots(1, 3, figsize=(13.5, 3.8), dpi=72)
         for ax, (title, items) in zip(axes, groups):
             for k, b in enumerate(items):
                 color = f"C{k % 10}"
-                x = [r[xkey] for r in b["runs"]]
+                key = b.get("resolution", "h") if xkey == "h" else xkey
+                x = [r[key] for r in b["runs"]]
                 y = [max(abs(r["error"]), 1e-16) for r in b["runs"]]
                 ax.loglog(x, y, "o-", color=color, ms=3, lw=1.2, label=b["name"])
                 if "fem" in b:

@@ -102,3 +102,50 @@ def timed(fn, *args, **kwargs):
     t0 = time.perf_counter()
     out = fn(*args, **kwargs)
     return out, time.perf_counter() - t0
+
+
+@dataclass
+class Moved:
+    """A dynamic run: the probe history (one row a step: time, then ux, uy, sxx, syy, sxy of
+    each probe), the energy records (every ``output.every`` steps) and the summary."""
+
+    history: np.ndarray
+    energy: list[dict]
+    summary: dict
+    seconds: float
+
+    @property
+    def steps(self) -> int:
+        return int(self.summary["dynamic"]["steps"])
+
+
+def run_dynamic(scene_text: str) -> Moved:
+    """Run a scene (TOML text) through pmm's stages on one rank, in this process, its outputs in
+    a temporary directory; its wall time in ``seconds``."""
+    import json
+    import logging
+    import tempfile
+    import tomllib
+    from pathlib import Path
+
+    petsc()
+    from mpi4py import MPI
+
+    from ..analysis import run
+    from ..log import logger
+    from ..scene import parse_scene
+
+    scene = parse_scene(tomllib.loads(scene_text), "<verify>")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        with tempfile.TemporaryDirectory(prefix="pmm-verify-") as tmp:
+            out = Path(tmp) / "out"
+            t0 = time.perf_counter()
+            run(scene, out, MPI.COMM_SELF)
+            seconds = time.perf_counter() - t0
+            summary = json.loads((out / "summary.json").read_text())
+            history = np.loadtxt(out / "probes.csv", delimiter=",", skiprows=1, ndmin=2)
+    finally:
+        logger.setLevel(level)
+    return Moved(history, summary["dynamic"]["energy"], summary, seconds)

@@ -1,8 +1,8 @@
 """Stability cases: stiff and extreme problems, each with a physical check that passes or fails.
 
 Every case returns (value, passed, detail): the number the check is about, whether it holds, and
-in words what was measured. A case that raises fails with the error as its detail. The dynamic
-cases are registered with ``needs`` and reported as not run until the dynamic stage is on main.
+in words what was measured. A case that raises fails with the error as its detail. A case
+registered with ``needs`` and no ``run`` is reported as not run.
 """
 
 from __future__ import annotations
@@ -305,7 +305,51 @@ traction = [1.0e12, 0.0]
 """
 
 
-DYNAMIC = "the dynamic stage"
+def _energy(moved) -> tuple[np.ndarray, float]:
+    """Total energy records and max |work of gravity| of a dynamic run."""
+    e = moved.energy
+    return (np.array([x["total"] for x in e]), float(np.max(np.abs([x["gravity"] for x in e]))))
+
+
+DYNAMIC_STEPS = (1e-5, 1e-4, 1e-3, 1e-2, 1e-1)
+
+
+def dynamic_steps() -> tuple[float, bool, str]:
+    """The confined column under sudden gravity, 100 steps of each size from 1e-5 s (T/50000) to
+    1e-1 s (T/5; the mesh's highest modes are stepped far past their period): the total energy
+    after the first step never above its value there, against the largest work of gravity."""
+    from .solve import run_dynamic
+
+    _, T, _ = B.column_constants()
+    worst, parts = -np.inf, []
+    runs = [run_dynamic(B.column_scene(100 * dt, dt, 1)) for dt in DYNAMIC_STEPS]
+    scale = max(_energy(m)[1] for m in runs)
+    for dt, m in zip(DYNAMIC_STEPS, runs):
+        total, _ = _energy(m)
+        grow = float(np.max(total[1:] - total[1]) / scale)
+        worst = max(worst, grow)
+        parts.append(f"{dt:g} s: {grow:+.1e}")
+    return worst, worst < 1e-6, ("largest rise of the energy after the first step / max work "
+                                 "of gravity, 100 steps each: " + ", ".join(parts))
+
+
+LONG_STEPS = 10_000
+
+
+def long_run() -> tuple[float, bool, str]:
+    """10^4 steps of T/40 (250 periods) of the confined column at h = 1: the drift of the
+    total energy from the first step on."""
+    from .solve import run_dynamic
+
+    _, T, _ = B.column_constants()
+    dt = T / 40
+    m = run_dynamic(B.column_scene(LONG_STEPS * dt, dt, LONG_STEPS // 100, h=1.0))
+    total, scale = _energy(m)
+    drift = float(np.max(np.abs(total[1:] - total[1])) / scale)
+    return drift, m.steps == LONG_STEPS and drift < 1e-6, (
+        f"{m.steps} steps in {m.seconds:.1f} s ({1e3 * m.seconds / m.steps:.2f} ms a step): "
+        f"max |E - E(first step)| / max work of gravity = {drift:.1e}; the first step "
+        f"{(total[1] - total[0]) / scale:+.1e}")
 
 CASES: list[StabilityCase] = [
     StabilityCase("Young's modulus contrast 1e6, stacked bodies",
@@ -343,8 +387,10 @@ CASES: list[StabilityCase] = [
     StabilityCase("body smaller than one triangle", "settlement within 10%", tiny_body),
     StabilityCase("two MPI ranks against one", "probe and K_I equal to 1e-8", two_ranks),
     StabilityCase("dynamic steps from 1e-5 to 1e-1 s",
-                  "energy does not grow (average acceleration)", needs=DYNAMIC),
-    StabilityCase("long dynamic run", "energy drift over 1e4 steps", needs=DYNAMIC),
+                  "energy does not grow (average acceleration): no rise above 1e-6 of the work "
+                  "of gravity", dynamic_steps),
+    StabilityCase("long dynamic run", f"energy drift over {LONG_STEPS} steps below 1e-6 of the "
+                  "work of gravity", long_run),
 ]
 
 
