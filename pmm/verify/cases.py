@@ -267,8 +267,9 @@ BENCHMARKS: list[Benchmark] = [
               3.0 * K["p"], "BENCHMARKS 4: Kirsch (1898), sigma_tt(a, 90 deg) = 3 p",
               full=(0.2, 0.1, 0.05, 0.025, 0.0125), quick=(0.2, 0.1, 0.05),
               measure=kirsch_concentration,
-              note="cover-averaged stress (what sampled_stress uses) at the hole's edge: one-sided "
-                   "averaging at a boundary makes it first order"),
+              note="cover-averaged stress (a recovery of pmm.verify: each cover's area-weighted "
+                   "mean of its pieces' stresses) at the hole's edge: one-sided averaging at a "
+                   "boundary makes it first order"),
     Benchmark("Kirsch plate, hole displacement", "u_y at (0, a) (m)",
               float(exact.kirsch_displacement(np.array([[0.0, K["a"]]]), K["a"], K["p"], K["E"],
                                               K["nu"])[0, 1]),
@@ -325,9 +326,9 @@ BENCHMARKS: list[Benchmark] = [
               "BENCHMARKS 19: 0.683 (gamma_w - K0 gamma) a sqrt(pi a) (Tada, half-space)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=hydro_K, a=1.0,
-              note="main's interaction integral has no body-force term (added on another "
-                   "branch); its share shrinks with the integration radius (4 h); the 10 x 8 "
-                   "body stands for the half-space"),
+              note="the interaction integral has its body-force term; the error stays near -5% "
+                   "as h shrinks (not explained yet: the 10 x 8 confined body stands for the "
+                   "half-space)"),
     Benchmark("closed crack with friction, slip", "slip at the centre (m)",
               exact.frictional_slip(F["tau"], F["sigma"], F["phi_deg"], F["cohesion"], F["a"],
                                     F["E"], F["nu"]),
@@ -339,7 +340,7 @@ BENCHMARKS: list[Benchmark] = [
               "BENCHMARKS 12: K_II = (tau - c - mu sigma_n) sqrt(pi a)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=friction_K_II, reuse=True, a=1.0,
-              note="the interaction integral leaves out the contact tractions on closed faces"),
+              note="with the converged contact state's spring tractions on the faces"),
     # -- dynamics: against dt on a fixed mesh
     Benchmark("block on an incline", f"slide d(1 s), alpha = 30, phi = {INCLINE_PHI:g} deg (m)",
               B.incline_sliding(INCLINE_PHI),

@@ -152,7 +152,8 @@ def markdown(report: dict, images: list[str]) -> str:
              "--docs docs/accuracy.md` "
              f"(the {mode} run, {report['seconds']:.0f} s on one rank). Errors are relative, "
              "signed: value / reference - 1 (positive: the magnitude is too large). Seconds are the wall time of one run "
-             "(cutting, assembly, MUMPS solve, evaluation), on one rank of a shared 2-core "
+             "(cutting, assembly, MUMPS solve, evaluation; for the dynamic benchmarks the whole "
+             "run through pmm's stages, its outputs included), on one rank of a shared 2-core "
              "machine. Rate: the fitted order of |error| against h, or against the time step dt for "
              "the dynamic benchmarks (log-log least squares). "
              "h is pmm's mesh size (edge of the equilateral math triangles); for the P1 "
@@ -238,10 +239,11 @@ def reading(report: dict) -> list[str]:
         out.append("- Failing stability cases: " + "; ".join(
             f"{c['case']} ({c['detail']})" for c in failed) + ".")
     out += dynamic_reading(report)
-    skipped = [b["name"] for b in report["benchmarks"] if b["status"] != "run"]
-    skipped += [c["case"] for c in report["stability"] if c["passed"] is None]
-    if skipped:
-        out.append("- Not run: " + ", ".join(skipped) + ".")
+    broken = [f"{b['name']} ({b['status']})" for b in report["benchmarks"]
+              if b["status"] != "run"]
+    broken += [f"{c['case']} ({c['detail']})" for c in report["stability"] if c["passed"] is None]
+    if broken:
+        out.append("- Not run or failed to run: " + "; ".join(broken) + ".")
     return out
 
 

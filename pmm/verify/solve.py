@@ -60,18 +60,33 @@ class Solved:
                             self.piece_u)
 
     def smoothed_stress_at(self, xy) -> np.ndarray:
-        """The cover-averaged stress field (what sampled_stress uses) at points (m, 2)."""
-        from ..fracture.tips import cover_stress, smoothed_stress_at
+        """The cover-averaged stress field at points (m, 2): each cover's area-weighted mean of
+        its pieces' constant stresses, interpolated by the covers' weight functions (a stress
+        recovery of this suite; pmm's fracture criteria fit their own near a tip)."""
+        from ..geometry.grid import barycentric
 
-        sigma_c = cover_stress(self.disc, self.problem.D(), self.piece_u)
-        return smoothed_stress_at(self.disc, sigma_c, np.atleast_2d(np.asarray(xy, float)))
+        d = self.disc
+        pc = d.covers.piece_covers
+        w = np.repeat(d.pieces.area, 3)
+        total = np.bincount(pc.ravel(), weights=w, minlength=d.covers.n)
+        s = np.repeat(self.stress(), 3, axis=0)
+        sigma_c = np.stack([np.bincount(pc.ravel(), weights=w * s[:, i], minlength=d.covers.n)
+                            for i in range(3)], axis=1) / total[:, None]
+        xy = np.atleast_2d(np.asarray(xy, float))
+        from ..fields import piece_at
+
+        p = np.array([piece_at(d, q) for q in xy], dtype=np.int64)
+        phi = barycentric(d.grid.triangle_xy(d.pieces.tri[p]), xy)
+        return np.einsum("mk,mki->mi", phi, sigma_c[pc[p]])
 
     def tips(self, method: str = "interaction_integral", r0: float | None = None):
-        """TipState of every tip, by the method of the scene's [fracture] table."""
+        """TipState of every tip, by the method of the scene's [fracture] table (with the
+        converged contact state's face tractions when solved with contact)."""
         from ..fracture.tips import crack_length, evaluate_tips
 
         lengths = [crack_length(np.asarray(c.points, float)) for c in self.problem.cracks]
-        return evaluate_tips(self.problem, self.disc, self.piece_u, method, r0, lengths)
+        return evaluate_tips(self.problem, self.disc, self.piece_u, method, r0, lengths,
+                             self.contact)
 
 
 def solve(problem) -> Solved:
