@@ -268,6 +268,7 @@ def plots(report: dict, out: Path, prefix: str = "") -> list[str]:
 
         matplotlib.use("Agg")
         import matplotlib.pyplot as plt
+        import matplotlib.ticker
     except ImportError:
         return []
     run = [b for b in report["benchmarks"] if b["status"] == "run" and b["runs"]]
@@ -295,6 +296,7 @@ def plots(report: dict, out: Path, prefix: str = "") -> list[str]:
             ax.set_xlabel(what, fontsize=8)
             ax.set_ylabel("|relative error|", fontsize=8)
             ax.tick_params(labelsize=7)
+            ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.grid(True, which="major", lw=0.3)
             if items:
                 ax.legend(fontsize=6, loc="best")
