@@ -60,18 +60,33 @@ class Solved:
                             self.piece_u)
 
     def smoothed_stress_at(self, xy) -> np.ndarray:
-        """The cover-averaged stress field (what sampled_stress uses) at points (m, 2)."""
-        from ..fracture.tips import cover_stress, smoothed_stress_at
+        """The cover-averaged stress field at points (m, 2): each cover's area-weighted mean of
+        its pieces' constant stresses, interpolated by the covers' weight functions (a stress
+        recovery of this suite; pmm's fracture criteria fit their own near a tip)."""
+        from ..geometry.grid import barycentric
 
-        sigma_c = cover_stress(self.disc, self.problem.D(), self.piece_u)
-        return smoothed_stress_at(self.disc, sigma_c, np.atleast_2d(np.asarray(xy, float)))
+        d = self.disc
+        pc = d.covers.piece_covers
+        w = np.repeat(d.pieces.area, 3)
+        total = np.bincount(pc.ravel(), weights=w, minlength=d.covers.n)
+        s = np.repeat(self.stress(), 3, axis=0)
+        sigma_c = np.stack([np.bincount(pc.ravel(), weights=w * s[:, i], minlength=d.covers.n)
+                            for i in range(3)], axis=1) / total[:, None]
+        xy = np.atleast_2d(np.asarray(xy, float))
+        from ..fields import piece_at
+
+        p = np.array([piece_at(d, q) for q in xy], dtype=np.int64)
+        phi = barycentric(d.grid.triangle_xy(d.pieces.tri[p]), xy)
+        return np.einsum("mk,mki->mi", phi, sigma_c[pc[p]])
 
     def tips(self, method: str = "interaction_integral", r0: float | None = None):
-        """TipState of every tip, by the method of the scene's [fracture] table."""
+        """TipState of every tip, by the method of the scene's [fracture] table (with the
+        converged contact state's face tractions when solved with contact)."""
         from ..fracture.tips import crack_length, evaluate_tips
 
         lengths = [crack_length(np.asarray(c.points, float)) for c in self.problem.cracks]
-        return evaluate_tips(self.problem, self.disc, self.piece_u, method, r0, lengths)
+        return evaluate_tips(self.problem, self.disc, self.piece_u, method, r0, lengths,
+                             self.contact)
 
 
 def solve(problem) -> Solved:
@@ -102,3 +117,50 @@ def timed(fn, *args, **kwargs):
     t0 = time.perf_counter()
     out = fn(*args, **kwargs)
     return out, time.perf_counter() - t0
+
+
+@dataclass
+class Moved:
+    """A dynamic run: the probe history (one row a step: time, then ux, uy, sxx, syy, sxy of
+    each probe), the energy records (every ``output.every`` steps) and the summary."""
+
+    history: np.ndarray
+    energy: list[dict]
+    summary: dict
+    seconds: float
+
+    @property
+    def steps(self) -> int:
+        return int(self.summary["dynamic"]["steps"])
+
+
+def run_dynamic(scene_text: str) -> Moved:
+    """Run a scene (TOML text) through pmm's stages on one rank, in this process, its outputs in
+    a temporary directory; its wall time in ``seconds``."""
+    import json
+    import logging
+    import tempfile
+    import tomllib
+    from pathlib import Path
+
+    petsc()
+    from mpi4py import MPI
+
+    from ..analysis import run
+    from ..log import logger
+    from ..scene import parse_scene
+
+    scene = parse_scene(tomllib.loads(scene_text), "<verify>")
+    level = logger.level
+    logger.setLevel(logging.WARNING)
+    try:
+        with tempfile.TemporaryDirectory(prefix="pmm-verify-") as tmp:
+            out = Path(tmp) / "out"
+            t0 = time.perf_counter()
+            run(scene, out, MPI.COMM_SELF)
+            seconds = time.perf_counter() - t0
+            summary = json.loads((out / "summary.json").read_text())
+            history = np.loadtxt(out / "probes.csv", delimiter=",", skiprows=1, ndmin=2)
+    finally:
+        logger.setLevel(level)
+    return Moved(history, summary["dynamic"]["energy"], summary, seconds)
