@@ -194,8 +194,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
                timings: dict[str, float], t_start: float) -> None:
     """The static stage (analysis.static), then the dynamic one: always with dynamic = "on"
     (from the last static state, or from rest without a static stage); with "auto" when the
-    static stage cut a body apart or found no static equilibrium (from rest then), or when
-    there is no static stage."""
+    static stage cut a body apart (from the last solved state carried onto the cut geometry)
+    or found no static equilibrium (from rest then), or when there is no static stage."""
     from .dynamic_stage import DynamicStage
     problem = problem_from_scene(scene)
     mode = scene.analysis.dynamic
@@ -206,6 +206,7 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
             problem = stage.run()
             if stage.separated:
                 why = "a crack path cut a body apart"
+                start = stage.carried
             elif stage.solved is not None:
                 start = _all_covers(stage.solved, comm)
         except NoStaticEquilibrium as err:
@@ -219,7 +220,9 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
     if mode == "off" or (mode == "auto" and why is None and scene.analysis.static):
         return
     if why is not None:
-        logger.info("static stage ends: %s; the dynamic stage starts from rest", why)
+        logger.info("static stage ends: %s; the dynamic stage starts from %s", why,
+                    "rest" if start is None else
+                    "the last static state carried onto the cut geometry")
     if disc is None:
         disc = discretize(problem)
         summary.update(mesh=mesh_counts(disc), bodies=count_parts(disc.covers))
@@ -245,11 +248,11 @@ class Outputs:
                        if with_cracks else None)
 
     def write(self, time: float, problem: Problem, disc: Discretization, sol,
-              contact=None, carried: tuple[Discretization, np.ndarray] | None = None) -> None:
-        """One step; ``carried`` = (the last solved discretization, every piece's cover values)
-        fills a state that was not solved (``sol`` None) with the last solved fields."""
+              contact=None, carried: np.ndarray | None = None) -> None:
+        """One step; ``carried`` (cover displacements of ``disc``: the last solved state carried
+        onto it, pmm.snapshot.carried_covers) fills a state that was not solved (``sol`` None)."""
         rank, size = self.comm.rank, self.comm.size
-        pieces = (carried_fields(problem, disc, *carried, rank, size)
+        pieces = (carried_fields(problem, disc, carried, rank, size)
                   if sol is None and carried is not None else
                   piece_fields(problem, disc, sol, rank, size))
         self.pieces.write(time, pieces)

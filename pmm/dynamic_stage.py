@@ -17,9 +17,13 @@ Time: the stage's own time t runs from 0 to ``[dynamic] duration``; the series a
 get the physical time ``offset + t``, with ``offset`` the number of static steps before it
 (0 without a static stage), so the time axis continues after the static steps (0, 1, 2, ...).
 
-Start: from the last solved static state when the static stage ended in equilibrium on the
-same discretization; otherwise (the static stage cut a body apart, or found no equilibrium,
-or there was none) from rest at u = 0 with the loads applied at t = 0.
+Start: from the last solved static state, at rest (v0 = 0): on the same discretization when
+the static stage ended in equilibrium ("on"); carried onto the cut geometry when a crack path
+cut a body apart (pmm.snapshot.carried_covers, the map the separated output step shows), so
+that the stable part starts in equilibrium and only the released mass accelerates. a0 comes
+from the force out of balance at u0 (f - K u0, the rotation correction, the contact springs of
+the faces that touch at u0). Without a static solution (none found, or no static stage): from
+rest at u = 0 with the loads applied at t = 0.
 
 Bodies move by their cover displacements: the current position of a point of a piece is its
 reference position plus the piece's interpolated displacement (the affine image of the
@@ -114,12 +118,12 @@ class DynamicStage:
         self.u = np.zeros(n) if start is None else np.asarray(start, float).ravel().copy()
         self.v = np.zeros(n)
         self.f = self.solver.external()
-        self.a = self.solver.initial_acceleration(self.f - self.solver.mult("K", self.u),
-                                                  1.0 / (self.beta * self.cfg.time_step ** 2))
         self.rotation = Rotation(problem, disc, self.solver.layout.pieces, comm)
         self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
+        self.a = self.solver.initial_acceleration(self._start_force(),
+                                                  1.0 / (self.beta * self.cfg.time_step ** 2))
         self.timings["assemble"] += time.perf_counter() - t0
         self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
         self.energy: list[dict] = []
@@ -127,6 +131,19 @@ class DynamicStage:
         self.history: list[list[float]] = []
         self.probe_rows_written = 0
         self.iterations = 0             # open-close iterations, summed over the steps
+
+    def _start_force(self) -> np.ndarray:
+        """The force out of balance at the start, f - K u0 - the rotation correction + the
+        contact forces at u0 (the springs of the faces that touch there): a state in
+        equilibrium starts with a0 = 0, and what a cut released accelerates."""
+        if not self.u.any():
+            return self.f.copy()
+        force = self.f - self.solver.mult("K", self.u) - self.rotation.force(self.u)[0]
+        if self.contact is not None:
+            self.contact.search(self.u, np.zeros_like(self.u))
+            force = force + self.solver.contact_vector(self.contact.terms(), len(force))
+            self.contact.reset_step()
+        return force
 
     def run(self) -> None:
         try:

@@ -72,31 +72,44 @@ def source_pieces(old: Discretization, new: Discretization) -> np.ndarray:
     return src
 
 
-def carried_fields(problem: Problem, new: Discretization, old: Discretization,
-                   old_piece_u: np.ndarray, rank: int = 0, size: int = 1) -> PolyData:
-    """The geometry of ``new`` (a state that was not solved, e.g. just cut apart) carrying the
-    last solved fields of ``old`` (``old_piece_u``: (npieces_old, 6) of every old piece): each
-    new piece shows its source piece's displacement field and stress."""
-    n = len(new.pieces)
+def carried_covers(old: Discretization, old_piece_u: np.ndarray,
+                   new: Discretization) -> np.ndarray:
+    """The last solved state of ``old`` (``old_piece_u``: (npieces_old, 6) cover values of
+    every old piece) carried onto ``new`` (after cracks grew): the displacement of every new
+    cover (ncovers_new, 2). Each slot of a new piece takes its source piece's value at the same
+    vertex (source_pieces): a kept cover keeps its value (as old_to_new maps it), a re-found
+    one takes the value of the piece it was cut from, and every new piece shows its source
+    piece's displacement field exactly (same triangle, same shape functions)."""
+    src = source_pieces(old, new)
+    out = np.zeros((new.covers.n, 2))
+    out[new.covers.piece_covers.ravel()] = old_piece_u[src].reshape(-1, 2)
+    return out
+
+
+def carried_fields(problem: Problem, disc: Discretization, cover_u: np.ndarray,
+                   rank: int = 0, size: int = 1) -> PolyData:
+    """The geometry of ``disc`` (a state that was not solved, e.g. just cut apart) with the
+    fields of the cover displacements ``cover_u`` (ncovers, 2; carried_covers: the last solved
+    state carried onto it); the rank's share of the pieces."""
+    n = len(disc.pieces)
     owned = np.arange(n * rank // size, n * (rank + 1) // size)
-    src = source_pieces(old, new)[owned]
-    pts, offsets = new.pieces.outer_rings()
+    pts, offsets = disc.pieces.outer_rings()
     counts = np.diff(offsets)[owned]
     local_off = np.concatenate([[0], np.cumsum(counts)])
     idx = (np.repeat(offsets[:-1][owned] - local_off[:-1], counts) + np.arange(local_off[-1])
            if len(owned) else np.zeros(0, np.int64))
     xy = pts[idx]
     vertex_piece = np.repeat(np.arange(len(owned)), counts)
-    pu = old_piece_u[src]
-    u = displacement_at(old, src[vertex_piece], pu[vertex_piece], xy)
-    stress = piece_stress(old, problem.D(), src, pu)
-    nu = np.array([m.poisson for m in problem.materials])[new.material[owned]]
+    pu = cover_u[disc.covers.piece_covers[owned]].reshape(-1, 6)
+    u = displacement_at(disc, owned[vertex_piece], pu[vertex_piece], xy)
+    stress = piece_stress(disc, problem.D(), owned, pu)
+    nu = np.array([m.poisson for m in problem.materials])[disc.material[owned]]
     return PolyData(
         points=xy, offsets=local_off, point_data={"displacement": u},
         cell_data={"stress": stress, "von_mises": von_mises(stress, nu, problem.plane),
-                   "body": new.pieces.body[owned].astype(np.int32),
-                   "material": new.material[owned].astype(np.int32),
-                   "part": part_labels(new.covers)[owned].astype(np.int32)})
+                   "body": disc.pieces.body[owned].astype(np.int32),
+                   "material": disc.material[owned].astype(np.int32),
+                   "part": part_labels(disc.covers)[owned].astype(np.int32)})
 
 
 def _polygons(pts: np.ndarray, offsets: np.ndarray, which: np.ndarray) -> np.ndarray:
@@ -112,13 +125,13 @@ def _ramp(counts: np.ndarray) -> np.ndarray:
 
 
 def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | None = None,
-                carried: tuple[Discretization, np.ndarray] | None = None) -> PolyData:
+                carried: np.ndarray | None = None) -> PolyData:
     """Contact faces (on rank 0): one short segment per contact point, on a crack (its index)
     or between bodies (crack -1), with its state (0 open, 1 stick, 2 slip), water pressure,
     normal gap and contact stresses, and point data ``displacement`` (the mean of the two
     faces, from ``disc``: a warped segment runs down the middle of an opened gap); without a contact result (a state that was not solved), the crack
-    polylines with zero fields, and with ``carried`` = (old discretization, its every piece's
-    cover values) the displacement of the last solved state."""
+    polylines with zero fields, and with ``carried`` (the cover displacements of ``disc``,
+    carried_covers) the displacement of the last solved state."""
     if rank != 0 or (not problem.cracks and contact is None):
         return PolyData.empty()
     if contact is None:
@@ -131,7 +144,8 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
                   "gap_normal": np.zeros(n), "sigma_n": np.zeros(n), "tau": np.zeros(n)}
         u = np.zeros((len(xy), 2))
         if carried is not None:
-            u = _mid_gap_displacement(*carried, pts, problem.h)
+            u = _mid_gap_displacement(
+                disc, carried[disc.covers.piece_covers].reshape(-1, 6), pts, problem.h)
     else:
         from .contact.iteration import face_pressure
         p = contact.points
@@ -162,8 +176,8 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
                     cell_data={"crack": crack, **fields})
 
 
-def _mid_gap_displacement(old: Discretization, old_u: np.ndarray, lines: list[np.ndarray],
-                          h: float) -> np.ndarray:
+def _mid_gap_displacement(disc: Discretization, piece_u: np.ndarray,
+                          lines: list[np.ndarray], h: float) -> np.ndarray:
     """Displacement of the crack polylines' vertices in the last solved state: the mean of the
     two faces (points just either side), so that a drawn crack runs down the middle of its gap;
     one side where the other has no material (the crack's mouth at a free surface)."""
@@ -174,10 +188,10 @@ def _mid_gap_displacement(old: Discretization, old_u: np.ndarray, lines: list[np
         sides = []
         for sign in (1.0, -1.0):
             p = line + sign * 0.05 * h * n
-            k = np.array([piece_at(old, q) for q in p])
+            k = np.array([piece_at(disc, q) for q in p])
             u = np.full((len(p), 2), np.nan)
             ok = k >= 0
-            u[ok] = displacement_at(old, k[ok], old_u[k[ok]], p[ok])
+            u[ok] = displacement_at(disc, k[ok], piece_u[k[ok]], p[ok])
             sides.append(u)
         u = np.nanmean(np.stack(sides), axis=0)
         out.append(np.nan_to_num(u))

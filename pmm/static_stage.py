@@ -33,7 +33,7 @@ from .refuse import refuse_unsound
 from .profiling import phase
 from .scene import Scene
 from .small_strain import largest, small_strain_warning
-from .snapshot import detached_outlines, probe_values
+from .snapshot import carried_covers, detached_outlines, probe_values
 from .stability import Safety, factor_of_safety, hydrostatic, split_at_level, turns_back
 from .solvers.static import StaticSolution, solve_static
 
@@ -64,6 +64,8 @@ class StaticStage:
         self.last_disc: Discretization | None = None   # the discretization it was solved on
         self.separated = False                 # the stage ended because a body was cut apart
         self.solved: StaticSolution | None = None   # the last solved state (on self.disc)
+        # when separated: the last solved state carried onto the cut geometry (ncovers, 2)
+        self.carried: np.ndarray | None = None
 
     def run(self) -> Problem:
         try:
@@ -156,11 +158,11 @@ class StaticStage:
         logger.info("static step %d: a crack path cut the body into %d parts: the static stage "
                     "ends", self.step, parts)
         t0 = time.perf_counter()
-        carried = None
         if self.last is not None and self.last[0].all_cover_u is not None:
-            carried = (self.last_disc,
-                       self.last[0].all_piece_u(self.last_disc.covers.piece_covers))
-        self.outputs.write(float(self.step), self.problem, self.disc, None, carried=carried)
+            self.carried = carried_covers(
+                self.last_disc, self.last[0].all_piece_u(self.last_disc.covers.piece_covers),
+                self.disc)
+        self.outputs.write(float(self.step), self.problem, self.disc, None, carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
         found = separated_safety(self.scene, self.problem, self.disc,
                                  self.events[-1]["crack"] if self.events else 0)
