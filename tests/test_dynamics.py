@@ -447,20 +447,17 @@ point = [2.013, 2.021]
     assert np.abs(h[:, 3:6]).max() < 2000.0 * w**2 * 2.0                    # measured 1.4 kPa
 
 
-def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
-    """The strip of test_growth: its crack runs across it, the static stage ends separated and
-    the dynamic stage starts from rest after the 3 static steps; the traction on the top pulls
-    the upper part away (a = F / m: 0.51 m in 0.2 s, elastic waves on top), the lower part
-    stays."""
+def strip_scene(duration: float) -> str:
+    """The strip of test_growth with a density, a [dynamic] table and two probes."""
     import sys
     sys.path.insert(0, str(Path(__file__).parent))
     from test_growth import STRIP
 
-    scene = (STRIP.replace("FRACTURE", 'method = "interaction_integral"')
-             .replace('[analysis]\ndynamic = "off"', "")
-             .replace("tensile_strength = 1.0e3", "tensile_strength = 1.0e3\ndensity = 2000.0")
-             + """[dynamic]
-duration = 0.2
+    return (STRIP.replace("FRACTURE", 'method = "interaction_integral"')
+            .replace('[analysis]\ndynamic = "off"', "")
+            .replace("tensile_strength = 1.0e3", "tensile_strength = 1.0e3\ndensity = 2000.0")
+            + f"""[dynamic]
+duration = {duration}
 time_step = 0.004
 [output]
 every = 25
@@ -471,18 +468,50 @@ point = [1.0, 4.0]
 name = "bottom"
 point = [1.0, 0.5]
 """)
-    s = run(tmp_path, scene)
+
+
+def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
+    """The strip of test_growth: its crack runs across it, the static stage ends separated and
+    the dynamic stage starts after the 3 static steps from the last solved static state carried
+    onto the cut geometry (at rest): the first dynamic probe records are the last static ones,
+    and the first step does not kick the lower part (no load applied suddenly). The traction
+    on the top pulls the upper part away (a = F / m: 0.51 m in 0.2 s, elastic waves on top);
+    the lower part rings as the cut releases the ligament's stretch (of the order of its
+    static displacement: that is the physics of the cut, not a start from rest)."""
+    s = run(tmp_path, strip_scene(0.2))
     assert s["static"]["separated"] is True and s["static"]["steps"] == 3
-    assert s["dynamic"]["offset"] == 3 and s["dynamic"]["steps"] == 50
+    assert s["dynamic"]["offset"] == 3 and s["dynamic"]["time"] == pytest.approx(0.2)
     h = probes_csv(tmp_path)
     assert h[0, 0] == 3.0 and h[-1, 0] == pytest.approx(3.2)
+    for k, name in enumerate(("top", "bottom")):
+        last_static = [r for r in s["probes"][name] if r["stage"] == "static"][-1]
+        np.testing.assert_allclose(h[0, 1 + 5 * k:3 + 5 * k], last_static["displacement"],
+                                   rtol=1e-12, atol=1e-15)
+    static_bottom = np.hypot(*h[0, 6:8])
+    assert np.hypot(*(h[1, 6:8] - h[0, 6:8])) < 1e-3 * static_bottom   # measured 7e-6
     accel = 1.0e5 * 2.0 / (2000.0 * 2.0 * (4.0 - 2.03))      # traction force / upper mass
-    assert h[-1, 2] == pytest.approx(accel * 0.2**2 / 2, rel=0.05)
-    assert abs(h[-1, 7]) < 0.1 * h[-1, 2]
+    assert h[-1, 2] - h[0, 2] == pytest.approx(accel * 0.2**2 / 2, rel=0.1)
     steps = [float(x) for x in
              __import__("re").findall(r'timestep="([^"]+)"',
                                       (tmp_path / "out_scene" / "strip.pvd").read_text())]
     assert steps[:4] == [0.0, 1.0, 2.0, 3.0] and steps[-1] == pytest.approx(3.2)
+
+
+@pytest.mark.skipif(__import__("shutil").which("mpirun") is None, reason="needs mpirun")
+def test_separated_start_on_two_ranks_equals_one_rank(tmp_path):
+    """The strip's dynamic start from the carried static state: 2 ranks give 1 rank's probe
+    histories (1e-6 relative)."""
+    text = strip_scene(0.012)
+    one = tmp_path / "one"
+    two = tmp_path / "two"
+    one.mkdir()
+    two.mkdir()
+    run(one, text)
+    run(two, text, ranks=2)
+    h1, h2 = probes_csv(one), probes_csv(two)
+    assert h1.shape == h2.shape and len(h1) > 3
+    scale = np.abs(h1[:, 1:]).max(axis=0)
+    assert np.all(np.abs(h2[:, 1:] - h1[:, 1:]) <= 1e-6 * scale + 1e-12)
 
 
 def test_on_starts_from_the_static_state(tmp_path):
