@@ -227,8 +227,15 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
     if disc is None:
         disc = discretize(problem)
         summary.update(mesh=mesh_counts(disc), bodies=count_parts(disc.covers))
-    DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
-                 offset=len(outputs.pieces.steps), start=start).run()
+    try:
+        dynamic = DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
+                               offset=len(outputs.pieces.steps), start=start)
+    except SolverError as err:
+        if why is None:
+            raise
+        # the static stage's cause comes first: it is what the user must know
+        raise SolverError(f"{why}; the dynamic stage cannot take over: {err}") from err
+    dynamic.run()
 
 
 def _all_covers(sol, comm: MPI.Comm) -> np.ndarray:
