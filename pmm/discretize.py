@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .fem.edges import Edges, clip_to_segments, crack_faces, cut_edges
-from .fem.ghost import ghost_pairs, updated_weak_covers, weak_covers
-from .geometry.covers import CoverChange, Covers, build_covers, update_covers
+from .fem.ghost import WEAK_COVER, ghost_pairs, updated_weak_covers, weak_covers
+from .geometry.covers import (CoverChange, Covers, build_covers, count_parts, part_labels,
+                              update_covers)
 from .geometry.grid import Grid, grid_covering
 from .geometry.pieces import Pieces, Splice, build_pieces, recut, triangles_near
 from .problem import Problem
@@ -38,10 +39,27 @@ class Discretization:
     ghost: np.ndarray = field(default_factory=lambda: np.zeros((0, 2), np.int64))
     # (k, 2) ghost-penalty pairs (weak piece, neighbour): see pmm.fem.ghost
     weak_cover: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))   # (ncovers,)
+    # set when the geometry is shared over the ranks (pmm.parallel.geometry): then ``pieces``
+    # are this rank's window, ``covers.piece_covers`` hold global cover ids (-1 in the outer
+    # halo) and ``covers.node`` every cover's node
+    split: object | None = None
 
     @property
     def n_dofs(self) -> int:
         return 2 * self.covers.n
+
+    @property
+    def n_pieces(self) -> int:
+        """Pieces over every rank."""
+        return len(self.pieces) if self.split is None else self.split.n_pieces
+
+    def n_parts(self) -> int:
+        """Separate parts of the material (pieces joined through shared covers)."""
+        return count_parts(self.covers) if self.split is None else self.split.n_parts
+
+    def piece_parts(self) -> np.ndarray:
+        """The part of each (local) piece."""
+        return part_labels(self.covers) if self.split is None else self.split.piece_part
 
 
 def boundary_tolerance(problem: Problem) -> float:
@@ -51,11 +69,38 @@ def boundary_tolerance(problem: Problem) -> float:
                        abs(ymax), problem.h)
 
 
-def discretize(problem: Problem) -> Discretization:
-    """Cut the grid by the bodies and cracks, find the covers and the loaded edges."""
+def discretize(problem: Problem, comm=None) -> Discretization:
+    """Cut the grid by the bodies and cracks, find the covers and the loaded edges.
+
+    With ``comm`` (mpi4py) of more than one rank and a problem without cracks, each rank cuts
+    only its window of the grid (pmm.parallel.geometry); the covers keep the numbering one rank
+    gives. With cracks every rank builds the whole geometry: the tips' surroundings, the
+    growth events and contact need pieces anywhere."""
     grid = grid_covering(problem.bounds, problem.h, problem.origin)
+    if comm is not None and comm.size > 1 and not problem.cracks:
+        return _distributed(problem, grid, comm)
     pieces = build_pieces(grid, problem.bodies, [c.points for c in problem.cracks])
     return _with_edges(problem, grid, pieces, build_covers(grid, pieces))
+
+
+def _distributed(problem: Problem, grid: Grid, comm) -> Discretization:
+    """The rank's window of the discretization (no cracks, so no crack faces)."""
+    from .parallel.geometry import distributed_geometry, weak_flags
+    pieces, covers, split = distributed_geometry(grid, problem.bodies, comm)
+    edges = cut_edges(pieces)
+    tol = boundary_tolerance(problem)
+    supports = [clip_to_segments(edges, pieces.body, d.segments, tol) for d in problem.dirichlet]
+    loads = [clip_to_segments(edges, pieces.body, n.segments, tol) for n in problem.neumann]
+    faces, face_crack = crack_faces(edges, [], problem.h)
+    # weak covers: the owned ones' flags (their stars are in the window), shared
+    lo, hi = int(split.bounds[comm.rank]), int(split.bounds[comm.rank + 1])
+    local_weak = _owned_weak(grid, pieces, covers.piece_covers, lo, hi)
+    weak = weak_flags(comm, local_weak, np.arange(hi - lo))
+    ghost = ghost_pairs(grid, pieces, covers, weak)
+    if len(ghost):
+        ghost = ghost[split.complete[ghost].all(axis=1)]
+    return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
+                          loads, faces, face_crack, None, ghost, weak, split)
 
 
 def rediscretize(problem: Problem, old: Discretization,
@@ -69,6 +114,18 @@ def rediscretize(problem: Problem, old: Discretization,
     stats = {"triangles_recut": len(affected), "pieces_recut": int(splice.count.sum()),
              "covers_refound": len(change.refound)}
     return _with_new_edges(problem, old, pieces, covers, splice, new_segments, change), stats
+
+
+def _owned_weak(grid: Grid, pieces: Pieces, piece_covers: np.ndarray, lo: int,
+                hi: int) -> np.ndarray:
+    """Weak flags (hi - lo,) of the covers lo..hi-1, summed as ``weak_covers`` sums them (the
+    same pieces in the same order, so the same round-off)."""
+    support = np.zeros(hi - lo)
+    for k in range(3):
+        c = piece_covers[:, k]
+        sel = (c >= lo) & (c < hi)
+        support += np.bincount(c[sel] - lo, weights=pieces.area[sel], minlength=hi - lo)
+    return support < WEAK_COVER * grid.triangle_area
 
 
 def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) -> Discretization:

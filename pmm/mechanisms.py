@@ -71,10 +71,21 @@ class RigidModes:
 
 
 def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
-    """The parts of a discretization, their rigid motions and their names."""
-    piece_part = part_labels(disc.covers)
-    cover_part = cover_part_labels(disc.covers, piece_part)
-    n_parts = int(piece_part.max()) + 1 if len(piece_part) else 0
+    """The parts of a discretization, their rigid motions and their names (over every rank
+    when the geometry is shared: ``disc.split`` then gives the parts, and the pieces' sums are
+    taken over the owned pieces of every rank)."""
+    split = getattr(disc, "split", None)
+    pieces = disc.pieces
+    if split is None:
+        piece_part = part_labels(disc.covers)
+        cover_part = cover_part_labels(disc.covers, piece_part)
+        n_parts = int(piece_part.max()) + 1 if len(piece_part) else 0
+        body = np.zeros(n_parts, dtype=np.int64)
+        body[piece_part[::-1]] = pieces.body[::-1]
+        own = slice(None)
+    else:
+        piece_part, cover_part, n_parts = split.piece_part, split.cover_part, split.n_parts
+        body, own = split.part_body, split.owned
     xy = disc.grid.node_xy(disc.covers.node)
     count = np.bincount(cover_part, minlength=n_parts)
     center = np.stack([np.bincount(cover_part, xy[:, k], n_parts) / count for k in (0, 1)], 1)
@@ -83,8 +94,6 @@ def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
     np.minimum.at(lo, cover_part, xy)
     np.maximum.at(hi, cover_part, xy)
     size = np.maximum(np.hypot(*(hi - lo).T), disc.grid.h)
-    body = np.zeros(n_parts, dtype=np.int64)
-    body[piece_part[::-1]] = disc.pieces.body[::-1]
     names = []
     for p in range(n_parts):
         b = int(body[p])
@@ -98,13 +107,15 @@ def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
                          f"{_g(center[p, 1])})")
     # the area metric of each part's rigid motions, from its pieces (their own polar moments
     # left out: pieces are of mesh size)
-    pieces = disc.pieces
-    d = (pieces.centroid - center[piece_part]) / size[piece_part][:, None]
-    a = pieces.area
+    pp = piece_part[own]
+    d = (pieces.centroid[own] - center[pp]) / size[pp][:, None]
+    a = pieces.area[own]
     rows = np.stack([a, 0 * a, -a * d[:, 1], 0 * a, a, a * d[:, 0],
                      -a * d[:, 1], a * d[:, 0], a * (d ** 2).sum(axis=1)], 1)
-    inertia = np.stack([np.bincount(piece_part, rows[:, e], n_parts) for e in range(9)],
+    inertia = np.stack([np.bincount(pp, rows[:, e], n_parts) for e in range(9)],
                        1).reshape(n_parts, 3, 3)
+    if split is not None:
+        inertia = split.sum(inertia)
     return RigidModes(cover_part, xy, center, size, tuple(names), inertia)
 
 

@@ -20,7 +20,10 @@ def refuse_empty_selections(scene: Scene, disc: Discretization) -> None:
     for what, items, edges in (("supports", scene.supports, disc.supports),
                                ("loads", scene.loads, disc.loads)):
         for i, (item, e) in enumerate(zip(items, edges)):
-            if e.length.sum() > 0.0:
+            length = e.length.sum()
+            if disc.split is not None:      # the rank's window: the sum over every rank
+                length = disc.split.sum(float(length))
+            if length > 0.0:
                 continue
             sel = item.selector
             key = "side" if sel.side is not None else "segment" if sel.segment is not None else "body"
@@ -32,8 +35,13 @@ def refuse_empty_selections(scene: Scene, disc: Discretization) -> None:
 def refuse_fragments(scene: Scene, problem: Problem, disc: Discretization) -> None:
     """A part of a body that the mesh left attached to nothing is refused (SceneError naming
     the body's boundary and the fragment's place), never integrated as a free body."""
-    found = find_fragments(disc.pieces, disc.covers, problem.bodies,
-                           [c.points for c in problem.cracks], problem.h)
+    if disc.split is not None:
+        from .parallel.geometry import fragments
+        found = fragments(disc.split, disc.pieces, problem.bodies,
+                          [c.points for c in problem.cracks], problem.h)
+    else:
+        found = find_fragments(disc.pieces, disc.covers, problem.bodies,
+                               [c.points for c in problem.cracks], problem.h)
     if not found:
         return
     f = found[0]

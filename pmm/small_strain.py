@@ -29,16 +29,19 @@ def strain_and_rotation(disc, pieces: np.ndarray, piece_u: np.ndarray) -> tuple[
     return np.abs(c) + r, omega
 
 
-def largest(disc, pieces: np.ndarray, piece_u: np.ndarray) -> dict[str, tuple[float, int]]:
-    """{"strain": (value, piece), "rotation": (|value|, piece)} over ``pieces`` (piece -1 when
-    there are none)."""
+def largest(disc, pieces: np.ndarray, piece_u: np.ndarray) -> dict[str, tuple]:
+    """{"strain": (value, piece, (x, y), body), "rotation": (|value|, ...)} over ``pieces``
+    (piece -1 when there are none); the place and body come along, so that a rank whose
+    geometry is only its share can name another rank's piece."""
     if len(pieces) == 0:
-        return {"strain": (0.0, -1), "rotation": (0.0, -1)}
+        return {"strain": (0.0, -1, (0.0, 0.0), 0), "rotation": (0.0, -1, (0.0, 0.0), 0)}
     strain, omega = strain_and_rotation(disc, pieces, piece_u)
     out = {}
     for key, v in (("strain", strain), ("rotation", np.abs(omega))):
         k = int(np.argmax(v))
-        out[key] = (float(v[k]), int(pieces[k]))
+        p = int(pieces[k])
+        out[key] = (float(v[k]), p, tuple(map(float, disc.pieces.centroid[p])),
+                    int(disc.pieces.body[p]))
     return out
 
 
@@ -47,10 +50,8 @@ def small_strain_warning(disc, body_names: tuple[str, ...], found: dict[str, tup
     """The warning for the largest strain and rotation over every rank (``found`` as from
     ``largest``), or None when both are within SMALL_STRAIN_LIMIT."""
     parts = []
-    for key, (value, piece) in found.items():
+    for key, (value, piece, (x, y), b) in found.items():
         if value > SMALL_STRAIN_LIMIT and piece >= 0:
-            x, y = disc.pieces.centroid[piece]
-            b = int(disc.pieces.body[piece])
             name = body_names[b] if b < len(body_names) else f"body{b}"
             parts.append(f"largest {key} {value:.3g} at ({x:.4g}, {y:.4g}) in body '{name}'")
     if not parts:

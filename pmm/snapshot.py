@@ -42,7 +42,7 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
         cell_data={"stress": stress, "von_mises": von_mises(stress, nu, problem.plane),
                    "body": disc.pieces.body[owned].astype(np.int32),
                    "material": disc.material[owned].astype(np.int32),
-                   "part": part_labels(disc.covers)[owned].astype(np.int32)})
+                   "part": disc.piece_parts()[owned].astype(np.int32)})
 
 
 def source_pieces(old: Discretization, new: Discretization) -> np.ndarray:

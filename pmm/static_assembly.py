@@ -82,7 +82,8 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     c_owner, c_cov = couplings if couplings is not None else (g_owner[:0], g_cov[:0])
     all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
     layout = build_layout(pc, disc.covers.n, comm.rank, comm.size,
-                          all_couplings if len(all_couplings[0]) else None)
+                          all_couplings if len(all_couplings[0]) else None,
+                          bounds=None if disc.split is None else disc.split.bounds)
     t1 = time.perf_counter()
     contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
     own = layout.couplings

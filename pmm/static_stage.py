@@ -24,7 +24,6 @@ from .contact.iteration import ContactResult, contact_points, couplings, scene_l
 from .discretize import Discretization, discretize, rediscretize
 from .fracture.growth import Event, apply_events, new_segment, wrap_degrees
 from .fracture.tips import TipState, crack_length, evaluate_tips
-from .geometry.covers import count_parts
 from .io import Summary
 from .log import logger
 from .static_assembly import Assembly, assemble_static, reassemble_static
@@ -39,7 +38,7 @@ from .solvers.static import StaticSolution, solve_static
 
 
 def mesh_counts(disc: Discretization) -> dict[str, int]:
-    return {"elements": len(disc.pieces), "covers": disc.covers.n, "dofs": disc.n_dofs}
+    return {"elements": disc.n_pieces, "covers": disc.covers.n, "dofs": disc.n_dofs}
 
 
 class StaticStage:
@@ -136,7 +135,9 @@ class StaticStage:
         self.bulk_current = False
         t0 = time.perf_counter()
         if self.disc is None:
-            self.disc = discretize(self.problem)
+            # without contact the geometry may be shared over the ranks (no cracks: it never
+            # changes); contact searches pieces anywhere
+            self.disc = discretize(self.problem, self.comm if self.law is None else None)
             refuse_unsound(self.scene, self.problem, self.disc)
         else:
             self.disc, redone = rediscretize(self.problem, self.disc, new_segments)
@@ -144,11 +145,11 @@ class StaticStage:
                         redone["triangles_recut"], redone["covers_refound"])
         self.timings["geometry"] += time.perf_counter() - t0
         disc = self.disc
-        parts = count_parts(disc.covers)
+        parts = disc.n_parts()
         self.summary.update(mesh=mesh_counts(disc), bodies=parts,
                             cracks=[{"points": c.points.tolist()} for c in self.problem.cracks])
         logger.info("static step %d: %d pieces, %d covers, %d unknowns, %d part(s)", self.step,
-                    len(disc.pieces), disc.covers.n, disc.n_dofs, parts)
+                    disc.n_pieces, disc.covers.n, disc.n_dofs, parts)
         return parts
 
     @phase("output")

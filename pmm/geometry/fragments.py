@@ -46,6 +46,17 @@ def find_fragments(pieces: Pieces, covers: Covers, bodies: list[shapely.Polygon]
     area = np.bincount(part, weights=pieces.area, minlength=npart)
     body_of = np.zeros(npart, dtype=np.int64)
     body_of[part] = pieces.body
+    big = np.zeros(npart, dtype=np.int64)
+    order = np.lexsort((np.arange(len(part)), -pieces.area, part))   # largest, then first
+    big[part[order[::-1]]] = order[::-1]
+    return fragments_of(area, body_of, pieces.centroid[big], bodies, cracks, h, limit)
+
+
+def fragments_of(area: np.ndarray, body_of: np.ndarray, point: np.ndarray,
+                 bodies: list[shapely.Polygon], cracks: list[np.ndarray], h: float,
+                 limit: int = 3) -> list[Fragment]:
+    """The fragments, given each part's area, body and the centroid of its largest piece
+    (the parts found on one rank or over several)."""
     found: list[Fragment] = []
     for b, polygon in enumerate(bodies):
         mine = np.flatnonzero(body_of == b)
@@ -54,8 +65,6 @@ def find_fragments(pieces: Pieces, covers: Covers, bodies: list[shapely.Polygon]
             continue
         extra = mine[np.argsort(-area[mine], kind="stable")][expected:]
         for p in extra[:limit]:
-            members = np.flatnonzero(part == p)
-            big = members[np.argmax(pieces.area[members])]
-            found.append(Fragment(b, float(area[p]), tuple(map(float, pieces.centroid[big])),
+            found.append(Fragment(b, float(area[p]), tuple(map(float, point[p])),
                                   len(mine), expected))
     return found

@@ -158,8 +158,10 @@ def _body_lines(bodies: list[shapely.Polygon]) -> list[np.ndarray]:
     return lines
 
 
-def touched_triangles(grid: Grid, lines: list[np.ndarray], tol: float = TOUCH_TOL) -> np.ndarray:
-    """Ids (sorted) of the triangles that polylines touch.
+def touched_triangles(grid: Grid, lines: list[np.ndarray], tol: float = TOUCH_TOL,
+                      strips: tuple[int, int] | None = None) -> np.ndarray:
+    """Ids (sorted) of the triangles that polylines touch (of the strips [s0, s1) only, when
+    ``strips`` is given).
 
     Within a round-off distance, not exact intersection: a boundary or crack that lies on a grid
     line must still cut (and so load and support) the triangles on both sides of it.
@@ -167,6 +169,8 @@ def touched_triangles(grid: Grid, lines: list[np.ndarray], tol: float = TOUCH_TO
     if not lines:
         return np.zeros(0, dtype=np.int64)
     near = triangles_near(grid, _segments(lines))
+    if strips is not None:
+        near = near[_in_strips(grid, near, strips)]
     geom = shapely.multilinestrings([shapely.linestrings(p) for p in lines])
     shapely.prepare(geom)
     return near[shapely.dwithin(geom, shapely.polygons(grid.triangle_xy(near)), tol * grid.h)]
@@ -201,23 +205,41 @@ def cut_triangles(grid: Grid, tris: np.ndarray, bodies: list[shapely.Polygon],
     return np.concatenate(geoms), np.concatenate(tri).astype(np.int64), np.concatenate(body)
 
 
-def crack_touched_triangles(grid: Grid, cracks: list[np.ndarray]) -> np.ndarray:
+def crack_touched_triangles(grid: Grid, cracks: list[np.ndarray],
+                            strips: tuple[int, int] | None = None) -> np.ndarray:
     """Ids (sorted) of the triangles that the cracks' strips touch (see CRACK_TOUCH)."""
-    return np.unique(touched_triangles(grid, list(cracks), CRACK_TOUCH))
+    return np.unique(touched_triangles(grid, list(cracks), CRACK_TOUCH, strips))
 
 
-def build_pieces(grid: Grid, bodies: list[shapely.Polygon],
-                 cracks: list[np.ndarray]) -> Pieces:
-    """Cut the grid by the bodies and cracks into pieces."""
-    touched = np.union1d(touched_triangles(grid, _body_lines(bodies)),
-                         crack_touched_triangles(grid, cracks))
-    is_touched = np.zeros(grid.n_triangles, dtype=bool)
-    is_touched[touched] = True
+def strip_of(grid: Grid, tris: np.ndarray) -> np.ndarray:
+    """The strip (row of cells, relative to the grid's first row) of each triangle id."""
+    return (np.asarray(tris) // 2) // (grid.nx - 1)
+
+
+def _in_strips(grid: Grid, tris: np.ndarray, strips: tuple[int, int]) -> np.ndarray:
+    s = strip_of(grid, tris)
+    return (s >= strips[0]) & (s < strips[1])
+
+
+def build_pieces(grid: Grid, bodies: list[shapely.Polygon], cracks: list[np.ndarray],
+                 strips: tuple[int, int] | None = None) -> Pieces:
+    """Cut the grid by the bodies and cracks into pieces; with ``strips`` (s0, s1), only the
+    triangles of the strips s0 <= s < s1 (a rank's share of the grid): each triangle is cut on
+    its own, so these pieces are exactly those of a whole build that lie in the strips, in the
+    same order."""
+    s0, s1 = (0, grid.ny - 1) if strips is None else (max(strips[0], 0),
+                                                       min(strips[1], grid.ny - 1))
+    s1 = max(s0, s1)
+    touched = np.union1d(touched_triangles(grid, _body_lines(bodies), strips=(s0, s1)),
+                         crack_touched_triangles(grid, cracks, strips=(s0, s1)))
+    first = 2 * s0 * (grid.nx - 1)          # the strips' triangles are first .. first + n - 1
+    is_touched = np.zeros(2 * (s1 - s0) * (grid.nx - 1), dtype=bool)
+    is_touched[touched - first] = True
     # whole triangles: untouched, centroid inside a body
     whole_tri, whole_body, whole_nodes, whole_cen = [], [], [], []
     for k, b in enumerate(bodies):
-        cand = _triangles_in_box(grid, b.bounds)
-        cand = cand[~is_touched[cand]]
+        cand = _triangles_in_box(grid, b.bounds, (s0, s1))
+        cand = cand[~is_touched[cand - first]]
         nodes = grid.triangle_nodes(cand)
         c = grid.node_xy(nodes).mean(axis=1)
         shapely.prepare(b)
@@ -332,11 +354,15 @@ def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: lis
     return new, affected, splice
 
 
-def _triangles_in_box(grid: Grid, box: tuple[float, float, float, float]) -> np.ndarray:
-    """Ids (ascending) of the triangles of the cells that overlap a box."""
+def _triangles_in_box(grid: Grid, box: tuple[float, float, float, float],
+                      strips: tuple[int, int] = (0, 1 << 62)) -> np.ndarray:
+    """Ids (ascending) of the triangles of the cells that overlap a box (in the strips
+    [s0, s1))."""
     xmin, ymin, xmax, ymax = box
-    j_lo = max(int(np.floor((ymin - grid.origin[1]) / grid.dy)) - grid.j0 - 1, 0)
-    j_hi = min(int(np.ceil((ymax - grid.origin[1]) / grid.dy)) - grid.j0 + 1, grid.ny - 1)
+    j_lo = max(int(np.floor((ymin - grid.origin[1]) / grid.dy)) - grid.j0 - 1, 0, strips[0])
+    j_hi = min(int(np.ceil((ymax - grid.origin[1]) / grid.dy)) - grid.j0 + 1, grid.ny - 1,
+               strips[1])
+    j_hi = max(j_hi, j_lo)
     i_lo = max(int(np.floor((xmin - grid.origin[0]) / grid.h)) - grid.i0 - 2, 0)
     i_hi = min(int(np.ceil((xmax - grid.origin[0]) / grid.h)) - grid.i0 + 2, grid.nx - 1)
     jj, ii = np.meshgrid(np.arange(j_lo, j_hi), np.arange(i_lo, i_hi), indexing="ij")

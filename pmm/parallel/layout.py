@@ -66,15 +66,21 @@ def cover_ranges(n_covers: int, size: int) -> np.ndarray:
 
 
 def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
-                 couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Layout:
+                 couplings: tuple[np.ndarray, np.ndarray] | None = None,
+                 bounds: np.ndarray | None = None) -> Layout:
     """Owned covers and pieces of ``rank``; the matrix preallocation of its rows is found
     when first asked for (a serial matrix built from a ready CSR needs none).
 
     ``couplings``: (owner piece (m,), global covers (m, k)) of elements that join the covers
     of several pieces (contact pairs); a rank adds those of its pieces, so their covers are
     among its local covers (ghosts) and their entries are preallocated.
+
+    ``bounds`` (size + 1,): the ranks' owned cover ranges when the geometry is shared over
+    the ranks (pmm.parallel.geometry); then ``piece_covers`` are the rank's window (-1 for
+    covers it does not know: such pieces are nobody's here) and hold every element that
+    touches the owned rows. Default: equal ranges over the whole geometry.
     """
-    bounds = cover_ranges(n_covers, size)
+    bounds = cover_ranges(n_covers, size) if bounds is None else np.asarray(bounds)
     lo, hi = int(bounds[rank]), int(bounds[rank + 1])
     owner_piece, cov = couplings if couplings is not None else (
         np.zeros(0, np.int64), np.zeros((0, 6), np.int64))
@@ -83,6 +89,7 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
                       np.arange(len(piece_covers)), piece_covers, piece_covers,
                       np.arange(len(owner_piece)), cov, cov)
     owner = np.searchsorted(bounds, piece_covers.min(axis=1), side="right") - 1
+    owner[(piece_covers < 0).any(axis=1)] = -1
     mine = np.flatnonzero(owner == rank)
     mine_c = np.flatnonzero(owner[owner_piece] == rank) if len(owner_piece) else owner_piece
     used = np.zeros(n_covers, dtype=bool)

@@ -1,0 +1,212 @@
+#!/usr/bin/env python
+"""Peak resident memory per rank of a production run, phase by phase.
+
+Runs the gravity column without cracks (10 m x 40 m, sides on rollers, base fixed) through
+the command line's own path (``pmm.cli.main``: scene, static stage, output), with h chosen for
+about ``--pieces`` pieces, and reports for every rank the peak RSS (VmHWM) of the whole run and
+of each of pmm's phases (geometry, assembly, solve, output; "setup" is everything outside
+them: imports, the scene, the summary). The peak of a phase is found by resetting the kernel's
+high-water mark (``/proc/self/clear_refs``) at every phase boundary, so it is the largest
+resident size reached while that phase was the innermost one running.
+
+    python scripts/bench_memory.py --pieces 400k -ksp_type cg -pc_type gamg
+    mpirun -n 2 python scripts/bench_memory.py --pieces 400k -ksp_type cg -pc_type gamg
+    python scripts/bench_memory.py --pieces 400k --json /tmp/m1.json -ksp_type cg -pc_type gamg
+    python scripts/bench_memory.py --compare /tmp/m1.json /tmp/m2.json   # the ratio
+
+Unknown arguments go to the run (PETSc options). The ratio is the largest per-rank peak of
+the second file over that of the first.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import shutil
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+SQRT3 = np.sqrt(3.0)
+WIDTH, HEIGHT = 10.0, 40.0
+OFFSET = (0.013, 0.017)
+
+SCENE = """
+[scene]
+name = "column"
+plane = "strain"
+gravity = 9.81
+
+[mesh]
+size = {h!r}
+
+[material]
+young = 30e6
+poisson = 0.3
+unit_weight = 20e3
+
+[domain]
+boundary = [[{x0}, {y0}], [{x1}, {y0}], [{x1}, {y1}], [{x0}, {y1}]]
+
+[[supports]]
+side = "bottom"
+fix = "xy"
+
+[[supports]]
+side = "left"
+fix = "x"
+
+[[supports]]
+side = "right"
+fix = "x"
+
+[analysis]
+dynamic = "off"
+"""
+
+
+def parse_count(text: str) -> int:
+    text = text.strip().lower()
+    scale = {"k": 1_000, "m": 1_000_000}.get(text[-1:], 1)
+    return int(float(text.rstrip("km")) * scale)
+
+
+def column_scene(pieces: int) -> str:
+    h = float(np.sqrt(4.0 * WIDTH * HEIGHT / pieces / SQRT3))
+    x0, y0 = OFFSET
+    return SCENE.format(h=h, x0=x0, y0=y0, x1=x0 + WIDTH, y1=y0 + HEIGHT)
+
+
+def _status_kib(key: str) -> int:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith(key + ":"):
+            return int(line.split()[1])
+    raise KeyError(key)
+
+
+class PhasePeaks:
+    """Peak RSS (MiB) per phase: at each phase boundary, the high-water mark since the last
+    boundary goes to the innermost phase that was running, and the mark is reset."""
+
+    def __init__(self):
+        self.stack: list[str] = []
+        self.peak: dict[str, float] = {}
+        self.overall = 0.0
+        self._reset()
+
+    def _reset(self) -> None:
+        try:
+            Path("/proc/self/clear_refs").write_text("5")
+        except OSError:     # not Linux, or not allowed: phases then show the running peak
+            pass
+
+    def boundary(self) -> None:
+        hwm = _status_kib("VmHWM") / 1024.0
+        name = self.stack[-1] if self.stack else "setup"
+        self.peak[name] = max(self.peak.get(name, 0.0), hwm)
+        self.overall = max(self.overall, hwm,
+                           resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
+        self._reset()
+
+    def install(self) -> None:
+        """Wrap pmm.profiling.phase so that entering and leaving a phase is a boundary."""
+        from pmm import profiling
+
+        enter, leave = profiling.phase.__enter__, profiling.phase.__exit__
+
+        def __enter__(ph):
+            self.boundary()
+            self.stack.append(ph.name)
+            return enter(ph)
+
+        def __exit__(ph, *exc):
+            self.boundary()
+            self.stack.pop()
+            return leave(ph, *exc)
+
+        profiling.phase.__enter__, profiling.phase.__exit__ = __enter__, __exit__
+
+
+def run(pieces: int, petsc_args: list[str]) -> dict:
+    import petsc4py
+    petsc4py.init([sys.argv[0]] + petsc_args)   # before pmm imports PETSc: the options hold
+    from mpi4py import MPI
+
+    comm = MPI.COMM_WORLD
+    peaks = PhasePeaks()
+    tmp = Path(comm.bcast(tempfile.mkdtemp(prefix="pmm-mem-") if comm.rank == 0 else None))
+    try:
+        scene = tmp / "column.toml"
+        if comm.rank == 0:
+            scene.write_text(column_scene(pieces))
+        comm.barrier()
+        from pmm import cli
+
+        peaks.install()
+        status = cli.main([str(scene), "--out", str(tmp / "out"), *petsc_args])
+        peaks.boundary()
+        summary = json.loads((tmp / "out" / "summary.json").read_text())
+    finally:
+        comm.barrier()
+        if comm.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+    mine = {"peak": peaks.overall, "phases": peaks.peak}
+    ranks = comm.allgather(mine)
+    return {"pieces_target": pieces, "ranks": comm.size, "status": status,
+            "mesh": summary.get("mesh"), "run_status": summary.get("status"),
+            "static": summary.get("static"), "timings": summary.get("timings"),
+            "petsc": " ".join(petsc_args), "per_rank": ranks}
+
+
+def report(r: dict) -> None:
+    mesh = r["mesh"] or {}
+    print(f"column: {mesh.get('elements')} pieces, {mesh.get('covers')} covers, "
+          f"{mesh.get('dofs')} unknowns on {r['ranks']} rank(s); run {r['run_status']}; "
+          f"options: {r['petsc'] or '(defaults)'}")
+    phases = sorted({k for pr in r["per_rank"] for k in pr["phases"]},
+                    key=lambda k: ["setup", "geometry", "assembly", "solve", "output"].index(k)
+                    if k in ["setup", "geometry", "assembly", "solve", "output"] else 9)
+    print("rank  peak MiB  " + "  ".join(f"{p:>9}" for p in phases))
+    for k, pr in enumerate(r["per_rank"]):
+        print(f"{k:>4}  {pr['peak']:8.1f}  "
+              + "  ".join(f"{pr['phases'].get(p, float('nan')):9.1f}" for p in phases))
+    t = r["timings"] or {}
+    print("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in t.items()))
+
+
+def compare(one: Path, two: Path) -> None:
+    a, b = json.loads(one.read_text()), json.loads(two.read_text())
+    pa = max(pr["peak"] for pr in a["per_rank"])
+    pb = max(pr["peak"] for pr in b["per_rank"])
+    print(f"peak RSS per rank: {a['ranks']} rank(s) {pa:.1f} MiB, {b['ranks']} rank(s) "
+          f"{pb:.1f} MiB: ratio {pb / pa:.3f}")
+    for ph in a["per_rank"][0]["phases"]:
+        qa = max(pr["phases"].get(ph, 0.0) for pr in a["per_rank"])
+        qb = max(pr["phases"].get(ph, 0.0) for pr in b["per_rank"])
+        print(f"  {ph:>9}: {qa:8.1f} -> {qb:8.1f} MiB ({qb / qa:.3f})")
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], allow_abbrev=False)
+    ap.add_argument("--pieces", default="400k", help="about how many pieces (400k, 1.2m, ...)")
+    ap.add_argument("--json", type=Path, help="also write the result here (rank 0)")
+    ap.add_argument("--compare", type=Path, nargs=2, metavar=("ONE", "TWO"),
+                    help="print the ratio of two --json results and stop")
+    args, petsc_args = ap.parse_known_args(argv)
+    if args.compare:
+        compare(*args.compare)
+        return 0
+    r = run(parse_count(args.pieces), petsc_args)
+    from mpi4py import MPI
+    if MPI.COMM_WORLD.rank == 0:
+        report(r)
+        if args.json:
+            args.json.write_text(json.dumps(r, indent=1))
+    return 0 if r["status"] == 0 else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
