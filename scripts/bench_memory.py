@@ -94,6 +94,7 @@ class PhasePeaks:
     def __init__(self):
         self.stack: list[str] = []
         self.peak: dict[str, float] = {}
+        self.start: dict[str, float] = {}       # RSS when the phase was first entered
         self.overall = 0.0
         self._reset()
 
@@ -119,6 +120,7 @@ class PhasePeaks:
 
         def __enter__(ph):
             self.boundary()
+            self.start.setdefault(ph.name, _status_kib("VmRSS") / 1024.0)
             self.stack.append(ph.name)
             return enter(ph)
 
@@ -153,7 +155,7 @@ def run(pieces: int, petsc_args: list[str]) -> dict:
         comm.barrier()
         if comm.rank == 0:
             shutil.rmtree(tmp, ignore_errors=True)
-    mine = {"peak": peaks.overall, "phases": peaks.peak}
+    mine = {"peak": peaks.overall, "phases": peaks.peak, "start": peaks.start}
     ranks = comm.allgather(mine)
     return {"pieces_target": pieces, "ranks": comm.size, "status": status,
             "mesh": summary.get("mesh"), "run_status": summary.get("status"),
@@ -173,6 +175,8 @@ def report(r: dict) -> None:
     for k, pr in enumerate(r["per_rank"]):
         print(f"{k:>4}  {pr['peak']:8.1f}  "
               + "  ".join(f"{pr['phases'].get(p, float('nan')):9.1f}" for p in phases))
+    print("RSS (MiB) when each phase is first entered, rank 0: " + ", ".join(
+        f"{p} {v:.1f}" for p, v in r["per_rank"][0]["start"].items()))
     t = r["timings"] or {}
     print("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in t.items()))
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import petsc4py
+import pytest
 
 petsc4py.init([])
 from petsc4py import PETSc  # noqa: E402
@@ -14,6 +15,8 @@ from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon  # noqa: 
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
 from pmm.verify.builders import column, segment  # noqa: E402
+
+two_ranks = pytest.mark.skipif(PETSc.COMM_WORLD.getSize() < 2, reason="needs 2 MPI ranks")
 
 H = 0.5
 SQ3 = np.sqrt(3.0)
@@ -80,15 +83,94 @@ def _check(problem: Problem) -> None:
     assert np.abs(par.piece_u() - ser.piece_u()[at[split.owned]]).max() <= 1e-10 * scale
 
 
+@two_ranks
 def test_column_shared_geometry_equals_one_rank():
     _check(column(0.25))
 
 
+@two_ranks
 def test_slivers_across_the_ranks_equal_one_rank():
     problem = sliver_parallelogram()
     assert len(discretize(problem).ghost) > 0
     _check(problem)
 
 
+@two_ranks
 def test_two_bodies_and_a_hole_equal_one_rank():
     _check(two_bodies_with_hole())
+
+
+SCENE = """
+[scene]
+name = "column"
+plane = "strain"
+gravity = 9.81
+[mesh]
+size = 0.25
+[material]
+young = 30e6
+poisson = 0.3
+unit_weight = 20e3
+[domain]
+boundary = [[0.013, 0.017], [3.013, 0.017], [3.013, 8.017], [0.013, 8.017]]
+[[supports]]
+side = "bottom"
+fix = "xy"
+[[supports]]
+side = "left"
+fix = "x"
+[[probes]]
+name = "mid"
+point = [1.5, 4.0]
+[[probes]]
+name = "top"
+point = [2.9, 8.0]
+[analysis]
+dynamic = "off"
+"""
+
+
+def test_a_run_without_cracks_shares_the_geometry_and_gives_one_rank_probes(monkeypatch):
+    """The command line's path: the static stage takes the shared geometry, and the probes and
+    counts in summary.json are the one-rank ones."""
+    import json
+    import shutil
+    import tempfile
+    from pathlib import Path
+
+    import pmm.static_stage as stage_module
+    from pmm import cli
+    from pmm.problem import problem_from_scene
+    from pmm.scene import load_scene
+    from pmm.snapshot import probe_values
+
+    comm = PETSc.COMM_WORLD.tompi4py()
+    tmp = Path(comm.bcast(tempfile.mkdtemp(prefix="pmm-dgeom-") if comm.rank == 0 else None))
+    seen = []
+    real = stage_module.discretize
+    monkeypatch.setattr(stage_module, "discretize",
+                        lambda p, c=None: seen.append(real(p, c)) or seen[-1])
+    try:
+        if comm.rank == 0:
+            (tmp / "column.toml").write_text(SCENE)
+        comm.barrier()
+        assert cli.main([str(tmp / "column.toml"), "--out", str(tmp / "out"), "--quiet"]) == 0
+        summary = json.loads((tmp / "out" / "summary.json").read_text())
+        scene = load_scene(tmp / "column.toml")
+    finally:
+        comm.barrier()
+        if comm.rank == 0:
+            shutil.rmtree(tmp, ignore_errors=True)
+    assert (seen[0].split is not None) == (comm.size > 1)
+    problem = problem_from_scene(scene)
+    full = discretize(problem)
+    ser = solve_static(problem, full, PETSc.COMM_SELF)
+    expect = probe_values(problem, full, ser, [np.asarray(p.point, float) for p in scene.probes])
+    assert summary["mesh"]["elements"] == len(full.pieces)
+    assert summary["mesh"]["covers"] == full.covers.n
+    for probe, e in zip(scene.probes, expect):
+        got = summary["probes"][probe.name][0]
+        scale = np.abs(e["displacement"]).max()
+        assert np.abs(np.subtract(got["displacement"], e["displacement"])).max() <= 1e-9 * scale
+        s = np.abs(e["stress"]).max()
+        assert np.abs(np.subtract(got["stress"], e["stress"])).max() <= 1e-9 * s

@@ -1,0 +1,92 @@
+"""Geometry over the ranks, without MPI: the windows of several would-be ranks, each cut on its
+own, give exactly the whole build's pieces and, numbered by the scan of their owned cover
+counts, exactly its cover numbering (pmm.geometry.window)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pmm.geometry.covers import build_covers
+from pmm.geometry.grid import grid_covering
+from pmm.geometry.pieces import build_pieces
+from pmm.geometry.window import HALO, node_rows, row_split, window, window_covers
+from pmm.problem import body_polygon
+
+SQ3 = np.sqrt(3.0)
+
+
+def _slope_and_block():
+    slope = body_polygon([(0, 0), (20, 0), (20, 3), (14, 3), (9, 12), (0, 12)],
+                         [[(3, 4), (5, 4), (5, 7), (3, 7)]])
+    block = body_polygon([(21.5, 0), (25, 0), (25, 6), (21.5, 6)])
+    return [slope, block], (0.011, 0.023)
+
+
+def _slivers():
+    """Sides 1e-4 h off the grid's 60-degree lines: slivers on every row."""
+    e, y0 = 1e-4 * 0.5, 1e-3
+    c = [(e + y0 / SQ3, y0), (e + y0 / SQ3 + 6.0, y0), (e + 12.0 / SQ3 + 6.0, 12.0),
+         (e + 12.0 / SQ3, 12.0)]
+    return [body_polygon(c)], (0.0, 0.0)
+
+
+def _place(whole_tri: np.ndarray, tri: np.ndarray) -> np.ndarray:
+    """Index in the whole build of each windowed piece (same triangle, same place in it)."""
+    return np.searchsorted(whole_tri, tri) + np.arange(len(tri)) - np.searchsorted(tri, tri)
+
+
+@pytest.mark.parametrize("scene", [_slope_and_block, _slivers])
+@pytest.mark.parametrize("size", [2, 3, 7])
+def test_windows_give_the_whole_build_and_its_numbering(scene, size):
+    bodies, origin = scene()
+    xmin = min(b.bounds[0] for b in bodies)
+    bounds = (xmin, min(b.bounds[1] for b in bodies), max(b.bounds[2] for b in bodies),
+              max(b.bounds[3] for b in bodies))
+    grid = grid_covering(bounds, 0.5, origin)
+    whole = build_pieces(grid, bodies, [])
+    covers = build_covers(grid, whole)
+    rows = row_split(np.ones(grid.ny - 1), size)
+    rows[-1] = grid.ny
+    windows = [window(grid, int(rows[r]), int(rows[r + 1]), HALO) for r in range(size)]
+    parts = [build_pieces(grid, bodies, [], strips=(w.s0, w.s1)) for w in windows]
+    wcs = [window_covers(grid, build_covers(grid, p), w) for p, w in zip(parts, windows)]
+    offsets = np.concatenate([[0], np.cumsum([wc.n_owned for wc in wcs])])
+    assert offsets[-1] == covers.n                      # every cover owned exactly once
+    owned_pieces = 0
+    for r, (p, w, wc) in enumerate(zip(parts, windows, wcs)):
+        at = _place(whole.tri, p.tri)
+        assert np.array_equal(whole.tri[at], p.tri)
+        assert np.array_equal(whole.area[at], p.area)   # cut alone, the same to the last bit
+        assert np.array_equal(whole.centroid[at], p.centroid)
+        assert np.array_equal(whole.cut[at], p.cut)
+        pc = wc.global_ids(int(offsets[r]))[wc.local.piece_covers]
+        known = pc >= 0
+        assert np.array_equal(pc[known], covers.piece_covers[at][known])
+        # the owned pieces (their lowest node on an owned row) know all their covers
+        low = node_rows(grid, p.nodes.min(axis=1))
+        mine = (low >= w.r0) & (low < w.r1)
+        assert known[mine].all()
+        owned_pieces += int(mine.sum())
+        # the owned covers are the rank's range of the global numbering
+        assert np.array_equal(wc.global_ids(int(offsets[r]))[wc.owned],
+                              np.arange(offsets[r], offsets[r + 1]))
+        # and a halo of HALO strips on either side holds every owned piece's neighbours
+        assert w.s0 == max(w.r0 - HALO, 0) and w.s1 == min(w.r1 + HALO, grid.ny - 1)
+    assert owned_pieces == len(whole)
+
+
+def test_row_split_balances_weights():
+    w = np.array([0, 0, 5, 5, 5, 5, 1, 1, 0, 0], float)
+    b = row_split(w, 3)
+    assert b[0] == 0 and b[-1] == len(w) and np.all(np.diff(b) >= 0)
+    share = [w[b[k]:b[k + 1]].sum() for k in range(3)]
+    assert max(share) <= 10 and min(share) >= 5
+    assert np.array_equal(row_split(np.zeros(4), 2), [0, 2, 4])
+
+
+def test_a_window_beyond_the_material_is_empty():
+    bodies, origin = _slivers()
+    grid = grid_covering(bodies[0].bounds, 0.5, origin)
+    p = build_pieces(grid, bodies, [], strips=(grid.ny + 5, grid.ny + 9))
+    assert len(p) == 0 and len(build_covers(grid, p).node) == 0
