@@ -174,3 +174,41 @@ def test_a_run_without_cracks_shares_the_geometry_and_gives_one_rank_probes(monk
         assert np.abs(np.subtract(got["displacement"], e["displacement"])).max() <= 1e-9 * scale
         s = np.abs(e["stress"]).max()
         assert np.abs(np.subtract(got["stress"], e["stress"])).max() <= 1e-9 * s
+
+
+NEEDLE = """
+[scene]
+name = "needle"
+[mesh]
+size = 0.5
+[material]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+[domain]
+boundary = [[0, 0], [10, 0], [10, 5], [5.000000001, 5], [5, 8], [4.999999999, 5], [0, 5]]
+[[supports]]
+side = "bottom"
+"""
+
+
+def test_fragments_are_refused_alike_on_every_rank(monkeypatch):
+    """A needle the mesh cuts into fragments: the shared geometry finds the parts over the
+    ranks and refuses the scene on every rank with the one-rank message."""
+    import tomllib
+
+    import pmm.scene
+    from pmm.problem import problem_from_scene
+    from pmm.refuse import refuse_unsound
+    from pmm.scene import SceneError, parse_scene
+
+    monkeypatch.setattr(pmm.scene, "MIN_FEATURE", 0.0)
+    scene = parse_scene(tomllib.loads(NEEDLE), "needle.toml")
+    problem = problem_from_scene(scene)
+    messages = []
+    for disc in (discretize(problem), discretize(problem, PETSc.COMM_WORLD.tompi4py())):
+        with pytest.raises(SceneError) as err:
+            refuse_unsound(scene, problem, disc)
+        messages.append(str(err.value))
+    assert "attached to nothing" in messages[0]
+    assert messages[1] == messages[0]
