@@ -23,7 +23,7 @@ from scipy.sparse.csgraph import connected_components
 
 from ..geometry.covers import Covers, build_covers
 from ..geometry.fragments import Fragment, fragments_of
-from ..geometry.grid import Grid, grid_covering
+from ..geometry.grid import Grid
 from ..geometry.pieces import Pieces, build_pieces
 from ..geometry.window import HALO, Window, node_rows, row_split, window, window_covers
 
@@ -39,13 +39,18 @@ class Split:
     comm: object                 # mpi4py communicator
     win: Window
     bounds: np.ndarray           # (size + 1,) owned cover ranges of the ranks
-    owned: np.ndarray            # (n_owned_pieces,) local ids of the owned pieces
+    owned_range: tuple[int, int]  # the owned pieces' local ids are p0 .. p1 - 1
     complete: np.ndarray         # (npieces_local,) bool
     n_pieces: int                # over every rank
     piece_offset: int            # global id of the first owned piece
-    piece_part: np.ndarray       # (npieces_local,) part of each local piece (-1: none)
-    cover_part: np.ndarray       # (ncovers,) part of every cover
+    piece_part: np.ndarray       # (npieces_local,) int32 part of each local piece
+    cover_part: np.ndarray       # (ncovers,) int32 part of every cover
     part_body: np.ndarray        # (nparts,) body of each part
+
+    @property
+    def owned(self) -> np.ndarray:
+        """(n_owned_pieces,) local ids of the owned pieces."""
+        return np.arange(*self.owned_range)
 
     @property
     def n_parts(self) -> int:
@@ -101,12 +106,14 @@ def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon],
     covers = Covers(piece_covers=piece_covers, node=node)
     strip = node_rows(grid, pieces.nodes.min(axis=1))         # the lowest node's row
     owned = np.flatnonzero((strip >= win.r0) & (strip < win.r1))
+    p0 = int(owned[0]) if len(owned) else 0
+    assert len(owned) == 0 or owned[-1] == p0 + len(owned) - 1      # sorted by triangle
     complete = (piece_covers >= 0).all(axis=1)
     n_pieces = int(comm.allreduce(len(owned)))
     p_off = _exscan(comm, len(owned))
     piece_part, cover_part, part_body = _parts(comm, pieces, piece_covers, owned, win, grid,
                                                offset, wc.n_owned, p_off, len(node))
-    split = Split(comm, win, bounds, owned, complete, n_pieces, p_off, piece_part, cover_part,
+    split = Split(comm, win, bounds, (p0, p0 + len(owned)), complete, n_pieces, p_off, piece_part, cover_part,
                   part_body)
     return pieces, covers, split
 
@@ -152,10 +159,11 @@ def _parts(comm, pieces: Pieces, piece_covers: np.ndarray, owned: np.ndarray, wi
     comp_part = rank[part_of_comp]                          # (total,) part of every component
     part_body = np.zeros(n_part, dtype=np.int64)
     part_body[comp_part] = body
-    piece_part = comp_part[comp_offset + label[:n]]
+    piece_part = comp_part[comp_offset + label[:n]].astype(np.int32)
     # every cover's part: each rank gives its owned covers'
     mine = np.searchsorted(cov, cover_offset + np.arange(n_owned_covers))
-    cover_part = _allgather_concat(comm, comp_part[comp_offset + label[n + mine]])
+    cover_part = _allgather_concat(
+        comm, comp_part[comp_offset + label[n + mine]].astype(np.int32))
     assert len(cover_part) == n_covers
     return piece_part, cover_part, part_body
 
@@ -192,6 +200,3 @@ def fragments(split: Split, pieces: Pieces, bodies, cracks, h: float) -> list[Fr
     point = np.stack([everyone[r][1][p] for p, r in enumerate(who)]) if P else np.zeros((0, 2))
     return fragments_of(area, split.part_body, point, bodies, cracks, h)
 
-
-def build_grid(problem) -> Grid:
-    return grid_covering(problem.bounds, problem.h, problem.origin)
