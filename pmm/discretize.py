@@ -97,8 +97,6 @@ def _distributed(problem: Problem, grid: Grid, comm) -> Discretization:
     local_weak = _owned_weak(grid, pieces, covers.piece_covers, lo, hi)
     weak = weak_flags(comm, local_weak, np.arange(hi - lo))
     ghost = ghost_pairs(grid, pieces, covers, weak)
-    if len(ghost):
-        ghost = ghost[split.complete[ghost].all(axis=1)]
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
                           loads, faces, face_crack, None, ghost, weak, split)
 

@@ -90,3 +90,20 @@ def test_a_window_beyond_the_material_is_empty():
     grid = grid_covering(bodies[0].bounds, 0.5, origin)
     p = build_pieces(grid, bodies, [], strips=(grid.ny + 5, grid.ny + 9))
     assert len(p) == 0 and len(build_covers(grid, p).node) == 0
+
+
+def test_a_run_of_pieces_keeps_its_rings():
+    from pmm.geometry.pieces import piece_range
+    bodies, origin = _slope_and_block()
+    grid = grid_covering((0, 0, 25, 12), 0.5, origin)
+    whole = build_pieces(grid, bodies, [])
+    q0, q1 = len(whole) // 3, 2 * len(whole) // 3
+    run = piece_range(whole, q0, q1)
+    assert run.cut.any() and len(run) == q1 - q0
+    pts, off = whole.outer_rings()
+    rpts, roff = run.outer_rings()
+    assert np.array_equal(rpts, pts[off[q0]:off[q1]])
+    assert np.array_equal(roff, off[q0:q1 + 1] - off[q0])
+    piece, xy = whole.edges(only_cut=False, of=np.arange(q0, q1))
+    rpiece, rxy = run.edges(only_cut=False)
+    assert np.array_equal(rpiece + q0, piece) and np.array_equal(rxy, xy)

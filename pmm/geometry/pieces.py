@@ -99,6 +99,21 @@ class Pieces:
         return piece, xy
 
 
+def piece_range(pieces: Pieces, q0: int, q1: int) -> Pieces:
+    """The pieces q0 .. q1 - 1 (a run of triangles), renumbered from 0, with their rings
+    (copies: the whole table can go)."""
+    r0, r1 = np.searchsorted(pieces.ring_piece, [q0, q1], side="left")
+    v0, v1 = pieces.ring_start[r0], pieces.ring_start[r1]
+    q = slice(q0, q1)
+    return Pieces(tri=pieces.tri[q].copy(), body=pieces.body[q].copy(),
+                  area=pieces.area[q].copy(), centroid=pieces.centroid[q].copy(),
+                  cut=pieces.cut[q].copy(), ring_xy=pieces.ring_xy[v0:v1].copy(),
+                  ring_start=pieces.ring_start[r0:r1 + 1] - v0,
+                  ring_piece=pieces.ring_piece[r0:r1] - q0,
+                  ring_outer=pieces.ring_outer[r0:r1].copy(), geoms=pieces.geoms[q].copy(),
+                  nodes=pieces.nodes[q].copy(), grid=pieces.grid)
+
+
 def _ramp(counts: np.ndarray) -> np.ndarray:
     """0..c-1 for each count c, concatenated."""
     counts = np.asarray(counts, dtype=np.int64)

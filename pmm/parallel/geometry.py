@@ -24,7 +24,7 @@ from scipy.sparse.csgraph import connected_components
 from ..geometry.covers import Covers, build_covers
 from ..geometry.fragments import Fragment, fragments_of
 from ..geometry.grid import Grid
-from ..geometry.pieces import Pieces, build_pieces
+from ..geometry.pieces import Pieces, build_pieces, piece_range
 from ..geometry.window import HALO, Window, node_rows, row_split, window, window_covers
 
 
@@ -32,15 +32,14 @@ from ..geometry.window import HALO, Window, node_rows, row_split, window, window
 class Split:
     """How the discretization is shared: this rank's window and what ties it to the others.
 
-    Local pieces are those of the window (owned and halo); ``owned`` are the owned ones (a
-    contiguous range), ``complete`` those whose three covers are known (the others are in the
-    outer halo strips and take no part in anything)."""
+    Local pieces are those of the window whose three covers the rank knows (owned and halo;
+    the outermost halo strips only serve to find the covers); ``owned`` are the owned ones (a
+    contiguous range)."""
 
     comm: object                 # mpi4py communicator
     win: Window
     bounds: np.ndarray           # (size + 1,) owned cover ranges of the ranks
     owned_range: tuple[int, int]  # the owned pieces' local ids are p0 .. p1 - 1
-    complete: np.ndarray         # (npieces_local,) bool
     n_pieces: int                # over every rank
     piece_offset: int            # global id of the first owned piece
     piece_part: np.ndarray       # (npieces_local,) int32 part of each local piece
@@ -92,8 +91,8 @@ def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon],
                          comm) -> tuple[Pieces, Covers, Split]:
     """This rank's pieces (its window), their covers in the global numbering and the Split.
 
-    The returned Covers has ``piece_covers`` (npieces_local, 3) with global ids (-1 in the
-    outer halo) and ``node`` for every cover (replicated), so ``n`` is the global count."""
+    The returned Covers has ``piece_covers`` (npieces_local, 3) with global ids and ``node``
+    for every cover (replicated), so ``n`` is the global count."""
     rows = split_rows(grid, bodies, comm.size)
     win = window(grid, int(rows[comm.rank]), int(rows[comm.rank + 1]), HALO)
     pieces = build_pieces(grid, bodies, [], strips=(win.s0, win.s1))
@@ -103,18 +102,22 @@ def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon],
     piece_covers = ids[wc.local.piece_covers]
     node = _allgather_concat(comm, wc.local.node[wc.owned])
     bounds = np.concatenate([[0], np.cumsum(comm.allgather(wc.n_owned))]).astype(np.int64)
-    covers = Covers(piece_covers=piece_covers, node=node)
     strip = node_rows(grid, pieces.nodes.min(axis=1))         # the lowest node's row
     owned = np.flatnonzero((strip >= win.r0) & (strip < win.r1))
-    p0 = int(owned[0]) if len(owned) else 0
-    assert len(owned) == 0 or owned[-1] == p0 + len(owned) - 1      # sorted by triangle
-    complete = (piece_covers >= 0).all(axis=1)
     n_pieces = int(comm.allreduce(len(owned)))
     p_off = _exscan(comm, len(owned))
     piece_part, cover_part, part_body = _parts(comm, pieces, piece_covers, owned, win, grid,
                                                offset, wc.n_owned, p_off, len(node))
-    split = Split(comm, win, bounds, (p0, p0 + len(owned)), complete, n_pieces, p_off, piece_part, cover_part,
-                  part_body)
+    # keep the pieces whose covers are known: a run of triangles (the outermost halo strips,
+    # which only served to find the covers, go)
+    known = np.flatnonzero((piece_covers >= 0).all(axis=1))
+    q0, q1 = (int(known[0]), int(known[-1]) + 1) if len(known) else (0, 0)
+    assert len(known) == q1 - q0 and (len(owned) == 0 or q0 <= owned[0] <= owned[-1] < q1)
+    p0 = int(owned[0]) - q0 if len(owned) else 0
+    pieces = piece_range(pieces, q0, q1)
+    covers = Covers(piece_covers=piece_covers[q0:q1].copy(), node=node)
+    split = Split(comm, win, bounds, (p0, p0 + len(owned)), n_pieces, p_off,
+                  piece_part[q0:q1].copy(), cover_part, part_body)
     return pieces, covers, split
 
 
