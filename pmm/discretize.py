@@ -59,7 +59,9 @@ class Discretization:
 
     def piece_parts(self) -> np.ndarray:
         """The part of each (local) piece."""
-        return part_labels(self.covers) if self.split is None else self.split.piece_part
+        if self.split is None:
+            return part_labels(self.covers)
+        return self.split.cover_part[self.covers.piece_covers[:, 0]]   # a piece's covers' part
 
 
 def boundary_tolerance(problem: Problem) -> float:

@@ -84,7 +84,7 @@ def rigid_modes(disc, body_names: tuple[str, ...] = ()) -> RigidModes:
         body[piece_part[::-1]] = pieces.body[::-1]
         own = slice(None)
     else:
-        piece_part, cover_part, n_parts = split.piece_part, split.cover_part, split.n_parts
+        piece_part, cover_part, n_parts = disc.piece_parts(), split.cover_part, split.n_parts
         body, own = split.part_body, split.owned
     xy = disc.grid.node_xy(disc.covers.node)
     count = np.bincount(cover_part, minlength=n_parts)

@@ -37,7 +37,7 @@ def refuse_fragments(scene: Scene, problem: Problem, disc: Discretization) -> No
     the body's boundary and the fragment's place), never integrated as a free body."""
     if disc.split is not None:
         from .parallel.geometry import fragments
-        found = fragments(disc.split, disc.pieces, problem.bodies,
+        found = fragments(disc.split, disc.pieces, disc.covers, problem.bodies,
                           [c.points for c in problem.cracks], problem.h)
     else:
         found = find_fragments(disc.pieces, disc.covers, problem.bodies,

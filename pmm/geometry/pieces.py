@@ -101,17 +101,15 @@ class Pieces:
 
 def piece_range(pieces: Pieces, q0: int, q1: int) -> Pieces:
     """The pieces q0 .. q1 - 1 (a run of triangles), renumbered from 0, with their rings
-    (copies: the whole table can go)."""
+    (views of the table where the ids need no change)."""
     r0, r1 = np.searchsorted(pieces.ring_piece, [q0, q1], side="left")
     v0, v1 = pieces.ring_start[r0], pieces.ring_start[r1]
     q = slice(q0, q1)
-    return Pieces(tri=pieces.tri[q].copy(), body=pieces.body[q].copy(),
-                  area=pieces.area[q].copy(), centroid=pieces.centroid[q].copy(),
-                  cut=pieces.cut[q].copy(), ring_xy=pieces.ring_xy[v0:v1].copy(),
+    return Pieces(tri=pieces.tri[q], body=pieces.body[q], area=pieces.area[q],
+                  centroid=pieces.centroid[q], cut=pieces.cut[q], ring_xy=pieces.ring_xy[v0:v1],
                   ring_start=pieces.ring_start[r0:r1 + 1] - v0,
-                  ring_piece=pieces.ring_piece[r0:r1] - q0,
-                  ring_outer=pieces.ring_outer[r0:r1].copy(), geoms=pieces.geoms[q].copy(),
-                  nodes=pieces.nodes[q].copy(), grid=pieces.grid)
+                  ring_piece=pieces.ring_piece[r0:r1] - q0, ring_outer=pieces.ring_outer[r0:r1],
+                  geoms=pieces.geoms[q], nodes=pieces.nodes[q], grid=pieces.grid)
 
 
 def _ramp(counts: np.ndarray) -> np.ndarray:

@@ -42,8 +42,8 @@ class Split:
     owned_range: tuple[int, int]  # the owned pieces' local ids are p0 .. p1 - 1
     n_pieces: int                # over every rank
     piece_offset: int            # global id of the first owned piece
-    piece_part: np.ndarray       # (npieces_local,) int32 part of each local piece
-    cover_part: np.ndarray       # (ncovers,) int32 part of every cover
+    cover_part: np.ndarray       # (ncovers,) int32 part of every cover (a piece's part is its
+    # covers')
     part_body: np.ndarray        # (nparts,) body of each part
 
     @property
@@ -76,6 +76,11 @@ def split_rows(grid: Grid, bodies: list[shapely.Polygon], size: int) -> np.ndarr
     return b
 
 
+def _index_type(grid: Grid):
+    """The smallest integer type that holds every node id of the grid."""
+    return np.int32 if 4 * grid.nx * grid.ny < np.iinfo(np.int32).max else np.int64
+
+
 def _exscan(comm, value: int) -> int:
     from mpi4py import MPI
     out = comm.exscan(int(value), op=MPI.SUM)
@@ -100,34 +105,34 @@ def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon],
     offset = _exscan(comm, wc.n_owned)
     ids = wc.global_ids(offset)
     piece_covers = ids[wc.local.piece_covers]
-    node = _allgather_concat(comm, wc.local.node[wc.owned])
+    node = _allgather_concat(comm, wc.local.node[wc.owned].astype(_index_type(grid)))
     bounds = np.concatenate([[0], np.cumsum(comm.allgather(wc.n_owned))]).astype(np.int64)
     strip = node_rows(grid, pieces.nodes.min(axis=1))         # the lowest node's row
     owned = np.flatnonzero((strip >= win.r0) & (strip < win.r1))
     n_pieces = int(comm.allreduce(len(owned)))
     p_off = _exscan(comm, len(owned))
-    piece_part, cover_part, part_body = _parts(comm, pieces, piece_covers, owned, win, grid,
-                                               offset, wc.n_owned, p_off, len(node))
-    # keep the pieces whose covers are known: a run of triangles (the outermost halo strips,
-    # which only served to find the covers, go)
+    cover_part, part_body = _parts(comm, pieces, piece_covers, owned, win, grid, offset,
+                                   wc.n_owned, p_off, len(node))
+    # keep the pieces whose covers are known, a run of triangles: the outermost halo strips
+    # only served to find the covers
     known = np.flatnonzero((piece_covers >= 0).all(axis=1))
     q0, q1 = (int(known[0]), int(known[-1]) + 1) if len(known) else (0, 0)
     assert len(known) == q1 - q0 and (len(owned) == 0 or q0 <= owned[0] <= owned[-1] < q1)
     p0 = int(owned[0]) - q0 if len(owned) else 0
     pieces = piece_range(pieces, q0, q1)
-    covers = Covers(piece_covers=piece_covers[q0:q1].copy(), node=node)
+    covers = Covers(piece_covers=piece_covers[q0:q1], node=node)
     split = Split(comm, win, bounds, (p0, p0 + len(owned)), n_pieces, p_off,
-                  piece_part[q0:q1].copy(), cover_part, part_body)
+                  cover_part, part_body)
     return pieces, covers, split
 
 
 def _parts(comm, pieces: Pieces, piece_covers: np.ndarray, owned: np.ndarray, win: Window,
            grid: Grid, cover_offset: int, n_owned_covers: int, piece_offset: int,
-           n_covers: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+           n_covers: int) -> tuple[np.ndarray, np.ndarray]:
     """Parts over the ranks: the local components of pieces and covers, joined through the
     covers that several windows hold, numbered in the order of their lowest piece (as
-    pmm.geometry.covers.part_labels on one rank). Returns the part of each local piece, of
-    every cover, and the body of each part."""
+    pmm.geometry.covers.part_labels on one rank). Returns the part of every cover and the
+    body of each part."""
     n = len(pieces)
     known = piece_covers >= 0
     cov, cidx = np.unique(piece_covers[known], return_inverse=True)
@@ -162,13 +167,12 @@ def _parts(comm, pieces: Pieces, piece_covers: np.ndarray, owned: np.ndarray, wi
     comp_part = rank[part_of_comp]                          # (total,) part of every component
     part_body = np.zeros(n_part, dtype=np.int64)
     part_body[comp_part] = body
-    piece_part = comp_part[comp_offset + label[:n]].astype(np.int32)
     # every cover's part: each rank gives its owned covers'
     mine = np.searchsorted(cov, cover_offset + np.arange(n_owned_covers))
     cover_part = _allgather_concat(
         comm, comp_part[comp_offset + label[n + mine]].astype(np.int32))
     assert len(cover_part) == n_covers
-    return piece_part, cover_part, part_body
+    return cover_part, part_body
 
 
 def _cover_nodes(pieces: Pieces, piece_covers: np.ndarray, cov: np.ndarray) -> np.ndarray:
@@ -184,12 +188,13 @@ def weak_flags(comm, weak_local: np.ndarray, owned: np.ndarray) -> np.ndarray:
     return _allgather_concat(comm, weak_local[owned])
 
 
-def fragments(split: Split, pieces: Pieces, bodies, cracks, h: float) -> list[Fragment]:
+def fragments(split: Split, pieces: Pieces, covers: Covers, bodies, cracks,
+              h: float) -> list[Fragment]:
     """pmm.geometry.fragments.find_fragments over the ranks: the parts' areas and largest
     pieces summed and compared over every rank's owned pieces."""
     P = split.n_parts
     own = split.owned
-    part = split.piece_part[own]
+    part = split.cover_part[covers.piece_covers[own, 0]]
     area = split.sum(np.bincount(part, weights=pieces.area[own], minlength=P))
     big_area = np.full(P, -1.0)
     np.maximum.at(big_area, part, pieces.area[own])
