@@ -7,7 +7,9 @@ only on the pieces of the node's star (the two strips around its row), so every 
 two strips the window holds ("complete" rows) gets exactly the covers a whole build gives it.
 Covers are numbered by node, and nodes row by row, so the complete rows' covers are a
 contiguous run of the global numbering: with the count of owned covers on the ranks below (an
-exclusive scan), every rank numbers them itself, identically to one rank.
+exclusive scan), every rank numbers them itself, identically to one rank. The pieces of the
+two outermost strips have a cover on an incomplete row; they serve only to complete the rows
+next to them and are left out afterwards (pmm.parallel.geometry).
 """
 
 from __future__ import annotations
@@ -21,7 +23,8 @@ from .grid import Grid
 
 #: strips cut on either side of the owned ones: the owned pieces' covers and the covers and
 #: pieces the owned rows' matrix rows couple to (neighbours of neighbours, ghost-penalty pairs
-#: of a neighbouring piece) lie within them
+#: of a neighbouring piece) lie within them (three are needed below, where a pair of the rank
+#: underneath can reach an owned row; two would do above)
 HALO = 3
 
 
