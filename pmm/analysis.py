@@ -135,10 +135,11 @@ def _record_alone(summary: Summary, message: str) -> None:
 
 
 def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
-        command_line: frozenset[str] | set[str] = frozenset()) -> Summary:
+        command_line: frozenset[str] | set[str] = frozenset(), resume=None) -> Summary:
     """Run the scene; write every output into out_dir. Raises RunFailed after writing the failure.
 
     ``command_line``: the PETSc option names given there (to say where an unused one came from).
+    ``resume``: a checkpoint (pmm.checkpoint.Found) of a run in out_dir to continue from.
     """
     check_solvable(scene)
     check_fracture(scene)
@@ -146,8 +147,12 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
     _make_out_dir(scene, out_dir, comm)
     summary = Summary(out_dir / "summary.json", scene.name, comm.size, comm=comm)
     summary.update(cracks=[{"points": [list(p) for p in c.points]} for c in scene.cracks])
-    summary.write()
     timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
+    if resume is not None:
+        from .checkpoint import continued_summary
+        continued_summary(resume, summary, timings, comm.size)
+        t_start -= timings["total"]
+    summary.write()
     try:
         options = apply_solver_options(scene.solver)
         logger.info("scene %s: %d bod%s, %d crack(s), h = %g m, %s, solver %s", scene.name,
@@ -155,8 +160,9 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
                     scene.mesh.size, "plane " + scene.plane,
                     " ".join(f"-{k} {v}" for k, v in sorted(options.items()) if v))
         outputs = Outputs(out_dir, scene.name, comm,
-                          with_cracks=bool(scene.cracks) or len(scene.bodies) > 1)
-        run_stages(scene, outputs, summary, comm, timings, t_start)
+                          with_cracks=bool(scene.cracks) or len(scene.bodies) > 1,
+                          resume=None if resume is None else resume.state["series"])
+        run_stages(scene, outputs, summary, comm, timings, t_start, resume)
         timings["total"] = time.perf_counter() - t_start
         summary.set_timings(timings)
         _warn_unused_options(summary, command_line, scene.solver)
@@ -192,12 +198,22 @@ def expected_unknowns(scene: Scene) -> int:
 
 
 def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
-               timings: dict[str, float], t_start: float) -> None:
+               timings: dict[str, float], t_start: float, resume=None) -> None:
     """The static stage (analysis.static), then the dynamic one: always with dynamic = "on"
     (from the last static state, or from rest without a static stage); with "auto" when the
     static stage cut a body apart (from the last solved state carried onto the cut geometry)
-    or found no static equilibrium (from rest then), or when there is no static stage."""
+    or found no static equilibrium (from rest then), or when there is no static stage.
+    With ``resume`` (a checkpoint): the dynamic stage only, from the checkpoint's state on the
+    discretization rebuilt from it."""
     from .dynamic_stage import DynamicStage
+    if resume is not None:
+        from .checkpoint import rebuild
+        t0 = time.perf_counter()
+        problem, disc = rebuild(scene, resume.state["geometry"])
+        timings["geometry"] += time.perf_counter() - t0
+        DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
+                     offset=resume.state["dynamic"]["offset"], resume=resume).run()
+        return
     problem = problem_from_scene(scene)
     mode = scene.analysis.dynamic
     disc, start, why = None, None, None
@@ -249,11 +265,21 @@ def _all_covers(sol, comm: MPI.Comm) -> np.ndarray:
 class Outputs:
     """The pieces' series and, with cracks, the cracks' series."""
 
-    def __init__(self, out_dir: Path, name: str, comm: MPI.Comm, with_cracks: bool):
+    def __init__(self, out_dir: Path, name: str, comm: MPI.Comm, with_cracks: bool,
+                 resume: dict | None = None):
+        """``resume``: the series' steps so far ({"pieces": [(time, file)], "cracks": ...}) of
+        a run that is continued from a checkpoint."""
         self.comm = comm
-        self.pieces = SeriesWriter(out_dir, name, comm=comm)
-        self.cracks = (SeriesWriter(out_dir, f"{name}_cracks", comm=comm, cell_kind="polyline")
+        resume = resume or {}
+        self.pieces = SeriesWriter(out_dir, name, comm=comm, resume=resume.get("pieces"))
+        self.cracks = (SeriesWriter(out_dir, f"{name}_cracks", comm=comm, cell_kind="polyline",
+                                    resume=resume.get("cracks"))
                        if with_cracks else None)
+
+    def series(self) -> dict:
+        """The steps written so far, for a checkpoint (Outputs(..., resume=...))."""
+        return {"pieces": list(self.pieces.steps),
+                "cracks": None if self.cracks is None else list(self.cracks.steps)}
 
     def write(self, time: float, problem: Problem, disc: Discretization, sol,
               contact=None, carried: np.ndarray | None = None) -> None:

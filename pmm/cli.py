@@ -20,7 +20,8 @@ import sys
 import traceback
 from pathlib import Path
 
-USAGE = "python -m pmm SCENE.toml [--out DIR] [--check] [--quiet] [PETSc options ...]"
+USAGE = ("python -m pmm SCENE.toml [--out DIR] [--restart DIR] [--check] [--quiet] "
+         "[PETSc options ...]")
 
 HELP = f"""usage: {USAGE}
 
@@ -30,6 +31,11 @@ grow them, repeat) and, when the scene asks for it, the dynamic stage.
 arguments:
   SCENE.toml            the scene file (its format: python -m pmm --scene-reference)
   --out DIR             write the results to DIR instead of the scene's [output] dir
+  --restart DIR         continue the run whose output directory is DIR from its last whole
+                        checkpoint (written in the dynamic stage every [output]
+                        checkpoint_every steps), writing on into DIR; the scene must be the
+                        one of that run (only [output], [solver] and dynamic.duration may
+                        change), the number of ranks may differ
   --check               validate the scene and the options, build the covers, print their
                         counts and exit without solving (writes nothing)
   --quiet               log warnings only
@@ -84,6 +90,7 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
                                      exit_on_error=False)
     parser.add_argument("scene", nargs="?")
     parser.add_argument("--out", metavar="DIR")
+    parser.add_argument("--restart", metavar="DIR")
     parser.add_argument("--check", action="store_true")
     parser.add_argument("--quiet", action="store_true")
     parser.add_argument("--help", action="store_true")
@@ -100,6 +107,14 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
     check_options_files(petsc)
     if args.out is not None and not args.out.strip():
         raise UsageError("--out: an empty directory name")
+    if args.restart is not None:
+        if not args.restart.strip():
+            raise UsageError("--restart: an empty directory name")
+        if args.out is not None and Path(args.out).resolve() != Path(args.restart).resolve():
+            raise UsageError("--out: a restart writes on into the directory it continues "
+                             "(--restart DIR); leave --out out")
+        if args.check:
+            raise UsageError("--check: not with --restart (a restart solves)")
     return args, petsc
 
 
@@ -312,6 +327,9 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
 
     scene = load_scene(args.scene)
     out = Path(args.out) if args.out else Path(scene.output.dir)
+    args.resume = None
+    if args.restart is not None:
+        args.resume, out = find_restart(scene, Path(args.restart))
     problem = check_out_dir(out) or _overwrites_scene(out, scene.name, Path(args.scene))
     if problem is None and not args.check:
         try:                        # every rank: each writes its own piece of the series
@@ -344,6 +362,21 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     return scene, out
 
 
+def find_restart(scene, directory: Path):
+    """(checkpoint, output directory) of --restart DIR: the newest whole checkpoint there, of
+    this scene (UsageError or SceneError: exit 2)."""
+    from .checkpoint import CheckpointError, check_scene, find
+
+    if not directory.is_dir():
+        raise UsageError(f"--restart: {directory} is not a directory")
+    try:
+        found = find(directory)
+    except CheckpointError as err:
+        raise UsageError(f"--restart: {err}") from None
+    check_scene(scene, found)
+    return found, directory
+
+
 def execute(args, scene, out: Path, comm, command_line: set[str]) -> None:
     """--check, or the run."""
     from .analysis import check, run
@@ -351,7 +384,7 @@ def execute(args, scene, out: Path, comm, command_line: set[str]) -> None:
     if args.check:
         check(scene)
     else:
-        run(scene, out, comm, command_line)
+        run(scene, out, comm, command_line, resume=getattr(args, "resume", None))
 
 
 def _failure(err: BaseException) -> tuple[int, str]:

@@ -102,7 +102,7 @@ class DynamicStage:
 
     def __init__(self, scene: Scene, problem: Problem, disc: Discretization, outputs,
                  summary: Summary, comm: MPI.Comm, timings: dict[str, float],
-                 offset: float, start: np.ndarray | None = None, world=None):
+                 offset: float, start: np.ndarray | None = None, world=None, resume=None):
         from petsc4py import PETSc
         self.scene, self.problem, self.disc, self.outputs = scene, problem, disc, outputs
         self.summary, self.comm, self.timings = summary, comm, timings
@@ -122,8 +122,9 @@ class DynamicStage:
         self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
-        self.a = self.solver.initial_acceleration(self._start_force(),
-                                                  1.0 / (self.beta * self.cfg.time_step ** 2))
+        if resume is None:
+            self.a = self.solver.initial_acceleration(self._start_force(),
+                                                      1.0 / (self.beta * self.cfg.time_step ** 2))
         self.timings["assemble"] += time.perf_counter() - t0
         self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
         self.energy: list[dict] = []
@@ -131,6 +132,16 @@ class DynamicStage:
         self.history: list[list[float]] = []
         self.probe_rows_written = 0
         self.iterations = 0             # open-close iterations, summed over the steps
+        self.checkpoints = None         # pmm.checkpoint.Writer, with [output] checkpoint_every
+        if scene.output.checkpoint_every > 0:
+            from .checkpoint import Writer, geometry_record
+            self.checkpoints = Writer(self, scene.output.checkpoint_every,
+                                      outputs.pieces.directory,
+                                      geometry_record(problem, summary.data["events"]))
+        self.resumed = resume           # the pmm.checkpoint.Found it continues from
+        if resume is not None:
+            from .checkpoint import restore
+            restore(self, resume)
 
     def _start_force(self) -> np.ndarray:
         """The force out of balance at the start, f - K u0 - the rotation correction + the
@@ -150,12 +161,24 @@ class DynamicStage:
             logger.info("dynamic stage: %d covers, duration %g s, time step %g s, beta %g, "
                         "gamma %g%s", self.disc.covers.n, self.cfg.duration, self.dt, self.beta,
                         self.gamma, ", contact search on" if self.contact else "")
-            self._record(written=True)
+            if self.resumed is None:
+                self._record(written=True)
+            else:
+                logger.info("dynamic stage: restarted from the checkpoint of step %d (t = %.6g "
+                            "s, written on %s rank(s)) in %s", self.step, self.t,
+                            self.resumed.state.get("ranks"), self.resumed.path)
             wall0 = last = time.perf_counter()
             end = self.cfg.duration * (1 - 1e-12)
+            self._first = (self.step, self.t)      # where this run's steps begin
             while self.t < end:
                 self._advance(self.cfg.duration - self.t)
                 self._record(written=self.step % self.every == 0 or self.t >= end)
+                if self.checkpoints is not None and self.checkpoints.due(self.t >= end):
+                    t0 = time.perf_counter()
+                    path = self.checkpoints.write()
+                    self.timings["output"] += time.perf_counter() - t0
+                    logger.info("dynamic step %d: t = %.4g s, checkpoint %s", self.step, self.t,
+                                path)
                 now = time.perf_counter()
                 if now - last >= PROGRESS_EVERY:
                     self._progress(now - wall0)
@@ -319,8 +342,9 @@ class DynamicStage:
         self.probe_rows_written = len(self.history)
 
     def _progress(self, wall: float) -> None:
-        rate = self.step / wall if wall > 0 else 0.0
-        left = (self.cfg.duration - self.t) / max(self.t, 1e-300) * wall
+        step0, t0 = getattr(self, "_first", (0, 0.0))
+        rate = (self.step - step0) / wall if wall > 0 else 0.0
+        left = (self.cfg.duration - self.t) / max(self.t - t0, 1e-300) * wall
         extra = ""
         if self.contact is not None:
             counts = self.contact.counts()

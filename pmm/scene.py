@@ -154,6 +154,7 @@ class Dynamic:
 class Output:
     dir: str
     every: int
+    checkpoint_every: int = 0    # dynamic steps between checkpoints (0: none; pmm.checkpoint)
 
 
 @dataclass(frozen=True)
@@ -218,7 +219,7 @@ _KEYS = {
     "contact": ("penalty", "max_iterations"),
     "analysis": ("static", "dynamic"),
     "dynamic": ("duration", "time_step", "beta", "gamma"),
-    "output": ("dir", "every"),
+    "output": ("dir", "every", "checkpoint_every"),
     "probes": ("name", "point"),
     "run": ("out", "petsc_options", "r0", "penalty", "ranks", "pmm", "petsc", "numpy"),
 }
@@ -730,9 +731,15 @@ def _read_dynamic(doc: _Table) -> Dynamic:
     )
 
 
-def _read_output(doc: _Table, name: str) -> Output:
+def _read_output(doc: _Table, name: str, analysis: Analysis | None = None) -> Output:
     t = doc.section("output", _KEYS["output"])
-    return Output(dir=t.string("dir", f"out/{name}"), every=t.integer("every", 1, ge=1))
+    checkpoint_every = t.integer("checkpoint_every", 0, ge=0)
+    if checkpoint_every and analysis is not None and analysis.dynamic == "off":
+        raise t.error("checkpoint_every", 'checkpoints are written in the dynamic stage only, '
+                      'and analysis.dynamic = "off" (a static run is restarted by running it '
+                      'again; leave the key out or set it to 0)')
+    return Output(dir=t.string("dir", f"out/{name}"), every=t.integer("every", 1, ge=1),
+                  checkpoint_every=checkpoint_every)
 
 
 def _option_value(value: Any) -> str | None:
@@ -825,7 +832,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
         contact=contact if interfaces else None,
         analysis=analysis,
         dynamic=None if analysis.dynamic == "off" else dynamic,
-        output=_read_output(doc, name),
+        output=_read_output(doc, name, analysis),
         solver=_read_solver(doc),
         probes=_read_probes(doc, polygons),
     )
@@ -935,7 +942,8 @@ def scene_document(scene: Scene) -> dict[str, Any]:
     if scene.dynamic is not None:
         d = scene.dynamic
         doc["dynamic"] = {"duration": d.duration, "time_step": d.time_step, "beta": d.beta, "gamma": d.gamma}
-    doc["output"] = {"dir": scene.output.dir, "every": scene.output.every}
+    doc["output"] = {"dir": scene.output.dir, "every": scene.output.every,
+                     "checkpoint_every": scene.output.checkpoint_every}
     if scene.solver:
         doc["solver"] = dict(scene.solver)
     if scene.probes:

@@ -139,14 +139,16 @@ def _step_pattern(name: str) -> re.Pattern[str]:
     return re.compile(rf"^{re.escape(name)}_\d{{6}}(_r\d{{4}})?\.p?vtu$")
 
 
-def remove_stale_steps(directory: Path, name: str) -> None:
-    """Remove the .pvd and step files of an earlier series of the same name."""
-    (directory / f"{name}.pvd").unlink(missing_ok=True)
+def remove_stale_steps(directory: Path, name: str, first: int = 0) -> None:
+    """Remove the .pvd and step files of an earlier series of the same name (with ``first``:
+    only its steps from number ``first`` on, and the .pvd is kept)."""
+    if first == 0:
+        (directory / f"{name}.pvd").unlink(missing_ok=True)
     steps = directory / name
     if steps.is_dir():
         pattern = _step_pattern(name)
         for entry in steps.iterdir():
-            if pattern.match(entry.name):
+            if pattern.match(entry.name) and int(entry.name[len(name) + 1:len(name) + 7]) >= first:
                 entry.unlink(missing_ok=True)
 
 
@@ -375,7 +377,10 @@ class SeriesWriter:
         cell_kind: str = "polygon",
         *,
         component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
+        resume: Sequence[tuple[float, str]] | None = None,
     ) -> None:
+        """``resume``: the (time, file) steps of a series to continue (a restart): they are
+        kept, the step files after them (of the run that was lost) are removed."""
         if cell_kind not in CELL_TYPES:
             raise ValueError(f"cell_kind must be one of {sorted(CELL_TYPES)}, got {cell_kind!r}")
         self.directory = Path(directory)
@@ -386,9 +391,16 @@ class SeriesWriter:
         self.rank = 0 if comm is None else comm.rank
         self.size = 1 if comm is None else comm.size
         self.steps: list[tuple[float, str]] = []  # (time, step file relative to the .pvd)
+        if resume is not None:
+            self.steps = [(float(t), str(f)) for t, f in resume]
         if self.rank == 0:
-            remove_stale_steps(self.directory, name)
+            if resume is None:
+                remove_stale_steps(self.directory, name)
+            else:
+                remove_stale_steps(self.directory, name, first=len(self.steps))
             self.step_directory.mkdir(parents=True, exist_ok=True)
+            if resume is not None:
+                write_atomic(self.pvd_path, pvd_document(self.steps))
         self._barrier()
 
     @property
