@@ -100,6 +100,12 @@ def read_state(path: Path) -> dict[str, Any]:
     for key in ("scene", "geometry", "dynamic", "arrays", "sha256", "summary", "series"):
         if key not in state:
             raise CheckpointError(f"{STATE} has no {key!r}")
+    missing = [k for k in ("t", "dt", "step", "quiet", "offset", "friction_work", "iterations",
+                           "energy", "history", "c0", "turned", "factorizations",
+                           "back_substitutions", "penalty", "strong")
+               if not isinstance(state["dynamic"], dict) or k not in state["dynamic"]]
+    if missing:
+        raise CheckpointError(f"{STATE} has no dynamic.{missing[0]}")
     try:
         digest = _sha256(path / VECTORS)
     except OSError as err:

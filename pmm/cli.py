@@ -107,14 +107,8 @@ def parse_args(argv: list[str]) -> tuple[argparse.Namespace, list[str]]:
     check_options_files(petsc)
     if args.out is not None and not args.out.strip():
         raise UsageError("--out: an empty directory name")
-    if args.restart is not None:
-        if not args.restart.strip():
-            raise UsageError("--restart: an empty directory name")
-        if args.out is not None and Path(args.out).resolve() != Path(args.restart).resolve():
-            raise UsageError("--out: a restart writes on into the directory it continues "
-                             "(--restart DIR); leave --out out")
-        if args.check:
-            raise UsageError("--check: not with --restart (a restart solves)")
+    if args.restart is not None and not args.restart.strip():
+        raise UsageError("--restart: an empty directory name")
     return args, petsc
 
 
@@ -329,7 +323,7 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     out = Path(args.out) if args.out else Path(scene.output.dir)
     args.resume = None
     if args.restart is not None:
-        args.resume, out = find_restart(scene, Path(args.restart))
+        args.resume, out = find_restart(scene, args)
     problem = check_out_dir(out) or _overwrites_scene(out, scene.name, Path(args.scene))
     if problem is None and not args.check:
         try:                        # every rank: each writes its own piece of the series
@@ -362,11 +356,17 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     return scene, out
 
 
-def find_restart(scene, directory: Path):
+def find_restart(scene, args: argparse.Namespace):
     """(checkpoint, output directory) of --restart DIR: the newest whole checkpoint there, of
     this scene (UsageError or SceneError: exit 2)."""
     from .checkpoint import CheckpointError, check_scene, find
 
+    directory = Path(args.restart)
+    if args.out is not None and Path(args.out).resolve() != directory.resolve():
+        raise UsageError("--out: a restart writes on into the directory it continues "
+                         "(--restart DIR); leave --out out")
+    if args.check:
+        raise UsageError("--check: not with --restart (a restart solves)")
     if not directory.is_dir():
         raise UsageError(f"--restart: {directory} is not a directory")
     try:
