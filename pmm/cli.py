@@ -1,4 +1,5 @@
-"""Command line: python -m pmm SCENE.toml [--out DIR] [--check] [--quiet] [PETSc options].
+"""Command line: python -m pmm SCENE.toml [--out DIR] [--restart DIR] [--check] [--quiet]
+[PETSc options].
 
 Arguments that start with a single dash are PETSc options (with the value that follows, if it
 does not start with a dash and is not the scene file); the rest are pmm's own, long options only
