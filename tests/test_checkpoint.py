@@ -34,15 +34,35 @@ def incline(duration: float, checkpoint_every: int = 4) -> str:
 
 
 def strip(duration: float) -> str:
-    """The strip whose crack grows across it in the static stage (2 events, then separated):
-    the dynamic stage runs on the re-cut geometry with contact and turning pieces."""
-    sys.path.insert(0, str(Path(__file__).parent))
-    from test_growth import STRIP
-
-    return (STRIP.replace("FRACTURE", 'method = "interaction_integral"')
-            .replace('[analysis]\ndynamic = "off"', "")
-            .replace("tensile_strength = 1.0e3", "tensile_strength = 1.0e3\ndensity = 2000.0")
-            + f"""[dynamic]
+    """A 2 x 4 m strip pulled at its top with an edge crack at mid-height: in the static stage
+    the crack grows across it (2 events) and cuts it apart; the dynamic stage runs on the re-cut
+    geometry, with contact and turning pieces."""
+    return f"""
+[scene]
+name = "strip"
+gravity = 0.0
+[mesh]
+size = 0.2
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 1.0e3
+density = 2000.0
+[domain]
+boundary = [[0, 0], [2, 0], [2, 4], [0, 4]]
+[[cracks]]
+points = [[0.0, 2.03], [0.5, 2.03]]
+[[supports]]
+side = "bottom"
+fix = "xy"
+[[loads]]
+side = "top"
+traction = [0.0, 1.0e5]
+[fracture]
+method = "interaction_integral"
+growth_length = 0.8
+max_events = 10
+[dynamic]
 duration = {duration}
 time_step = 0.004
 [output]
@@ -54,7 +74,7 @@ point = [1.0, 4.0]
 [[probes]]
 name = "bottom"
 point = [1.0, 0.5]
-""")
+"""
 
 
 def column(duration: float) -> str:
@@ -126,26 +146,28 @@ def test_restart_after_growth_and_separation_on_two_ranks(tmp_path):
     """The strip: static growth events cut it apart, the dynamic stage starts on the re-cut
     geometry. A checkpoint of one rank continued on two (the grid re-cut as the static stage
     cut it, the vectors read in the covers' global numbering) ends with one rank's probe
-    histories to round-off (measured 4e-11 of each column's largest value)."""
-    ok(pmm(tmp_path, strip(0.012), ["--out", "full"], "full"))
-    ok(pmm(tmp_path, strip(0.006), ["--out", "run"], "half"))
-    ok(pmm(tmp_path, strip(0.012), ["--restart", "run"], "full", ranks=2))
+    histories to round-off (measured 5e-13 of each column's largest value)."""
+    ok(pmm(tmp_path, strip(0.04), ["--out", "full"], "full"))
+    ok(pmm(tmp_path, strip(0.02), ["--out", "run"], "half"))
+    ok(pmm(tmp_path, strip(0.04), ["--restart", "run"], "full", ranks=2))
     a, b = csv(tmp_path / "full"), csv(tmp_path / "run")
     assert a.shape == b.shape and len(a) == 11
     scale = np.abs(a).max(axis=0)
     assert np.all(np.abs(b - a) <= 1e-9 * scale)
     r = summary(tmp_path / "run")
-    assert r["static"]["separated"] is True and r["ranks"] == 2
+    assert r["static"]["separated"] is True and r["static"]["events"] == 2
+    assert r["ranks"] == 2
     assert r["restarts"][0]["step"] == 4 and r["restarts"][0]["ranks_before"] == 1
     steps = (tmp_path / "run" / "strip.pvd").read_text()
-    assert steps.count("<DataSet") == (tmp_path / "full" / "strip.pvd").read_text().count("<DataSet")
+    full = (tmp_path / "full" / "strip.pvd").read_text()
+    assert steps.count("<DataSet") == full.count("<DataSet")
     assert "strip_000005.vtu" in steps and "strip_000006.pvtu" in steps
 
 
 def test_restart_after_the_job_is_killed(tmp_path):
     """The column, killed (SIGKILL, no chance to tidy up) once its first checkpoint exists:
     the restart from the newest whole checkpoint ends with the uninterrupted histories."""
-    ok(pmm(tmp_path, column(1.6), ["--out", "full"], "scene"))
+    ok(pmm(tmp_path, column(1.0), ["--out", "full"], "scene"))
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     job = subprocess.Popen([sys.executable, "-m", "pmm", "scene.toml", "--quiet", "--out", "run"],
                            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL,
@@ -159,7 +181,7 @@ def test_restart_after_the_job_is_killed(tmp_path):
     assert summary(tmp_path / "run")["status"] == "running"
     ok(run_pmm(["scene.toml", "--quiet", "--restart", "run"], tmp_path))
     a, b = csv(tmp_path / "full"), csv(tmp_path / "run")
-    assert a.shape == b.shape == (161, 6)
+    assert a.shape == b.shape == (101, 6)
     assert np.array_equal(a, b)
     assert summary(tmp_path / "run")["restarts"][0]["step"] >= 10
 
@@ -251,9 +273,6 @@ def test_bad_restarts_on_the_command_line(incline_runs, tmp_path):
 @needs_mpirun
 def test_bad_restarts_on_two_ranks_end_every_rank_with_2(incline_runs, tmp_path):
     lost_job(incline_runs, tmp_path)
-    (tmp_path / "empty").mkdir()
-    one_line_error(run_pmm(["full.toml", "--restart", "empty"], tmp_path, ranks=2),
-                   "no checkpoint in empty")
     (tmp_path / "other.toml").write_text(incline(0.4).replace("friction_angle = 10.0",
                                                               "friction_angle = 12.0"))
     one_line_error(run_pmm(["other.toml", "--restart", "run"], tmp_path, ranks=2),

@@ -5,7 +5,6 @@ sliding on the incline, contact found again at every step)."""
 from __future__ import annotations
 
 import shutil
-import sys
 import tempfile
 import tomllib
 from pathlib import Path
