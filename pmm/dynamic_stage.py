@@ -33,6 +33,10 @@ rotation correction (pmm.fem.rotation: co-rotated strain, so a rigid turn leaves
 solved as a fixed point together with the open-close iteration, and the operator takes the
 turned stiffness when pieces have turned by TURN since it was built. The loads keep their
 reference directions.
+
+Checkpoints ([output] checkpoint_every): pmm.checkpoint writes the whole state after every
+n-th step; a stage built with ``resume`` (a checkpoint) takes it instead of computing a0 and
+goes on from the step after it, without recording the checkpoint's step again.
 """
 
 from __future__ import annotations
@@ -48,6 +52,7 @@ from .discretize import Discretization
 from .io import Summary
 from .log import logger
 from .problem import Problem
+from .profiling import phase
 from .scene import Scene
 from .solvers.dynamic import DynamicSolver, dynamic_options
 from .solvers.static import SolverError, StaticSolution
@@ -175,7 +180,8 @@ class DynamicStage:
                 self._record(written=self.step % self.every == 0 or self.t >= end)
                 if self.checkpoints is not None and self.checkpoints.due(self.t >= end):
                     t0 = time.perf_counter()
-                    path = self.checkpoints.write()
+                    with phase("output"):
+                        path = self.checkpoints.write()
                     self.timings["output"] += time.perf_counter() - t0
                     logger.info("dynamic step %d: t = %.4g s, checkpoint %s", self.step, self.t,
                                 path)
