@@ -164,6 +164,8 @@ def _first_difference(a: Any, b: Any, key: str) -> tuple[str, Any, Any] | None:
 def _show(value: Any) -> str:
     if value is None:
         return "absent"
+    if isinstance(value, float):
+        return f"{value:g}"
     text = json.dumps(value)
     return text if len(text) <= 60 else text[:57] + "..."
 
