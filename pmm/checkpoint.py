@@ -235,7 +235,7 @@ class Writer:
         self.root = Path(out_dir) / DIRECTORY
         self.geometry = geometry
         self.fingerprint = fingerprint(stage.disc)
-        # wall seconds of the run so far: the total when the stage began, plus the stage's
+        # the run's wall seconds when the stage began, and when that was
         self._total0 = (float(stage.timings.get("total", 0.0)), time.perf_counter())
 
     def due(self, final: bool) -> bool:
@@ -248,10 +248,14 @@ class Writer:
         st, comm = self.stage, self.stage.comm
         name = f"step_{st.step:06d}"
         tmp = self.root / f".{name}.tmp"
+        error = None
         if comm.rank == 0:
-            shutil.rmtree(tmp, ignore_errors=True)
-            tmp.mkdir(parents=True)
-        comm.Barrier()
+            try:
+                shutil.rmtree(tmp, ignore_errors=True)
+                tmp.mkdir(parents=True)
+            except OSError as err:
+                error = err
+        _raise_on_all(comm, error, tmp)
         arrays = state_arrays(st)
         pcomm = st.solver.comm
         viewer = PETSc.Viewer().createBinary(str(tmp / VECTORS), mode="w", comm=pcomm)
@@ -263,25 +267,34 @@ class Writer:
         viewer.destroy()
         comm.Barrier()
         if comm.rank == 0:
-            (tmp / (VECTORS + ".info")).unlink(missing_ok=True)
-            _fsync(tmp / VECTORS)
-            state = {"format": FORMAT, "pmm": _version(), "ranks": comm.size,
-                     "scene": to_json(scene_document(st.scene)), "geometry": self.geometry,
-                     "fingerprint": self.fingerprint, "dynamic": stage_record(st),
-                     "arrays": layout, "sha256": _sha256(tmp / VECTORS),
-                     "series": st.outputs.series(), "summary": to_json(st.summary.data),
-                     "timings": {**st.timings, "total": self._total0[0]
-                                 + time.perf_counter() - self._total0[1]}}
-            write_atomic(tmp / STATE, json.dumps(state, allow_nan=True) + "\n")
-            _fsync(tmp / STATE)
-            final = self.root / name
-            if final.exists():                      # a damaged one of a lost run
-                shutil.rmtree(final)
-            os.replace(tmp, final)
-            _fsync_dir(self.root)
-            self._prune(st.step)
-        comm.Barrier()
+            try:
+                self._finish(tmp, layout)
+            except OSError as err:
+                error = err
+        _raise_on_all(comm, error, self.root / name)
         return self.root / name
+
+    def _finish(self, tmp: Path, layout: dict[str, Any]) -> None:
+        """Rank 0: state.json next to the vectors, then the rename that makes it whole."""
+        st, comm = self.stage, self.stage.comm
+        name = tmp.name[1:-len(".tmp")]
+        (tmp / (VECTORS + ".info")).unlink(missing_ok=True)
+        _fsync(tmp / VECTORS)
+        state = {"format": FORMAT, "pmm": _version(), "ranks": comm.size,
+                 "scene": to_json(scene_document(st.scene)), "geometry": self.geometry,
+                 "fingerprint": self.fingerprint, "dynamic": stage_record(st),
+                 "arrays": layout, "sha256": _sha256(tmp / VECTORS),
+                 "series": st.outputs.series(), "summary": to_json(st.summary.data),
+                 "timings": {**st.timings, "total": self._total0[0]
+                             + time.perf_counter() - self._total0[1]}}
+        write_atomic(tmp / STATE, json.dumps(state, allow_nan=True) + "\n")
+        _fsync(tmp / STATE)
+        final = self.root / name
+        if final.exists():                      # a damaged one of a lost run
+            shutil.rmtree(final)
+        os.replace(tmp, final)
+        _fsync_dir(self.root)
+        self._prune(st.step)
 
     def _prune(self, step: int) -> None:
         """Keep the newest KEEP checkpoints up to ``step``; those after it (a lost run's, past
@@ -292,6 +305,17 @@ class Writer:
         for _, p in found:
             if p not in kept:
                 shutil.rmtree(p, ignore_errors=True)
+
+
+def _raise_on_all(comm, error: OSError | None, path: Path) -> None:
+    """Rank 0's file error, raised on every rank (collective): the run fails alike."""
+    from .solvers.static import SolverError
+
+    message = None if error is None else f"cannot write the checkpoint {path}: " \
+        f"{error.strerror or error}"
+    message = comm.bcast(message, root=0) if comm.size > 1 else message
+    if message is not None:
+        raise SolverError(message)
 
 
 def _view(viewer, values: np.ndarray, comm) -> None:
