@@ -144,6 +144,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
     check_solvable(scene)
     check_fracture(scene)
     t_start = time.perf_counter()
+    if resume is not None and comm.size > 1:     # rank 0 checked the vectors: its choice
+        resume = comm.bcast(resume, root=0)
     _make_out_dir(scene, out_dir, comm)
     summary = Summary(out_dir / "summary.json", scene.name, comm.size, comm=comm)
     summary.update(cracks=[{"points": [list(p) for p in c.points]} for c in scene.cracks])

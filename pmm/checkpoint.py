@@ -69,9 +69,10 @@ class Found:
 # -- finding and checking ---------------------------------------------------------------------
 
 
-def find(out_dir: Path) -> Found:
-    """The newest whole checkpoint of a run's output directory (no collectives: every rank
-    finds the same one). Raises CheckpointError."""
+def find(out_dir: Path, check_vectors: bool = True) -> Found:
+    """The newest whole checkpoint of a run's output directory (no collectives). Raises
+    CheckpointError. Without ``check_vectors`` the vectors' SHA-256 is not checked (the other
+    ranks of a run: rank 0 checks, and its choice is the one taken, pmm.analysis.run)."""
     root = Path(out_dir) / DIRECTORY
     entries = sorted(((int(m.group(1)), p) for p in (root.iterdir() if root.is_dir() else ())
                       if (m := _NAME.match(p.name)) and p.is_dir()), reverse=True)
@@ -81,13 +82,13 @@ def find(out_dir: Path) -> Found:
     skipped = []
     for _, path in entries:
         try:
-            return Found(path, read_state(path), skipped)
+            return Found(path, read_state(path, check_vectors), skipped)
         except CheckpointError as err:
             skipped.append(f"{path.name}: {err}")
     raise CheckpointError(f"no whole checkpoint in {root}: {skipped[0]}")
 
 
-def read_state(path: Path) -> dict[str, Any]:
+def read_state(path: Path, check_vectors: bool = True) -> dict[str, Any]:
     """The state of one checkpoint, after checking it is whole (raises CheckpointError)."""
     try:
         state = json.loads((path / STATE).read_text(encoding="utf-8"))
@@ -106,6 +107,8 @@ def read_state(path: Path) -> dict[str, Any]:
                if not isinstance(state["dynamic"], dict) or k not in state["dynamic"]]
     if missing:
         raise CheckpointError(f"{STATE} has no dynamic.{missing[0]}")
+    if not check_vectors:
+        return state
     try:
         digest = _sha256(path / VECTORS)
     except OSError as err:

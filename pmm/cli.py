@@ -370,8 +370,9 @@ def find_restart(scene, args: argparse.Namespace):
         raise UsageError("--check: not with --restart (a restart solves)")
     if not directory.is_dir():
         raise UsageError(f"--restart: {directory} is not a directory")
-    try:
-        found = find(directory)
+    from mpi4py import MPI
+    try:                            # rank 0 reads the vectors through; its choice is taken
+        found = find(directory, check_vectors=MPI.COMM_WORLD.rank == 0)
     except CheckpointError as err:
         raise UsageError(f"--restart: {err}") from None
     check_scene(scene, found)
