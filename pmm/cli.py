@@ -326,6 +326,8 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     if args.restart is not None:
         args.resume, out = find_restart(scene, args)
     problem = check_out_dir(out) or _overwrites_scene(out, scene.name, Path(args.scene))
+    if args.resume is not None and _same_file(out / "scene.toml", Path(args.scene)):
+        problem = None      # the resolved scene of the run it continues: rewritten the same
     if problem is None and not args.check:
         try:                        # every rank: each writes its own piece of the series
             out.mkdir(parents=True, exist_ok=True)
@@ -355,6 +357,13 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
                              f"-{err.name} or [solver] {err.name}") from None
         raise UsageError(err.message) from None
     return scene, out
+
+
+def _same_file(a: Path, b: Path) -> bool:
+    try:
+        return a.exists() and os.path.samefile(a, b)
+    except OSError:
+        return False
 
 
 def find_restart(scene, args: argparse.Namespace):

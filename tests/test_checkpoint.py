@@ -179,7 +179,8 @@ def test_restart_after_the_job_is_killed(tmp_path):
     job.send_signal(signal.SIGKILL)
     assert job.wait() == -signal.SIGKILL, "the run ended before it could be killed"
     assert summary(tmp_path / "run")["status"] == "running"
-    ok(run_pmm(["scene.toml", "--quiet", "--restart", "run"], tmp_path))
+    # the run's own resolved scene will do
+    ok(run_pmm(["run/scene.toml", "--quiet", "--restart", "run"], tmp_path))
     a, b = csv(tmp_path / "full"), csv(tmp_path / "run")
     assert a.shape == b.shape == (101, 6)
     assert np.array_equal(a, b)
