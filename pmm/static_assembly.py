@@ -14,6 +14,7 @@ from petsc4py import PETSc
 
 from .fem.ghost import ghost_matrices
 from .parallel.layout import Layout, build_layout
+from .parallel.patch import event_change, matrix_of_rows, owned_rows, patch_rows, vector_of_rows
 from .parallel.petsc import Distributed, patch_csr, patch_rhs
 from .profiling import phase
 from .system import static_contributions
@@ -115,7 +116,9 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     alone). Serial only; otherwise, or when the event changed more than covers or touched a
     ghost pair, a full assembly (``couplings`` as in ``assemble_static``)."""
     event = disc.event
-    if (comm.size > 1 or event is None or not event.edges_kept
+    if comm.size > 1:
+        return patch_static(problem, disc, previous, comm, couplings)
+    if (event is None or not event.edges_kept
             or getattr(previous.dist, "csr", None) is None
             or previous.layout.n_covers != len(event.covers.old_to_new)
             or not _ghosts_carried(previous, disc)):
@@ -138,6 +141,50 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     dist.rhs = patch_rhs(previous.dist.rhs, change.old_to_new, n, change.refound,
                          pc[contrib.f_piece], contrib.f)
     b = dist.vector_from_local(A, dist.rhs)
+    t4 = time.perf_counter()
+    return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
+                                         "matrix": t3 - t2, "vector": t4 - t3, "reused": True},
+                    previous.face_loads, len(disc.ghost))
+
+
+@phase("assembly")
+def patch_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
+                 couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
+    """The static system after a growth event on any number of ranks: the ``previous`` one's
+    owned rows patched in place of an assembly (pmm.parallel.patch); only the re-found nodes'
+    star pieces are integrated again, and room is made for the contact ``couplings``. A full
+    assembly when the event changed more than covers or touched a ghost-penalty pair."""
+    event = disc.event
+    if (event is None or not event.edges_kept
+            or previous.layout.n_covers != len(event.covers.old_to_new)
+            or not _ghosts_carried(previous, disc)):
+        return assemble_static(problem, disc, comm, previous.face_loads, couplings)
+    change = event.covers
+    n, pc = disc.covers.n, disc.covers.piece_covers
+    t0 = time.perf_counter()
+    g_owner, g_cov = _ghost_couplings(disc)
+    c_owner, c_cov = couplings if couplings is not None else (g_owner[:0], g_cov[:0])
+    all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
+    layout = build_layout(pc, n, comm.rank, comm.size,
+                          all_couplings if len(all_couplings[0]) else None)
+    t1 = time.perf_counter()
+    contrib = static_contributions(problem, disc, change.star, face_loads=previous.face_loads)
+    # the old contact couplings' rows hold room on covers that may be gone: built again too
+    old_room = change.old_to_new[previous.layout.all_coupling_covers[previous.n_ghost:]]
+    old_room = old_room[old_room >= 0]
+    t2 = time.perf_counter()
+    rows = getattr(previous.dist, "rows", None)
+    if rows is None:
+        rows = owned_rows(previous.A, previous.b)
+    dist = Distributed(layout, comm)
+    dist.rows = patch_rows(rows, event_change(change.old_to_new, n, change.refound,
+                                              pc[contrib.k_piece], contrib.K,
+                                              pc[contrib.f_piece], contrib.f, c_cov, old_room),
+                           comm)
+    A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
+    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
+    t3 = time.perf_counter()
+    b = vector_of_rows(A, dist.rows, dist.lgmap)
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": True},

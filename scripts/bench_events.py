@@ -1,0 +1,183 @@
+#!/usr/bin/env python
+"""Benchmark of a crack-growth event against a full rebuild, on any number of ranks.
+
+The plate: 16 x 16 m, an inclined centre crack with a face pressure, fixed at the bottom and
+pulled at the top, with about N pieces. One event grows the tip by three elements. Timed, each
+the best of ``--repeat``, as the slowest rank:
+
+- rebuild: ``discretize`` of the grown plate plus ``assemble_static`` (layout, contributions,
+  matrix, vector);
+- event: ``rediscretize`` plus ``reassemble_static``, which patches the previous system's owned
+  rows (pmm.parallel.patch) on any number of ranks. The previous system is a patched one (it
+  keeps its rows); the one-time cost of taking the rows out of a fully assembled matrix is
+  reported apart ("first event").
+
+It checks that the patched system equals the rebuilt one (matrix and right-hand side, owned
+rows, to 1e-13 of the largest entry). The goal: the event under 5% of the rebuild at 500k pieces
+on 1 and 2 ranks.
+
+    python scripts/bench_events.py --sizes 100k,500k
+    mpirun -n 2 python scripts/bench_events.py --sizes 100k,500k --json /tmp/events.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from dataclasses import replace
+
+import petsc4py
+
+petsc4py.init(sys.argv)
+
+import numpy as np  # noqa: E402
+from petsc4py import PETSc  # noqa: E402
+from scipy.sparse import csr_matrix  # noqa: E402
+
+from pmm.discretize import discretize, rediscretize  # noqa: E402
+from pmm.geometry.grid import SQRT3  # noqa: E402
+from pmm.parallel.patch import owned_rows  # noqa: E402
+from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
+                         body_polygon)
+from pmm.static_assembly import assemble_static, reassemble_static  # noqa: E402
+
+SIZE = 16.0
+CRACK = np.array([[-0.71, -0.69], [0.7, 0.72]])
+DIRECTION = np.array([0.35, -0.03]) / np.hypot(0.35, -0.03)
+
+
+def plate(target_pieces: int) -> Problem:
+    """The cracked plate with about ``target_pieces`` pieces."""
+    h = float(np.sqrt(SIZE * SIZE / (SQRT3 / 4.0 * target_pieces)))
+    a = SIZE / 2
+    return Problem(h=h, bodies=[body_polygon([(-a, -a), (a, -a), (a, a), (-a, a)])],
+                   body_material=np.array([0]), materials=[MaterialData(1e7, 0.3, 20e3)],
+                   cracks=[CrackData(CRACK, pressure=1e4)],
+                   dirichlet=[Dirichlet(np.array([[0, 0, -a, -a, a, -a]], float), "xy")],
+                   neumann=[Neumann(np.array([[0, 0, -a, a, a, a]], float),
+                                    traction=(0.0, 1e4))])
+
+
+def grow(problem: Problem, length: float) -> tuple[Problem, np.ndarray]:
+    """The plate after its tip grew by ``length`` (and the new segment)."""
+    pts = problem.cracks[0].points
+    to = pts[-1] + length * DIRECTION
+    crack = replace(problem.cracks[0], points=np.vstack([pts, to]))
+    return replace(problem, cracks=[crack]), np.stack([pts[-1], to])
+
+
+def slowest(comm, t: float) -> float:
+    return comm.tompi4py().allreduce(t, op=max_op())
+
+
+def max_op():
+    from mpi4py import MPI
+    return MPI.MAX
+
+
+def timed(comm, fn):
+    comm.barrier()
+    t0 = time.perf_counter()
+    out = fn()
+    return out, slowest(comm, time.perf_counter() - t0)
+
+
+def difference(a, b, n_covers: int) -> tuple[float, float]:
+    """Largest differences of the owned rows of two systems, relative to the largest entry
+    (matrix, right-hand side), over the ranks."""
+    ra, rb = owned_rows(a.A, a.b), owned_rows(b.A, b.b)
+    shape = (len(ra.indptr) - 1, 2 * n_covers)
+    diff = (csr_matrix((ra.data, ra.indices, ra.indptr), shape=shape)
+            - csr_matrix((rb.data, rb.indices, rb.indptr), shape=shape))
+    da = np.abs(diff.data).max(initial=0.0)
+    mpi = a.dist.comm.tompi4py()
+    scale = mpi.allreduce(np.abs(rb.data).max(initial=0.0), op=max_op())
+    fscale = mpi.allreduce(np.abs(rb.rhs).max(initial=0.0), op=max_op())
+    dm = mpi.allreduce(float(da), op=max_op()) / scale
+    df = mpi.allreduce(float(np.abs(ra.rhs - rb.rhs).max(initial=0.0)), op=max_op()) / fscale
+    return dm, df
+
+
+def run(target: int, comm, repeat: int) -> dict:
+    p0 = plate(target)
+    d0 = discretize(p0)
+    base = assemble_static(p0, d0, comm)
+    # a patched starting point (it keeps its rows, as after any earlier event)
+    pa, seg_a = grow(p0, 1.5 * p0.h)
+    da, _ = rediscretize(pa, d0, [seg_a])
+    first, t_first = timed(comm, lambda: reassemble_static(pa, da, base, comm))
+    base.destroy()
+    p1, seg = grow(pa, 3.0 * p0.h)
+    best = {"rebuild": np.inf, "event": np.inf}
+    split = {}
+    for _ in range(repeat):
+        fresh, t_geom = timed(comm, lambda: discretize(p1))
+        full, t_asm = timed(comm, lambda: assemble_static(p1, fresh, comm))
+        if t_geom + t_asm < best["rebuild"]:
+            best["rebuild"] = t_geom + t_asm
+            split["rebuild"] = {"geometry": t_geom, **full.timings}
+        (d1, stats), t_regeom = timed(comm, lambda: rediscretize(p1, da, [seg]))
+        patched, t_patch = timed(comm, lambda: reassemble_static(p1, d1, first, comm))
+        if t_regeom + t_patch < best["event"]:
+            best["event"] = t_regeom + t_patch
+            split["event"] = {"geometry": t_regeom, **patched.timings}
+        dm, df = difference(patched, full, d1.covers.n)
+        full.destroy()
+        patched.destroy()
+    first.destroy()
+    return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": len(d1.pieces),
+            "covers": int(d1.covers.n), "event_stats": stats, "rebuild_s": best["rebuild"],
+            "event_s": best["event"], "ratio": best["event"] / best["rebuild"],
+            "first_event_assembly_s": t_first, "split": split,
+            "matrix_difference": dm, "rhs_difference": df}
+
+
+def parse_size(text: str) -> int:
+    text = text.strip().lower()
+    scale = {"k": 1_000, "m": 1_000_000}.get(text[-1], 1)
+    return int(float(text.rstrip("km")) * scale)
+
+
+def main(argv: list[str]) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="100k,500k")
+    ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument("--json", default=None)
+    args, _ = ap.parse_known_args(argv)
+    comm = PETSc.COMM_WORLD
+    root = comm.rank == 0
+    results = []
+    for s in [x for x in args.sizes.split(",") if x.strip()]:
+        r = run(parse_size(s), comm, args.repeat)
+        results.append(r)
+        if root:
+            st, sp = r["event_stats"], r["split"]
+            fmt = lambda d: ", ".join(f"{k} {v:.4f}" for k, v in d.items()  # noqa: E731
+                                      if k != "reused")
+            print(f"== {s} pieces on {comm.size} rank(s): {r['pieces']} pieces, {r['covers']} "
+                  f"covers, the event re-cut {st['triangles_recut']} triangles and re-found "
+                  f"{st['covers_refound']} covers")
+            print(f"  rebuild {r['rebuild_s']:.4f} s ({fmt(sp['rebuild'])})")
+            print(f"  event   {r['event_s']:.4f} s ({fmt(sp['event'])}; "
+                  f"{'patched' if sp['event']['reused'] else 'ASSEMBLED IN FULL'})")
+            print(f"  event/rebuild {r['ratio']:.3f} (goal <= 0.05 at 500k); first event's "
+                  f"assembly after a full one {r['first_event_assembly_s']:.4f} s")
+            print(f"  patched - rebuilt: matrix {r['matrix_difference']:.1e}, right-hand side "
+                  f"{r['rhs_difference']:.1e} (of the largest entry)")
+    if root:
+        print("\nsize | ranks | pieces | rebuild s | event s | event/rebuild")
+        for r in results:
+            print(f"{r['target']} | {r['ranks']} | {r['pieces']} | {r['rebuild_s']:.4f} | "
+                  f"{r['event_s']:.4f} | {r['ratio']:.3f}")
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(results, f, indent=2, default=float)
+    bad = any(r["matrix_difference"] > 1e-13 or r["rhs_difference"] > 1e-13
+              or not r["split"]["event"]["reused"] for r in results)
+    return 1 if bad else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
