@@ -11,11 +11,14 @@ from dataclasses import dataclass
 
 import numpy as np
 from petsc4py import PETSc
+from scipy.sparse import csr_matrix
 
 from .fem.ghost import ghost_matrices
+from .geometry.covers import star_pieces
 from .parallel.layout import Layout, build_layout
-from .parallel.patch import event_change, matrix_of_rows, owned_rows, patch_rows, vector_of_rows
-from .parallel.petsc import Distributed, patch_csr, patch_rhs
+from .parallel.patch import (cover_band, event_change, matrix_of_rows, owned_rows, patch_rows,
+                             serial_rows, vector_of_rows)
+from .parallel.petsc import Distributed
 from .profiling import phase
 from .system import static_contributions
 
@@ -50,21 +53,17 @@ def _ghost_couplings(disc) -> tuple[np.ndarray, np.ndarray]:
     return g[:, 0], np.concatenate([pc[g[:, 0]], pc[g[:, 1]]], axis=1).reshape(-1, 6)
 
 
-def _ghosts_carried(previous: Assembly, disc) -> bool:
-    """Whether the previous CSR's ghost-penalty entries hold as they are after the event: the
-    same pairs, none on a cover whose rows the patch builds again."""
-    old = previous.layout.all_coupling_covers[:previous.n_ghost]
-    if len(old) != len(disc.ghost):
-        return False
-    if len(old) == 0:
-        return True
-    change = disc.event.covers
-    mapped = change.old_to_new[old]
-    new = _ghost_couplings(disc)[1]
-    if (mapped < 0).any() or np.isin(new, disc.covers.piece_covers[change.star]).any():
-        return False
-    rows = lambda a: a[np.lexsort(a.T[::-1])]  # noqa: E731
-    return bool(np.array_equal(rows(mapped), rows(new)))
+def _ghost_changes(previous: Assembly, old_to_new: np.ndarray, new: np.ndarray) -> np.ndarray:
+    """The kept covers (new ids) of the ghost-penalty pairs that the event added or removed:
+    their blocks must be summed anew. Pairs on the same covers before and after are the same
+    pieces' (a re-cut piece has only re-found covers), so their values are carried."""
+    old = old_to_new[previous.layout.all_coupling_covers[:previous.n_ghost]]
+    both = np.concatenate([old, new])
+    if not len(both):
+        return np.zeros(0, np.int64)
+    _, inverse, count = np.unique(both, axis=0, return_inverse=True, return_counts=True)
+    changed = both[count[inverse.ravel()] == 1].ravel()
+    return np.unique(changed[changed >= 0])
 
 
 @phase("assembly")
@@ -110,54 +109,15 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
 @phase("assembly")
 def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
                       couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
-    """The static system after a growth event (``disc`` from ``rediscretize``), reusing the
-    ``previous`` one's CSR and right-hand side: only the re-found nodes' star pieces are
-    integrated again (ghost-penalty entries are carried when the event leaves their pairs
-    alone). Serial only; otherwise, or when the event changed more than covers or touched a
-    ghost pair, a full assembly (``couplings`` as in ``assemble_static``)."""
-    event = disc.event
-    if comm.size > 1:
-        return patch_static(problem, disc, previous, comm, couplings)
-    if (event is None or not event.edges_kept
-            or getattr(previous.dist, "csr", None) is None
-            or previous.layout.n_covers != len(event.covers.old_to_new)
-            or not _ghosts_carried(previous, disc)):
-        return assemble_static(problem, disc, comm, previous.face_loads, couplings)
-    change = event.covers
-    n = disc.covers.n
-    t0 = time.perf_counter()
-    layout = build_layout(disc.covers.piece_covers, n, comm.rank, comm.size,
-                          _ghost_couplings(disc) if len(disc.ghost) else None)
-    t1 = time.perf_counter()
-    contrib = static_contributions(problem, disc, change.star, face_loads=previous.face_loads)
-    t2 = time.perf_counter()
-    dist = Distributed(layout, comm)
-    pc = disc.covers.piece_covers
-    dist.csr = patch_csr(previous.dist.csr, change.old_to_new, n, change.refound,
-                         pc[contrib.k_piece], contrib.K)
-    A = dist.matrix_from_csr(dist.csr)
-    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
-    t3 = time.perf_counter()
-    dist.rhs = patch_rhs(previous.dist.rhs, change.old_to_new, n, change.refound,
-                         pc[contrib.f_piece], contrib.f)
-    b = dist.vector_from_local(A, dist.rhs)
-    t4 = time.perf_counter()
-    return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
-                                         "matrix": t3 - t2, "vector": t4 - t3, "reused": True},
-                    previous.face_loads, len(disc.ghost))
-
-
-@phase("assembly")
-def patch_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
-                 couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
-    """The static system after a growth event on any number of ranks: the ``previous`` one's
-    owned rows patched in place of an assembly (pmm.parallel.patch); only the re-found nodes'
-    star pieces are integrated again, and room is made for the contact ``couplings``. A full
-    assembly when the event changed more than covers or touched a ghost-penalty pair."""
+    """The static system after a growth event (``disc`` from ``rediscretize``) on any number of
+    ranks: the ``previous`` one's owned rows patched in place of an assembly
+    (pmm.parallel.patch). Only the blocks on the re-found covers and on the covers of the
+    ghost-penalty pairs the event changed are summed anew, from the pieces of those covers'
+    stars and their pairs; room is made for the contact ``couplings`` (as in
+    ``assemble_static``). A full assembly when the event changed more than covers."""
     event = disc.event
     if (event is None or not event.edges_kept
-            or previous.layout.n_covers != len(event.covers.old_to_new)
-            or not _ghosts_carried(previous, disc)):
+            or previous.layout.n_covers != len(event.covers.old_to_new)):
         return assemble_static(problem, disc, comm, previous.face_loads, couplings)
     change = event.covers
     n, pc = disc.covers.n, disc.covers.piece_covers
@@ -168,23 +128,42 @@ def patch_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     layout = build_layout(pc, n, comm.rank, comm.size,
                           all_couplings if len(all_couplings[0]) else None)
     t1 = time.perf_counter()
-    contrib = static_contributions(problem, disc, change.star, face_loads=previous.face_loads)
+    ghosted = _ghost_changes(previous, change.old_to_new, g_cov)
+    redo = np.union1d(change.refound, ghosted)
+    star = change.star
+    if len(ghosted):
+        star = np.union1d(star, star_pieces(disc.grid, disc.pieces,
+                                            np.unique(disc.covers.node[ghosted])))
+    contrib = static_contributions(problem, disc, star, face_loads=previous.face_loads)
+    on_redo = np.flatnonzero(np.isin(g_cov, redo).any(axis=1))
+    pairs = disc.ghost[on_redo]
+    ghost_K = ghost_matrices(disc.grid, disc.pieces.tri, pairs,
+                             problem.D()[disc.material[pairs[:, 0]]])
     # the old contact couplings' rows hold room on covers that may be gone: built again too
     old_room = change.old_to_new[previous.layout.all_coupling_covers[previous.n_ghost:]]
-    old_room = old_room[old_room >= 0]
     t2 = time.perf_counter()
+    band = cover_band(pc[star], all_couplings[1])   # carried pieces: the old band
     rows = getattr(previous.dist, "rows", None)
-    if rows is None:
-        rows = owned_rows(previous.A, previous.b)
+    if rows is None:    # the previous system was assembled in full: take its rows out once
+        old_band = cover_band(previous.layout.all_piece_covers,
+                              previous.layout.all_coupling_covers)
+        if comm.size == 1:
+            csr = previous.dist.csr
+            rows = serial_rows(csr.indptr, csr.indices, csr.data, previous.dist.rhs, old_band)
+        else:
+            rows = owned_rows(previous.A, previous.b, old_band)
     dist = Distributed(layout, comm)
-    dist.rows = patch_rows(rows, event_change(change.old_to_new, n, change.refound,
-                                              pc[contrib.k_piece], contrib.K,
-                                              pc[contrib.f_piece], contrib.f, c_cov, old_room),
-                           comm)
+    dist.rows = patch_rows(rows, event_change(
+        change.old_to_new, n, change.refound, redo,
+        [(pc[contrib.k_piece], contrib.K), (g_cov[on_redo], ghost_K)],
+        pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
     b = vector_of_rows(A, dist.rows, dist.lgmap)
+    if comm.size == 1:      # the one-rank CSR and sums, as a full assembly keeps them
+        r = dist.rows
+        dist.csr, dist.rhs = csr_matrix((r.d_val, r.d_idx, r.d_ptr), shape=(2 * n,) * 2), r.rhs
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": True},

@@ -57,6 +57,7 @@ class StaticStage:
         self.disc: Discretization | None = None
         self.bulk: Assembly | None = None      # kept from one step to the next (PETSc objects)
         self.bulk_current = False              # the bulk system matches the discretization
+        self.bulk_disc: Discretization | None = None   # the discretization it was built on
         self.levels = scene.water.levels() if scene.water is not None else (None,)
         self.critical_level: float | None = None   # the level at which growth first started
         self.max_events_reached = False
@@ -204,9 +205,11 @@ class StaticStage:
         pairs = couplings(points, disc) if points is not None else None
         if not self.bulk_current:      # else only the water rose: the bulk system stands
             previous = self.bulk
+            # patched only across an event: on the same discretization the face loads changed
             self.bulk = (assemble_static(problem, disc, world, self.law is None, pairs)
-                         if previous is None else
+                         if previous is None or self.bulk_disc is disc else
                          reassemble_static(problem, disc, previous, world, pairs))
+            self.bulk_disc = disc
             if previous is not None:
                 previous.destroy()
             self.bulk_current = self.law is not None or not problem.cracks

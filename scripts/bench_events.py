@@ -87,13 +87,11 @@ def timed(comm, fn):
 def difference(a, b, n_covers: int) -> tuple[float, float]:
     """Largest differences of the owned rows of two systems, relative to the largest entry
     (matrix, right-hand side), over the ranks."""
-    ra, rb = owned_rows(a.A, a.b), owned_rows(b.A, b.b)
-    shape = (len(ra.indptr) - 1, 2 * n_covers)
-    diff = (csr_matrix((ra.data, ra.indices, ra.indptr), shape=shape)
-            - csr_matrix((rb.data, rb.indices, rb.indptr), shape=shape))
+    ra, rb = owned_rows(a.A, a.b, 0), owned_rows(b.A, b.b, 0)
+    diff = ra.csr(n_covers) - rb.csr(n_covers)
     da = np.abs(diff.data).max(initial=0.0)
     mpi = a.dist.comm.tompi4py()
-    scale = mpi.allreduce(np.abs(rb.data).max(initial=0.0), op=max_op())
+    scale = mpi.allreduce(np.abs(rb.d_val).max(initial=0.0), op=max_op())
     fscale = mpi.allreduce(np.abs(rb.rhs).max(initial=0.0), op=max_op())
     dm = mpi.allreduce(float(da), op=max_op()) / scale
     df = mpi.allreduce(float(np.abs(ra.rhs - rb.rhs).max(initial=0.0)), op=max_op()) / fscale

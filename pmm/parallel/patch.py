@@ -22,27 +22,71 @@ from petsc4py import PETSc
 from scipy.sparse import csr_matrix
 
 from .layout import cover_ranges
-from .petsc import BS, _dof_map, _ramp, element_dofs
+from .petsc import BS, element_dofs
 
 
 @dataclass
 class OwnedRows:
-    """A rank's owned rows of the assembled system: covers [lo, hi), scalar rows BS * (hi - lo)
-    in CSR with global columns (sorted in each row), and the right-hand side there."""
+    """A rank's owned rows of the assembled system, covers [lo, hi) (scalar rows BS * (hi - lo)),
+    split as PETSc keeps them: the diagonal block (columns local to the range) and the
+    off-diagonal one (global columns), each CSR with sorted columns, and the right-hand side.
+    ``band``: no entry joins two covers further apart (the rows far from the range's ends have
+    no off-diagonal entries)."""
 
     lo: int
     hi: int
-    indptr: np.ndarray
-    indices: np.ndarray
-    data: np.ndarray
+    d_ptr: np.ndarray
+    d_idx: np.ndarray
+    d_val: np.ndarray
+    o_ptr: np.ndarray
+    o_idx: np.ndarray
+    o_val: np.ndarray
     rhs: np.ndarray
+    band: int
+
+    def csr(self, n_covers: int) -> csr_matrix:
+        """The rows with global columns (to compare systems)."""
+        n = len(self.d_ptr) - 1
+        r = np.arange(n)
+        rows = np.concatenate([np.repeat(r, np.diff(self.d_ptr)), np.repeat(r, np.diff(self.o_ptr))])
+        cols = np.concatenate([self.d_idx.astype(np.int64) + BS * self.lo, self.o_idx])
+        return csr_matrix((np.concatenate([self.d_val, self.o_val]), (rows, cols)),
+                          shape=(n, BS * n_covers))
 
 
-def owned_rows(A: PETSc.Mat, b: PETSc.Vec) -> OwnedRows:
-    """The owned rows of an assembled matrix and vector (copies)."""
+def split_rows(lo: int, hi: int, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
+               rhs: np.ndarray, band: int) -> OwnedRows:
+    """OwnedRows of rows in CSR with global columns (sorted in each row)."""
+    c0, c1 = BS * lo, BS * hi
+    diag = (indices >= c0) & (indices < c1)
+    cum = np.concatenate([[0], np.cumsum(diag)])
+    d_ptr = cum[indptr].astype(PETSc.IntType)
+    o_ptr = (np.asarray(indptr) - d_ptr).astype(PETSc.IntType)
+    return OwnedRows(lo, hi, d_ptr, (indices[diag] - c0).astype(PETSc.IntType), data[diag],
+                     o_ptr, indices[~diag].astype(PETSc.IntType), data[~diag], rhs, band)
+
+
+def owned_rows(A: PETSc.Mat, b: PETSc.Vec, band: int) -> OwnedRows:
+    """The owned rows of an assembled matrix and vector (copies; one pass over the entries)."""
     lo, hi = (r // BS for r in A.getOwnershipRange())
     indptr, indices, data = A.getValuesCSR()
-    return OwnedRows(lo, hi, indptr, indices, data, b.getArray(readonly=True).copy())
+    return split_rows(lo, hi, indptr, indices, data, b.getArray(readonly=True).copy(), band)
+
+
+def serial_rows(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, rhs: np.ndarray,
+                band: int) -> OwnedRows:
+    """OwnedRows of a one-rank system's CSR and right-hand side (shared, no copy)."""
+    n = (len(indptr) - 1) // BS
+    empty = np.zeros(len(indptr), PETSc.IntType)
+    return OwnedRows(0, n, indptr.astype(PETSc.IntType, copy=False),
+                     indices.astype(PETSc.IntType, copy=False), data, empty,
+                     np.zeros(0, PETSc.IntType), np.zeros(0), rhs, band)
+
+
+def cover_band(*elements: np.ndarray) -> int:
+    """The largest cover-id span of any element (rows of global covers)."""
+    return max((int((e.max(axis=1) - e.min(axis=1)).max()) for e in elements if len(e)),
+               default=0)
 
 
 @dataclass(frozen=True)
@@ -51,140 +95,219 @@ class EventChange:
 
     old_to_new: np.ndarray          # (old ncovers,) new id, -1: found again
     n_covers: int                   # the new count
-    refound: np.ndarray             # new ids of the covers found again
-    touched: np.ndarray             # covers whose rows are built again (refound included)
-    rows: np.ndarray                # entries on a re-found cover: global dofs and values
+    redo: np.ndarray                # (ncovers,) bool: the blocks on these covers are summed anew
+    touched: np.ndarray             # covers whose rows are built again (the redo ones included)
+    rows: np.ndarray                # entries on a redo cover: global dofs and values
     cols: np.ndarray
     vals: np.ndarray
     f_dofs: np.ndarray              # right-hand side entries on re-found covers
     f_vals: np.ndarray
     room: np.ndarray                # (m, k) cover groups whose blocks must be in the pattern
+    band: int                       # the largest cover span of the new system's elements
 
 
-def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray,
-                 elem_covers: np.ndarray, Ke: np.ndarray, f_covers: np.ndarray,
-                 fe: np.ndarray, room: np.ndarray | None = None,
+def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray, redo: np.ndarray,
+                 elements: list[tuple[np.ndarray, np.ndarray]], f_covers: np.ndarray,
+                 fe: np.ndarray, band: int, room: np.ndarray | None = None,
                  also: np.ndarray | None = None) -> EventChange:
-    """The change from the star elements: matrices Ke (m, 6, 6) on global covers (m, 3), vectors
-    fe (q, 6) on (q, 3); ``room``: groups of covers (contact couplings) to make room for;
-    ``also``: more covers whose rows are built again (those that held room for couplings that
-    may have gone)."""
+    """The change: the covers found again (``refound``, new ids) take the sums of the vectors fe
+    (q, 2k) on (q, k) covers; every block on a ``redo`` cover (the re-found ones and those whose
+    couplings changed) takes the sums of the ``elements`` [(covers (m, k), matrices
+    (m, 2k, 2k)), ...], which must hold every element on those covers. ``room``: groups of covers
+    (contact couplings) to make room for; ``also``: more covers whose rows are built again
+    (those that held room for couplings that may have gone)."""
+    is_redo = np.zeros(n_covers, dtype=bool)
+    is_redo[redo] = True
     is_new = np.zeros(n_covers, dtype=bool)
     is_new[refound] = True
-    new_dof = np.repeat(is_new, BS)
-    dofs = element_dofs(elem_covers)
-    rows = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
-    cols = np.tile(dofs, (1, dofs.shape[1])).ravel()
-    sel = new_dof[rows] | new_dof[cols]
+    rows, cols, vals, covers = [], [], [], [np.asarray(redo).ravel()]
+    for ec, Ke in elements:
+        dofs = element_dofs(ec)
+        r = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
+        c = np.tile(dofs, (1, dofs.shape[1])).ravel()
+        sel = is_redo[r // BS] | is_redo[c // BS]
+        rows.append(r[sel])
+        cols.append(c[sel])
+        vals.append(Ke.reshape(-1)[sel])
+        covers.append(ec.ravel())
     fd = element_dofs(f_covers).ravel()
-    fsel = new_dof[fd]
+    fsel = is_new[fd // BS]
     room = np.zeros((0, 6), np.int64) if room is None else room
     also = np.zeros(0, np.int64) if also is None else np.asarray(also).ravel()
-    touched = np.unique(np.concatenate([refound, elem_covers.ravel(), room.ravel(), also]))
-    return EventChange(old_to_new, n_covers, np.asarray(refound), touched, rows[sel], cols[sel],
-                       Ke.reshape(-1)[sel], fd[fsel], fe.reshape(-1)[fsel], room)
+    touched = np.unique(np.concatenate(covers + [room.ravel(), also]))
+    return EventChange(old_to_new, n_covers, is_redo, touched, np.concatenate(rows),
+                       np.concatenate(cols), np.concatenate(vals), fd[fsel],
+                       fe.reshape(-1)[fsel], room, band)
 
 
-def _segment(old: OwnedRows, new: np.ndarray, s: int, e: int) -> tuple:
-    """The old rows of covers lo + s .. lo + e (views): (new ids (-1: gone), row lengths,
-    columns (old numbering), values, rhs)."""
-    d0, d1 = BS * s, BS * e
-    a, b = old.indptr[d0], old.indptr[d1]
-    return (new[s:e], np.diff(old.indptr[d0:d1 + 1]), old.indices[a:b], old.data[a:b],
-            old.rhs[d0:d1])
-
-
-def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray, mpi) -> list[tuple]:
-    """The old rows of the kept covers that fall in this rank's new range ``bounds``, as
-    segments in cover order (``_segment``): its own, and those its neighbours send (the few
-    covers whose owner changed with the ranges)."""
+def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
+             mpi) -> tuple[tuple[int, int], list[tuple]]:
+    """Which old rows stay on this rank (a range s..e of its old covers; the gone covers among
+    them are marked -1 by the map), and the rows of kept covers that come from other ranks (the
+    few whose owner changed with the ranges): (new ids, row lengths, global columns (old
+    numbering), values, rhs)."""
     new = old_to_new[old.lo:old.hi]
     dest = np.where(new >= 0, np.searchsorted(bounds, new, side="right") - 1, -1)
     rank, size = mpi.rank, mpi.size
     stay = np.flatnonzero(dest == rank)
-    own = _segment(old, new, stay[0], stay[-1] + 1) if len(stay) else None
+    own = (int(stay[0]), int(stay[-1]) + 1) if len(stay) else (0, 0)
     if size == 1:
-        return [own] if own is not None else []
+        return own, []
     leaving = (dest >= 0) & (dest != rank)
-    got = [None] * size
-    if mpi.allreduce(int(leaving.any()), op=MPI.MAX):
-        out = [None] * size
-        for r in np.unique(dest[leaving]):
-            c = np.flatnonzero(dest == r)
-            s = _segment(old, new, c[0], c[-1] + 1)
-            out[r] = tuple(np.array(x) for x in s)        # copies: they are sent
-        got = mpi.alltoall(out)
-    got[rank] = own
-    return [g for g in got if g is not None]
+    if not mpi.allreduce(int(leaving.any()), op=MPI.MAX):
+        return own, []
+    out = [None] * size
+    for r in np.unique(dest[leaving]):
+        c = np.flatnonzero(dest == r)
+        ln, cols, vals = _rows_at(old, c)
+        out[r] = (new[c], ln, cols, vals, old.rhs[_dofs(c)])
+    got = mpi.alltoall(out)
+    return own, [g for g in got if g is not None]
 
 
 def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRows:
-    """This rank's owned rows after the event (new numbering, new ranges)."""
+    """This rank's owned rows after the event (new numbering, new ranges).
+
+    Rows further than the band from the ranges' ends and from the covers found again hold only
+    diagonal-block entries whose columns all shift with their row: they are copied in a few
+    long runs, each with one offset added to its columns. All other rows (the event's, the
+    ends', those that changed rank) are built again through a small sparse sum."""
     mpi = comm.tompi4py()
-    bounds = cover_ranges(change.n_covers, mpi.size)
+    N, N_old = change.n_covers, len(change.old_to_new)
+    o2n = change.old_to_new
+    bounds = cover_ranges(N, mpi.size)
     lo, hi = int(bounds[mpi.rank]), int(bounds[mpi.rank + 1])
     m = hi - lo
-    segments = _migrate(old, change.old_to_new, bounds, mpi)
-    colmap = _dof_map(change.old_to_new, old.indices.dtype)
+    (s0, s1), received = _migrate(old, o2n, bounds, mpi)
+    band = max(change.band, old.band + abs(N - N_old))
+
+    ids = o2n[old.lo + s0:old.lo + s1]             # the own old rows' new ids (-1: gone)
+    kept_old = np.flatnonzero(ids >= 0) + s0       # their positions in the old range
+    kept_new = ids[kept_old - s0]                  # and their new ids (increasing)
     touched = np.zeros(m, dtype=bool)
     t = change.touched
     touched[t[(t >= lo) & (t < hi)] - lo] = True
+    touched[:band if lo > 0 else 0] = True         # near the ends of the new range
+    touched[max(m - band, 0) if hi < N else m:] = True
 
-    # rows built again: kept entries of touched kept covers, the star's entries, the room
+    def touch_old(a: int, b: int) -> None:         # old global covers a..b of the own rows
+        k = o2n[max(a, old.lo + s0):max(min(b, old.lo + s1), old.lo + s0)]
+        k = k[(k >= lo) & (k < hi)]
+        touched[k - lo] = True
+
+    if old.lo > 0:                                  # near the ends of the old range
+        touch_old(old.lo, old.lo + band)
+    if old.hi < N_old:
+        touch_old(old.hi - band, old.hi)
+    gone = np.flatnonzero(o2n < 0)                  # near the covers found again
+    if len(gone):
+        cut = np.flatnonzero(np.diff(gone) > 1) + 1
+        for g0, g1 in zip(gone[np.concatenate([[0], cut])], gone[np.concatenate([cut - 1, [-1]])]):
+            touch_old(int(g0) - band, int(g1) + band + 1)
+    for r_ids, *_ in received:
+        touched[r_ids - lo] = True
+    own = np.zeros(m, dtype=bool)
+    own[kept_new - lo] = True
+    copy = own & ~touched
+
+    # rows built again: kept entries of touched rows, the rows that came, the star, the room
     rows = change.rows - BS * lo
     mine = (rows >= 0) & (rows < BS * m)
     room_r, room_c = _room(change.room, lo, hi)
     parts_r, parts_c = [rows[mine], room_r], [change.cols[mine], room_c]
     parts_v = [change.vals[mine], np.zeros(len(room_r))]
     rhs = np.zeros(BS * m)
-    copies = []
-    for ids, ln, idx, val, rh in segments:
-        ptr = np.concatenate([[0], np.cumsum(ln)])
-        pos = np.flatnonzero(ids >= 0)
-        kpos = ids[pos] - lo
-        kt = touched[kpos]
-        r_old = _dofs(pos[kt])
-        a, b = ptr[r_old], ptr[r_old + 1]
-        src = np.repeat(a, b - a) + _ramp(b - a)
-        c_new = colmap[idx[src]]
+    t_own = np.flatnonzero(own & touched)           # touched rows with old rows here
+    t_pos = kept_old[np.searchsorted(kept_new, t_own + lo)]
+    came = [(t_own + lo, *_rows_at(old, t_pos), old.rhs[_dofs(t_pos)])] + received
+    for r_ids, ln, cols, vals, r_rhs in came:
+        c_new = _renumbered(cols, o2n)
         ok = c_new >= 0
-        parts_r.append(np.repeat(_dofs(kpos[kt]), b - a)[ok])
+        ok[ok] = ~change.redo[c_new[ok] // BS]            # those blocks are summed anew
+        ok &= np.repeat(~change.redo[np.repeat(r_ids, BS)], ln)
+        parts_r.append(np.repeat(_dofs(r_ids - lo), ln)[ok])
         parts_c.append(c_new[ok])
-        parts_v.append(val[src][ok])
-        rhs[_dofs(kpos)] = rh[_dofs(pos)]
-        copies.append((ptr, idx, val, _dofs(pos[~kt]), _dofs(kpos[~kt])))
+        parts_v.append(vals[ok])
+        rhs[_dofs(r_ids - lo)] = r_rhs
     small = csr_matrix((np.concatenate(parts_v),
                         (np.concatenate(parts_r), np.concatenate(parts_c))),
-                       shape=(BS * m, BS * change.n_covers))
+                       shape=(BS * m, BS * N))
     small.sum_duplicates()
+    sd = (small.indices >= BS * lo) & (small.indices < BS * hi)
+    sd_len = np.diff(np.concatenate([[0], np.cumsum(sd)])[small.indptr])
+    o_len = np.diff(small.indptr) - sd_len
 
-    # new row lengths, then the untouched rows copied in runs (consecutive in old and new)
-    length = np.diff(small.indptr)
-    for ptr, _, _, u_src, u_dst in copies:
-        length[u_dst] = np.diff(ptr)[u_src]
-    indptr = np.concatenate([[0], np.cumsum(length)]).astype(PETSc.IntType)
-    indices = np.empty(indptr[-1], dtype=PETSc.IntType)
-    data = np.empty(indptr[-1], dtype=PETSc.ScalarType)
-    for ptr, idx, val, u_src, u_dst in copies:
-        if not len(u_dst):
-            continue
-        brk = np.flatnonzero((np.diff(u_dst) != 1) | (np.diff(u_src) != 1)) + 1
-        for s, e in zip(np.concatenate([[0], brk]), np.concatenate([brk, [len(u_dst)]])):
-            d0, d1 = indptr[u_dst[s]], indptr[u_dst[e - 1] + 1]
-            o0, o1 = ptr[u_src[s]], ptr[u_src[e - 1] + 1]
-            indices[d0:d1] = colmap[idx[o0:o1]]
-            data[d0:d1] = val[o0:o1]
+    # the copied rows: runs of consecutive covers, consecutive in the old rows too
+    edge = np.flatnonzero(np.diff(np.concatenate([[False], copy, [False]]).astype(np.int8)))
+    runs = []
+    for c_a, c_b in zip(edge[::2], edge[1::2]):
+        p_a = int(kept_old[np.searchsorted(kept_new, c_a + lo)])
+        p_b = p_a + int(c_b - c_a)
+        if (kept_new[np.searchsorted(kept_new, c_b - 1 + lo)] != c_b - 1 + lo
+                or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
+            raise RuntimeError("a copied run is not whole or has off-diagonal entries")
+        runs.append((int(c_a), int(c_b), p_a, p_b))
+    d_len = np.where(np.repeat(touched, BS), sd_len, 0)
+    for c_a, c_b, p_a, p_b in runs:
+        d_len[BS * c_a:BS * c_b] = np.diff(old.d_ptr[BS * p_a:BS * p_b + 1])
+        rhs[BS * c_a:BS * c_b] = old.rhs[BS * p_a:BS * p_b]
+    d_ptr = np.concatenate([[0], np.cumsum(d_len)]).astype(PETSc.IntType)
+    o_ptr = np.concatenate([[0], np.cumsum(o_len)]).astype(PETSc.IntType)
+    d_idx = np.empty(d_ptr[-1], dtype=PETSc.IntType)
+    d_val = np.empty(d_ptr[-1], dtype=PETSc.ScalarType)
+    for c_a, c_b, p_a, p_b in runs:
+        o0, o1 = old.d_ptr[BS * p_a], old.d_ptr[BS * p_b]
+        d0 = d_ptr[BS * c_a]
+        k = BS * (c_a - p_a)       # new local column = old local column + k
+        if k:
+            np.add(old.d_idx[o0:o1], k, out=d_idx[d0:d0 + o1 - o0])
+        else:
+            d_idx[d0:d0 + o1 - o0] = old.d_idx[o0:o1]
+        d_val[d0:d0 + o1 - o0] = old.d_val[o0:o1]
     td = np.flatnonzero(np.repeat(touched, BS))
-    n_t = np.diff(small.indptr)[td]
-    dst = np.repeat(indptr[td], n_t) + _ramp(n_t)
-    sr = np.repeat(small.indptr[td], n_t) + _ramp(n_t)
-    indices[dst] = small.indices[sr]
-    data[dst] = small.data[sr]
-
+    n_t = sd_len[td]
+    dst = np.repeat(d_ptr[td], n_t) + _ramp(n_t)
+    d_idx[dst] = small.indices[sd] - BS * lo
+    d_val[dst] = small.data[sd]
     fd = change.f_dofs - BS * lo
     fm = (fd >= 0) & (fd < BS * m)
     rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
-    return OwnedRows(lo, hi, indptr, indices, data, rhs)
+    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, small.indices[~sd].astype(PETSc.IntType),
+                     small.data[~sd], rhs, band)
+
+
+def _renumbered(cols: np.ndarray, old_to_new: np.ndarray) -> np.ndarray:
+    """Scalar columns in the new numbering (-1: on a gone cover)."""
+    c = old_to_new[cols // BS]
+    return np.where(c >= 0, BS * c + cols % BS, -1)
+
+
+def _rows_at(old: OwnedRows, covers: np.ndarray) -> tuple:
+    """The old rows of the covers at positions ``covers`` (sorted) of the old range, with
+    global columns (old numbering): (length per scalar row, columns, values), rows in order."""
+    d = _dofs(covers)
+    a, b = old.d_ptr[d], old.d_ptr[d + 1]
+    oa, ob = old.o_ptr[d], old.o_ptr[d + 1]
+    nd, no = b - a, ob - oa
+    # entries of each row: its diagonal ones, then its off-diagonal ones (order is free: summed)
+    ln = nd + no
+    start = np.concatenate([[0], np.cumsum(ln)[:-1]])
+    cols = np.empty(ln.sum(), np.int64)
+    vals = np.empty(ln.sum())
+    di = np.repeat(start, nd) + _ramp(nd)
+    oi = np.repeat(start + nd, no) + _ramp(no)
+    src, osrc = np.repeat(a, nd) + _ramp(nd), np.repeat(oa, no) + _ramp(no)
+    cols[di] = old.d_idx[src].astype(np.int64) + BS * old.lo
+    vals[di] = old.d_val[src]
+    cols[oi] = old.o_idx[osrc]
+    vals[oi] = old.o_val[osrc]
+    return ln, cols, vals
+
+
+def _ramp(counts: np.ndarray) -> np.ndarray:
+    """0..c-1 for each count c, concatenated."""
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
 def _dofs(covers: np.ndarray) -> np.ndarray:
@@ -208,21 +331,12 @@ def _room(groups: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]
 
 def matrix_of_rows(rows: OwnedRows, n_covers: int, lgmap: PETSc.LGMap,
                    comm: PETSc.Comm) -> PETSc.Mat:
-    """The matrix of a rank's owned rows, from the arrays as they are (one rank: shared with
-    ``rows``, so the matrix must not be changed in place; several: split into the diagonal and
-    off-diagonal blocks)."""
+    """The matrix of a rank's owned rows, made on their arrays as they are (shared: the matrix
+    must not be changed in place; PETSc gets a copy of the off-diagonal columns only, which it
+    renumbers)."""
     n, N = BS * (rows.hi - rows.lo), BS * n_covers
-    if comm.size == 1:
-        csr = (rows.indptr, rows.indices, rows.data)
-    else:
-        c0 = BS * rows.lo
-        diag = (rows.indices >= c0) & (rows.indices < c0 + n)
-        cnt = np.add.reduceat(diag, rows.indptr[:-1]) if n else np.zeros(0, np.int64)
-        cnt = np.where(np.diff(rows.indptr) > 0, cnt, 0)
-        di = np.concatenate([[0], np.cumsum(cnt)]).astype(PETSc.IntType)
-        oi = (rows.indptr - di).astype(PETSc.IntType)
-        csr = ((di, (rows.indices[diag] - c0).astype(PETSc.IntType), rows.data[diag]),
-               (oi, rows.indices[~diag].astype(PETSc.IntType), rows.data[~diag]))
+    diag = (rows.d_ptr, rows.d_idx, rows.d_val)
+    csr = diag if comm.size == 1 else (diag, (rows.o_ptr, rows.o_idx.copy(), rows.o_val))
     A = PETSc.Mat().createAIJWithArrays(((n, N), (n, N)), csr, bsize=BS, comm=comm)
     A.setBlockSizes(BS, BS)
     A.setLGMap(lgmap, lgmap)
