@@ -68,20 +68,19 @@ def grow(problem: Problem, length: float) -> tuple[Problem, np.ndarray]:
     return replace(problem, cracks=[crack]), np.stack([pts[-1], to])
 
 
-def slowest(comm, t: float) -> float:
-    return comm.tompi4py().allreduce(t, op=max_op())
-
-
 def max_op():
     from mpi4py import MPI
     return MPI.MAX
 
 
 def timed(comm, fn):
+    """fn's result, its wall time and its CPU time (each the slowest rank's)."""
     comm.barrier()
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     out = fn()
-    return out, slowest(comm, time.perf_counter() - t0)
+    t, c = time.perf_counter() - t0, time.process_time() - c0
+    mpi = comm.tompi4py()
+    return out, mpi.allreduce(t, op=max_op()), mpi.allreduce(c, op=max_op())
 
 
 def difference(a, b, n_covers: int) -> tuple[float, float]:
@@ -105,22 +104,24 @@ def run(target: int, comm, repeat: int) -> dict:
     # a patched starting point (it keeps its rows, as after any earlier event)
     pa, seg_a = grow(p0, 1.5 * p0.h)
     da, _ = rediscretize(pa, d0, [seg_a])
-    first, t_first = timed(comm, lambda: reassemble_static(pa, da, base, comm))
+    first, t_first, _ = timed(comm, lambda: reassemble_static(pa, da, base, comm))
     base.destroy()
     p1, seg = grow(pa, 3.0 * p0.h)
-    best = {"rebuild": np.inf, "event": np.inf}
+    best = {"rebuild": np.inf, "event": np.inf, "rebuild_cpu": np.inf, "event_cpu": np.inf}
     split = {}
     for _ in range(repeat):
-        fresh, t_geom = timed(comm, lambda: discretize(p1))
-        full, t_asm = timed(comm, lambda: assemble_static(p1, fresh, comm))
+        fresh, t_geom, c_geom = timed(comm, lambda: discretize(p1))
+        full, t_asm, c_asm = timed(comm, lambda: assemble_static(p1, fresh, comm))
         if t_geom + t_asm < best["rebuild"]:
             best["rebuild"] = t_geom + t_asm
             split["rebuild"] = {"geometry": t_geom, **full.timings}
-        (d1, stats), t_regeom = timed(comm, lambda: rediscretize(p1, da, [seg]))
-        patched, t_patch = timed(comm, lambda: reassemble_static(p1, d1, first, comm))
+        best["rebuild_cpu"] = min(best["rebuild_cpu"], c_geom + c_asm)
+        (d1, stats), t_regeom, c_regeom = timed(comm, lambda: rediscretize(p1, da, [seg]))
+        patched, t_patch, c_patch = timed(comm, lambda: reassemble_static(p1, d1, first, comm))
         if t_regeom + t_patch < best["event"]:
             best["event"] = t_regeom + t_patch
             split["event"] = {"geometry": t_regeom, **patched.timings}
+        best["event_cpu"] = min(best["event_cpu"], c_regeom + c_patch)
         dm, df = difference(patched, full, d1.covers.n)
         full.destroy()
         patched.destroy()
@@ -128,6 +129,8 @@ def run(target: int, comm, repeat: int) -> dict:
     return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": len(d1.pieces),
             "covers": int(d1.covers.n), "event_stats": stats, "rebuild_s": best["rebuild"],
             "event_s": best["event"], "ratio": best["event"] / best["rebuild"],
+            "rebuild_cpu_s": best["rebuild_cpu"], "event_cpu_s": best["event_cpu"],
+            "cpu_ratio": best["event_cpu"] / best["rebuild_cpu"],
             "first_event_assembly_s": t_first, "split": split,
             "matrix_difference": dm, "rhs_difference": df}
 
@@ -160,15 +163,17 @@ def main(argv: list[str]) -> int:
             print(f"  rebuild {r['rebuild_s']:.4f} s ({fmt(sp['rebuild'])})")
             print(f"  event   {r['event_s']:.4f} s ({fmt(sp['event'])}; "
                   f"{'patched' if sp['event']['reused'] else 'ASSEMBLED IN FULL'})")
-            print(f"  event/rebuild {r['ratio']:.3f} (goal <= 0.05 at 500k); first event's "
-                  f"assembly after a full one {r['first_event_assembly_s']:.4f} s")
+            print(f"  event/rebuild {r['ratio']:.3f} (goal <= 0.05 at 500k); CPU time "
+                  f"{r['event_cpu_s']:.4f} / {r['rebuild_cpu_s']:.4f} s = {r['cpu_ratio']:.3f}")
+            print(f"  the first event after a full assembly: its assembly "
+                  f"{r['first_event_assembly_s']:.4f} s (the rows taken out of the matrix once)")
             print(f"  patched - rebuilt: matrix {r['matrix_difference']:.1e}, right-hand side "
                   f"{r['rhs_difference']:.1e} (of the largest entry)")
     if root:
-        print("\nsize | ranks | pieces | rebuild s | event s | event/rebuild")
+        print("\nsize | ranks | pieces | rebuild s | event s | event/rebuild | CPU ratio")
         for r in results:
             print(f"{r['target']} | {r['ranks']} | {r['pieces']} | {r['rebuild_s']:.4f} | "
-                  f"{r['event_s']:.4f} | {r['ratio']:.3f}")
+                  f"{r['event_s']:.4f} | {r['ratio']:.3f} | {r['cpu_ratio']:.3f}")
         if args.json:
             with open(args.json, "w") as f:
                 json.dump(results, f, indent=2, default=float)

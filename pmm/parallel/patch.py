@@ -56,14 +56,25 @@ class OwnedRows:
 
 def split_rows(lo: int, hi: int, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
                rhs: np.ndarray, band: int) -> OwnedRows:
-    """OwnedRows of rows in CSR with global columns (sorted in each row)."""
+    """OwnedRows of rows in CSR with global columns (sorted in each row). The off-diagonal
+    entries are few (rows near the range's ends): the diagonal block is the rest, kept in the
+    long stretches between them."""
     c0, c1 = BS * lo, BS * hi
-    diag = (indices >= c0) & (indices < c1)
-    cum = np.concatenate([[0], np.cumsum(diag)])
-    d_ptr = cum[indptr].astype(PETSc.IntType)
-    o_ptr = (np.asarray(indptr) - d_ptr).astype(PETSc.IntType)
-    return OwnedRows(lo, hi, d_ptr, (indices[diag] - c0).astype(PETSc.IntType), data[diag],
-                     o_ptr, indices[~diag].astype(PETSc.IntType), data[~diag], rhs, band)
+    opos = np.flatnonzero((indices < c0) | (indices >= c1))
+    o_cnt = np.bincount(np.searchsorted(indptr, opos, side="right") - 1,
+                        minlength=len(indptr) - 1)
+    o_ptr = np.concatenate([[0], np.cumsum(o_cnt)]).astype(PETSc.IntType)
+    d_ptr = (np.asarray(indptr) - o_ptr).astype(PETSc.IntType)
+    brk = np.flatnonzero(np.diff(opos) > 1) + 1       # runs of consecutive off entries
+    starts = np.concatenate([opos[:1], opos[brk]])
+    ends = np.concatenate([opos[brk - 1] + 1, opos[-1:] + 1])
+    keep_a = np.concatenate([[0], ends])
+    keep_b = np.concatenate([starts, [len(indices)]])
+    d_idx = np.concatenate([indices[a:b] for a, b in zip(keep_a, keep_b)]).astype(PETSc.IntType)
+    d_idx -= c0
+    d_val = np.concatenate([data[a:b] for a, b in zip(keep_a, keep_b)])
+    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, indices[opos].astype(PETSc.IntType),
+                     data[opos], rhs, band)
 
 
 def owned_rows(A: PETSc.Mat, b: PETSc.Vec, band: int) -> OwnedRows:
@@ -341,7 +352,6 @@ def matrix_of_rows(rows: OwnedRows, n_covers: int, lgmap: PETSc.LGMap,
     A.setBlockSizes(BS, BS)
     A.setLGMap(lgmap, lgmap)
     A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
-    A.assemble()
     return A
 
 
