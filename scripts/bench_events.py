@@ -34,7 +34,6 @@ petsc4py.init(sys.argv)
 
 import numpy as np  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
-from scipy.sparse import csr_matrix  # noqa: E402
 
 from pmm.discretize import discretize, rediscretize  # noqa: E402
 from pmm.geometry.grid import SQRT3  # noqa: E402

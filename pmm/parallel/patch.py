@@ -1,15 +1,17 @@
 """The distributed static system after a growth event, patched instead of assembled again.
 
-Each rank keeps its owned rows of the assembled matrix (global columns, sorted) and of the
-right-hand side (``OwnedRows``). An event renumbers the covers (``old_to_new``: monotone, -1 for
-the covers found again), finds a few covers again and moves the ownership ranges with the new
-count. A rank's new rows are its old rows that stay in its range, with the few rows of covers
-that moved in from another rank (sent by it), their columns renumbered. Only the rows the event
-touched are built again: their blocks between two unchanged covers keep their values (the same
-elements gave them), the blocks on a re-found cover are the sums of the star elements given, and
-room is made (zeros) for new couplings. The matrix is then made from these arrays as they are:
-on several ranks split into the diagonal and off-diagonal blocks, with no preallocation pass
-and no insertion. The element contributions come from the caller (numpy only).
+Each rank keeps its owned rows of the assembled matrix as PETSc keeps them (the diagonal block
+with local columns, the off-diagonal block with global ones) and its part of the right-hand side
+(``OwnedRows``). An event renumbers the covers (``old_to_new``: monotone, -1 for the covers found
+again) and moves the ownership ranges with the new count. The rows further than the band (the
+widest element, in cover ids) from the ranges' ends and from the covers found again have only
+diagonal-block entries, all shifted with their row: they are copied in a few long runs, one
+offset added to each run's columns. The other rows (the event's, those near the ends, and the
+few that changed rank, sent by their old owner) are built again: blocks between two unchanged
+covers keep their values (the same elements gave them), blocks on a cover the event changed are
+the sums of the elements given, and room is made (zeros) for new couplings. The matrix is made
+on these arrays as they are (no preallocation pass, no insertion). The element contributions
+come from the caller (numpy only).
 """
 
 from __future__ import annotations
@@ -48,7 +50,8 @@ class OwnedRows:
         """The rows with global columns (to compare systems)."""
         n = len(self.d_ptr) - 1
         r = np.arange(n)
-        rows = np.concatenate([np.repeat(r, np.diff(self.d_ptr)), np.repeat(r, np.diff(self.o_ptr))])
+        rows = np.concatenate([np.repeat(r, np.diff(self.d_ptr)),
+                               np.repeat(r, np.diff(self.o_ptr))])
         cols = np.concatenate([self.d_idx.astype(np.int64) + BS * self.lo, self.o_idx])
         return csr_matrix((np.concatenate([self.d_val, self.o_val]), (rows, cols)),
                           shape=(n, BS * n_covers))
@@ -157,13 +160,13 @@ def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
     them are marked -1 by the map), and the rows of kept covers that come from other ranks (the
     few whose owner changed with the ranges): (new ids, row lengths, global columns (old
     numbering), values, rhs)."""
+    rank, size = mpi.rank, mpi.size
+    if size == 1:
+        return (0, old.hi - old.lo), []
     new = old_to_new[old.lo:old.hi]
     dest = np.where(new >= 0, np.searchsorted(bounds, new, side="right") - 1, -1)
-    rank, size = mpi.rank, mpi.size
     stay = np.flatnonzero(dest == rank)
     own = (int(stay[0]), int(stay[-1]) + 1) if len(stay) else (0, 0)
-    if size == 1:
-        return own, []
     leaving = (dest >= 0) & (dest != rank)
     if not mpi.allreduce(int(leaving.any()), op=MPI.MAX):
         return own, []
