@@ -1,0 +1,366 @@
+"""The distributed static system after a growth event, patched instead of assembled again.
+
+Each rank keeps its owned rows of the assembled matrix as PETSc keeps them (the diagonal block
+with local columns, the off-diagonal block with global ones) and its part of the right-hand side
+(``OwnedRows``). An event renumbers the covers (``old_to_new``: monotone, -1 for the covers found
+again) and moves the ownership ranges with the new count. The rows further than the band (the
+widest element, in cover ids) from the ranges' ends and from the covers found again have only
+diagonal-block entries, all shifted with their row: they are copied in a few long runs, one
+offset added to each run's columns. The other rows (the event's, those near the ends, and the
+few that changed rank, sent by their old owner) are built again: blocks between two unchanged
+covers keep their values (the same elements gave them), blocks on a cover the event changed are
+the sums of the elements given, and room is made (zeros) for new couplings. The matrix is made
+on these arrays as they are (no preallocation pass, no insertion). The element contributions
+come from the caller (numpy only).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from mpi4py import MPI
+from petsc4py import PETSc
+from scipy.sparse import csr_matrix
+
+from .layout import cover_ranges
+from .petsc import BS, element_dofs
+
+
+@dataclass
+class OwnedRows:
+    """A rank's owned rows of the assembled system, covers [lo, hi) (scalar rows BS * (hi - lo)),
+    split as PETSc keeps them: the diagonal block (columns local to the range) and the
+    off-diagonal one (global columns), each CSR with sorted columns, and the right-hand side.
+    ``band``: no entry joins two covers further apart (the rows far from the range's ends have
+    no off-diagonal entries)."""
+
+    lo: int
+    hi: int
+    d_ptr: np.ndarray
+    d_idx: np.ndarray
+    d_val: np.ndarray
+    o_ptr: np.ndarray
+    o_idx: np.ndarray
+    o_val: np.ndarray
+    rhs: np.ndarray
+    band: int
+
+    def csr(self, n_covers: int) -> csr_matrix:
+        """The rows with global columns (to compare systems)."""
+        n = len(self.d_ptr) - 1
+        r = np.arange(n)
+        rows = np.concatenate([np.repeat(r, np.diff(self.d_ptr)),
+                               np.repeat(r, np.diff(self.o_ptr))])
+        cols = np.concatenate([self.d_idx.astype(np.int64) + BS * self.lo, self.o_idx])
+        return csr_matrix((np.concatenate([self.d_val, self.o_val]), (rows, cols)),
+                          shape=(n, BS * n_covers))
+
+
+def split_rows(lo: int, hi: int, indptr: np.ndarray, indices: np.ndarray, data: np.ndarray,
+               rhs: np.ndarray, band: int) -> OwnedRows:
+    """OwnedRows of rows in CSR with global columns (sorted in each row). The off-diagonal
+    entries are few (rows near the range's ends): the diagonal block is the rest, kept in the
+    long stretches between them."""
+    c0, c1 = BS * lo, BS * hi
+    opos = np.flatnonzero((indices < c0) | (indices >= c1))
+    o_cnt = np.bincount(np.searchsorted(indptr, opos, side="right") - 1,
+                        minlength=len(indptr) - 1)
+    o_ptr = np.concatenate([[0], np.cumsum(o_cnt)]).astype(PETSc.IntType)
+    d_ptr = (np.asarray(indptr) - o_ptr).astype(PETSc.IntType)
+    brk = np.flatnonzero(np.diff(opos) > 1) + 1       # runs of consecutive off entries
+    starts = np.concatenate([opos[:1], opos[brk]])
+    ends = np.concatenate([opos[brk - 1] + 1, opos[-1:] + 1])
+    keep_a = np.concatenate([[0], ends])
+    keep_b = np.concatenate([starts, [len(indices)]])
+    d_idx = np.concatenate([indices[a:b] for a, b in zip(keep_a, keep_b)]).astype(PETSc.IntType)
+    d_idx -= c0
+    d_val = np.concatenate([data[a:b] for a, b in zip(keep_a, keep_b)])
+    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, indices[opos].astype(PETSc.IntType),
+                     data[opos], rhs, band)
+
+
+def owned_rows(A: PETSc.Mat, b: PETSc.Vec, band: int) -> OwnedRows:
+    """The owned rows of an assembled matrix and vector (copies; one pass over the entries)."""
+    lo, hi = (r // BS for r in A.getOwnershipRange())
+    indptr, indices, data = A.getValuesCSR()
+    return split_rows(lo, hi, indptr, indices, data, b.getArray(readonly=True).copy(), band)
+
+
+def serial_rows(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, rhs: np.ndarray,
+                band: int) -> OwnedRows:
+    """OwnedRows of a one-rank system's CSR and right-hand side (shared, no copy)."""
+    n = (len(indptr) - 1) // BS
+    empty = np.zeros(len(indptr), PETSc.IntType)
+    return OwnedRows(0, n, indptr.astype(PETSc.IntType, copy=False),
+                     indices.astype(PETSc.IntType, copy=False), data, empty,
+                     np.zeros(0, PETSc.IntType), np.zeros(0), rhs, band)
+
+
+def cover_band(*elements: np.ndarray) -> int:
+    """The largest cover-id span of any element (rows of global covers)."""
+    return max((int((e.max(axis=1) - e.min(axis=1)).max()) for e in elements if len(e)),
+               default=0)
+
+
+@dataclass(frozen=True)
+class EventChange:
+    """What the event did to the covers, and the new entries it brings (global new ids)."""
+
+    old_to_new: np.ndarray          # (old ncovers,) new id, -1: found again
+    n_covers: int                   # the new count
+    redo: np.ndarray                # (ncovers,) bool: the blocks on these covers are summed anew
+    touched: np.ndarray             # covers whose rows are built again (the redo ones included)
+    rows: np.ndarray                # entries on a redo cover: global dofs and values
+    cols: np.ndarray
+    vals: np.ndarray
+    f_dofs: np.ndarray              # right-hand side entries on re-found covers
+    f_vals: np.ndarray
+    room: np.ndarray                # (m, k) cover groups whose blocks must be in the pattern
+    band: int                       # the largest cover span of the new system's elements
+
+
+def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray, redo: np.ndarray,
+                 elements: list[tuple[np.ndarray, np.ndarray]], f_covers: np.ndarray,
+                 fe: np.ndarray, band: int, room: np.ndarray | None = None,
+                 also: np.ndarray | None = None) -> EventChange:
+    """The change: the covers found again (``refound``, new ids) take the sums of the vectors fe
+    (q, 2k) on (q, k) covers; every block on a ``redo`` cover (the re-found ones and those whose
+    couplings changed) takes the sums of the ``elements`` [(covers (m, k), matrices
+    (m, 2k, 2k)), ...], which must hold every element on those covers. ``room``: groups of covers
+    (contact couplings) to make room for; ``also``: more covers whose rows are built again
+    (those that held room for couplings that may have gone)."""
+    is_redo = np.zeros(n_covers, dtype=bool)
+    is_redo[redo] = True
+    is_new = np.zeros(n_covers, dtype=bool)
+    is_new[refound] = True
+    rows, cols, vals, covers = [], [], [], [np.asarray(redo).ravel()]
+    for ec, Ke in elements:
+        dofs = element_dofs(ec)
+        r = np.repeat(dofs, dofs.shape[1], axis=1).ravel()
+        c = np.tile(dofs, (1, dofs.shape[1])).ravel()
+        sel = is_redo[r // BS] | is_redo[c // BS]
+        rows.append(r[sel])
+        cols.append(c[sel])
+        vals.append(Ke.reshape(-1)[sel])
+        covers.append(ec.ravel())
+    fd = element_dofs(f_covers).ravel()
+    fsel = is_new[fd // BS]
+    room = np.zeros((0, 6), np.int64) if room is None else room
+    also = np.zeros(0, np.int64) if also is None else np.asarray(also).ravel()
+    touched = np.unique(np.concatenate(covers + [room.ravel(), also]))
+    return EventChange(old_to_new, n_covers, is_redo, touched, np.concatenate(rows),
+                       np.concatenate(cols), np.concatenate(vals), fd[fsel],
+                       fe.reshape(-1)[fsel], room, band)
+
+
+def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
+             mpi) -> tuple[tuple[int, int], list[tuple]]:
+    """Which old rows stay on this rank (a range s..e of its old covers; the gone covers among
+    them are marked -1 by the map), and the rows of kept covers that come from other ranks (the
+    few whose owner changed with the ranges): (new ids, row lengths, global columns (old
+    numbering), values, rhs)."""
+    rank, size = mpi.rank, mpi.size
+    if size == 1:
+        return (0, old.hi - old.lo), []
+    new = old_to_new[old.lo:old.hi]
+    dest = np.where(new >= 0, np.searchsorted(bounds, new, side="right") - 1, -1)
+    stay = np.flatnonzero(dest == rank)
+    own = (int(stay[0]), int(stay[-1]) + 1) if len(stay) else (0, 0)
+    leaving = (dest >= 0) & (dest != rank)
+    if not mpi.allreduce(int(leaving.any()), op=MPI.MAX):
+        return own, []
+    out = [None] * size
+    for r in np.unique(dest[leaving]):
+        c = np.flatnonzero(dest == r)
+        ln, cols, vals = _rows_at(old, c)
+        out[r] = (new[c], ln, cols, vals, old.rhs[_dofs(c)])
+    got = mpi.alltoall(out)
+    return own, [g for g in got if g is not None]
+
+
+def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRows:
+    """This rank's owned rows after the event (new numbering, new ranges).
+
+    Rows further than the band from the ranges' ends and from the covers found again hold only
+    diagonal-block entries whose columns all shift with their row: they are copied in a few
+    long runs, each with one offset added to its columns. All other rows (the event's, the
+    ends', those that changed rank) are built again through a small sparse sum."""
+    mpi = comm.tompi4py()
+    N, N_old = change.n_covers, len(change.old_to_new)
+    o2n = change.old_to_new
+    bounds = cover_ranges(N, mpi.size)
+    lo, hi = int(bounds[mpi.rank]), int(bounds[mpi.rank + 1])
+    m = hi - lo
+    (s0, s1), received = _migrate(old, o2n, bounds, mpi)
+    band = max(change.band, old.band + abs(N - N_old))
+
+    ids = o2n[old.lo + s0:old.lo + s1]             # the own old rows' new ids (-1: gone)
+    kept_old = np.flatnonzero(ids >= 0) + s0       # their positions in the old range
+    kept_new = ids[kept_old - s0]                  # and their new ids (increasing)
+    touched = np.zeros(m, dtype=bool)
+    t = change.touched
+    touched[t[(t >= lo) & (t < hi)] - lo] = True
+    touched[:band if lo > 0 else 0] = True         # near the ends of the new range
+    touched[max(m - band, 0) if hi < N else m:] = True
+
+    def touch_old(a: int, b: int) -> None:         # old global covers a..b of the own rows
+        k = o2n[max(a, old.lo + s0):max(min(b, old.lo + s1), old.lo + s0)]
+        k = k[(k >= lo) & (k < hi)]
+        touched[k - lo] = True
+
+    if old.lo > 0:                                  # near the ends of the old range
+        touch_old(old.lo, old.lo + band)
+    if old.hi < N_old:
+        touch_old(old.hi - band, old.hi)
+    gone = np.flatnonzero(o2n < 0)                  # near the covers found again
+    if len(gone):
+        cut = np.flatnonzero(np.diff(gone) > 1) + 1
+        for g0, g1 in zip(gone[np.concatenate([[0], cut])], gone[np.concatenate([cut - 1, [-1]])]):
+            touch_old(int(g0) - band, int(g1) + band + 1)
+    for r_ids, *_ in received:
+        touched[r_ids - lo] = True
+    own = np.zeros(m, dtype=bool)
+    own[kept_new - lo] = True
+    copy = own & ~touched
+
+    # rows built again: kept entries of touched rows, the rows that came, the star, the room
+    rows = change.rows - BS * lo
+    mine = (rows >= 0) & (rows < BS * m)
+    room_r, room_c = _room(change.room, lo, hi)
+    parts_r, parts_c = [rows[mine], room_r], [change.cols[mine], room_c]
+    parts_v = [change.vals[mine], np.zeros(len(room_r))]
+    rhs = np.zeros(BS * m)
+    t_own = np.flatnonzero(own & touched)           # touched rows with old rows here
+    t_pos = kept_old[np.searchsorted(kept_new, t_own + lo)]
+    came = [(t_own + lo, *_rows_at(old, t_pos), old.rhs[_dofs(t_pos)])] + received
+    for r_ids, ln, cols, vals, r_rhs in came:
+        c_new = _renumbered(cols, o2n)
+        ok = c_new >= 0
+        ok[ok] = ~change.redo[c_new[ok] // BS]            # those blocks are summed anew
+        ok &= np.repeat(~change.redo[np.repeat(r_ids, BS)], ln)
+        parts_r.append(np.repeat(_dofs(r_ids - lo), ln)[ok])
+        parts_c.append(c_new[ok])
+        parts_v.append(vals[ok])
+        rhs[_dofs(r_ids - lo)] = r_rhs
+    small = csr_matrix((np.concatenate(parts_v),
+                        (np.concatenate(parts_r), np.concatenate(parts_c))),
+                       shape=(BS * m, BS * N))
+    small.sum_duplicates()
+    sd = (small.indices >= BS * lo) & (small.indices < BS * hi)
+    sd_len = np.diff(np.concatenate([[0], np.cumsum(sd)])[small.indptr])
+    o_len = np.diff(small.indptr) - sd_len
+
+    # the copied rows: runs of consecutive covers, consecutive in the old rows too
+    edge = np.flatnonzero(np.diff(np.concatenate([[False], copy, [False]]).astype(np.int8)))
+    runs = []
+    for c_a, c_b in zip(edge[::2], edge[1::2]):
+        p_a = int(kept_old[np.searchsorted(kept_new, c_a + lo)])
+        p_b = p_a + int(c_b - c_a)
+        if (kept_new[np.searchsorted(kept_new, c_b - 1 + lo)] != c_b - 1 + lo
+                or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
+            raise RuntimeError("a copied run is not whole or has off-diagonal entries")
+        runs.append((int(c_a), int(c_b), p_a, p_b))
+    d_len = np.where(np.repeat(touched, BS), sd_len, 0)
+    for c_a, c_b, p_a, p_b in runs:
+        d_len[BS * c_a:BS * c_b] = np.diff(old.d_ptr[BS * p_a:BS * p_b + 1])
+        rhs[BS * c_a:BS * c_b] = old.rhs[BS * p_a:BS * p_b]
+    d_ptr = np.concatenate([[0], np.cumsum(d_len)]).astype(PETSc.IntType)
+    o_ptr = np.concatenate([[0], np.cumsum(o_len)]).astype(PETSc.IntType)
+    d_idx = np.empty(d_ptr[-1], dtype=PETSc.IntType)
+    d_val = np.empty(d_ptr[-1], dtype=PETSc.ScalarType)
+    for c_a, c_b, p_a, p_b in runs:
+        o0, o1 = old.d_ptr[BS * p_a], old.d_ptr[BS * p_b]
+        d0 = d_ptr[BS * c_a]
+        k = BS * (c_a - p_a)       # new local column = old local column + k
+        if k:
+            np.add(old.d_idx[o0:o1], k, out=d_idx[d0:d0 + o1 - o0])
+        else:
+            d_idx[d0:d0 + o1 - o0] = old.d_idx[o0:o1]
+        d_val[d0:d0 + o1 - o0] = old.d_val[o0:o1]
+    td = np.flatnonzero(np.repeat(touched, BS))
+    n_t = sd_len[td]
+    dst = np.repeat(d_ptr[td], n_t) + _ramp(n_t)
+    d_idx[dst] = small.indices[sd] - BS * lo
+    d_val[dst] = small.data[sd]
+    fd = change.f_dofs - BS * lo
+    fm = (fd >= 0) & (fd < BS * m)
+    rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
+    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, small.indices[~sd].astype(PETSc.IntType),
+                     small.data[~sd], rhs, band)
+
+
+def _renumbered(cols: np.ndarray, old_to_new: np.ndarray) -> np.ndarray:
+    """Scalar columns in the new numbering (-1: on a gone cover)."""
+    c = old_to_new[cols // BS]
+    return np.where(c >= 0, BS * c + cols % BS, -1)
+
+
+def _rows_at(old: OwnedRows, covers: np.ndarray) -> tuple:
+    """The old rows of the covers at positions ``covers`` (sorted) of the old range, with
+    global columns (old numbering): (length per scalar row, columns, values), rows in order."""
+    d = _dofs(covers)
+    a, b = old.d_ptr[d], old.d_ptr[d + 1]
+    oa, ob = old.o_ptr[d], old.o_ptr[d + 1]
+    nd, no = b - a, ob - oa
+    # entries of each row: its diagonal ones, then its off-diagonal ones (order is free: summed)
+    ln = nd + no
+    start = np.concatenate([[0], np.cumsum(ln)[:-1]])
+    cols = np.empty(ln.sum(), np.int64)
+    vals = np.empty(ln.sum())
+    di = np.repeat(start, nd) + _ramp(nd)
+    oi = np.repeat(start + nd, no) + _ramp(no)
+    src, osrc = np.repeat(a, nd) + _ramp(nd), np.repeat(oa, no) + _ramp(no)
+    cols[di] = old.d_idx[src].astype(np.int64) + BS * old.lo
+    vals[di] = old.d_val[src]
+    cols[oi] = old.o_idx[osrc]
+    vals[oi] = old.o_val[osrc]
+    return ln, cols, vals
+
+
+def _ramp(counts: np.ndarray) -> np.ndarray:
+    """0..c-1 for each count c, concatenated."""
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+def _dofs(covers: np.ndarray) -> np.ndarray:
+    """The BS scalar rows of each cover (positions), in order."""
+    return (BS * covers[:, None] + np.arange(BS)).ravel()
+
+
+def _room(groups: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """(rows relative to lo, global columns) of the blocks among each group's covers whose row
+    cover is owned."""
+    if not len(groups):
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    g = groups[((groups >= lo) & (groups < hi)).any(axis=1)]
+    dofs = element_dofs(g)
+    k = dofs.shape[1]
+    r = np.repeat(dofs, k, axis=1).ravel()
+    c = np.tile(dofs, (1, k)).ravel()
+    own = (r >= BS * lo) & (r < BS * hi)
+    return r[own] - BS * lo, c[own]
+
+
+def matrix_of_rows(rows: OwnedRows, n_covers: int, lgmap: PETSc.LGMap,
+                   comm: PETSc.Comm) -> PETSc.Mat:
+    """The matrix of a rank's owned rows, made on their arrays as they are (shared: the matrix
+    must not be changed in place; PETSc gets a copy of the off-diagonal columns only, which it
+    renumbers)."""
+    n, N = BS * (rows.hi - rows.lo), BS * n_covers
+    diag = (rows.d_ptr, rows.d_idx, rows.d_val)
+    csr = diag if comm.size == 1 else (diag, (rows.o_ptr, rows.o_idx.copy(), rows.o_val))
+    A = PETSc.Mat().createAIJWithArrays(((n, N), (n, N)), csr, bsize=BS, comm=comm)
+    A.setBlockSizes(BS, BS)
+    A.setLGMap(lgmap, lgmap)
+    A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, True)
+    return A
+
+
+def vector_of_rows(A: PETSc.Mat, rows: OwnedRows, lgmap: PETSc.LGMap) -> PETSc.Vec:
+    """The right-hand side of a rank's owned rows, laid out like A's rows."""
+    b = A.createVecLeft()
+    b.setArray(rows.rhs)
+    b.setLGMap(lgmap)
+    return b
