@@ -41,7 +41,7 @@ def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarr
     mask[owned] = True
     D = problem.D()
     mat = disc.material
-    Ks = [piece_stiffness(grid, pieces.tri[owned], pieces.area[owned], mat[owned], D)]
+    Ks = []     # the supports'; the pieces' own stiffness goes first (written in place below)
     kp = [owned]
     fs, fp = [], []
 
@@ -80,7 +80,12 @@ def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarr
         fs_faces, fp_faces = crack_face_loads(problem, disc, mask)
         fs += fs_faces
         fp += fp_faces
-    return Contributions(np.concatenate(kp), np.concatenate(Ks),
+    m = len(owned)
+    K = np.empty((m + sum(len(k) for k in Ks), 6, 6))
+    piece_stiffness(grid, pieces.tri[owned], pieces.area[owned], mat[owned], D, out=K[:m])
+    if Ks:
+        np.concatenate(Ks, out=K[m:])
+    return Contributions(np.concatenate(kp), K,
                          np.concatenate(fp) if fp else np.zeros(0, np.int64),
                          np.concatenate(fs) if fs else np.zeros((0, 6)))
 

@@ -48,11 +48,18 @@ def piece_strain(grid: Grid, tri: np.ndarray) -> np.ndarray:
 
 
 def piece_stiffness(grid: Grid, tri: np.ndarray, area: np.ndarray, mat: np.ndarray,
-                    D: np.ndarray, thickness: float = 1.0) -> np.ndarray:
-    """K_P = A_P B^T D B (n, 6, 6) for pieces with triangle ``tri`` and material index ``mat``."""
+                    D: np.ndarray, thickness: float = 1.0,
+                    out: np.ndarray | None = None) -> np.ndarray:
+    """K_P = A_P B^T D B (n, 6, 6) for pieces with triangle ``tri`` and material index ``mat``,
+    written into ``out`` when given (one array of that size is touched, no temporaries)."""
     B = reference_strain(grid)
     kref = np.einsum("sji,mjk,skl->msil", B, D, B)          # (materials, 2, 6, 6)
-    return (thickness * area)[:, None, None] * kref[mat, np.asarray(tri) % 2]
+    kind = 2 * np.asarray(mat) + np.asarray(tri) % 2
+    if out is None:
+        out = np.empty((len(kind), 6, 6))
+    np.take(kref.reshape(-1, 6, 6), kind, axis=0, out=out)
+    out *= (thickness * np.asarray(area))[:, None, None]
+    return out
 
 
 def shape_values(grid: Grid, tri: np.ndarray, xy: np.ndarray) -> np.ndarray:

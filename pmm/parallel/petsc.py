@@ -14,6 +14,7 @@ from petsc4py import PETSc
 from scipy.sparse import csr_matrix
 
 from .layout import Layout
+from .pattern import summed_csr
 
 BS = 2  # unknowns per cover (u_x, u_y)
 
@@ -45,21 +46,11 @@ class Distributed:
         sorted columns. The layout's couplings are in its pattern, with the values
         ``coupling_K`` (one per owned coupling) or zeros (contact pairs, whose terms later go
         into room already made)."""
-        dofs = element_dofs(elem_covers)
-        rows = np.repeat(dofs, 6, axis=1).ravel()
-        cols = np.tile(dofs, (1, 6)).ravel()
-        vals = Ke.ravel()
-        cc = self.layout.coupling_covers
-        if len(cc):
-            cd = element_dofs(cc)
-            k = cd.shape[1]
-            rows = np.concatenate([rows, np.repeat(cd, k, axis=1).ravel()])
-            cols = np.concatenate([cols, np.tile(cd, (1, k)).ravel()])
-            cvals = np.zeros(len(cd) * k * k) if coupling_K is None else coupling_K.ravel()
-            vals = np.concatenate([vals, cvals])
-        local = csr_matrix((vals, (rows, cols)), shape=(self.n_local_dofs,) * 2)
-        local.sum_duplicates()
-        return local
+        groups, matrices = [elem_covers], [Ke]
+        if len(self.layout.coupling_covers):
+            groups.append(self.layout.coupling_covers)
+            matrices.append(coupling_K)
+        return summed_csr(len(self.layout.local_covers), groups, matrices)
 
     def matrix(self, elem_covers: np.ndarray, Ke: np.ndarray,
                coupling_K: np.ndarray | None = None) -> PETSc.Mat:
