@@ -27,7 +27,18 @@ piece, and the time to write them) and the peak resident memory of each rank. Wi
     mpirun -n 2 python scripts/bench_static.py --sizes 59k --no-skfem -ksp_type cg \
         -pc_type gamg -ksp_norm_type unpreconditioned -ksp_rtol 1e-10   # GAMG on 2 ranks
 
-Unknown arguments go to PETSc (the default solver is MUMPS LU). scikit-fem is optional
+``--fresh SIZES`` runs each pipeline in a fresh process (under ``mpirun -n R`` for each R of
+``--ranks``), as a user's run starts: pmm (geometry, assembly, solve) against a plain P1 finite
+element pipeline at the same number of unknowns (a structured mesh of the column's rectangle,
+numpy element matrices, scipy's COO to CSR, the same PETSc layer, supports by
+MatZeroRowsColumns, the same KSP). The driver itself starts no PETSc; it reports each phase
+(median of ``--repeat`` runs, pmm and P1 alternating) and the ratio of the totals:
+
+    python scripts/bench_static.py --fresh 240k --ranks 1,2 --repeat 5   # CG + GAMG (a run's
+                                                     # default above 150k unknowns)
+
+Unknown arguments go to PETSc (the default solver is MUMPS LU; in ``--fresh``, the size's
+default of a run). scikit-fem is optional
 (``pip install -e '.[bench]'``); without it the comparison is skipped.
 """
 
@@ -46,7 +57,85 @@ import tempfile
 import time
 from pathlib import Path
 
-import petsc4py
+import os
+import statistics
+import subprocess
+
+FRESH_TAG = "FRESH-RESULT "
+PHASES = ("geometry", "assembly", "solve")
+PIPELINES = ("pmm", "p1", "p1-blocks")
+
+
+def _fresh_child(args: list[str], ranks: int, petsc_args: list[str]) -> dict:
+    """One pipeline in a fresh process (on ``ranks`` MPI ranks): its result line."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), *args, *petsc_args]
+    if ranks > 1:
+        cmd = ["mpirun", "-n", str(ranks), *cmd]
+    out = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ))
+    lines = [ln for ln in out.stdout.splitlines() if ln.startswith(FRESH_TAG)]
+    if out.returncode != 0 or not lines:
+        raise RuntimeError(f"{' '.join(cmd)} failed ({out.returncode}):\n{out.stdout}{out.stderr}")
+    return json.loads(lines[-1][len(FRESH_TAG):])
+
+
+def fresh_main(argv: list[str]) -> int:
+    """pmm against the plain P1 pipeline, each run in a fresh process (see the docstring)."""
+    ap = argparse.ArgumentParser(description="fresh-process pmm against plain P1")
+    ap.add_argument("--fresh", required=True, metavar="SIZES", help="piece counts, e.g. 240k")
+    ap.add_argument("--ranks", default="1,2", help="rank counts (default 1,2)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each pipeline (median)")
+    ap.add_argument("--json", metavar="FILE", help="also write every run as JSON")
+    args, petsc_args = ap.parse_known_args(argv)
+    print("fresh processes: pmm (geometry, assembly, solve) against plain P1 (mesh, assembly, "
+          f"solve) at the same unknowns; median of {args.repeat} runs each, slowest rank; "
+          f"PETSc options: {' '.join(petsc_args) or '(a run default for the size)'}")
+    results = []
+    for size in args.fresh.split(","):
+        for ranks in [int(r) for r in args.ranks.split(",")]:
+            runs: dict[str, list[dict]] = {k: [] for k in PIPELINES}
+            for _ in range(args.repeat):
+                runs["pmm"].append(_fresh_child(["--pipeline", "pmm", "--sizes", size], ranks,
+                                                petsc_args))
+                for kind in PIPELINES[1:]:
+                    runs[kind].append(_fresh_child(["--pipeline", kind, "--unknowns",
+                                                    str(runs["pmm"][-1]["dofs"])], ranks,
+                                                   petsc_args))
+            row = {"size": size, "ranks": ranks, "runs": runs}
+            for kind in runs:
+                row[kind] = {k: statistics.median(r[k] for r in runs[kind])
+                             for k in (*PHASES, "total")}
+            for kind in PIPELINES[1:]:
+                row[f"ratio_{kind}"] = row["pmm"]["total"] / row[kind]["total"]
+                row[f"ratio_min_{kind}"] = (min(r["total"] for r in runs["pmm"])
+                                            / min(r["total"] for r in runs[kind]))
+            results.append(row)
+            a, b = runs["pmm"][-1], runs["p1"][-1]
+            print(f"\n== {size} pieces, {ranks} rank(s): pmm {a['dofs']} unknowns "
+                  f"({a['pieces']} pieces), P1 {b['dofs']} unknowns ({b['elements']} triangles) ==")
+            print(f"  {'':10s} {'geometry':>9s} {'assembly':>9s} {'solve':>9s} {'total':>9s} "
+                  "  iterations  peak RSS MiB per rank")
+            for kind in runs:
+                m, last = row[kind], runs[kind][-1]
+                print(f"  {kind:10s} " + " ".join(f"{m[k]:9.3f}" for k in (*PHASES, "total"))
+                      + f"   {last['iterations']:>10d}  "
+                      + " ".join(f"{x:.0f}" for x in last["peak_rss_mib"]))
+            for kind in PIPELINES[1:]:
+                print(f"  pmm/{kind} total: {row[f'ratio_{kind}']:.3f} (medians), "
+                      f"{row[f'ratio_min_{kind}']:.3f} (best runs); goal <= 1.3")
+            print("  totals of the runs: " + "; ".join(
+                f"{kind} " + " ".join(f"{r['total']:.2f}" for r in runs[kind]) for kind in runs))
+            sys.stdout.flush()
+    if args.json:
+        with open(args.json, "w") as f:
+            json.dump(results, f, indent=2)
+        print(f"\nwrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__" and "--fresh" in sys.argv[1:]:   # the driver starts no PETSc
+    sys.exit(fresh_main(sys.argv[1:]))
+
+import petsc4py  # noqa: E402
 
 petsc4py.init(sys.argv)
 
@@ -55,9 +144,12 @@ from petsc4py import PETSc  # noqa: E402
 
 from pmm.discretize import boundary_tolerance, discretize, rediscretize  # noqa: E402
 from pmm.fem.edges import crack_faces, cut_edges, on_segments  # noqa: E402
+from pmm.fem.elasticity import elastic_matrix, strain_matrix  # noqa: E402
 from pmm.geometry.covers import build_covers  # noqa: E402
 from pmm.geometry.grid import SQRT3, grid_covering  # noqa: E402
 from pmm.geometry.pieces import build_pieces  # noqa: E402
+from pmm.parallel.layout import build_layout  # noqa: E402
+from pmm.parallel.petsc import Distributed, element_dofs  # noqa: E402
 from pmm.static_assembly import assemble_static, reassemble_static  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
@@ -456,6 +548,126 @@ def print_event(r: dict) -> None:
         print(f"  {k:<20s} {v}")
 
 
+def vm_hwm_mib() -> float:
+    """Peak resident memory (VmHWM) of this process, MiB."""
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024.0
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+
+def pmm_pipeline(target: int, comm) -> dict:
+    """One static solve of the column as a run does it: geometry, assembly, solve."""
+    problem = column_problem(target)
+    mpi = comm.tompi4py()
+    mpi.barrier()
+    t0 = time.perf_counter()
+    disc = discretize(problem)
+    t1 = time.perf_counter()
+    assembly = assemble_static(problem, disc, comm)
+    t2 = time.perf_counter()
+    sol = solve_static(problem, disc, comm, assembly=assembly)
+    t3 = time.perf_counter()
+    assembly.destroy()
+    return {"pieces": len(disc.pieces), "dofs": int(disc.n_dofs), "geometry": t1 - t0,
+            "assembly": t2 - t1, "solve": t3 - t2, "iterations": sol.iterations,
+            "residual": sol.residual, "column_error": column_check(problem, disc, sol)}
+
+
+def plain_csr(elem_dofs: np.ndarray, Ke: np.ndarray, n: int):
+    """Sum of element matrices by scipy's COO to CSR (the plain pipeline's way)."""
+    from scipy.sparse import csr_matrix
+    k = elem_dofs.shape[1]
+    rows = np.repeat(elem_dofs, k, axis=1).ravel()
+    cols = np.tile(elem_dofs, (1, k)).ravel()
+    A = csr_matrix((Ke.ravel(), (rows, cols)), shape=(n, n))
+    A.sum_duplicates()
+    return A
+
+
+def p1_pipeline(unknowns: int, comm, blocks: bool = False) -> dict:
+    """The column by plain P1 finite elements with about ``unknowns`` unknowns: a structured
+    mesh of the rectangle (nodes row by row), numpy element matrices, scipy's COO to CSR (with
+    ``blocks``: pmm's block-pattern CSR instead), the matrix through the same PETSc layer
+    (ownership by node rows), supports by MatZeroRowsColumns, and the same KSP as pmm."""
+    mpi = comm.tompi4py()
+    mpi.barrier()
+    t0 = time.perf_counter()
+    nodes = max(unknowns // 2, 4)
+    nx = max(2, int(round(np.sqrt(nodes * WIDTH / HEIGHT))))
+    ny = max(2, int(round(nodes / nx)))
+    x = OFFSET[0] + np.linspace(0.0, WIDTH, nx)
+    y = OFFSET[1] + np.linspace(0.0, HEIGHT, ny)
+    xy = np.stack(np.meshgrid(x, y), -1).reshape(-1, 2)
+    n00 = (np.arange(ny - 1)[:, None] * nx + np.arange(nx - 1)).ravel()
+    tris = np.concatenate([np.stack([n00, n00 + 1, n00 + nx + 1], -1),
+                           np.stack([n00, n00 + nx + 1, n00 + nx], -1)])
+    tris = tris[np.argsort(tris.min(axis=1), kind="stable")]
+    t1 = time.perf_counter()
+    layout = build_layout(tris, len(xy), comm.rank, comm.size)
+    dist = Distributed(layout, comm)
+    txy = xy[tris[layout.pieces]]
+    B = strain_matrix(txy)
+    e1, e2 = txy[:, 1] - txy[:, 0], txy[:, 2] - txy[:, 0]
+    area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
+    D = elastic_matrix(YOUNG, POISSON, "strain")
+    Ke = area[:, None, None] * (B.transpose(0, 2, 1) @ (D @ B))
+    fe = np.zeros((len(area), 6))
+    fe[:, 1::2] = -UNIT_WEIGHT * area[:, None] / 3.0
+    dofs = element_dofs(layout.piece_covers)
+    dist.csr = (dist.local_csr(layout.piece_covers, Ke) if blocks
+                else plain_csr(dofs, Ke, dist.n_local_dofs))
+    A = dist.matrix_from_csr(dist.csr)
+    owned = np.arange(layout.lo, layout.hi)
+    dist.attach_rigid_body_modes(A, xy[owned])
+    b = dist.vector(A, layout.piece_covers, fe)
+    i, j = owned % nx, owned // nx
+    fixed = np.sort(np.concatenate([2 * owned[j == 0] + 1, 2 * owned[(j == 0) | (i == 0)
+                                                                   | (i == nx - 1)]]))
+    u = A.createVecRight()
+    A.zeroRowsColumns(fixed.astype(PETSc.IntType), 1.0, u, b)
+    t2 = time.perf_counter()
+    ksp = PETSc.KSP().create(comm=comm)
+    ksp.setOperators(A)
+    ksp.setFromOptions()
+    ksp.solve(b, u)
+    r = b.duplicate()
+    A.mult(u, r)
+    r.aypx(-1.0, b)
+    residual = r.norm() / b.norm()
+    uy = u.getArray(readonly=True).reshape(-1, 2)[:, 1].copy()
+    t3 = time.perf_counter()
+    its = ksp.getIterationNumber()
+    for obj in (ksp, r, u, b, A):
+        obj.destroy()
+    dist.destroy()
+    yy = xy[owned, 1] - OFFSET[1]
+    M = YOUNG * (1 - POISSON) / ((1 + POISSON) * (1 - 2 * POISSON))
+    exact = -UNIT_WEIGHT / M * (HEIGHT * yy - 0.5 * yy * yy)
+    err = mpi.allreduce(float(np.abs(uy - exact).max(initial=0.0)), op=_mpi_max())
+    return {"elements": len(tris), "dofs": 2 * len(xy), "geometry": t1 - t0,
+            "assembly": t2 - t1, "solve": t3 - t2, "iterations": its, "residual": residual,
+            "column_error": err / (UNIT_WEIGHT / M * 0.5 * HEIGHT**2)}
+
+
+def run_pipeline(kind: str, size: int, comm) -> int:
+    """One pipeline, timed, for the --fresh driver: its result line on rank 0 (phases: the
+    slowest rank)."""
+    result = (pmm_pipeline(size, comm) if kind == "pmm"
+              else p1_pipeline(size, comm, blocks=kind == "p1-blocks"))
+    mpi = comm.tompi4py()
+    for k in PHASES:
+        result[k] = mpi.allreduce(result[k], op=_mpi_max())
+    result["total"] = sum(result[k] for k in PHASES)
+    result["peak_rss_mib"] = mpi.allgather(vm_hwm_mib())
+    result["ranks"] = comm.size
+    if comm.rank == 0:
+        print(FRESH_TAG + json.dumps(_plain(result)))
+        sys.stdout.flush()
+    return 0
+
+
 def main(argv: list[str]) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default="10k,100k,500k",
@@ -470,11 +682,21 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--profile", type=int, default=0, metavar="N",
                     help="also print the N functions of most cumulative time in the geometry "
                          "and in the assembly (one profiled run of each)")
+    ap.add_argument("--pipeline", choices=PIPELINES,
+                    help="(for --fresh) time one pipeline at the first of --sizes (pmm) or at "
+                         "--unknowns (p1) and print its result line")
+    ap.add_argument("--unknowns", type=int, default=0, help="(for --pipeline p1)")
     args, _petsc_args = ap.parse_known_args(argv)
     if args.repeat < 1:
         ap.error("--repeat must be at least 1")
 
     comm = PETSc.COMM_WORLD
+    if args.pipeline:             # a run's default solver for the size (both pipelines alike)
+        size = (parse_size(args.sizes.split(",")[0]) if args.pipeline == "pmm"
+                else args.unknowns)
+        choose_default_solver(size, {})
+        apply_solver_options({})
+        return run_pipeline(args.pipeline, size, comm)
     choose_default_solver(0, {})          # as a run: -pc_type gamg gets pmm's GAMG defaults
     options = apply_solver_options({})
     db = PETSc.Options()
