@@ -63,6 +63,7 @@ import subprocess
 
 FRESH_TAG = "FRESH-RESULT "
 PHASES = ("geometry", "assembly", "solve")
+CPU_PHASES = tuple(f"cpu_{k}" for k in PHASES)
 PIPELINES = ("pmm", "p1", "p1-blocks")
 
 
@@ -103,26 +104,30 @@ def fresh_main(argv: list[str]) -> int:
             row = {"size": size, "ranks": ranks, "runs": runs}
             for kind in runs:
                 row[kind] = {k: statistics.median(r[k] for r in runs[kind])
-                             for k in (*PHASES, "total")}
+                             for k in (*PHASES, "total", *CPU_PHASES, "cpu_total")}
             for kind in PIPELINES[1:]:
-                row[f"ratio_{kind}"] = row["pmm"]["total"] / row[kind]["total"]
-                row[f"ratio_min_{kind}"] = (min(r["total"] for r in runs["pmm"])
-                                            / min(r["total"] for r in runs[kind]))
+                for t in ("total", "cpu_total"):
+                    row[f"ratio_{t}_{kind}"] = row["pmm"][t] / row[kind][t]
+                    row[f"ratio_min_{t}_{kind}"] = (min(r[t] for r in runs["pmm"])
+                                                    / min(r[t] for r in runs[kind]))
             results.append(row)
             a, b = runs["pmm"][-1], runs["p1"][-1]
             print(f"\n== {size} pieces, {ranks} rank(s): pmm {a['dofs']} unknowns "
                   f"({a['pieces']} pieces), P1 {b['dofs']} unknowns ({b['elements']} triangles) ==")
-            print(f"  {'':10s} {'geometry':>9s} {'assembly':>9s} {'solve':>9s} {'total':>9s} "
-                  "  iterations  peak RSS MiB per rank")
+            print(f"  {'s (wall | CPU)':14s} {'geometry':>15s} {'assembly':>15s} {'solve':>15s} "
+                  f"{'total':>15s}  iterations  peak RSS MiB per rank")
             for kind in runs:
                 m, last = row[kind], runs[kind][-1]
-                print(f"  {kind:10s} " + " ".join(f"{m[k]:9.3f}" for k in (*PHASES, "total"))
-                      + f"   {last['iterations']:>10d}  "
+                print(f"  {kind:14s} " + " ".join(f"{m[k]:7.3f} {m['cpu_' + k]:7.3f}"
+                                                  for k in (*PHASES, "total"))
+                      + f"  {last['iterations']:>10d}  "
                       + " ".join(f"{x:.0f}" for x in last["peak_rss_mib"]))
             for kind in PIPELINES[1:]:
-                print(f"  pmm/{kind} total: {row[f'ratio_{kind}']:.3f} (medians), "
-                      f"{row[f'ratio_min_{kind}']:.3f} (best runs); goal <= 1.3")
-            print("  totals of the runs: " + "; ".join(
+                print(f"  pmm/{kind} total: wall {row[f'ratio_total_{kind}']:.3f} (medians), "
+                      f"{row[f'ratio_min_total_{kind}']:.3f} (best runs); CPU "
+                      f"{row[f'ratio_cpu_total_{kind}']:.3f} (medians), "
+                      f"{row[f'ratio_min_cpu_total_{kind}']:.3f} (best runs); goal <= 1.3")
+            print("  wall totals of the runs: " + "; ".join(
                 f"{kind} " + " ".join(f"{r['total']:.2f}" for r in runs[kind]) for kind in runs))
             sys.stdout.flush()
     if args.json:
@@ -557,22 +562,38 @@ def vm_hwm_mib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+class PhaseClock:
+    """Wall and CPU seconds (this process) of consecutive phases: on a machine shared with
+    other jobs the CPU time is the steadier measure of the work."""
+
+    def __init__(self):
+        self.times: dict[str, float] = {}
+        self._last = (time.perf_counter(), time.process_time())
+
+    def lap(self, name: str) -> None:
+        now = (time.perf_counter(), time.process_time())
+        self.times[name] = now[0] - self._last[0]
+        self.times[f"cpu_{name}"] = now[1] - self._last[1]
+        self._last = now
+
+
 def pmm_pipeline(target: int, comm) -> dict:
     """One static solve of the column as a run does it: geometry, assembly, solve."""
     problem = column_problem(target)
     mpi = comm.tompi4py()
     mpi.barrier()
-    t0 = time.perf_counter()
+    clock = PhaseClock()
     disc = discretize(problem)
-    t1 = time.perf_counter()
+    clock.lap("geometry")
     assembly = assemble_static(problem, disc, comm)
-    t2 = time.perf_counter()
+    clock.lap("assembly")
     sol = solve_static(problem, disc, comm, assembly=assembly)
-    t3 = time.perf_counter()
+    clock.lap("solve")
     assembly.destroy()
-    return {"pieces": len(disc.pieces), "dofs": int(disc.n_dofs), "geometry": t1 - t0,
-            "assembly": t2 - t1, "solve": t3 - t2, "iterations": sol.iterations,
-            "residual": sol.residual, "column_error": column_check(problem, disc, sol)}
+    return {"pieces": len(disc.pieces), "dofs": int(disc.n_dofs), **clock.times,
+            "assembly_split": {k: v for k, v in assembly.timings.items() if k != "reused"},
+            "iterations": sol.iterations, "residual": sol.residual,
+            "column_error": column_check(problem, disc, sol)}
 
 
 def plain_csr(elem_dofs: np.ndarray, Ke: np.ndarray, n: int):
@@ -593,7 +614,7 @@ def p1_pipeline(unknowns: int, comm, blocks: bool = False) -> dict:
     (ownership by node rows), supports by MatZeroRowsColumns, and the same KSP as pmm."""
     mpi = comm.tompi4py()
     mpi.barrier()
-    t0 = time.perf_counter()
+    clock = PhaseClock()
     nodes = max(unknowns // 2, 4)
     nx = max(2, int(round(np.sqrt(nodes * WIDTH / HEIGHT))))
     ny = max(2, int(round(nodes / nx)))
@@ -604,7 +625,7 @@ def p1_pipeline(unknowns: int, comm, blocks: bool = False) -> dict:
     tris = np.concatenate([np.stack([n00, n00 + 1, n00 + nx + 1], -1),
                            np.stack([n00, n00 + nx + 1, n00 + nx], -1)])
     tris = tris[np.argsort(tris.min(axis=1), kind="stable")]
-    t1 = time.perf_counter()
+    clock.lap("geometry")
     layout = build_layout(tris, len(xy), comm.rank, comm.size)
     dist = Distributed(layout, comm)
     txy = xy[tris[layout.pieces]]
@@ -627,7 +648,7 @@ def p1_pipeline(unknowns: int, comm, blocks: bool = False) -> dict:
                                                                    | (i == nx - 1)]]))
     u = A.createVecRight()
     A.zeroRowsColumns(fixed.astype(PETSc.IntType), 1.0, u, b)
-    t2 = time.perf_counter()
+    clock.lap("assembly")
     ksp = PETSc.KSP().create(comm=comm)
     ksp.setOperators(A)
     ksp.setFromOptions()
@@ -637,7 +658,7 @@ def p1_pipeline(unknowns: int, comm, blocks: bool = False) -> dict:
     r.aypx(-1.0, b)
     residual = r.norm() / b.norm()
     uy = u.getArray(readonly=True).reshape(-1, 2)[:, 1].copy()
-    t3 = time.perf_counter()
+    clock.lap("solve")
     its = ksp.getIterationNumber()
     for obj in (ksp, r, u, b, A):
         obj.destroy()
@@ -646,8 +667,8 @@ def p1_pipeline(unknowns: int, comm, blocks: bool = False) -> dict:
     M = YOUNG * (1 - POISSON) / ((1 + POISSON) * (1 - 2 * POISSON))
     exact = -UNIT_WEIGHT / M * (HEIGHT * yy - 0.5 * yy * yy)
     err = mpi.allreduce(float(np.abs(uy - exact).max(initial=0.0)), op=_mpi_max())
-    return {"elements": len(tris), "dofs": 2 * len(xy), "geometry": t1 - t0,
-            "assembly": t2 - t1, "solve": t3 - t2, "iterations": its, "residual": residual,
+    return {"elements": len(tris), "dofs": 2 * len(xy), **clock.times,
+            "iterations": its, "residual": residual,
             "column_error": err / (UNIT_WEIGHT / M * 0.5 * HEIGHT**2)}
 
 
@@ -657,9 +678,10 @@ def run_pipeline(kind: str, size: int, comm) -> int:
     result = (pmm_pipeline(size, comm) if kind == "pmm"
               else p1_pipeline(size, comm, blocks=kind == "p1-blocks"))
     mpi = comm.tompi4py()
-    for k in PHASES:
+    for k in (*PHASES, *CPU_PHASES):
         result[k] = mpi.allreduce(result[k], op=_mpi_max())
     result["total"] = sum(result[k] for k in PHASES)
+    result["cpu_total"] = sum(result[k] for k in CPU_PHASES)
     result["peak_rss_mib"] = mpi.allgather(vm_hwm_mib())
     result["ranks"] = comm.size
     if comm.rank == 0:
