@@ -26,6 +26,9 @@ piece, and the time to write them) and the peak resident memory of each rank. Wi
     python scripts/bench_static.py --sizes none --events 100k,500k   # growth events only
     mpirun -n 2 python scripts/bench_static.py --sizes 59k --no-skfem -ksp_type cg \
         -pc_type gamg -ksp_norm_type unpreconditioned -ksp_rtol 1e-10   # GAMG on 2 ranks
+    mpirun -n 2 python scripts/bench_static.py --pipeline pmm --sizes 2M -ksp_type cg \
+        -pc_type gamg -ksp_norm_type unpreconditioned -ksp_rtol 1e-10   # one run, as --fresh
+        # does it: its result line, with the peak RSS per rank after each phase
 
 ``--fresh SIZES`` runs each pipeline in a fresh process (under ``mpirun -n R`` for each R of
 ``--ranks``), as a user's run starts: pmm (geometry, assembly, solve) against a plain P1 finite
@@ -585,12 +588,15 @@ def pmm_pipeline(target: int, comm) -> dict:
     clock = PhaseClock()
     disc = discretize(problem)
     clock.lap("geometry")
+    peak = {"geometry": vm_hwm_mib()}
     assembly = assemble_static(problem, disc, comm)
     clock.lap("assembly")
+    peak["assembly"] = vm_hwm_mib()
     sol = solve_static(problem, disc, comm, assembly=assembly)
     clock.lap("solve")
     assembly.destroy()
     return {"pieces": len(disc.pieces), "dofs": int(disc.n_dofs), **clock.times,
+            "peak_rss_mib_after": mpi.allgather(peak),
             "assembly_split": {k: v for k, v in assembly.timings.items() if k != "reused"},
             "iterations": sol.iterations, "residual": sol.residual,
             "column_error": column_check(problem, disc, sol)}
