@@ -48,6 +48,8 @@ def owned_rows_equal_serial(problem, couplings=None) -> None:
         # the distributed rows against the serial matrix's
         mine = tap.assembled_csr(par.A)
         whole = ser.dist.csr[2 * lay.lo:2 * lay.hi]
+        if PETSc.COMM_WORLD.getSize() > 1:
+            assert 0 < len(lay.pieces) < len(disc.pieces)       # the rows really are split
         mine.sort_indices()
         whole.sort_indices()
         # explicit zeros of the ghost rows' room may differ: compare values, then structure
@@ -64,7 +66,6 @@ def owned_rows_equal_serial(problem, couplings=None) -> None:
 def test_cracked_slope_on_two_ranks_equals_one_rank():
     problem = tap.cracked_slope()
     disc = discretize(problem)
-    assert PETSc.COMM_WORLD.getSize() == 2
     owned_rows_equal_serial(problem, tap.some_couplings(disc))
 
 
