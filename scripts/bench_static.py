@@ -51,18 +51,17 @@ import argparse
 import cProfile
 import io
 import json
+import os
 import pstats
 import platform
 import resource
 import shutil
+import statistics
+import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
-
-import os
-import statistics
-import subprocess
 
 FRESH_TAG = "FRESH-RESULT "
 PHASES = ("geometry", "assembly", "solve")
