@@ -7,28 +7,13 @@ import json
 import os
 import signal
 import subprocess
-import sys
 import time
 from pathlib import Path
 
 import pytest
-from runner import ROOT, run_pmm  # noqa: E402
+from runner import BOX_SCENE, run_cli, run_pmm, start_pmm  # noqa: E402
 
-BASE = """
-[scene]
-name = "box"
-[mesh]
-size = 1.0
-[material]
-young = 1.0e7
-poisson = 0.3
-unit_weight = 2.0e4
-tensile_strength = 1.0
-[domain]
-boundary = [[0, 0], [10, 0], [10, 5], [0, 5]]
-[[supports]]
-side = "bottom"
-"""
+BASE = BOX_SCENE.replace("unit_weight = 2.0e4\n", "unit_weight = 2.0e4\ntensile_strength = 1.0\n")
 # a crack that grows for many events on a fine mesh: a run that lasts long enough to interrupt
 LONG = BASE.replace("size = 1.0", "size = 0.15") + """
 [[cracks]]
@@ -46,21 +31,13 @@ def _status(out: Path) -> str | None:
         return None
 
 
-def _start(args: list[str], cwd: Path, ranks: int) -> subprocess.Popen:
-    cmd = [sys.executable, "-m", "pmm", *args]
-    if ranks > 1:
-        cmd = ["mpirun", "-n", str(ranks), *cmd]
-    return subprocess.Popen(cmd, cwd=cwd, env=dict(os.environ, PYTHONPATH=str(ROOT)),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-
-
 @pytest.mark.parametrize("ranks,sig", [(1, signal.SIGINT), (2, signal.SIGTERM)])
 def test_interrupted_run_says_so_in_the_summary(tmp_path, ranks, sig):
     """Ctrl-C or a scheduler's SIGTERM (on 2 ranks: to every rank) mid-run: exit 1, summary.json
     "failed" with "interrupted", not a summary left "running"; every rank ends."""
     (tmp_path / "long.toml").write_text(LONG)
     out = tmp_path / "out"
-    proc = _start(["long.toml", "--out", str(out)], tmp_path, ranks)
+    proc = start_pmm(["long.toml", "--out", str(out)], tmp_path, ranks)
     deadline = time.monotonic() + 60
     while _status(out) != "running" and proc.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -88,7 +65,7 @@ def test_second_run_into_a_busy_out_is_refused(tmp_path, ranks=2):
     (tmp_path / "long.toml").write_text(LONG)
     (tmp_path / "box.toml").write_text(BASE)
     out = tmp_path / "out"
-    first = _start(["long.toml", "--out", str(out)], tmp_path, 1)
+    first = start_pmm(["long.toml", "--out", str(out)], tmp_path, 1)
     deadline = time.monotonic() + 60
     while _status(out) != "running" and first.poll() is None and time.monotonic() < deadline:
         time.sleep(0.05)
@@ -124,7 +101,7 @@ REFUSED = [
 @pytest.mark.parametrize("case,text,status,words", REFUSED, ids=[c[0] for c in REFUSED])
 def test_refused_naming_the_key(tmp_path, case, text, status, words):
     (tmp_path / "scene.toml").write_text(text)
-    r = run_pmm(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
+    r = run_cli(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
     err = r.stderr.strip()
     assert r.returncode == status, err
     assert "Traceback" not in r.stderr + r.stdout
@@ -140,7 +117,7 @@ def test_refused_naming_the_key(tmp_path, case, text, status, words):
                          ids=["crossing", "meeting"])
 def test_cracks_that_cross_or_meet_are_accepted(tmp_path, points):
     (tmp_path / "scene.toml").write_text(BASE + CRACK.format(points=points))
-    r = run_pmm(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
+    r = run_cli(["scene.toml", "--quiet", "--out", str(tmp_path / "out")], tmp_path, timeout=60)
     assert r.returncode == 0, r.stderr
 
 
@@ -197,13 +174,13 @@ def test_cholesky_with_slipping_points_names_the_solver_not_a_mechanism(tmp_path
     text = BASE + CRACK.format(points="[[2, 5], [8, 1]]") + \
         '[joints]\nfriction_angle = 10\n[[loads]]\nside = "top"\ntraction = [1e5, -1e5]\n'
     (tmp_path / "box.toml").write_text(text)
-    r = run_pmm(["box.toml", "--quiet", "--out", "out", "-pc_type", "cholesky"], tmp_path,
+    r = run_cli(["box.toml", "--quiet", "--out", "out", "-pc_type", "cholesky"], tmp_path,
                 timeout=60)
     assert r.returncode == 1, r.stderr
     error = json.loads((tmp_path / "out" / "summary.json").read_text())["error"]
     assert "no static equilibrium" not in error
     assert "unsymmetric" in error and "-pc_type cholesky" in error and "-pc_type lu" in error
-    assert run_pmm(["box.toml", "--quiet", "--out", "out"], tmp_path, timeout=60).returncode == 0
+    assert run_cli(["box.toml", "--quiet", "--out", "out"], tmp_path, timeout=60).returncode == 0
 
 
 FLOATING = """
@@ -238,7 +215,7 @@ def test_driven_motion_is_the_one_the_load_starts(tmp_path, loads, motion):
     rotation about a point 11 m away, from the covers' centre), a couple turns it about its
     centre of area."""
     (tmp_path / "mixed.toml").write_text(FLOATING + loads)
-    r = run_pmm(["mixed.toml", "--quiet", "--out", "out"], tmp_path, timeout=60)
+    r = run_cli(["mixed.toml", "--quiet", "--out", "out"], tmp_path, timeout=60)
     assert r.returncode == 1, r.stderr
     error = json.loads((tmp_path / "out" / "summary.json").read_text())["error"]
     assert error.startswith("no static equilibrium: " + motion), error
@@ -250,7 +227,7 @@ def test_run_never_overwrites_its_own_scene_file(tmp_path, file):
     the summary) replaced the user's file, comments and all."""
     text = BASE + "# the user's notes\n"
     (tmp_path / file).write_text(text)
-    r = run_pmm([file, "--quiet", "--out", "."], tmp_path, timeout=60)
+    r = run_cli([file, "--quiet", "--out", "."], tmp_path, timeout=60)
     assert r.returncode == 2, r.stderr
     assert "--out" in r.stderr and "is the scene file itself" in r.stderr
     assert (tmp_path / file).read_text() == text

@@ -10,7 +10,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 import pytest
-from runner import ROOT, run_pmm  # noqa: E402
+from runner import ROOT, run_cli, run_pmm  # noqa: E402
 
 
 BASE = """
@@ -65,8 +65,10 @@ BAD = [
 
 @pytest.mark.parametrize("case,text,key", BAD, ids=[b[0] for b in BAD])
 def test_bad_input_exits_2_naming_the_key(tmp_path, case, text, key):
+    """In this process; the first case also as a process of its own (no traceback on exit)."""
     scene = write(tmp_path, text)
-    r = run_pmm([str(scene), "--out", str(tmp_path / "out")], tmp_path)
+    run = run_pmm if case == BAD[0][0] else run_cli
+    r = run([str(scene), "--out", str(tmp_path / "out")], tmp_path)
     assert r.returncode == 2, r.stderr
     assert key in r.stderr and str(scene) in r.stderr
     assert "Traceback" not in r.stderr + r.stdout
@@ -76,18 +78,18 @@ def test_bad_input_exits_2_naming_the_key(tmp_path, case, text, key):
 def test_usage_errors_exit_2(tmp_path):
     assert run_pmm([], tmp_path).returncode == 2
     assert run_pmm(["--outt", "x", "a.toml"], tmp_path).returncode == 2
-    r = run_pmm([str(tmp_path / "missing.toml")], tmp_path)
+    r = run_cli([str(tmp_path / "missing.toml")], tmp_path)
     assert r.returncode == 2 and "missing.toml" in r.stderr
 
 
 def test_no_support_is_a_scene_error(tmp_path):
     text = BASE.replace('[[supports]]\nside = "bottom"\n[[supports]]\nside = "left"\nfix = "x"\n', "")
-    r = run_pmm([str(write(tmp_path, text))], tmp_path)
+    r = run_cli([str(write(tmp_path, text))], tmp_path)
     assert r.returncode == 2 and "supports" in r.stderr
 
 
 def test_check_prints_counts_and_writes_nothing(tmp_path):
-    r = run_pmm([str(write(tmp_path, BASE)), "--check", "--out", str(tmp_path / "o")], tmp_path)
+    r = run_cli([str(write(tmp_path, BASE)), "--check", "--out", str(tmp_path / "o")], tmp_path)
     assert r.returncode == 0, r.stderr
     assert "covers" in r.stdout and "pieces" in r.stdout
     assert not (tmp_path / "o").exists()
@@ -95,7 +97,7 @@ def test_check_prints_counts_and_writes_nothing(tmp_path):
 
 def test_run_writes_series_summary_and_resolved_scene(tmp_path):
     out = tmp_path / "o"
-    r = run_pmm([str(write(tmp_path, BASE)), "--out", str(out)], tmp_path)
+    r = run_cli([str(write(tmp_path, BASE)), "--out", str(out)], tmp_path)
     assert r.returncode == 0, r.stderr
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["error"] is None
@@ -134,7 +136,7 @@ def test_failed_solve_exits_1_and_says_so(tmp_path):
 
 def test_command_line_petsc_options_beat_the_scene(tmp_path):
     text = BASE + '\n[solver]\nksp_type = "cg"\npc_type = "none"\nksp_max_it = "2"\n'
-    r = run_pmm([str(write(tmp_path, text)), "--out", str(tmp_path / "o"),
+    r = run_cli([str(write(tmp_path, text)), "--out", str(tmp_path / "o"),
                  "-ksp_type", "preonly", "-pc_type", "lu"], tmp_path)
     assert r.returncode == 0, r.stderr
 
@@ -143,7 +145,7 @@ def test_command_line_petsc_options_beat_the_scene(tmp_path):
 def test_two_ranks_give_the_same_probes(tmp_path):
     scene = write(tmp_path, (ROOT / "examples" / "slope_60.toml").read_text()
                   .replace("size = 0.4", "size = 0.8"))
-    r1 = run_pmm([str(scene), "--out", str(tmp_path / "n1"), "--quiet"], tmp_path)
+    r1 = run_cli([str(scene), "--out", str(tmp_path / "n1"), "--quiet"], tmp_path)
     r2 = run_pmm([str(scene), "--out", str(tmp_path / "n2"), "--quiet"], tmp_path, ranks=2)
     assert r1.returncode == 0, r1.stderr
     assert r2.returncode == 0, r2.stderr

@@ -23,7 +23,7 @@ from pmm.discretize import discretize
 from pmm.fields import displacement_at, piece_at, piece_stress
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,
                          body_polygon)
-from runner import run_pmm  # noqa: E402
+from runner import run_cli  # noqa: E402
 
 PETSc = pytest.importorskip("petsc4py.PETSc")
 
@@ -623,7 +623,7 @@ dynamic = "off"
 
 def test_cli_incline_without_equilibrium(tmp_path):
     (tmp_path / "incline.toml").write_text(incline_scene(20.0))
-    res = run_pmm(["incline.toml", "--out", "out", "--quiet"], tmp_path)
+    res = run_cli(["incline.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 1, res.stderr
     assert "no static equilibrium" in res.stderr
     assert "Traceback" not in res.stderr
@@ -674,7 +674,7 @@ def test_cli_closed_joint_outputs(tmp_path):
     """The compressed inclined joint through the command line: summary counts, and the crack
     series with one cell per contact point, all stick, sigma_n = -k_n g_n ~ sigma_n on the plane."""
     (tmp_path / "joint.toml").write_text(JOINT_SCENE)
-    res = run_pmm(["joint.toml", "--out", "out", "--quiet"], tmp_path)
+    res = run_cli(["joint.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 0, res.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "completed"
@@ -738,7 +738,7 @@ def test_frictionless_block_on_a_base_settles_slipping(tmp_path):
     with its weight carried by the contact, and the interface is in the faces' output."""
     scene = tmp_path / "two.toml"
     scene.write_text(FRICTIONLESS_BLOCK)
-    r = run_pmm([str(scene), "--out", str(tmp_path / "o"), "--quiet"], tmp_path)
+    r = run_cli([str(scene), "--out", str(tmp_path / "o"), "--quiet"], tmp_path)
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     c = summary["contact"]

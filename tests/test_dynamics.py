@@ -17,14 +17,14 @@ from pmm.discretize import discretize
 from pmm.fem.mass import central_second_moments, piece_mass
 from pmm.problem import MaterialData, Problem, body_polygon
 from pmm.verify import builders as B
-from runner import run_pmm
+from runner import run_cli
 
 G = B.G
 
 
 def run(tmp_path: Path, text: str, name: str = "scene", ranks: int = 1) -> dict:
     (tmp_path / f"{name}.toml").write_text(text)
-    res = run_pmm([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path, ranks)
+    res = run_cli([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path, ranks)
     assert res.returncode == 0, res.stdout + res.stderr
     return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())
 
@@ -169,7 +169,7 @@ def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
 
 def test_auto_off_keeps_failing_without_equilibrium(tmp_path):
     (tmp_path / "scene.toml").write_text(incline(20.0, 'static = true\ndynamic = "off"'))
-    res = run_pmm(["scene.toml", "--out", "out", "--quiet"], tmp_path)
+    res = run_cli(["scene.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 1 and "no static equilibrium" in res.stderr
 
 
@@ -400,7 +400,7 @@ def test_without_static_stage_auto_runs_and_off_is_refused(tmp_path):
     s = run(tmp_path, free_body('dynamic = "auto"').replace("duration = 0.5", "duration = 0.1"))
     assert s["dynamic"]["steps"] == 10
     (tmp_path / "off.toml").write_text(free_body('dynamic = "off"'))
-    res = run_pmm(["off.toml", "--out", "out_off"], tmp_path)
+    res = run_cli(["off.toml", "--out", "out_off"], tmp_path)
     assert res.returncode == 2
     assert "analysis.dynamic" in res.stderr and "Traceback" not in res.stderr
 
@@ -413,5 +413,5 @@ def test_density_from_unit_weight_without_gravity_is_warned(tmp_path):
     s = run(tmp_path, text)
     assert any("9.81" in w and "density" in w for w in s["warnings"])
     (tmp_path / "massless.toml").write_text(text.replace("unit_weight = 2.0e4\n", ""))
-    res = run_pmm(["massless.toml", "--out", "out_m"], tmp_path)
+    res = run_cli(["massless.toml", "--out", "out_m"], tmp_path)
     assert res.returncode == 1 and "no mass" in res.stderr

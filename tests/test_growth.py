@@ -46,7 +46,7 @@ from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
-from runner import ROOT, run_pmm  # noqa: E402
+from runner import ROOT, run_cli  # noqa: E402
 
 apply_solver_options({})
 
@@ -64,7 +64,7 @@ def run_scene(tmp_path: Path, text: str, name: str, ranks: int = 1) -> tuple[dic
     scene = tmp_path / f"{name}.toml"
     scene.write_text(text)
     out = tmp_path / f"out_{name}"
-    r = run_pmm([str(scene), "--out", str(out)], tmp_path, ranks=ranks)
+    r = run_cli([str(scene), "--out", str(out)], tmp_path, ranks=ranks)
     assert r.returncode == 0, r.stderr
     return json.loads((out / "summary.json").read_text()), out, r.stdout + r.stderr
 

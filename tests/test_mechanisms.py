@@ -20,7 +20,7 @@ from pmm.fem.elasticity import piece_strain
 from pmm.mechanisms import (describe, describe_free, element_mode_matrix, free_motions,
                             rigid_modes)
 from pmm.problem import Dirichlet, MaterialData, Problem, body_polygon
-from runner import ROOT, run_pmm  # noqa: E402
+from runner import ROOT, run_cli  # noqa: E402
 
 MPIRUN = pytest.mark.skipif(shutil.which("mpirun") is None, reason="needs mpirun")
 
@@ -102,7 +102,7 @@ MOTION = {
 def run(tmp_path: Path, text: str, ranks: int = 1, name: str = "scene"):
     (tmp_path / f"{name}.toml").write_text(text)
     out = tmp_path / f"out-{name}-{ranks}"
-    res = run_pmm([f"{name}.toml", "--out", str(out), "--quiet"], tmp_path, ranks=ranks)
+    res = run_cli([f"{name}.toml", "--out", str(out), "--quiet"], tmp_path, ranks=ranks)
     return res, json.loads((out / "summary.json").read_text())
 
 

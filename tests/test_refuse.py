@@ -10,23 +10,11 @@ import shutil
 from pathlib import Path
 
 import pytest
-from runner import ROOT, run_pmm  # noqa: E402
+from runner import BOX_SCENE, ROOT, run_cli, run_pmm  # noqa: E402
 
 BOX = "[[0, 0], [10, 0], [10, 5], [0, 5]]"
-BASE = f"""
-[scene]
-name = "box"
-[mesh]
-size = 1.0
-[material]
-young = 1.0e7
-poisson = 0.3
-unit_weight = 2.0e4
-[domain]
-boundary = {BOX}
-[[supports]]
-side = "bottom"
-"""
+BASE = BOX_SCENE
+assert BOX in BASE
 TWO = BASE.replace("[domain]", '[[bodies]]\nname = "base"').replace(
     "[[supports]]", f'[[bodies]]\nname = "top"\nboundary = NEEDLE\n[[supports]]')
 NEEDLE_UP = "[[0, 5], [10, 5], [10, 6], [5.000000001, 6], [5, 8], [4.999999999, 6], [0, 6]]"
@@ -136,11 +124,16 @@ def _args(tmp: Path, extra: list[str]) -> list[str]:
     return args if "--out" in args else args + ["--out", str(tmp / "out")]
 
 
+#: the cases also run as a process of their own: no traceback on the way out of one
+IN_A_PROCESS = ("needle in the boundary", "-ksp_type nonexistent", "solver gives up")
+
+
 @pytest.mark.parametrize("case,text,extra,status,words", CASES, ids=[c[0] for c in CASES])
 def test_refused_with_a_message_naming_the_cause(workdir, case, text, extra, status, words):
     scene = workdir / "scene.toml"
     scene.write_text(text.replace('dir = "FILE"', f'dir = "{workdir / "FILE"}"'))
-    r = run_pmm([str(scene), "--quiet", *_args(workdir, extra)], workdir, timeout=60)
+    run = run_pmm if case in IN_A_PROCESS else run_cli
+    r = run([str(scene), "--quiet", *_args(workdir, extra)], workdir, timeout=60)
     err = "\n".join(ln for ln in r.stderr.strip().splitlines() if not ln.startswith("usage:"))
     assert r.returncode == status, err
     assert "Traceback" not in r.stderr + r.stdout
@@ -156,7 +149,7 @@ def test_unreadable_scene_file(workdir, kind):
         scene.mkdir()
     else:
         scene.write_bytes(b"\xff\xfe\x00")
-    r = run_pmm([str(scene)], workdir, timeout=60)
+    r = run_cli([str(scene)], workdir, timeout=60)
     assert r.returncode == 2 and str(scene) in r.stderr and "Traceback" not in r.stderr
 
 
@@ -164,7 +157,7 @@ def test_unused_options_are_named_at_the_end(workdir):
     scene = workdir / "scene.toml"
     scene.write_text(BASE + '[solver]\nksp_typ = "cg"\n')
     out = workdir / "out"
-    r = run_pmm([str(scene), "--out", str(out), "-bogus_option", "1"], workdir, timeout=60)
+    r = run_cli([str(scene), "--out", str(out), "-bogus_option", "1"], workdir, timeout=60)
     assert r.returncode == 0, r.stderr
     warnings = json.loads((out / "summary.json").read_text())["warnings"]
     text = " ".join(warnings)
@@ -174,7 +167,7 @@ def test_unused_options_are_named_at_the_end(workdir):
 
 
 def test_help_lists_the_options_and_exit_codes(workdir):
-    r = run_pmm(["--help"], workdir)
+    r = run_cli(["--help"], workdir)
     assert r.returncode == 0
     for word in ("--out", "--check", "--quiet", "--version", "--scene-reference", "exit status",
                  "0 ", "1 ", "2 ", "PETSc"):
@@ -182,7 +175,7 @@ def test_help_lists_the_options_and_exit_codes(workdir):
 
 
 def test_scene_reference_is_printed_and_is_docs_scene_md(workdir):
-    r = run_pmm(["--scene-reference"], workdir)
+    r = run_cli(["--scene-reference"], workdir)
     assert r.returncode == 0
     assert r.stdout == (ROOT / "docs" / "scene.md").read_text()
 
@@ -206,12 +199,12 @@ def test_built_package_ships_the_scene_reference(tmp_path):
         assert z.read("pmm/docs/scene.md") == (ROOT / "docs" / "scene.md").read_bytes()
 
 
+#: one case of each way a run ends before or after the geometry (a [solver] key, an overflow and
+#: a mesh too fine end like the bad option and the needle: the same check on every rank, the
+#: same agreement; they are refused on one rank in CASES)
 TWO_RANK = [
     ("--out is a file", BASE, ["--out", "FILE"], 2, "--out"),
     ("bad PETSc option", BASE, ["-ksp_type", "nonexistent"], 2, "-ksp_type"),
-    ("bad [solver] key", BASE + '[solver]\npc_type = "nonexistent"\n', [], 2, "solver.pc_type"),
-    ("overflow", sub("size = 1.0", "size = 1.0\norigin = [1e300, 1e300]"), [], 2, "mesh.origin"),
-    ("mesh too fine", sub("size = 1.0", "size = 1e-5"), [], 2, "mesh.size"),
     ("needle", sub(BOX, "[[0, 0], [10, 0], [10, 5], [5.000000001, 5], [5, 8], [4.999999999, 5], "
                         "[0, 5]]"), [], 2, "domain.boundary"),
     ("solver gives up", BASE + '[solver]\nksp_type = "cg"\npc_type = "none"\nksp_max_it = 1\n',
@@ -302,5 +295,5 @@ def test_usual_solver_options_are_accepted(workdir, options):
     """The early check refuses nothing that works (MUMPS, pmm's default package, is only put in
     for LU and Cholesky: it has no ILU)."""
     (workdir / "scene.toml").write_text(BASE)
-    r = run_pmm([str(workdir / "scene.toml"), "--check", *options], workdir, timeout=60)
+    r = run_cli([str(workdir / "scene.toml"), "--check", *options], workdir, timeout=60)
     assert r.returncode == 0, r.stderr

@@ -8,7 +8,7 @@ import sys
 import numpy as np
 import pytest
 
-from runner import ROOT, run_pmm
+from runner import ROOT, run_cli
 
 pytest.importorskip("pyvista")
 Image = pytest.importorskip("PIL.Image")
@@ -51,7 +51,7 @@ fix = "xy"
 def test_render_writes_pictures_that_are_not_blank(tmp_path):
     (tmp_path / "tiny.toml").write_text(SCENE)
     out = tmp_path / "out"
-    res = run_pmm(["tiny.toml", "--out", str(out)], cwd=tmp_path)
+    res = run_cli(["tiny.toml", "--out", str(out)], cwd=tmp_path)
     assert res.returncode == 0, res.stderr[-2000:]
     res = subprocess.run([sys.executable, "-m", "pmm.render", str(out)], cwd=tmp_path,
                          capture_output=True, text=True, timeout=300,

@@ -114,12 +114,12 @@ point = [10.0, 5.0]
 
 
 def _cli(tmp_path, name, boundary, a, b, support='side = "bottom"'):
-    from runner import run_pmm
+    from runner import run_cli
 
     text = (CLI_SCENE.replace("BOUNDARY", boundary).replace("SUPPORT", support)
             .replace("A, 5", f"{a}, 5").replace("B, 5", f"{b}, 5"))
     (tmp_path / f"{name}.toml").write_text(text)
-    r = run_pmm([str(tmp_path / f"{name}.toml"), "--out", str(tmp_path / name), "--quiet"],
+    r = run_cli([str(tmp_path / f"{name}.toml"), "--out", str(tmp_path / name), "--quiet"],
                 tmp_path, timeout=120)
     assert r.returncode == 0, r.stderr
     import json

@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 
 from pmm.scene import SceneError, load_scene, parse_scene
-from runner import ROOT, run_pmm
+from runner import ROOT, run_cli, run_pmm
 
 COARSE = 0.5
 
@@ -38,7 +38,7 @@ def coarsened(name: str, tmp: Path, **replace: str) -> Path:
 def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
     scene = coarsened(name, tmp, **replace)
     out = tmp / f"out_{name}"
-    res = run_pmm([str(scene), "--out", str(out)], cwd=tmp)
+    res = run_cli([str(scene), "--out", str(out)], cwd=tmp)
     assert res.returncode == 0, res.stderr[-2000:]
     return json.loads((out / "summary.json").read_text()), res.stdout + res.stderr, out
 
@@ -174,7 +174,7 @@ def test_run_record_is_read_but_checked():
 def test_two_ranks_tell_the_same_story(tmp_path):
     """The rain loop and the reason on two ranks are those of one rank (slope_60, coarse)."""
     scene = coarsened("slope_60", tmp_path)
-    r1 = run_pmm([str(scene), "--out", str(tmp_path / "n1")], cwd=tmp_path)
+    r1 = run_cli([str(scene), "--out", str(tmp_path / "n1")], cwd=tmp_path)
     r2 = run_pmm([str(scene), "--out", str(tmp_path / "n2")], cwd=tmp_path, ranks=2)
     assert r1.returncode == 0 and r2.returncode == 0, r2.stderr[-2000:]
     s1, s2 = (json.loads((tmp_path / n / "summary.json").read_text()) for n in ("n1", "n2"))

@@ -240,11 +240,11 @@ def test_cli_says_the_tip_is_closed_and_grows_in_shear(tmp_path, friction, grows
     faces let the tips kink in shear (about 70 degrees from the crack)."""
     import json
 
-    from runner import run_pmm
+    from runner import run_cli
 
     scene = tmp_path / "closed.toml"
     scene.write_text(CLOSED_SCENE.replace("FRICTION", friction))
-    r = run_pmm([str(scene), "--out", str(tmp_path / "out")], tmp_path)
+    r = run_cli([str(scene), "--out", str(tmp_path / "out")], tmp_path)
     assert r.returncode == 0, r.stderr
     assert "(closed: the faces touch)" in r.stdout + r.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
