@@ -42,55 +42,16 @@ from pmm.problem import problem_from_scene  # noqa: E402
 from pmm.scene import load_scene  # noqa: E402
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
+from pmm.verify import builders as B  # noqa: E402
 
 WIDTH, HEIGHT = 10.0, 20.0
 
 
 def scene_text(pieces: int, contact: bool) -> str:
+    """The column of pmm.verify.builders, 10 m x 20 m (E = 1e8), h for about ``pieces``."""
     h = np.sqrt(WIDTH * HEIGHT * 4.0 / (np.sqrt(3.0) * pieces))
-    if contact:
-        bodies = f"""[[bodies]]
-name = "lower"
-boundary = [[0.0, 0.0], [{WIDTH}, 0.0], [{WIDTH}, {HEIGHT / 2}], [0.0, {HEIGHT / 2}]]
-[[bodies]]
-name = "upper"
-boundary = [[0.0, {HEIGHT / 2}], [{WIDTH}, {HEIGHT / 2}], [{WIDTH}, {HEIGHT}], [0.0, {HEIGHT}]]
-[joints]
-friction_angle = 30.0
-"""
-    else:
-        bodies = f"""[domain]
-boundary = [[0.0, 0.0], [{WIDTH}, 0.0], [{WIDTH}, {HEIGHT}], [0.0, {HEIGHT}]]
-"""
-    return f"""
-[scene]
-name = "bench"
-[mesh]
-size = {h!r}
-origin = [0.0123, 0.0171]
-[material]
-young = 1.0e8
-poisson = 0.25
-unit_weight = 2.0e4
-{bodies}
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[supports]]
-side = "bottom"
-fix = "xy"
-[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = 1.0
-time_step = 1.0e-3
-[output]
-every = 100000
-"""
+    return B.column_scene(1.0, 1.0e-3, 100000, h=h, width=WIDTH, height=HEIGHT, young=1.0e8,
+                          origin=(0.0123, 0.0171), blocks=2 if contact else 1)
 
 
 def run(pieces: int, steps: int, contact: bool) -> dict:
@@ -110,8 +71,8 @@ def run(pieces: int, steps: int, contact: bool) -> dict:
     comm.Barrier()
     static = time.perf_counter() - t0
     timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
-    summary = Summary(root / "summary.json", "bench", comm.size, comm=comm)
-    outputs = Outputs(root, "bench", comm, with_cracks=contact)
+    summary = Summary(root / "summary.json", scene.name, comm.size, comm=comm)
+    outputs = Outputs(root, scene.name, comm, with_cracks=contact)
     t0 = time.perf_counter()
     stage = DynamicStage(scene, problem, disc, outputs, summary, comm, timings, 0.0)
     stage._advance(1.0)                       # the first step (factors at this dt)

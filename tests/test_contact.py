@@ -23,6 +23,7 @@ from pmm.discretize import discretize
 from pmm.fields import displacement_at, piece_at, piece_stress
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,
                          body_polygon)
+from pmm.verify import builders
 from runner import run_cli  # noqa: E402
 
 PETSc = pytest.importorskip("petsc4py.PETSc")
@@ -593,36 +594,10 @@ def _xy(p) -> str:
     return f"[{float(p[0])!r}, {float(p[1])!r}]"
 
 
-def incline_scene(phi: float) -> str:
-    base, block = block_corners(shift=(0.0, 0.0))
-    return f"""
-[scene]
-name = "incline"
-[mesh]
-size = 0.25
-[material]
-young = 1.0e7
-poisson = 0.3
-unit_weight = 2.0e4
-[[bodies]]
-name = "base"
-material = "default"
-boundary = [{", ".join(_xy(p) for p in base)}]
-[[bodies]]
-name = "block"
-material = "default"
-boundary = [{", ".join(_xy(p) for p in block)}]
-[[supports]]
-side = "bottom"
-[joints]
-friction_angle = {phi!r}
-[analysis]
-dynamic = "off"
-"""
-
-
 def test_cli_incline_without_equilibrium(tmp_path):
-    (tmp_path / "incline.toml").write_text(incline_scene(20.0))
+    """phi = 20 below the incline's 30 degrees with the dynamic stage off: exit 1, saying so."""
+    (tmp_path / "incline.toml").write_text(
+        builders.incline_scene(20.0, 'static = true\ndynamic = "off"'))
     res = run_cli(["incline.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 1, res.stderr
     assert "no static equilibrium" in res.stderr

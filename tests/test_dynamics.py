@@ -156,7 +156,8 @@ def test_block_stays_on_incline_above_friction_angle(tmp_path):
 
 def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
     """static = true, dynamic = "auto": the static stage finds no equilibrium, the dynamic
-    stage starts from rest after it and the block slides as from t = 0."""
+    stage starts from rest after it and the block slides as from t = 0 (with dynamic = "off"
+    the run fails: tests/test_contact.py, test_cli_incline_without_equilibrium)."""
     s = run(tmp_path, incline(20.0, 'static = true\ndynamic = "auto"'))
     assert s["status"] == "completed"
     assert any("no static equilibrium" in w for w in s["warnings"])
@@ -165,12 +166,6 @@ def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
     h = probes_csv(tmp_path)
     assert h[0, 0] == offset and h[-1, 0] == pytest.approx(offset + 1.0)
     assert slide(h)[-1] == pytest.approx(sliding(20.0), rel=0.03)
-
-
-def test_auto_off_keeps_failing_without_equilibrium(tmp_path):
-    (tmp_path / "scene.toml").write_text(incline(20.0, 'static = true\ndynamic = "off"'))
-    res = run_cli(["scene.toml", "--out", "out", "--quiet"], tmp_path)
-    assert res.returncode == 1 and "no static equilibrium" in res.stderr
 
 
 def test_two_block_train(tmp_path):

@@ -5,11 +5,12 @@ BENCHMARKS 7: an edge crack in a strip (W = 1, height 2 W, ends free: uniform te
 ends). The strip is symmetric about the crack line, and so is its solution: x is held at the
 middle of both ends and y on a short stretch of the right edge at the crack line, which removes
 the rigid motions and leaves the symmetric field alone (changing these supports moves K_I by
-less than 0.1 %). K_I from the interaction integral converges from below, roughly with h: with
-h = 0.005 (a/h = 60 and 100) it is 1.4 % (a/W = 0.3) and 2.0 % (a/W = 0.5) below the
-Brown-Srawley F (1.0 % and 1.9 % below Tada's); moving the tip within its triangle spreads this
-by about +-0.7 % (1.0-1.5 % over three and 1.4-2.7 % over four tip positions). At h = 0.01 it
-is 2.5 % and 3.6 % low, at h = 0.02 4.5 % and 6.2 %.
+less than 0.1 %). The strip is pmm.verify.builders.edge_crack. K_I from the interaction
+integral converges from below, roughly with h: with h = 0.005 (a/h = 60 and 100) it is 0.9 %
+(a/W = 0.3) and 1.4 % (a/W = 0.5) below the Brown-Srawley F (0.4 % and 1.3 % below Tada's), on
+the builders' grid origin; moving the tip within its triangle spreads this by about +-0.7 %
+(with the grid at the origin: 1.4 % and 2.0 %). With the grid at the origin, at h = 0.01 it is
+2.5 % and 3.6 % low, at h = 0.02 4.5 % and 6.2 %.
 
 BENCHMARKS 8: the sampled-stress kink of an inclined centre crack (a = 1 in a 10 x 10 plate,
 h = 0.1, r0 = 0.1 a = h) against the generalized MTS angle with T = -s cos(2 beta) at the same
@@ -46,6 +47,8 @@ from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
+from pmm.verify import builders  # noqa: E402
+from pmm.verify.exact import westergaard_stress  # noqa: E402
 from runner import ROOT, run_cli  # noqa: E402
 
 apply_solver_options({})
@@ -85,28 +88,11 @@ def f_tada(r: float) -> float:
             / np.cos(x))
 
 
-def edge_strip(a: float, h: float, W: float = 1.0, height: float = 2.0, s: float = 1.0e4,
-               y0: float = 0.0037) -> Problem:
-    """Strip [0, W] x [y0 - height/2, y0 + height/2], edge crack from (0, y0) to (a, y0),
-    tension s on both ends; supports that only remove the rigid motions of the symmetric field."""
-    yb, yt, xc, l = y0 - height / 2, y0 + height / 2, W / 2, h
-    body = body_polygon([(0, yb), (W, yb), (W, yt), (0, yt)])
-    supports = [Dirichlet(np.array([[0, 0, xc - l, yb, xc + l, yb]]), "x"),
-                Dirichlet(np.array([[0, 0, xc + l, yt, xc - l, yt]]), "x"),
-                Dirichlet(np.array([[0, 0, W, y0 - l, W, y0 + l]]), "y")]
-    loads = [Neumann(np.array([[0, 0, W, yt, 0, yt]]), traction=(0.0, s)),
-             Neumann(np.array([[0, 0, 0, yb, W, yb]]), traction=(0.0, -s))]
-    return Problem(h=h, bodies=[body], body_material=np.array([0]),
-                   materials=[MaterialData(1.0e7, 0.3, tensile_strength=1.0e3)], plane="strain",
-                   cracks=[CrackData(np.array([[0.0, y0], [a, y0]]))], dirichlet=supports,
-                   neumann=loads)
-
-
 @pytest.mark.parametrize("ratio", [0.3, 0.5])
 def test_edge_crack_in_a_strip(ratio):
     W, s, h = 1.0, 1.0e4, 0.005
     a = ratio * W
-    problem = edge_strip(a, h, W, s=s)
+    problem = builders.edge_crack(h, ratio, W, s=s)
     disc, u = _solve_all(problem)
     tips = find_tips(problem)
     assert len(tips) == 1 and np.allclose(tips[0].point, [a, 0.0037])   # the mouth is no tip
@@ -128,25 +114,12 @@ def test_edge_crack_in_a_strip(ratio):
 
 # -- 2. sampled-stress kink vs the generalized MTS (BENCHMARKS 8) --------------------------------
 
-def westergaard_stress(z: np.ndarray, a: float, s11: float, s22: float, s12: float):
-    """Exact stresses (xx, yy, xy) of a crack on [-a, a] of the x axis in an infinite plate under
-    remote s11, s22, s12 (modes I and II by Westergaard, plus the uniform s11 - s22 along it)."""
-    sq = np.sqrt(z - a) * np.sqrt(z + a)           # branch cut on the crack only
-    dz = 1.0 / sq - z * z / sq**3
-    z1, dz1, z2, dz2 = s22 * z / sq, s22 * dz, s12 * z / sq, s12 * dz
-    y = z.imag
-    sxx = z1.real - y * dz1.imag + (s11 - s22) + 2 * z2.imag + y * dz2.real
-    syy = z1.real + y * dz1.imag - y * dz2.real
-    sxy = -y * dz1.real + z2.real - y * dz2.imag
-    return sxx, syy, sxy
-
-
 def exact_sampled_max(beta: float, a: float, s: float, r0: float) -> tuple[float, float]:
     """Direction (radians, from the crack direction) and value of the largest sigma_tt at r0
     from the tip of the exact infinite-plate field."""
     s11, s22, s12 = s * np.sin(beta)**2, s * np.cos(beta)**2, s * np.sin(beta) * np.cos(beta)
     th = np.linspace(-np.pi + 1e-3, np.pi - 1e-3, 100001)
-    sxx, syy, sxy = westergaard_stress(a + r0 * np.exp(1j * th), a, s11, s22, s12)
+    sxx, syy, sxy = westergaard_stress(a + r0 * np.exp(1j * th), a, s11, s22, s12).T
     stt = sxx * np.sin(th)**2 + syy * np.cos(th)**2 - 2 * sxy * np.sin(th) * np.cos(th)
     k = int(np.argmax(stt))
     return float(th[k]), float(stt[k])
@@ -162,7 +135,7 @@ def test_westergaard_field_has_the_closed_form_intensities():
     a, s, beta = 1.0, 1.0, np.radians(30.0)
     s11, s22, s12 = s * np.sin(beta)**2, s * np.cos(beta)**2, s * np.sin(beta) * np.cos(beta)
     r = 1e-6
-    sxx, syy, sxy = westergaard_stress(np.array([a + r + 0j]), a, s11, s22, s12)
+    sxx, syy, sxy = westergaard_stress(np.array([a + r + 0j]), a, s11, s22, s12).T
     assert syy[0] * np.sqrt(2 * np.pi * r) == pytest.approx(s * np.sqrt(np.pi * a) * np.cos(beta)**2,
                                                             rel=1e-4)
     assert sxy[0] * np.sqrt(2 * np.pi * r) == pytest.approx(

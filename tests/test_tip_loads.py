@@ -8,6 +8,8 @@ field of K_I and K_II.
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -20,6 +22,7 @@ from pmm.fracture.tips import evaluate_tip, find_tips
 from pmm.problem import CrackData, Dirichlet, MaterialData, Neumann, Problem, body_polygon
 from pmm.solvers.options import apply_solver_options
 from pmm.solvers.static import solve_static
+from pmm.verify import builders
 
 PETSc = pytest.importorskip("petsc4py.PETSc")
 apply_solver_options({})
@@ -78,18 +81,12 @@ def solve(problem: Problem):
 
 def confined_block(gamma: float, h: float, half: float, depth: float, a: float = 1.0):
     """Rollers on both sides, base fixed, gravity gamma, water to the top in a vertical edge
-    crack of depth a from the top, in the middle (off the grid lines)."""
-    o = np.array([0.0113, 0.0071])
-    c = [o, o + [2 * half, 0], o + [2 * half, depth], o + [0, depth]]
-    xc = o[0] + half + 0.0037
-    crack = np.array([[xc, o[1] + depth], [xc, o[1] + depth - a]])
-    problem = Problem(h=h, bodies=[body_polygon(c)], body_material=np.array([0]),
-                      materials=[MaterialData(E, NU, gamma)],
-                      cracks=[CrackData(crack, 0.0, True)], water_level=o[1] + depth,
-                      water_unit_weight=GAMMA_W,
-                      dirichlet=[Dirichlet(np.array([seg(c[0], c[1])]), "xy"),
-                                 Dirichlet(np.array([seg(c[3], c[0]), seg(c[1], c[2])]), "x")])
-    return problem, crack
+    crack of depth a from the top, in the middle (builders.hydro_edge_crack with this file's
+    nu and no tensile strength); the problem and its crack."""
+    problem = builders.hydro_edge_crack(h, a, B=2 * half, H=depth, gamma=gamma, nu=NU)
+    problem = replace(problem, materials=[replace(m, tensile_strength=None)
+                                          for m in problem.materials])
+    return problem, problem.cracks[0].points
 
 
 def tada_linear(load_at_tip: float, a: float = 1.0) -> float:
@@ -102,8 +99,8 @@ def test_gravity_and_water_open_crack():
 
     The rollers make the block a row of cracks 2 half apart on a fixed base: measured 0.887
     (half 3 m, depth 4 m), 0.960 (6, 8), 0.975 (10, 12) of the half-space value at h = a/20.
-    Here 10 m x 12 m at h = a/15 (0.974; a/40 takes 300k pieces). The gravity part is checked on
-    its own by superposition against the water-only run (measured to 0.2 %)."""
+    Here 20 m x 12 m at h = a/15 (0.972; a/40 takes 300k pieces). The gravity part is checked on
+    its own by superposition against the water-only run (measured to 0.05 %)."""
     h, half, depth = 1.0 / 15, 10.0, 12.0
     gamma = 1.0e4
     K = {}
@@ -119,9 +116,9 @@ def test_gravity_and_water_open_crack():
 
 
 def test_gravity_and_water_closed_crack():
-    """K0 gamma > gamma_w: the faces close and K_I = 0. Measured |K_I| = 1.9 % of the water-only
-    value with the contact springs in the face term (7.2 % without), at h = a/10; T is the
-    vertical stress -gamma a at the tip (measured -29.4 kPa against -30)."""
+    """K0 gamma > gamma_w: the faces close and K_I = 0. Measured |K_I| = 3.2 % of the water-only
+    value with the contact springs in the face term (20 % without), at h = a/10; T is the
+    vertical stress -gamma a at the tip (measured -29.3 kPa against -30)."""
     h, half, depth, gamma = 0.1, 10.0, 12.0, 3.0e4
     problem, crack = confined_block(gamma, h, half, depth)
     disc = discretize(problem)

@@ -326,22 +326,35 @@ def column_constants(H: float = DYNAMIC_COLUMN["H"], E: float = DYNAMIC_COLUMN["
 
 
 def column_scene(duration: float, dt: float, every: int, beta: float = 0.25, gamma: float = 0.5,
-                 h: float = DYNAMIC_COLUMN["h"]) -> str:
-    """The laterally confined column 1 m x H under gravity applied at t = 0, no static stage
-    (BENCHMARKS 16-18); a probe "top" at the middle of its top."""
+                 h: float = DYNAMIC_COLUMN["h"], width: float = 1.0,
+                 height: float = DYNAMIC_COLUMN["H"], young: float = DYNAMIC_COLUMN["E"],
+                 origin=None, blocks: int = 1) -> str:
+    """The laterally confined column width x height under gravity applied at t = 0, no static
+    stage (BENCHMARKS 16-18); a probe "top" at the middle of its top. ``blocks`` = 2 cuts it
+    at half its height into two bodies stacked in contact (friction 30 degrees)."""
     C = DYNAMIC_COLUMN
+    W, H = width, height
+    if blocks == 1:
+        bodies = f"[domain]\nboundary = [[0.0, 0.0], [{W!r}, 0.0], [{W!r}, {H!r}], [0.0, {H!r}]]\n"
+    elif blocks == 2:
+        m = H / 2
+        bodies = (f'[[bodies]]\nname = "lower"\nboundary = [[0.0, 0.0], [{W!r}, 0.0], '
+                  f'[{W!r}, {m!r}], [0.0, {m!r}]]\n'
+                  f'[[bodies]]\nname = "upper"\nboundary = [[0.0, {m!r}], [{W!r}, {m!r}], '
+                  f'[{W!r}, {H!r}], [0.0, {H!r}]]\n[joints]\nfriction_angle = 30.0\n')
+    else:
+        raise ValueError(f"blocks = {blocks}: 1 or 2")
+    mesh_origin = "" if origin is None else f"origin = [{origin[0]!r}, {origin[1]!r}]\n"
     return f"""
 [scene]
 name = "column"
 [mesh]
 size = {h!r}
-[material]
-young = {C["E"]!r}
+{mesh_origin}[material]
+young = {young!r}
 poisson = {C["nu"]!r}
 unit_weight = {C["gamma"]!r}
-[domain]
-boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {C["H"]!r}], [0.0, {C["H"]!r}]]
-[[supports]]
+{bodies}[[supports]]
 side = "left"
 fix = "x"
 [[supports]]
@@ -362,7 +375,7 @@ gamma = {gamma!r}
 every = {every}
 [[probes]]
 name = "top"
-point = [0.5, {C["H"]!r}]
+point = [{W / 2!r}, {H!r}]
 """
 
 
