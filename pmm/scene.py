@@ -705,6 +705,27 @@ def _read_fracture(doc: _Table, mesh: Mesh) -> Fracture | None:
     )
 
 
+def _check_r0(file: str, fracture: Fracture | None, cracks: tuple[Crack, ...],
+              bodies: tuple[Body, ...], polygons: list[shapely.Polygon]) -> None:
+    """r0 is where sigma_theta is taken, a distance from a tip: at or beyond the farthest
+    boundary point of the bodies a crack crosses (seen from either end of it) every sample lies
+    outside them, and sigma_theta is nothing the body carries."""
+    if fracture is None or fracture.r0 is None:
+        return
+    for j, crack in enumerate(cracks):
+        line = shapely.LineString(crack.points)
+        ends = (crack.points[0], crack.points[-1])
+        reach, name = max((max(math.dist(end, v) for end in ends for v in poly.exterior.coords),
+                           body.name)
+                          for body, poly in zip(bodies, polygons) if line.intersects(poly))
+        if fracture.r0 >= reach:
+            raise SceneError(file, "fracture.r0",
+                             f"{fracture.r0:g} m is larger than body '{name}' around "
+                             f"cracks[{j}]: its farthest boundary point is {reach:.4g} m from "
+                             "the crack's ends, so sigma_theta would be taken outside the body; "
+                             "r0 must be smaller")
+
+
 def _read_joints(doc: _Table) -> Joints:
     t = doc.section("joints", _KEYS["joints"])
     return Joints(
@@ -814,6 +835,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
     supports = tuple(_read_support(t, bodies) for t in doc.array_of_tables("supports", _KEYS["supports"]))
     loads = tuple(_read_load(t, bodies) for t in doc.array_of_tables("loads", _KEYS["loads"]))
     fracture = _read_fracture(doc, mesh)
+    _check_r0(file, fracture, cracks, bodies, polygons)
     joints, contact = _read_joints(doc), _read_contact(doc)
     interfaces = bool(cracks) or len(bodies) > 1  # otherwise nothing can come into contact
     dynamic = _read_dynamic(doc)

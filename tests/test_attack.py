@@ -95,6 +95,9 @@ REFUSED = [
      2, ["cracks[1].points", "runs along cracks[0]", "1 m"]),
     ("a crack folding back on itself", BASE + CRACK.format(points="[[5, 4], [5, 2], [5, 3]]"),
      2, ["cracks[0].points", "back along itself", "1 m"]),
+    # sigma_theta was taken beyond the body: -245 kPa (sampled) and the run said completed
+    ("r0 beyond the body", BASE + CRACK.format(points="[[5, 5], [5, 3]]") + "[fracture]\nr0 = 7.1\n",
+     2, ["fracture.r0", "7.1 m", "body 'domain'", "cracks[0]", "7.071 m"]),
 ]
 
 
@@ -110,6 +113,14 @@ def test_refused_naming_the_key(tmp_path, case, text, status, words):
     for w in words:
         assert w in err, (w, err)
     assert not (tmp_path / "out" / "summary.json").exists()
+
+
+def test_r0_within_the_body_is_accepted(tmp_path):
+    """Just inside the farthest boundary point (7.071 m from the crack's mouth) r0 is taken."""
+    (tmp_path / "scene.toml").write_text(BASE + CRACK.format(points="[[5, 5], [5, 3]]")
+                                         + "[fracture]\nr0 = 7.0\nmax_events = 0\n")
+    r = run_cli(["scene.toml", "--quiet", "--check"], tmp_path)
+    assert r.returncode == 0, r.stderr
 
 
 @pytest.mark.parametrize("points", ["[[3, 2.5], [7, 2.5]]\n[[cracks]]\npoints = [[5, 1], [5, 4]]",
