@@ -19,7 +19,7 @@ from .geometry.covers import count_parts
 from .agree import arm
 from .refuse import refuse_unsound
 from .io import SeriesWriter, Summary
-from .io.vtk import write_atomic
+from .io.vtk import remove_stale_steps, write_atomic
 from .log import logger
 from .problem import Problem, problem_from_scene
 from .scene import Scene, SceneError, run_record_toml, scene_to_toml
@@ -246,11 +246,26 @@ def _all_covers(sol, comm: MPI.Comm) -> np.ndarray:
     return np.concatenate(comm.allgather(sol.cover_u[:lay.n_owned]))
 
 
+def remove_earlier_outputs(out_dir: Path, name: str) -> None:
+    """The series an earlier run of this scene left in out_dir: NAME.pvd, NAME_cracks.pvd,
+    their step files, and probes.csv (nothing else), so that no stale step outlives the run
+    that wrote it (a shorter run, or one without cracks, writes fewer)."""
+    for series in (name, f"{name}_cracks"):
+        remove_stale_steps(out_dir, series)
+        try:
+            (out_dir / series).rmdir()          # only when empty: files pmm did not write stay
+        except OSError:
+            pass
+    (out_dir / "probes.csv").unlink(missing_ok=True)
+
+
 class Outputs:
     """The pieces' series and, with cracks, the cracks' series."""
 
     def __init__(self, out_dir: Path, name: str, comm: MPI.Comm, with_cracks: bool):
         self.comm = comm
+        if comm.rank == 0:
+            remove_earlier_outputs(out_dir, name)
         self.pieces = SeriesWriter(out_dir, name, comm=comm)
         self.cracks = (SeriesWriter(out_dir, f"{name}_cracks", comm=comm, cell_kind="polyline")
                        if with_cracks else None)

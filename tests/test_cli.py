@@ -159,3 +159,25 @@ def test_two_ranks_give_the_same_probes(tmp_path):
         assert np.abs(a[:2] - b[:2]).max() <= 1e-8 * scale
         assert np.abs(a[2:] - b[2:]).max() <= 1e-8 * np.abs(a[2:]).max()
     assert (tmp_path / "n2" / "slope_60" / "slope_60_000000.pvtu").exists()
+
+
+def test_a_run_removes_the_series_an_earlier_run_of_the_scene_left(tmp_path):
+    """Into the --out of an earlier, longer run of the same scene (with cracks and a dynamic
+    stage): its step files, .pvd files and probes.csv go (the .pvd listed only the new steps,
+    the old ones stayed beside them); files pmm did not write stay."""
+    out = tmp_path / "o"
+    (out / "block").mkdir(parents=True)
+    stale = [out / "block" / "block_000007.vtu", out / "block" / "block_000003.pvtu",
+             out / "block" / "block_000003_r0001.vtu", out / "block_cracks.pvd",
+             out / "block_cracks" / "block_cracks_000002.vtu", out / "probes.csv"]
+    kept = [out / "notes.txt", out / "block" / "mine.vtu", out / "images" / "final.png"]
+    for f in stale + kept:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_text("earlier\n")
+    text = BASE[:BASE.index("[[cracks]]")] + BASE[BASE.index("[[supports]]"):]    # no crack
+    r = run_cli([str(write(tmp_path, text)), "--out", str(out), "--quiet"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert not any(f.exists() for f in stale), [str(f) for f in stale if f.exists()]
+    assert all(f.read_text() == "earlier\n" for f in kept)
+    assert sorted(p.name for p in (out / "block").iterdir()) == ["block_000000.vtu", "mine.vtu"]
+    assert not (out / "block_cracks").exists()
