@@ -618,3 +618,47 @@ def test_the_criteria_agree_where_the_singular_field_dominates(beta_deg):
         assert i.grows and j.grows
         assert abs(np.degrees(i.kink - j.kink)) <= 5.0
         assert abs(np.degrees(j.kink - th_exact)) <= 2.0
+
+
+PULLED_ALONG = """
+[scene]
+name = "pull"
+gravity = 0.0
+[mesh]
+size = 0.25
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 1.0e9
+[domain]
+boundary = [[0, 0], [4, 0], [4, 2], [0, 2]]
+[[cracks]]
+points = [[1.5, 1.013], [2.5, 1.013]]
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "bottom"
+fix = "y"
+[[loads]]
+side = "right"
+traction = [1.0e5, 0.0]
+[fracture]
+method = "sampled_stress"
+r0 = 0.1
+"""
+
+
+def test_kink_at_the_edge_of_the_search_range_is_warned(tmp_path):
+    """A crack pulled along its own line: no K, so sigma_theta = sigma_xx sin^2(theta) is
+    largest at +-90 degrees, the edge of the search range; both tips say so in the log and in
+    the summary's warnings (measured: sigma_theta_max 1e5 Pa = sigma_xx, kinks +90 and -90)."""
+    summary, _, log = run_scene(tmp_path, PULLED_ALONG, "pull")
+    assert summary["events"] == []
+    kinks = sorted(t["kink_deg"] for t in summary["tips"])
+    assert kinks == pytest.approx([-90.0, 90.0])
+    for t in summary["tips"]:
+        assert t["sigma_theta_max"] == pytest.approx(1.0e5, rel=0.02)
+    edge = [w for w in summary["warnings"] if "edge of the search range" in w]
+    assert len(edge) == 2 and any("(90 deg)" in w for w in edge) and any("(-90 deg)" in w for w in edge)
+    assert "the kink is limited to it" in log
