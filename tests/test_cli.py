@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -10,7 +11,7 @@ from pathlib import Path
 import meshio
 import numpy as np
 import pytest
-from runner import ROOT, run_cli, run_pmm  # noqa: E402
+from runner import BOX_SCENE, ROOT, run_cli, run_pmm  # noqa: E402
 
 
 BASE = """
@@ -181,3 +182,18 @@ def test_a_run_removes_the_series_an_earlier_run_of_the_scene_left(tmp_path):
     assert all(f.read_text() == "earlier\n" for f in kept)
     assert sorted(p.name for p in (out / "block").iterdir()) == ["block_000000.vtu", "mine.vtu"]
     assert not (out / "block_cracks").exists()
+
+
+def test_krylov_breakdown_at_the_round_off_floor_is_accepted_with_a_warning(tmp_path):
+    """-ksp_rtol 1e-30 cannot be met: GMRES stops with DIVERGED_BREAKDOWN at a true residual of
+    about 4e-15 (it was exit 1 "did not converge"); the answer stands, and a warning says why."""
+    (tmp_path / "box.toml").write_text(BOX_SCENE)
+    r = run_cli(["box.toml", "--out", "o", "--quiet", "-ksp_type", "gmres", "-pc_type", "jacobi",
+                 "-ksp_rtol", "1e-30"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["status"] == "completed"
+    (warning,) = [w for w in summary["warnings"] if "DIVERGED_BREAKDOWN" in w]
+    assert "passes the tolerance" in warning
+    residual = float(re.search(r"relative residual ([0-9.e+-]+)", warning).group(1))
+    assert residual < 1e-12

@@ -39,6 +39,10 @@ class NoStaticEquilibrium(SolverError):
 
 
 _REASONS = {v: k for k, v in vars(PETSc.KSP.ConvergedReason).items() if isinstance(v, int)}
+#: a Krylov method that breaks down has stopped making progress, not necessarily failed: its
+#: answer stands when the true residual passes pmm's check
+BREAKDOWNS = (PETSc.KSP.ConvergedReason.DIVERGED_BREAKDOWN,
+              PETSc.KSP.ConvergedReason.DIVERGED_BREAKDOWN_BICG)
 
 
 @dataclass(frozen=True)
@@ -166,8 +170,14 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
         bnorm = b.norm()
         residual = _residual(A_s, x, b, r, bnorm)
         tol = max(10 * ksp.getTolerances()[0], 1e-8)
-        if reason < 0:
+        if reason < 0 and not (reason in BREAKDOWNS and residual <= tol):
             raise SolverError(_diverged_message(ksp, reason, iterations, residual))
+        if reason < 0:
+            warnings.append(f"the linear solver stopped with {_REASONS.get(reason, reason)} "
+                            f"after {iterations} iterations, but the true relative residual "
+                            f"{residual:.3g} passes the tolerance {tol:.3g}: the answer is "
+                            "accepted (a tolerance below the round-off floor, e.g. -ksp_rtol "
+                            "1e-30, ends a Krylov method so)")
         if not (residual <= tol) and ksp.getType() == PETSc.KSP.Type.PREONLY:
             residual, iterations = _refine(ksp, b, x, r, bnorm, tol, residual, iterations)
         if not (residual <= tol):
