@@ -103,6 +103,21 @@ def solve():
     return _solve
 
 
+@pytest.fixture(scope="session")
+def shared_solve():
+    """shared_solve(key, build) -> Solved: the serial solve of ``build()``, done once for the
+    session under ``key``, for tests in different modules that read different outputs of the
+    same problem (it stays in memory until the session ends: for a few large ones only)."""
+    cache: dict = {}
+
+    def get(key, build) -> Solved:
+        if key not in cache:
+            cache[key] = _solve(build())
+        return cache[key]
+
+    return get
+
+
 def _polyline_segments(points, body: int = 0, ring: int = 0, closed: bool = False) -> np.ndarray:
     """Boundary segments (k, 6) [body, ring, x0, y0, x1, y1] along a polyline or a closed ring."""
     p = np.asarray(points, float).reshape(-1, 2)

@@ -55,12 +55,17 @@ def opening(solved, point, normal, offset: float = 1e-6) -> float:
 GRIFFITH = np.array([(-A, 0.0), (A, 0.0)])
 
 
+def griffith_a20(shared_solve):
+    """The Griffith plate at h = a/20, solved once for this module and tests/test_fracture.py."""
+    return shared_solve("griffith plate a/20", lambda: plate(A / 20, 10 * A, GRIFFITH))
+
+
 @pytest.fixture(scope="module")
-def griffith_openings(solve):
+def griffith_openings(solve, shared_solve):
     """Openings of the Griffith crack on a 20a-wide plate at h = a/5, a/10, a/20."""
     out = {}
     for n in (5, 10, 20):
-        solved = solve(plate(A / n, 10 * A, GRIFFITH))
+        solved = griffith_a20(shared_solve) if n == 20 else solve(plate(A / n, 10 * A, GRIFFITH))
         assert solved.solution.residual < 1e-10
         profile = {x: opening(solved, (x, 0.0), (0.0, 1.0)) for x in (0.0, 0.5, -0.5)}
         out[n] = profile

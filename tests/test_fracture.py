@@ -121,11 +121,15 @@ def _solve(problem: Problem):
 
 
 @pytest.fixture(scope="module")
-def griffith():
-    a, p = 1.0, 1.0e4
-    crack = np.array([[-a, 0.0123], [a, 0.0123]])          # off the grid lines
-    problem = _plate(10.0 * a, a / 20, crack, pressure=p)
-    return problem, crack, p * np.sqrt(np.pi * a), _solve(problem)
+def griffith(shared_solve):
+    """The pressurized Griffith crack of tests/test_cracks.py (a = 1, p = 1, on a free plate
+    20 a wide, h = a/20, the grid off the crack's lines), solved once for both modules."""
+    from test_cracks import A, P, griffith_a20
+
+    solved = griffith_a20(shared_solve)
+    problem = solved.problem
+    return (problem, problem.cracks[0].points, P * np.sqrt(np.pi * A),
+            (solved.disc, solved.solution.layout.pieces, solved.piece_u))
 
 
 def test_pressurized_griffith_crack(griffith):
@@ -183,7 +187,8 @@ def _all_pieces(disc, pieces, u) -> np.ndarray:
 
 
 def test_t_stress_of_the_pressurised_crack(griffith):
-    """T = -p (the constant sigma_11 at the tip), whatever the radius; measured -1.02 p."""
+    """T = -p (the constant sigma_11 at the tip), whatever the radius; measured -1.009 p and
+    -1.015 p."""
     problem, crack, K0, (disc, pieces, u) = griffith
     p = K0 / np.sqrt(np.pi)
     for radius in (0.2, 0.3):
@@ -194,7 +199,7 @@ def test_t_stress_of_the_pressurised_crack(griffith):
 
 def test_sampled_stress_of_the_pressurised_crack(griffith):
     """BENCHMARKS 20: sigma_theta at r0 = 0.1 a, h = a/20, against p [x / sqrt(x^2 - a^2) - 1]:
-    measured 0.990-0.993 over tip positions (the K field alone gives 1.60 of it); both tips,
+    measured 0.985-0.993 over tip positions (the K field alone gives 1.60 of it); both tips,
     straight ahead. At h = a/40 (300k pieces: too slow here): 0.974."""
     from pmm.fracture.tips import evaluate_tip, find_tips
 
