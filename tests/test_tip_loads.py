@@ -104,9 +104,11 @@ def test_gravity_and_water_open_crack():
     h, half, depth = 1.0 / 15, 10.0, 12.0
     gamma = 1.0e4
     K = {}
+    disc = None
     for g in (0.0, gamma):
         problem, crack = confined_block(g, h, half, depth)
-        disc, u = solve(problem)
+        disc = discretize(problem) if disc is None else disc    # gravity leaves the pieces alone
+        u = all_u(disc, solve_static(problem, disc, PETSc.COMM_SELF, gather_all=True))
         K[g] = integrals(problem, disc, u, crack[1], (0.0, -1.0), 4 * h)
         assert abs(K[g].K_II) < 0.005 * K[g].K_I
     net = GAMMA_W - K0_LATERAL * gamma
