@@ -23,7 +23,8 @@ from pmm.discretize import discretize
 from pmm.fields import displacement_at, piece_at, piece_stress
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,
                          body_polygon)
-from runner import run_pmm  # noqa: E402
+from pmm.verify import builders
+from runner import run_cli  # noqa: E402
 
 PETSc = pytest.importorskip("petsc4py.PETSc")
 
@@ -593,37 +594,11 @@ def _xy(p) -> str:
     return f"[{float(p[0])!r}, {float(p[1])!r}]"
 
 
-def incline_scene(phi: float) -> str:
-    base, block = block_corners(shift=(0.0, 0.0))
-    return f"""
-[scene]
-name = "incline"
-[mesh]
-size = 0.25
-[material]
-young = 1.0e7
-poisson = 0.3
-unit_weight = 2.0e4
-[[bodies]]
-name = "base"
-material = "default"
-boundary = [{", ".join(_xy(p) for p in base)}]
-[[bodies]]
-name = "block"
-material = "default"
-boundary = [{", ".join(_xy(p) for p in block)}]
-[[supports]]
-side = "bottom"
-[joints]
-friction_angle = {phi!r}
-[analysis]
-dynamic = "off"
-"""
-
-
 def test_cli_incline_without_equilibrium(tmp_path):
-    (tmp_path / "incline.toml").write_text(incline_scene(20.0))
-    res = run_pmm(["incline.toml", "--out", "out", "--quiet"], tmp_path)
+    """phi = 20 below the incline's 30 degrees with the dynamic stage off: exit 1, saying so."""
+    (tmp_path / "incline.toml").write_text(
+        builders.incline_scene(20.0, 'static = true\ndynamic = "off"'))
+    res = run_cli(["incline.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 1, res.stderr
     assert "no static equilibrium" in res.stderr
     assert "Traceback" not in res.stderr
@@ -674,7 +649,7 @@ def test_cli_closed_joint_outputs(tmp_path):
     """The compressed inclined joint through the command line: summary counts, and the crack
     series with one cell per contact point, all stick, sigma_n = -k_n g_n ~ sigma_n on the plane."""
     (tmp_path / "joint.toml").write_text(JOINT_SCENE)
-    res = run_pmm(["joint.toml", "--out", "out", "--quiet"], tmp_path)
+    res = run_cli(["joint.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 0, res.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert summary["status"] == "completed"
@@ -738,7 +713,7 @@ def test_frictionless_block_on_a_base_settles_slipping(tmp_path):
     with its weight carried by the contact, and the interface is in the faces' output."""
     scene = tmp_path / "two.toml"
     scene.write_text(FRICTIONLESS_BLOCK)
-    r = run_pmm([str(scene), "--out", str(tmp_path / "o"), "--quiet"], tmp_path)
+    r = run_cli([str(scene), "--out", str(tmp_path / "o"), "--quiet"], tmp_path)
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "o" / "summary.json").read_text())
     c = summary["contact"]

@@ -17,14 +17,14 @@ from pmm.discretize import discretize
 from pmm.fem.mass import central_second_moments, piece_mass
 from pmm.problem import MaterialData, Problem, body_polygon
 from pmm.verify import builders as B
-from runner import run_pmm
+from runner import run_cli
 
 G = B.G
 
 
 def run(tmp_path: Path, text: str, name: str = "scene", ranks: int = 1) -> dict:
     (tmp_path / f"{name}.toml").write_text(text)
-    res = run_pmm([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path, ranks)
+    res = run_cli([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path, ranks)
     assert res.returncode == 0, res.stdout + res.stderr
     return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())
 
@@ -156,7 +156,8 @@ def test_block_stays_on_incline_above_friction_angle(tmp_path):
 
 def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
     """static = true, dynamic = "auto": the static stage finds no equilibrium, the dynamic
-    stage starts from rest after it and the block slides as from t = 0."""
+    stage starts from rest after it and the block slides as from t = 0 (with dynamic = "off"
+    the run fails: tests/test_contact.py, test_cli_incline_without_equilibrium)."""
     s = run(tmp_path, incline(20.0, 'static = true\ndynamic = "auto"'))
     assert s["status"] == "completed"
     assert any("no static equilibrium" in w for w in s["warnings"])
@@ -165,12 +166,6 @@ def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
     h = probes_csv(tmp_path)
     assert h[0, 0] == offset and h[-1, 0] == pytest.approx(offset + 1.0)
     assert slide(h)[-1] == pytest.approx(sliding(20.0), rel=0.03)
-
-
-def test_auto_off_keeps_failing_without_equilibrium(tmp_path):
-    (tmp_path / "scene.toml").write_text(incline(20.0, 'static = true\ndynamic = "off"'))
-    res = run_pmm(["scene.toml", "--out", "out", "--quiet"], tmp_path)
-    assert res.returncode == 1 and "no static equilibrium" in res.stderr
 
 
 def test_two_block_train(tmp_path):
@@ -400,7 +395,7 @@ def test_without_static_stage_auto_runs_and_off_is_refused(tmp_path):
     s = run(tmp_path, free_body('dynamic = "auto"').replace("duration = 0.5", "duration = 0.1"))
     assert s["dynamic"]["steps"] == 10
     (tmp_path / "off.toml").write_text(free_body('dynamic = "off"'))
-    res = run_pmm(["off.toml", "--out", "out_off"], tmp_path)
+    res = run_cli(["off.toml", "--out", "out_off"], tmp_path)
     assert res.returncode == 2
     assert "analysis.dynamic" in res.stderr and "Traceback" not in res.stderr
 
@@ -413,5 +408,5 @@ def test_density_from_unit_weight_without_gravity_is_warned(tmp_path):
     s = run(tmp_path, text)
     assert any("9.81" in w and "density" in w for w in s["warnings"])
     (tmp_path / "massless.toml").write_text(text.replace("unit_weight = 2.0e4\n", ""))
-    res = run_pmm(["massless.toml", "--out", "out_m"], tmp_path)
+    res = run_cli(["massless.toml", "--out", "out_m"], tmp_path)
     assert res.returncode == 1 and "no mass" in res.stderr
