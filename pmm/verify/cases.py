@@ -322,13 +322,16 @@ BENCHMARKS: list[Benchmark] = [
                    "the cover-averaged stress on a circle of radius r0, 1-degree steps; the GMTS "
                    "keeps only the K and T terms of the exact field at r0"),
     Benchmark("hydro-gravity edge crack, K_I", "K_I, water to the surface (Pa m^0.5)",
-              exact.hydro_edge_crack_K(H_["gamma_w"], H_["gamma"], H_["nu"], H_["a"]),
-              "BENCHMARKS 19: 0.683 (gamma_w - K0 gamma) a sqrt(pi a) (Tada, half-space)",
+              exact.hydro_edge_crack_K(H_["gamma_w"], H_["gamma"], H_["nu"], H_["a"],
+                                       B.HYDRO_BODY_FACTOR),
+              "BENCHMARKS 19: 0.683 (gamma_w - K0 gamma) a sqrt(pi a) (Tada, half-space) times "
+              f"{B.HYDRO_BODY_FACTOR:.3f}, the 10 a x 8 a confined body's factor (body-fitted P1 "
+              "graded to the tip, pmm.verify.fem_p1.hydro_edge_crack_K)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=hydro_K, a=1.0,
-              note="the interaction integral has its body-force term; the error stays near -5% "
-                   "as h shrinks (not explained yet: the 10 x 8 confined body stands for the "
-                   "half-space)"),
+              note="the interaction integral has its body-force term; against the half-space's "
+                   "0.683 alone the error would be 5% lower: the rollers 5 a either side and the "
+                   "fixed base 8 a down shield the crack"),
     Benchmark("closed crack with friction, slip", "slip at the centre (m)",
               exact.frictional_slip(F["tau"], F["sigma"], F["phi_deg"], F["cohesion"], F["a"],
                                     F["E"], F["nu"]),

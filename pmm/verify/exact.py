@@ -106,11 +106,15 @@ def mts_kink(K_I: float, K_II: float) -> float:
     return 2 * np.arctan((K_I - np.sqrt(K_I**2 + 8 * K_II**2)) / (4 * K_II))
 
 
-def hydro_edge_crack_K(gamma_w: float, gamma: float, nu: float, a: float) -> float:
+def hydro_edge_crack_K(gamma_w: float, gamma: float, nu: float, a: float,
+                       body_factor: float = 1.0) -> float:
     """K_I = 0.683 (gamma_w - K0 gamma) a sqrt(pi a), K0 = nu / (1 - nu), of the water-filled
-    edge crack in a confined body under gravity (BENCHMARKS 19; 0 when the net load closes it)."""
+    edge crack in a confined body under gravity (BENCHMARKS 19; 0 when the net load closes it).
+
+    0.683 is Tada's half-space factor; ``body_factor`` scales it to a finite confined body (the
+    rollers and the fixed base shield the crack: 0.950 for the 10 a x 8 a body of the suite)."""
     net = gamma_w - nu / (1 - nu) * gamma
-    return max(0.683 * net * a * np.sqrt(np.pi * a), 0.0)
+    return max(0.683 * body_factor * net * a * np.sqrt(np.pi * a), 0.0)
 
 
 def frictional_slip(tau: float, sigma_n: float, phi_deg: float, cohesion: float, a: float,

@@ -121,3 +121,56 @@ def timoshenko_tip(h: float) -> float:
     fixed = np.concatenate([_node_dofs(basis, clamp, 0), _node_dofs(basis, clamp, 1)])
     u = _solve(K, f, fixed, np.concatenate([ue[:, 0], ue[:, 1]]))
     return float(u[basis.nodal_dofs[1, _node(mesh, (Lb, 0.0))]])
+
+
+def _graded(length: float, first: float, n: int) -> np.ndarray:
+    """n + 1 points from 0 to length, the steps growing geometrically from ``first``."""
+    from scipy.optimize import brentq
+
+    if length <= first * n:
+        return np.linspace(0.0, length, n + 1)
+    q = brentq(lambda q: first * (q**n - 1) / (q - 1) - length, 1.0 + 1e-12, 3.0)
+    return np.concatenate([[0.0], np.cumsum(first * q ** np.arange(n))])
+
+
+def hydro_edge_crack_K(n: int = 300, first: float = 1e-4, B_: float | None = None,
+                       H: float | None = None) -> float:
+    """K_I of the water-filled edge crack (BENCHMARKS 19, water load alone) in the confined
+    B_ x H body of ``builders.HYDRO`` (rollers on both sides, base fixed), crack in the middle.
+
+    Half model (the crack line is a line of symmetry: u_x = 0 below the tip), P1 on a tensor
+    mesh graded geometrically to the tip (n steps each way, the first ``first`` a long); K from
+    the face opening, K = 2 mu delta sqrt(2 pi / r) / (kappa + 1), its fit in r (quadratic over
+    0.02 a < r < 0.2 a) taken at r = 0. The gravity part is the same crack under the face load
+    K0 gamma z, so K of the benchmark is this times (gamma_w - K0 gamma) / gamma_w.
+    """
+    from skfem import FacetBasis, LinearForm, MeshTri, asm
+
+    Hy = B.HYDRO
+    E, nu, gw, a = Hy["E"], Hy["nu"], Hy["gamma_w"], Hy["a"]
+    half, H = 0.5 * (Hy["B"] if B_ is None else B_), Hy["H"] if H is None else H
+    xs = half - _graded(half, first * a, n)[::-1]
+    ys = np.concatenate([-a - _graded(H - a, first * a, n)[::-1],
+                         (-a + _graded(a, first * a, n))[1:]])
+    mesh = MeshTri.init_tensor(xs, ys)
+    basis, K = _system(mesh, E, nu, "strain")
+    tol = 1e-9 * a
+    face = mesh.facets_satisfying(lambda x: (np.abs(x[0] - half) < tol) & (x[1] > -a - tol))
+
+    @LinearForm
+    def water(v, w):
+        return -gw * np.maximum(-w.x[1], 0.0) * v.value[0]      # t = -p n, n = +x
+
+    f = asm(water, FacetBasis(mesh, basis.elem, facets=face))
+    x, y = mesh.p
+    on_line = np.abs(x - half) < tol
+    fixed = np.unique(np.concatenate([
+        _node_dofs(basis, np.abs(x) < tol, 0), _node_dofs(basis, on_line & (y < -a + tol), 0),
+        _node_dofs(basis, np.abs(y + H) < tol, 0), _node_dofs(basis, np.abs(y + H) < tol, 1)]))
+    u = _solve(K, f, fixed, np.zeros(len(fixed)))
+    sel = np.flatnonzero(on_line & (y > -a + tol))
+    r = y[sel] + a
+    mu, kappa = E / (2 * (1 + nu)), 3 - 4 * nu
+    K_apparent = -u[basis.nodal_dofs[0, sel]] * 2 * mu * np.sqrt(2 * np.pi / r) / (kappa + 1)
+    fit = (r > 0.02 * a) & (r < 0.2 * a)
+    return float(np.polyfit(r[fit], K_apparent[fit], 2)[-1])
