@@ -206,9 +206,9 @@ def inclined_crack(h: float, beta_deg: float = INCLINED["beta_deg"], a: float = 
 HYDRO = dict(E=1.0e7, nu=0.2, gamma=2.0e4, gamma_w=9810.0, a=1.0, B=10.0, H=8.0)
 #: K_I of HYDRO's 10 a x 8 a confined body over Tada's half-space value (0.683): the rollers at
 #: 5 a either side and the fixed base at 8 a shield the crack. Body-fitted P1 finite elements
-#: graded to the tip (``fem_p1.hydro_edge_crack_K``): 0.9445, 0.9480, 0.9491 of 0.683 with
-#: n = 120, 200, 300 (first step 5e-4, 2e-4, 1e-4 a), 0.952, 0.952, 0.951 of the same mesh's
-#: 80 a x 80 a body (which gives 0.992, 0.996, 0.998 of 0.683): 0.950 +- 0.001.
+#: graded to the tip (``fem_p1.hydro_edge_crack_K``, n = 120, 200, 300, 400 with first steps
+#: 5e-4, 2e-4, 1e-4, 5e-5 a) give 0.9445, 0.9479, 0.9491, 0.9497 of 0.683 for this body, and
+#: 0.9925, 0.9982, 0.9983 (n = 120, 300, 400) for an 80 a x 80 a one: 0.950 +- 0.001.
 HYDRO_BODY_FACTOR = 0.950
 
 
