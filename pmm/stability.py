@@ -8,12 +8,26 @@ between), so the same code serves the model's hydrostatic crack water and Hoek &
 - A surface whose sliding part is one straight segment: the planar closed form of Hoek & Bray
   (BENCHMARKS 14): FS = [c A + (W cos psi - U - V sin psi) tan phi] / (W sin psi + V cos psi),
   with the water force in the tension crack resolved on the plane.
-- Otherwise: Spencer's method (1967) with vertical slices: interslice forces parallel at one
-  angle theta, force and moment equilibrium both met; the base of a slice is the mass's lowest
-  boundary there. Vertical parts of the surface (a tension crack) carry no shear: their water
-  force acts on the slice beside them. Where no interslice angle meets both equilibria, the
-  force equilibrium with horizontal interslice forces (simplified Janbu, uncorrected) is given
-  and named so.
+- Otherwise: the mass as one rigid block (the separated mass of the model is one body; its
+  own strength does not enter): the factor F is the largest reduction of the surface's
+  strength (c / F, tan phi / F) for which contact forces on the surface can still hold the
+  block against its weight and the water, forces and moment (the lower-bound equilibrium of
+  rigid-block limit analysis, Livesley 1978). Each surface segment carries a normal force
+  N >= 0 (no tension) and a shear |T| <= (c l / 2 + N tan phi) / F at each of its two ends, so
+  the resultant may sit anywhere on it: sliding and toppling both count, and a seat the block
+  cannot leave without lifting gives no finite F (reported as FS_CAP). A linear program
+  (scipy's HiGHS) decides each F; bisection finds the largest. On a plane it is Hoek & Bray's
+  value (BENCHMARKS 14: 1.049).
+- On request (``method = "spencer"``): Spencer's method (1967) with vertical slices:
+  interslice forces parallel at one angle theta, force and moment equilibrium both met; the
+  base of a slice is the mass's lowest boundary there. Where no interslice angle meets both
+  equilibria, the force equilibrium with horizontal interslice forces (simplified Janbu,
+  uncorrected) is given and named so. On a tall mass with steep bases the slice forces are
+  nearly indeterminate (the slope's column: F from 0.27 to 9 over the admissible theta,
+  force and moment F within 1 % of each other throughout), so the rigid block is the default.
+
+Vertical parts of the surface (a tension crack, steeper than VERTICAL_DEG) carry no contact
+force in either method: their water force acts on the mass.
 
 Numpy only; the mass moves towards +x (the slope faces +x).
 """
@@ -26,6 +40,8 @@ import numpy as np
 
 #: surface segments steeper than this (degrees) are tension-crack walls, not slice bases
 VERTICAL_DEG = 89.0
+#: the largest factor the rigid-block search reports (a block held in its seat at any strength)
+FS_CAP = 100.0
 
 
 @dataclass(frozen=True)
@@ -134,7 +150,7 @@ def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray
     """Factor of safety of the ``mass`` polygon sliding on ``surface`` (a polyline along part of
     its boundary, from the ground surface down to the exit); ``cohesion`` and ``tan_phi`` per
     segment, water ``pressure`` per vertex (Pa). ``method``: "auto" (planar when the sliding
-    part is one plane of one strength, else Spencer) or "spencer"."""
+    part is one plane of one strength, else the rigid block), "rigid" or "spencer"."""
     mass, surface = np.asarray(mass, float), np.asarray(surface, float)
     cohesion = np.broadcast_to(np.asarray(cohesion, float), (len(surface) - 1,))
     tan_phi = np.broadcast_to(np.asarray(tan_phi, float), (len(surface) - 1,))
@@ -153,6 +169,9 @@ def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray
     if method == "auto" and planar and np.allclose(cohesion[slide], cohesion[slide][0]) \
             and np.allclose(tan_phi[slide], tan_phi[slide][0]):
         return _planar(W, water, slide, normal, length, cohesion, tan_phi, dirs[0], water_total)
+    if method in ("auto", "rigid"):
+        return _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesion,
+                            tan_phi, water_total)
     return _spencer(mass, surface, W, centroid, water, at, steep, cohesion, tan_phi,
                     np.asarray(pressure, float), unit_weight, slices, water_total)
 
@@ -171,6 +190,54 @@ def _planar(W, water, slide, normal, length, cohesion, tan_phi, direction, water
     resist = cohesion[slide][0] * A + normal_force * tan_phi[slide][0]
     factor = resist / drive if drive > 0 else float("inf")
     return Safety(float(factor), "planar (Hoek & Bray)", float(W), water_total, None)
+
+
+def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesion, tan_phi,
+                 water_total) -> Safety:
+    """The rigid block's factor (see the module docstring): bisection on F over [1/FS_CAP,
+    FS_CAP] of the feasibility of the contact forces' linear program."""
+    from scipy.optimize import linprog
+
+    seg = np.flatnonzero(slide)
+    pts = np.concatenate([surface[seg], surface[seg + 1]])           # both ends of each segment
+    n = np.concatenate([normal[seg], normal[seg]])                   # into the mass
+    t = np.stack([-n[:, 1], n[:, 0]], axis=1)
+    c = np.concatenate([0.5 * cohesion[seg] * length[seg]] * 2)
+    tp = np.concatenate([tan_phi[seg]] * 2)
+    m = len(pts)
+
+    def cross(p, v):
+        return p[:, 0] * v[:, 1] - p[:, 1] * v[:, 0]
+
+    load = water.sum(axis=0) + np.array([0.0, -W])
+    moment = float(np.sum(cross(at, water)) - centroid[0] * W)
+    A_eq = np.vstack([np.concatenate([n[:, 0], t[:, 0]]), np.concatenate([n[:, 1], t[:, 1]]),
+                      np.concatenate([cross(pts, n), cross(pts, t)])])
+    b_eq = -np.array([load[0], load[1], moment])
+    size = max(np.ptp(surface[:, 0]), np.ptp(surface[:, 1]), 1.0)
+    scale = np.array([W, W, W * size])[:, None]                      # forces and moments ~ 1
+    eye = np.eye(m)
+    bounds = [(0, None)] * m + [(None, None)] * m
+
+    def holds(F: float) -> bool:
+        # |T| <= (c + N tan phi) / F as two rows: T - N tan phi / F <= c / F and -T - ... <= c / F
+        A_ub = np.vstack([np.hstack([-np.diag(tp) / F, eye]), np.hstack([-np.diag(tp) / F, -eye])])
+        b_ub = np.concatenate([c, c]) / F
+        r = linprog(np.zeros(2 * m), A_ub=A_ub / W, b_ub=b_ub / W, A_eq=A_eq / scale,
+                    b_eq=b_eq / scale[:, 0], bounds=bounds, method="highs")
+        return r.status == 0
+
+    lo, hi = 1.0 / FS_CAP, FS_CAP
+    if m == 0 or not holds(lo):
+        factor = 0.0
+    elif holds(hi):
+        factor = FS_CAP
+    else:
+        for _ in range(50):
+            mid = np.sqrt(lo * hi)
+            lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+        factor = float(np.sqrt(lo * hi))
+    return Safety(factor, "rigid block", float(W), water_total, None)
 
 
 def _lower_boundary(ring: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -16,14 +16,13 @@ import dataclasses
 import time
 
 import numpy as np
-import shapely
 from mpi4py import MPI
 from petsc4py import PETSc
 
 from .contact.iteration import ContactResult, contact_points, couplings, scene_law, solve_with_contact
 from .discretize import Discretization, discretize, rediscretize
 from .fracture.growth import Event, apply_events, new_segment, wrap_degrees
-from .fracture.tips import TipState, crack_length, evaluate_tips
+from .fracture.tips import SIF_MIN_RADIUS_H, SIF_SEGMENT, TipState, crack_length, evaluate_tips
 from .geometry.covers import count_parts
 from .io import Summary
 from .log import logger
@@ -34,7 +33,7 @@ from .profiling import phase
 from .scene import Scene
 from .small_strain import largest, small_strain_warning
 from .snapshot import carried_covers, detached_outlines, probe_values
-from .stability import Safety, factor_of_safety, hydrostatic, split_at_level, turns_back
+from .stability import FS_CAP, Safety, factor_of_safety, hydrostatic, split_at_level, turns_back
 from .solvers.static import StaticSolution, solve_static
 
 
@@ -60,6 +59,7 @@ class StaticStage:
         self.levels = scene.water.levels() if scene.water is not None else (None,)
         self.critical_level: float | None = None   # the level at which growth first started
         self.max_events_reached = False
+        self.short_ring_warned = False         # a tip's ring was below SIF_MIN_RADIUS_H (once)
         self.last: tuple | None = None         # (solution, contact, tip states) of the last solve
         self.last_disc: Discretization | None = None   # the discretization it was solved on
         self.separated = False                 # the stage ended because a body was cut apart
@@ -175,11 +175,8 @@ class StaticStage:
             reason += "; no limit-equilibrium factor of safety on this path (see the log)"
         else:
             reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
-            if record["interlocked"]:
-                reason += (" on a path that turns back on itself (its teeth count as strength)"
-                           + (f"; {record['chord_factor']:.3f} on the straight chord from the "
-                              f"initial tip to the exit ({record['chord_method']})"
-                              if "chord_factor" in record else ""))
+            if safety.factor >= FS_CAP:
+                reason += ": the path holds the block in its seat at any strength"
             logger.info("static stage: the separated mass weighs %.4g kN/m; its factor of "
                         "safety on the crack path is %.3f (%s; water force %.4g kN/m)",
                         safety.weight / 1e3, safety.factor, safety.method,
@@ -251,13 +248,22 @@ class StaticStage:
         f = self.fracture
         states = evaluate_tips(self.problem, self.disc,
                                sol.all_piece_u(self.disc.covers.piece_covers), f.method, f.r0,
-                               self.initial_length, contact)
+                               self.initial_length, contact, f.growth_length)
         for st in states:
             logger.info("  tip of crack %d at (%.3f, %.3f)%s: sigma_theta_max %.4g Pa of %.4g, "
                         "kink %.1f deg, K_I %.4g, K_II %.4g, T %.4g%s", st.tip.crack,
                         *st.tip.point, " (closed: the faces touch)" if st.closed else "",
                         st.sigma_theta_max, st.strength, np.degrees(st.kink), st.K_I, st.K_II,
                         st.T, ": grows" if st.grows else "")
+            if st.radius < SIF_MIN_RADIUS_H * self.problem.h and not self.short_ring_warned:
+                self.short_ring_warned = True
+                message = (f"static step {self.step}: tip of crack {st.tip.crack}: K from a ring of "
+                           f"radius {st.radius:.3g} m, below {SIF_MIN_RADIUS_H:g} mesh.size (the "
+                           f"ring stays within 0.8 of the crack and {SIF_SEGMENT:g} of its last "
+                           f"straight segment): K is less accurate there; a growth_length of "
+                           f"at least {SIF_MIN_RADIUS_H / SIF_SEGMENT:.2f} mesh.size avoids it")
+                logger.warning("  %s", message)
+                self.summary.warn(message)
             if st.kink_at_edge:
                 message = (f"static step {self.step}: tip of crack {st.tip.crack}: the largest "
                            f"sigma_theta is at the edge of the search range "
@@ -329,9 +335,9 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
                      crack: int) -> tuple[Safety, dict] | None:
     """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
     off: [joints] c and phi on every segment, the model's crack water (hydrostatic from the
-    current level). The lowest over the detached masses, with its summary record; None when
-    it cannot be formed. A path that turns back on itself also gets the factor on the straight
-    chord from the initial crack's tip to where the path leaves the body (``chord_factor``)."""
+    current level). The lowest over the detached masses, with its summary record
+    (``interlocked``: the path steps back against its run-out, see ``turns_back``); None when
+    it cannot be formed."""
     masses = detached_outlines(disc)
     if not masses or scene.joints is None:
         return None
@@ -351,40 +357,13 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     results = []
     for ring in masses:
         try:
-            results.append((fs(ring, path), ring))
+            results.append(fs(ring, path))
         except ValueError as err:
             logger.warning("static stage: no factor of safety for a separated mass: %s", err)
     if not results:
         return None
-    safety, ring = min(results, key=lambda r: r[0].factor)
-    record = {**safety.record(), "interlocked": turns_back(path * mirror)}
-    if record["interlocked"]:
-        tip = np.asarray(scene.cracks[crack].points[-1], float)
-        chord = np.array([path[0], tip, path[-1]])
-        mass = chord_mass(problem, chord, ring)
-        if mass is not None:
-            try:
-                alt = fs(mass, chord)
-                record.update(chord_factor=alt.factor, chord_method=alt.method)
-            except ValueError as err:
-                logger.warning("static stage: no factor of safety on the chord: %s", err)
-    return safety, record
-
-
-def chord_mass(problem: Problem, chord: np.ndarray, ring: np.ndarray) -> np.ndarray | None:
-    """The outline of the part of the body that the polyline ``chord`` cuts off on the side of
-    the detached mass ``ring`` (None when the chord does not cut the body in two)."""
-    from shapely.ops import split
-
-    body = next((b for b in problem.bodies if b.intersects(shapely.Polygon(ring))), None)
-    if body is None:
-        return None
-    parts = split(body, shapely.LineString(chord)).geoms
-    if len(parts) < 2:
-        return None
-    mass = shapely.Polygon(ring).buffer(0)
-    best = max(parts, key=lambda g: g.intersection(mass).area)
-    return shapely.get_coordinates(shapely.orient_polygons(best).exterior)[:-1]
+    safety = min(results, key=lambda r: r.factor)
+    return safety, {**safety.record(), "interlocked": turns_back(path * mirror)}
 
 
 def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,

@@ -52,9 +52,9 @@ def test_two_planes_spencer_against_two_wedges():
     surf, = split_at_level(np.array([surface[0], surface[2], knee, mass[0]]), level)
     water = crack_then_drain(surf, 2, level, GW)
     tp = np.tan(np.radians(PHI))
-    r = factor_of_safety(mass, surf, C, tp, water, GAMMA, slices=40)
+    r = factor_of_safety(mass, surf, C, tp, water, GAMMA, slices=40, method="spencer")
     assert r.method == "Spencer"
-    finer = factor_of_safety(mass, surf, C, tp, water, GAMMA, slices=160)
+    finer = factor_of_safety(mass, surf, C, tp, water, GAMMA, slices=160, method="spencer")
     assert finer.factor == pytest.approx(r.factor, rel=1e-5)      # converged in the slices
     # two wedges: upper on surf[2]->knee, lower on knee->toe, interface x = knee
     th = np.radians(r.theta_deg)

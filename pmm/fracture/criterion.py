@@ -9,7 +9,18 @@ Williams series at the sampling distance r0:
     sigma_tt(r0, theta) = cos(theta/2) [K_I cos^2(theta/2) - 1.5 K_II sin(theta)] / sqrt(2 pi r0)
                           + T sin^2(theta).
 
-Everything is numpy and broadcasts over array arguments.
+A straight growth step of finite length l sees more than the K field: over l the T-stress
+(the stress along the crack) loads the new segment too. ``local_symmetry_kink`` chooses the step
+so that the new tip is in pure mode I to first order (the principle of local symmetry; Cotterell
+& Rice 1980), with the kinked crack's k_II for a straight kink of length l at angle theta:
+
+    k_II(theta) = cos(theta/2)/2 [K_I sin(theta) + K_II (3 cos(theta) - 1)]
+                  - T sqrt(8 l / pi) sin(theta) cos(theta).
+
+The K part vanishes exactly at the MTS angle (its zero is the MTS condition), so for l -> 0 or
+T = 0 the step is the MTS one; a compressive T (T < 0) shortens the kink, a tensile T lengthens it.
+
+Everything is numpy and broadcasts over array arguments, except ``local_symmetry_kink``.
 """
 
 from __future__ import annotations
@@ -75,3 +86,41 @@ def max_sigma_theta(K_I, K_II, T=0.0, r0=1.0, n_grid: int = 721, refine: int = 4
     if theta.ndim == 0:
         return float(theta), float(smax)
     return theta, smax
+
+
+#: angles (rad) searched by local_symmetry_kink from 0 towards the kink's side (to 90 degrees)
+_PLS_GRID = np.linspace(0.0, 0.5 * np.pi, 1801)
+
+
+def kinked_k_ii(K_I, K_II, T, length, theta):
+    """k_II at the tip of a straight kink of ``length`` at ``theta`` from a tip with K_I, K_II
+    and T (Cotterell & Rice 1980, first order; see the module docstring)."""
+    theta = np.asarray(theta, float)
+    return (0.5 * np.cos(0.5 * theta) * (K_I * np.sin(theta) + K_II * (3.0 * np.cos(theta) - 1.0))
+            - T * np.sqrt(8.0 * length / np.pi) * np.sin(theta) * np.cos(theta))
+
+
+def local_symmetry_kink(K_I: float, K_II: float, T: float, length: float) -> float:
+    """The kink angle (rad) of a straight step of ``length`` whose tip has k_II = 0 to first
+    order: the first zero of ``kinked_k_ii`` from 0 towards the side of -K_II (the MTS side),
+    within 90 degrees. K_I enters as given (pass max(K_I, 0) for a closed tip); length 0 or
+    T = 0 gives the MTS angle."""
+    if K_II == 0.0:
+        return 0.0
+    side = -np.sign(K_II)
+    theta = side * _PLS_GRID
+    f = kinked_k_ii(K_I, K_II, T, length, theta)
+    change = np.flatnonzero(np.sign(f[1:]) != np.sign(f[:-1]))
+    if len(change) == 0:
+        return float(theta[-1])
+    k = int(change[0])
+    lo, hi = theta[k], theta[k + 1]
+    flo = f[k]
+    for _ in range(50):                    # bisection to machine precision on the bracket
+        mid = 0.5 * (lo + hi)
+        fm = float(kinked_k_ii(K_I, K_II, T, length, mid))
+        if np.sign(fm) == np.sign(flo):
+            lo, flo = mid, fm
+        else:
+            hi = mid
+    return float(0.5 * (lo + hi))

@@ -7,11 +7,14 @@ integral's K_I, K_II and T (with the body force and every face traction, contact
   over the directions ahead of the tip: the singular K_I, K_II field plus the regular stress
   fitted on the triangles around the tip (``regular_stress_fit``); the largest value gives the
   kink, growth when it reaches the strength (tensile_strength, or K_IC / sqrt(2 pi r0)).
-- ``interaction_integral``: the closed-form MTS kink and K_eq from K_I and K_II; growth when
-  K_eq >= K_IC (K_IC = fracture_toughness, or tensile_strength * sqrt(2 pi r0)).
-  sigma_theta_max is reported as K_eq / sqrt(2 pi r0). A negative K_I (faces pressed
-  together) enters the criterion as 0: the kink is then the shear one (up to 70.5 degrees),
-  never a crack turned backwards.
+- ``interaction_integral``: growth when the MTS K_eq from K_I and K_II reaches K_IC
+  (K_IC = fracture_toughness, or tensile_strength * sqrt(2 pi r0)); sigma_theta_max is
+  reported as K_eq / sqrt(2 pi r0). The kink of an open tip's step of growth_length is the
+  one that leaves the new tip in mode I with the T-stress over the step (local symmetry,
+  ``criterion.local_symmetry_kink``): the MTS kink of K alone overshoots wherever T sqrt(l)
+  is large against K, as in the ground, and the path then zigzags. A negative K_I (faces
+  pressed together) enters the criterion as 0: the kink is then the shear one of the MTS
+  criterion (up to 70.5 degrees), never a crack turned backwards.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import shapely
 from ..discretize import Discretization
 from ..fields import piece_stress
 from ..problem import Problem
-from .criterion import equivalent_sif, kink_angle
+from .criterion import equivalent_sif, kink_angle, local_symmetry_kink
 from .sif import TRI_POINTS, TRI_WEIGHTS, TipIntegrals, tip_frame, interaction_integrals, williams_fields
 
 #: directions sampled around a tip by sampled_stress: ahead of the crack (the regular stress is
@@ -37,8 +40,15 @@ FIT_REACH_H = 8.0
 #: ... and within this angle of the crack's direction (degrees): behind, across the faces, the
 #: regular stress jumps
 FIT_DEG = 120.0
-#: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length)
+#: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length and
+#: SIF_SEGMENT of the tip's last straight segment)
 SIF_RADIUS_H = 4.0
+#: the ring stays on the tip's last segment: the auxiliary fields take the faces as one straight
+#: line behind the tip, which a kink inside the ring is not
+SIF_SEGMENT = 0.9
+#: below this radius (in h) the integral loses accuracy (Griffith and 45-degree cracks, h = a/10
+#: to a/2.5: within 1-2 % of the 4 h value from 2.5 h up, 3-11 % low at 1.5-2 h)
+SIF_MIN_RADIUS_H = 2.5
 
 
 @dataclass(frozen=True)
@@ -63,13 +73,15 @@ class TipState:
     r0: float = 0.0           # where sigma_theta is taken, m
     closed: bool = False      # the faces touch next to the tip (converged contact state)
     kink_at_edge: bool = False  # the largest sigma_theta is at the edge of the search range
+    radius: float = 0.0       # outer radius of the interaction integral's ring, m
 
     def record(self) -> dict:
         """The summary.json entry."""
         return {"crack": self.tip.crack, "point": self.tip.point.tolist(),
                 "direction_deg": float(np.degrees(self.tip.direction)),  # atan2: (-180, 180]
                 "K_I": self.K_I, "K_II": self.K_II, "T": self.T, "r0": self.r0,
-                "closed": self.closed, "sigma_theta_max": float(self.sigma_theta_max),
+                "closed": self.closed, "sif_radius": self.radius,
+                "sigma_theta_max": float(self.sigma_theta_max),
                 "kink_deg": float(np.degrees(self.kink)), "strength": float(self.strength),
                 "grows": bool(self.grows)}
 
@@ -139,9 +151,17 @@ def tip_r0(problem: Problem, tip: Tip, r0: float | None, initial_length: list[fl
     return float(r0) if r0 is not None else 0.05 * initial_length[tip.crack]
 
 
+def last_segment_length(problem: Problem, tip: Tip) -> float:
+    """Length of the crack's straight segment that ends at the tip."""
+    pts = np.asarray(problem.cracks[tip.crack].points, float)
+    return float(np.hypot(*(pts[tip.end] - pts[1 if tip.end == 0 else -2])))
+
+
 def sif_radius(problem: Problem, tip: Tip) -> float:
-    """Outer radius of the interaction integral's weight: SIF_RADIUS_H h, below 0.8 of the crack."""
-    return min(SIF_RADIUS_H * problem.h, 0.8 * crack_length(problem.cracks[tip.crack].points))
+    """Outer radius of the interaction integral's weight: SIF_RADIUS_H h, below 0.8 of the crack
+    and SIF_SEGMENT of its last segment (a grown crack's ring must not contain its kink)."""
+    return min(SIF_RADIUS_H * problem.h, 0.8 * crack_length(problem.cracks[tip.crack].points),
+               SIF_SEGMENT * last_segment_length(problem, tip))
 
 
 def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
@@ -205,22 +225,32 @@ def sampled_sigma_theta(problem: Problem, disc: Discretization, piece_u: np.ndar
 
 
 def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, method: str,
-                  r0: float | None, initial_length: list[float], contact=None) -> list[TipState]:
+                  r0: float | None, initial_length: list[float], contact=None,
+                  growth_length: float | None = None) -> list[TipState]:
     """Evaluate every tip on the solved state; ``piece_u`` (npieces, 6) for all pieces;
-    ``contact``: the converged open-close state (its springs load the crack faces)."""
+    ``contact``: the converged open-close state (its springs load the crack faces);
+    ``growth_length``: the step a growing tip takes (sets the interaction integral's kink)."""
     states = []
     for tip in find_tips(problem):
         states.append(evaluate_tip(problem, disc, piece_u, tip, method,
-                                   tip_r0(problem, tip, r0, initial_length), contact))
+                                   tip_r0(problem, tip, r0, initial_length), contact,
+                                   growth_length))
     return states
 
 
 def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
-                 method: str, r: float, contact=None) -> TipState:
-    """One tip by one criterion (both start from the interaction integral's K_I, K_II, T)."""
+                 method: str, r: float, contact=None,
+                 growth_length: float | None = None) -> TipState:
+    """One tip by one criterion (both start from the interaction integral's K_I, K_II, T).
+
+    ``interaction_integral``: whether it grows from the MTS K_eq; the kink of a step of
+    ``growth_length`` from an open tip (K_I > 0) by local symmetry with T
+    (``local_symmetry_kink``); the MTS kink for a closed tip or when ``growth_length`` is
+    None."""
     mat = problem.materials[problem.body_material[tip.body]]
+    radius = sif_radius(problem, tip)
     ii = interaction_integrals(problem, disc, np.arange(len(disc.pieces)), piece_u, tip.point,
-                               tip.direction, sif_radius(problem, tip), contact)
+                               tip.direction, radius, contact)
     closed = tip_is_closed(problem, tip, contact)
     toughness = (mat.fracture_toughness if mat.fracture_toughness is not None
                  else mat.tensile_strength * np.sqrt(2 * np.pi * r)
@@ -237,14 +267,18 @@ def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, ti
         # a closing K_I means the faces press on each other: the criterion then sees the
         # shear alone (K_I = 0), not a crack pulled open backwards
         kI_open = max(ii.K_I, 0.0)
-        kink = float(kink_angle(kI_open, ii.K_II))
-        smax = float(equivalent_sif(kI_open, ii.K_II, kink)) / np.sqrt(2 * np.pi * r)
+        mts = float(kink_angle(kI_open, ii.K_II))
+        smax = float(equivalent_sif(kI_open, ii.K_II, mts)) / np.sqrt(2 * np.pi * r)
+        # the T term assumes the new segment's faces free, as they are ahead of an open tip;
+        # a closed tip (K_I <= 0) kinks in shear by the MTS angle (wing-crack initiation)
+        kink = (local_symmetry_kink(ii.K_I, ii.K_II, ii.T, growth_length)
+                if growth_length is not None and ii.K_I > 0.0 else mts)
         strength = toughness / np.sqrt(2 * np.pi * r) if toughness is not None else None
         edge = False
     grows = strength is not None and smax >= strength
     return TipState(tip, ii.K_I, ii.K_II, smax, kink,
                     float(strength) if strength is not None else float("inf"), grows,
-                    T=ii.T, r0=r, closed=closed, kink_at_edge=edge)
+                    T=ii.T, r0=r, closed=closed, kink_at_edge=edge, radius=radius)
 
 
 def tip_is_closed(problem: Problem, tip: Tip, contact) -> bool:
