@@ -40,6 +40,8 @@ import numpy as np
 
 #: surface segments steeper than this (degrees) are tension-crack walls, not slice bases
 VERTICAL_DEG = 89.0
+#: a path segment within this of the vertical (degrees) is a crack running down, not a tooth
+LEAN_DEG = 10.0
 #: the largest factor the rigid-block search reports (a block held in its seat at any strength)
 FS_CAP = 100.0
 
@@ -134,12 +136,12 @@ def _contains(ring: np.ndarray, pts: np.ndarray) -> np.ndarray:
 
 
 def turns_back(surface: np.ndarray) -> bool:
-    """Whether the path, below its tension-crack walls, steps back against the direction it
-    runs out in: a zigzag whose teeth lock the mass into the ground (limit equilibrium then
-    counts the teeth as strength)."""
+    """Whether the path steps back against the direction it runs out in by more than
+    LEAN_DEG from the vertical: a zigzag whose teeth lock the mass into the ground (a crack
+    that leans back by a few degrees as it runs down is not one)."""
     d = np.diff(np.asarray(surface, float), axis=0)
     length = np.linalg.norm(d, axis=1)
-    steep = np.degrees(np.arctan2(np.abs(d[:, 1]), np.abs(d[:, 0]))) > VERTICAL_DEG
+    steep = np.degrees(np.arctan2(np.abs(d[:, 1]), np.abs(d[:, 0]))) > 90.0 - LEAN_DEG
     way = np.sign(surface[-1, 0] - surface[0, 0]) or 1.0
     return bool(np.any(~steep & (way * d[:, 0] < -1e-3 * length)))
 

@@ -1,8 +1,10 @@
-"""The slope's story as far as it runs without the dynamic stage, on coarsened copies of the
-examples (h = 0.5 in place of 0.4; each run takes seconds): rain raises the water in steps,
-examples/slope.toml grows its crack from a critical level on, the dry slope has no growth event,
-the 60 degree slope stands and says why. Also: the [water] rain keys, the resolved scene's
-[run] record, the crack faces' displacement, the part field and a non-blank separated frame.
+"""The slope's story on coarsened copies of the examples (h = 0.5 in place of 0.4, growth 1.5 m
+= 3 h in place of 1.2, a few large dynamic steps): rain raises the water in steps,
+examples/slope.toml grows its crack from a critical level on along a smooth path to the toe,
+the column separates with a factor of safety below 1 and the dynamic stage moves it; the dry
+slope has no growth event, the 60 degree slope stands and says why. Also: the [water] rain
+keys, the resolved scene's [run] record, the crack faces' displacement, the part field and a
+non-blank separated frame.
 """
 
 from __future__ import annotations
@@ -44,11 +46,12 @@ def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
 
 
 #: at h = 0.5 the open-close iteration cycles between about 16.5 and 17.1 m of water (the dry
-#: upper faces slip back and forth); the coarse copy starts the rain above that, and stops after
-#: 6 events (separation and its factor of safety: the water-only slope below)
+#: upper faces slip back and forth); the coarse copy starts the rain above that. Growth 3 h (the
+#: paper's "three times that of an element"; 1.2 m would leave the K ring below 2.5 h), and 0.4 s
+#: of motion in 40 ms steps
 RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 ",
-        "max_events = 30 ": "max_events = 6 ", "duration = 1.0 ": "duration = 0.03 "}
-#: a few dynamic steps after separation (the examples run 1 s)
+        "growth_length = 1.2 ": "growth_length = 1.5 ", "time_step = 0.01 ": "time_step = 0.04 "}
+#: a few dynamic steps after separation (the examples run 0.4-1 s)
 SHORT = {"duration = 1.0 ": "duration = 0.03 "}
 
 
@@ -63,7 +66,7 @@ def test_slope_grows_from_a_critical_water_level(slope):
     levels = [float(m) for m in re.findall(r"water level ([0-9.]+) m \(\d+ of 7\)", log)]
     assert levels == pytest.approx([16.6 + 3.4 / 6 * k for k in range(len(levels))], abs=1e-3)
     # the crack stands at the first levels and starts growing at a critical one below the crest
-    # (h = 0.4 on two ranks: 17 m)
+    # (h = 0.4 on two ranks: 17.5 m)
     critical = static["critical_water_level"]
     assert critical is not None and 16.0 < critical < 20.0
     assert f"growth starts at water level {critical:g} m" in log
@@ -73,12 +76,38 @@ def test_slope_grows_from_a_critical_water_level(slope):
     assert first >= 1                      # the first level stands
     assert all(e["step"] >= first + 1 for e in summary["events"])
     assert len(summary["events"]) >= 3
-    assert static["outcome"] == "max_events" and "max_events = 6 reached" in static["reason"]
     assert static["reason"]
-    # every level is a solved step, and so is every event
-    assert static["steps"] == len(levels) + len(summary["events"])
-    if static["separated"]:
-        assert static["outcome"] == "separated" and "factor of safety" in static["reason"]
+    # every level up to the critical one is a solved step, and so is every event but the last,
+    # whose cut geometry is the last static step (written unsolved)
+    assert static["steps"] == first + 1 + len(summary["events"])
+    assert static["outcome"] == "separated" and static["separated"]
+
+
+def test_slope_path_is_smooth_and_the_mass_moves_with_a_factor_below_one(slope):
+    """The path curves down to the toe without a zigzag: every turn between steps but the
+    exit one is small and towards the face (h = 0.5: +0.2 ... +18 degrees, then +55 at the
+    exit; h = 0.4: up to +19, then +54). The separated column's factor of safety (rigid block,
+    water at the critical level) is below 1 (h = 0.5: 0.46; h = 0.4: 0.48), and the dynamic
+    stage moves the probe on it by more than 0.1 m (0.14 m in 0.4 s here; 0.1 m in the first
+    0.26 s at h = 0.4)."""
+    summary, log, out = slope
+    static = summary["static"]
+    angles = np.array([e["angle_deg"] for e in summary["events"]])
+    turns = np.diff(angles)
+    assert np.all(np.abs(turns[:-1]) < 25.0) and np.all(turns[:-1] > -5.0), angles
+    assert summary["events"][-1]["reached"] == "boundary or crack"
+    assert summary["events"][-1]["to"][0] > 30.0          # out through the face, at the toe
+    assert static["safety"]["method"] == "rigid block"
+    assert not static["safety"]["interlocked"]
+    fs = static["factor_of_safety"]
+    assert 0.0 < fs < 1.0
+    assert f"factor of safety {fs:.3f} (rigid block)" in static["reason"]
+    mass = summary["probes"]["mass"]
+    start = next(r for r in mass if r["stage"] == "dynamic")["displacement"]
+    end = mass[-1]["displacement"]
+    assert mass[-1]["stage"] == "dynamic" and summary["dynamic"]["steps"] >= 5
+    assert np.hypot(end[0] - start[0], end[1] - start[1]) > 0.1
+    assert end[0] - start[0] > 0.05                      # out of the slope (+x)
 
 
 def test_slope_outputs_carry_part_and_face_displacement(slope):
