@@ -11,8 +11,9 @@ from ..problem import Problem
 from ..static_assembly import assemble_static
 from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
                               solve_static)
-from .law import (SLIP, STATE_NAMES, STICK, JointLaw, contact_terms, holding_stiffness, joint_law,
-                  update_states)
+from .law import (SLIP, STATE_NAMES, STICK, JointLaw, against_motion, contact_terms,
+                  friction_resists,
+                  holding_stiffness, joint_law, law_excess, update_states)
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
 
@@ -96,36 +97,21 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
     state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
     sign = np.zeros(len(points))
     pressure = face_pressure(problem, points)
-    _, covers = couplings(points, disc)
     history = []
-    seen: dict[bytes, int] = {}
-    driven: list[list[str]] = [[]]     # per iteration (from 1): the free motions the load drove
+    solved: dict[bytes, int] = {}      # the contact states solved, and the iteration
+    tried: list[Tried] = []            # what each iteration's solve says about its states
     timings = {"assemble": 0.0, "solve": 0.0}
     for it in range(1, max_iterations + 1):
-        K, f = contact_terms(points, state, sign, law, pressure)
-        extra = ExtraElements(points.piece_a, covers, K, f, holding_stiffness(points, state, law))
-        try:
-            sol = solve_static(problem, disc, comm, gather_all=True, extra=extra,
-                               assembly=assembly, judge=False)
-        except SolverError as err:
-            symmetric = _symmetric_solver()
-            if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium) and symmetric:
-                raise SolverError(
-                    f"with {int(np.sum(state == SLIP))} contact point(s) slipping (open-close "
-                    f"iteration {it}) the system is unsymmetric, but {symmetric} assumes a "
-                    f"symmetric one, and the solve fails ({err}): use -pc_type lu (pmm's "
-                    "default with contact) or -ksp_type gmres") from err
-            if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium):
-                raise SlipMechanism(
-                    f"no static equilibrium: with {int(np.sum(state == SLIP))} contact point(s) "
-                    f"slipping (open-close iteration {it}) the solve fails ({err}); the friction "
-                    "cannot hold the bodies: a dynamic analysis is needed") from err
-            raise
+        sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it)
         for key in timings:
             timings[key] += sol.timings[key]
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
-        new_state, new_sign = update_states(points, state, sign, g, law)
-        changed = int(np.sum(new_state != state))
+        judged = _judge_states(points, disc, law, it, state, sign, g, sol)
+        if judged.driven and not judged.resisted:
+            new_state, new_sign = against_motion(points, state, sign, judged.motion_jump, law)
+        else:
+            new_state, new_sign = update_states(points, state, sign, g, law)
+        changed = int(np.sum((new_state != state) | (np.sign(new_sign) != np.sign(sign))))
         counts = {name: int(np.sum(new_state == k)) for k, name in enumerate(STATE_NAMES)}
         history.append({"iteration": it, "changed": changed, **counts})
         if log is not None:
@@ -140,23 +126,12 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
                     "against the load and the friction: a dynamic analysis is needed",
                     sol.driven)
             return ContactResult(sol, points, state, sign, g, it, history, timings, law)
-        key = new_state.tobytes() + np.sign(new_sign).astype(np.int8).tobytes()
-        driven.append(sol.driven)
-        if key in seen and all(driven[seen[key] + 1:]):   # the states of the cycle
-            raise SlipMechanism(
-                f"no static equilibrium: {'; '.join(sol.driven)}: the open-close iteration cycles "
-                f"(iteration {it} returns to the contact states of iteration {seen[key]}) and in "
-                "every state of the cycle nothing holds this motion against the load and the "
-                "friction: a dynamic analysis is needed", sol.driven)
-        if key in seen:
-            slipping = int(np.sum(new_state == SLIP))
-            raise ContactError(
-                f"the open-close iteration cycles: iteration {it} returns to the contact states of "
-                f"iteration {seen[key]} ({slipping} point(s) slipping, {changed} changing)"
-                + ("; the friction may not hold the bodies (no static equilibrium: a dynamic "
-                   "analysis is needed), or the states oscillate: try another [contact] penalty"
-                   if slipping else "; try another [contact] penalty"))
-        seen[key] = it
+        solved[_key(state, sign)] = it
+        tried.append(judged)
+        back = solved.get(_key(new_state, new_sign))
+        if back is not None:
+            return _settle_cycle(problem, disc, comm, law, assembly, points, pressure,
+                                 tried[back - 1:], back, it, history, timings, log)
         state, sign = new_state, new_sign
     slipping = int(np.sum(state == SLIP))
     cause = (f"; {slipping} point(s) slip: the friction may not hold the bodies (no static "
@@ -164,6 +139,133 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
     raise ContactError(f"the open-close iteration did not settle in {max_iterations} iterations "
                        f"({changed} contact point(s) still changing state){cause}; else raise "
                        "[contact] max_iterations, or check the penalty and the supports")
+
+
+#: a cycling open-close iteration's state is taken as an equilibrium when no point breaks the
+#: joint law by more than this fraction of the mean contact compression
+ADMISSIBLE_TOL = 1e-3
+
+
+@dataclass
+class Tried:
+    """One iteration's contact states and what its solve said of them."""
+    iteration: int
+    state: np.ndarray
+    sign: np.ndarray
+    driven: list[str]       # the free motions the load drove
+    resisted: bool          # ... against the full friction of the points it slides
+    excess: float           # the largest break of the joint law / the traction scale
+    motion_jump: np.ndarray | None = None   # (m, 2) the jumps of the driven motion
+
+
+def _key(state: np.ndarray, sign: np.ndarray) -> bytes:
+    return state.tobytes() + np.sign(sign).astype(np.int8).tobytes()
+
+
+def _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it):
+    """The static solve with the contact points in fixed states (the driven free motions left
+    for the caller to judge)."""
+    _, covers = couplings(points, disc)
+    K, f = contact_terms(points, state, sign, law, pressure)
+    extra = ExtraElements(points.piece_a, covers, K, f, holding_stiffness(points, state, law))
+    try:
+        return solve_static(problem, disc, comm, gather_all=True, extra=extra,
+                            assembly=assembly, judge=False)
+    except SolverError as err:
+        symmetric = _symmetric_solver()
+        if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium) and symmetric:
+            raise SolverError(
+                f"with {int(np.sum(state == SLIP))} contact point(s) slipping (open-close "
+                f"iteration {it}) the system is unsymmetric, but {symmetric} assumes a "
+                f"symmetric one, and the solve fails ({err}): use -pc_type lu (pmm's "
+                "default with contact) or -ksp_type gmres") from err
+        if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium):
+            raise SlipMechanism(
+                f"no static equilibrium: with {int(np.sum(state == SLIP))} contact point(s) "
+                f"slipping (open-close iteration {it}) the solve fails ({err}); the friction "
+                "cannot hold the bodies: a dynamic analysis is needed") from err
+        raise
+
+
+def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
+    """Iteration ``it``'s states judged by its solve: the motion driven, and whether against
+    the full friction; else how far the answer breaks the joint law."""
+    if sol.driven:
+        gv = jumps(points, sol.driven_u, disc.covers.piece_covers)
+        return Tried(it, state, sign, sol.driven, friction_resists(points, state, sign, gv),
+                     np.inf, gv)
+    excess, scale = law_excess(points, state, sign, g, law)
+    return Tried(it, state, sign, [], False, float(excess.max(initial=0.0)) / scale)
+
+
+def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: list[Tried],
+                  back: int, it: int, history, timings, log) -> ContactResult:
+    """The open-close iteration returns to the states of iteration ``back``: the states of
+    iterations back..it repeat. By mechanics: (a) in one of them a free motion is driven against
+    the full friction of the points it slides: no state can hold it: no static equilibrium;
+    (b) else the state that breaks the joint law least, when it does so by no more than
+    ADMISSIBLE_TOL, is a static equilibrium: answered (solved again) with a warning; (c) else
+    a ContactError naming the points whose state flips."""
+    head = (f"the open-close iteration cycles (the contact states after iteration {it} are "
+            f"those solved in iteration {back})")
+    for t in cycle:
+        if t.driven and t.resisted:
+            slipping = int(np.sum(t.state == SLIP))
+            raise SlipMechanism(
+                f"no static equilibrium: {'; '.join(t.driven)}: {head}, and in its states of "
+                f"iteration {t.iteration} the load drives this motion against the full friction "
+                f"of the {slipping} point(s) slipping: the joints cannot hold it: a dynamic "
+                "analysis is needed", t.driven)
+    best = min(cycle, key=lambda t: t.excess)
+    flips = np.any([t.state != cycle[0].state for t in cycle]
+                   + [np.sign(t.sign) != np.sign(cycle[0].sign) for t in cycle], axis=0)
+    if best.excess <= ADMISSIBLE_TOL:
+        sol = _solve_states(problem, disc, comm, law, assembly, points, best.state, best.sign,
+                            pressure, it + 1)
+        for key in timings:
+            timings[key] += sol.timings[key]
+        g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
+        counts = {name: int(np.sum(best.state == k)) for k, name in enumerate(STATE_NAMES)}
+        history.append({"iteration": it + 1, "changed": 0, **counts})
+        if log is not None:
+            log(it + 1, 0, counts)
+        sol.warnings.append(
+            f"contact: {head} over {int(np.sum(flips))} point(s) ({_where(problem, disc, points, flips)}); "
+            f"the states of iteration {best.iteration} are taken: they break the joint law by at "
+            f"most {best.excess:.2g} of the mean contact compression (a static equilibrium within "
+            f"{ADMISSIBLE_TOL:g})")
+        return ContactResult(sol, points, best.state, best.sign, g, it + 1, history, timings, law)
+    driven = [t for t in cycle if t.driven]
+    why = (f"; in iteration {driven[0].iteration} the load drives {driven[0].driven[0]}, but "
+           "not against the full friction (some points slip the other way), so this proves "
+           "no mechanism" if driven else "")
+    raise ContactError(
+        f"{head}: {int(np.sum(flips))} point(s) flip ({_where(problem, disc, points, flips)}), "
+        f"and no state of the cycle is an equilibrium (the least break of the joint law is "
+        f"{best.excess:.2g} of the mean contact compression, above {ADMISSIBLE_TOL:g}){why}; "
+        "try another [contact] penalty or mesh.size, or the friction angle is near the limit "
+        "of the slope: a dynamic analysis (analysis.dynamic = \"on\") decides")
+
+
+def _where(problem: Problem, disc: Discretization, points: ContactPoints,
+           mask: np.ndarray) -> str:
+    """Where the points ``mask`` lie: on which cracks and between which bodies, and their box."""
+    names = problem.body_names
+    body = disc.pieces.body
+    parts = []
+    for k in np.unique(points.crack[mask & (points.crack >= 0)]):
+        parts.append(f"crack {int(k) + 1}")
+    between = mask & (points.crack < 0)
+    if between.any():
+        pairs = np.unique(np.stack([body[points.piece_a[between]],
+                                    body[points.piece_b[between]]], 1), axis=0)
+        for a, b in pairs:
+            na = names[a] if a < len(names) else f"body{a}"
+            nb = names[b] if b < len(names) else f"body{b}"
+            parts.append(f"the joint between '{na}' and '{nb}'")
+    lo, hi = points.xy[mask].min(axis=0), points.xy[mask].max(axis=0)
+    return (", ".join(parts) + f", x {lo[0]:.4g} to {hi[0]:.4g}, y {lo[1]:.4g} to "
+            f"{hi[1]:.4g}")
 
 
 #: PETSc solvers and preconditioners that take the matrix to be symmetric

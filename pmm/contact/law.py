@@ -108,3 +108,52 @@ def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarra
     free = reverse & (limit <= 0)
     sign[free] = np.sign(g_t[free])
     return new, sign
+
+
+def law_excess(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
+               jump: np.ndarray, law: JointLaw) -> tuple[np.ndarray, float]:
+    """How far the solve ``jump`` (m, 2) with fixed states breaks the joint law, per point, as
+    a traction (Pa): tension beyond the strength at a closed point, the compression an open
+    point's penetration would carry, shear beyond c + sigma_n tan(phi) at a sticking point,
+    the shear a slipping point with strength would need to move against its friction; and
+    the traction scale to judge it by (the mean compression of the closed points, or the
+    strength). All zero: the state is statically admissible."""
+    g_n = np.einsum("mk,mk->m", jump, points.normal)
+    g_t = np.einsum("mk,mk->m", jump, points.tangent)
+    sigma_n = -law.k_n * g_n
+    limit = law.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
+    closed = state != OPEN
+    excess = np.where(closed, np.maximum(-sigma_n - law.tensile, 0.0), np.maximum(sigma_n, 0.0))
+    excess = np.maximum(excess, np.where(state == STICK, np.abs(law.k_s * g_t) - limit, 0.0))
+    backwards = (state == SLIP) & (limit > 0)
+    excess = np.maximum(excess, np.where(backwards, -slip_sign * law.k_s * g_t, 0.0))
+    w = points.weight * closed
+    mean = float(np.sum(w * np.maximum(sigma_n, 0.0)) / np.sum(w)) if np.sum(w) > 0 else 0.0
+    return np.maximum(excess, 0.0), max(mean, law.cohesion, law.tensile, np.finfo(float).tiny)
+
+
+def friction_resists(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
+                     motion_jump: np.ndarray) -> bool:
+    """True when every slipping point that a motion (its jumps ``motion_jump`` (m, 2)) slides
+    has its friction set against that slide: the friction then is the most it can be against
+    the motion, so a load that drives the motion anyway is more than the joints can hold."""
+    g_t = np.einsum("mk,mk->m", motion_jump, points.tangent)
+    slides = (state == SLIP) & (np.abs(g_t) > 1e-6 * max(np.abs(g_t).max(initial=0.0), 1e-300))
+    return bool(np.all(slip_sign[slides] * g_t[slides] > 0))
+
+
+def against_motion(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
+                   motion_jump: np.ndarray, law: JointLaw) -> tuple[np.ndarray, np.ndarray]:
+    """The states after a solve in which the load drove a free motion (jumps ``motion_jump``)
+    that some slipping points' friction helps: the pinned solve's gaps say nothing of the way
+    the body goes, the motion does. A slipping point it slides against its friction reverses:
+    it sticks, as in ``update_states`` (or, with no strength, slides the motion's way)."""
+    g_t = np.einsum("mk,mk->m", motion_jump, points.tangent)
+    slides = (state == SLIP) & (np.abs(g_t) > 1e-6 * max(np.abs(g_t).max(initial=0.0), 1e-300))
+    reverse = slides & (slip_sign * g_t < 0)
+    new, sign = state.copy(), slip_sign.copy()
+    if law.cohesion > 0 or law.tan_phi > 0:
+        new[reverse] = STICK
+    else:
+        sign[reverse] = np.sign(g_t[reverse])
+    return new, sign

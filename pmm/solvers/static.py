@@ -92,6 +92,8 @@ class StaticSolution:
     # caller logs them: the open-close iteration keeps only its last solve's)
     driven: list[str] = field(default_factory=list)     # free motions the load drives (when
     # the caller asked to judge them itself: solve_static(..., judge=False))
+    driven_u: np.ndarray | None = None  # (ncovers, 2) the covers' displacement under the driven
+    # motion (the way the load pushes, largest cover move about 1), with ``driven``
 
     def piece_u(self) -> np.ndarray:
         """(n_owned_pieces, 6) cover displacements of the rank's pieces."""
@@ -159,6 +161,7 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     r = b.duplicate()
     warnings: list[str] = []
     driven: list[str] = []
+    driven_u = None
     try:
         ksp.solve(b, x)
         reason = ksp.getConvergedReason()
@@ -187,7 +190,7 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                             f"{eta:.2g}); the answer is accepted, but round-off may change "
                             f"its softest motions by up to {growth * np.finfo(float).eps:.1%}")
         if V.shape[1]:
-            driven, notes = _judge_free(A, b, x, r, modes, V, layout, mpi, judge)
+            driven, notes, driven_u = _judge_free(A, b, x, r, modes, V, layout, mpi, judge)
             warnings += notes
             if not driven:
                 residual = _residual(A, x, b, r, bnorm)
@@ -205,7 +208,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
             assembly.destroy()
     t2 = time.perf_counter()
     return StaticSolution(layout, cover_u, float(residual), int(iterations),
-                          {"assemble": t1 - t0, "solve": t2 - t1}, all_u, warnings, driven)
+                          {"assemble": t1 - t0, "solve": t2 - t1}, all_u, warnings, driven,
+                          driven_u)
 
 
 def _residual(A: PETSc.Mat, x: PETSc.Vec, b: PETSc.Vec, r: PETSc.Vec, bnorm: float) -> float:
@@ -319,11 +323,13 @@ def _pinned(A: PETSc.Mat, modes: RigidModes, V: np.ndarray, scale: np.ndarray,
 
 
 def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: RigidModes,
-                V: np.ndarray, layout: Layout, mpi, judge: bool) -> tuple[list[str], list[str]]:
+                V: np.ndarray, layout: Layout, mpi,
+                judge: bool) -> tuple[list[str], list[str], np.ndarray | None]:
     """The free motions V after a pinned solve x: the net load along them q = B^T (b - A x)
     (A with the friction of slipping points: q includes it). Driven (|q| > DRIVEN_TOL ||b||_1):
     raise NoStaticEquilibrium naming the motion the load pushes (or return it, ``judge``
-    False). Else remove them from x (B^T x = 0) and return a warning per motion."""
+    False, with the covers' displacement under it). Else remove them from x (B^T x = 0) and
+    return a warning per motion."""
     k = V.shape[1]
     Bo = modes.vectors(np.arange(layout.lo, layout.hi), V).reshape(-1, k)
     A.mult(x, r)
@@ -339,17 +345,19 @@ def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: R
     inf = PETSc.NormType.INFINITY
     floor = 100 * np.finfo(float).eps * A.norm(inf) * x.norm(inf) * B1
     if np.any(np.abs(q) > np.maximum(DRIVEN_TOL * load, floor)):
-        motion = describe(modes, modes.motion_of(V, q), driven=True)
+        v = modes.motion_of(V, q)
+        motion = describe(modes, v, driven=True)
         if judge:
             raise NoStaticEquilibrium(
                 f"no static equilibrium: {motion}: nothing holds it and the load along it is "
                 f"unbalanced ({np.abs(q).max() / load:.2g} of the total load)", [motion])
-        return [motion], []
+        u = modes.vectors(np.arange(len(modes.cover_part)), v[:, None])[:, :, 0]
+        return [motion], [], u / np.abs(u).max()
     a = np.linalg.solve(G, bx)
     x.setArray(xl - Bo @ a)
     notes = [f"{motion}, and no load acts along it: its mean motion is set to zero"
              for motion in describe_free(modes, V)]
-    return [], notes
+    return [], notes, None
 
 
 def gather_everywhere(x: PETSc.Vec) -> np.ndarray:
