@@ -12,8 +12,7 @@ from ..static_assembly import assemble_static
 from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
                               solve_static)
 from .law import (SLIP, STATE_NAMES, STICK, JointLaw, against_motion, contact_terms,
-                  friction_resists,
-                  holding_stiffness, joint_law, law_excess, update_states)
+                  friction_resists, holding_stiffness, joint_law, law_excess, update_states)
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
 
@@ -108,10 +107,12 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
         judged = _judge_states(points, disc, law, it, state, sign, g, sol)
         if judged.driven and not judged.resisted:
+            # the pinned solve's gaps do not say which way the body goes: its motion does
             new_state, new_sign = against_motion(points, state, sign, judged.motion_jump, law)
+            changed = int(np.sum((new_state != state) | (np.sign(new_sign) != np.sign(sign))))
         else:
             new_state, new_sign = update_states(points, state, sign, g, law)
-        changed = int(np.sum((new_state != state) | (np.sign(new_sign) != np.sign(sign))))
+            changed = int(np.sum(new_state != state))
         counts = {name: int(np.sum(new_state == k)) for k, name in enumerate(STATE_NAMES)}
         history.append({"iteration": it, "changed": changed, **counts})
         if log is not None:
@@ -229,8 +230,9 @@ def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: l
         history.append({"iteration": it + 1, "changed": 0, **counts})
         if log is not None:
             log(it + 1, 0, counts)
+        where = _where(problem, disc, points, flips)
         sol.warnings.append(
-            f"contact: {head} over {int(np.sum(flips))} point(s) ({_where(problem, disc, points, flips)}); "
+            f"contact: {head} over {int(np.sum(flips))} point(s) ({where}); "
             f"the states of iteration {best.iteration} are taken: they break the joint law by at "
             f"most {best.excess:.2g} of the mean contact compression (a static equilibrium within "
             f"{ADMISSIBLE_TOL:g})")
