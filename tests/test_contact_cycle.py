@@ -180,3 +180,35 @@ def test_cli_cycling_slab_fails_without_dynamics_and_auto_runs_the_dynamic_stage
     # the slab slides down the slope: its kinetic energy grows from rest
     kinetic = [e["kinetic"] for e in summary["dynamic"]["energy"]]
     assert kinetic[0] == 0.0 and all(b > a for a, b in zip(kinetic, kinetic[1:]))
+
+
+@pytest.fixture
+def direct_solver():
+    """The command line's solver with contact (LU), for the library calls of one test."""
+    opts = PETSc.Options()
+    opts.setValue("ksp_type", "preonly")
+    opts.setValue("pc_type", "lu")
+    yield
+    opts.delValue("ksp_type")
+    opts.delValue("pc_type")
+
+
+@pytest.mark.parametrize("phi", [29.9, 30.1])
+def test_the_friction_angle_of_the_slope_is_the_threshold(direct_solver, phi):
+    """A slab on a 30 degree incline: 0.1 degree below, no static equilibrium (before, this
+    cycle ended in a plain ContactError); 0.1 degree above, an answer that keeps the joint law
+    at every point and whose contact carries the slab's weight."""
+    problem, disc, law = slab(phi)
+    if phi < 30.0:
+        with pytest.raises(SlipMechanism, match="cycles"):
+            solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
+        return
+    r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
+    excess, scale = law_excess(r.points, r.state, r.slip_sign, r.jump, law)
+    assert excess.max() <= 1e-9 * scale
+    assert not r.solution.driven
+    g = r.jump
+    sigma = -law.k_n * np.einsum("mk,mk->m", g, r.points.normal)
+    weight = 2.0e4 * problem.bodies[1].area
+    normal = np.sum(r.points.weight * sigma)
+    assert normal == pytest.approx(weight * np.cos(ALPHA), rel=1e-6)
