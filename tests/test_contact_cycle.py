@@ -1,8 +1,9 @@
-"""An open-close iteration that cycles is decided by mechanics (pmm.contact.iteration):
-a slab on a 30 degree incline with phi = 25 cycles; in one state of its cycle the load drives
-the slab's slide against the full friction of every point: no static equilibrium (a
-SlipMechanism, so analysis.dynamic = "auto" takes over); a cycle with an admissible state is
-answered with it and a warning; else the error names the points that flip.
+"""The open-close iteration decided by mechanics (pmm.contact.iteration): a slab on a 30
+degree incline with phi = 25 used to cycle and end in a plain ContactError; now the state in
+which the load drives the slab's slide against the full friction of every point it slides is
+no static equilibrium (a SlipMechanism, so analysis.dynamic = "auto" takes over); a cycle with
+an admissible state is answered with it and a warning; else the error names the points that
+flip.
 """
 
 from __future__ import annotations
@@ -36,14 +37,14 @@ def slab(phi: float):
 
 @pytest.mark.parametrize("phi", [20.0, 25.0, 29.0])
 def test_cycling_slab_below_the_friction_angle_is_a_mechanism(phi):
-    """phi < alpha: the iteration cycles (before: a plain ContactError, so "auto" never took
-    over); now no static equilibrium, naming the slide down the slope."""
+    """phi < alpha: the iteration cycled (a plain ContactError, so "auto" never took over);
+    now no static equilibrium, naming the slide down the slope."""
     problem, disc, law = slab(phi)
     with pytest.raises(SlipMechanism) as info:
         solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
     err = info.value
     assert isinstance(err, NoStaticEquilibrium)
-    assert "cycles" in str(err) and "against the full friction" in str(err)
+    assert "against the full friction of every point it slides" in str(err)
     assert err.motions == ["body 'body1' slides along (-0.866, -0.5)"]
 
 
@@ -166,7 +167,8 @@ def test_cli_cycling_slab_fails_without_dynamics_and_auto_runs_the_dynamic_stage
     assert "no static equilibrium: body 'slab' slides along (-0.866, -0.5)" in res.stderr
     assert "Traceback" not in res.stderr
     summary = json.loads((tmp_path / "off" / "summary.json").read_text())
-    assert summary["status"] == "failed" and "cycles" in summary["error"]
+    assert summary["status"] == "failed"
+    assert "against the full friction" in summary["error"]
 
     (tmp_path / "auto.toml").write_text(slab_scene(25.0, "auto"))
     res = run_pmm(["auto.toml", "--out", "auto", "--quiet"], tmp_path)
@@ -200,7 +202,7 @@ def test_the_friction_angle_of_the_slope_is_the_threshold(direct_solver, phi):
     at every point and whose contact carries the slab's weight."""
     problem, disc, law = slab(phi)
     if phi < 30.0:
-        with pytest.raises(SlipMechanism, match="cycles"):
+        with pytest.raises(SlipMechanism, match="against the full friction"):
             solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
         return
     r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)

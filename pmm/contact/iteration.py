@@ -106,6 +106,13 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) ->
             timings[key] += sol.timings[key]
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
         judged = _judge_states(points, disc, law, it, state, sign, g, sol)
+        if judged.driven and judged.resisted:
+            raise SlipMechanism(
+                f"no static equilibrium: {'; '.join(sol.driven)}: in the contact states of "
+                f"open-close iteration {it} ({int(np.sum(state == SLIP))} point(s) slipping, "
+                f"{int(np.sum(state == STICK))} sticking) the load drives this motion against "
+                "the full friction of every point it slides: the joints cannot hold it: a "
+                "dynamic analysis is needed", sol.driven)
         if judged.driven and not judged.resisted:
             # the pinned solve's gaps do not say which way the body goes: its motion does
             new_state, new_sign = against_motion(points, state, sign, judged.motion_jump, law)
@@ -201,22 +208,13 @@ def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
 
 def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: list[Tried],
                   back: int, it: int, history, timings, log) -> ContactResult:
-    """The open-close iteration returns to the states of iteration ``back``: the states of
-    iterations back..it repeat. By mechanics: (a) in one of them a free motion is driven against
-    the full friction of the points it slides: no state can hold it: no static equilibrium;
-    (b) else the state that breaks the joint law least, when it does so by no more than
-    ADMISSIBLE_TOL, is a static equilibrium: answered (solved again) with a warning; (c) else
-    a ContactError naming the points whose state flips."""
+    """The open-close iteration returns to the states solved in iteration ``back``: the states
+    of iterations back..it repeat, and none drove a motion against the full friction (that is
+    no static equilibrium, raised where found). By mechanics: the state that breaks the joint
+    law least, when it does so by no more than ADMISSIBLE_TOL, is a static equilibrium:
+    answered (solved again) with a warning; else a ContactError naming the points that flip."""
     head = (f"the open-close iteration cycles (the contact states after iteration {it} are "
             f"those solved in iteration {back})")
-    for t in cycle:
-        if t.driven and t.resisted:
-            slipping = int(np.sum(t.state == SLIP))
-            raise SlipMechanism(
-                f"no static equilibrium: {'; '.join(t.driven)}: {head}, and in its states of "
-                f"iteration {t.iteration} the load drives this motion against the full friction "
-                f"of the {slipping} point(s) slipping: the joints cannot hold it: a dynamic "
-                "analysis is needed", t.driven)
     best = min(cycle, key=lambda t: t.excess)
     flips = np.any([t.state != cycle[0].state for t in cycle]
                    + [np.sign(t.sign) != np.sign(cycle[0].sign) for t in cycle], axis=0)
