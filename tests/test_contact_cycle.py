@@ -188,11 +188,15 @@ def test_cli_cycling_slab_fails_without_dynamics_and_auto_runs_the_dynamic_stage
 def direct_solver():
     """The command line's solver with contact (LU), for the library calls of one test."""
     opts = PETSc.Options()
+    before = {k: opts.getString(k) if opts.hasName(k) else None for k in ("ksp_type", "pc_type")}
     opts.setValue("ksp_type", "preonly")
     opts.setValue("pc_type", "lu")
     yield
-    opts.delValue("ksp_type")
-    opts.delValue("pc_type")
+    for key, value in before.items():
+        if value is None:
+            opts.delValue(key)
+        else:
+            opts.setValue(key, value)
 
 
 @pytest.mark.parametrize("phi", [29.9, 30.1])
