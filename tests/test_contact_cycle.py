@@ -15,7 +15,9 @@ import pytest
 
 from pmm.contact import iteration
 from pmm.contact.iteration import ContactError, SlipMechanism, Tried, solve_with_contact
-from pmm.contact.law import SLIP, STICK, joint_law, law_excess
+from pmm.contact.law import (OPEN, SLIP, STICK, against_motion, friction_resists, joint_law,
+                             law_excess)
+from pmm.contact.points import ContactPoints
 from pmm.discretize import discretize
 from pmm.solvers.static import NoStaticEquilibrium
 from runner import run_pmm  # noqa: E402
@@ -46,6 +48,31 @@ def test_cycling_slab_below_the_friction_angle_is_a_mechanism(phi):
     assert isinstance(err, NoStaticEquilibrium)
     assert "against the full friction of every point it slides" in str(err)
     assert err.motions == ["body 'body1' slides along (-0.866, -0.5)"]
+
+
+def three_points() -> ContactPoints:
+    """Three points on a horizontal joint (n = +y, t = -x), for the laws alone."""
+    z = np.zeros(3)
+    return ContactPoints(np.zeros((3, 2)), z.astype(int), z.astype(int), np.zeros((3, 3)),
+                         np.zeros((3, 3)), np.tile([0.0, 1.0], (3, 1)), np.ones(3),
+                         -np.ones(3, dtype=int))
+
+
+def test_a_motion_meets_the_full_friction_only_if_every_joint_resists_it():
+    """A motion sliding face b by g_t = +1: met in full when both slipping points' friction is
+    set against +t and it presses into no open point; a point slipping the other way sticks
+    again, an open point it presses into closes."""
+    points, law = three_points(), joint_law(E, 0.2, 0.0, 20.0, 0.0, 0.0)
+    state = np.array([SLIP, SLIP, OPEN], dtype=np.int8)
+    slide = np.tile([-1.0, 0.0], (3, 1))                       # g_t = +1, g_n = 0
+    assert friction_resists(points, state, np.array([1.0, 1.0, 0.0]), slide)
+    assert not friction_resists(points, state, np.array([1.0, -1.0, 0.0]), slide)
+    new, _ = against_motion(points, state, np.array([1.0, -1.0, 0.0]), slide, law)
+    np.testing.assert_array_equal(new, [SLIP, STICK, OPEN])
+    press = slide + [0.0, -0.5]                                # and g_n = -0.5: closing
+    assert not friction_resists(points, state, np.array([1.0, 1.0, 0.0]), press)
+    new, _ = against_motion(points, state, np.array([1.0, 1.0, 0.0]), press, law)
+    np.testing.assert_array_equal(new, [SLIP, SLIP, STICK])
 
 
 def test_settled_answer_keeps_the_joint_law_and_a_trial_state_breaks_it():

@@ -134,24 +134,37 @@ def law_excess(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
 
 def friction_resists(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
                      motion_jump: np.ndarray) -> bool:
-    """True when every slipping point that a motion (its jumps ``motion_jump`` (m, 2)) slides
-    has its friction set against that slide: the friction then is the most it can be against
-    the motion, so a load that drives the motion anyway is more than the joints can hold."""
+    """True when a free motion (its jumps ``motion_jump`` (m, 2)) meets the most the joints
+    can set against it: every slipping point it slides has its friction against that slide,
+    and it presses into no open point (which would close and push back). A load that drives
+    the motion anyway is more than the joints can hold."""
+    slides, presses = _motion_at_points(points, state, motion_jump)
     g_t = np.einsum("mk,mk->m", motion_jump, points.tangent)
-    slides = (state == SLIP) & (np.abs(g_t) > 1e-6 * max(np.abs(g_t).max(initial=0.0), 1e-300))
-    return bool(np.all(slip_sign[slides] * g_t[slides] > 0))
+    return bool(np.all(slip_sign[slides] * g_t[slides] > 0) and not presses.any())
+
+
+def _motion_at_points(points: ContactPoints, state: np.ndarray,
+                      motion_jump: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The slipping points a motion slides and the open points it presses into (beyond
+    round-off of its largest jump)."""
+    g_n = np.einsum("mk,mk->m", motion_jump, points.normal)
+    g_t = np.einsum("mk,mk->m", motion_jump, points.tangent)
+    tol = 1e-6 * max(np.abs(motion_jump).max(initial=0.0), 1e-300)
+    return (state == SLIP) & (np.abs(g_t) > tol), (state == OPEN) & (g_n < -tol)
 
 
 def against_motion(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
                    motion_jump: np.ndarray, law: JointLaw) -> tuple[np.ndarray, np.ndarray]:
     """The states after a solve in which the load drove a free motion (jumps ``motion_jump``)
-    that some slipping points' friction helps: the pinned solve's gaps say nothing of the way
-    the body goes, the motion does. A slipping point it slides against its friction reverses:
-    it sticks, as in ``update_states`` (or, with no strength, slides the motion's way)."""
+    that the joints do not meet with all they have: the pinned solve's gaps say nothing of the
+    way the body goes, the motion does. An open point it presses into closes (sticking); a
+    slipping point it slides against its friction reverses: it sticks, as in
+    ``update_states`` (or, with no strength, slides the motion's way)."""
+    slides, presses = _motion_at_points(points, state, motion_jump)
     g_t = np.einsum("mk,mk->m", motion_jump, points.tangent)
-    slides = (state == SLIP) & (np.abs(g_t) > 1e-6 * max(np.abs(g_t).max(initial=0.0), 1e-300))
     reverse = slides & (slip_sign * g_t < 0)
     new, sign = state.copy(), slip_sign.copy()
+    new[presses] = STICK
     if law.cohesion > 0 or law.tan_phi > 0:
         new[reverse] = STICK
     else:
