@@ -23,18 +23,13 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
     if sol is None:
         return _unsolved_fields(disc, rank, size)
     owned = sol.layout.pieces
-    pts, offsets = disc.pieces.outer_rings()
-    counts = np.diff(offsets)[owned]
-    starts = offsets[:-1][owned]
-    local_off = np.concatenate([[0], np.cumsum(counts)])
-    idx = np.repeat(starts - local_off[:-1], counts) + np.arange(local_off[-1])
-    xy = pts[idx]
-    vertex_piece = np.repeat(np.arange(len(owned)), counts)
+    xy, local_off = _ring_vertices(disc, owned)
     pu = sol.piece_u()
-    u = displacement_at(disc, owned[vertex_piece], pu[vertex_piece], xy)
+    u = _vertex_displacement(disc, owned, pu, xy, local_off)
     D = problem.D()
-    stress = (sol.stress(owned, pu) if hasattr(sol, "stress")   # with a rotation correction
-              else piece_stress(disc, D, owned, pu))
+    stress = _batched(sol.stress if hasattr(sol, "stress")       # with a rotation correction
+                      else lambda p, q: piece_stress(disc, D, p, q), owned, pu)
+    del pu
     nu = np.array([m.poisson for m in problem.materials])[disc.material[owned]]
     return PolyData(
         points=xy, offsets=local_off,
@@ -43,6 +38,44 @@ def piece_fields(problem: Problem, disc: Discretization, sol: StaticSolution | N
                    "body": disc.pieces.body[owned].astype(np.int32),
                    "material": disc.material[owned].astype(np.int32),
                    "part": disc.piece_parts()[owned].astype(np.int32)})
+
+
+#: pieces per batch when the fields of a step are found: bounds the temporaries (the shape
+#: values, strain matrices and cover values per vertex) to a few MiB at any model size
+FIELD_BATCH = 1 << 15
+
+
+def _ring_vertices(disc: Discretization, owned: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(points, offsets) of the outer rings of the pieces ``owned``, each with its own copy of
+    its vertices (no copy when they are every piece, in order)."""
+    pts, offsets = disc.pieces.outer_rings()
+    counts = np.diff(offsets)[owned]
+    local_off = np.concatenate([[0], np.cumsum(counts)])
+    if len(owned) == len(disc.pieces) and np.array_equal(owned, np.arange(len(owned))):
+        return pts, local_off
+    idx = np.repeat(offsets[:-1][owned] - local_off[:-1], counts) + np.arange(local_off[-1])
+    return pts[idx], local_off
+
+
+def _vertex_displacement(disc: Discretization, owned: np.ndarray, pu: np.ndarray,
+                         xy: np.ndarray, local_off: np.ndarray) -> np.ndarray:
+    """Displacement (nvertices, 2) at the ring vertices xy of the pieces ``owned`` (cover
+    values pu), FIELD_BATCH pieces at a time."""
+    u = np.empty((len(xy), 2))
+    for a in range(0, len(owned), FIELD_BATCH):
+        b = min(a + FIELD_BATCH, len(owned))
+        v0, v1 = local_off[a], local_off[b]
+        vp = np.repeat(np.arange(a, b), np.diff(local_off[a:b + 1]))
+        u[v0:v1] = displacement_at(disc, owned[vp], pu[vp], xy[v0:v1])
+    return u
+
+
+def _batched(field, owned: np.ndarray, pu: np.ndarray) -> np.ndarray:
+    """field(pieces, piece_u) (per piece, rows independent) FIELD_BATCH pieces at a time."""
+    if len(owned) <= FIELD_BATCH:
+        return field(owned, pu)
+    return np.concatenate([field(owned[a:a + FIELD_BATCH], pu[a:a + FIELD_BATCH])
+                           for a in range(0, len(owned), FIELD_BATCH)])
 
 
 def source_pieces(old: Discretization, new: Discretization) -> np.ndarray:
@@ -93,16 +126,11 @@ def carried_fields(problem: Problem, disc: Discretization, cover_u: np.ndarray,
     state carried onto it); the rank's share of the pieces."""
     n = len(disc.pieces)
     owned = np.arange(n * rank // size, n * (rank + 1) // size)
-    pts, offsets = disc.pieces.outer_rings()
-    counts = np.diff(offsets)[owned]
-    local_off = np.concatenate([[0], np.cumsum(counts)])
-    idx = (np.repeat(offsets[:-1][owned] - local_off[:-1], counts) + np.arange(local_off[-1])
-           if len(owned) else np.zeros(0, np.int64))
-    xy = pts[idx]
-    vertex_piece = np.repeat(np.arange(len(owned)), counts)
+    xy, local_off = _ring_vertices(disc, owned)
     pu = cover_u[disc.covers.piece_covers[owned]].reshape(-1, 6)
-    u = displacement_at(disc, owned[vertex_piece], pu[vertex_piece], xy)
-    stress = piece_stress(disc, problem.D(), owned, pu)
+    u = _vertex_displacement(disc, owned, pu, xy, local_off)
+    D = problem.D()
+    stress = _batched(lambda p, q: piece_stress(disc, D, p, q), owned, pu)
     nu = np.array([m.poisson for m in problem.materials])[disc.material[owned]]
     return PolyData(
         points=xy, offsets=local_off, point_data={"displacement": u},

@@ -28,7 +28,7 @@ import os
 import re
 import secrets
 import zlib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -118,17 +118,22 @@ def _check_lengths(arrays: Mapping[str, np.ndarray], n: int, where: str) -> None
 # ---------------------------------------------------------------------------- file helpers
 
 
-def write_atomic(path: str | Path, text: str | bytes) -> None:
-    """Write text (or bytes) to path through a temporary file and os.replace, so readers never
-    see half."""
+def write_atomic(path: str | Path, text: str | bytes | Iterable[bytes]) -> None:
+    """Write text (or bytes, or byte chunks one after the other: a large file is never
+    joined in memory) to path through a temporary file and os.replace, so readers never see
+    half."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp")
     try:
-        if isinstance(text, bytes):
+        if isinstance(text, str):
+            tmp.write_text(text, encoding="utf-8")
+        elif isinstance(text, (bytes, bytearray, memoryview)):
             tmp.write_bytes(text)
         else:
-            tmp.write_text(text, encoding="utf-8")
+            with open(tmp, "wb") as f:
+                for chunk in text:
+                    f.write(chunk)
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
@@ -211,27 +216,63 @@ def merge_specs(per_rank: Sequence[Sequence[tuple[str, str, int, int]]]) -> list
     return merged
 
 
-def _file_values(values: np.ndarray | None, rows: int, spec: ArraySpec) -> np.ndarray:
-    """The (rows, components) little-endian array of one field as written to file."""
+def _file_rows(values: np.ndarray | None, rows: int, spec: ArraySpec) -> "_Rows":
+    """The (rows, components) little-endian array of one field as written to file, made
+    a range of rows at a time (the 2-component widening is never done for the whole array)."""
     if values is None:
         if rows:
             raise ValueError(f"field {spec.name!r} is missing on a rank that has {rows} rows")
         values = np.zeros((0, spec.width))
-    out = np.asarray(values).reshape(rows, spec.width).astype(spec.dtype, copy=False)
-    if spec.width == 2:
-        out = np.concatenate([out, np.zeros((rows, 1), dtype=out.dtype)], axis=1)
-    return out
+    values = np.asarray(values).reshape(rows, spec.width)
+    dtype = np.dtype(spec.dtype)
+
+    def make(a: int, b: int) -> np.ndarray:
+        out = values[a:b].astype(dtype, copy=False)
+        if spec.width == 2:
+            out = np.concatenate([out, np.zeros((b - a, 1), dtype=out.dtype)], axis=1)
+        return out
+
+    return _Rows(rows, spec.components * dtype.itemsize, make)
+
+
+@dataclass(frozen=True)
+class _Rows:
+    """An array on file given by its rows: ``make(a, b)`` the C-contiguous rows a..b - 1."""
+
+    n: int
+    row_bytes: int
+    make: Callable[[int, int], np.ndarray]
+
+
+def _as_rows(values: np.ndarray) -> _Rows:
+    """An array given whole, as rows."""
+    values = np.ascontiguousarray(values)
+    flat = (values.reshape(len(values), int(np.prod(values.shape[1:]))) if values.ndim > 1
+            else values.reshape(-1, 1))
+    return _Rows(len(flat), flat.shape[1] * values.dtype.itemsize, lambda a, b: flat[a:b])
+
+
+def _compressed_rows(rows: _Rows) -> list[bytes]:
+    """One appended array as chunks: the UInt64 header (blocks, block size, last block size,
+    compressed sizes) and the zlib-compressed blocks of the raw little-endian values; the raw
+    values are made one block at a time."""
+    n_bytes = rows.n * rows.row_bytes
+    blocks = []
+    for start in range(0, n_bytes, BLOCK_SIZE):
+        end = min(start + BLOCK_SIZE, n_bytes)
+        r0, r1 = start // rows.row_bytes, -(-end // rows.row_bytes)
+        raw = memoryview(np.ascontiguousarray(rows.make(r0, r1))).cast("B")
+        skip = r0 * rows.row_bytes
+        blocks.append(zlib.compress(raw[start - skip:end - skip], ZLIB_LEVEL))
+    last = n_bytes - (len(blocks) - 1) * BLOCK_SIZE if blocks else 0
+    header = np.array([len(blocks), BLOCK_SIZE, last, *map(len, blocks)], dtype="<u8")
+    return [header.tobytes(), *blocks]
 
 
 def compressed_block(values: np.ndarray) -> bytes:
     """One appended array: the UInt64 header (blocks, block size, last block size, compressed
     sizes) and the zlib-compressed blocks of the raw little-endian values."""
-    raw = np.ascontiguousarray(values).tobytes()
-    blocks = [zlib.compress(raw[k:k + BLOCK_SIZE], ZLIB_LEVEL)
-              for k in range(0, len(raw), BLOCK_SIZE)]
-    last = len(raw) - (len(blocks) - 1) * BLOCK_SIZE if blocks else 0
-    header = np.array([len(blocks), BLOCK_SIZE, last, *map(len, blocks)], dtype="<u8")
-    return header.tobytes() + b"".join(blocks)
+    return b"".join(_compressed_rows(_as_rows(values)))
 
 
 class _Appended:
@@ -243,23 +284,30 @@ class _Appended:
 
     def __init__(self) -> None:
         self.elements: list[str] = []
-        self.blocks: list[bytes] = []
+        self.blocks: list[list[bytes]] = []     # the compressed chunks of each array
 
-    def data_array(self, attrs: str, values: np.ndarray) -> int:
-        """Add one array; returns its place in ``elements`` (filled in by ``document``)."""
+    def data_array(self, attrs: str, values: np.ndarray | _Rows) -> int:
+        """Add one array (compressed now: only its compressed bytes are kept); returns its
+        place in ``elements`` (filled in by ``document``)."""
         self.elements.append(f"<DataArray{attrs} format=\"appended\" offset=\"{{}}\"/>\n")
-        self.blocks.append(compressed_block(values))
+        self.blocks.append(_compressed_rows(values if isinstance(values, _Rows) else _as_rows(values)))
         return len(self.blocks) - 1
 
-    def document(self, parts: list[str | int], tail: str) -> bytes:
-        """The file: ``parts`` (text, or the place of an array), the appended section, ``tail``."""
-        sizes = np.array([len(b) for b in self.blocks], dtype=np.int64)
+    def chunks(self, parts: list[str | int], tail: str) -> list[bytes]:
+        """The file as byte chunks: ``parts`` (text, or the place of an array), the appended
+        section, ``tail`` (written one after the other: never joined in memory)."""
+        sizes = np.array([sum(map(len, b)) for b in self.blocks], dtype=np.int64)
         offsets = np.cumsum(sizes[::-1])[::-1] - sizes          # reversed layout
         text = "".join(p if isinstance(p, str) else self.elements[p].format(offsets[p])
                        for p in parts)
         # meshio drops what follows the last newline before </AppendedData>
-        return (text.encode("utf-8") + b'<AppendedData encoding="raw">\n_'
-                + b"".join(self.blocks[::-1]) + b"\n</AppendedData>\n" + tail.encode("utf-8"))
+        return [text.encode("utf-8") + b'<AppendedData encoding="raw">\n_',
+                *(c for b in self.blocks[::-1] for c in b),
+                b"\n</AppendedData>\n" + tail.encode("utf-8")]
+
+    def document(self, parts: list[str | int], tail: str) -> bytes:
+        """The file in one piece (``chunks`` joined)."""
+        return b"".join(self.chunks(parts, tail))
 
 
 def _attributes(spec: ArraySpec, component_names: Mapping[str, Sequence[str]]) -> str:
@@ -293,16 +341,37 @@ def vtu_document(
     component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
 ) -> bytes:
     """The .vtu file of one piece (XML with an appended raw section)."""
-    points = np.zeros((data.npoints, 3), dtype="<f8")
-    points[:, : data.points.shape[1]] = data.points
+    return b"".join(vtu_chunks(data, cell_type, point_specs, cell_specs, time, component_names))
+
+
+def vtu_chunks(
+    data: PolyData,
+    cell_type: int,
+    point_specs: Sequence[ArraySpec],
+    cell_specs: Sequence[ArraySpec],
+    time: float | None = None,
+    component_names: Mapping[str, Sequence[str]] = DEFAULT_COMPONENT_NAMES,
+) -> list[bytes]:
+    """The .vtu file of one piece as byte chunks to write one after the other: each array is
+    made and compressed a block at a time, so only its compressed bytes are held."""
+    points = data.points
+
+    def point_rows(a: int, b: int) -> np.ndarray:
+        out = np.zeros((b - a, 3), dtype="<f8")
+        out[:, : points.shape[1]] = points[a:b]
+        return out
+
+    index = "<i4" if data.npoints < 2**31 - 1 else "<i8"
     if cell_type == VTK_LINE:
-        connectivity, _, cell_data = line_segments(data)
-        offsets = np.arange(2, len(connectivity) + 1, 2)
+        segments, _, cell_data = line_segments(data)
+        connectivity = _as_rows(segments.astype(index))
+        offsets = np.arange(2, len(segments) + 1, 2)
     else:
-        connectivity, cell_data = np.arange(data.npoints), data.cell_data
+        connectivity = _Rows(data.npoints, np.dtype(index).itemsize,
+                             lambda a, b: np.arange(a, b, dtype=index))
+        cell_data = data.cell_data
         offsets = data.offsets[1:]
     ncells = len(offsets)
-    index = "<i4" if data.npoints < 2**31 - 1 else "<i8"
     appended = _Appended()
     parts: list[str | int] = [
         f'<?xml version="1.0"?>\n<VTKFile type="UnstructuredGrid"{_COMPRESSED}>\n<UnstructuredGrid>\n']
@@ -317,18 +386,19 @@ def vtu_document(
     ):
         parts.append(f"<{tag}>\n")
         for spec in specs:
-            values = _file_values(arrays.get(spec.name), rows, spec)
+            values = _file_rows(arrays.get(spec.name), rows, spec)
             parts.append(appended.data_array(_attributes(spec, component_names), values))
         parts.append(f"</{tag}>\n")
     parts.append("<Points>\n")
-    parts.append(appended.data_array(' type="Float64" Name="Points" NumberOfComponents="3"', points))
+    parts.append(appended.data_array(' type="Float64" Name="Points" NumberOfComponents="3"',
+                                     _Rows(data.npoints, 24, point_rows)))
     parts.append("</Points>\n<Cells>\n")
     itype = _VTK_TYPE_NAMES[index[1:]]
-    parts.append(appended.data_array(f' type="{itype}" Name="connectivity"', connectivity.astype(index)))
+    parts.append(appended.data_array(f' type="{itype}" Name="connectivity"', connectivity))
     parts.append(appended.data_array(f' type="{itype}" Name="offsets"', offsets.astype(index)))
     parts.append(appended.data_array(' type="UInt8" Name="types"', np.full(ncells, cell_type, dtype="<u1")))
     parts.append("</Cells>\n</Piece>\n</UnstructuredGrid>\n")
-    return appended.document(parts, "</VTKFile>\n")
+    return appended.chunks(parts, "</VTKFile>\n")
 
 
 def pvtu_document(
@@ -435,8 +505,10 @@ class SeriesWriter:
         step_file = f"{self.name}_{step:06d}.{'vtu' if self.size == 1 else 'pvtu'}"
         if self.rank in ranks:
             piece = step_file if self.size == 1 else self._piece_name(step, self.rank)
-            text = vtu_document(data, self.cell_type, point_specs, cell_specs, time, self.component_names)
-            write_atomic(self.step_directory / piece, text)
+            chunks = vtu_chunks(data, self.cell_type, point_specs, cell_specs, time,
+                                self.component_names)
+            write_atomic(self.step_directory / piece, chunks)
+            del chunks
         self._barrier()
         self.steps.append((float(time), f"{self.name}/{step_file}"))
         if self.rank == 0:
