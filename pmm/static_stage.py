@@ -208,6 +208,8 @@ class StaticStage:
                          if previous is None or self.bulk_disc is disc else
                          reassemble_static(problem, disc, previous, world, pairs))
             self.bulk_disc = disc
+            if world.getSize() > 1:     # the local CSR (a second copy of the rank's rows) only
+                self.bulk.dist.csr = None   # serves to patch a one-rank system after an event
             if previous is not None:
                 previous.destroy()
             self.bulk_current = self.law is not None or not problem.cracks
