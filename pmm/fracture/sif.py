@@ -154,10 +154,16 @@ def _ring_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_in: float, r_o
     inner = shapely.Point(tip).buffer(r_in, quad_segs=QUAD_SEGS)
     annulus = shapely.difference(outer, inner)
     clipped = shapely.intersection(_piece_polygons(disc, pieces), annulus)
+    return _triangle_quadrature(clipped, np.arange(len(pieces)))
+
+
+def _triangle_quadrature(clipped: np.ndarray, owner: np.ndarray):
+    """Degree-5 quadrature over polygons ``clipped`` (each owned by ``owner``, a position in the
+    pieces), triangulated (constrained Delaunay): points (k, 2), weights (k,), owners (k,)."""
     tris = shapely.constrained_delaunay_triangles(clipped)
-    parts, owner = shapely.get_parts(tris, return_index=True)
+    parts, idx = shapely.get_parts(tris, return_index=True)
     keep = shapely.get_type_id(parts) == 3
-    parts, owner = parts[keep], owner[keep]
+    parts, owner = parts[keep], owner[idx[keep]]
     if len(parts) == 0:
         return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64)
     xy = shapely.get_coordinates(shapely.get_exterior_ring(parts)).reshape(len(parts), 4, 2)[:, :3]
@@ -307,19 +313,7 @@ def _disc_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_out: float):
     polys = _piece_polygons(disc, pieces)
     clipped = shapely.intersection(polys[:, None], np.array(wedges, dtype=object)[None, :])
     owner = np.repeat(np.arange(len(pieces)), WEDGES)
-    clipped = clipped.ravel()
-    tris = shapely.constrained_delaunay_triangles(clipped)
-    parts, idx = shapely.get_parts(tris, return_index=True)
-    keep = shapely.get_type_id(parts) == 3
-    parts, owner = parts[keep], owner[idx[keep]]
-    if len(parts) == 0:
-        return np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64)
-    xy = shapely.get_coordinates(shapely.get_exterior_ring(parts)).reshape(len(parts), 4, 2)[:, :3]
-    area = 0.5 * np.abs((xy[:, 1, 0] - xy[:, 0, 0]) * (xy[:, 2, 1] - xy[:, 0, 1])
-                        - (xy[:, 2, 0] - xy[:, 0, 0]) * (xy[:, 1, 1] - xy[:, 0, 1]))
-    pts = np.einsum("qk,tkc->tqc", TRI_POINTS, xy).reshape(-1, 2)
-    w = (area[:, None] * TRI_WEIGHTS[None, :]).ravel()
-    return pts, w, np.repeat(owner, len(TRI_WEIGHTS))
+    return _triangle_quadrature(clipped.ravel(), owner)
 
 
 def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa) -> np.ndarray:
