@@ -203,8 +203,9 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
                timings: dict[str, float], t_start: float, resume=None) -> None:
     """The static stage (analysis.static), then the dynamic one: always with dynamic = "on"
     (from the last static state, or from rest without a static stage); with "auto" when the
-    static stage cut a body apart (from the last solved state carried onto the cut geometry)
-    or found no static equilibrium (from rest then), or when there is no static stage.
+    static stage cut a body apart (from the last stable static state carried onto the cut
+    geometry: StaticStage.carried, the first solve at the final level, before the unstable run
+    of events) or found no static equilibrium (from rest then), or when there is no static stage.
     With ``resume`` (a checkpoint): the dynamic stage only, from the checkpoint's state on the
     discretization rebuilt from it."""
     from .dynamic_stage import DynamicStage
@@ -242,7 +243,9 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
     if why is not None:
         logger.info("static stage ends: %s; the dynamic stage starts from %s", why,
                     "rest" if start is None else
-                    "the last static state carried onto the cut geometry")
+                    f"static step {stage.dynamic_start['static_step']} (the last equilibrium) "
+                    "carried onto the cut geometry" if stage.dynamic_start else
+                    "the last static state")
     if disc is None:
         disc = discretize(problem)
         summary.update(mesh=mesh_counts(disc), bodies=count_parts(disc.covers))

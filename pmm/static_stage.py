@@ -5,7 +5,15 @@ With ``[water] start_level`` the water in the cracks rises in equal increments u
 criterion, then raises the water (new crack faces take the current level). It stops when no tip
 grows at the top level, at ``max_events``, or when a crack path cuts a body apart; the summary
 says which and why (``static.outcome``, ``static.reason``). Every solved state is a step of the
-output series. Between steps the discretization is updated in
+output series.
+
+Unstable growth: a crack that still reaches the criterion after an event at the unchanged
+level does not arrest there; at a fixed load it runs through in milliseconds, and the ground
+does not pass through the linear solutions on the shrinking ligament that the stage goes on to
+solve (they give the path's direction: the shape of the stress field). Such events are marked
+``unstable`` in ``events``; when the run cuts a body apart, what the dynamic stage starts from
+(``carried``, ``static.dynamic_start``) is the last equilibrium the ground does pass through:
+the first solve at the final level, before the unstable run, carried onto the cut geometry. Between steps the discretization is updated in
 place of being rebuilt (only what a new segment touches), and the bulk system is kept and
 patched; with contact, the open-close iteration runs on top of it.
 """
@@ -64,8 +72,14 @@ class StaticStage:
         self.last_disc: Discretization | None = None   # the discretization it was solved on
         self.separated = False                 # the stage ended because a body was cut apart
         self.solved: StaticSolution | None = None   # the last solved state (on self.disc)
-        # when separated: the last solved state carried onto the cut geometry (ncovers, 2)
+        # when separated: the state the dynamic stage starts from, the last stable equilibrium
+        # (``stable``) carried onto the cut geometry (ncovers, 2)
         self.carried: np.ndarray | None = None
+        # the first solve at the current level (disc, every piece's cover values, step, level,
+        # events before it): the last equilibrium the ground passes through when growth at
+        # this level does not arrest
+        self.stable: tuple | None = None
+        self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
 
     def run(self) -> Problem:
         try:
@@ -73,6 +87,7 @@ class StaticStage:
             parts0 = None
             for i, level in enumerate(self.levels):
                 self._raise_water(i, level)
+                first = True                # the first solve at this level: an equilibrium
                 while True:
                     if self.disc is None or new_segments:
                         parts = self._discretize(new_segments)
@@ -83,6 +98,11 @@ class StaticStage:
                             return self.problem
                     sol, contact = self._solve()
                     states = self._judge_tips(sol, contact)
+                    if first:
+                        self._keep_stable(sol)
+                        first = False
+                    else:
+                        self._judge_stability(states)
                     self.last, self.last_disc = (sol, contact, states), self.disc
                     self._write(sol, contact, states)
                     new = self._growth(states)
@@ -112,6 +132,33 @@ class StaticStage:
         if len(self.levels) > 1:
             logger.info("static step %d: water level %g m (%d of %d)", self.step, level, i + 1,
                         len(self.levels))
+
+    def _keep_stable(self, sol: StaticSolution) -> None:
+        """Keep the first solve at a level (a load change): the equilibrium the dynamic stage
+        starts from should the growth that follows at this level not arrest."""
+        if sol.all_cover_u is None:             # no growth to follow (no [fracture])
+            return
+        self.stable = (self.disc, sol.all_piece_u(self.disc.covers.piece_covers), self.step,
+                       self.problem.water_level, len(self.events))
+
+    def _judge_stability(self, states: list[TipState]) -> None:
+        """After an event at the unchanged level: each event of the last step is unstable when
+        its crack still reaches the criterion (it does not arrest at a fixed load); say once per
+        level that the solves of an unstable run are not states the ground passes through."""
+        grows = {st.tip.crack for st in states if st.grows}
+        n0 = sum(e["step"] < self.step for e in self.events)     # events before the last step
+        for e in self.events[n0:]:
+            e["unstable"] = e["crack"] in grows
+        self.summary.update(events=self.events)
+        level_start = self.stable[4] if self.stable is not None else 0
+        if (any(e["unstable"] for e in self.events[n0:])
+                and not any(e.get("unstable") for e in self.events[level_start:n0])):
+            at = (f" at water level {self.problem.water_level:g} m"
+                  if self.problem.water_level is not None else "")
+            logger.info("static step %d: a tip still reaches the strength after event %d%s: the "
+                        "growth is unstable (at a fixed load the crack runs through in "
+                        "milliseconds); the solves that follow give the path's direction, not "
+                        "states the ground passes through", self.step, len(self.events), at)
 
     def _stands(self) -> None:
         """The stage ended with the body whole: record why in the log and the summary."""
@@ -160,10 +207,11 @@ class StaticStage:
         logger.info("static step %d: a crack path cut the body into %d parts: the static stage "
                     "ends", self.step, parts)
         t0 = time.perf_counter()
-        if self.last is not None and self.last[0].all_cover_u is not None:
-            self.carried = carried_covers(
-                self.last_disc, self.last[0].all_piece_u(self.last_disc.covers.piece_covers),
-                self.disc)
+        for e in self.events:
+            if e["step"] == self.step:          # it cut through: nothing arrested it
+                e["unstable"] = True
+        self.summary.update(events=self.events)
+        self._hand_over()
         self.outputs.write(float(self.step), self.problem, self.disc, None, carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
         found = separated_safety(self.scene, self.problem, self.disc,
@@ -185,13 +233,42 @@ class StaticStage:
                         safety.water_force / 1e3)
         self.summary.update(static={"steps": self.step + 1, "events": len(self.events),
                                     "separated": True, "outcome": "separated",
-                                    "reason": reason,
+                                    "reason": reason, "dynamic_start": self.dynamic_start,
                                     "factor_of_safety": None if safety is None else safety.factor,
                                     "safety": record},
                             tips=[])
         self._save()
         self.separated = True
         self.solved = None
+
+    def _hand_over(self) -> None:
+        """The state the dynamic stage starts from once a path cut a body apart (``carried``,
+        ``static.dynamic_start``): the first solve at the final level, the last equilibrium
+        before the run of events that cut through, carried onto the cut geometry (each cut only
+        subdivides pieces, so one carry from that discretization is the chain of carries
+        through every re-cut)."""
+        if self.stable is None:
+            return
+        disc, piece_u, step, level, before = self.stable
+        self.carried = carried_covers(disc, piece_u, self.disc)
+        run = self.events[before:]
+        unstable = [before + k + 1 for k, e in enumerate(run) if e.get("unstable")]
+        at = f" at water level {level:g} m" if level is not None else ""
+        if len(unstable) == len(run):
+            why = (f"growth{at} did not arrest: event{'s' if len(run) > 1 else ''} "
+                   f"{before + 1}{f'-{len(self.events)}' if len(run) > 1 else ''} "
+                   f"unstable (at a fixed load the crack runs through in milliseconds; the "
+                   f"ground does not pass through the static solutions on the shrinking "
+                   f"ligament)")
+        else:                                   # not reached: an arrest raises the water
+            why = f"the first solve{at}, before the events that cut through"
+        self.dynamic_start = {
+            "static_step": step, "water_level": level, "events_before": before,
+            "unstable_events": unstable,
+            "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
+                      f"equilibrium solved before event {before + 1}, carried onto the cut "
+                      f"geometry"}
+        logger.info("static stage: %s", self.dynamic_start["reason"])
 
     @phase("solve")
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:

@@ -110,6 +110,29 @@ def test_slope_path_is_smooth_and_the_mass_moves_with_a_factor_below_one(slope):
     assert end[0] - start[0] > 0.05                      # out of the slope (+x)
 
 
+def test_unstable_run_hands_the_stable_state_to_the_dynamic_stage(slope):
+    """At the critical level the crack does not arrest: every event there is unstable, and the
+    dynamic stage starts from the solve before the first of them (the last equilibrium), not
+    from the last solve on the vanishing ligament, which has tilted the column much further."""
+    summary, log, out = slope
+    static, events = summary["static"], summary["events"]
+    start = static["dynamic_start"]
+    critical = static["critical_water_level"]
+    assert start["water_level"] == pytest.approx(critical)
+    assert start["events_before"] == 0                    # growth started at this level
+    assert start["unstable_events"] == list(range(1, len(events) + 1))
+    assert all(e["unstable"] for e in events)
+    assert start["static_step"] == events[0]["step"] - 1
+    assert f"starts at rest from static step {start['static_step']}" in log
+    assert "the growth is unstable" in log
+    mass = summary["probes"]["mass"]
+    static_u = {r["step"]: np.array(r["displacement"]) for r in mass if r["stage"] == "static"}
+    first = np.array(next(r for r in mass if r["stage"] == "dynamic")["displacement"])
+    stable, last = static_u[start["static_step"]], static_u[max(static_u)]
+    assert np.abs(first - stable).max() <= 1e-9 * np.abs(stable).max()
+    assert np.hypot(*(last - stable)) > 10 * np.hypot(*stable)   # the run's tilt is left out
+
+
 def test_slope_outputs_carry_part_and_face_displacement(slope):
     summary, _, out = slope
     steps = sorted((out / "slope").glob("slope_*.vtu"))
