@@ -107,9 +107,10 @@ def source_pieces(old: Discretization, new: Discretization) -> np.ndarray:
 
 def carried_covers(old: Discretization, old_piece_u: np.ndarray,
                    new: Discretization) -> np.ndarray:
-    """The last solved state of ``old`` (``old_piece_u``: (npieces_old, 6) cover values of
-    every old piece) carried onto ``new`` (after cracks grew): the displacement of every new
-    cover (ncovers_new, 2). Each slot of a new piece takes its source piece's value at the same
+    """A solved state of ``old`` (``old_piece_u``: (npieces_old, 6) cover values of every old
+    piece) carried onto ``new`` (after cracks grew, by one event or several: growth only
+    subdivides pieces, so one carry equals the chain of carries through every re-cut): the
+    displacement of every new cover (ncovers_new, 2). Each slot of a new piece takes its source piece's value at the same
     vertex (source_pieces): a kept cover keeps its value (as old_to_new maps it), a re-found
     one takes the value of the piece it was cut from, and every new piece shows its source
     piece's displacement field exactly (same triangle, same shape functions)."""
