@@ -336,8 +336,9 @@ point = [1.0, 0.5]
 
 def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
     """The strip of test_growth: its crack runs across it, the static stage ends separated and
-    the dynamic stage starts after the 3 static steps from the last solved static state carried
-    onto the cut geometry (at rest): the first dynamic probe records are the last static ones,
+    the dynamic stage starts after the 3 static steps from the last stable static state (the
+    first solve: event 2 is unstable, its crack did not arrest) carried onto the cut geometry
+    (at rest): the first dynamic probe records are that solve's,
     and the first step does not kick the lower part (no load applied suddenly). The traction
     on the top pulls the upper part away (a = F / m: 0.51 m in 0.2 s, elastic waves on top);
     the lower part rings as the cut releases the ligament's stretch (of the order of its
@@ -347,12 +348,13 @@ def test_auto_takes_over_when_a_crack_cuts_the_body_apart(tmp_path):
     assert s["dynamic"]["offset"] == 3 and s["dynamic"]["time"] == pytest.approx(0.2)
     h = probes_csv(tmp_path)
     assert h[0, 0] == 3.0 and h[-1, 0] == pytest.approx(3.2)
+    assert s["static"]["dynamic_start"]["static_step"] == 0
     for k, name in enumerate(("top", "bottom")):
-        last_static = [r for r in s["probes"][name] if r["stage"] == "static"][-1]
-        np.testing.assert_allclose(h[0, 1 + 5 * k:3 + 5 * k], last_static["displacement"],
+        stable = [r for r in s["probes"][name] if r["stage"] == "static"][0]
+        np.testing.assert_allclose(h[0, 1 + 5 * k:3 + 5 * k], stable["displacement"],
                                    rtol=1e-12, atol=1e-15)
     static_bottom = np.hypot(*h[0, 6:8])
-    assert np.hypot(*(h[1, 6:8] - h[0, 6:8])) < 1e-3 * static_bottom   # measured 7e-6
+    assert np.hypot(*(h[1, 6:8] - h[0, 6:8])) < 1e-3 * static_bottom   # measured 6e-5
     accel = 1.0e5 * 2.0 / (2000.0 * 2.0 * (4.0 - 2.03))      # traction force / upper mass
     assert h[-1, 2] - h[0, 2] == pytest.approx(accel * 0.2**2 / 2, rel=0.1)
     steps = [float(x) for x in
