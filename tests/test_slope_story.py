@@ -88,8 +88,8 @@ def test_slope_path_is_smooth_and_the_mass_moves_with_a_factor_below_one(slope):
     exit one is small and towards the face (h = 0.5: +0.2 ... +18 degrees, then +55 at the
     exit; h = 0.4: up to +19, then +54). The separated column's factor of safety (rigid block,
     water at the critical level) is below 1 (h = 0.5: 0.46; h = 0.4: 0.48), and the dynamic
-    stage moves the probe on it by more than 0.1 m (0.14 m in 0.4 s here; 0.1 m in the first
-    0.26 s at h = 0.4)."""
+    stage moves the probe on it by more than 0.1 m from the stable start (0.136 m in 0.4 s here;
+    0.1 m in the first 0.32 s at h = 0.4)."""
     summary, log, out = slope
     static = summary["static"]
     angles = np.array([e["angle_deg"] for e in summary["events"]])
