@@ -5,7 +5,9 @@ With ``[water] start_level`` the water in the cracks rises in equal increments u
 criterion, then raises the water (new crack faces take the current level). It stops when no tip
 grows at the top level, at ``max_events``, or when a crack path cuts a body apart; the summary
 says which and why (``static.outcome``, ``static.reason``). Every solved state is a step of the
-output series.
+output series. Between steps the discretization is updated in place of being rebuilt (only
+what a new segment touches), and the bulk system is kept and patched; with contact, the
+open-close iteration runs on top of it.
 
 Unstable growth: a crack that still reaches the criterion after an event at the unchanged
 level does not arrest there; at a fixed load it runs through in milliseconds, and the ground
@@ -13,9 +15,7 @@ does not pass through the linear solutions on the shrinking ligament that the st
 solve (they give the path's direction: the shape of the stress field). Such events are marked
 ``unstable`` in ``events``; when the run cuts a body apart, what the dynamic stage starts from
 (``carried``, ``static.dynamic_start``) is the last equilibrium the ground does pass through:
-the first solve at the final level, before the unstable run, carried onto the cut geometry. Between steps the discretization is updated in
-place of being rebuilt (only what a new segment touches), and the bulk system is kept and
-patched; with contact, the open-close iteration runs on top of it.
+the first solve at the final level, before the unstable run, carried onto the cut geometry.
 """
 
 from __future__ import annotations
@@ -69,7 +69,6 @@ class StaticStage:
         self.max_events_reached = False
         self.short_ring_warned = False         # a tip's ring was below SIF_MIN_RADIUS_H (once)
         self.last: tuple | None = None         # (solution, contact, tip states) of the last solve
-        self.last_disc: Discretization | None = None   # the discretization it was solved on
         self.separated = False                 # the stage ended because a body was cut apart
         self.solved: StaticSolution | None = None   # the last solved state (on self.disc)
         # when separated: the state the dynamic stage starts from, the last stable equilibrium
@@ -103,7 +102,7 @@ class StaticStage:
                         first = False
                     else:
                         self._judge_stability(states)
-                    self.last, self.last_disc = (sol, contact, states), self.disc
+                    self.last = (sol, contact, states)
                     self._write(sol, contact, states)
                     new = self._growth(states)
                     if not new:
@@ -260,7 +259,7 @@ class StaticStage:
                    f"unstable (at a fixed load the crack runs through in milliseconds; the "
                    f"ground does not pass through the static solutions on the shrinking "
                    f"ligament)")
-        else:                                   # not reached: an arrest raises the water
+        else:                       # a crack arrested while another ran on to the cut
             why = f"the first solve{at}, before the events that cut through"
         self.dynamic_start = {
             "static_step": step, "water_level": level, "events_before": before,
