@@ -88,20 +88,36 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
         return Layout(rank, size, n_covers, lo, hi, np.arange(n_covers),
                       np.arange(len(piece_covers)), piece_covers, piece_covers,
                       np.arange(len(owner_piece)), cov, cov)
-    owner = np.searchsorted(bounds, piece_covers.min(axis=1), side="right") - 1
-    owner[(piece_covers < 0).any(axis=1)] = -1
-    mine = np.flatnonzero(owner == rank)
-    mine_c = np.flatnonzero(owner[owner_piece] == rank) if len(owner_piece) else owner_piece
+    lowest = _lowest(piece_covers)
+    mine = np.flatnonzero((lowest >= lo) & (lowest < hi))      # -1 (unknown) is below lo
+    if len(owner_piece):
+        op = lowest[owner_piece]
+        mine_c = np.flatnonzero((op >= lo) & (op < hi))
+    else:
+        mine_c = owner_piece
+    my_covers, my_cov = np.take(piece_covers, mine, axis=0), np.take(cov, mine_c, axis=0)
     used = np.zeros(n_covers, dtype=bool)
-    used[piece_covers[mine].ravel()] = True
-    used[cov[mine_c].ravel()] = True
+    used[my_covers.ravel()] = True
+    used[my_cov.ravel()] = True
     used[lo:hi] = False
     ghosts = np.flatnonzero(used)
     local = np.concatenate([np.arange(lo, hi), ghosts])
-    position = np.full(n_covers, -1, dtype=np.int64)
-    position[local] = np.arange(len(local))
-    return Layout(rank, size, n_covers, lo, hi, local, mine, position[piece_covers[mine]],
-                  piece_covers, mine_c, position[cov[mine_c]], cov)
+    position = np.empty(n_covers, dtype=np.int64)   # only read at local covers
+    position[lo:hi] = np.arange(hi - lo)
+    position[ghosts] = np.arange(hi - lo, len(local))
+    return Layout(rank, size, n_covers, lo, hi, local, mine, np.take(position, my_covers),
+                  piece_covers, mine_c, np.take(position, my_cov), cov)
+
+
+def _lowest(piece_covers: np.ndarray) -> np.ndarray:
+    """The lowest cover of each piece (-1 when it has an unknown one): one pass per column
+    (faster than a reduction along the rows)."""
+    if piece_covers.shape[1] == 0:
+        return np.zeros(len(piece_covers), piece_covers.dtype)
+    out = piece_covers[:, 0].copy()
+    for k in range(1, piece_covers.shape[1]):
+        np.minimum(out, piece_covers[:, k], out=out)
+    return out
 
 
 def _preallocation(elements: list[np.ndarray], lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
