@@ -109,13 +109,15 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
 
 @phase("assembly")
 def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
-                      couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
+                      couplings: tuple[np.ndarray, np.ndarray] | None = None,
+                      in_place: bool = False) -> Assembly:
     """The static system after a growth event (``disc`` from ``rediscretize``) on any number of
     ranks: the ``previous`` one's owned rows patched in place of an assembly
     (pmm.parallel.patch). Only the blocks on the re-found covers and on the covers of the
     ghost-penalty pairs the event changed are summed anew, from the pieces of those covers'
     stars and their pairs; room is made for the contact ``couplings`` (as in
-    ``assemble_static``). A full assembly when the event changed more than covers."""
+    ``assemble_static``). A full assembly when the event changed more than covers.
+    ``in_place``: ``previous`` is destroyed next, unused: its rows' arrays take the new ones."""
     event = disc.event
     if (event is None or not event.edges_kept
             or previous.layout.n_covers != len(event.covers.old_to_new)):
@@ -157,7 +159,7 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     dist.rows = patch_rows(rows, event_change(
         change.old_to_new, n, change.refound, redo,
         [(pc[contrib.k_piece], contrib.K), (g_cov[on_redo], ghost_K)],
-        pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm)
+        pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm, in_place)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()

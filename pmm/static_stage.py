@@ -206,7 +206,8 @@ class StaticStage:
             # patched only across an event: on the same discretization the face loads changed
             self.bulk = (assemble_static(problem, disc, world, self.law is None, pairs)
                          if previous is None or self.bulk_disc is disc else
-                         reassemble_static(problem, disc, previous, world, pairs))
+                         reassemble_static(problem, disc, previous, world, pairs,
+                                           in_place=True))
             self.bulk_disc = disc
             if world.getSize() > 1:     # the local CSR (a second copy of the rank's rows) only
                 self.bulk.dist.csr = None   # serves to patch a one-rank system after an event

@@ -10,7 +10,9 @@ the best of ``--repeat``, as the slowest rank:
 - event: ``rediscretize`` plus ``reassemble_static``, which patches the previous system's owned
   rows (pmm.parallel.patch) on any number of ranks. The previous system is a patched one (it
   keeps its rows); the one-time cost of taking the rows out of a fully assembled matrix is
-  reported apart ("first event").
+  reported apart ("first event"). As in the static stage, the previous system is not used
+  again, so the event patches its arrays in place (``in_place``; each repeat gets a copy of it,
+  made untimed); the event into new arrays is reported too ("into new arrays").
 
 It checks that the patched system equals the rebuilt one (matrix and right-hand side, owned
 rows, to 1e-13 of the largest entry). The goal: the event under 5% of the rebuild at 500k pieces
@@ -23,6 +25,7 @@ on 1 and 2 ranks.
 from __future__ import annotations
 
 import argparse
+import copy
 import json
 import sys
 import time
@@ -96,6 +99,15 @@ def difference(a, b, n_covers: int) -> tuple[float, float]:
     return dm, df
 
 
+def consumable(assembly):
+    """A patched system whose rows an in-place event may take: its rows copied (the PETSc
+    objects shared, not to be destroyed)."""
+    prev = copy.copy(assembly)
+    prev.dist = copy.copy(assembly.dist)
+    prev.dist.rows = assembly.dist.rows.copy()
+    return prev
+
+
 def run(target: int, comm, repeat: int) -> dict:
     p0 = plate(target)
     d0 = discretize(p0)
@@ -106,7 +118,8 @@ def run(target: int, comm, repeat: int) -> dict:
     first, t_first, _ = timed(comm, lambda: reassemble_static(pa, da, base, comm))
     base.destroy()
     p1, seg = grow(pa, 3.0 * p0.h)
-    best = {"rebuild": np.inf, "event": np.inf, "rebuild_cpu": np.inf, "event_cpu": np.inf}
+    best = {"rebuild": np.inf, "event": np.inf, "rebuild_cpu": np.inf, "event_cpu": np.inf,
+            "new_arrays": np.inf}
     split = {}
     for _ in range(repeat):
         fresh, t_geom, c_geom = timed(comm, lambda: discretize(p1))
@@ -116,7 +129,12 @@ def run(target: int, comm, repeat: int) -> dict:
             split["rebuild"] = {"geometry": t_geom, **full.timings}
         best["rebuild_cpu"] = min(best["rebuild_cpu"], c_geom + c_asm)
         (d1, stats), t_regeom, c_regeom = timed(comm, lambda: rediscretize(p1, da, [seg]))
-        patched, t_patch, c_patch = timed(comm, lambda: reassemble_static(p1, d1, first, comm))
+        prev = consumable(first)
+        patched, t_patch, c_patch = timed(
+            comm, lambda: reassemble_static(p1, d1, prev, comm, in_place=True))
+        again, t_new, _ = timed(comm, lambda: reassemble_static(p1, d1, first, comm))
+        best["new_arrays"] = min(best["new_arrays"], t_regeom + t_new)
+        again.destroy()
         if t_regeom + t_patch < best["event"]:
             best["event"] = t_regeom + t_patch
             split["event"] = {"geometry": t_regeom, **patched.timings}
@@ -130,6 +148,7 @@ def run(target: int, comm, repeat: int) -> dict:
             "event_s": best["event"], "ratio": best["event"] / best["rebuild"],
             "rebuild_cpu_s": best["rebuild_cpu"], "event_cpu_s": best["event_cpu"],
             "cpu_ratio": best["event_cpu"] / best["rebuild_cpu"],
+            "event_new_arrays_s": best["new_arrays"],
             "first_event_assembly_s": t_first, "split": split,
             "matrix_difference": dm, "rhs_difference": df}
 
@@ -164,6 +183,8 @@ def main(argv: list[str]) -> int:
                   f"{'patched' if sp['event']['reused'] else 'ASSEMBLED IN FULL'})")
             print(f"  event/rebuild {r['ratio']:.3f} (goal <= 0.05 at 500k); CPU time "
                   f"{r['event_cpu_s']:.4f} / {r['rebuild_cpu_s']:.4f} s = {r['cpu_ratio']:.3f}")
+            print(f"  the event into new arrays (not in place) {r['event_new_arrays_s']:.4f} s = "
+                  f"{r['event_new_arrays_s'] / r['rebuild_s']:.3f} of the rebuild")
             print(f"  the first event after a full assembly: its assembly "
                   f"{r['first_event_assembly_s']:.4f} s (the rows taken out of the matrix once)")
             print(f"  patched - rebuilt: matrix {r['matrix_difference']:.1e}, right-hand side "

@@ -87,7 +87,9 @@ def grow_and_compare(problem: Problem, path, comm, law=None) -> list[dict]:
             disc, _ = rediscretize(problem, disc, [seg])
             points = contact_points(problem, disc) if law is not None else None
             pairs = couplings(points, disc) if law is not None else None
-            patched = reassemble_static(problem, disc, bulk, comm, pairs)
+            before = getattr(bulk.dist, "rows", None)   # a patched system's rows
+            patched = reassemble_static(problem, disc, bulk, comm, pairs, in_place=True)
+            in_place = before is not None and patched.dist.rows.buffers()[0] is before.buffers()[0]
             bulk.destroy()
             bulk = patched
             fresh_disc = discretize(problem)
@@ -105,7 +107,8 @@ def grow_and_compare(problem: Problem, path, comm, law=None) -> list[dict]:
                 u, ref, state, ref_state = res.solution, rres.solution, res.state, rres.state
             du = (np.abs(u.all_cover_u - ref.all_cover_u).max()
                   / np.abs(ref.all_cover_u).max())
-            out.append({"patched": patched.timings["reused"], "matrix": dm, "rhs": df,
+            out.append({"patched": patched.timings["reused"], "in_place": in_place,
+                        "matrix": dm, "rhs": df,
                         "u": du, "same_states": state is None or np.array_equal(state, ref_state),
                         "room": _has_room(patched, pairs) if pairs is not None else True,
                         "lo": patched.layout.lo})
@@ -136,6 +139,7 @@ def _has_room(assembly, pairs) -> bool:
 
 def check(results: list[dict]) -> None:
     assert all(r["patched"] for r in results)       # patched, not rebuilt
+    assert all(r["in_place"] for r in results[1:])  # in the previous patched system's arrays
     for r in results:
         assert r["matrix"] <= 1e-13 and r["rhs"] <= 1e-13, r
         assert r["u"] <= 1e-10, r

@@ -16,6 +16,7 @@ come from the caller (numpy only).
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
 
 import numpy as np
@@ -33,7 +34,8 @@ class OwnedRows:
     split as PETSc keeps them: the diagonal block (columns local to the range) and the
     off-diagonal one (global columns), each CSR with sorted columns, and the right-hand side.
     ``band``: no entry joins two covers further apart (the rows far from the range's ends have
-    no off-diagonal entries)."""
+    no off-diagonal entries). ``d_idx`` and ``d_val`` may be the leading part of longer arrays
+    (``room_idx``, ``room_val``), so that a later event can patch them in place."""
 
     lo: int
     hi: int
@@ -45,6 +47,21 @@ class OwnedRows:
     o_val: np.ndarray
     rhs: np.ndarray
     band: int
+    room_idx: np.ndarray | None = None
+    room_val: np.ndarray | None = None
+
+    def buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arrays the diagonal block's columns and values sit at the start of."""
+        return (self.d_idx if self.room_idx is None else self.room_idx,
+                self.d_val if self.room_val is None else self.room_val)
+
+    def copy(self) -> OwnedRows:
+        """A deep copy (with the same spare room)."""
+        idx, val = (b.copy() for b in self.buffers())
+        nnz = len(self.d_idx)
+        return OwnedRows(self.lo, self.hi, self.d_ptr.copy(), idx[:nnz], val[:nnz],
+                         self.o_ptr.copy(), self.o_idx.copy(), self.o_val.copy(),
+                         self.rhs.copy(), self.band, idx, val)
 
     def csr(self, n_covers: int) -> csr_matrix:
         """The rows with global columns (to compare systems)."""
@@ -179,13 +196,19 @@ def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
     return own, [g for g in got if g is not None]
 
 
-def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRows:
+def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
+               in_place: bool = False) -> OwnedRows:
     """This rank's owned rows after the event (new numbering, new ranges).
 
     Rows further than the band from the ranges' ends and from the covers found again hold only
-    diagonal-block entries whose columns all shift with their row: they are copied in a few
+    diagonal-block entries whose columns all shift with their row: they are moved in a few
     long runs, each with one offset added to its columns. All other rows (the event's, the
-    ends', those that changed rank) are built again through a small sparse sum."""
+    ends', those that changed rank) are built again through a small sparse sum.
+
+    ``in_place``: ``old`` is not used again (nor a matrix made on its arrays), so its arrays
+    take the new rows when they have room: the runs that keep their place and their columns
+    (all rows before the event on one rank) cost nothing, the others are moved in memory.
+    Otherwise new arrays are made, with spare room for the next events."""
     mpi = comm.tompi4py()
     N, N_old = change.n_covers, len(change.old_to_new)
     o2n = change.old_to_new
@@ -243,15 +266,13 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRo
         parts_c.append(c_new[ok])
         parts_v.append(vals[ok])
         rhs[_dofs(r_ids - lo)] = r_rhs
-    small = csr_matrix((np.concatenate(parts_v),
-                        (np.concatenate(parts_r), np.concatenate(parts_c))),
-                       shape=(BS * m, BS * N))
-    small.sum_duplicates()
-    sd = (small.indices >= BS * lo) & (small.indices < BS * hi)
-    sd_len = np.diff(np.concatenate([[0], np.cumsum(sd)])[small.indptr])
-    o_len = np.diff(small.indptr) - sd_len
+    s_row, s_col, s_val = _summed(np.concatenate(parts_r), np.concatenate(parts_c),
+                                  np.concatenate(parts_v), BS * N)
+    sd = (s_col >= BS * lo) & (s_col < BS * hi)
+    sd_len = np.bincount(s_row[sd], minlength=BS * m)
+    o_len = np.bincount(s_row[~sd], minlength=BS * m)
 
-    # the copied rows: runs of consecutive covers, consecutive in the old rows too
+    # the moved rows: runs of consecutive covers, consecutive in the old rows too
     edge = np.flatnonzero(np.diff(np.concatenate([[False], copy, [False]]).astype(np.int8)))
     runs = []
     for c_a, c_b in zip(edge[::2], edge[1::2]):
@@ -261,33 +282,75 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRo
                 or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
             raise RuntimeError("a copied run is not whole or has off-diagonal entries")
         runs.append((int(c_a), int(c_b), p_a, p_b))
-    d_len = np.where(np.repeat(touched, BS), sd_len, 0)
-    for c_a, c_b, p_a, p_b in runs:
-        d_len[BS * c_a:BS * c_b] = np.diff(old.d_ptr[BS * p_a:BS * p_b + 1])
-        rhs[BS * c_a:BS * c_b] = old.rhs[BS * p_a:BS * p_b]
-    d_ptr = np.concatenate([[0], np.cumsum(d_len)]).astype(PETSc.IntType)
-    o_ptr = np.concatenate([[0], np.cumsum(o_len)]).astype(PETSc.IntType)
-    d_idx = np.empty(d_ptr[-1], dtype=PETSc.IntType)
-    d_val = np.empty(d_ptr[-1], dtype=PETSc.ScalarType)
-    for c_a, c_b, p_a, p_b in runs:
-        o0, o1 = old.d_ptr[BS * p_a], old.d_ptr[BS * p_b]
-        d0 = d_ptr[BS * c_a]
-        k = BS * (c_a - p_a)       # new local column = old local column + k
-        if k:
-            np.add(old.d_idx[o0:o1], k, out=d_idx[d0:d0 + o1 - o0])
-        else:
-            d_idx[d0:d0 + o1 - o0] = old.d_idx[o0:o1]
-        d_val[d0:d0 + o1 - o0] = old.d_val[o0:o1]
-    td = np.flatnonzero(np.repeat(touched, BS))
+    # the row pointers stretch by stretch: a run's are its old ones shifted (no off-diagonal
+    # entries), the rows between runs are all built again (few: their lengths are summed)
+    d_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
+    o_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
+    d_ptr[0] = o_ptr[0] = 0
+    built, at = [], 0
+    for c_a, c_b, p_a, p_b in runs + [(m, m, 0, 0)]:
+        r0, r1 = BS * at, BS * c_a
+        if r0 < r1:
+            if not touched[at:c_a].all():
+                raise RuntimeError("a row is neither moved nor built again")
+            d_ptr[r0 + 1:r1 + 1] = d_ptr[r0] + np.cumsum(sd_len[r0:r1])
+            o_ptr[r0 + 1:r1 + 1] = o_ptr[r0] + np.cumsum(o_len[r0:r1])
+            built.append(np.arange(r0, r1))
+        r0, r1 = BS * c_a, BS * c_b
+        if r0 < r1:
+            src = old.d_ptr[BS * p_a:BS * p_b + 1]
+            np.add(src[1:], d_ptr[r0] - src[0], out=d_ptr[r0 + 1:r1 + 1])
+            o_ptr[r0 + 1:r1 + 1] = o_ptr[r0]
+            rhs[r0:r1] = old.rhs[BS * p_a:BS * p_b]
+        at = c_b
+    nnz = int(d_ptr[-1])
+    moves = [(int(old.d_ptr[BS * p_a]), int(old.d_ptr[BS * p_b]), int(d_ptr[BS * c_a]),
+              BS * (c_a - p_a)) for c_a, c_b, p_a, p_b in runs]   # old from, to; new from; shift
+    room_idx, room_val = old.buffers()
+    if in_place and len(room_idx) >= nnz:
+        _move_in_place(room_idx, room_val, moves)
+    else:
+        room_idx = np.empty(nnz + nnz // 64 + 1024, dtype=PETSc.IntType)
+        room_val = np.empty(len(room_idx), dtype=PETSc.ScalarType)
+        for o0, o1, d0, k in moves:
+            np.add(old.d_idx[o0:o1], k, out=room_idx[d0:d0 + o1 - o0])
+            room_val[d0:d0 + o1 - o0] = old.d_val[o0:o1]
+    d_idx, d_val = room_idx[:nnz], room_val[:nnz]
+    td = np.concatenate(built + [np.zeros(0, np.int64)])
     n_t = sd_len[td]
     dst = np.repeat(d_ptr[td], n_t) + _ramp(n_t)
-    d_idx[dst] = small.indices[sd] - BS * lo
-    d_val[dst] = small.data[sd]
+    d_idx[dst] = s_col[sd] - BS * lo
+    d_val[dst] = s_val[sd]
     fd = change.f_dofs - BS * lo
     fm = (fd >= 0) & (fd < BS * m)
     rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
-    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, small.indices[~sd].astype(PETSc.IntType),
-                     small.data[~sd], rhs, band)
+    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
+                     s_val[~sd], rhs, band, room_idx, room_val)
+
+
+def _summed(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray,
+            n_cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries (row, column, value) with duplicates summed, sorted by row then column (the
+    zeros of room kept)."""
+    key, inverse = np.unique(rows.astype(np.int64) * n_cols + cols, return_inverse=True)
+    return key // n_cols, key % n_cols, np.bincount(inverse.ravel(), weights=vals,
+                                                    minlength=len(key))
+
+
+def _move_in_place(idx: np.ndarray, val: np.ndarray, moves: list[tuple]) -> None:
+    """Move runs of entries within the arrays (old [o0, o1) to new [d0, ...), columns + k).
+    The runs keep their order, so moving those that go down first, from the lowest, and then
+    those that go up, from the highest, never overwrites a run not yet moved."""
+    down = [mv for mv in moves if mv[2] < mv[0]]
+    up = [mv for mv in moves if mv[2] > mv[0]][::-1]
+    for o0, o1, d0, _ in down + up:
+        for a in (idx, val):
+            ctypes.memmove(a.ctypes.data + d0 * a.itemsize, a.ctypes.data + o0 * a.itemsize,
+                           (o1 - o0) * a.itemsize)
+    for o0, o1, d0, k in moves:
+        if k:
+            view = idx[d0:d0 + o1 - o0]
+            np.add(view, k, out=view)
 
 
 def _renumbered(cols: np.ndarray, old_to_new: np.ndarray) -> np.ndarray:

@@ -34,9 +34,7 @@ class Distributed:
         self.owned = PETSc.IS().createStride(BS * layout.n_owned, first=BS * layout.lo, step=1,
                                              comm=comm)
         self.n_local_dofs = BS * len(layout.local_covers)
-        ghost_dofs = (BS * layout.local_covers[:, None] + np.arange(BS)).ravel()
-        self._local_is = PETSc.IS().createGeneral(ghost_dofs.astype(PETSc.IntType),
-                                                  comm=PETSc.COMM_SELF)
+        self._local_is: PETSc.IS | None = None     # made when first needed (local_values)
 
     def local_csr(self, elem_covers: np.ndarray, Ke: np.ndarray,
                   coupling_K: np.ndarray | None = None) -> csr_matrix:
@@ -112,6 +110,10 @@ class Distributed:
 
     def local_values(self, x: PETSc.Vec) -> np.ndarray:
         """Values (n_local_covers, 2) of a distributed vector at this rank's owned and ghost covers."""
+        if self._local_is is None:
+            dofs = (BS * self.layout.local_covers[:, None] + np.arange(BS)).ravel()
+            self._local_is = PETSc.IS().createGeneral(dofs.astype(PETSc.IntType),
+                                                      comm=PETSc.COMM_SELF)
         out = PETSc.Vec().createSeq(self.n_local_dofs, comm=PETSc.COMM_SELF)
         sc = PETSc.Scatter().create(x, self._local_is, out, None)
         sc.scatter(x, out, addv=PETSc.InsertMode.INSERT_VALUES, mode=PETSc.ScatterMode.FORWARD)
@@ -135,4 +137,5 @@ class Distributed:
     def destroy(self) -> None:
         self.lgmap.destroy()
         self.owned.destroy()
-        self._local_is.destroy()
+        if self._local_is is not None:
+            self._local_is.destroy()
