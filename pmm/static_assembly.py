@@ -16,8 +16,8 @@ from scipy.sparse import csr_matrix
 from .fem.ghost import ghost_matrices
 from .geometry.covers import star_pieces
 from .parallel.layout import Layout, build_layout
-from .parallel.patch import (cover_band, event_change, matrix_of_rows, owned_rows, patch_rows,
-                             serial_rows, vector_of_rows)
+from .parallel.patch import (carried, cover_band, event_change, matrix_of_rows, owned_rows,
+                             patch_rows, serial_rows, vector_of_rows)
 from .parallel.petsc import Distributed
 from .profiling import phase
 from .system import static_contributions
@@ -161,7 +161,9 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
         [(pc[contrib.k_piece], contrib.K), (g_cov[on_redo], ghost_K)],
         pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm, in_place)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
-    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
+    old_xy = getattr(previous.dist, "owned_xy", None)
+    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout) if old_xy is None else carried(
+        old_xy, dist.rows, lambda c: disc.grid.node_xy(disc.covers.node[layout.lo + c])))
     t3 = time.perf_counter()
     b = vector_of_rows(A, dist.rows, dist.lgmap)
     if comm.size == 1:      # the one-rank CSR and sums, as a full assembly keeps them

@@ -21,7 +21,8 @@ from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
-from pmm.static_assembly import assemble_static, reassemble_static  # noqa: E402
+from pmm.static_assembly import (assemble_static, owned_cover_xy,  # noqa: E402
+                                 reassemble_static)
 
 
 def _edge(x0, y0, x1, y1) -> np.ndarray:
@@ -107,7 +108,9 @@ def grow_and_compare(problem: Problem, path, comm, law=None) -> list[dict]:
                 u, ref, state, ref_state = res.solution, rres.solution, res.state, rres.state
             du = (np.abs(u.all_cover_u - ref.all_cover_u).max()
                   / np.abs(ref.all_cover_u).max())
+            same_xy = np.array_equal(patched.dist.owned_xy, owned_cover_xy(disc, patched.layout))
             out.append({"patched": patched.timings["reused"], "in_place": in_place,
+                        "xy": bool(comm.tompi4py().allreduce(int(same_xy), op=min)),
                         "matrix": dm, "rhs": df,
                         "u": du, "same_states": state is None or np.array_equal(state, ref_state),
                         "room": _has_room(patched, pairs) if pairs is not None else True,
@@ -140,6 +143,7 @@ def _has_room(assembly, pairs) -> bool:
 def check(results: list[dict]) -> None:
     assert all(r["patched"] for r in results)       # patched, not rebuilt
     assert all(r["in_place"] for r in results[1:])  # in the previous patched system's arrays
+    assert all(r["xy"] for r in results)            # the covers' positions carried over
     for r in results:
         assert r["matrix"] <= 1e-13 and r["rhs"] <= 1e-13, r
         assert r["u"] <= 1e-10, r

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ctypes
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 from mpi4py import MPI
@@ -49,6 +50,7 @@ class OwnedRows:
     band: int
     room_idx: np.ndarray | None = None
     room_val: np.ndarray | None = None
+    moved: tuple = ()      # the event's runs (new from, to; old from, to) of owned covers
 
     def buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """The arrays the diagonal block's columns and values sit at the start of."""
@@ -61,7 +63,7 @@ class OwnedRows:
         nnz = len(self.d_idx)
         return OwnedRows(self.lo, self.hi, self.d_ptr.copy(), idx[:nnz], val[:nnz],
                          self.o_ptr.copy(), self.o_idx.copy(), self.o_val.copy(),
-                         self.rhs.copy(), self.band, idx, val)
+                         self.rhs.copy(), self.band, idx, val, self.moved)
 
     def csr(self, n_covers: int) -> csr_matrix:
         """The rows with global columns (to compare systems)."""
@@ -325,16 +327,37 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     fm = (fd >= 0) & (fd < BS * m)
     rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
     return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
-                     s_val[~sd], rhs, band, room_idx, room_val)
+                     s_val[~sd], rhs, band, room_idx, room_val, tuple(runs))
+
+
+def carried(old_values: np.ndarray, rows: OwnedRows,
+            fill: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Values per owned cover (n_owned, ...) after an event: the moved runs' taken from
+    ``old_values`` (per owned cover of the rows before it), the other covers' from
+    ``fill(positions in the owned range)``."""
+    out = np.empty((rows.hi - rows.lo,) + old_values.shape[1:], old_values.dtype)
+    rest, at = [], 0
+    for c_a, c_b, p_a, p_b in rows.moved:
+        out[c_a:c_b] = old_values[p_a:p_b]
+        rest.append(np.arange(at, c_a))
+        at = c_b
+    rest = np.concatenate(rest + [np.arange(at, rows.hi - rows.lo)])
+    out[rest] = fill(rest)
+    return out
 
 
 def _summed(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray,
             n_cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Entries (row, column, value) with duplicates summed, sorted by row then column (the
-    zeros of room kept)."""
-    key, inverse = np.unique(rows.astype(np.int64) * n_cols + cols, return_inverse=True)
-    return key // n_cols, key % n_cols, np.bincount(inverse.ravel(), weights=vals,
-                                                    minlength=len(key))
+    zeros of room kept). The kept entries come nearly sorted: a stable sort (timsort) finds
+    their runs."""
+    key = rows.astype(np.int64) * n_cols + cols
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]])) if len(key) else key
+    summed = np.add.reduceat(vals[order], first) if len(key) else vals[:0]
+    key = key[first]
+    return key // n_cols, key % n_cols, summed
 
 
 def _move_in_place(idx: np.ndarray, val: np.ndarray, moves: list[tuple]) -> None:

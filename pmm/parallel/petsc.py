@@ -126,6 +126,7 @@ class Distributed:
         """Give A the plane rigid-body motions (2 translations, 1 rotation) at the owned covers'
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
         (GAMG) builds its coarse spaces from; a direct solver ignores it."""
+        self.owned_xy = owned_xy      # carried over by the next growth event
         coords = A.createVecLeft()
         coords.setBlockSize(BS)
         coords.setArray(np.ascontiguousarray(owned_xy, dtype=PETSc.ScalarType).ravel())
