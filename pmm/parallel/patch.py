@@ -35,8 +35,8 @@ class OwnedRows:
     split as PETSc keeps them: the diagonal block (columns local to the range) and the
     off-diagonal one (global columns), each CSR with sorted columns, and the right-hand side.
     ``band``: no entry joins two covers further apart (the rows far from the range's ends have
-    no off-diagonal entries). ``d_idx`` and ``d_val`` may be the leading part of longer arrays
-    (``room_idx``, ``room_val``), so that a later event can patch them in place."""
+    no off-diagonal entries). ``d_idx`` and ``d_val`` may be views, from ``room_at`` on, of
+    longer arrays (``room_idx``, ``room_val``), so that a later event can patch them in place."""
 
     lo: int
     hi: int
@@ -50,6 +50,7 @@ class OwnedRows:
     band: int
     room_idx: np.ndarray | None = None
     room_val: np.ndarray | None = None
+    room_at: int = 0
     moved: tuple = ()      # the event's runs (new from, to; old from, to) of owned covers
 
     def buffers(self) -> tuple[np.ndarray, np.ndarray]:
@@ -60,10 +61,10 @@ class OwnedRows:
     def copy(self) -> OwnedRows:
         """A deep copy (with the same spare room)."""
         idx, val = (b.copy() for b in self.buffers())
-        nnz = len(self.d_idx)
-        return OwnedRows(self.lo, self.hi, self.d_ptr.copy(), idx[:nnz], val[:nnz],
+        a, b = self.room_at, self.room_at + len(self.d_idx)
+        return OwnedRows(self.lo, self.hi, self.d_ptr.copy(), idx[a:b], val[a:b],
                          self.o_ptr.copy(), self.o_idx.copy(), self.o_val.copy(),
-                         self.rhs.copy(), self.band, idx, val, self.moved)
+                         self.rhs.copy(), self.band, idx, val, a, self.moved)
 
     def csr(self, n_covers: int) -> csr_matrix:
         """The rows with global columns (to compare systems)."""
@@ -310,14 +311,20 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
               BS * (c_a - p_a)) for c_a, c_b, p_a, p_b in runs]   # old from, to; new from; shift
     room_idx, room_val = old.buffers()
     if in_place and len(room_idx) >= nnz:
-        _move_in_place(room_idx, room_val, moves)
-    else:
-        room_idx = np.empty(nnz + nnz // 64 + 1024, dtype=PETSc.IntType)
+        # the new rows start where the longest run stays put (if they fit there)
+        o0, o1, d0, _ = max(moves, key=lambda mv: mv[1] - mv[0], default=(0, 0, 0, 0))
+        at = min(max(old.room_at + o0 - d0, 0), len(room_idx) - nnz)
+        _move_in_place(room_idx, room_val, [(old.room_at + o0, old.room_at + o1, at + d0, k)
+                                            for o0, o1, d0, k in moves])
+    else:       # new arrays, with room before and after for the next events
+        spare = nnz // 128 + 1024
+        at = spare
+        room_idx = np.empty(nnz + 2 * spare, dtype=PETSc.IntType)
         room_val = np.empty(len(room_idx), dtype=PETSc.ScalarType)
         for o0, o1, d0, k in moves:
-            np.add(old.d_idx[o0:o1], k, out=room_idx[d0:d0 + o1 - o0])
-            room_val[d0:d0 + o1 - o0] = old.d_val[o0:o1]
-    d_idx, d_val = room_idx[:nnz], room_val[:nnz]
+            np.add(old.d_idx[o0:o1], k, out=room_idx[at + d0:at + d0 + o1 - o0])
+            room_val[at + d0:at + d0 + o1 - o0] = old.d_val[o0:o1]
+    d_idx, d_val = room_idx[at:at + nnz], room_val[at:at + nnz]
     td = np.concatenate(built + [np.zeros(0, np.int64)])
     n_t = sd_len[td]
     dst = np.repeat(d_ptr[td], n_t) + _ramp(n_t)
@@ -327,7 +334,7 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     fm = (fd >= 0) & (fd < BS * m)
     rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
     return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
-                     s_val[~sd], rhs, band, room_idx, room_val, tuple(runs))
+                     s_val[~sd], rhs, band, room_idx, room_val, at, tuple(runs))
 
 
 def carried(old_values: np.ndarray, rows: OwnedRows,
