@@ -157,3 +157,21 @@ def test_patched_growth_equals_a_rebuild():
 def test_patched_growth_with_contact_equals_a_rebuild():
     law = joint_law(1e7, 0.2, 0.0, 40.0, 0.0, 0.0)
     check(grow_and_compare(pressed_block(), BLOCK_PATH, PETSc.COMM_WORLD, law))
+
+
+def test_rigid_body_modes_equal_petscs():
+    """The near-null space made with two sums over the ranks equals PETSc's createRigidBody."""
+    problem = pulled_plate()
+    disc = discretize(problem)
+    asm = assemble_static(problem, disc, PETSc.COMM_WORLD)
+    coords = asm.A.createVecLeft()
+    coords.setBlockSize(2)
+    coords.setArray(owned_cover_xy(disc, asm.layout).ravel())
+    ref = PETSc.NullSpace().createRigidBody(coords)
+    ours = asm.A.getNearNullSpace().getVecs()
+    assert len(ours) == 3
+    for u, v in zip(ours, ref.getVecs()):
+        assert (u - v).norm(PETSc.NormType.INFINITY) <= 1e-12 * v.norm(PETSc.NormType.INFINITY)
+    ref.destroy()
+    coords.destroy()
+    asm.destroy()

@@ -37,3 +37,7 @@ def test_patched_growth_with_contact_on_two_ranks_equals_one_rank():
     tpe.check(results)
     if PETSc.COMM_WORLD.size > 1:
         assert _moved(results)
+
+
+def test_rigid_body_modes_on_two_ranks_equal_petscs():
+    tpe.test_rigid_body_modes_equal_petscs()
