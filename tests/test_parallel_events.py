@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import petsc4py
+import pytest
 
 petsc4py.init([])
 from petsc4py import PETSc  # noqa: E402
@@ -175,3 +176,32 @@ def test_rigid_body_modes_equal_petscs():
     ref.destroy()
     coords.destroy()
     asm.destroy()
+
+
+def test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch):
+    """A check that fails on the last rank only raises the same PatchError on every rank
+    (no rank is left waiting in the matrix's creation)."""
+    import pmm.parallel.patch as patch
+
+    comm = PETSc.COMM_WORLD
+    real = patch._patched
+
+    def failing(*args, **kwargs):
+        if comm.rank == comm.size - 1:
+            raise patch.PatchError("a row is neither moved nor built again")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(patch, "_patched", failing)
+    problem = pulled_plate()
+    disc = discretize(problem)
+    bulk = assemble_static(problem, disc, comm)
+    problem, seg = grown(problem, PLATE_PATH[0])
+    disc, _ = rediscretize(problem, disc, [seg])
+    try:
+        with pytest.raises(patch.PatchError) as err:
+            reassemble_static(problem, disc, bulk, comm)
+    finally:
+        bulk.destroy()
+    assert "a row is neither moved nor built again" in str(err.value)
+    if comm.size > 1:
+        assert f"(rank {comm.size - 1} of {comm.size})" in str(err.value)

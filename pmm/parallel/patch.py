@@ -21,7 +21,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from mpi4py import MPI
 from petsc4py import PETSc
 from scipy.sparse import csr_matrix
 
@@ -174,29 +173,46 @@ def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray, red
                        fe.reshape(-1)[fsel], room, band)
 
 
-def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
-             mpi) -> tuple[tuple[int, int], list[tuple]]:
+class PatchError(RuntimeError):
+    """A patched system's invariant does not hold (raised on every rank alike)."""
+
+
+def _departures(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray, rank: int,
+                size: int) -> tuple[tuple[int, int], list]:
     """Which old rows stay on this rank (a range s..e of its old covers; the gone covers among
-    them are marked -1 by the map), and the rows of kept covers that come from other ranks (the
+    them are marked -1 by the map), and per rank the rows of kept covers that go there (the
     few whose owner changed with the ranges): (new ids, row lengths, global columns (old
-    numbering), values, rhs)."""
-    rank, size = mpi.rank, mpi.size
+    numbering), values, rhs), or None."""
     if size == 1:
-        return (0, old.hi - old.lo), []
+        return (0, old.hi - old.lo), [None]
     new = old_to_new[old.lo:old.hi]
     dest = np.where(new >= 0, np.searchsorted(bounds, new, side="right") - 1, -1)
     stay = np.flatnonzero(dest == rank)
     own = (int(stay[0]), int(stay[-1]) + 1) if len(stay) else (0, 0)
     leaving = (dest >= 0) & (dest != rank)
-    if not mpi.allreduce(int(leaving.any()), op=MPI.MAX):
-        return own, []
     out = [None] * size
     for r in np.unique(dest[leaving]):
         c = np.flatnonzero(dest == r)
         ln, cols, vals = _rows_at(old, c)
         out[r] = (new[c], ln, cols, vals, old.rhs[_dofs(c)])
-    got = mpi.alltoall(out)
-    return own, [g for g in got if g is not None]
+    return own, out
+
+
+def _agreed(mpi, failed: Exception | None, leaving: bool = False) -> bool:
+    """Raise the first failed rank's error on every rank (a check that fails on one rank must
+    not leave the others waiting in the next collective); else whether any rank has rows
+    leaving. One gather over the ranks (none on one rank)."""
+    problem = None if failed is None else (
+        f"patching the system after a growth event failed: {type(failed).__name__}: {failed}")
+    if mpi.size > 1:
+        said = mpi.allgather((problem, leaving))
+        first = next(((r, p) for r, (p, _) in enumerate(said) if p), None)
+        if first is not None:
+            raise PatchError(f"{first[1]} (rank {first[0]} of {mpi.size})") from failed
+        return any(go for _, go in said)
+    if failed is not None:
+        raise PatchError(problem) from failed
+    return leaving
 
 
 def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
@@ -213,12 +229,32 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     (all rows before the event on one rank) cost nothing, the others are moved in memory.
     Otherwise new arrays are made, with spare room for the next events."""
     mpi = comm.tompi4py()
+    bounds = cover_ranges(change.n_covers, mpi.size)
+    failed = None
+    try:
+        own, out = _departures(old, change.old_to_new, bounds, mpi.rank, mpi.size)
+    except Exception as exc:  # noqa: BLE001 - agreed on below, raised on every rank
+        own, out, failed = (0, 0), [None] * mpi.size, exc
+    received = []
+    if _agreed(mpi, failed, any(o is not None for o in out)):
+        received = [g for g in mpi.alltoall(out) if g is not None]
+    rows = None
+    try:
+        rows = _patched(old, change, in_place, bounds, mpi.rank, own, received)
+    except Exception as exc:  # noqa: BLE001
+        failed = exc
+    _agreed(mpi, failed)
+    return rows
+
+
+def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.ndarray,
+             rank: int, own_range: tuple[int, int], received: list) -> OwnedRows:
+    """patch_rows on this rank, once the rows that change rank have come."""
     N, N_old = change.n_covers, len(change.old_to_new)
     o2n = change.old_to_new
-    bounds = cover_ranges(N, mpi.size)
-    lo, hi = int(bounds[mpi.rank]), int(bounds[mpi.rank + 1])
+    lo, hi = int(bounds[rank]), int(bounds[rank + 1])
     m = hi - lo
-    (s0, s1), received = _migrate(old, o2n, bounds, mpi)
+    s0, s1 = own_range
     band = max(change.band, old.band + abs(N - N_old))
 
     ids = o2n[old.lo + s0:old.lo + s1]             # the own old rows' new ids (-1: gone)
@@ -283,7 +319,7 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
         p_b = p_a + int(c_b - c_a)
         if (kept_new[np.searchsorted(kept_new, c_b - 1 + lo)] != c_b - 1 + lo
                 or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
-            raise RuntimeError("a copied run is not whole or has off-diagonal entries")
+            raise PatchError("a copied run is not whole or has off-diagonal entries")
         runs.append((int(c_a), int(c_b), p_a, p_b))
     # the row pointers stretch by stretch: a run's are its old ones shifted (no off-diagonal
     # entries), the rows between runs are all built again (few: their lengths are summed)
@@ -295,7 +331,7 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
         r0, r1 = BS * at, BS * c_a
         if r0 < r1:
             if not touched[at:c_a].all():
-                raise RuntimeError("a row is neither moved nor built again")
+                raise PatchError("a row is neither moved nor built again")
             d_ptr[r0 + 1:r1 + 1] = d_ptr[r0] + np.cumsum(sd_len[r0:r1])
             o_ptr[r0 + 1:r1 + 1] = o_ptr[r0] + np.cumsum(o_len[r0:r1])
             built.append(np.arange(r0, r1))
