@@ -160,24 +160,6 @@ def test_patched_growth_with_contact_equals_a_rebuild():
     check(grow_and_compare(pressed_block(), BLOCK_PATH, PETSc.COMM_WORLD, law))
 
 
-def test_rigid_body_modes_equal_petscs():
-    """The near-null space made with two sums over the ranks equals PETSc's createRigidBody."""
-    problem = pulled_plate()
-    disc = discretize(problem)
-    asm = assemble_static(problem, disc, PETSc.COMM_WORLD)
-    coords = asm.A.createVecLeft()
-    coords.setBlockSize(2)
-    coords.setArray(owned_cover_xy(disc, asm.layout).ravel())
-    ref = PETSc.NullSpace().createRigidBody(coords)
-    ours = asm.A.getNearNullSpace().getVecs()
-    assert len(ours) == 3
-    for u, v in zip(ours, ref.getVecs()):
-        assert (u - v).norm(PETSc.NormType.INFINITY) <= 1e-12 * v.norm(PETSc.NormType.INFINITY)
-    ref.destroy()
-    coords.destroy()
-    asm.destroy()
-
-
 def test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch):
     """A check that fails on the last rank only raises the same PatchError on every rank
     (no rank is left waiting in the matrix's creation)."""

@@ -125,36 +125,15 @@ class Distributed:
     def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray) -> None:
         """Give A the plane rigid-body motions (2 translations, 1 rotation) at the owned covers'
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
-        (GAMG) builds its coarse spaces from; a direct solver ignores it.
-
-        The modes are orthonormal as PETSc's ``createRigidBody`` makes them (the translations
-        over the square root of the cover count, the rotation about the covers' centroid over
-        its norm), made here with two sums over the ranks instead of its seven collectives."""
+        (GAMG) builds its coarse spaces from; a direct solver ignores it."""
         self.owned_xy = owned_xy      # carried over by the next growth event
-        mpi = self.comm.tompi4py()
-        xy = np.asarray(owned_xy, dtype=PETSc.ScalarType).reshape(-1, BS)
-        n, sx, sy = mpi.allreduce(np.array([len(xy), xy[:, 0].sum(), xy[:, 1].sum()]))
-        n = max(n, 1.0)
-        rot = np.empty_like(xy)
-        rot[:, 0] = sy / n - xy[:, 1]
-        rot[:, 1] = xy[:, 0] - sx / n
-        norm = np.sqrt(mpi.allreduce(float(np.einsum("ij,ij->", rot, rot))))
-        modes = []
-        for k in range(3):
-            if k < 2:
-                a = np.zeros(xy.size, dtype=PETSc.ScalarType)
-                a[k::BS] = 1.0 / np.sqrt(n)
-            else:
-                a = (rot / norm if norm > 0 else rot).ravel()
-            v = A.createVecLeft()
-            v.setBlockSize(BS)
-            v.setArray(a)
-            modes.append(v)
-        space = PETSc.NullSpace().create(constant=False, vectors=modes, comm=self.comm)
-        A.setNearNullSpace(space)
-        space.destroy()
-        for v in modes:
-            v.destroy()
+        coords = A.createVecLeft()
+        coords.setBlockSize(BS)
+        coords.setArray(np.ascontiguousarray(owned_xy, dtype=PETSc.ScalarType).ravel())
+        modes = PETSc.NullSpace().createRigidBody(coords)
+        A.setNearNullSpace(modes)
+        modes.destroy()
+        coords.destroy()
 
     def destroy(self) -> None:
         self.lgmap.destroy()

@@ -39,9 +39,5 @@ def test_patched_growth_with_contact_on_two_ranks_equals_one_rank():
         assert _moved(results)
 
 
-def test_rigid_body_modes_on_two_ranks_equal_petscs():
-    tpe.test_rigid_body_modes_equal_petscs()
-
-
 def test_a_patch_failing_on_one_rank_fails_on_both(monkeypatch):
     tpe.test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch)
