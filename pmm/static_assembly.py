@@ -17,7 +17,7 @@ from .fem.ghost import ghost_matrices
 from .geometry.covers import star_pieces
 from .parallel.layout import Layout, build_layout
 from .parallel.patch import (carried, cover_band, event_change, matrix_of_rows, owned_rows,
-                             patch_rows, serial_rows, vector_of_rows)
+                             patch_rows, serial_rows, vector_of_rows, wide_covers)
 from .parallel.petsc import Distributed
 from .profiling import phase
 from .system import static_contributions
@@ -145,11 +145,11 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     # the old contact couplings' rows hold room on covers that may be gone: built again too
     old_room = change.old_to_new[previous.layout.all_coupling_covers[previous.n_ghost:]]
     t2 = time.perf_counter()
-    band = cover_band(pc[star], all_couplings[1])   # carried pieces: the old band
+    band = cover_band(pc[star])     # carried pieces: the old band
+    wide = wide_covers(all_couplings[1], band)     # couplings wider than a piece: rows rebuilt
     rows = getattr(previous.dist, "rows", None)
     if rows is None:    # the previous system was assembled in full: take its rows out once
-        old_band = cover_band(previous.layout.all_piece_covers,
-                              previous.layout.all_coupling_covers)
+        old_band = cover_band(previous.layout.all_piece_covers)
         if comm.size == 1:
             csr = previous.dist.csr
             rows = serial_rows(csr.indptr, csr.indices, csr.data, previous.dist.rhs, old_band)
@@ -159,7 +159,8 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     dist.rows = patch_rows(rows, event_change(
         change.old_to_new, n, change.refound, redo,
         [(pc[contrib.k_piece], contrib.K), (g_cov[on_redo], ghost_K)],
-        pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm, in_place)
+        pc[contrib.f_piece], contrib.f, band, c_cov,
+        np.concatenate([old_room[old_room >= 0], wide])), comm, in_place)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
     old_xy = getattr(previous.dist, "owned_xy", None)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout) if old_xy is None else carried(

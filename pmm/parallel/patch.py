@@ -33,8 +33,9 @@ class OwnedRows:
     """A rank's owned rows of the assembled system, covers [lo, hi) (scalar rows BS * (hi - lo)),
     split as PETSc keeps them: the diagonal block (columns local to the range) and the
     off-diagonal one (global columns), each CSR with sorted columns, and the right-hand side.
-    ``band``: no entry joins two covers further apart (the rows far from the range's ends have
-    no off-diagonal entries). ``d_idx`` and ``d_val`` may be views, from ``room_at`` on, of
+    ``band``: no entry joins two covers further apart, but those of the wide couplings
+    (``wide_covers``, built again at every event); the rows far from the range's ends have no
+    off-diagonal entries. ``d_idx`` and ``d_val`` may be views, from ``room_at`` on, of
     longer arrays (``room_idx``, ``room_val``), so that a later event can patch them in place."""
 
     lo: int
@@ -120,6 +121,15 @@ def cover_band(*elements: np.ndarray) -> int:
     """The largest cover-id span of any element (rows of global covers)."""
     return max((int((e.max(axis=1) - e.min(axis=1)).max()) for e in elements if len(e)),
                default=0)
+
+
+def wide_covers(groups: np.ndarray, band: int) -> np.ndarray:
+    """The covers of the groups (m, k) that span more than ``band`` cover ids (a ghost-penalty
+    pair across two rows of the grid): an event builds their rows again, so that the band
+    of the other rows stays that of a piece."""
+    if not len(groups):
+        return np.zeros(0, np.int64)
+    return np.unique(groups[groups.max(axis=1) - groups.min(axis=1) > band])
 
 
 @dataclass(frozen=True)
