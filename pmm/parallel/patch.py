@@ -318,8 +318,7 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     s_row, s_col, s_val = _summed(np.concatenate(parts_r), np.concatenate(parts_c),
                                   np.concatenate(parts_v), BS * N)
     sd = (s_col >= BS * lo) & (s_col < BS * hi)
-    sd_len = np.bincount(s_row[sd], minlength=BS * m)
-    o_len = np.bincount(s_row[~sd], minlength=BS * m)
+    d_rows, o_rows = s_row[sd], s_row[~sd]          # sorted
 
     # the moved rows: runs of consecutive covers, consecutive in the old rows too
     edge = np.flatnonzero(np.diff(np.concatenate([[False], copy, [False]]).astype(np.int8)))
@@ -332,19 +331,21 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
             raise PatchError("a copied run is not whole or has off-diagonal entries")
         runs.append((int(c_a), int(c_b), p_a, p_b))
     # the row pointers stretch by stretch: a run's are its old ones shifted (no off-diagonal
-    # entries), the rows between runs are all built again (few: their lengths are summed)
+    # entries), the rows between runs are all built again (few: their entries are counted)
     d_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
     o_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
     d_ptr[0] = o_ptr[0] = 0
-    built, at = [], 0
+    n_built, at = np.zeros(2, np.int64), 0
     for c_a, c_b, p_a, p_b in runs + [(m, m, 0, 0)]:
         r0, r1 = BS * at, BS * c_a
         if r0 < r1:
             if not touched[at:c_a].all():
                 raise PatchError("a row is neither moved nor built again")
-            d_ptr[r0 + 1:r1 + 1] = d_ptr[r0] + np.cumsum(sd_len[r0:r1])
-            o_ptr[r0 + 1:r1 + 1] = o_ptr[r0] + np.cumsum(o_len[r0:r1])
-            built.append(np.arange(r0, r1))
+            q = np.arange(r0, r1 + 1)
+            for ptr, rows_k, k in ((d_ptr, d_rows, 0), (o_ptr, o_rows, 1)):
+                below = np.searchsorted(rows_k, q)
+                ptr[r0 + 1:r1 + 1] = ptr[r0] + below[1:] - below[0]
+                n_built[k] += below[-1] - below[0]
         r0, r1 = BS * c_a, BS * c_b
         if r0 < r1:
             src = old.d_ptr[BS * p_a:BS * p_b + 1]
@@ -352,6 +353,8 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
             o_ptr[r0 + 1:r1 + 1] = o_ptr[r0]
             rhs[r0:r1] = old.rhs[BS * p_a:BS * p_b]
         at = c_b
+    if n_built[0] != len(d_rows) or n_built[1] != len(o_rows):
+        raise PatchError("an entry built again is in a moved row")
     nnz = int(d_ptr[-1])
     moves = [(int(old.d_ptr[BS * p_a]), int(old.d_ptr[BS * p_b]), int(d_ptr[BS * c_a]),
               BS * (c_a - p_a)) for c_a, c_b, p_a, p_b in runs]   # old from, to; new from; shift
@@ -371,14 +374,12 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
             np.add(old.d_idx[o0:o1], k, out=room_idx[at + d0:at + d0 + o1 - o0])
             room_val[at + d0:at + d0 + o1 - o0] = old.d_val[o0:o1]
     d_idx, d_val = room_idx[at:at + nnz], room_val[at:at + nnz]
-    td = np.concatenate(built + [np.zeros(0, np.int64)])
-    n_t = sd_len[td]
-    dst = np.repeat(d_ptr[td], n_t) + _ramp(n_t)
+    dst = d_ptr[d_rows] + np.arange(len(d_rows)) - np.searchsorted(d_rows, d_rows)
     d_idx[dst] = s_col[sd] - BS * lo
     d_val[dst] = s_val[sd]
     fd = change.f_dofs - BS * lo
     fm = (fd >= 0) & (fd < BS * m)
-    rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
+    np.add.at(rhs, fd[fm], change.f_vals[fm])
     return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
                      s_val[~sd], rhs, band, room_idx, room_val, at, tuple(runs))
 
