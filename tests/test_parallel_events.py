@@ -160,20 +160,22 @@ def test_patched_growth_with_contact_equals_a_rebuild():
     check(grow_and_compare(pressed_block(), BLOCK_PATH, PETSc.COMM_WORLD, law))
 
 
-def test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch):
-    """A check that fails on the last rank only raises the same PatchError on every rank
-    (no rank is left waiting in the matrix's creation)."""
+@pytest.mark.parametrize("step", ["_departures", "_patched"])
+def test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch, step):
+    """A check that fails on the last rank only, before or after the rows that change rank
+    are exchanged, raises the same PatchError on every rank (no rank is left waiting in the
+    exchange or in the matrix's creation)."""
     import pmm.parallel.patch as patch
 
     comm = PETSc.COMM_WORLD
-    real = patch._patched
+    real = getattr(patch, step)
 
     def failing(*args, **kwargs):
         if comm.rank == comm.size - 1:
             raise patch.PatchError("a row is neither moved nor built again")
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(patch, "_patched", failing)
+    monkeypatch.setattr(patch, step, failing)
     problem = pulled_plate()
     disc = discretize(problem)
     bulk = assemble_static(problem, disc, comm)

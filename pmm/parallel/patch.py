@@ -208,21 +208,19 @@ def _departures(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray, rank
     return own, out
 
 
-def _agreed(mpi, failed: Exception | None, leaving: bool = False) -> bool:
-    """Raise the first failed rank's error on every rank (a check that fails on one rank must
-    not leave the others waiting in the next collective); else whether any rank has rows
-    leaving. One gather over the ranks (none on one rank)."""
-    problem = None if failed is None else (
+def _message(failed: Exception | None) -> str | None:
+    return None if failed is None else (
         f"patching the system after a growth event failed: {type(failed).__name__}: {failed}")
-    if mpi.size > 1:
-        said = mpi.allgather((problem, leaving))
-        first = next(((r, p) for r, (p, _) in enumerate(said) if p), None)
-        if first is not None:
-            raise PatchError(f"{first[1]} (rank {first[0]} of {mpi.size})") from failed
-        return any(go for _, go in said)
-    if failed is not None:
-        raise PatchError(problem) from failed
-    return leaving
+
+
+def _raise_first(problems: list, failed: Exception | None) -> None:
+    """Raise the first failed rank's error (``problems``: each rank's message or None) on
+    every rank, so that a check failing on one rank leaves no other waiting in the next
+    collective."""
+    first = next(((r, p) for r, p in enumerate(problems) if p), None)
+    if first is not None:
+        where = f" (rank {first[0]} of {len(problems)})" if len(problems) > 1 else ""
+        raise PatchError(first[1] + where) from failed
 
 
 def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
@@ -246,14 +244,17 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     except Exception as exc:  # noqa: BLE001 - agreed on below, raised on every rank
         own, out, failed = (0, 0), [None] * mpi.size, exc
     received = []
-    if _agreed(mpi, failed, any(o is not None for o in out)):
-        received = [g for g in mpi.alltoall(out) if g is not None]
+    if mpi.size > 1:    # the rows that change rank, with each rank's failure if any
+        got = mpi.alltoall([(_message(failed), rows) for rows in out])
+        _raise_first([p for p, _ in got], failed)
+        received = [rows for _, rows in got if rows is not None]
+    _raise_first([_message(failed)], failed)
     rows = None
     try:
         rows = _patched(old, change, in_place, bounds, mpi.rank, own, received)
     except Exception as exc:  # noqa: BLE001
         failed = exc
-    _agreed(mpi, failed)
+    _raise_first(mpi.allgather(_message(failed)) if mpi.size > 1 else [_message(failed)], failed)
     return rows
 
 

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import petsc4py
+import pytest
 
 petsc4py.init([])
 from petsc4py import PETSc  # noqa: E402
@@ -39,5 +40,6 @@ def test_patched_growth_with_contact_on_two_ranks_equals_one_rank():
         assert _moved(results)
 
 
-def test_a_patch_failing_on_one_rank_fails_on_both(monkeypatch):
-    tpe.test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch)
+@pytest.mark.parametrize("step", ["_departures", "_patched"])
+def test_a_patch_failing_on_one_rank_fails_on_both(monkeypatch, step):
+    tpe.test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch, step)
