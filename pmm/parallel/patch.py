@@ -12,6 +12,11 @@ covers keep their values (the same elements gave them), blocks on a cover the ev
 the sums of the elements given, and room is made (zeros) for new couplings. The matrix is made
 on these arrays as they are (no preallocation pass, no insertion). The element contributions
 come from the caller (numpy only).
+
+When the previous system is not used again (the static stage drops it), the event writes the
+new rows into its arrays (``in_place``): the longest run stays where it is, the others are
+moved in memory, and the arrays keep some room at both ends for the next events. A failure on
+any rank raises the same ``PatchError`` on every rank.
 """
 
 from __future__ import annotations
@@ -363,18 +368,18 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     if in_place and len(room_idx) >= nnz:
         # the new rows start where the longest run stays put (if they fit there)
         o0, o1, d0, _ = max(moves, key=lambda mv: mv[1] - mv[0], default=(0, 0, 0, 0))
-        at = min(max(old.room_at + o0 - d0, 0), len(room_idx) - nnz)
-        _move_in_place(room_idx, room_val, [(old.room_at + o0, old.room_at + o1, at + d0, k)
+        start = min(max(old.room_at + o0 - d0, 0), len(room_idx) - nnz)
+        _move_in_place(room_idx, room_val, [(old.room_at + o0, old.room_at + o1, start + d0, k)
                                             for o0, o1, d0, k in moves])
     else:       # new arrays, with room before and after for the next events
         spare = nnz // 128 + 1024
-        at = spare
+        start = spare
         room_idx = np.empty(nnz + 2 * spare, dtype=PETSc.IntType)
         room_val = np.empty(len(room_idx), dtype=PETSc.ScalarType)
         for o0, o1, d0, k in moves:
-            np.add(old.d_idx[o0:o1], k, out=room_idx[at + d0:at + d0 + o1 - o0])
-            room_val[at + d0:at + d0 + o1 - o0] = old.d_val[o0:o1]
-    d_idx, d_val = room_idx[at:at + nnz], room_val[at:at + nnz]
+            np.add(old.d_idx[o0:o1], k, out=room_idx[start + d0:start + d0 + o1 - o0])
+            room_val[start + d0:start + d0 + o1 - o0] = old.d_val[o0:o1]
+    d_idx, d_val = room_idx[start:start + nnz], room_val[start:start + nnz]
     dst = d_ptr[d_rows] + np.arange(len(d_rows)) - np.searchsorted(d_rows, d_rows)
     d_idx[dst] = s_col[sd] - BS * lo
     d_val[dst] = s_val[sd]
@@ -382,7 +387,7 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     fm = (fd >= 0) & (fd < BS * m)
     np.add.at(rhs, fd[fm], change.f_vals[fm])
     return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
-                     s_val[~sd], rhs, band, room_idx, room_val, at, tuple(runs))
+                     s_val[~sd], rhs, band, room_idx, room_val, start, tuple(runs))
 
 
 def carried(old_values: np.ndarray, rows: OwnedRows,
