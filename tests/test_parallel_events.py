@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import petsc4py
+import pytest
 
 petsc4py.init([])
 from petsc4py import PETSc  # noqa: E402
@@ -21,7 +22,8 @@ from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  
                          body_polygon)
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 from pmm.solvers.static import solve_static  # noqa: E402
-from pmm.static_assembly import assemble_static, reassemble_static  # noqa: E402
+from pmm.static_assembly import (assemble_static, owned_cover_xy,  # noqa: E402
+                                 reassemble_static)
 
 
 def _edge(x0, y0, x1, y1) -> np.ndarray:
@@ -87,7 +89,9 @@ def grow_and_compare(problem: Problem, path, comm, law=None) -> list[dict]:
             disc, _ = rediscretize(problem, disc, [seg])
             points = contact_points(problem, disc) if law is not None else None
             pairs = couplings(points, disc) if law is not None else None
-            patched = reassemble_static(problem, disc, bulk, comm, pairs)
+            before = getattr(bulk.dist, "rows", None)   # a patched system's rows
+            patched = reassemble_static(problem, disc, bulk, comm, pairs, in_place=True)
+            in_place = before is not None and patched.dist.rows.buffers()[0] is before.buffers()[0]
             bulk.destroy()
             bulk = patched
             fresh_disc = discretize(problem)
@@ -105,7 +109,10 @@ def grow_and_compare(problem: Problem, path, comm, law=None) -> list[dict]:
                 u, ref, state, ref_state = res.solution, rres.solution, res.state, rres.state
             du = (np.abs(u.all_cover_u - ref.all_cover_u).max()
                   / np.abs(ref.all_cover_u).max())
-            out.append({"patched": patched.timings["reused"], "matrix": dm, "rhs": df,
+            same_xy = np.array_equal(patched.dist.owned_xy, owned_cover_xy(disc, patched.layout))
+            out.append({"patched": patched.timings["reused"], "in_place": in_place,
+                        "xy": bool(comm.tompi4py().allreduce(int(same_xy), op=min)),
+                        "matrix": dm, "rhs": df,
                         "u": du, "same_states": state is None or np.array_equal(state, ref_state),
                         "room": _has_room(patched, pairs) if pairs is not None else True,
                         "lo": patched.layout.lo})
@@ -136,6 +143,8 @@ def _has_room(assembly, pairs) -> bool:
 
 def check(results: list[dict]) -> None:
     assert all(r["patched"] for r in results)       # patched, not rebuilt
+    assert all(r["in_place"] for r in results[1:])  # in the previous patched system's arrays
+    assert all(r["xy"] for r in results)            # the covers' positions carried over
     for r in results:
         assert r["matrix"] <= 1e-13 and r["rhs"] <= 1e-13, r
         assert r["u"] <= 1e-10, r
@@ -149,3 +158,34 @@ def test_patched_growth_equals_a_rebuild():
 def test_patched_growth_with_contact_equals_a_rebuild():
     law = joint_law(1e7, 0.2, 0.0, 40.0, 0.0, 0.0)
     check(grow_and_compare(pressed_block(), BLOCK_PATH, PETSc.COMM_WORLD, law))
+
+
+@pytest.mark.parametrize("step", ["_departures", "_patched"])
+def test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch, step):
+    """A check that fails on the last rank only, before or after the rows that change rank
+    are exchanged, raises the same PatchError on every rank (no rank is left waiting in the
+    exchange or in the matrix's creation)."""
+    import pmm.parallel.patch as patch
+
+    comm = PETSc.COMM_WORLD
+    real = getattr(patch, step)
+
+    def failing(*args, **kwargs):
+        if comm.rank == comm.size - 1:
+            raise patch.PatchError("a row is neither moved nor built again")
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(patch, step, failing)
+    problem = pulled_plate()
+    disc = discretize(problem)
+    bulk = assemble_static(problem, disc, comm)
+    problem, seg = grown(problem, PLATE_PATH[0])
+    disc, _ = rediscretize(problem, disc, [seg])
+    try:
+        with pytest.raises(patch.PatchError) as err:
+            reassemble_static(problem, disc, bulk, comm)
+    finally:
+        bulk.destroy()
+    assert "a row is neither moved nor built again" in str(err.value)
+    if comm.size > 1:
+        assert f"(rank {comm.size - 1} of {comm.size})" in str(err.value)

@@ -12,14 +12,20 @@ covers keep their values (the same elements gave them), blocks on a cover the ev
 the sums of the elements given, and room is made (zeros) for new couplings. The matrix is made
 on these arrays as they are (no preallocation pass, no insertion). The element contributions
 come from the caller (numpy only).
+
+When the previous system is not used again (the static stage drops it), the event writes the
+new rows into its arrays (``in_place``): the longest run stays where it is, the others are
+moved in memory, and the arrays keep some room at both ends for the next events. A failure on
+any rank raises the same ``PatchError`` on every rank.
 """
 
 from __future__ import annotations
 
+import ctypes
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
-from mpi4py import MPI
 from petsc4py import PETSc
 from scipy.sparse import csr_matrix
 
@@ -32,8 +38,10 @@ class OwnedRows:
     """A rank's owned rows of the assembled system, covers [lo, hi) (scalar rows BS * (hi - lo)),
     split as PETSc keeps them: the diagonal block (columns local to the range) and the
     off-diagonal one (global columns), each CSR with sorted columns, and the right-hand side.
-    ``band``: no entry joins two covers further apart (the rows far from the range's ends have
-    no off-diagonal entries)."""
+    ``band``: no entry joins two covers further apart, but those of the wide couplings
+    (``wide_covers``, built again at every event); the rows far from the range's ends have no
+    off-diagonal entries. ``d_idx`` and ``d_val`` may be views, from ``room_at`` on, of
+    longer arrays (``room_idx``, ``room_val``), so that a later event can patch them in place."""
 
     lo: int
     hi: int
@@ -45,6 +53,23 @@ class OwnedRows:
     o_val: np.ndarray
     rhs: np.ndarray
     band: int
+    room_idx: np.ndarray | None = None
+    room_val: np.ndarray | None = None
+    room_at: int = 0
+    moved: tuple = ()      # the event's runs (new from, to; old from, to) of owned covers
+
+    def buffers(self) -> tuple[np.ndarray, np.ndarray]:
+        """The arrays the diagonal block's columns and values sit at the start of."""
+        return (self.d_idx if self.room_idx is None else self.room_idx,
+                self.d_val if self.room_val is None else self.room_val)
+
+    def copy(self) -> OwnedRows:
+        """A deep copy (with the same spare room)."""
+        idx, val = (b.copy() for b in self.buffers())
+        a, b = self.room_at, self.room_at + len(self.d_idx)
+        return OwnedRows(self.lo, self.hi, self.d_ptr.copy(), idx[a:b], val[a:b],
+                         self.o_ptr.copy(), self.o_idx.copy(), self.o_val.copy(),
+                         self.rhs.copy(), self.band, idx, val, a, self.moved)
 
     def csr(self, n_covers: int) -> csr_matrix:
         """The rows with global columns (to compare systems)."""
@@ -103,6 +128,15 @@ def cover_band(*elements: np.ndarray) -> int:
                default=0)
 
 
+def wide_covers(groups: np.ndarray, band: int) -> np.ndarray:
+    """The covers of the groups (m, k) that span more than ``band`` cover ids (a ghost-penalty
+    pair across two rows of the grid): an event builds their rows again, so that the band
+    of the other rows stays that of a piece."""
+    if not len(groups):
+        return np.zeros(0, np.int64)
+    return np.unique(groups[groups.max(axis=1) - groups.min(axis=1) > band])
+
+
 @dataclass(frozen=True)
 class EventChange:
     """What the event did to the covers, and the new entries it brings (global new ids)."""
@@ -154,45 +188,89 @@ def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray, red
                        fe.reshape(-1)[fsel], room, band)
 
 
-def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
-             mpi) -> tuple[tuple[int, int], list[tuple]]:
+class PatchError(RuntimeError):
+    """A patched system's invariant does not hold (raised on every rank alike)."""
+
+
+def _departures(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray, rank: int,
+                size: int) -> tuple[tuple[int, int], list]:
     """Which old rows stay on this rank (a range s..e of its old covers; the gone covers among
-    them are marked -1 by the map), and the rows of kept covers that come from other ranks (the
+    them are marked -1 by the map), and per rank the rows of kept covers that go there (the
     few whose owner changed with the ranges): (new ids, row lengths, global columns (old
-    numbering), values, rhs)."""
-    rank, size = mpi.rank, mpi.size
+    numbering), values, rhs), or None."""
     if size == 1:
-        return (0, old.hi - old.lo), []
+        return (0, old.hi - old.lo), [None]
     new = old_to_new[old.lo:old.hi]
     dest = np.where(new >= 0, np.searchsorted(bounds, new, side="right") - 1, -1)
     stay = np.flatnonzero(dest == rank)
     own = (int(stay[0]), int(stay[-1]) + 1) if len(stay) else (0, 0)
     leaving = (dest >= 0) & (dest != rank)
-    if not mpi.allreduce(int(leaving.any()), op=MPI.MAX):
-        return own, []
     out = [None] * size
     for r in np.unique(dest[leaving]):
         c = np.flatnonzero(dest == r)
         ln, cols, vals = _rows_at(old, c)
         out[r] = (new[c], ln, cols, vals, old.rhs[_dofs(c)])
-    got = mpi.alltoall(out)
-    return own, [g for g in got if g is not None]
+    return own, out
 
 
-def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRows:
+def _message(failed: Exception | None) -> str | None:
+    return None if failed is None else (
+        f"patching the system after a growth event failed: {type(failed).__name__}: {failed}")
+
+
+def _raise_first(problems: list, failed: Exception | None) -> None:
+    """Raise the first failed rank's error (``problems``: each rank's message or None) on
+    every rank, so that a check failing on one rank leaves no other waiting in the next
+    collective."""
+    first = next(((r, p) for r, p in enumerate(problems) if p), None)
+    if first is not None:
+        where = f" (rank {first[0]} of {len(problems)})" if len(problems) > 1 else ""
+        raise PatchError(first[1] + where) from failed
+
+
+def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
+               in_place: bool = False) -> OwnedRows:
     """This rank's owned rows after the event (new numbering, new ranges).
 
     Rows further than the band from the ranges' ends and from the covers found again hold only
-    diagonal-block entries whose columns all shift with their row: they are copied in a few
+    diagonal-block entries whose columns all shift with their row: they are moved in a few
     long runs, each with one offset added to its columns. All other rows (the event's, the
-    ends', those that changed rank) are built again through a small sparse sum."""
+    ends', those that changed rank) are built again through a small sparse sum.
+
+    ``in_place``: ``old`` is not used again (nor a matrix made on its arrays), so its arrays
+    take the new rows when they have room: the runs that keep their place and their columns
+    (all rows before the event on one rank) cost nothing, the others are moved in memory.
+    Otherwise new arrays are made, with spare room for the next events."""
     mpi = comm.tompi4py()
+    bounds = cover_ranges(change.n_covers, mpi.size)
+    failed = None
+    try:
+        own, out = _departures(old, change.old_to_new, bounds, mpi.rank, mpi.size)
+    except Exception as exc:  # noqa: BLE001 - agreed on below, raised on every rank
+        own, out, failed = (0, 0), [None] * mpi.size, exc
+    received = []
+    if mpi.size > 1:    # the rows that change rank, with each rank's failure if any
+        got = mpi.alltoall([(_message(failed), rows) for rows in out])
+        _raise_first([p for p, _ in got], failed)
+        received = [rows for _, rows in got if rows is not None]
+    _raise_first([_message(failed)], failed)
+    rows = None
+    try:
+        rows = _patched(old, change, in_place, bounds, mpi.rank, own, received)
+    except Exception as exc:  # noqa: BLE001
+        failed = exc
+    _raise_first(mpi.allgather(_message(failed)) if mpi.size > 1 else [_message(failed)], failed)
+    return rows
+
+
+def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.ndarray,
+             rank: int, own_range: tuple[int, int], received: list) -> OwnedRows:
+    """patch_rows on this rank, once the rows that change rank have come."""
     N, N_old = change.n_covers, len(change.old_to_new)
     o2n = change.old_to_new
-    bounds = cover_ranges(N, mpi.size)
-    lo, hi = int(bounds[mpi.rank]), int(bounds[mpi.rank + 1])
+    lo, hi = int(bounds[rank]), int(bounds[rank + 1])
     m = hi - lo
-    (s0, s1), received = _migrate(old, o2n, bounds, mpi)
+    s0, s1 = own_range
     band = max(change.band, old.band + abs(N - N_old))
 
     ids = o2n[old.lo + s0:old.lo + s1]             # the own old rows' new ids (-1: gone)
@@ -243,15 +321,12 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRo
         parts_c.append(c_new[ok])
         parts_v.append(vals[ok])
         rhs[_dofs(r_ids - lo)] = r_rhs
-    small = csr_matrix((np.concatenate(parts_v),
-                        (np.concatenate(parts_r), np.concatenate(parts_c))),
-                       shape=(BS * m, BS * N))
-    small.sum_duplicates()
-    sd = (small.indices >= BS * lo) & (small.indices < BS * hi)
-    sd_len = np.diff(np.concatenate([[0], np.cumsum(sd)])[small.indptr])
-    o_len = np.diff(small.indptr) - sd_len
+    s_row, s_col, s_val = _summed(np.concatenate(parts_r), np.concatenate(parts_c),
+                                  np.concatenate(parts_v), BS * N)
+    sd = (s_col >= BS * lo) & (s_col < BS * hi)
+    d_rows, o_rows = s_row[sd], s_row[~sd]          # sorted
 
-    # the copied rows: runs of consecutive covers, consecutive in the old rows too
+    # the moved rows: runs of consecutive covers, consecutive in the old rows too
     edge = np.flatnonzero(np.diff(np.concatenate([[False], copy, [False]]).astype(np.int8)))
     runs = []
     for c_a, c_b in zip(edge[::2], edge[1::2]):
@@ -259,35 +334,106 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRo
         p_b = p_a + int(c_b - c_a)
         if (kept_new[np.searchsorted(kept_new, c_b - 1 + lo)] != c_b - 1 + lo
                 or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
-            raise RuntimeError("a copied run is not whole or has off-diagonal entries")
+            raise PatchError("a copied run is not whole or has off-diagonal entries")
         runs.append((int(c_a), int(c_b), p_a, p_b))
-    d_len = np.where(np.repeat(touched, BS), sd_len, 0)
-    for c_a, c_b, p_a, p_b in runs:
-        d_len[BS * c_a:BS * c_b] = np.diff(old.d_ptr[BS * p_a:BS * p_b + 1])
-        rhs[BS * c_a:BS * c_b] = old.rhs[BS * p_a:BS * p_b]
-    d_ptr = np.concatenate([[0], np.cumsum(d_len)]).astype(PETSc.IntType)
-    o_ptr = np.concatenate([[0], np.cumsum(o_len)]).astype(PETSc.IntType)
-    d_idx = np.empty(d_ptr[-1], dtype=PETSc.IntType)
-    d_val = np.empty(d_ptr[-1], dtype=PETSc.ScalarType)
-    for c_a, c_b, p_a, p_b in runs:
-        o0, o1 = old.d_ptr[BS * p_a], old.d_ptr[BS * p_b]
-        d0 = d_ptr[BS * c_a]
-        k = BS * (c_a - p_a)       # new local column = old local column + k
-        if k:
-            np.add(old.d_idx[o0:o1], k, out=d_idx[d0:d0 + o1 - o0])
-        else:
-            d_idx[d0:d0 + o1 - o0] = old.d_idx[o0:o1]
-        d_val[d0:d0 + o1 - o0] = old.d_val[o0:o1]
-    td = np.flatnonzero(np.repeat(touched, BS))
-    n_t = sd_len[td]
-    dst = np.repeat(d_ptr[td], n_t) + _ramp(n_t)
-    d_idx[dst] = small.indices[sd] - BS * lo
-    d_val[dst] = small.data[sd]
+    # the row pointers stretch by stretch: a run's are its old ones shifted (no off-diagonal
+    # entries), the rows between runs are all built again (few: their entries are counted)
+    d_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
+    o_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
+    d_ptr[0] = o_ptr[0] = 0
+    n_built, at = np.zeros(2, np.int64), 0
+    for c_a, c_b, p_a, p_b in runs + [(m, m, 0, 0)]:
+        r0, r1 = BS * at, BS * c_a
+        if r0 < r1:
+            if not touched[at:c_a].all():
+                raise PatchError("a row is neither moved nor built again")
+            q = np.arange(r0, r1 + 1)
+            for ptr, rows_k, k in ((d_ptr, d_rows, 0), (o_ptr, o_rows, 1)):
+                below = np.searchsorted(rows_k, q)
+                ptr[r0 + 1:r1 + 1] = ptr[r0] + below[1:] - below[0]
+                n_built[k] += below[-1] - below[0]
+        r0, r1 = BS * c_a, BS * c_b
+        if r0 < r1:
+            src = old.d_ptr[BS * p_a:BS * p_b + 1]
+            np.add(src[1:], d_ptr[r0] - src[0], out=d_ptr[r0 + 1:r1 + 1])
+            o_ptr[r0 + 1:r1 + 1] = o_ptr[r0]
+            rhs[r0:r1] = old.rhs[BS * p_a:BS * p_b]
+        at = c_b
+    if n_built[0] != len(d_rows) or n_built[1] != len(o_rows):
+        raise PatchError("an entry built again is in a moved row")
+    nnz = int(d_ptr[-1])
+    moves = [(int(old.d_ptr[BS * p_a]), int(old.d_ptr[BS * p_b]), int(d_ptr[BS * c_a]),
+              BS * (c_a - p_a)) for c_a, c_b, p_a, p_b in runs]   # old from, to; new from; shift
+    room_idx, room_val = old.buffers()
+    if in_place and len(room_idx) >= nnz:
+        # the new rows start where the longest run stays put (if they fit there)
+        o0, o1, d0, _ = max(moves, key=lambda mv: mv[1] - mv[0], default=(0, 0, 0, 0))
+        start = min(max(old.room_at + o0 - d0, 0), len(room_idx) - nnz)
+        _move_in_place(room_idx, room_val, [(old.room_at + o0, old.room_at + o1, start + d0, k)
+                                            for o0, o1, d0, k in moves])
+    else:       # new arrays, with room before and after for the next events
+        spare = nnz // 128 + 1024
+        start = spare
+        room_idx = np.empty(nnz + 2 * spare, dtype=PETSc.IntType)
+        room_val = np.empty(len(room_idx), dtype=PETSc.ScalarType)
+        for o0, o1, d0, k in moves:
+            np.add(old.d_idx[o0:o1], k, out=room_idx[start + d0:start + d0 + o1 - o0])
+            room_val[start + d0:start + d0 + o1 - o0] = old.d_val[o0:o1]
+    d_idx, d_val = room_idx[start:start + nnz], room_val[start:start + nnz]
+    dst = d_ptr[d_rows] + np.arange(len(d_rows)) - np.searchsorted(d_rows, d_rows)
+    d_idx[dst] = s_col[sd] - BS * lo
+    d_val[dst] = s_val[sd]
     fd = change.f_dofs - BS * lo
     fm = (fd >= 0) & (fd < BS * m)
-    rhs += np.bincount(fd[fm], weights=change.f_vals[fm], minlength=BS * m)
-    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, small.indices[~sd].astype(PETSc.IntType),
-                     small.data[~sd], rhs, band)
+    np.add.at(rhs, fd[fm], change.f_vals[fm])
+    return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
+                     s_val[~sd], rhs, band, room_idx, room_val, start, tuple(runs))
+
+
+def carried(old_values: np.ndarray, rows: OwnedRows,
+            fill: Callable[[np.ndarray], np.ndarray]) -> np.ndarray:
+    """Values per owned cover (n_owned, ...) after an event: the moved runs' taken from
+    ``old_values`` (per owned cover of the rows before it), the other covers' from
+    ``fill(positions in the owned range)``."""
+    out = np.empty((rows.hi - rows.lo,) + old_values.shape[1:], old_values.dtype)
+    rest, at = [], 0
+    for c_a, c_b, p_a, p_b in rows.moved:
+        out[c_a:c_b] = old_values[p_a:p_b]
+        rest.append(np.arange(at, c_a))
+        at = c_b
+    rest = np.concatenate(rest + [np.arange(at, rows.hi - rows.lo)])
+    out[rest] = fill(rest)
+    return out
+
+
+def _summed(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray,
+            n_cols: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Entries (row, column, value) with duplicates summed, sorted by row then column (the
+    zeros of room kept). The kept entries come nearly sorted: a stable sort (timsort) finds
+    their runs."""
+    key = rows.astype(np.int64) * n_cols + cols
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]])) if len(key) else key
+    summed = np.add.reduceat(vals[order], first) if len(key) else vals[:0]
+    key = key[first]
+    return key // n_cols, key % n_cols, summed
+
+
+def _move_in_place(idx: np.ndarray, val: np.ndarray, moves: list[tuple]) -> None:
+    """Move runs of entries within the arrays (old [o0, o1) to new [d0, ...), columns + k).
+    The runs keep their order, so moving those that go down first, from the lowest, and then
+    those that go up, from the highest, never overwrites a run not yet moved."""
+    down = [mv for mv in moves if mv[2] < mv[0]]
+    up = [mv for mv in moves if mv[2] > mv[0]][::-1]
+    for o0, o1, d0, _ in down + up:
+        for a in (idx, val):
+            ctypes.memmove(a.ctypes.data + d0 * a.itemsize, a.ctypes.data + o0 * a.itemsize,
+                           (o1 - o0) * a.itemsize)
+    for o0, o1, d0, k in moves:
+        if k:
+            view = idx[d0:d0 + o1 - o0]
+            np.add(view, k, out=view)
 
 
 def _renumbered(cols: np.ndarray, old_to_new: np.ndarray) -> np.ndarray:

@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 import petsc4py
+import pytest
 
 petsc4py.init([])
 from petsc4py import PETSc  # noqa: E402
@@ -37,3 +38,8 @@ def test_patched_growth_with_contact_on_two_ranks_equals_one_rank():
     tpe.check(results)
     if PETSc.COMM_WORLD.size > 1:
         assert _moved(results)
+
+
+@pytest.mark.parametrize("step", ["_departures", "_patched"])
+def test_a_patch_failing_on_one_rank_fails_on_both(monkeypatch, step):
+    tpe.test_a_patch_failing_on_one_rank_fails_on_every_rank(monkeypatch, step)
