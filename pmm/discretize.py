@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -71,29 +71,59 @@ def boundary_tolerance(problem: Problem) -> float:
                        abs(ymax), problem.h)
 
 
-def discretize(problem: Problem, comm=None) -> Discretization:
+def discretize(problem: Problem, comm=None, contact: bool = False) -> Discretization:
     """Cut the grid by the bodies and cracks, find the covers and the loaded edges.
 
-    With ``comm`` (mpi4py) of more than one rank and a problem without cracks, each rank cuts
-    only its window of the grid (pmm.parallel.geometry); the covers keep the numbering one rank
-    gives. With cracks every rank builds the whole geometry: the tips' surroundings, the
-    growth events and contact need pieces anywhere."""
+    With ``comm`` (mpi4py) of more than one rank, each rank cuts only its window of the grid
+    (pmm.parallel.geometry), cracks included (every rank knows every crack); the covers keep
+    the numbering one rank gives. What needs pieces anywhere gathers them: the tips'
+    surroundings (pmm.fracture.tips) and, with ``contact``, the pieces along the cracks and
+    between bodies (pmm.parallel.geometry.with_contact_pieces), which every rank then holds."""
     grid = grid_covering(problem.bounds, problem.h, problem.origin)
-    if comm is not None and comm.size > 1 and not problem.cracks:
-        return _distributed(problem, grid, comm)
+    if comm is not None and comm.size > 1:
+        return _distributed(problem, grid, comm, contact)
     pieces = build_pieces(grid, problem.bodies, [c.points for c in problem.cracks])
     return _with_edges(problem, grid, pieces, build_covers(grid, pieces))
 
 
-def _distributed(problem: Problem, grid: Grid, comm) -> Discretization:
-    """The rank's window of the discretization (no cracks, so no crack faces)."""
-    from .parallel.geometry import distributed_geometry, weak_flags
-    pieces, covers, split = distributed_geometry(grid, problem.bodies, comm)
+def _distributed(problem: Problem, grid: Grid, comm, contact: bool) -> Discretization:
+    """The rank's window of the discretization, with the crack faces of its pieces."""
+    from .parallel.geometry import distributed_geometry
+    cracks = [c.points for c in problem.cracks]
+    pieces, covers, split = distributed_geometry(grid, problem.bodies, comm, cracks)
+    return _window_edges(problem, grid, pieces, covers, replace(split, contact=contact))
+
+
+def _distributed_again(problem: Problem, old: Discretization,
+                       new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
+    """``rediscretize`` of a shared discretization: each rank re-cuts its window's triangles
+    near the new segments (pmm.parallel.geometry.recut_window); the edges, weak flags and
+    ghost-penalty pairs of the window are found again."""
+    from .parallel.geometry import recut_window
+    pieces, covers, split, stats = recut_window(
+        old.grid, old.split, problem.bodies, [c.points for c in problem.cracks],
+        [np.asarray(s, float) for s in new_segments])
+    return _window_edges(problem, old.grid, pieces, covers, split), stats
+
+
+def _window_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers,
+                  split) -> Discretization:
+    """The supported, loaded and crack-face edges, weak flags and ghost-penalty pairs of a
+    rank's window (pmm.parallel.geometry)."""
+    from .parallel.geometry import weak_flags, with_contact_pieces
+    comm = split.comm
+    cracks = [c.points for c in problem.cracks]
     edges = cut_edges(pieces)
+    if split.contact and (cracks or len(problem.bodies) > 1):
+        # what contact searches: the faces' pieces, or every cut piece between bodies
+        face = (np.flatnonzero(pieces.cut) if len(problem.bodies) > 1 else
+                np.unique(crack_faces(edges, cracks, problem.h)[0].piece))
+        pieces, covers, split = with_contact_pieces(grid, pieces, covers, split, face)
+        edges = cut_edges(pieces)
     tol = boundary_tolerance(problem)
     supports = [clip_to_segments(edges, pieces.body, d.segments, tol) for d in problem.dirichlet]
     loads = [clip_to_segments(edges, pieces.body, n.segments, tol) for n in problem.neumann]
-    faces, face_crack = crack_faces(edges, [], problem.h)
+    faces, face_crack = crack_faces(edges, cracks, problem.h)
     # weak covers: the owned ones' flags (their stars are in the window), shared
     lo, hi = int(split.bounds[comm.rank]), int(split.bounds[comm.rank + 1])
     local_weak = _owned_weak(grid, pieces, covers.piece_covers, lo, hi)
@@ -107,7 +137,13 @@ def rediscretize(problem: Problem, old: Discretization,
                  new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
     """The discretization after cracks grew by ``new_segments`` (each (2, 2)): only the
     triangles they touch are re-cut and only the covers of those triangles' nodes re-found.
-    Equal to ``discretize(problem)``; also says how much was redone."""
+    Equal to ``discretize(problem)``; also says how much was redone.
+
+    A discretization shared over the ranks is cut again window by window
+    (pmm.parallel.geometry.recut_window) and has no ``event``: the distributed system is then
+    assembled anew."""
+    if old.split is not None:
+        return _distributed_again(problem, old, new_segments)
     pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,
                                      [c.points for c in problem.cracks], new_segments)
     covers, change = update_covers(old.grid, pieces, old.covers, splice, affected)

@@ -136,10 +136,11 @@ class StaticStage:
         self.bulk_current = False
         t0 = time.perf_counter()
         if self.disc is None:
-            # without contact the geometry may be shared over the ranks (no cracks: it never
-            # changes); contact searches pieces anywhere
-            self.disc = discretize(self.problem, self.comm if self.law is None else None)
+            # the geometry is shared over the ranks (each cuts its window, cracks and growth
+            # included); with contact every rank also holds the pieces along the faces
+            self.disc = discretize(self.problem, self.comm, contact=self.law is not None)
             refuse_unsound(self.scene, self.problem, self.disc)
+            self._say_geometry()
         else:
             self.disc, redone = rediscretize(self.problem, self.disc, new_segments)
             logger.info("static step %d: re-cut %d triangle(s), re-found %d cover(s)", self.step,
@@ -153,6 +154,27 @@ class StaticStage:
                     disc.n_pieces, disc.covers.n, disc.n_dofs, parts)
         return parts
 
+    def _say_geometry(self) -> None:
+        """Which path the geometry took, in the log and summary.json ``geometry``."""
+        shared = self.disc.split is not None
+        how = "windows" if shared else "whole"
+        why = (f"each of {self.comm.size} ranks cuts its window of the grid"
+               + (" and holds the pieces along the crack faces and interfaces for contact"
+                  if shared and self.law is not None else "") if shared else "one rank")
+        logger.info("static stage: geometry %s: %s", how, why)
+        self.summary.update(geometry=how)
+
+    def _whole_geometry(self) -> None:
+        """A shared geometry that a crack path cut apart becomes the whole one on every rank
+        (the separated state is written from it and the dynamic stage runs on it), with the
+        last solved state carried onto it over the ranks."""
+        from .parallel.geometry import carried_covers_shared
+        if self.last is not None and self.last[0].all_cover_u is not None:
+            self.carried = carried_covers_shared(
+                self.last_disc, self.last[0].all_piece_u(self.last_disc.covers.piece_covers),
+                self.disc)
+        self.disc = discretize(self.problem)
+
     @phase("output")
     def _stop_separated(self, parts: int) -> None:
         """A crack path cut a body apart: write the cut geometry (unsolved: the detached part
@@ -160,7 +182,9 @@ class StaticStage:
         logger.info("static step %d: a crack path cut the body into %d parts: the static stage "
                     "ends", self.step, parts)
         t0 = time.perf_counter()
-        if self.last is not None and self.last[0].all_cover_u is not None:
+        if self.disc.split is not None:
+            self._whole_geometry()
+        elif self.last is not None and self.last[0].all_cover_u is not None:
             self.carried = carried_covers(
                 self.last_disc, self.last[0].all_piece_u(self.last_disc.covers.piece_covers),
                 self.disc)

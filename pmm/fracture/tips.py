@@ -230,12 +230,34 @@ def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, m
     """Evaluate every tip on the solved state; ``piece_u`` (npieces, 6) for all pieces;
     ``contact``: the converged open-close state (its springs load the crack faces);
     ``growth_length``: the step a growing tip takes (sets the interaction integral's kink)."""
-    states = []
-    for tip in find_tips(problem):
-        states.append(evaluate_tip(problem, disc, piece_u, tip, method,
-                                   tip_r0(problem, tip, r0, initial_length), contact,
-                                   growth_length))
-    return states
+    tips = find_tips(problem)
+    radii = [tip_r0(problem, tip, r0, initial_length) for tip in tips]
+    if getattr(disc, "split", None) is not None and tips:
+        disc, piece_u = _gathered_surroundings(problem, disc, piece_u, tips, radii)
+    return [evaluate_tip(problem, disc, piece_u, tip, method, r, contact, growth_length)
+            for tip, r in zip(tips, radii)]
+
+
+def tip_reach(problem: Problem, tip: Tip, r: float) -> float:
+    """How far from the tip the pieces its evaluation reads may lie (their centroids): the
+    interaction integral's ring (its radius and 1.5 h, ``interaction_integrals``) and the
+    regular-stress fit (``regular_stress_fit``), with one h to spare."""
+    fit = max(r, FIT_INNER_H * problem.h) + FIT_REACH_H * problem.h
+    return max(sif_radius(problem, tip) + 1.5 * problem.h, fit) + problem.h
+
+
+def _gathered_surroundings(problem: Problem, disc: Discretization, piece_u: np.ndarray,
+                           tips: list[Tip], radii: list[float]):
+    """On a geometry shared over the ranks: the pieces within reach of the tips, gathered from
+    the ranks that own them onto every rank, in one rank's order (so every rank judges the
+    tips alike, and as one rank does)."""
+    from ..parallel.geometry import gather_pieces
+    own = disc.split.owned
+    c = disc.pieces.centroid[own]
+    near = np.zeros(len(own), dtype=bool)
+    for tip, r in zip(tips, radii):
+        near |= np.hypot(*(c - tip.point).T) <= tip_reach(problem, tip, r)
+    return gather_pieces(disc, piece_u, own[near])
 
 
 def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,

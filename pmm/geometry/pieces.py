@@ -112,6 +112,43 @@ def piece_range(pieces: Pieces, q0: int, q1: int) -> Pieces:
                   geoms=pieces.geoms[q], nodes=pieces.nodes[q], grid=pieces.grid)
 
 
+def piece_subset(pieces: Pieces, ids: np.ndarray) -> Pieces:
+    """The pieces ``ids`` (ascending), renumbered from 0, with their rings."""
+    ids = np.asarray(ids, dtype=np.int64)
+    r0 = np.searchsorted(pieces.ring_piece, ids, side="left")
+    r1 = np.searchsorted(pieces.ring_piece, ids, side="right")
+    rings = np.repeat(r0, r1 - r0) + _ramp(r1 - r0)
+    counts = pieces.ring_start[rings + 1] - pieces.ring_start[rings]
+    return Pieces(tri=pieces.tri[ids], body=pieces.body[ids], area=pieces.area[ids],
+                  centroid=pieces.centroid[ids], cut=pieces.cut[ids],
+                  ring_xy=pieces.ring_xy[np.repeat(pieces.ring_start[rings], counts)
+                                         + _ramp(counts)].reshape(-1, 2),
+                  ring_start=np.concatenate([[0], np.cumsum(counts)]).astype(np.int64),
+                  ring_piece=np.repeat(np.arange(len(ids)), r1 - r0),
+                  ring_outer=pieces.ring_outer[rings], geoms=pieces.geoms[ids],
+                  nodes=pieces.nodes[ids], grid=pieces.grid)
+
+
+def concat_pieces(tables: list[Pieces], grid: Grid) -> Pieces:
+    """Piece tables one after the other (each renumbered after the ones before)."""
+    n = np.cumsum([0] + [len(t) for t in tables])
+    v = np.cumsum([0] + [len(t.ring_xy) for t in tables])
+    geoms = np.empty(int(n[-1]), dtype=object)
+    if len(tables):
+        geoms[:] = list(np.concatenate([t.geoms for t in tables]))
+    cat = (lambda key, shape: np.concatenate([getattr(t, key) for t in tables])
+           if tables else np.zeros(shape))
+    return Pieces(tri=cat("tri", 0).astype(np.int64), body=cat("body", 0).astype(np.int64),
+                  area=cat("area", 0), centroid=cat("centroid", (0, 2)).reshape(-1, 2),
+                  cut=cat("cut", 0).astype(bool), ring_xy=cat("ring_xy", (0, 2)).reshape(-1, 2),
+                  ring_start=np.concatenate([[0]] + [t.ring_start[1:] + v[k]
+                                                     for k, t in enumerate(tables)]).astype(np.int64),
+                  ring_piece=np.concatenate([np.zeros(0, np.int64)] + [t.ring_piece + n[k] for k, t
+                                                                       in enumerate(tables)]),
+                  ring_outer=cat("ring_outer", 0).astype(bool), geoms=geoms,
+                  nodes=cat("nodes", (0, 3)).astype(np.int64).reshape(-1, 3), grid=grid)
+
+
 def _ramp(counts: np.ndarray) -> np.ndarray:
     """0..c-1 for each count c, concatenated."""
     counts = np.asarray(counts, dtype=np.int64)
@@ -315,13 +352,16 @@ class Splice:
 
 
 def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: list[np.ndarray],
-          new_segments: list[np.ndarray]) -> tuple[Pieces, np.ndarray, Splice]:
+          new_segments: list[np.ndarray],
+          strips: tuple[int, int] | None = None) -> tuple[Pieces, np.ndarray, Splice]:
     """Pieces after cracks grew by ``new_segments``: only the triangles they touch are cut again.
 
     The touch test is the one a build from scratch uses, so the result is the same. Returns the new pieces, the re-cut triangle ids and the splice of the piece table.
-    Carried-over pieces are copied slice by slice, nothing is derived again.
+    Carried-over pieces are copied slice by slice, nothing is derived again. With ``strips``
+    (s0, s1), ``pieces`` are those of the strips s0 <= s < s1 (``build_pieces(...,
+    strips=)``), and only their triangles are cut again.
     """
-    affected = crack_touched_triangles(grid, list(new_segments))
+    affected = crack_touched_triangles(grid, list(new_segments), strips)
     cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected, bodies, cracks)
     order = np.argsort(cut_tri, kind="stable")
     cut_geoms, cut_tri, cut_body = cut_geoms[order], cut_tri[order], cut_body[order]

@@ -14,17 +14,18 @@ weak flags, the layout's cover maps. The pieces, their rings, edges and covers a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..geometry.covers import Covers, build_covers
+from ..geometry.covers import Covers, build_covers, update_covers
 from ..geometry.fragments import Fragment, fragments_of
 from ..geometry.grid import Grid
-from ..geometry.pieces import Pieces, build_pieces, piece_range
+from ..geometry.pieces import (Pieces, build_pieces, concat_pieces, piece_range, piece_subset,
+                               recut, strip_of)
 from ..geometry.window import HALO, Window, node_rows, row_split, window, window_covers
 
 
@@ -45,6 +46,9 @@ class Split:
     cover_part: np.ndarray       # (ncovers,) int32 part of every cover (a piece's part is its
     # covers')
     part_body: np.ndarray        # (nparts,) body of each part
+    window_pieces: Pieces | None = None   # the whole window's table (outer halo strips too)
+    window_covers: Covers | None = None   # and its covers (local numbering), for a re-cut
+    contact: bool = False        # the pieces contact needs from anywhere are added
 
     @property
     def owned(self) -> np.ndarray:
@@ -59,6 +63,11 @@ class Split:
         """The sum over the ranks of a number or array."""
         from mpi4py import MPI
         return self.comm.allreduce(x, op=MPI.SUM)
+
+
+#: the arrays of a piece table (pmm.geometry.pieces.Pieces) sent between ranks
+_PIECE_FIELDS = ("tri", "body", "area", "centroid", "cut", "ring_xy", "ring_start",
+                 "ring_piece", "ring_outer", "geoms", "nodes")
 
 
 def split_rows(grid: Grid, bodies: list[shapely.Polygon], size: int) -> np.ndarray:
@@ -92,16 +101,49 @@ def _allgather_concat(comm, a: np.ndarray) -> np.ndarray:
     return np.concatenate(comm.allgather(np.ascontiguousarray(a)))
 
 
-def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon],
-                         comm) -> tuple[Pieces, Covers, Split]:
+def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon], comm,
+                         cracks: list[np.ndarray] = ()) -> tuple[Pieces, Covers, Split]:
     """This rank's pieces (its window), their covers in the global numbering and the Split.
 
     The returned Covers has ``piece_covers`` (npieces_local, 3) with global ids and ``node``
     for every cover (replicated), so ``n`` is the global count."""
     rows = split_rows(grid, bodies, comm.size)
     win = window(grid, int(rows[comm.rank]), int(rows[comm.rank + 1]), HALO)
-    pieces = build_pieces(grid, bodies, [], strips=(win.s0, win.s1))
-    wc = window_covers(grid, build_covers(grid, pieces), win)
+    pieces = build_pieces(grid, bodies, list(cracks), strips=(win.s0, win.s1))
+    return _shared(grid, comm, win, pieces, build_covers(grid, pieces))
+
+
+def recut_window(grid: Grid, split: Split, bodies: list[shapely.Polygon],
+                 cracks: list[np.ndarray],
+                 new_segments: list[np.ndarray]) -> tuple[Pieces, Covers, Split, dict]:
+    """The shared geometry after cracks grew by ``new_segments``: each rank re-cuts only the
+    triangles of its window that the new segments touch and finds again only the covers of
+    their nodes (pmm.geometry.pieces.recut, pmm.geometry.covers.update_covers, on the window's
+    own table, outer halo strips included), then numbers the covers by the scan of the owned
+    counts as a fresh build does: the result is the one-rank rediscretize's, window by window.
+    Also the counts redone on the owned strips, summed over the ranks."""
+    win = split.win
+    pieces, affected, splice = recut(grid, split.window_pieces, bodies, cracks, new_segments,
+                                     strips=(win.s0, win.s1))
+    covers, change = update_covers(grid, pieces, split.window_covers, splice, affected)
+    strip = strip_of(grid, affected)
+    mine = (strip >= win.r0) & (strip < win.r1)
+    low = node_rows(grid, pieces.nodes[splice.added()].min(axis=1)) if len(affected) else []
+    mine_p = (np.asarray(low) >= win.r0) & (np.asarray(low) < win.r1)
+    c_row = node_rows(grid, covers.node[change.refound])
+    mine_c = (c_row >= win.r0) & (c_row < win.r1)
+    stats = dict(zip(("triangles_recut", "pieces_recut", "covers_refound"),
+                     (int(v) for v in split.sum(np.array([mine.sum(), mine_p.sum(),
+                                                          mine_c.sum()])))))
+    pieces, covers, new = _shared(grid, split.comm, win, pieces, covers)
+    return pieces, covers, replace(new, contact=split.contact), stats
+
+
+def _shared(grid: Grid, comm, win: Window, pieces: Pieces,
+            local: Covers) -> tuple[Pieces, Covers, Split]:
+    """The window's pieces and covers (local numbering) in the global numbering, with the
+    parts over the ranks; the window's own table is kept in the Split for a re-cut."""
+    wc = window_covers(grid, local, win)
     offset = _exscan(comm, wc.n_owned)
     ids = wc.global_ids(offset)
     piece_covers = ids[wc.local.piece_covers]
@@ -119,10 +161,11 @@ def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon],
     q0, q1 = (int(known[0]), int(known[-1]) + 1) if len(known) else (0, 0)
     assert len(known) == q1 - q0 and (len(owned) == 0 or q0 <= owned[0] <= owned[-1] < q1)
     p0 = int(owned[0]) - q0 if len(owned) else 0
+    window_pieces = pieces
     pieces = piece_range(pieces, q0, q1)
     covers = Covers(piece_covers=piece_covers[q0:q1], node=node)
     split = Split(comm, win, bounds, (p0, p0 + len(owned)), n_pieces, p_off,
-                  cover_part, part_body)
+                  cover_part, part_body, window_pieces, local)
     return pieces, covers, split
 
 
@@ -208,3 +251,86 @@ def fragments(split: Split, pieces: Pieces, covers: Covers, bodies, cracks,
     point = np.stack([everyone[r][1][p] for p, r in enumerate(who)]) if P else np.zeros((0, 2))
     return fragments_of(area, split.part_body, point, bodies, cracks, h)
 
+
+
+def gather_pieces(disc, piece_u: np.ndarray, mine: np.ndarray):
+    """The owned pieces ``mine`` (ascending local ids) of every rank, with their cover values
+    ``piece_u[mine]`` (6 per piece), as one small discretization on every rank: the pieces in
+    the global order (the ranks' owned pieces one after the other, so in the order one rank
+    has them), their covers (global ids), materials and crack faces. For what needs the
+    pieces of a region anywhere (a crack tip's ring): the region is small, the geometry is
+    not gathered. Returns (Discretization, piece_u (m, 6))."""
+    from ..discretize import Discretization
+    from ..fem.edges import Edges
+    split = disc.split
+    mine = np.asarray(mine, dtype=np.int64)
+    pos = np.full(len(disc.pieces), -1, dtype=np.int64)
+    pos[mine] = np.arange(len(mine))
+    f = np.flatnonzero(pos[disc.faces.piece] >= 0)
+    table = piece_subset(disc.pieces, mine)
+    parts = split.comm.allgather((
+        {k: getattr(table, k) for k in _PIECE_FIELDS},
+        disc.covers.piece_covers[mine], disc.material[mine], np.asarray(piece_u)[mine],
+        pos[disc.faces.piece[f]], disc.faces.xy[f], disc.face_crack[f]))
+    grid = disc.grid
+    pieces = concat_pieces([Pieces(grid=grid, **p[0]) for p in parts], grid)
+    shift = np.cumsum([0] + [len(p[1]) for p in parts])
+    faces = Edges(np.concatenate([p[4] + shift[k] for k, p in enumerate(parts)]),
+                  np.concatenate([p[5] for p in parts]).reshape(-1, 2, 2))
+    covers = Covers(piece_covers=np.concatenate([p[1] for p in parts]).reshape(-1, 3),
+                    node=disc.covers.node)
+    view = Discretization(grid, pieces, covers, np.concatenate([p[2] for p in parts]), [], [],
+                          faces, np.concatenate([p[6] for p in parts]))
+    return view, np.concatenate([p[3] for p in parts]).reshape(-1, 6)
+
+
+def carried_covers_shared(old, old_piece_u: np.ndarray, new) -> np.ndarray:
+    """pmm.snapshot.carried_covers over the ranks: each rank carries the last solved state
+    onto its window (the same triangles before and after) and gives its owned covers'
+    values; (ncovers_new, 2) on every rank."""
+    from ..snapshot import source_pieces
+    split = new.split
+    src = source_pieces(old, new)
+    out = np.zeros((new.covers.n, 2))
+    out[new.covers.piece_covers.ravel()] = old_piece_u[src].reshape(-1, 2)
+    lo, hi = int(split.bounds[split.comm.rank]), int(split.bounds[split.comm.rank + 1])
+    return _allgather_concat(split.comm, out[lo:hi])
+
+
+def with_contact_pieces(grid: Grid, pieces: Pieces, covers: Covers, split: Split,
+                        face_pieces: np.ndarray) -> tuple[Pieces, Covers, Split]:
+    """The window with the pieces that contact needs from anywhere added: every rank's owned
+    pieces ``face_pieces`` (those with crack faces, or every cut piece between bodies) and
+    all pieces of the triangles around them (sharing a node: the partner a contact point
+    looks up a tiny offset across a face lies there), gathered onto every rank. Pieces
+    outside the window go before and after it, so the table stays in triangle order and
+    holds every contact point's two pieces in one rank's order: the contact search
+    (pmm.contact) then finds the one-rank points, in the one-rank order, on every rank. These
+    are O(crack and interface length) pieces; they are nobody's to assemble here (their
+    covers are owned elsewhere)."""
+    comm, own = split.comm, split.owned
+    mine = np.intersect1d(np.asarray(face_pieces, np.int64), own)
+    nodes = np.unique(_allgather_concat(comm, np.unique(pieces.nodes[mine]).astype(np.int64)))
+    near = own[np.isin(pieces.nodes[own], nodes).any(axis=1)]
+    table = piece_subset(pieces, near)
+    everyone = comm.allgather(({k: getattr(table, k) for k in _PIECE_FIELDS},
+                               covers.piece_covers[near]))
+    win = split.win
+    below, above = [], []
+    for q, (fields, pc) in enumerate(everyone):
+        if q == comm.rank or not len(pc):
+            continue
+        t = Pieces(grid=grid, **fields)
+        strip = strip_of(grid, t.tri)
+        for keep, out in ((strip < win.c0, below), (strip >= win.c1 - 1, above)):
+            ids = np.flatnonzero(keep)
+            if len(ids):
+                out.append((piece_subset(t, ids), pc[ids]))
+    if not below and not above:
+        return pieces, covers, split
+    parts = below + [(pieces, covers.piece_covers)] + above
+    n_below = sum(len(pc) for _, pc in below)
+    pieces = concat_pieces([t for t, _ in parts], grid)
+    covers = Covers(piece_covers=np.concatenate([pc for _, pc in parts]), node=covers.node)
+    p0, p1 = split.owned_range
+    return pieces, covers, replace(split, owned_range=(p0 + n_below, p1 + n_below))

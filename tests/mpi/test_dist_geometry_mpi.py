@@ -149,7 +149,7 @@ def test_a_run_without_cracks_shares_the_geometry_and_gives_one_rank_probes(monk
     seen = []
     real = stage_module.discretize
     monkeypatch.setattr(stage_module, "discretize",
-                        lambda p, c=None: seen.append(real(p, c)) or seen[-1])
+                        lambda p, c=None, **kw: seen.append(real(p, c, **kw)) or seen[-1])
     try:
         if comm.rank == 0:
             (tmp / "column.toml").write_text(SCENE)
