@@ -13,6 +13,11 @@ resident size reached while that phase was the innermost one running.
     mpirun -n 2 python scripts/bench_memory.py --pieces 400k -ksp_type cg -pc_type gamg
     python scripts/bench_memory.py --pieces 400k --json /tmp/m1.json -ksp_type cg -pc_type gamg
     python scripts/bench_memory.py --compare /tmp/m1.json /tmp/m2.json   # the ratio
+    python scripts/bench_memory.py --pieces 400k --crack -ksp_type cg -pc_type gamg
+
+``--crack``: the column pulled on top with an inclined crack in its middle, judged by the
+interaction integral, that grows once (one event, then the tips are judged again): the
+crack's faces in contact (open-close iteration), the tips' surroundings, a re-cut.
 
 Unknown arguments go to the run (PETSc options). The ratio is the largest per-rank peak of
 the second file over that of the first.
@@ -68,16 +73,40 @@ dynamic = "off"
 """
 
 
+#: what --crack adds: a 2 m crack at 30 degrees in the middle, tension on top, one event
+CRACK = """
+[[cracks]]
+points = [[{cx0}, {cy0}], [{cx1}, {cy1}]]
+
+[[loads]]
+side = "top"
+traction = [0.0, 2.0e6]
+
+[fracture]
+method = "interaction_integral"
+growth_length = 0.5
+max_events = 1
+"""
+CRACK_STRENGTH = "tensile_strength = 1.0e3\n"
+
+
 def parse_count(text: str) -> int:
     text = text.strip().lower()
     scale = {"k": 1_000, "m": 1_000_000}.get(text[-1:], 1)
     return int(float(text.rstrip("km")) * scale)
 
 
-def column_scene(pieces: int) -> str:
+def column_scene(pieces: int, crack: bool = False) -> str:
     h = float(np.sqrt(4.0 * WIDTH * HEIGHT / pieces / SQRT3))
     x0, y0 = OFFSET
-    return SCENE.format(h=h, x0=x0, y0=y0, x1=x0 + WIDTH, y1=y0 + HEIGHT)
+    text = SCENE.format(h=h, x0=x0, y0=y0, x1=x0 + WIDTH, y1=y0 + HEIGHT)
+    if not crack:
+        return text
+    c = np.array([x0 + 0.5 * WIDTH, y0 + 0.5 * HEIGHT])
+    d = np.array([np.cos(np.radians(30.0)), np.sin(np.radians(30.0))])
+    (cx0, cy0), (cx1, cy1) = c - d, c + d
+    text = text.replace("unit_weight = 20e3\n", "unit_weight = 20e3\n" + CRACK_STRENGTH)
+    return text + CRACK.format(cx0=cx0, cy0=cy0, cx1=cx1, cy1=cy1)
 
 
 def _status_kib(key: str) -> int:
@@ -132,7 +161,7 @@ class PhasePeaks:
         profiling.phase.__enter__, profiling.phase.__exit__ = __enter__, __exit__
 
 
-def run(pieces: int, petsc_args: list[str]) -> dict:
+def run(pieces: int, petsc_args: list[str], crack: bool = False) -> dict:
     import petsc4py
     petsc4py.init([sys.argv[0]] + petsc_args)   # before pmm imports PETSc: the options hold
     from mpi4py import MPI
@@ -143,7 +172,7 @@ def run(pieces: int, petsc_args: list[str]) -> dict:
     try:
         scene = tmp / "column.toml"
         if comm.rank == 0:
-            scene.write_text(column_scene(pieces))
+            scene.write_text(column_scene(pieces, crack))
         comm.barrier()
         from pmm import cli
 
@@ -157,7 +186,8 @@ def run(pieces: int, petsc_args: list[str]) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)
     mine = {"peak": peaks.overall, "phases": peaks.peak, "start": peaks.start}
     ranks = comm.allgather(mine)
-    return {"pieces_target": pieces, "ranks": comm.size, "status": status,
+    return {"pieces_target": pieces, "ranks": comm.size, "status": status, "crack": crack,
+            "geometry": summary.get("geometry"), "events": len(summary.get("events", [])),
             "mesh": summary.get("mesh"), "run_status": summary.get("status"),
             "static": summary.get("static"), "timings": summary.get("timings"),
             "petsc": " ".join(petsc_args), "per_rank": ranks}
@@ -165,8 +195,9 @@ def run(pieces: int, petsc_args: list[str]) -> dict:
 
 def report(r: dict) -> None:
     mesh = r["mesh"] or {}
-    print(f"column: {mesh.get('elements')} pieces, {mesh.get('covers')} covers, "
+    print(f"column{' with a crack' if r.get('crack') else ''}: {mesh.get('elements')} pieces, {mesh.get('covers')} covers, "
           f"{mesh.get('dofs')} unknowns on {r['ranks']} rank(s); run {r['run_status']}; "
+          f"geometry {r.get('geometry')}; events {r.get('events')}; "
           f"options: {r['petsc'] or '(defaults)'}")
     phases = sorted({k for pr in r["per_rank"] for k in pr["phases"]},
                     key=lambda k: ["setup", "geometry", "assembly", "solve", "output"].index(k)
@@ -199,11 +230,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--json", type=Path, help="also write the result here (rank 0)")
     ap.add_argument("--compare", type=Path, nargs=2, metavar=("ONE", "TWO"),
                     help="print the ratio of two --json results and stop")
+    ap.add_argument("--crack", action="store_true",
+                    help="the column with a crack that grows once (contact, tips, a re-cut)")
     args, petsc_args = ap.parse_known_args(argv)
     if args.compare:
         compare(*args.compare)
         return 0
-    r = run(parse_count(args.pieces), petsc_args)
+    r = run(parse_count(args.pieces), petsc_args, args.crack)
     from mpi4py import MPI
     if MPI.COMM_WORLD.rank == 0:
         report(r)

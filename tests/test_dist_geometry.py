@@ -107,3 +107,68 @@ def test_a_run_of_pieces_keeps_its_rings():
     piece, xy = whole.edges(only_cut=False, of=np.arange(q0, q1))
     rpiece, rxy = run.edges(only_cut=False)
     assert np.array_equal(rpiece + q0, piece) and np.array_equal(rxy, xy)
+
+
+def _cracked_slope():
+    bodies, origin = _slope_and_block()
+    cracks = [np.array([[6.0, 12.0], [7.1, 9.2], [7.3, 6.4]]),     # from the crest, down
+              np.array([[15.0, 1.0], [17.5, 2.2]])]                  # inside the toe
+    return bodies, origin, cracks
+
+
+@pytest.mark.parametrize("size", [2, 3])
+def test_windows_with_cracks_and_their_recut_give_the_whole_build(size):
+    """Cut with the cracks, then re-cut after a crack grows, window by window (recut and
+    update_covers on each window's own table): the windows' pieces are the whole re-cut's bit
+    for bit and their covers, numbered by the scan, its numbering."""
+    from pmm.geometry.covers import update_covers
+    from pmm.geometry.pieces import piece_subset, recut
+    bodies, origin, cracks = _cracked_slope()
+    grid = grid_covering((0, 0, 25, 12), 0.5, origin)
+    new = np.array([[7.3, 6.4], [7.6, 3.9]])                       # crosses the ranks' rows
+    grown = [np.vstack([cracks[0], new[1:]]), cracks[1]]
+    whole = build_pieces(grid, bodies, cracks)
+    whole, affected, splice = recut(grid, whole, bodies, grown, [new])
+    covers, _ = update_covers(grid, whole, build_covers(grid, build_pieces(grid, bodies, cracks)),
+                              splice, affected)
+    rows = row_split(np.ones(grid.ny - 1), size)
+    rows[-1] = grid.ny
+    offset = recut_somewhere = 0
+    for r in range(size):
+        w = window(grid, int(rows[r]), int(rows[r + 1]), HALO)
+        p = build_pieces(grid, bodies, cracks, strips=(w.s0, w.s1))
+        p2, aff, spl = recut(grid, p, bodies, grown, [new], strips=(w.s0, w.s1))
+        strip = (aff // 2) // (grid.nx - 1)
+        assert np.all((strip >= w.s0) & (strip < w.s1))
+        recut_somewhere += len(aff)
+        c2, _ = update_covers(grid, p2, build_covers(grid, p), spl, aff)
+        at = _place(whole.tri, p2.tri)
+        for key in ("tri", "area", "centroid", "cut", "body"):
+            assert np.array_equal(getattr(whole, key)[at], getattr(p2, key)), key
+        assert np.array_equal(piece_subset(whole, at).ring_xy, p2.ring_xy)
+        wc = window_covers(grid, c2, w)
+        pc = wc.global_ids(offset)[wc.local.piece_covers]
+        known = pc >= 0
+        assert np.array_equal(pc[known], covers.piece_covers[at][known])
+        offset += wc.n_owned
+    assert offset == covers.n and recut_somewhere >= len(affected)
+
+
+def test_a_subset_of_pieces_and_their_concatenation_keep_the_rings():
+    from pmm.geometry.pieces import concat_pieces, piece_subset
+    bodies, origin, cracks = _cracked_slope()
+    grid = grid_covering((0, 0, 25, 12), 0.5, origin)
+    whole = build_pieces(grid, bodies, cracks)
+    ids = np.flatnonzero(whole.cut)[::3]
+    a, b = ids[:len(ids) // 2], ids[len(ids) // 2:]
+    joined = concat_pieces([piece_subset(whole, a), piece_subset(whole, b)], grid)
+    sub = piece_subset(whole, ids)
+    for key in ("tri", "area", "centroid", "cut", "nodes", "ring_xy", "ring_start",
+                "ring_piece", "ring_outer"):
+        assert np.array_equal(getattr(joined, key), getattr(sub, key)), key
+    pts, off = whole.outer_rings()
+    spts, soff = sub.outer_rings()
+    assert np.array_equal(spts, np.concatenate([pts[off[i]:off[i + 1]] for i in ids]))
+    piece, xy = whole.edges(only_cut=True, of=ids)
+    spiece, sxy = sub.edges(only_cut=True)
+    assert np.array_equal(ids[spiece], piece) and np.array_equal(sxy, xy)
