@@ -40,8 +40,9 @@ class Discretization:
     # (k, 2) ghost-penalty pairs (weak piece, neighbour): see pmm.fem.ghost
     weak_cover: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))   # (ncovers,)
     # set when the geometry is shared over the ranks (pmm.parallel.geometry): then ``pieces``
-    # are this rank's window, ``covers.piece_covers`` hold global cover ids (-1 in the outer
-    # halo) and ``covers.node`` every cover's node
+    # are this rank's window (with contact, and the face pieces from afar before and after
+    # it, in triangle order), ``covers.piece_covers`` hold global cover ids and
+    # ``covers.node`` every cover's node; ``event`` is None (the system is assembled anew)
     split: object | None = None
 
     @property

@@ -172,3 +172,71 @@ def test_a_subset_of_pieces_and_their_concatenation_keep_the_rings():
     piece, xy = whole.edges(only_cut=True, of=ids)
     spiece, sxy = sub.edges(only_cut=True)
     assert np.array_equal(ids[spiece], piece) and np.array_equal(sxy, xy)
+
+
+WET_CRACK = """
+[scene]
+name = "wet"
+gravity = 9.81
+[mesh]
+size = 0.2
+origin = [0.013, 0.021]
+[material]
+young = 1.0e7
+poisson = 0.3
+unit_weight = 2.0e4
+tensile_strength = 1.0e3
+[domain]
+boundary = [[0, 0], [6, 0], [6, 6], [0, 6]]
+[[cracks]]
+points = [[3.1, 6.0], [3.1, 4.6]]
+[water]
+level = 6.0
+[joints]
+friction_angle = 30.0
+[[supports]]
+side = "bottom"
+fix = "xy"
+[[probes]]
+name = "mouth"
+point = [2.95, 5.9]
+[[probes]]
+name = "low"
+point = [4.5, 1.0]
+[fracture]
+method = "sampled_stress"
+r0 = 0.3
+growth_length = 1.0
+max_events = 2
+[analysis]
+dynamic = "off"
+"""
+
+
+def test_a_growing_wet_crack_in_contact_on_two_ranks_gives_one_rank_run(tmp_path):
+    """The command line on 1 and 2 ranks: a water-filled crack in contact grows twice, across
+    the ranks' rows; on 2 ranks the geometry is shared (windows), and the events, tips,
+    contact states, probes and counts are one rank's."""
+    import json
+
+    from runner import run_cli
+    scene = tmp_path / "wet.toml"
+    scene.write_text(WET_CRACK)
+    runs = {}
+    for ranks in (1, 2):
+        out = tmp_path / f"out{ranks}"
+        r = run_cli([str(scene), "--out", str(out), "--quiet"], tmp_path, ranks=ranks)
+        assert r.returncode == 0, r.stderr
+        runs[ranks] = json.loads((out / "summary.json").read_text())
+    one, two = runs[1], runs[2]
+    assert one["geometry"] == "whole" and two["geometry"] == "windows"
+    assert one["mesh"] == two["mesh"] and one["static"] == two["static"]
+    assert one["contact"] == two["contact"] and len(one["events"]) == 2
+    for a, b in zip(one["events"], two["events"]):
+        np.testing.assert_allclose(a["to"], b["to"], rtol=0, atol=1e-9)
+        assert a["K_I"] == pytest.approx(b["K_I"], rel=1e-8)
+    assert [t["grows"] for t in one["tips"]] == [t["grows"] for t in two["tips"]]
+    for name in ("mouth", "low"):
+        for a, b in zip(one["probes"][name], two["probes"][name], strict=True):
+            scale = np.abs(a["stress"]).max()
+            np.testing.assert_allclose(a["stress"], b["stress"], rtol=0, atol=1e-8 * scale)

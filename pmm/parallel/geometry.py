@@ -1,15 +1,20 @@
 """Geometry over the ranks: each rank cuts only its window of the grid (pmm.geometry.window).
 
 The node rows are split into contiguous ranges of about equal material (the bodies' width
-along each row); rank r cuts its strips and a halo, finds their covers, and numbers them by an
-exclusive scan of the owned cover counts, so the numbering is the one a single rank gives. What
-needs the whole material is found by small collectives, never by building it: the parts
-(pieces joined through shared covers) from each rank's local components joined through the
-covers the windows share, the covers' nodes and weak flags (one number per cover), and the
-global counts.
+along each row); rank r cuts its strips and a halo, with the cracks (every rank knows every
+crack: they are few and 1-D), finds their covers, and numbers them by an exclusive scan of the
+owned cover counts, so the numbering is the one a single rank gives. After a growth event each
+rank re-cuts only its window's triangles near the new segments (``recut_window``). What needs
+the whole material is found by small collectives, never by building it: the parts (pieces
+joined through shared covers) from each rank's local components joined through the covers the
+windows share, the covers' nodes and weak flags (one number per cover), and the global
+counts. What needs pieces anywhere gets only those: a crack tip's surroundings
+(``gather_pieces``, for the criterion) and, with contact, the pieces along the crack faces and
+body interfaces (``with_contact_pieces``), which every rank then holds.
 
 Still replicated (one entry per cover, on every rank): the covers' math nodes, their parts and
-weak flags, the layout's cover maps. The pieces, their rings, edges and covers are not.
+weak flags, the layout's cover maps; with contact, the face and interface pieces and so the
+contact points. The bulk of the pieces, their rings, edges and covers is not.
 """
 
 from __future__ import annotations
@@ -126,15 +131,12 @@ def recut_window(grid: Grid, split: Split, bodies: list[shapely.Polygon],
     pieces, affected, splice = recut(grid, split.window_pieces, bodies, cracks, new_segments,
                                      strips=(win.s0, win.s1))
     covers, change = update_covers(grid, pieces, split.window_covers, splice, affected)
-    strip = strip_of(grid, affected)
-    mine = (strip >= win.r0) & (strip < win.r1)
-    low = node_rows(grid, pieces.nodes[splice.added()].min(axis=1)) if len(affected) else []
-    mine_p = (np.asarray(low) >= win.r0) & (np.asarray(low) < win.r1)
-    c_row = node_rows(grid, covers.node[change.refound])
-    mine_c = (c_row >= win.r0) & (c_row < win.r1)
-    stats = dict(zip(("triangles_recut", "pieces_recut", "covers_refound"),
-                     (int(v) for v in split.sum(np.array([mine.sum(), mine_p.sum(),
-                                                          mine_c.sum()])))))
+    # a triangle's pieces are owned where its strip (its lowest node's row) is
+    on_owned = lambda rows: int(np.count_nonzero((rows >= win.r0) & (rows < win.r1)))  # noqa: E731
+    counts = split.sum(np.array([on_owned(strip_of(grid, affected)),
+                                 on_owned(strip_of(grid, pieces.tri[splice.added()])),
+                                 on_owned(node_rows(grid, covers.node[change.refound]))]))
+    stats = dict(zip(("triangles_recut", "pieces_recut", "covers_refound"), map(int, counts)))
     pieces, covers, new = _shared(grid, split.comm, win, pieces, covers)
     return pieces, covers, replace(new, contact=split.contact), stats
 
