@@ -45,7 +45,7 @@ def check_geometry(full, shared) -> np.ndarray:
     split = shared.split
     assert split is not None and split.n_pieces == len(full.pieces)
     assert MPI.allreduce(len(split.owned)) == len(full.pieces)
-    assert len(shared.pieces) < len(full.pieces)
+    assert MPI.allreduce(int(len(shared.pieces) < len(full.pieces)), op=max) == 1
     at = place(full, shared)
     for key in ("tri", "area", "centroid", "cut", "body"):
         assert np.array_equal(getattr(full.pieces, key)[at], getattr(shared.pieces, key)), key
@@ -170,5 +170,5 @@ def test_two_bodies_in_contact_equal_one_rank():
     check_contact_points(problem, full, shared, at)
     ser = solve_with_contact(problem, full, PETSc.COMM_SELF, law, 30)
     par = solve_with_contact(problem, shared, PETSc.COMM_WORLD, law, 30)
-    assert held_from_afar(shared) > 0 and np.array_equal(ser.state, par.state)
+    assert MPI.allreduce(held_from_afar(shared)) > 0 and np.array_equal(ser.state, par.state)
     close(par.solution.all_cover_u, ser.solution.all_cover_u)
