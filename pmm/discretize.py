@@ -42,7 +42,8 @@ class Discretization:
     # set when the geometry is shared over the ranks (pmm.parallel.geometry): then ``pieces``
     # are this rank's window (with contact, and the face pieces from afar before and after
     # it, in triangle order), ``covers.piece_covers`` hold global cover ids and
-    # ``covers.node`` every cover's node; ``event`` is None (the system is assembled anew)
+    # ``covers.node`` every cover's node; ``event`` is in the global numbering, its star's
+    # pieces the rank's
     split: object | None = None
 
     @property
@@ -99,12 +100,34 @@ def _distributed_again(problem: Problem, old: Discretization,
                        new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
     """``rediscretize`` of a shared discretization: each rank re-cuts its window's triangles
     near the new segments (pmm.parallel.geometry.recut_window); the edges, weak flags and
-    ghost-penalty pairs of the window are found again."""
-    from .parallel.geometry import recut_window
+    ghost-penalty pairs of the window are found again. The ``event`` says what changed in the
+    global numbering, for patching the distributed system."""
+    from .parallel.geometry import recut_window, table_ids
+    segments = [np.asarray(s, float) for s in new_segments]
     pieces, covers, split, stats = recut_window(
-        old.grid, old.split, problem.bodies, [c.points for c in problem.cracks],
-        [np.asarray(s, float) for s in new_segments])
-    return _window_edges(problem, old.grid, pieces, covers, split), stats
+        old.grid, old.split, problem.bodies, [c.points for c in problem.cracks], segments)
+    disc = _window_edges(problem, old.grid, pieces, covers, split)
+    change = split.change
+    star = table_ids(disc.pieces, split.window_pieces, change.star)
+    # the re-cut triangles are among those near the segments
+    kept = _carried_edges_kept(old, disc, triangles_near(old.grid,
+                                                         np.asarray(segments).reshape(-1, 2, 2)))
+    event = Event(CoverChange(change.old_to_new, change.refound, star), kept)
+    return replace(disc, event=event, split=replace(disc.split, change=None)), stats
+
+
+def _carried_edges_kept(old: Discretization, new: Discretization, near: np.ndarray) -> bool:
+    """Whether every owned piece away from the re-cut triangles ``near`` kept its supported,
+    loaded and crack-face edges (over the ranks): then a patch of the system is exact."""
+    def away(disc: Discretization, edges: Edges) -> np.ndarray:
+        own = np.zeros(len(disc.pieces), dtype=bool)
+        own[disc.split.owned] = True
+        sel = own[edges.piece] & ~np.isin(disc.pieces.tri[edges.piece], near)
+        return edges.xy[sel]
+    same = all(np.array_equal(away(old, a), away(new, b))
+               for a, b in zip(old.supports + old.loads + [old.faces],
+                               new.supports + new.loads + [new.faces]))
+    return new.split.sum(int(not same)) == 0
 
 
 def _window_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers,
@@ -141,8 +164,8 @@ def rediscretize(problem: Problem, old: Discretization,
     Equal to ``discretize(problem)``; also says how much was redone.
 
     A discretization shared over the ranks is cut again window by window
-    (pmm.parallel.geometry.recut_window) and has no ``event``: the distributed system is then
-    assembled anew."""
+    (pmm.parallel.geometry.recut_window); its ``event`` is in the global numbering, so the
+    distributed system is patched as after a one-rank event."""
     if old.split is not None:
         return _distributed_again(problem, old, new_segments)
     pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,

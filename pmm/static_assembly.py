@@ -126,8 +126,9 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     g_owner, g_cov = _ghost_couplings(disc)
     c_owner, c_cov = couplings if couplings is not None else (g_owner[:0], g_cov[:0])
     all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
+    bounds = None if disc.split is None else disc.split.bounds
     layout = build_layout(pc, n, comm.rank, comm.size,
-                          all_couplings if len(all_couplings[0]) else None)
+                          all_couplings if len(all_couplings[0]) else None, bounds=bounds)
     t1 = time.perf_counter()
     ghosted = _ghost_changes(previous, change.old_to_new, g_cov)
     redo = np.union1d(change.refound, ghosted)
@@ -157,7 +158,7 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     dist.rows = patch_rows(rows, event_change(
         change.old_to_new, n, change.refound, redo,
         [(pc[contrib.k_piece], contrib.K), (g_cov[on_redo], ghost_K)],
-        pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm)
+        pc[contrib.f_piece], contrib.f, band, c_cov, old_room[old_room >= 0]), comm, bounds)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()

@@ -227,9 +227,6 @@ class StaticStage:
         pairs = couplings(points, disc) if points is not None else None
         if not self.bulk_current:      # else only the water rose: the bulk system stands
             previous = self.bulk
-            if previous is not None and self.bulk_disc is not disc and disc.event is None:
-                previous.destroy()      # nothing to patch it from (a shared geometry's event):
-                previous = self.bulk = None     # freed before the new one is assembled
             # patched only across an event: on the same discretization the face loads changed
             self.bulk = (assemble_static(problem, disc, world, self.law is None, pairs)
                          if previous is None or self.bulk_disc is disc else

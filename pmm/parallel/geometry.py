@@ -26,7 +26,7 @@ import shapely
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..geometry.covers import Covers, build_covers, update_covers
+from ..geometry.covers import CoverChange, Covers, build_covers, update_covers
 from ..geometry.fragments import Fragment, fragments_of
 from ..geometry.grid import Grid
 from ..geometry.pieces import (Pieces, build_pieces, concat_pieces, piece_range, piece_subset,
@@ -54,6 +54,8 @@ class Split:
     window_pieces: Pieces | None = None   # the whole window's table (outer halo strips too)
     window_covers: Covers | None = None   # and its covers (local numbering), for a re-cut
     contact: bool = False        # the pieces contact needs from anywhere are added
+    change: object | None = None  # after a re-cut: the covers' CoverChange, global ids (its
+    # star in the window's own table)
 
     @property
     def owned(self) -> np.ndarray:
@@ -137,8 +139,38 @@ def recut_window(grid: Grid, split: Split, bodies: list[shapely.Polygon],
                                  on_owned(strip_of(grid, pieces.tri[splice.added()])),
                                  on_owned(node_rows(grid, covers.node[change.refound]))]))
     stats = dict(zip(("triangles_recut", "pieces_recut", "covers_refound"), map(int, counts)))
+    old_wc = window_covers(grid, split.window_covers, win)
     pieces, covers, new = _shared(grid, split.comm, win, pieces, covers)
-    return pieces, covers, replace(new, contact=split.contact), stats
+    return pieces, covers, replace(new, contact=split.contact, change=_global_change(
+        grid, split, old_wc, new, change)), stats
+
+
+def _global_change(grid: Grid, old: Split, old_wc, new: Split, change) -> CoverChange:
+    """The event's CoverChange in the global numbering (old_to_new and the re-found covers
+    gathered from each rank's owned ones; a re-found cover stays on its node's row, so with
+    its owner), with the star's pieces as ids of the window's own table (``window_star``)."""
+    comm = old.comm
+    new_wc = window_covers(grid, new.window_covers, new.win)
+    new_offset = int(new.bounds[comm.rank])
+    to_global = lambda local: np.where(local >= 0, new_offset + local - new_wc.first, -1)  # noqa: E731
+    o2n = to_global(change.old_to_new[old_wc.owned])
+    refound = change.refound[(change.refound >= new_wc.first)
+                             & (change.refound < new_wc.first + new_wc.n_owned)]
+    return CoverChange(_allgather_concat(comm, o2n.astype(np.int64)),
+                       _allgather_concat(comm, to_global(refound).astype(np.int64)),
+                       change.star)
+
+
+def table_ids(table: Pieces, window_pieces: Pieces, ids: np.ndarray) -> np.ndarray:
+    """The ids in a rank's table (the window less its outer halo strips, with contact's
+    pieces from afar around it) of window pieces ``ids`` (ascending), those the table holds:
+    both are in triangle order and hold every piece of a triangle they hold."""
+    ids = np.asarray(ids, dtype=np.int64)
+    tri = window_pieces.tri[ids]
+    held = np.isin(tri, table.tri)
+    ids, tri = ids[held], tri[held]
+    return (np.searchsorted(table.tri, tri)
+            + ids - np.searchsorted(window_pieces.tri, tri))
 
 
 def _shared(grid: Grid, comm, win: Window, pieces: Pieces,

@@ -179,8 +179,10 @@ def _migrate(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray,
     return own, [g for g in got if g is not None]
 
 
-def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRows:
-    """This rank's owned rows after the event (new numbering, new ranges).
+def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
+               bounds: np.ndarray | None = None) -> OwnedRows:
+    """This rank's owned rows after the event (new numbering, new ranges: ``bounds``, the
+    ranks' cover ranges of a geometry shared over them, else equal ranges).
 
     Rows further than the band from the ranges' ends and from the covers found again hold only
     diagonal-block entries whose columns all shift with their row: they are copied in a few
@@ -189,7 +191,7 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm) -> OwnedRo
     mpi = comm.tompi4py()
     N, N_old = change.n_covers, len(change.old_to_new)
     o2n = change.old_to_new
-    bounds = cover_ranges(N, mpi.size)
+    bounds = cover_ranges(N, mpi.size) if bounds is None else np.asarray(bounds)
     lo, hi = int(bounds[mpi.rank]), int(bounds[mpi.rank + 1])
     m = hi - lo
     (s0, s1), received = _migrate(old, o2n, bounds, mpi)

@@ -1,7 +1,8 @@
 """Run with mpirun -n 2: geometry over the ranks with cracks, growth and contact. Each rank cuts
 its window of the grid with the cracks; after an event it re-cuts only its window's triangles
-near the new segment. The windows' pieces, covers, crack faces and contact points are one
-rank's (the pieces bit for bit, the covers numbered alike, the contact points in one rank's
+near the new segment, and the event says what changed in the global numbering, so the
+distributed system is patched. The windows' pieces, covers, crack faces and contact points are
+one rank's (the pieces bit for bit, the covers numbered alike, the contact points in one rank's
 order), the tips judged on their gathered surroundings are one rank's bit for bit on the same
 cover values, and the solutions equal one rank's to round-off."""
 
@@ -111,8 +112,16 @@ def test_open_crack_growth_windows_equal_one_rank():
             problem, seg = tpe.grown(problem, to)
             full, s_stats = rediscretize(problem, full, [seg])
             shared, p_stats = rediscretize(problem, shared, [seg])
-            assert shared.event is None and p_stats == s_stats
+            assert p_stats == s_stats
         at = check_geometry(full, shared)
+        if to is not None:      # the event in the global numbering is one rank's
+            ev, fev = shared.event.covers, full.event.covers
+            assert shared.event.edges_kept and full.event.edges_kept
+            assert np.array_equal(ev.old_to_new, fev.old_to_new)
+            assert np.array_equal(ev.refound, fev.refound)
+            # the star's pieces the rank holds whole (all three covers known) are one rank's
+            assert set(at[ev.star]) <= set(fev.star)
+            assert set(fev.star) & set(at[shared.split.owned]) <= set(at[ev.star])
         ser = solve_static(problem, full, PETSc.COMM_SELF, gather_all=True)
         par = solve_static(problem, shared, PETSc.COMM_WORLD, gather_all=True)
         close(par.all_cover_u, ser.all_cover_u)
@@ -172,3 +181,44 @@ def test_two_bodies_in_contact_equal_one_rank():
     par = solve_with_contact(problem, shared, PETSc.COMM_WORLD, law, 30)
     assert MPI.allreduce(held_from_afar(shared)) > 0 and np.array_equal(ser.state, par.state)
     close(par.solution.all_cover_u, ser.solution.all_cover_u)
+
+
+@two_ranks
+@pytest.mark.parametrize("case", ["open", "contact"])
+def test_an_event_patches_the_system_on_shared_geometry(case):
+    """After an event on the shared geometry the distributed system is patched (the event
+    says what changed in the global numbering), and equals a full assembly's; the solution
+    equals one rank's."""
+    from pmm.contact.iteration import couplings
+    from pmm.static_assembly import assemble_static, reassemble_static
+    apply_solver_options({})
+    contact = case == "contact"
+    problem, path = ((tpe.pressed_block(), tpe.BLOCK_PATH) if contact else
+                     (tpe.pulled_plate(), tpe.PLATE_PATH))
+    law = joint_law(1e7, 0.2, 0.0, 40.0, 0.0, 0.0)
+    world = PETSc.COMM_WORLD
+    shared = discretize(problem, MPI, contact=contact)
+    pairs = couplings(contact_points(problem, shared), shared) if contact else None
+    bulk = assemble_static(problem, shared, world, not contact, pairs)
+    for to in path:
+        problem, seg = tpe.grown(problem, to)
+        shared, _ = rediscretize(problem, shared, [seg])
+        assert shared.event is not None and shared.event.edges_kept
+        pairs = couplings(contact_points(problem, shared), shared) if contact else None
+        patched = reassemble_static(problem, shared, bulk, world, pairs)
+        full = assemble_static(problem, shared, world, not contact, pairs)
+        assert patched.timings["reused"]
+        dA, db = tpe.differences(patched, full, shared.covers.n)
+        assert dA <= 1e-12 and db <= 1e-12
+        bulk.destroy()
+        full.destroy()
+        bulk = patched
+        whole = discretize(problem)
+        if contact:
+            par = solve_with_contact(problem, shared, world, law, 30, assembly=bulk).solution
+            ser = solve_with_contact(problem, whole, PETSc.COMM_SELF, law, 30).solution
+        else:
+            par = solve_static(problem, shared, world, gather_all=True, assembly=bulk)
+            ser = solve_static(problem, whole, PETSc.COMM_SELF, gather_all=True)
+        close(par.all_cover_u, ser.all_cover_u, 1e-9)
+    bulk.destroy()
