@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -40,8 +40,10 @@ class Discretization:
     # (k, 2) ghost-penalty pairs (weak piece, neighbour): see pmm.fem.ghost
     weak_cover: np.ndarray = field(default_factory=lambda: np.zeros(0, bool))   # (ncovers,)
     # set when the geometry is shared over the ranks (pmm.parallel.geometry): then ``pieces``
-    # are this rank's window, ``covers.piece_covers`` hold global cover ids (-1 in the outer
-    # halo) and ``covers.node`` every cover's node
+    # are this rank's window (with contact, and the face pieces from afar before and after
+    # it, in triangle order), ``covers.piece_covers`` hold global cover ids and
+    # ``covers.node`` every cover's node; ``event`` is in the global numbering, its star's
+    # pieces the rank's
     split: object | None = None
 
     @property
@@ -71,29 +73,81 @@ def boundary_tolerance(problem: Problem) -> float:
                        abs(ymax), problem.h)
 
 
-def discretize(problem: Problem, comm=None) -> Discretization:
+def discretize(problem: Problem, comm=None, contact: bool = False) -> Discretization:
     """Cut the grid by the bodies and cracks, find the covers and the loaded edges.
 
-    With ``comm`` (mpi4py) of more than one rank and a problem without cracks, each rank cuts
-    only its window of the grid (pmm.parallel.geometry); the covers keep the numbering one rank
-    gives. With cracks every rank builds the whole geometry: the tips' surroundings, the
-    growth events and contact need pieces anywhere."""
+    With ``comm`` (mpi4py) of more than one rank, each rank cuts only its window of the grid
+    (pmm.parallel.geometry), cracks included (every rank knows every crack); the covers keep
+    the numbering one rank gives. What needs pieces anywhere gathers them: the tips'
+    surroundings (pmm.fracture.tips) and, with ``contact``, the pieces along the cracks and
+    between bodies (pmm.parallel.geometry.with_contact_pieces), which every rank then holds."""
     grid = grid_covering(problem.bounds, problem.h, problem.origin)
-    if comm is not None and comm.size > 1 and not problem.cracks:
-        return _distributed(problem, grid, comm)
+    if comm is not None and comm.size > 1:
+        return _distributed(problem, grid, comm, contact)
     pieces = build_pieces(grid, problem.bodies, [c.points for c in problem.cracks])
     return _with_edges(problem, grid, pieces, build_covers(grid, pieces))
 
 
-def _distributed(problem: Problem, grid: Grid, comm) -> Discretization:
-    """The rank's window of the discretization (no cracks, so no crack faces)."""
-    from .parallel.geometry import distributed_geometry, weak_flags
-    pieces, covers, split = distributed_geometry(grid, problem.bodies, comm)
+def _distributed(problem: Problem, grid: Grid, comm, contact: bool) -> Discretization:
+    """The rank's window of the discretization, with the crack faces of its pieces."""
+    from .parallel.geometry import distributed_geometry
+    cracks = [c.points for c in problem.cracks]
+    pieces, covers, split = distributed_geometry(grid, problem.bodies, comm, cracks)
+    return _window_edges(problem, grid, pieces, covers, replace(split, contact=contact))
+
+
+def _distributed_again(problem: Problem, old: Discretization,
+                       new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
+    """``rediscretize`` of a shared discretization: each rank re-cuts its window's triangles
+    near the new segments (pmm.parallel.geometry.recut_window); the edges, weak flags and
+    ghost-penalty pairs of the window are found again. The ``event`` says what changed in the
+    global numbering, for patching the distributed system."""
+    from .parallel.geometry import recut_window, table_ids
+    segments = [np.asarray(s, float) for s in new_segments]
+    pieces, covers, split, stats = recut_window(
+        old.grid, old.split, problem.bodies, [c.points for c in problem.cracks], segments)
+    disc = _window_edges(problem, old.grid, pieces, covers, split)
+    change = split.change
+    star = table_ids(disc.pieces, split.window_pieces, change.star)
+    # the re-cut triangles are among those near the segments
+    kept = _carried_edges_kept(old, disc, triangles_near(old.grid,
+                                                         np.asarray(segments).reshape(-1, 2, 2)))
+    event = Event(CoverChange(change.old_to_new, change.refound, star), kept)
+    return replace(disc, event=event, split=replace(disc.split, change=None)), stats
+
+
+def _carried_edges_kept(old: Discretization, new: Discretization, near: np.ndarray) -> bool:
+    """Whether every owned piece away from the re-cut triangles ``near`` kept its supported,
+    loaded and crack-face edges (over the ranks): then a patch of the system is exact."""
+    def away(disc: Discretization, edges: Edges) -> np.ndarray:
+        own = np.zeros(len(disc.pieces), dtype=bool)
+        own[disc.split.owned] = True
+        sel = own[edges.piece] & ~np.isin(disc.pieces.tri[edges.piece], near)
+        return edges.xy[sel]
+    same = all(np.array_equal(away(old, a), away(new, b))
+               for a, b in zip(old.supports + old.loads + [old.faces],
+                               new.supports + new.loads + [new.faces]))
+    return new.split.sum(int(not same)) == 0
+
+
+def _window_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers,
+                  split) -> Discretization:
+    """The supported, loaded and crack-face edges, weak flags and ghost-penalty pairs of a
+    rank's window (pmm.parallel.geometry)."""
+    from .parallel.geometry import weak_flags, with_contact_pieces
+    comm = split.comm
+    cracks = [c.points for c in problem.cracks]
     edges = cut_edges(pieces)
+    if split.contact and (cracks or len(problem.bodies) > 1):
+        # what contact searches: the faces' pieces, or every cut piece between bodies
+        face = (np.flatnonzero(pieces.cut) if len(problem.bodies) > 1 else
+                np.unique(crack_faces(edges, cracks, problem.h)[0].piece))
+        pieces, covers, split = with_contact_pieces(grid, pieces, covers, split, face)
+        edges = cut_edges(pieces)
     tol = boundary_tolerance(problem)
     supports = [clip_to_segments(edges, pieces.body, d.segments, tol) for d in problem.dirichlet]
     loads = [clip_to_segments(edges, pieces.body, n.segments, tol) for n in problem.neumann]
-    faces, face_crack = crack_faces(edges, [], problem.h)
+    faces, face_crack = crack_faces(edges, cracks, problem.h)
     # weak covers: the owned ones' flags (their stars are in the window), shared
     lo, hi = int(split.bounds[comm.rank]), int(split.bounds[comm.rank + 1])
     local_weak = _owned_weak(grid, pieces, covers.piece_covers, lo, hi)
@@ -107,7 +161,13 @@ def rediscretize(problem: Problem, old: Discretization,
                  new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
     """The discretization after cracks grew by ``new_segments`` (each (2, 2)): only the
     triangles they touch are re-cut and only the covers of those triangles' nodes re-found.
-    Equal to ``discretize(problem)``; also says how much was redone."""
+    Equal to ``discretize(problem)``; also says how much was redone.
+
+    A discretization shared over the ranks is cut again window by window
+    (pmm.parallel.geometry.recut_window); its ``event`` is in the global numbering, so the
+    distributed system is patched as after a one-rank event."""
+    if old.split is not None:
+        return _distributed_again(problem, old, new_segments)
     pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,
                                      [c.points for c in problem.cracks], new_segments)
     covers, change = update_covers(old.grid, pieces, old.covers, splice, affected)

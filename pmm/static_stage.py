@@ -182,10 +182,11 @@ class StaticStage:
         self.bulk_current = False
         t0 = time.perf_counter()
         if self.disc is None:
-            # without contact the geometry may be shared over the ranks (no cracks: it never
-            # changes); contact searches pieces anywhere
-            self.disc = discretize(self.problem, self.comm if self.law is None else None)
+            # the geometry is shared over the ranks (each cuts its window, cracks and growth
+            # included); with contact every rank also holds the pieces along the faces
+            self.disc = discretize(self.problem, self.comm, contact=self.law is not None)
             refuse_unsound(self.scene, self.problem, self.disc)
+            self._say_geometry()
         else:
             self.disc, redone = rediscretize(self.problem, self.disc, new_segments)
             logger.info("static step %d: re-cut %d triangle(s), re-found %d cover(s)", self.step,
@@ -199,6 +200,22 @@ class StaticStage:
                     disc.n_pieces, disc.covers.n, disc.n_dofs, parts)
         return parts
 
+    def _say_geometry(self) -> None:
+        """Which path the geometry took, in the log and summary.json ``geometry``."""
+        shared = self.disc.split is not None
+        how = "windows" if shared else "whole"
+        why = (f"each of {self.comm.size} ranks cuts its window of the grid"
+               + (" and holds the pieces along the crack faces and interfaces for contact"
+                  if shared and self.law is not None else "") if shared else "one rank")
+        logger.info("static stage: geometry %s: %s", how, why)
+        self.summary.update(geometry=how)
+
+    def _whole_geometry(self) -> None:
+        """A shared geometry that a crack path cut apart becomes the whole one on every rank
+        (the separated state is written from it and the dynamic stage runs on it); the state
+        handed over was carried onto the windows before (``_hand_over``)."""
+        self.disc = discretize(self.problem)
+
     @phase("output")
     def _stop_separated(self, parts: int) -> None:
         """A crack path cut a body apart: write the cut geometry (unsolved: the detached part
@@ -211,6 +228,8 @@ class StaticStage:
                 e["unstable"] = True
         self.summary.update(events=self.events)
         self._hand_over()
+        if self.disc.split is not None:
+            self._whole_geometry()
         self.outputs.write(float(self.step), self.problem, self.disc, None, carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
         found = separated_safety(self.scene, self.problem, self.disc,
@@ -249,7 +268,11 @@ class StaticStage:
         if self.stable is None:
             return
         disc, piece_u, step, level, before = self.stable
-        self.carried = carried_covers(disc, piece_u, self.disc)
+        if self.disc.split is not None:     # each rank carries onto its window, then gathered
+            from .parallel.geometry import carried_covers_shared
+            self.carried = carried_covers_shared(disc, piece_u, self.disc)
+        else:
+            self.carried = carried_covers(disc, piece_u, self.disc)
         run = self.events[before:]
         unstable = [before + k + 1 for k, e in enumerate(run) if e.get("unstable")]
         at = f" at water level {level:g} m" if level is not None else ""

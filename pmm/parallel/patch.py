@@ -229,8 +229,9 @@ def _raise_first(problems: list, failed: Exception | None) -> None:
 
 
 def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
-               in_place: bool = False) -> OwnedRows:
-    """This rank's owned rows after the event (new numbering, new ranges).
+               in_place: bool = False, bounds: np.ndarray | None = None) -> OwnedRows:
+    """This rank's owned rows after the event (new numbering, new ranges: ``bounds``, the
+    ranks' cover ranges of a geometry shared over them, else equal ranges).
 
     Rows further than the band from the ranges' ends and from the covers found again hold only
     diagonal-block entries whose columns all shift with their row: they are moved in a few
@@ -242,7 +243,8 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     (all rows before the event on one rank) cost nothing, the others are moved in memory.
     Otherwise new arrays are made, with spare room for the next events."""
     mpi = comm.tompi4py()
-    bounds = cover_ranges(change.n_covers, mpi.size)
+    bounds = (cover_ranges(change.n_covers, mpi.size) if bounds is None
+              else np.asarray(bounds))
     failed = None
     try:
         own, out = _departures(old, change.old_to_new, bounds, mpi.rank, mpi.size)
