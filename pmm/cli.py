@@ -66,6 +66,28 @@ class UsageError(Exception):
     pass
 
 
+#: the variables an MPI launcher sets to each process's rank (Open MPI, MPICH/Hydra and Intel
+#: MPI, PMIx, MVAPICH, Slurm's srun): read before MPI starts, to print once
+LAUNCHER_RANK_VARIABLES = ("OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK",
+                           "MV2_COMM_WORLD_RANK", "SLURM_PROCID")
+
+
+def launcher_rank() -> int:
+    """This process's rank as the MPI launcher set it (0 when not launched by one): what is
+    printed before MPI starts (usage errors, --help, --version) is printed by rank 0 only."""
+    for name in LAUNCHER_RANK_VARIABLES:
+        value = os.environ.get(name, "").strip()
+        if value.isdigit():
+            return int(value)
+    return 0
+
+
+def _say(text: str, stream=None) -> None:
+    """Print ``text`` (no newline added) on rank 0 of the launch only."""
+    if launcher_rank() == 0:
+        print(text, end="", file=stream or sys.stdout, flush=True)
+
+
 def split_petsc(argv: list[str]) -> tuple[list[str], list[str]]:
     """Separate PETSc options (single dash) from pmm's own arguments."""
     own: list[str] = []
@@ -240,18 +262,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args, petsc_args = parse_args(argv)
     except UsageError as err:
-        print(f"pmm: error: {err}\nusage: {USAGE}", file=sys.stderr)
+        _say(f"pmm: error: {err}\nusage: {USAGE}\n", sys.stderr)
         return 2
     if args.help:
-        print(HELP, end="")
+        _say(HELP)
         return 0
     if args.version:
         from . import __version__
-        print(f"pmm {__version__}")
+        _say(f"pmm {__version__}\n")
         return 0
     if args.scene_reference:
         from .reference import scene_reference
-        print(scene_reference(), end="")
+        _say(scene_reference())
         return 0
 
     import petsc4py
@@ -259,8 +281,8 @@ def main(argv: list[str] | None = None) -> int:
         petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
         from petsc4py import PETSc  # noqa: F401 - PETSc starts here and reads its options
     except Exception as err:  # noqa: BLE001 - PETSc has printed why; no collective yet
-        print(f"pmm: error: PETSc could not start with these options ({err}; its message is "
-              f"above)\nusage: {USAGE}", file=sys.stderr)
+        _say(f"pmm: error: PETSc could not start with these options ({err}; its message is "
+             f"above)\nusage: {USAGE}\n", sys.stderr)
         return 2
     from mpi4py import MPI
 

@@ -239,6 +239,11 @@ COORDINATE_LIMIT = 1.0e9
 NUMBER_LIMIT = 1.0e100
 #: features of a body narrower than this fraction of mesh.size are refused (see pmm.geometry.narrow)
 MIN_FEATURE = 1.0e-4
+#: the largest mesh.size accepted, in extents of the bodies (the diagonal of their bounding box):
+#: one triangle holds the whole scene long before it; from about 1e5 on, round-off hides the
+#: supports from the test for free motions (a confined column at h = 1e6 x its extent is
+#: reported free to rotate, at 1e7 it settles 17% short)
+MAX_SIZE_PER_EXTENT = 1.0e3
 
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _OPTION_RE = re.compile(r"[A-Za-z0-9_]+")
@@ -505,6 +510,18 @@ def _read_mesh(doc: _Table) -> Mesh:
         raise t.error("size", f"{size:g} m is beyond {COORDINATE_LIMIT:g} m (the grid's nodes and "
                               "areas would overflow)")
     return Mesh(size=size, origin=t.read("origin", (0.0, 0.0), _position))
+
+
+def _check_mesh_size(file: str, mesh: Mesh, polygons: list[shapely.Polygon]) -> None:
+    """A mesh.size beyond MAX_SIZE_PER_EXTENT extents of the bodies is a mistake (of units,
+    most likely): refused, since round-off would decide what the supports hold."""
+    x0, y0, x1, y1 = shapely.total_bounds(polygons)
+    extent = math.hypot(x1 - x0, y1 - y0)
+    if mesh.size > MAX_SIZE_PER_EXTENT * extent:
+        raise SceneError(file, "mesh.size", f"{mesh.size:g} m is more than "
+                         f"{MAX_SIZE_PER_EXTENT:g} x the extent of the bodies ({extent:.4g} m, "
+                         "the diagonal of their bounding box): one triangle holds them all "
+                         "and round-off decides what the supports hold (a mistake of units?)")
 
 
 def _read_analysis(doc: _Table) -> Analysis:
@@ -835,6 +852,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
     materials = _read_materials(doc, needs_density=gravity == 0.0 and analysis.dynamic == "on")
     bodies, _ = _read_bodies(doc, materials, mesh)
     polygons = [body_polygon(b) for b in bodies]
+    _check_mesh_size(file, mesh, polygons)
     water = _read_water(doc)
     cracks = tuple(_read_crack(t, water is not None, polygons)
                    for t in doc.array_of_tables("cracks", _KEYS["cracks"]))

@@ -156,3 +156,31 @@ def test_command_line_refuses_an_unusable_out(tmp_path):
     blocker = tmp_path / "file"
     blocker.write_text("")
     assert main(["--quick", "--out", str(blocker / "out")]) == 2
+
+
+def test_planar_failure_case_reproduces_priest():
+    """BENCHMARKS 14 through the report's case: the rigid block's linear program and the closed
+    form both give Priest's 1.049."""
+    from pmm.verify import exact
+
+    assert exact.hoek_bray_planar(**builders.PRIEST) == pytest.approx(1.049, abs=5e-4)
+    (case,) = [c for c in stability.CASES if "BENCHMARKS 14" in c.case]
+    entry = stability.run_case(case)
+    assert entry["passed"], entry["detail"]
+    assert abs(entry["value"]) < 1e-6
+
+
+def test_page_from_an_earlier_runs_json(tmp_path):
+    """--from JSON writes the page and verify.json from an earlier run without running."""
+    from pmm.verify.__main__ import main
+
+    entry = tiny("gravity column", (1.0,))
+    rep = {"benchmarks": [entry], "stability": [], "mode": "quick", "seconds": 1.0}
+    (tmp_path / "in.json").write_text(json.dumps(rep))
+    page = tmp_path / "page.md"
+    assert main(["--from", str(tmp_path / "in.json"), "--out", str(tmp_path / "o"),
+                 "--docs", str(page)]) == 0
+    assert "gravity column" in page.read_text()
+    assert json.loads((tmp_path / "o" / "verify.json").read_text())["benchmarks"][0]["runs"] \
+        == entry["runs"]
+    assert main(["--from", str(tmp_path / "missing.json"), "--out", str(tmp_path / "o")]) == 2

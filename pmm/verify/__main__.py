@@ -1,8 +1,11 @@
-"""python -m pmm.verify [--quick] [--out DIR] [--docs FILE]: the verification suite.
+"""python -m pmm.verify [--quick] [--out DIR] [--docs FILE] [--from JSON]: the verification
+suite.
 
 Writes DIR/verify.json, DIR/verify.md and the plots DIR/*.png; with --docs also the Markdown
-page FILE with its plots beside it (how docs/accuracy.md is made). Exit status 0 when the suite
-ran (failing cases are reported, not raised), 2 on a wrong command line.
+page FILE with its plots beside it (how docs/accuracy.md is made). --from JSON writes them from
+the verify.json of an earlier run instead of running the suite (the page of a run made without
+--docs). Exit status 0 when the suite ran (failing cases are reported, not raised), 2 on a wrong
+command line.
 """
 
 from __future__ import annotations
@@ -22,8 +25,19 @@ def main(argv: list[str] | None = None) -> int:
                         help="output directory (default out/verify)")
     parser.add_argument("--docs", metavar="FILE",
                         help="also write the Markdown page FILE, plots beside it")
+    parser.add_argument("--from", dest="source", metavar="JSON",
+                        help="write the outputs from an earlier run's verify.json, run nothing")
     args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     out = Path(args.out)
+    report = None
+    if args.source is not None:
+        import json
+
+        try:
+            report = json.loads(Path(args.source).read_text())
+        except (OSError, ValueError) as err:
+            print(f"pmm.verify: error: --from {args.source}: {err}", file=sys.stderr)
+            return 2
     try:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as err:
@@ -32,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from .report import markdown, plots, run_suite, write_json
 
-    report = run_suite(args.quick, log=lambda s: print(s, flush=True))
+    if report is None:
+        report = run_suite(args.quick, log=lambda s: print(s, flush=True))
     write_json(report, out)
     images = plots(report, out)
     (out / "verify.md").write_text(markdown(report, images))

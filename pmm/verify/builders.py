@@ -458,3 +458,27 @@ def incline_slide(history: np.ndarray) -> np.ndarray:
 def incline_sliding(phi: float, t: float = 1.0) -> float:
     """The slide of a block from rest on the incline: g (sin a - cos a tan phi) t^2 / 2."""
     return G * (np.sin(INCLINE_ALPHA) - np.cos(INCLINE_ALPHA) * np.tan(np.radians(phi))) * t**2 / 2
+
+
+# -- slopes: limit equilibrium -------------------------------------------------------------------
+
+#: Priest's planar failure with a water-filled tension crack (BENCHMARKS 14): FS = 1.049
+PRIEST = dict(H=30.0, psi_f=60.0, psi_p=30.0, z=15.0, z_w=3.75, c=20e3, phi=30.0, gamma=25e3,
+              gamma_w=9810.0)
+
+
+def priest_slope():
+    """(mass polygon, sliding surface: crack mouth, crack bottom, toe, split at the water level;
+    its water pressure per vertex) of Priest's example, the slope facing +x, for
+    pmm.stability.factor_of_safety."""
+    from ..stability import crack_then_drain, split_at_level
+
+    P = PRIEST
+    H, z = P["H"], P["z"]
+    toe, crest = np.array([0.0, 0.0]), np.array([-H / np.tan(np.radians(P["psi_f"])), H])
+    xb = -(H - z) / np.tan(np.radians(P["psi_p"]))
+    mouth, bottom = np.array([xb, H]), np.array([xb, H - z])
+    level = H - z + P["z_w"]
+    surface, = split_at_level(np.array([mouth, bottom, toe]), level)
+    return (np.array([toe, crest, mouth, bottom]), surface,
+            crack_then_drain(surface, 2, level, P["gamma_w"]))

@@ -173,3 +173,15 @@ def sampled_kink_exact(centre, beta: float, a: float, remote, pressure: float, r
     c, sn = np.cos(ang), np.sin(ang)
     s_tt = s[:, 0] * sn * sn + s[:, 1] * c * c - 2.0 * s[:, 2] * sn * c
     return float(th[np.argmax(s_tt)])
+
+
+def hoek_bray_planar(H: float, psi_f: float, psi_p: float, z: float, z_w: float, c: float,
+                     phi: float, gamma: float, gamma_w: float) -> float:
+    """FS of planar failure with a water-filled tension crack (Hoek & Bray; BENCHMARKS 14),
+    angles in degrees."""
+    pp, pf = np.radians(psi_p), np.radians(psi_f)
+    A = (H - z) / np.sin(pp)
+    W = gamma * H**2 * ((1 - (z / H) ** 2) / np.tan(pp) - 1 / np.tan(pf)) / 2
+    U, V = gamma_w * z_w * A / 2, gamma_w * z_w**2 / 2
+    return float((c * A + (W * np.cos(pp) - U - V * np.sin(pp)) * np.tan(np.radians(phi)))
+                 / (W * np.sin(pp) + V * np.cos(pp)))

@@ -333,6 +333,24 @@ def dynamic_steps() -> tuple[float, bool, str]:
                                  "of gravity, 100 steps each: " + ", ".join(parts))
 
 
+def planar_failure() -> tuple[float, bool, str]:
+    """Priest's slope (BENCHMARKS 14) by pmm.stability's rigid block (the linear program of
+    contact forces, as a separated mass is judged) against the published 1.049 and the closed
+    form; the planar form alongside."""
+    from ..stability import factor_of_safety
+
+    P = B.PRIEST
+    mass, surface, water = B.priest_slope()
+    tp = np.tan(np.radians(P["phi"]))
+    rigid = factor_of_safety(mass, surface, P["c"], tp, water, P["gamma"], method="rigid")
+    planar = factor_of_safety(mass, surface, P["c"], tp, water, P["gamma"])
+    closed = exact.hoek_bray_planar(**P)
+    err = rigid.factor / closed - 1
+    return err, abs(rigid.factor - 1.049) < 5e-4 and abs(err) < 1e-6, (
+        f"rigid block {rigid.factor:.6f}, {planar.method} {planar.factor:.6f}, closed form "
+        f"{closed:.6f} (Priest: 1.049); rigid / closed - 1 = {err:+.1e}")
+
+
 LONG_STEPS = 10_000
 
 
@@ -389,6 +407,9 @@ CASES: list[StabilityCase] = [
     StabilityCase("dynamic steps from 1e-5 to 1e-1 s",
                   "energy does not grow (average acceleration): no rise above 1e-6 of the work "
                   "of gravity", dynamic_steps),
+    StabilityCase("planar failure with a water-filled tension crack (BENCHMARKS 14), rigid "
+                  "block", "factor of safety within 5e-4 of Priest's 1.049 and within 1e-6 of "
+                  "Hoek & Bray's closed form", planar_failure),
     StabilityCase("long dynamic run", f"energy drift over {LONG_STEPS} steps below 1e-6 of the "
                   "work of gravity", long_run),
 ]

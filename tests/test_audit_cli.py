@@ -1,0 +1,54 @@
+"""The command line under attack: what a user gets for bad input, on one rank and on two."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.runner import BOX_SCENE, run_cli, run_pmm
+
+
+def _pmm_lines(text: str) -> list[str]:
+    return [line for line in text.splitlines() if line.startswith(("pmm", "usage:"))]
+
+
+@pytest.mark.parametrize("args, words, status", [
+    ([], "no scene file given", 2),
+    (["--bogus", "box.toml"], "unknown argument '--bogus'", 2),
+    (["box.toml", "-options_file", "missing.opts"], "-options_file: cannot read", 2),
+    (["--version"], "pmm ", 0),
+])
+def test_what_is_printed_before_mpi_starts_is_printed_once_on_two_ranks(tmp_path, args, words,
+                                                                          status):
+    (tmp_path / "box.toml").write_text(BOX_SCENE)
+    r = run_pmm(args, tmp_path, ranks=2, timeout=120)
+    assert r.returncode == status
+    printed = _pmm_lines(r.stdout + r.stderr)
+    assert sum(words in line for line in printed) == 1, printed
+    assert "Traceback" not in r.stderr
+
+
+def test_usage_error_on_one_rank_is_one_error_line_and_the_usage(tmp_path):
+    r = run_cli(["--bogus", "box.toml"], tmp_path)
+    assert r.returncode == 2
+    lines = _pmm_lines(r.stderr)
+    assert lines[0] == "pmm: error: unknown argument '--bogus'"
+    assert len(lines) == 2 and lines[1].startswith("usage: python -m pmm SCENE.toml")
+
+
+@pytest.mark.parametrize("size", ["1.0e5", "1.0e8"])
+def test_mesh_far_larger_than_the_bodies_is_refused(tmp_path, size):
+    """A 10 x 5 box at h = 1e5 m (a mistake of units): refused naming mesh.size, instead of a
+    run where round-off decides what the supports hold (h = 1e8: 'supports[0].side selects no
+    piece'; a confined column at 1e6 x its extent: 'free to rotate')."""
+    (tmp_path / "box.toml").write_text(BOX_SCENE.replace("size = 1.0", f"size = {size}"))
+    r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 2
+    assert "box.toml: mesh.size: " in r.stderr and "extent of the bodies" in r.stderr
+    assert not (tmp_path / "out").exists()
+
+
+def test_mesh_larger_than_the_bodies_still_runs(tmp_path):
+    """Up to 1000 extents the scene runs (a body within one triangle is solved exactly)."""
+    (tmp_path / "box.toml").write_text(BOX_SCENE.replace("size = 1.0", "size = 1.0e4"))
+    r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 0, r.stderr
