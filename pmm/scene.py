@@ -245,6 +245,9 @@ MIN_FEATURE = 1.0e-4
 #: reported free to rotate, at 1e7 it settles 17% short)
 MAX_SIZE_PER_EXTENT = 1.0e3
 
+#: the longest scene.name: the longest output file name it makes stays below the 255 bytes
+#: of a file name
+MAX_NAME = 200
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _OPTION_RE = re.compile(r"[A-Za-z0-9_]+")
 _REQUIRED: Any = object()
@@ -500,6 +503,10 @@ def _read_head(doc: _Table) -> tuple[str, str, float]:
     if not _NAME_RE.fullmatch(name):
         raise t.error("name", "must start with a letter or digit and use only letters, digits, "
                               f"'_', '-', '.' (it names the output files), got {_describe(name)}")
+    if len(name) > MAX_NAME:
+        raise t.error("name", f"{len(name)} characters is longer than {MAX_NAME}: it names the "
+                              "output files (NAME_cracks_NNNNNN_rRRRR.vtu), and a file name "
+                              "holds at most 255")
     return name, t.string("plane", "strain", PLANES), t.number("gravity", 9.81, ge=0.0)
 
 

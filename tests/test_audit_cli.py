@@ -52,3 +52,27 @@ def test_mesh_larger_than_the_bodies_still_runs(tmp_path):
     (tmp_path / "box.toml").write_text(BOX_SCENE.replace("size = 1.0", "size = 1.0e4"))
     r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
     assert r.returncode == 0, r.stderr
+
+
+def test_an_open_crack_runs_without_numpy_warnings(tmp_path):
+    """Every contact point open and no joint strength: the law's scale is its tiny floor; the
+    judgement of the state printed 'RuntimeWarning: overflow encountered in scalar divide' in
+    an ordinary run (a crack from the surface, or water below the body)."""
+    import warnings
+
+    (tmp_path / "box.toml").write_text(BOX_SCENE + "[[cracks]]\npoints = [[5, 5], [5, 3]]\n")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert not [w for w in caught if issubclass(w.category, RuntimeWarning)], \
+        [str(w.message) for w in caught]
+
+
+def test_a_scene_name_too_long_for_a_file_name_is_refused(tmp_path):
+    """A 300-character name failed the run (exit 1, 'File name too long') after the solve; a
+    name makes NAME_cracks_NNNNNN_rRRRR.vtu, so at most 200 characters are accepted."""
+    (tmp_path / "box.toml").write_text(BOX_SCENE.replace('name = "box"', f'name = "{"a" * 201}"'))
+    r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 2
+    assert "box.toml: scene.name: 201 characters is longer than 200" in r.stderr

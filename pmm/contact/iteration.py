@@ -203,7 +203,8 @@ def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
         return Tried(it, state, sign, sol.driven, friction_resists(points, state, sign, gv),
                      np.inf, gv)
     excess, scale = law_excess(points, state, sign, g, law)
-    return Tried(it, state, sign, [], False, float(excess.max(initial=0.0)) / scale)
+    with np.errstate(over="ignore"):    # every point open, no strength: scale is the tiny floor
+        return Tried(it, state, sign, [], False, float(excess.max(initial=0.0)) / scale)
 
 
 def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: list[Tried],
