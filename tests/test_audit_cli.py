@@ -76,3 +76,24 @@ def test_a_scene_name_too_long_for_a_file_name_is_refused(tmp_path):
     r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
     assert r.returncode == 2
     assert "box.toml: scene.name: 201 characters is longer than 200" in r.stderr
+
+
+def test_a_boundary_of_many_vertices_is_cut_in_seconds(tmp_path):
+    """A circle of 20000 vertices with a support on the whole body: clipping the pieces' edges
+    to the selected segments was a loop over the segments, each over every edge (over 300 s for
+    --check; 0.14 s at 2000 vertices now, 6.9 s before). The edges found are those of the body's
+    whole boundary: the support's length is the polygon's perimeter."""
+    import numpy as np
+
+    from pmm.analysis import build
+    from pmm.scene import load_scene
+
+    t = np.linspace(0.0, 2 * np.pi, 20000, endpoint=False)
+    ring = ", ".join(f"[{10 + 5 * np.cos(a):.9f}, {10 + 5 * np.sin(a):.9f}]" for a in t)
+    text = BOX_SCENE.replace("[[0, 0], [10, 0], [10, 5], [0, 5]]", f"[{ring}]").replace(
+        'side = "bottom"', 'body = "domain"').replace("size = 1.0", "size = 0.5")
+    (tmp_path / "circle.toml").write_text(text)
+    scene = load_scene(tmp_path / "circle.toml")
+    _, disc, _ = build(scene)
+    perimeter = 20000 * 2 * 5 * np.sin(np.pi / 20000)
+    assert disc.supports[0].length.sum() == pytest.approx(perimeter, rel=1e-9)

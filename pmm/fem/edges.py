@@ -75,37 +75,41 @@ def clip_to_segments(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: 
     An edge on a segment's line (both ends within ``tol`` of it) is clipped to the segment, so
     a load or support acts on exactly the selected part of a boundary, wherever the grid cuts
     it and however short the part is. Clipped edges keep their orientation and piece, in piece
-    order (stable); an edge overlapping several segments gives one part per segment."""
-    eb = body[edges.piece]
-    a, b = edges.xy[:, 0], edges.xy[:, 1]
-    pieces, parts, order = [], [], []
-    for s in segments:
-        p, q = s[2:4], s[4:6]
-        length = float(np.hypot(*(q - p)))
-        if length == 0.0:
-            continue
-        u = (q - p) / length
-        n = np.array([-u[1], u[0]])
-        on_line = (eb == int(s[0])) & (np.abs((a - p) @ n) <= tol) & (np.abs((b - p) @ n) <= tol)
-        ta, tb = (a - p) @ u, (b - p) @ u
-        lo = np.maximum(np.minimum(ta, tb), 0.0)
-        hi = np.minimum(np.maximum(ta, tb), length)
-        keep = on_line & (hi - lo > tol)
-        span = np.where(keep, tb - ta, 1.0)
-        s_lo, s_hi = (lo - ta) / span, (hi - ta) / span   # in the edge's own parameter
-        s0 = np.minimum(s_lo, s_hi)[:, None]
-        s1 = np.maximum(s_lo, s_hi)[:, None]
-        x0 = np.where(s0 <= 0.0, a, a + s0 * (b - a))     # unclipped ends stay exact
-        x1 = np.where(s1 >= 1.0, b, a + s1 * (b - a))
-        k = np.flatnonzero(keep)
-        pieces.append(edges.piece[k])
-        parts.append(np.stack([x0[k], x1[k]], axis=1))
-        order.append(k)
-    if not pieces:
+    order (stable); an edge overlapping several segments gives one part per segment. The
+    (edge, segment) pairs to test are those within ``tol`` of each other (a tree query), so a
+    boundary of many segments costs no more than a short one per edge."""
+    import shapely
+
+    segments = np.asarray(segments, float).reshape(-1, 6)
+    p_all, q_all = segments[:, 2:4], segments[:, 4:6]
+    seg_len = np.hypot(*(q_all - p_all).T)
+    real = np.flatnonzero(seg_len > 0.0)
+    if len(edges.piece) == 0 or len(real) == 0:
         return Edges(np.zeros(0, np.int64), np.zeros((0, 2, 2)))
-    idx = np.concatenate(order)
-    o = np.argsort(idx, kind="stable")          # back to the edges' order, hence piece order
-    return Edges(np.concatenate(pieces)[o], np.concatenate(parts)[o])
+    tree = shapely.STRtree(shapely.linestrings(np.stack([p_all[real], q_all[real]], axis=1)))
+    e, j = tree.query(shapely.linestrings(edges.xy), predicate="dwithin", distance=2.0 * tol)
+    j = real[j]
+    o = np.lexsort((j, e))                     # by edge, then by segment: the edges' order
+    e, j = e[o], j[o]
+    p, length = p_all[j], seg_len[j]
+    u = (q_all[j] - p) / length[:, None]
+    n = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    a, b = edges.xy[e, 0], edges.xy[e, 1]
+    dot = lambda x, y: np.einsum("mk,mk->m", x, y)  # noqa: E731
+    on_line = ((body[edges.piece[e]] == segments[j, 0].astype(np.int64))
+               & (np.abs(dot(a - p, n)) <= tol) & (np.abs(dot(b - p, n)) <= tol))
+    ta, tb = dot(a - p, u), dot(b - p, u)
+    lo = np.maximum(np.minimum(ta, tb), 0.0)
+    hi = np.minimum(np.maximum(ta, tb), length)
+    keep = on_line & (hi - lo > tol)
+    span = np.where(keep, tb - ta, 1.0)
+    s_lo, s_hi = (lo - ta) / span, (hi - ta) / span   # in the edge's own parameter
+    s0 = np.minimum(s_lo, s_hi)[:, None]
+    s1 = np.maximum(s_lo, s_hi)[:, None]
+    x0 = np.where(s0 <= 0.0, a, a + s0 * (b - a))     # unclipped ends stay exact
+    x1 = np.where(s1 >= 1.0, b, a + s1 * (b - a))
+    k = np.flatnonzero(keep)
+    return Edges(edges.piece[e[k]], np.stack([x0[k], x1[k]], axis=1))
 
 
 def crack_faces(edges: Edges, cracks: list[np.ndarray], h: float) -> tuple[Edges, np.ndarray]:
