@@ -248,6 +248,10 @@ MAX_SIZE_PER_EXTENT = 1.0e3
 #: the longest scene.name: the longest output file name it makes stays below the 255 bytes
 #: of a file name
 MAX_NAME = 200
+#: the most time steps of a dynamic stage (duration / time_step): beyond, the run would not end
+MAX_DYNAMIC_STEPS = 1.0e8
+#: the most water increments: each one is a static stage
+MAX_WATER_INCREMENTS = 10_000
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _OPTION_RE = re.compile(r"[A-Za-z0-9_]+")
 _REQUIRED: Any = object()
@@ -641,6 +645,9 @@ def _read_water(doc: _Table) -> Water | None:
     if start is not None and start > level:
         raise t.error("start_level", f"must not be above level = {level:g} (the water rises)")
     increments = t.integer("increments", 1, ge=1)
+    if increments > MAX_WATER_INCREMENTS:
+        raise t.error("increments", f"{increments} is more than {MAX_WATER_INCREMENTS}: each "
+                      "increment is a static stage (solves, tips, growth) of its own")
     if t.has("increments") and start is None:
         raise t.error("increments", "needs start_level (the level the water rises from)")
     return Water(level=level, unit_weight=t.number("unit_weight", 9810.0, ge=0.0),
@@ -768,12 +775,26 @@ def _read_contact(doc: _Table) -> Contact:
 
 def _read_dynamic(doc: _Table) -> Dynamic:
     t = doc.section("dynamic", _KEYS["dynamic"])
-    return Dynamic(
+    dynamic = Dynamic(
         duration=t.number("duration", 2.0, gt=0.0),
         time_step=t.number("time_step", 1.0e-3, gt=0.0),
         beta=t.number("beta", 0.25, gt=0.0),
         gamma=t.number("gamma", 0.5, gt=0.0),
     )
+    steps = dynamic.duration / dynamic.time_step
+    if steps > MAX_DYNAMIC_STEPS:
+        raise t.error("time_step", f"{dynamic.time_step:g} s makes {steps:.3g} steps of "
+                      f"duration = {dynamic.duration:g} s, more than {MAX_DYNAMIC_STEPS:g} "
+                      "(the run would not end); use a larger time_step or a shorter duration")
+    if dynamic.gamma < 0.5:
+        raise t.error("gamma", f"{dynamic.gamma:g} is below 1/2: Newmark then amplifies every "
+                      "motion whatever the time step (negative numerical damping)")
+    if dynamic.beta < dynamic.gamma / 2:
+        raise t.error("beta", f"{dynamic.beta:g} is below gamma / 2 = {dynamic.gamma / 2:g}: "
+                      "Newmark is then only conditionally stable and pmm does not check the "
+                      "step against the stability limit (beta = 1e-6 with time_step = 0.01 "
+                      "grew a box's energy 2000 times and completed); use beta >= gamma / 2")
+    return dynamic
 
 
 def _read_output(doc: _Table, name: str, analysis: Analysis | None = None) -> Output:

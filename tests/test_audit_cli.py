@@ -97,3 +97,35 @@ def test_a_boundary_of_many_vertices_is_cut_in_seconds(tmp_path):
     _, disc, _ = build(scene)
     perimeter = 20000 * 2 * 5 * np.sin(np.pi / 20000)
     assert disc.supports[0].length.sum() == pytest.approx(perimeter, rel=1e-9)
+
+
+DYNAMIC_BOX = BOX_SCENE + '[analysis]\ndynamic = "on"\n[dynamic]\nduration = 0.05\ntime_step = 0.01\n'
+
+
+@pytest.mark.parametrize("extra, key, words", [
+    ("beta = 1.0e-6\n", "dynamic.beta", "below gamma / 2"),
+    ("gamma = 0.4\nbeta = 0.25\n", "dynamic.gamma", "below 1/2"),
+], ids=["conditionally stable beta", "gamma below 1/2"])
+def test_newmark_parameters_that_let_the_energy_grow_are_refused(tmp_path, extra, key, words):
+    """beta = 1e-6 (gamma = 1/2) at dt = 0.01 s on the box: the run completed with its total
+    energy grown from -6.7e3 to 1.5e7 J/m (kinetic 1.2e7), no warning."""
+    (tmp_path / "box.toml").write_text(DYNAMIC_BOX + extra)
+    r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert f"box.toml: {key}: " in r.stderr and words in r.stderr
+
+
+@pytest.mark.parametrize("text, key", [
+    (DYNAMIC_BOX.replace("time_step = 0.01", "time_step = 1.0e-12"), "dynamic.time_step"),
+    (DYNAMIC_BOX.replace("duration = 0.05", "duration = 1.0e99"), "dynamic.time_step"),
+    (BOX_SCENE + "[[cracks]]\npoints = [[5, 5], [5, 3]]\n[water]\nlevel = 5\nstart_level = 4\n"
+     "increments = 100000000000\n", "water.increments"),
+], ids=["1e12 steps", "duration 1e99", "1e11 water increments"])
+def test_runs_that_would_never_end_are_refused(tmp_path, text, key):
+    """These ran until killed (1e12 dynamic steps; 1e11 water levels, a tuple of them made
+    before the first solve)."""
+    (tmp_path / "box.toml").write_text(text)
+    r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 2, r.stderr
+    assert f"box.toml: {key}: " in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
