@@ -15,6 +15,7 @@ failure on any rank ends every rank, with the same status.
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import signal
 import sys
@@ -292,6 +293,10 @@ def main(argv: list[str] | None = None) -> int:
     comm = MPI.COMM_WORLD
     for sig in (signal.SIGINT, signal.SIGTERM):   # mpirun ends its ranks by SIGTERM on Ctrl-C
         signal.signal(sig, _interrupted)
+    # PETSc catches SIGPIPE and aborts the job: a pager closed on the log ('| less', '| head')
+    # would end the run with a PETSc error stack and summary.json left "running"
+    signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+    stdout, sys.stdout = sys.stdout, PipeTolerant(sys.stdout)
     agreement = Agreement(comm)
     ranks_on_node = _ranks_on_node(comm)
     setup_logging(comm.rank, args.quiet)
@@ -311,6 +316,45 @@ def main(argv: list[str] | None = None) -> int:
         return agreement.settle(status, message)
     finally:
         agreement.free()
+        sys.stdout.flush()
+        sys.stdout = stdout
+
+
+class PipeTolerant(io.TextIOBase):
+    """Standard output that outlives its reader: from the first broken pipe on (the pager or
+    ``head`` reading the log has gone), descriptor 1 is /dev/null and the run goes on, its
+    results in the output directory as ever."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self.stream.write(text)
+        except BrokenPipeError:
+            self._to_null()
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            self._to_null()
+            self.stream.flush()
+
+    def _to_null(self) -> None:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, self.stream.fileno())
+        os.close(null)
+
+    def fileno(self) -> int:
+        return self.stream.fileno()
+
+    def isatty(self) -> bool:
+        return self.stream.isatty()
+
+    def writable(self) -> bool:
+        return True
 
 
 def _interrupted(signum, frame) -> None:

@@ -129,3 +129,26 @@ def test_runs_that_would_never_end_are_refused(tmp_path, text, key):
     assert r.returncode == 2, r.stderr
     assert f"box.toml: {key}: " in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
+
+
+def test_a_pager_closed_on_the_log_does_not_end_the_run(tmp_path):
+    """'python -m pmm box.toml | head -1': PETSc caught the SIGPIPE of the next log line and
+    aborted (exit 59, a PETSc error stack, summary.json left "running"); now the log goes to
+    /dev/null from then on and the run completes."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    from tests.runner import ROOT
+
+    (tmp_path / "box.toml").write_text(BOX_SCENE)
+    p = subprocess.Popen([sys.executable, "-m", "pmm", "box.toml", "--out", "out"], cwd=tmp_path,
+                         env=dict(os.environ, PYTHONPATH=str(ROOT)), stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    assert p.stdout.readline().startswith("pmm: ")
+    p.stdout.close()                     # the reader goes away while the run logs on
+    _, err = p.communicate(timeout=120)
+    assert p.returncode == 0, err
+    assert "PETSC ERROR" not in err and "Traceback" not in err and "BrokenPipe" not in err
+    assert json.loads((tmp_path / "out" / "summary.json").read_text())["status"] == "completed"
