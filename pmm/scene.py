@@ -15,6 +15,7 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
+import numpy as np
 import shapely
 import tomli_w
 
@@ -486,14 +487,23 @@ def body_polygon(body: Body) -> shapely.Polygon:
 
 
 def _check_bodies_disjoint(file: str, keys: list[str], bodies: tuple[Body, ...]) -> None:
-    polygons = [body_polygon(b) for b in bodies]
-    for j in range(len(bodies)):
-        for i in range(j):
-            shared = polygons[i].intersection(polygons[j]).area
-            if shared > 1e-9 * min(polygons[i].area, polygons[j].area):
-                raise SceneError(file, f"{keys[j]}.boundary",
-                                 f"overlaps body {json.dumps(bodies[i].name)} ({keys[i]}) over an area "
-                                 f"of {shared:g} m^2; bodies may touch but not overlap")
+    """Bodies may touch but not overlap. Only the pairs whose regions meet are measured (a
+    tree query), so an assembly of many blocks costs about as much as their number."""
+    polygons = np.array([body_polygon(b) for b in bodies], dtype=object)
+    if len(polygons) < 2:
+        return
+    first, second = shapely.STRtree(polygons).query(polygons, predicate="intersects")
+    i, j = first[first < second], second[first < second]
+    shared = shapely.area(shapely.intersection(polygons[i], polygons[j]))
+    area = shapely.area(polygons)
+    bad = np.flatnonzero(shared > 1e-9 * np.minimum(area[i], area[j]))
+    if len(bad) == 0:
+        return
+    k = bad[np.lexsort((i[bad], j[bad]))[0]]          # the first j, then the first i
+    a, b = int(i[k]), int(j[k])
+    raise SceneError(file, f"{keys[b]}.boundary",
+                     f"overlaps body {json.dumps(bodies[a].name)} ({keys[a]}) over an area "
+                     f"of {shared[k]:g} m^2; bodies may touch but not overlap")
 
 
 # --------------------------------------------------------------------------------------------
@@ -674,7 +684,9 @@ def _read_crack(t: _Table, has_water: bool, polygons: list[shapely.Polygon]) -> 
 
 def _check_crack_overlaps(file: str, cracks: tuple[Crack, ...], tol: float) -> None:
     """Cracks may cross or meet, but not run along each other (or fold back on themselves):
-    the faces there would be doubled, with two pressures and two sets of contact springs."""
+    the faces there would be doubled, with two pressures and two sets of contact springs. The
+    pairs compared are those whose lines meet (a tree query), so a jointed mass of many cracks
+    costs about as much as their number."""
     lines = [shapely.LineString(c.points) for c in cracks]
     for j, line in enumerate(lines):
         pts = cracks[j].points
@@ -683,13 +695,20 @@ def _check_crack_overlaps(file: str, cracks: tuple[Crack, ...], tol: float) -> N
         if folded > tol:
             raise SceneError(file, f"cracks[{j}].points", f"the crack runs back along itself "
                              f"for {folded:.4g} m; a crack may not overlap itself")
-        for i in range(j):
-            common = shapely.intersection(lines[i], line)
-            if common.length > tol:
-                x, y = common.representative_point().coords[0]
-                raise SceneError(file, f"cracks[{j}].points", f"the crack runs along cracks[{i}] "
-                                 f"for {common.length:.4g} m near ({x:.6g}, {y:.6g}); cracks may "
-                                 "cross or meet but not overlap: merge them into one")
+    if len(lines) < 2:
+        return
+    geoms = np.array(lines, dtype=object)
+    first, second = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+    i, j = first[first < second], second[first < second]
+    common = shapely.intersection(geoms[i], geoms[j])
+    overlap = np.flatnonzero(shapely.length(common) > tol)
+    if len(overlap) == 0:
+        return
+    k = overlap[np.lexsort((i[overlap], j[overlap]))[0]]      # the first j, then the first i
+    x, y = shapely.get_coordinates(common[k].representative_point())[0]
+    raise SceneError(file, f"cracks[{j[k]}].points", f"the crack runs along cracks[{i[k]}] "
+                     f"for {shapely.length(common[k]):.4g} m near ({x:.6g}, {y:.6g}); cracks may "
+                     "cross or meet but not overlap: merge them into one")
 
 
 def _read_selector(t: _Table, bodies: tuple[Body, ...]) -> Selector:
@@ -729,9 +748,14 @@ def _read_fracture(doc: _Table, mesh: Mesh) -> Fracture | None:
         raise t.error("growth_length", f"{growth_length:g} m is shorter than {MIN_FEATURE:g} x "
                       f"mesh.size = {MIN_FEATURE * mesh.size:g} m, which the mesh cannot resolve "
                       "(the crack would not grow)")
+    r0 = t.number("r0", None, gt=0.0)
+    if r0 is not None and r0 < MIN_FEATURE * mesh.size:
+        raise t.error("r0", f"{r0:g} m is shorter than {MIN_FEATURE:g} x mesh.size = "
+                      f"{MIN_FEATURE * mesh.size:g} m: the samples round onto the tip (r0 = "
+                      "1e-300 gave sigma_theta NaN and a tip that never grows)")
     return Fracture(
         method=t.string("method", "sampled_stress", FRACTURE_METHODS),
-        r0=t.number("r0", None, gt=0.0),
+        r0=r0,
         growth_length=growth_length,
         max_events=t.integer("max_events", 50, ge=0),
     )

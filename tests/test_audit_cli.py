@@ -152,3 +152,78 @@ def test_a_pager_closed_on_the_log_does_not_end_the_run(tmp_path):
     assert p.returncode == 0, err
     assert "PETSC ERROR" not in err and "Traceback" not in err and "BrokenPipe" not in err
     assert json.loads((tmp_path / "out" / "summary.json").read_text())["status"] == "completed"
+
+
+def _joints(n: int) -> str:
+    """A 100 m square with n short joints (1 m, random places and directions, seed 1)."""
+    import numpy as np
+
+    rng = np.random.default_rng(1)
+    c, ang = rng.uniform(5, 95, (n, 2)), rng.uniform(0, np.pi, n)
+    d = 0.5 * np.stack([np.cos(ang), np.sin(ang)], 1)
+    cracks = "".join(f"[[cracks]]\npoints = [[{p[0] - q[0]!r}, {p[1] - q[1]!r}], "
+                     f"[{p[0] + q[0]!r}, {p[1] + q[1]!r}]]\ngrow = false\n" for p, q in zip(c, d))
+    return BOX_SCENE.replace("[[0, 0], [10, 0], [10, 5], [0, 5]]",
+                             "[[0, 0], [100, 0], [100, 100], [0, 100]]") + cracks
+
+
+def test_a_jointed_mass_of_a_thousand_cracks_is_read_and_cut(tmp_path):
+    """1000 joints: the overlap check compared every pair (7.5 s to read the scene) and the
+    crack faces were found crack by crack over every edge (12 s of a 15 s build); both now
+    compare only what a tree query pairs (0.2 s and 2 s). Every joint has its two faces."""
+    import numpy as np
+
+    from pmm.analysis import build
+    from pmm.scene import load_scene
+
+    (tmp_path / "joints.toml").write_text(_joints(1000))
+    scene = load_scene(tmp_path / "joints.toml")
+    _, disc, _ = build(scene)
+    per_crack = np.bincount(disc.face_crack, weights=disc.faces.length, minlength=1000)
+    assert np.allclose(per_crack, 2.0, rtol=1e-6)      # faces 1e-8 apart
+
+
+def test_overlapping_cracks_name_the_first_pair():
+    """Among several overlapping pairs the message names the first crack (by index) that runs
+    along an earlier one, and the earliest of those."""
+    from pmm.scene import SceneError, parse_scene
+    import tomllib
+
+    text = BOX_SCENE + "".join(f"[[cracks]]\npoints = {p}\n" for p in (
+        "[[1, 1], [4, 1]]", "[[6, 4], [9, 4]]", "[[7, 4], [8, 4]]", "[[2, 1], [3, 1]]"))
+    with pytest.raises(SceneError) as info:
+        parse_scene(tomllib.loads(text), "s.toml")
+    assert str(info.value).startswith("s.toml: cracks[2].points: the crack runs along cracks[1] "
+                                      "for 1 m near (7, 4)")
+
+
+def test_an_assembly_of_blocks_names_the_first_overlap():
+    """A wall of 1000 touching blocks is read without comparing every pair (4.7 s of 6 s went
+    to it); a block that overlaps two others names the first it overlaps."""
+    import tomllib
+
+    from pmm.scene import SceneError, parse_scene
+
+    blocks = "".join(f'[[bodies]]\nname = "b{i}_{j}"\nboundary = [[{i}, {j}], [{i + 1}, {j}], '
+                     f"[{i + 1}, {j + 1}], [{i}, {j + 1}]]\n" for i in range(40) for j in range(25))
+    head = BOX_SCENE.split("[domain]")[0]
+    scene = parse_scene(tomllib.loads(head + blocks + '[[supports]]\nside = "bottom"\n'), "w.toml")
+    assert len(scene.bodies) == 1000
+    extra = '[[bodies]]\nname = "x"\nboundary = [[0.5, 0.2], [1.5, 0.2], [1.5, 0.8], [0.5, 0.8]]\n'
+    with pytest.raises(SceneError) as info:
+        parse_scene(tomllib.loads(head + blocks + extra + '[[supports]]\nside = "bottom"\n'),
+                    "w.toml")
+    assert str(info.value) == ('w.toml: bodies[1000].boundary: overlaps body "b0_0" (bodies[0]) '
+                               "over an area of 0.3 m^2; bodies may touch but not overlap")
+
+
+def test_r0_below_what_the_coordinates_resolve_is_refused(tmp_path):
+    """r0 = 1e-300 m: the sampling circle rounded onto the tip, sigma_theta came out NaN (null
+    in summary.json, numpy's divide warnings on stderr) and the tip stood although its K_I at
+    r0 is unbounded."""
+    (tmp_path / "box.toml").write_text(
+        BOX_SCENE.replace("unit_weight = 2.0e4", "unit_weight = 2.0e4\ntensile_strength = 1.0e4")
+        + "[[cracks]]\npoints = [[5, 5], [5, 3]]\n[fracture]\nr0 = 1.0e-300\n")
+    r = run_cli(["box.toml", "--out", "out", "--quiet"], tmp_path)
+    assert r.returncode == 2
+    assert "box.toml: fracture.r0: 1e-300 m is shorter than 0.0001 x mesh.size" in r.stderr

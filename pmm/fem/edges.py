@@ -113,13 +113,30 @@ def clip_to_segments(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: 
 
 
 def crack_faces(edges: Edges, cracks: list[np.ndarray], h: float) -> tuple[Edges, np.ndarray]:
-    """The edges that are crack faces, and the index of the crack each lies on."""
+    """The edges that are crack faces (both ends within reach of the crack's polyline), and
+    the index of the crack each lies on (the first, where several qualify). Only the (edge,
+    segment) pairs within reach of each other are measured (a tree query): a jointed mass of
+    many cracks costs about as much as their faces."""
+    import shapely
+
     reach = 2.0 * CRACK_GAP * h
     best = np.full(len(edges.piece), -1)
-    for k, pts in enumerate(cracks):
-        a, b = pts[:-1], pts[1:]
-        d0 = np.min(point_segment_distance(edges.xy[:, None, 0], a[None], b[None]), axis=1)
-        d1 = np.min(point_segment_distance(edges.xy[:, None, 1], a[None], b[None]), axis=1)
-        best[(d0 < reach) & (d1 < reach) & (best < 0)] = k
+    if len(edges.piece) and cracks:
+        a = np.concatenate([np.asarray(pts, float)[:-1] for pts in cracks])
+        b = np.concatenate([np.asarray(pts, float)[1:] for pts in cracks])
+        crack = np.repeat(np.arange(len(cracks)), [len(pts) - 1 for pts in cracks])
+        tree = shapely.STRtree(shapely.linestrings(np.stack([a, b], axis=1)))
+        e, g = tree.query(shapely.linestrings(edges.xy), predicate="dwithin", distance=reach)
+        d0 = point_segment_distance(edges.xy[e, 0], a[g], b[g])
+        d1 = point_segment_distance(edges.xy[e, 1], a[g], b[g])
+        key = e * len(cracks) + crack[g]            # (edge, crack): nearest segment per end
+        keys, inverse = np.unique(key, return_inverse=True)
+        m0 = np.full(len(keys), np.inf)
+        m1 = np.full(len(keys), np.inf)
+        np.minimum.at(m0, inverse, d0)
+        np.minimum.at(m1, inverse, d1)
+        ok = keys[(m0 < reach) & (m1 < reach)]      # sorted: by edge, then by crack
+        edge_of, first = np.unique(ok // len(cracks), return_index=True)
+        best[edge_of] = ok[first] % len(cracks)
     on = best >= 0
     return edges.subset(on), best[on]
