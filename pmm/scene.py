@@ -771,8 +771,8 @@ def _check_r0(file: str, fracture: Fracture | None, cracks: tuple[Crack, ...],
     for j, crack in enumerate(cracks):
         line = shapely.LineString(crack.points)
         ends = (crack.points[0], crack.points[-1])
-        reach, name = max((max(math.dist(end, v) for end in ends for v in poly.exterior.coords),
-                           body.name)
+        reach, name = max((float(np.max(np.hypot(*(np.asarray(poly.exterior.coords)[:, None]
+                                                    - np.asarray(ends)[None]).T))), body.name)
                           for body, poly in zip(bodies, polygons) if line.intersects(poly))
         if fracture.r0 >= reach:
             raise SceneError(file, "fracture.r0",
