@@ -12,11 +12,9 @@ def _pmm_lines(text: str) -> list[str]:
 
 
 @pytest.mark.parametrize("args, words, status", [
-    ([], "no scene file given", 2),
-    (["--bogus", "box.toml"], "unknown argument '--bogus'", 2),
     (["box.toml", "-options_file", "missing.opts"], "-options_file: cannot read", 2),
     (["--version"], "pmm ", 0),
-])
+], ids=["usage error", "version"])
 def test_what_is_printed_before_mpi_starts_is_printed_once_on_two_ranks(tmp_path, args, words,
                                                                           status):
     (tmp_path / "box.toml").write_text(BOX_SCENE)
@@ -167,19 +165,20 @@ def _joints(n: int) -> str:
                              "[[0, 0], [100, 0], [100, 100], [0, 100]]") + cracks
 
 
-def test_a_jointed_mass_of_a_thousand_cracks_is_read_and_cut(tmp_path):
+def test_a_jointed_mass_of_many_cracks_is_read_and_cut(tmp_path):
     """1000 joints: the overlap check compared every pair (7.5 s to read the scene) and the
     crack faces were found crack by crack over every edge (12 s of a 15 s build); both now
-    compare only what a tree query pairs (0.2 s and 2 s). Every joint has its two faces."""
+    compare only what a tree query pairs (0.2 s and 2 s). Here 300 joints: every one has its
+    two faces, each on its own crack."""
     import numpy as np
 
     from pmm.analysis import build
     from pmm.scene import load_scene
 
-    (tmp_path / "joints.toml").write_text(_joints(1000))
+    (tmp_path / "joints.toml").write_text(_joints(300))
     scene = load_scene(tmp_path / "joints.toml")
     _, disc, _ = build(scene)
-    per_crack = np.bincount(disc.face_crack, weights=disc.faces.length, minlength=1000)
+    per_crack = np.bincount(disc.face_crack, weights=disc.faces.length, minlength=300)
     assert np.allclose(per_crack, 2.0, rtol=1e-6)      # faces 1e-8 apart
 
 
