@@ -15,6 +15,7 @@ failure on any rank ends every rank, with the same status.
 from __future__ import annotations
 
 import argparse
+import io
 import os
 import signal
 import sys
@@ -64,6 +65,28 @@ PMM_DEBUG=1 shows the traceback of an unexpected failure.
 
 class UsageError(Exception):
     pass
+
+
+#: the variables an MPI launcher sets to each process's rank (Open MPI, MPICH/Hydra and Intel
+#: MPI, PMIx, MVAPICH, Slurm's srun): read before MPI starts, to print once
+LAUNCHER_RANK_VARIABLES = ("OMPI_COMM_WORLD_RANK", "PMIX_RANK", "PMI_RANK",
+                           "MV2_COMM_WORLD_RANK", "SLURM_PROCID")
+
+
+def launcher_rank() -> int:
+    """This process's rank as the MPI launcher set it (0 when not launched by one): what is
+    printed before MPI starts (usage errors, --help, --version) is printed by rank 0 only."""
+    for name in LAUNCHER_RANK_VARIABLES:
+        value = os.environ.get(name, "").strip()
+        if value.isdigit():
+            return int(value)
+    return 0
+
+
+def _say(text: str, stream=None) -> None:
+    """Print ``text`` (no newline added) on rank 0 of the launch only."""
+    if launcher_rank() == 0:
+        print(text, end="", file=stream or sys.stdout, flush=True)
 
 
 def split_petsc(argv: list[str]) -> tuple[list[str], list[str]]:
@@ -240,18 +263,18 @@ def main(argv: list[str] | None = None) -> int:
     try:
         args, petsc_args = parse_args(argv)
     except UsageError as err:
-        print(f"pmm: error: {err}\nusage: {USAGE}", file=sys.stderr)
+        _say(f"pmm: error: {err}\nusage: {USAGE}\n", sys.stderr)
         return 2
     if args.help:
-        print(HELP, end="")
+        _say(HELP)
         return 0
     if args.version:
         from . import __version__
-        print(f"pmm {__version__}")
+        _say(f"pmm {__version__}\n")
         return 0
     if args.scene_reference:
         from .reference import scene_reference
-        print(scene_reference(), end="")
+        _say(scene_reference())
         return 0
 
     import petsc4py
@@ -259,8 +282,8 @@ def main(argv: list[str] | None = None) -> int:
         petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
         from petsc4py import PETSc  # noqa: F401 - PETSc starts here and reads its options
     except Exception as err:  # noqa: BLE001 - PETSc has printed why; no collective yet
-        print(f"pmm: error: PETSc could not start with these options ({err}; its message is "
-              f"above)\nusage: {USAGE}", file=sys.stderr)
+        _say(f"pmm: error: PETSc could not start with these options ({err}; its message is "
+             f"above)\nusage: {USAGE}\n", sys.stderr)
         return 2
     from mpi4py import MPI
 
@@ -270,6 +293,10 @@ def main(argv: list[str] | None = None) -> int:
     comm = MPI.COMM_WORLD
     for sig in (signal.SIGINT, signal.SIGTERM):   # mpirun ends its ranks by SIGTERM on Ctrl-C
         signal.signal(sig, _interrupted)
+    # PETSc catches SIGPIPE and aborts the job: a pager closed on the log ('| less', '| head')
+    # would end the run with a PETSc error stack and summary.json left "running"
+    signal.signal(signal.SIGPIPE, signal.SIG_IGN)
+    stdout, sys.stdout = sys.stdout, PipeTolerant(sys.stdout)
     agreement = Agreement(comm)
     ranks_on_node = _ranks_on_node(comm)
     setup_logging(comm.rank, args.quiet)
@@ -289,6 +316,45 @@ def main(argv: list[str] | None = None) -> int:
         return agreement.settle(status, message)
     finally:
         agreement.free()
+        sys.stdout.flush()
+        sys.stdout = stdout
+
+
+class PipeTolerant(io.TextIOBase):
+    """Standard output that outlives its reader: from the first broken pipe on (the pager or
+    ``head`` reading the log has gone), descriptor 1 is /dev/null and the run goes on, its
+    results in the output directory as ever."""
+
+    def __init__(self, stream):
+        self.stream = stream
+
+    def write(self, text: str) -> int:
+        try:
+            return self.stream.write(text)
+        except BrokenPipeError:
+            self._to_null()
+            return len(text)
+
+    def flush(self) -> None:
+        try:
+            self.stream.flush()
+        except BrokenPipeError:
+            self._to_null()
+            self.stream.flush()
+
+    def _to_null(self) -> None:
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, self.stream.fileno())
+        os.close(null)
+
+    def fileno(self) -> int:
+        return self.stream.fileno()
+
+    def isatty(self) -> bool:
+        return self.stream.isatty()
+
+    def writable(self) -> bool:
+        return True
 
 
 def _interrupted(signum, frame) -> None:

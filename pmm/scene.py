@@ -15,6 +15,7 @@ import tomllib
 from dataclasses import dataclass, field
 from typing import Any, Callable, Iterable
 
+import numpy as np
 import shapely
 import tomli_w
 
@@ -239,7 +240,19 @@ COORDINATE_LIMIT = 1.0e9
 NUMBER_LIMIT = 1.0e100
 #: features of a body narrower than this fraction of mesh.size are refused (see pmm.geometry.narrow)
 MIN_FEATURE = 1.0e-4
+#: the largest mesh.size accepted, in extents of the bodies (the diagonal of their bounding box):
+#: one triangle holds the whole scene long before it; from about 1e5 on, round-off hides the
+#: supports from the test for free motions (a confined column at h = 1e6 x its extent is
+#: reported free to rotate, at 1e7 it settles 17% short)
+MAX_SIZE_PER_EXTENT = 1.0e3
 
+#: the longest scene.name: the longest output file name it makes stays below the 255 bytes
+#: of a file name
+MAX_NAME = 200
+#: the most time steps of a dynamic stage (duration / time_step): beyond, the run would not end
+MAX_DYNAMIC_STEPS = 1.0e8
+#: the most water increments: each one is a static stage
+MAX_WATER_INCREMENTS = 10_000
 _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.\-]*")
 _OPTION_RE = re.compile(r"[A-Za-z0-9_]+")
 _REQUIRED: Any = object()
@@ -474,14 +487,23 @@ def body_polygon(body: Body) -> shapely.Polygon:
 
 
 def _check_bodies_disjoint(file: str, keys: list[str], bodies: tuple[Body, ...]) -> None:
-    polygons = [body_polygon(b) for b in bodies]
-    for j in range(len(bodies)):
-        for i in range(j):
-            shared = polygons[i].intersection(polygons[j]).area
-            if shared > 1e-9 * min(polygons[i].area, polygons[j].area):
-                raise SceneError(file, f"{keys[j]}.boundary",
-                                 f"overlaps body {json.dumps(bodies[i].name)} ({keys[i]}) over an area "
-                                 f"of {shared:g} m^2; bodies may touch but not overlap")
+    """Bodies may touch but not overlap. Only the pairs whose regions meet are measured (a
+    tree query), so an assembly of many blocks costs about as much as their number."""
+    polygons = np.array([body_polygon(b) for b in bodies], dtype=object)
+    if len(polygons) < 2:
+        return
+    first, second = shapely.STRtree(polygons).query(polygons, predicate="intersects")
+    i, j = first[first < second], second[first < second]
+    shared = shapely.area(shapely.intersection(polygons[i], polygons[j]))
+    area = shapely.area(polygons)
+    bad = np.flatnonzero(shared > 1e-9 * np.minimum(area[i], area[j]))
+    if len(bad) == 0:
+        return
+    k = bad[np.lexsort((i[bad], j[bad]))[0]]          # the first j, then the first i
+    a, b = int(i[k]), int(j[k])
+    raise SceneError(file, f"{keys[b]}.boundary",
+                     f"overlaps body {json.dumps(bodies[a].name)} ({keys[a]}) over an area "
+                     f"of {shared[k]:g} m^2; bodies may touch but not overlap")
 
 
 # --------------------------------------------------------------------------------------------
@@ -495,6 +517,10 @@ def _read_head(doc: _Table) -> tuple[str, str, float]:
     if not _NAME_RE.fullmatch(name):
         raise t.error("name", "must start with a letter or digit and use only letters, digits, "
                               f"'_', '-', '.' (it names the output files), got {_describe(name)}")
+    if len(name) > MAX_NAME:
+        raise t.error("name", f"{len(name)} characters is longer than {MAX_NAME}: it names the "
+                              "output files (NAME_cracks_NNNNNN_rRRRR.vtu), and a file name "
+                              "holds at most 255")
     return name, t.string("plane", "strain", PLANES), t.number("gravity", 9.81, ge=0.0)
 
 
@@ -505,6 +531,18 @@ def _read_mesh(doc: _Table) -> Mesh:
         raise t.error("size", f"{size:g} m is beyond {COORDINATE_LIMIT:g} m (the grid's nodes and "
                               "areas would overflow)")
     return Mesh(size=size, origin=t.read("origin", (0.0, 0.0), _position))
+
+
+def _check_mesh_size(file: str, mesh: Mesh, polygons: list[shapely.Polygon]) -> None:
+    """A mesh.size beyond MAX_SIZE_PER_EXTENT extents of the bodies is a mistake (of units,
+    most likely): refused, since round-off would decide what the supports hold."""
+    x0, y0, x1, y1 = shapely.total_bounds(polygons)
+    extent = math.hypot(x1 - x0, y1 - y0)
+    if mesh.size > MAX_SIZE_PER_EXTENT * extent:
+        raise SceneError(file, "mesh.size", f"{mesh.size:g} m is more than "
+                         f"{MAX_SIZE_PER_EXTENT:g} x the extent of the bodies ({extent:.4g} m, "
+                         "the diagonal of their bounding box): one triangle holds them all "
+                         "and round-off decides what the supports hold (a mistake of units?)")
 
 
 def _read_analysis(doc: _Table) -> Analysis:
@@ -617,6 +655,9 @@ def _read_water(doc: _Table) -> Water | None:
     if start is not None and start > level:
         raise t.error("start_level", f"must not be above level = {level:g} (the water rises)")
     increments = t.integer("increments", 1, ge=1)
+    if increments > MAX_WATER_INCREMENTS:
+        raise t.error("increments", f"{increments} is more than {MAX_WATER_INCREMENTS}: each "
+                      "increment is a static stage (solves, tips, growth) of its own")
     if t.has("increments") and start is None:
         raise t.error("increments", "needs start_level (the level the water rises from)")
     return Water(level=level, unit_weight=t.number("unit_weight", 9810.0, ge=0.0),
@@ -643,7 +684,9 @@ def _read_crack(t: _Table, has_water: bool, polygons: list[shapely.Polygon]) -> 
 
 def _check_crack_overlaps(file: str, cracks: tuple[Crack, ...], tol: float) -> None:
     """Cracks may cross or meet, but not run along each other (or fold back on themselves):
-    the faces there would be doubled, with two pressures and two sets of contact springs."""
+    the faces there would be doubled, with two pressures and two sets of contact springs. The
+    pairs compared are those whose lines meet (a tree query), so a jointed mass of many cracks
+    costs about as much as their number."""
     lines = [shapely.LineString(c.points) for c in cracks]
     for j, line in enumerate(lines):
         pts = cracks[j].points
@@ -652,13 +695,20 @@ def _check_crack_overlaps(file: str, cracks: tuple[Crack, ...], tol: float) -> N
         if folded > tol:
             raise SceneError(file, f"cracks[{j}].points", f"the crack runs back along itself "
                              f"for {folded:.4g} m; a crack may not overlap itself")
-        for i in range(j):
-            common = shapely.intersection(lines[i], line)
-            if common.length > tol:
-                x, y = common.representative_point().coords[0]
-                raise SceneError(file, f"cracks[{j}].points", f"the crack runs along cracks[{i}] "
-                                 f"for {common.length:.4g} m near ({x:.6g}, {y:.6g}); cracks may "
-                                 "cross or meet but not overlap: merge them into one")
+    if len(lines) < 2:
+        return
+    geoms = np.array(lines, dtype=object)
+    first, second = shapely.STRtree(geoms).query(geoms, predicate="intersects")
+    i, j = first[first < second], second[first < second]
+    common = shapely.intersection(geoms[i], geoms[j])
+    overlap = np.flatnonzero(shapely.length(common) > tol)
+    if len(overlap) == 0:
+        return
+    k = overlap[np.lexsort((i[overlap], j[overlap]))[0]]      # the first j, then the first i
+    x, y = shapely.get_coordinates(common[k].representative_point())[0]
+    raise SceneError(file, f"cracks[{j[k]}].points", f"the crack runs along cracks[{i[k]}] "
+                     f"for {shapely.length(common[k]):.4g} m near ({x:.6g}, {y:.6g}); cracks may "
+                     "cross or meet but not overlap: merge them into one")
 
 
 def _read_selector(t: _Table, bodies: tuple[Body, ...]) -> Selector:
@@ -698,9 +748,14 @@ def _read_fracture(doc: _Table, mesh: Mesh) -> Fracture | None:
         raise t.error("growth_length", f"{growth_length:g} m is shorter than {MIN_FEATURE:g} x "
                       f"mesh.size = {MIN_FEATURE * mesh.size:g} m, which the mesh cannot resolve "
                       "(the crack would not grow)")
+    r0 = t.number("r0", None, gt=0.0)
+    if r0 is not None and r0 < MIN_FEATURE * mesh.size:
+        raise t.error("r0", f"{r0:g} m is shorter than {MIN_FEATURE:g} x mesh.size = "
+                      f"{MIN_FEATURE * mesh.size:g} m: the samples round onto the tip (r0 = "
+                      "1e-300 gave sigma_theta NaN and a tip that never grows)")
     return Fracture(
         method=t.string("method", "sampled_stress", FRACTURE_METHODS),
-        r0=t.number("r0", None, gt=0.0),
+        r0=r0,
         growth_length=growth_length,
         max_events=t.integer("max_events", 50, ge=0),
     )
@@ -716,8 +771,8 @@ def _check_r0(file: str, fracture: Fracture | None, cracks: tuple[Crack, ...],
     for j, crack in enumerate(cracks):
         line = shapely.LineString(crack.points)
         ends = (crack.points[0], crack.points[-1])
-        reach, name = max((max(math.dist(end, v) for end in ends for v in poly.exterior.coords),
-                           body.name)
+        reach, name = max((float(np.max(np.hypot(*(np.asarray(poly.exterior.coords)[:, None]
+                                                    - np.asarray(ends)[None]).T))), body.name)
                           for body, poly in zip(bodies, polygons) if line.intersects(poly))
         if fracture.r0 >= reach:
             raise SceneError(file, "fracture.r0",
@@ -744,12 +799,26 @@ def _read_contact(doc: _Table) -> Contact:
 
 def _read_dynamic(doc: _Table) -> Dynamic:
     t = doc.section("dynamic", _KEYS["dynamic"])
-    return Dynamic(
+    dynamic = Dynamic(
         duration=t.number("duration", 2.0, gt=0.0),
         time_step=t.number("time_step", 1.0e-3, gt=0.0),
         beta=t.number("beta", 0.25, gt=0.0),
         gamma=t.number("gamma", 0.5, gt=0.0),
     )
+    steps = dynamic.duration / dynamic.time_step
+    if steps > MAX_DYNAMIC_STEPS:
+        raise t.error("time_step", f"{dynamic.time_step:g} s makes {steps:.3g} steps of "
+                      f"duration = {dynamic.duration:g} s, more than {MAX_DYNAMIC_STEPS:g} "
+                      "(the run would not end); use a larger time_step or a shorter duration")
+    if dynamic.gamma < 0.5:
+        raise t.error("gamma", f"{dynamic.gamma:g} is below 1/2: Newmark then amplifies every "
+                      "motion whatever the time step (negative numerical damping)")
+    if dynamic.beta < dynamic.gamma / 2:
+        raise t.error("beta", f"{dynamic.beta:g} is below gamma / 2 = {dynamic.gamma / 2:g}: "
+                      "Newmark is then only conditionally stable and pmm does not check the "
+                      "step against the stability limit (beta = 1e-6 with time_step = 0.01 "
+                      "grew a box's energy 2000 times and completed); use beta >= gamma / 2")
+    return dynamic
 
 
 def _read_output(doc: _Table, name: str, analysis: Analysis | None = None) -> Output:
@@ -835,6 +904,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
     materials = _read_materials(doc, needs_density=gravity == 0.0 and analysis.dynamic == "on")
     bodies, _ = _read_bodies(doc, materials, mesh)
     polygons = [body_polygon(b) for b in bodies]
+    _check_mesh_size(file, mesh, polygons)
     water = _read_water(doc)
     cracks = tuple(_read_crack(t, water is not None, polygons)
                    for t in doc.array_of_tables("cracks", _KEYS["cracks"]))
