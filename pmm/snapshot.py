@@ -263,17 +263,33 @@ def _unsolved_fields(disc: Discretization, rank: int, size: int) -> PolyData:
                                "part": part_labels(disc.covers)[owned].astype(np.int32)})
 
 
-def detached_outlines(disc: Discretization) -> list[np.ndarray]:
-    """Outer rings (counter-clockwise, unclosed) of every separate part but the largest: the
-    masses a crack path cut off."""
+def held_parts(disc: Discretization, fixes: list[str], n_parts: int) -> np.ndarray:
+    """Which parts (bool, (n_parts,)) the supports hold in both directions: pieces of the
+    part carry support edges that fix x and y between them (``fixes``: each support's "x",
+    "y" or "xy"). Such a part is no free mass, whatever the cracks cut."""
+    labels = part_labels(disc.covers)
+    has = np.zeros((n_parts, 2), bool)
+    for edges, fix in zip(disc.supports, fixes):
+        parts = labels[edges.piece]
+        has[parts, 0] |= "x" in fix
+        has[parts, 1] |= "y" in fix
+    return has.all(axis=1)
+
+
+def detached_outlines(disc: Discretization,
+                      fixes: list[str] | None = None) -> list[np.ndarray]:
+    """Outer rings (counter-clockwise, unclosed) of every separate part but the largest and
+    those the supports hold (``fixes``, see held_parts): the masses a crack path cut off."""
     labels = part_labels(disc.covers)
     if len(labels) == 0 or labels.max() == 0:
         return []
     area = np.bincount(labels, weights=disc.pieces.area)
+    held = (held_parts(disc, fixes, len(area)) if fixes is not None
+            else np.zeros(len(area), bool))
     pts, offsets = disc.pieces.outer_rings()
     polys = _polygons(pts, offsets, np.arange(len(labels)))
     out = []
-    for part in np.flatnonzero(np.arange(len(area)) != np.argmax(area)):
+    for part in np.flatnonzero((np.arange(len(area)) != np.argmax(area)) & ~held):
         merged = shapely.union_all(shapely.buffer(polys[labels == part], 1e-9 * disc.grid.h))
         if merged.geom_type != "Polygon":
             merged = max(merged.geoms, key=lambda g: g.area)

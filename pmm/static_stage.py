@@ -444,7 +444,10 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     current level). The lowest over the detached masses, with its summary record
     (``interlocked``: the path steps back against its run-out, see ``turns_back``); None when
     it cannot be formed."""
-    masses = detached_outlines(disc)
+    masses = detached_outlines(disc, [d.fix for d in problem.dirichlet])
+    if not masses:
+        logger.info("static stage: every part the cracks cut is held by supports: no free "
+                    "mass, no factor of safety")
     if not masses or scene.joints is None:
         return None
     path = np.asarray(problem.cracks[crack].points, float)
