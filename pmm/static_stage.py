@@ -32,7 +32,8 @@ from .profiling import phase
 from .scene import Scene
 from .small_strain import largest, small_strain_warning
 from .snapshot import carried_covers, detached_outlines, probe_values
-from .stability import FS_CAP, Safety, factor_of_safety, hydrostatic, split_at_level, turns_back
+from .fem.tractions import crack_water
+from .stability import FS_CAP, Safety, factor_of_safety, split_at_level, turns_back
 from .solvers.static import StaticSolution, solve_static
 
 
@@ -340,10 +341,10 @@ class StaticStage:
 def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
                      crack: int) -> tuple[Safety, dict] | None:
     """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
-    off: [joints] c and phi on every segment, the model's crack water (hydrostatic from the
-    current level). The lowest over the detached masses, with its summary record
-    (``interlocked``: the path steps back against its run-out, see ``turns_back``); None when
-    it cannot be formed."""
+    off: [joints] c and phi on every segment, the model's crack water (pmm.fem.tractions
+    crack_water: it drains at the cut's exit). The lowest over the detached masses, with its
+    summary record (``interlocked``: the path steps back against its run-out, see
+    ``turns_back``); None when it cannot be formed."""
     masses = detached_outlines(disc)
     if not masses or scene.joints is None:
         return None
@@ -352,12 +353,12 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     mirror = np.array([-1.0 if flip else 1.0, 1.0])
     c, tp = scene.joints.cohesion, np.tan(np.radians(scene.joints.friction_angle))
     gamma = problem.materials[int(problem.body_material[0])].unit_weight
-    wet = problem.cracks[crack].water
+    water_in = crack_water(problem, crack)
 
     def fs(ring: np.ndarray, line: np.ndarray) -> Safety:
         surface, cs, ts = split_at_level(line * mirror, problem.water_level, c, tp)
-        water = (hydrostatic(surface, problem.water_level, problem.water_unit_weight)
-                 if wet else np.zeros(len(surface)))
+        water = (water_in.pressure(surface * mirror) if water_in is not None
+                 else np.zeros(len(surface)))
         return factor_of_safety(ring * mirror, surface, cs, ts, water, gamma)
 
     results = []

@@ -14,7 +14,7 @@ from .discretize import Discretization
 from .fem.edges import Edges
 from .fem.elasticity import body_force, piece_stiffness
 from .fem.supports import FIX_PROJECTOR, nitsche_matrices, nitsche_rhs
-from .fem.tractions import clip_below, edge_load, pressure_load
+from .fem.tractions import edge_load, pressure_load, water_face_loads
 from .problem import Problem
 
 
@@ -91,7 +91,8 @@ def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarr
 
 
 def crack_face_loads(problem: Problem, disc: Discretization, mask: np.ndarray):
-    """Uniform and hydrostatic pressure on the faces of the cracks (pieces in ``mask``)."""
+    """Uniform pressure and the water (pmm.fem.tractions.crack_water) on the faces of the
+    cracks (pieces in ``mask``)."""
     fs, fp = [], []
     faces = _owned(disc.faces, mask)
     crack = disc.face_crack[mask[disc.faces.piece]]
@@ -104,8 +105,7 @@ def crack_face_loads(problem: Problem, disc: Discretization, mask: np.ndarray):
         fs.append(pressure_load(disc.grid, tri, e, lambda x, p=p_e: p))
         fp.append(e.piece)
     if len(faces.piece) and problem.water_level is not None and np.any(wet):
-        e = clip_below(faces.subset(wet[crack]), problem.water_level)
-        gw, level = problem.water_unit_weight, problem.water_level
-        fs.append(pressure_load(disc.grid, tri, e, lambda x: gw * (level - x[:, 1])))
-        fp.append(e.piece)
+        f_w, p_w = water_face_loads(disc.grid, tri, faces, crack, problem)
+        fs += f_w
+        fp += p_w
     return fs, fp

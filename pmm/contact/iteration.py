@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..discretize import Discretization
+from ..fem.tractions import crack_water
 from ..problem import Problem
 from ..static_assembly import assemble_static
 from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
@@ -45,7 +46,8 @@ def contact_points(problem: Problem, disc: Discretization) -> ContactPoints:
 
 
 def face_pressure(problem: Problem, points: ContactPoints) -> np.ndarray:
-    """Pressure in the cracks at the contact points, pushing the faces apart: uniform plus water."""
+    """Pressure in the cracks at the contact points, pushing the faces apart: uniform plus water
+    (pmm.fem.tractions.crack_water: standing, or seeping to a drained exit)."""
     p = np.zeros(len(points))
     on_crack = points.crack >= 0
     if not on_crack.any():
@@ -55,8 +57,9 @@ def face_pressure(problem: Problem, points: ContactPoints) -> np.ndarray:
     k = points.crack[on_crack]
     p[on_crack] = uniform[k]
     if problem.water_level is not None:
-        head = np.maximum(problem.water_level - points.xy[on_crack, 1], 0.0)
-        p[on_crack] += np.where(wet[k], problem.water_unit_weight * head, 0.0)
+        for c in np.unique(k[wet[k]]):
+            sel = np.flatnonzero(points.crack == c)
+            p[sel] += crack_water(problem, int(c)).pressure(points.xy[sel])
     return p
 
 

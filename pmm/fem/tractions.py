@@ -52,3 +52,88 @@ def pressure_load(grid: Grid, tri: np.ndarray, edges: Edges, pressure_at) -> np.
         return -pressure_at(x)[:, None] * n
 
     return edge_load(grid, tri, edges, traction)
+
+
+#: an end of a crack within this fraction of h of a body's boundary (or outside) opens there
+MOUTH_TOL = 1e-3
+
+
+def crack_water(problem, crack: int) -> "CrackWater | None":
+    """The water in crack ``crack`` of ``problem`` (None when it takes none)."""
+    c = problem.cracks[crack]
+    if not c.water or problem.water_level is None:
+        return None
+    path = np.asarray(c.points, float)
+    s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
+    import shapely
+    inside = shapely.union_all(problem.bodies)
+    line = shapely.LineString(path)
+    ends = shapely.points(path[[0, -1]])
+    open_end = shapely.distance(ends, inside.boundary) <= MOUTH_TOL * problem.h
+    open_end |= ~shapely.contains(inside, ends)
+    level = float(problem.water_level)
+    drained = None
+    if open_end.all():
+        wet = line.intersection(inside)            # the part of the path inside the bodies
+        lo, hi = (float(line.project(shapely.points(p))) for p in
+                  shapely.get_coordinates(wet)[[0, -1]])
+        upper, lower = (lo, hi) if path[0, 1] >= path[-1, 1] else (hi, lo)
+        exit_y = float(np.interp(lower, s, path[:, 1]))
+        if exit_y < level:
+            # the water enters where the path from its upper mouth reaches the level
+            ss = np.linspace(upper, lower, 2001)
+            below = np.interp(ss, s, path[:, 1]) <= level
+            drained = (float(ss[np.argmax(below)]), lower, exit_y)
+    return CrackWater(path, s, level, float(problem.water_unit_weight), drained)
+
+
+class CrackWater:
+    """Water in one crack. Hydrostatic from the level, gamma_w (level - y), while the crack is
+    shut at an end inside a body (a tip) or its lower mouth is above the level: the water
+    stands. When the crack runs through (both ends on a body's boundary) and its lower mouth,
+    the exit, is below the level, the water drains there: steady seepage through a crack of
+    uniform aperture, whose head falls linearly along the path from the level (where the path
+    from its upper mouth reaches it) to the exit's elevation; the pressure is gamma_w (head -
+    y), zero at the exit and wherever the head is below the face."""
+
+    def __init__(self, path: np.ndarray, s: np.ndarray, level: float, unit_weight: float,
+                 drained: tuple[float, float, float] | None):
+        self.path, self.s, self.level, self.unit_weight = path, s, level, unit_weight
+        self.drained = drained          # (arc length of the inlet, of the exit, exit elevation)
+
+    def arc_length(self, x: np.ndarray) -> np.ndarray:
+        """Arc length along the path of each point's nearest point on it (m,)."""
+        a, d = self.path[:-1], np.diff(self.path, axis=0)
+        rel = x[:, None, :] - a[None]
+        t = np.clip(np.einsum("msk,sk->ms", rel, d) / np.einsum("sk,sk->s", d, d), 0.0, 1.0)
+        dist = np.linalg.norm(rel - t[..., None] * d[None], axis=2)
+        k = np.argmin(dist, axis=1)
+        return self.s[k] + t[np.arange(len(x)), k] * np.linalg.norm(d[k], axis=1)
+
+    def head(self, x: np.ndarray) -> np.ndarray:
+        """The water's head (elevation of its free surface) at points on the path (m,)."""
+        x = np.asarray(x, float).reshape(-1, 2)
+        if self.drained is None:
+            return np.full(len(x), self.level)
+        s_in, s_out, y_out = self.drained
+        f = np.clip((self.arc_length(x) - s_in) / (s_out - s_in), 0.0, 1.0)
+        return self.level + f * (y_out - self.level)
+
+    def pressure(self, x: np.ndarray) -> np.ndarray:
+        """Water pressure (Pa) at points on the path (m, 2)."""
+        x = np.asarray(x, float).reshape(-1, 2)
+        return self.unit_weight * np.maximum(self.head(x) - x[:, 1], 0.0)
+
+
+def water_face_loads(grid: Grid, tri: np.ndarray, faces: Edges, face_crack: np.ndarray,
+                     problem) -> tuple[list[np.ndarray], list[np.ndarray]]:
+    """f_e and pieces of the water pressure on crack faces (``face_crack``: crack per face)."""
+    fs, fp = [], []
+    for k in np.unique(face_crack):
+        water = crack_water(problem, int(k))
+        if water is None:
+            continue
+        e = clip_below(faces.subset(face_crack == k), water.level)
+        fs.append(pressure_load(grid, tri, e, water.pressure))
+        fp.append(e.piece)
+    return fs, fp
