@@ -64,6 +64,11 @@ STANDARD_GRAVITY = 9.81
 CUT = 0.3
 #: a step must not move any point more than this fraction of h
 MAX_MOVE = 0.25
+#: a move that a step cut by CUT does not shrink below this fraction of is not resolved by
+#: smaller steps (a jump, not a motion) ...
+UNRESOLVED = 0.6
+#: ... and this many such cuts in a row end the stage
+UNRESOLVED_CUTS = 3
 #: after this many quiet steps the step grows back (by 1 / CUT, at most to time_step)
 QUIET_STEPS = 10
 #: smallest step, relative to time_step, before the stage gives up
@@ -127,6 +132,8 @@ class DynamicStage:
         self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
+        self.points = MaterialPoints(disc, self.contact)
+        self.jumps: list[tuple[float, float]] = []      # (dt, move) of the cuts in a row
         if resume is None:
             self.a = self.solver.initial_acceleration(self._start_force(),
                                                       1.0 / (self.beta * self.cfg.time_step ** 2))
@@ -198,6 +205,7 @@ class DynamicStage:
     def _advance(self, room: float) -> None:
         """One accepted step (at most ``room`` long): search, solve with the open-close
         iteration, cut and retry when it does not settle or moves too far."""
+        self.jumps = []
         while True:
             dt = min(self.dt, room)
             du, reason = self._try(dt)
@@ -257,10 +265,26 @@ class DynamicStage:
                           f"({changed} point(s) changing)" if changed else
                           f"the rotation correction did not settle in {max_it} iterations")
         self.timings["solve"] += time.perf_counter() - t0
-        move = float(np.max(np.abs(du))) if len(du) else 0.0
+        move = self.points.largest_move(du)
         if move > MAX_MOVE * self.problem.h:
+            self._unresolved(dt, move)
             return None, f"a point moves {move:.3g} m > {MAX_MOVE} h in one step"
         return du, None
+
+    def _unresolved(self, dt: float, move: float) -> None:
+        """Fail when cutting the step does not shrink the move: a point that jumps by the same
+        distance in 0.3, 0.09, ... of the step has no velocity a smaller step could follow
+        (an instability), and cutting on would only crawl."""
+        self.jumps.append((dt, move))
+        last = self.jumps[-UNRESOLVED_CUTS - 1:]
+        if len(last) <= UNRESOLVED_CUTS or any(b[1] < UNRESOLVED * a[1]
+                                                for a, b in zip(last, last[1:])):
+            return
+        (dt0, m0), (dt1, m1) = last[0], last[-1]
+        raise SolverError(
+            f"dynamic step {self.step} at t = {self.t:.4g} s: unstable: a point jumps "
+            f"{m0:.3g} m in {dt0:.3g} s and still {m1:.3g} m in {dt1:.3g} s (a smaller step "
+            "does not resolve it; last energies in summary.json dynamic.energy)")
 
     def _turn_tangent(self) -> None:
         """When pieces have turned by more than TURN since the operator was built, build it
@@ -428,6 +452,29 @@ class Rotation:
         from .fem.rotation import corotated_stress
         return corotated_stress(self.grid, self.tri[pieces], self.nodes[pieces], piece_u,
                                 self.D[pieces])
+
+
+class MaterialPoints:
+    """Material points whose move in a step is checked: the pieces' centroids and, with
+    contact, the boundary sample points the search pairs (cover values themselves are not
+    points: a cover whose support is a sliver may take a large value that moves no point)."""
+
+    def __init__(self, disc: Discretization, contact: MovingContact | None):
+        from .geometry.grid import barycentric
+        p = disc.pieces
+        covers = [disc.covers.piece_covers]
+        phi = [barycentric(disc.grid.triangle_xy(p.tri), p.centroid)]
+        if contact is not None:
+            covers.append(disc.covers.piece_covers[contact.bnd.piece])
+            phi.append(contact.bnd.phi)
+        self.covers, self.phi = np.concatenate(covers), np.concatenate(phi)
+
+    def largest_move(self, du: np.ndarray) -> float:
+        """The largest distance a point moves by the increment ``du`` (global array)."""
+        if len(self.covers) == 0:
+            return 0.0
+        d = np.einsum("mk,mkc->mc", self.phi, du.reshape(-1, 2)[self.covers])
+        return float(np.sqrt(np.max(np.einsum("mc,mc->m", d, d))))
 
 
 class MovingSolution(StaticSolution):

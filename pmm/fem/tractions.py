@@ -63,43 +63,57 @@ def crack_water(problem, crack: int) -> "CrackWater | None":
     c = problem.cracks[crack]
     if not c.water or problem.water_level is None:
         return None
+    import shapely
     path = np.asarray(c.points, float)
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(path, axis=0), axis=1))])
-    import shapely
+    level, gw = float(problem.water_level), float(problem.water_unit_weight)
     inside = shapely.union_all(problem.bodies)
-    line = shapely.LineString(path)
     ends = shapely.points(path[[0, -1]])
     open_end = shapely.distance(ends, inside.boundary) <= MOUTH_TOL * problem.h
     open_end |= ~shapely.contains(inside, ends)
-    level = float(problem.water_level)
-    drained = None
-    if open_end.all():
-        wet = line.intersection(inside)            # the part of the path inside the bodies
-        lo, hi = (float(line.project(shapely.points(p))) for p in
-                  shapely.get_coordinates(wet)[[0, -1]])
-        upper, lower = (lo, hi) if path[0, 1] >= path[-1, 1] else (hi, lo)
-        exit_y = float(np.interp(lower, s, path[:, 1]))
-        if exit_y < level:
-            # the water enters where the path from its upper mouth reaches the level
-            ss = np.linspace(upper, lower, 2001)
-            below = np.interp(ss, s, path[:, 1]) <= level
-            drained = (float(ss[np.argmax(below)]), lower, exit_y)
-    return CrackWater(path, s, level, float(problem.water_unit_weight), drained)
+    if not open_end.all():
+        return CrackWater(path, s, level, gw, None)
+    # the part of the path inside the bodies, from its upper mouth to its exit
+    line = shapely.LineString(path)
+    lo, hi = (float(line.project(shapely.points(p))) for p in
+              shapely.get_coordinates(line.intersection(inside))[[0, -1]])
+    if np.interp(lo, s, path[:, 1]) < np.interp(hi, s, path[:, 1]):
+        lo, hi = hi, lo
+    if np.interp(hi, s, path[:, 1]) >= level:
+        return CrackWater(path, s, level, gw, None)          # the exit is dry: it stands
+    # the tension crack's base: the lower end of the last segment that runs down within
+    # LEAN_DEG of the vertical on the way to the exit (none: the water cannot stand at all)
+    from ..stability import LEAN_DEG
+    way = 1.0 if hi > lo else -1.0
+    ends_s = np.clip(s, min(lo, hi), max(lo, hi))
+    first, last = (ends_s[:-1], ends_s[1:]) if way > 0 else (ends_s[1:], ends_s[:-1])
+    y0, y1 = np.interp(first, s, path[:, 1]), np.interp(last, s, path[:, 1])
+    run = np.abs(last - first)
+    down = (y0 - y1 > 0) & (y0 - y1 >= np.cos(np.radians(LEAN_DEG)) * run) & (run > 0)
+    k = np.flatnonzero(down)
+    if len(k) == 0:
+        base = lo
+    else:
+        base = float(last[k[-1]] if way > 0 else last[k[0]])
+    if base == hi:                                         # it runs straight down to the exit
+        base = lo
+    y_base = float(np.interp(base, s, path[:, 1]))
+    return CrackWater(path, s, level, gw, (base, gw * max(level - y_base, 0.0), hi))
 
 
 class CrackWater:
-    """Water in one crack. Hydrostatic from the level, gamma_w (level - y), while the crack is
-    shut at an end inside a body (a tip) or its lower mouth is above the level: the water
-    stands. When the crack runs through (both ends on a body's boundary) and its lower mouth,
-    the exit, is below the level, the water drains there: steady seepage through a crack of
-    uniform aperture, whose head falls linearly along the path from the level (where the path
-    from its upper mouth reaches it) to the exit's elevation; the pressure is gamma_w (head -
-    y), zero at the exit and wherever the head is below the face."""
+    """Water in one crack. While the crack is shut at an end inside a body (a tip), or its
+    lower mouth is at or above the level, the water stands: gamma_w (level - y) below the
+    level. When the crack runs through (both ends on a body's boundary) and its lower mouth,
+    the exit, is below the level, the water drains there, as Hoek & Bray take it for a
+    tension crack and a sliding surface: it stands in the tension crack (down to the base of
+    the path's last run within LEAN_DEG of the vertical) and its pressure falls linearly
+    along the rest of the path to zero at the exit (never above the standing water's)."""
 
     def __init__(self, path: np.ndarray, s: np.ndarray, level: float, unit_weight: float,
                  drained: tuple[float, float, float] | None):
         self.path, self.s, self.level, self.unit_weight = path, s, level, unit_weight
-        self.drained = drained          # (arc length of the inlet, of the exit, exit elevation)
+        self.drained = drained      # (arc length of the base, its pressure, arc length of the exit)
 
     def arc_length(self, x: np.ndarray) -> np.ndarray:
         """Arc length along the path of each point's nearest point on it (m,)."""
@@ -110,19 +124,15 @@ class CrackWater:
         k = np.argmin(dist, axis=1)
         return self.s[k] + t[np.arange(len(x)), k] * np.linalg.norm(d[k], axis=1)
 
-    def head(self, x: np.ndarray) -> np.ndarray:
-        """The water's head (elevation of its free surface) at points on the path (m,)."""
-        x = np.asarray(x, float).reshape(-1, 2)
-        if self.drained is None:
-            return np.full(len(x), self.level)
-        s_in, s_out, y_out = self.drained
-        f = np.clip((self.arc_length(x) - s_in) / (s_out - s_in), 0.0, 1.0)
-        return self.level + f * (y_out - self.level)
-
     def pressure(self, x: np.ndarray) -> np.ndarray:
         """Water pressure (Pa) at points on the path (m, 2)."""
         x = np.asarray(x, float).reshape(-1, 2)
-        return self.unit_weight * np.maximum(self.head(x) - x[:, 1], 0.0)
+        standing = self.unit_weight * np.maximum(self.level - x[:, 1], 0.0)
+        if self.drained is None:
+            return standing
+        base, p_base, exit_ = self.drained
+        f = np.clip((self.arc_length(x) - base) / (exit_ - base), 0.0, 1.0)
+        return np.minimum(standing, np.where(f > 0, p_base * (1.0 - f), standing))
 
 
 def water_face_loads(grid: Grid, tri: np.ndarray, faces: Edges, face_crack: np.ndarray,
