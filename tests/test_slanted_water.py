@@ -200,3 +200,41 @@ def test_a_column_on_a_plane_with_a_factor_below_one_slides_out(tmp_path):
     move, s = mass_motion(tmp_path, ON_PLANE, phi=20.0)
     assert s["static"].get("equilibrium") is False     # no static equilibrium: it moves
     assert move > 5e-3
+
+
+#: examples/slope_slanted.toml's path when it separates (h = 0.4, 16 m of water, 13 events)
+SLANTED = np.array([[27.0, 20.0], [27.7, 16.1], [26.657, 15.506], [26.869, 14.325],
+                    [26.827, 13.126], [26.82, 11.926], [26.884, 10.728], [27.097, 9.547],
+                    [27.388, 8.383], [27.751, 7.239], [28.235, 6.141], [28.861, 5.117],
+                    [29.736, 4.296], [30.912, 4.538], [31.243, 5.768]])
+
+
+def test_the_slanted_column_is_held_by_a_wider_margin_once_its_exit_drains():
+    """Its rigid block is held in the seat at any strength either way (FS 100), but with
+    standing water only by 4 % of moment about the exit corner, the tip of a 20 degree sliver
+    of ground; drained, by 61 %."""
+    from pmm.stability import FS_CAP, _segment_water, polygon_area_centroid
+    body = shapely.Polygon([[0, 0], [60, 0], [60, 5], [31.31, 5], [30, 20], [0, 20]])
+    problem = Problem(h=0.4, bodies=[shapely.orient_polygons(body)], body_material=np.array([0]),
+                      materials=[MaterialData(71.82e6, 0.3, 23.6e3)],
+                      cracks=[CrackData(SLANTED, water=True, grow=False)], water_level=16.0)
+    cut = shapely.LineString(np.vstack([SLANTED[:1] + [0, 0.05], SLANTED[1:-1],
+                                        SLANTED[-1:] + [0.01, 0.04]]))
+    from shapely.ops import split
+    mass = min(shapely.get_parts(split(body, cut)), key=lambda g: g.area)
+    ring = shapely.get_coordinates(mass.exterior)[:-1]
+    area, centroid = polygon_area_centroid(ring)
+    exit_ = SLANTED[-1]
+    restoring = (exit_[0] - centroid[0]) * 23.6e3 * area
+    surface, c, t = split_at_level(SLANTED, 16.0, 3.59e3, np.tan(np.radians(28.0)))
+    ratio = {}
+    for name, p in [("standing", GW * np.maximum(16.0 - surface[:, 1], 0.0)),
+                    ("drained", crack_water(problem, 0).pressure(surface))]:
+        assert factor_of_safety(ring, surface, c, t, p, 23.6e3).factor == FS_CAP
+        normal, force, at, _ = _segment_water(surface, p)
+        w = normal * force[:, None]                    # the mass lies left of the path
+        r = at - exit_
+        ratio[name] = restoring / -np.sum(r[:, 0] * w[:, 1] - r[:, 1] * w[:, 0])
+    assert ratio["standing"] == pytest.approx(1.043, abs=0.01)
+    assert ratio["drained"] == pytest.approx(1.61, abs=0.02)
+    assert crack_water(problem, 0).pressure(exit_[None])[0] == 0.0

@@ -82,7 +82,7 @@ def test_two_planes_spencer_against_two_wedges():
 
 @pytest.mark.parametrize("level", [None, 15.0, 22.0, 30.0])
 def test_model_water_planar_and_spencer_agree(level):
-    """The model's crack water (hydrostatic from the level on every face below it, uplift on
+    """Standing crack water (hydrostatic from the level on every face below it, uplift on
     the whole plane): Spencer on the plane gives the planar value; more water, lower FS."""
     mass, surface, _ = priest()
     tp = np.tan(np.radians(PHI))
