@@ -64,6 +64,7 @@ class Problem:
     cracks: list[CrackData] = field(default_factory=list)
     water_level: float | None = None
     water_unit_weight: float = 9810.0
+    water_exit: str = "drained"         # a through crack's exit below the level: drained / standing
     dirichlet: list[Dirichlet] = field(default_factory=list)
     neumann: list[Neumann] = field(default_factory=list)
     body_force: Field | None = None     # extra body force per unit volume (tests)
@@ -103,4 +104,5 @@ def problem_from_scene(scene) -> Problem:
         plane=scene.plane, origin=tuple(scene.mesh.origin), cracks=cracks,
         water_level=scene.water.level if scene.water else None,
         water_unit_weight=scene.water.unit_weight if scene.water else 9810.0,
+        water_exit=scene.water.exit if scene.water else "drained",
         dirichlet=dirichlet, neumann=neumann, body_names=tuple(b.name for b in scene.bodies))

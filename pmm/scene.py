@@ -84,6 +84,7 @@ class Water:
     unit_weight: float
     start_level: float | None = None   # None: the water stands at ``level`` from the start
     increments: int = 1                 # equal rises from start_level up to level
+    exit: str = "drained"               # a through crack's lower exit: "drained" / "standing"
 
     def levels(self) -> tuple[float, ...]:
         """The water levels of the run, rising: start_level, ..., level (one level without rain)."""
@@ -211,7 +212,7 @@ _KEYS = {
     "domain": ("boundary", "holes", "material"),
     "bodies": ("name", "material", "boundary", "holes"),
     "cracks": ("points", "grow", "water", "pressure"),
-    "water": ("level", "unit_weight", "start_level", "increments"),
+    "water": ("level", "unit_weight", "start_level", "increments", "exit"),
     "supports": ("side", "segment", "body", "fix"),
     "loads": ("side", "segment", "body", "traction", "pressure"),
     "fracture": ("method", "r0", "growth_length", "max_events"),
@@ -620,7 +621,8 @@ def _read_water(doc: _Table) -> Water | None:
     if t.has("increments") and start is None:
         raise t.error("increments", "needs start_level (the level the water rises from)")
     return Water(level=level, unit_weight=t.number("unit_weight", 9810.0, ge=0.0),
-                 start_level=start, increments=increments)
+                 start_level=start, increments=increments,
+                 exit=t.string("exit", "drained", ("drained", "standing")))
 
 
 def _read_crack(t: _Table, has_water: bool, polygons: list[shapely.Polygon]) -> Crack:
@@ -943,7 +945,7 @@ def scene_document(scene: Scene) -> dict[str, Any]:
         doc["water"] = _without_none({"level": w.level, "unit_weight": w.unit_weight,
                                       "start_level": w.start_level,
                                       "increments": w.increments if w.start_level is not None
-                                      else None})
+                                      else None, "exit": w.exit})
     if scene.supports:
         doc["supports"] = [{**_selector_table(s.selector), "fix": s.fix} for s in scene.supports]
     if scene.loads:

@@ -238,3 +238,18 @@ def test_the_slanted_column_is_held_by_a_wider_margin_once_its_exit_drains():
     assert ratio["standing"] == pytest.approx(1.043, abs=0.01)
     assert ratio["drained"] == pytest.approx(1.61, abs=0.02)
     assert crack_water(problem, 0).pressure(exit_[None])[0] == 0.0
+
+
+def test_exit_standing_keeps_the_water_at_the_level_down_to_the_exit():
+    import dataclasses
+    from pmm.scene import SceneError
+    problem = dataclasses.replace(priest_problem(), water_exit="standing")
+    water = crack_water(problem, 0)
+    assert water.drained is None
+    assert water.pressure(np.array([[0.0, 0.0]]))[0] == pytest.approx(GW * (H - Z + ZW))
+    scene = seat_scene(IN_SEAT)
+    assert scene.water.exit == "drained"
+    from pmm.scene import parse_scene
+    text = SEAT.format(path=IN_SEAT, phi=28.0).replace("level = 5.0", "level = 5.0\nexit = \"open\"")
+    with pytest.raises(SceneError, match="water.exit"):
+        parse_scene(tomllib.loads(text))

@@ -71,7 +71,7 @@ def crack_water(problem, crack: int) -> "CrackWater | None":
     ends = shapely.points(path[[0, -1]])
     open_end = shapely.distance(ends, inside.boundary) <= MOUTH_TOL * problem.h
     open_end |= ~shapely.contains(inside, ends)
-    if not open_end.all():
+    if not open_end.all() or problem.water_exit == "standing":
         return CrackWater(path, s, level, gw, None)
     # the part of the path inside the bodies, from its upper mouth to its exit
     line = shapely.LineString(path)
