@@ -56,6 +56,10 @@ def pressure_load(grid: Grid, tri: np.ndarray, edges: Edges, pressure_at) -> np.
 
 #: an end of a crack within this fraction of h of a body's boundary (or outside) opens there
 MOUTH_TOL = 1e-3
+#: a drained crack's water stands down its segments within 10 degrees of the vertical (Hoek &
+#: Bray's tension crack, which a mass leaning away holds open); below the last of them is the
+#: sliding surface the mass presses shut, along which the water seeps out to the exit
+TENSION_CRACK_DEG = 80.0
 
 
 def crack_water(problem, crack: int) -> "CrackWater | None":
@@ -81,22 +85,17 @@ def crack_water(problem, crack: int) -> "CrackWater | None":
         lo, hi = hi, lo
     if np.interp(hi, s, path[:, 1]) >= level:
         return CrackWater(path, s, level, gw, None)          # the exit is dry: it stands
-    # the tension crack's base: the lower end of the last segment that runs down within
-    # LEAN_DEG of the vertical on the way to the exit (none: the water cannot stand at all)
-    from ..stability import LEAN_DEG
+    # the tension crack's base: the lower end of the last segment before the exit's own that
+    # runs down steeper than TENSION_CRACK_DEG (none: the water cannot stand at all)
     way = 1.0 if hi > lo else -1.0
     ends_s = np.clip(s, min(lo, hi), max(lo, hi))
     first, last = (ends_s[:-1], ends_s[1:]) if way > 0 else (ends_s[1:], ends_s[:-1])
     y0, y1 = np.interp(first, s, path[:, 1]), np.interp(last, s, path[:, 1])
     run = np.abs(last - first)
-    down = (y0 - y1 > 0) & (y0 - y1 >= np.cos(np.radians(LEAN_DEG)) * run) & (run > 0)
+    down = (y0 - y1 > 0) & (y0 - y1 >= np.sin(np.radians(TENSION_CRACK_DEG)) * run) & (run > 0)
+    down &= last != hi                                     # the exit's own segment drains
     k = np.flatnonzero(down)
-    if len(k) == 0:
-        base = lo
-    else:
-        base = float(last[k[-1]] if way > 0 else last[k[0]])
-    if base == hi:                                         # it runs straight down to the exit
-        base = lo
+    base = lo if len(k) == 0 else float(last[k[-1]] if way > 0 else last[k[0]])
     y_base = float(np.interp(base, s, path[:, 1]))
     return CrackWater(path, s, level, gw, (base, gw * max(level - y_base, 0.0), hi))
 
@@ -106,9 +105,10 @@ class CrackWater:
     lower mouth is at or above the level, the water stands: gamma_w (level - y) below the
     level. When the crack runs through (both ends on a body's boundary) and its lower mouth,
     the exit, is below the level, the water drains there, as Hoek & Bray take it for a
-    tension crack and a sliding surface: it stands in the tension crack (down to the base of
-    the path's last run within LEAN_DEG of the vertical) and its pressure falls linearly
-    along the rest of the path to zero at the exit (never above the standing water's)."""
+    tension crack and a sliding surface: it stands in the tension crack (down to the lower end
+    of the path's last segment steeper than TENSION_CRACK_DEG, the exit's own segment left
+    out) and its pressure falls linearly along the rest of the path to zero at the exit
+    (never above the standing water's)."""
 
     def __init__(self, path: np.ndarray, s: np.ndarray, level: float, unit_weight: float,
                  drained: tuple[float, float, float] | None):
