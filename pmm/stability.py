@@ -217,7 +217,8 @@ def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesio
                       np.concatenate([cross(pts, n), cross(pts, t)])])
     b_eq = -np.array([load[0], load[1], moment])
     size = max(np.ptp(surface[:, 0]), np.ptp(surface[:, 1]), 1.0)
-    scale = np.array([W, W, W * size])[:, None]                      # forces and moments ~ 1
+    ref = W if W > 0 else max(float(np.abs(load).max()), 1.0)       # no weight: the water's
+    scale = np.array([ref, ref, ref * size])[:, None]                # forces and moments ~ 1
     eye = np.eye(m)
     bounds = [(0, None)] * m + [(None, None)] * m
 
@@ -225,7 +226,7 @@ def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesio
         # |T| <= (c + N tan phi) / F as two rows: T - N tan phi / F <= c / F and -T - ... <= c / F
         A_ub = np.vstack([np.hstack([-np.diag(tp) / F, eye]), np.hstack([-np.diag(tp) / F, -eye])])
         b_ub = np.concatenate([c, c]) / F
-        r = linprog(np.zeros(2 * m), A_ub=A_ub / W, b_ub=b_ub / W, A_eq=A_eq / scale,
+        r = linprog(np.zeros(2 * m), A_ub=A_ub / ref, b_ub=b_ub / ref, A_eq=A_eq / scale,
                     b_eq=b_eq / scale[:, 0], bounds=bounds, method="highs")
         return r.status == 0
 
