@@ -5,12 +5,17 @@ A traction linear along an edge times the linear phi is quadratic, so 2-point Ga
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..geometry.grid import Grid
 from .edges import Edges
 from .elasticity import shape_values
 from .supports import GAUSS_T, GAUSS_W
+
+if TYPE_CHECKING:
+    from ..problem import Problem
 
 
 def edge_load(grid: Grid, tri: np.ndarray, edges: Edges, traction_at) -> np.ndarray:
@@ -62,7 +67,7 @@ MOUTH_TOL = 1e-3
 TENSION_CRACK_DEG = 80.0
 
 
-def crack_water(problem, crack: int) -> "CrackWater | None":
+def crack_water(problem: Problem, crack: int) -> CrackWater | None:
     """The water in crack ``crack`` of ``problem`` (None when it takes none)."""
     c = problem.cracks[crack]
     if not c.water or problem.water_level is None:
@@ -136,7 +141,7 @@ class CrackWater:
 
 
 def water_face_loads(grid: Grid, tri: np.ndarray, faces: Edges, face_crack: np.ndarray,
-                     problem) -> tuple[list[np.ndarray], list[np.ndarray]]:
+                     problem: Problem) -> tuple[list[np.ndarray], list[np.ndarray]]:
     """f_e and pieces of the water pressure on crack faces (``face_crack``: crack per face)."""
     fs, fp = [], []
     for k in np.unique(face_crack):
