@@ -48,8 +48,12 @@ def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
 #: at h = 0.5 the open-close iteration cycles between about 16.5 and 17.1 m of water (the dry
 #: upper faces slip back and forth); the coarse copy starts the rain above that. Growth 3 h (the
 #: paper's "three times that of an element"; 1.2 m would leave the K ring below 2.5 h), and 0.4 s
-#: of motion in 40 ms steps
+#: of motion in 40 ms steps. The water stands down to the cut's exit (exit = "standing", the
+#: paper's water at the level on every new face): drained (the default), this coarse path's
+#: rigid-block factor is 2.62, yet the deformable mass moves 0.10 m in 0.4 s all the same (the
+#: README's "known to differ")
 RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 ",
+        "unit_weight = 9810.0": 'unit_weight = 9810.0\nexit = "standing"',
         "growth_length = 1.2 ": "growth_length = 1.5 ", "time_step = 0.01 ": "time_step = 0.04 "}
 #: a few dynamic steps after separation (the examples run 0.4-1 s)
 SHORT = {"duration = 1.0 ": "duration = 0.03 "}
