@@ -266,7 +266,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from .agree import Agreement
     from .log import setup_logging
+    from .memory import return_freed_memory
 
+    return_freed_memory()   # a library loaded with PETSc keeps every freed page (pmm/memory.py)
     comm = MPI.COMM_WORLD
     for sig in (signal.SIGINT, signal.SIGTERM):   # mpirun ends its ranks by SIGTERM on Ctrl-C
         signal.signal(sig, _interrupted)

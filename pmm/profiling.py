@@ -14,6 +14,8 @@ from contextlib import ContextDecorator
 
 from petsc4py import PETSc
 
+from .memory import trim
+
 PHASES = ("geometry", "assembly", "solve", "contact", "criterion", "events", "output")
 
 _registered: dict[str, tuple[PETSc.Log.Stage, PETSc.Log.Event]] = {}
@@ -43,4 +45,5 @@ class phase(ContextDecorator):  # noqa: N801 - used like a function: `with phase
         stage, event = _registered[self.name]
         event.end()
         stage.pop()
+        trim()      # what the phase freed leaves the process (pmm.memory)
         return False

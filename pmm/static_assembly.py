@@ -15,6 +15,7 @@ from scipy.sparse import csr_matrix
 
 from .fem.ghost import ghost_matrices
 from .geometry.covers import star_pieces
+from .memory import trim
 from .parallel.layout import Layout, build_layout
 from .parallel.patch import (cover_band, event_change, matrix_of_rows, owned_rows, patch_rows,
                              serial_rows, vector_of_rows)
@@ -97,10 +98,15 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     dist = Distributed(layout, comm)
     local_of_piece = np.full(len(disc.pieces), -1)
     local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
-    A = dist.matrix(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K, coupling_K)
+    f_covers, f = layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f
+    dist.csr = dist.local_csr(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K,
+                              coupling_K)
+    del contrib, coupling_K     # the element matrices (288 B a piece) are summed: not kept
+    trim()                      # while PETSc builds the matrix from the CSR
+    A = dist.matrix_from_csr(dist.csr)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
-    b = dist.vector(A, layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f)
+    b = dist.vector(A, f_covers, f)
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": False},

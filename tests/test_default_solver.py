@@ -6,10 +6,10 @@ from __future__ import annotations
 import pytest
 from petsc4py import PETSc
 
-from pmm.solvers.options import (DEFAULTS, DIRECT_MAX_UNKNOWNS, GAMG_DEFAULTS, ITERATIVE,
-                                 apply_solver_options, choose_default_solver)
+from pmm.solvers.options import (DEFAULTS, DIRECT_MAX_UNKNOWNS, GAMG_DEFAULTS, GAMG_PRODUCTS,
+                                 ITERATIVE, apply_solver_options, choose_default_solver)
 
-KEYS = {*DEFAULTS, *ITERATIVE, *GAMG_DEFAULTS}
+KEYS = {*DEFAULTS, *ITERATIVE, *GAMG_DEFAULTS, *GAMG_PRODUCTS, "pc_gamg_reuse_interpolation"}
 
 
 @pytest.fixture
@@ -60,3 +60,22 @@ def test_scene_table_beats_the_size_default(options):
     choose_default_solver(DIRECT_MAX_UNKNOWNS, scene)
     apply_solver_options(scene)
     assert options.getString("ksp_rtol") == "1e-12" and options.getString("pc_type") == "gamg"
+
+
+def test_gamg_frees_its_intermediate_products_unless_the_user_says_otherwise(options):
+    choose_default_solver(DIRECT_MAX_UNKNOWNS, {})
+    assert options.getString("mat_product_clear") == "1"
+    for key in KEYS:
+        options.delValue(key)
+    options.setValue("mat_product_clear", "0")              # the command line wins
+    choose_default_solver(DIRECT_MAX_UNKNOWNS, {})
+    assert options.getString("mat_product_clear") == "0"
+    for key in KEYS:
+        options.delValue(key)
+    # re-using the interpolation forms the products again: they must stay
+    choose_default_solver(DIRECT_MAX_UNKNOWNS, {"pc_gamg_reuse_interpolation": "true"})
+    assert not options.hasName("mat_product_clear")
+    for key in KEYS:
+        options.delValue(key)
+    assert "direct" in choose_default_solver(10, {})
+    assert not options.hasName("mat_product_clear")

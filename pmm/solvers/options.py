@@ -197,6 +197,12 @@ ITERATIVE = {"ksp_type": "cg", "pc_type": "gamg", "ksp_norm_type": "unpreconditi
 #: eigenvalue estimate (the matrix is symmetric positive definite)
 GAMG_DEFAULTS = {"mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi",
                  "mg_levels_ksp_max_it": "3", "mg_levels_esteig_ksp_type": "cg"}
+#: ... and GAMG's coarse operators P^T A P freed of the intermediate products (A P and the
+#: rows of P from other ranks) that PETSc keeps on every level so that the product can be
+#: formed again for new values of A: a static solve never does (each builds its own KSP, and
+#: GAMG rebuilds its levels unless -pc_gamg_reuse_interpolation is given, which then keeps
+#: them). On 2 ranks the set-up keeps 0.37x the memory per rank (docs/scaling.md)
+GAMG_PRODUCTS = {"mat_product_clear": "1"}
 
 
 def choose_default_solver(n_unknowns: int, scene_solver: dict[str, str],
@@ -207,7 +213,8 @@ def choose_default_solver(n_unknowns: int, scene_solver: dict[str, str],
 
     If neither picks ksp_type or pc_type, the default is direct below DIRECT_MAX_UNKNOWNS and
     CG + GAMG from it on, but only for a ``symmetric`` system (contact with slipping points is
-    not: it stays direct). Whenever pc_type ends up gamg, GAMG_DEFAULTS fill what is not set."""
+    not: it stays direct). Whenever pc_type ends up gamg, GAMG_DEFAULTS fill what is not set,
+    and GAMG_PRODUCTS unless the interpolation is to be reused."""
     opts = PETSc.Options()
 
     def picked(key: str) -> str | None:
@@ -231,4 +238,7 @@ def choose_default_solver(n_unknowns: int, scene_solver: dict[str, str],
         choice = f"direct (MUMPS LU), pmm's default for {n_unknowns} unknowns ({why})"
     if picked("pc_type") == "gamg":
         fill(GAMG_DEFAULTS)
+        reuse = picked("pc_gamg_reuse_interpolation")
+        if reuse is None or reuse.lower() in ("0", "false", "no"):
+            fill(GAMG_PRODUCTS)
     return choice
