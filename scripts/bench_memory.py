@@ -9,13 +9,14 @@ them: imports, the scene, the summary). The peak of a phase is found by resettin
 high-water mark (``/proc/self/clear_refs``) at every phase boundary, so it is the largest
 resident size reached while that phase was the innermost one running.
 
-    python scripts/bench_memory.py --pieces 400k -ksp_type cg -pc_type gamg
-    mpirun -n 2 python scripts/bench_memory.py --pieces 400k -ksp_type cg -pc_type gamg
-    python scripts/bench_memory.py --pieces 400k --json /tmp/m1.json -ksp_type cg -pc_type gamg
-    python scripts/bench_memory.py --compare /tmp/m1.json /tmp/m2.json   # the ratio
+    python scripts/bench_memory.py --pieces 1.6m --json /tmp/mem-1.json
+    mpirun -n 2 python scripts/bench_memory.py --pieces 1.6m --json /tmp/mem-2.json
+    python scripts/bench_memory.py --compare /tmp/mem-1.json /tmp/mem-2.json   # the ratio
 
-Unknown arguments go to the run (PETSc options). The ratio is the largest per-rank peak of
-the second file over that of the first.
+Unknown arguments go to the run (PETSc options); without them the run takes pmm's default
+solver (CG + GAMG above 150k unknowns). The ratio is the largest per-rank peak of the second
+file over that of the first. Each rank's CPU time (user and system) is recorded too: on a
+loaded machine it is a better measure of cost than the summary's wall times.
 """
 
 from __future__ import annotations
@@ -155,7 +156,9 @@ def run(pieces: int, petsc_args: list[str]) -> dict:
         comm.barrier()
         if comm.rank == 0:
             shutil.rmtree(tmp, ignore_errors=True)
-    mine = {"peak": peaks.overall, "phases": peaks.peak, "start": peaks.start}
+    use = resource.getrusage(resource.RUSAGE_SELF)
+    mine = {"peak": peaks.overall, "phases": peaks.peak, "start": peaks.start,
+            "cpu_user": use.ru_utime, "cpu_system": use.ru_stime}
     ranks = comm.allgather(mine)
     return {"pieces_target": pieces, "ranks": comm.size, "status": status,
             "mesh": summary.get("mesh"), "run_status": summary.get("status"),
@@ -179,6 +182,8 @@ def report(r: dict) -> None:
         f"{p} {v:.1f}" for p, v in r["per_rank"][0]["start"].items()))
     t = r["timings"] or {}
     print("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in t.items()))
+    print("CPU seconds per rank (user + system): " + ", ".join(
+        f"{pr['cpu_user']:.1f} + {pr['cpu_system']:.1f}" for pr in r["per_rank"]))
 
 
 def compare(one: Path, two: Path) -> None:
