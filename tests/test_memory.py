@@ -3,6 +3,9 @@ library that PETSc loads configures it to keep every page it was ever given."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -10,6 +13,8 @@ import pytest
 from petsc4py import PETSc  # noqa: F401 - loads the library that switches the return off
 
 from pmm.memory import MMAP_THRESHOLD, return_freed_memory, trim
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def rss_mib() -> float:
@@ -25,12 +30,35 @@ def glibc():
         pytest.skip("the C library is not glibc")
 
 
+#: in a fresh process (this one's heap may hold free blocks from earlier tests, which a large
+#: array would reuse): MiB resident after allocating 64 MiB and after freeing it
+FRESH = """
+import numpy as np
+from petsc4py import PETSc
+from pmm.memory import return_freed_memory
+return_freed_memory()
+def rss():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+before = rss()
+big = np.ones(64 << 17)
+held = rss() - before
+del big
+print(held, rss() - before)
+"""
+
+
+def fresh_process() -> tuple[float, float]:
+    out = subprocess.run([sys.executable, "-c", FRESH], capture_output=True, text=True,
+                         check=True, env={**os.environ, "PYTHONPATH": str(ROOT)})
+    held, left = map(float, out.stdout.split())
+    return held, left
+
+
 def test_a_freed_large_array_leaves_the_process(glibc):
-    before = rss_mib()
-    big = np.ones(64 << 17)                 # 64 MiB, mapped on its own
-    assert rss_mib() - before > 60
-    del big
-    assert rss_mib() - before < 4
+    held, left = fresh_process()
+    assert held > 60 and left < 4
 
 
 def test_trim_gives_back_the_free_pages_inside_the_heap(glibc):
