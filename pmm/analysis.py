@@ -155,6 +155,11 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         continued_summary(resume, summary, timings, comm.size)
         t_start -= timings["total"]
     summary.write()
+    if scene.water is not None and not any(c.water for c in scene.cracks):
+        message = ("[water]: no crack takes the water (no [[cracks]], or every crack has "
+                   "water = false): it loads nothing")
+        logger.warning(message)
+        summary.warn(message)
     try:
         options = apply_solver_options(scene.solver)
         logger.info("scene %s: %d bod%s, %d crack(s), h = %g m, %s, solver %s", scene.name,
