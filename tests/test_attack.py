@@ -56,7 +56,9 @@ def test_interrupted_run_says_so_in_the_summary(tmp_path, ranks, sig):
     assert "Traceback" not in err
     assert "interrupted" in err
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["status"] == "failed" and summary["error"] == "interrupted"
+    # on a loaded machine a rank may still be inside a long C call when the other's grace
+    # (pmm.agree.FAILURE_GRACE) ends: that one records "interrupted (on rank R alone)"
+    assert summary["status"] == "failed" and summary["error"].startswith("interrupted")
 
 
 def test_second_run_into_a_busy_out_is_refused(tmp_path, ranks=2):
