@@ -44,6 +44,12 @@ VERTICAL_DEG = 89.0
 LEAN_DEG = 10.0
 #: the largest factor the rigid-block search reports (a block held in its seat at any strength)
 FS_CAP = 100.0
+#: the separated mass's rigid-block contact points sit this many mesh sizes in from each path
+#: segment's ends: the nearest the deformable model's contact stress resultant comes to a path
+#: vertex is about the middle of the first face edge. At the ends themselves the LP can balance
+#: a column on one corner with a toppling margin of 1e-4 % (the coarse slope: factor 2.62 on
+#: one point, while the model topples; 0.55 with the inset)
+CONTACT_INSET_H = 0.5
 
 
 @dataclass(frozen=True)
@@ -148,11 +154,14 @@ def turns_back(surface: np.ndarray) -> bool:
 
 def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray,
                      tan_phi: np.ndarray, pressure: np.ndarray, unit_weight: float,
-                     slices: int = 60, method: str = "auto") -> Safety:
+                     slices: int = 60, method: str = "auto", inset: float = 0.0) -> Safety:
     """Factor of safety of the ``mass`` polygon sliding on ``surface`` (a polyline along part of
     its boundary, from the ground surface down to the exit); ``cohesion`` and ``tan_phi`` per
     segment, water ``pressure`` per vertex (Pa). ``method``: "auto" (planar when the sliding
-    part is one plane of one strength, else the rigid block), "rigid" or "spencer"."""
+    part is one plane of one strength, else the rigid block), "rigid" or "spencer". ``inset``
+    (m): the rigid block's contact points sit this far in from each segment's ends (at most a
+    quarter of the segment), so that its contact forces cannot balance the block on a single
+    path vertex (a knife edge no deformable ground holds)."""
     mass, surface = np.asarray(mass, float), np.asarray(surface, float)
     cohesion = np.broadcast_to(np.asarray(cohesion, float), (len(surface) - 1,))
     tan_phi = np.broadcast_to(np.asarray(tan_phi, float), (len(surface) - 1,))
@@ -173,7 +182,7 @@ def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray
         return _planar(W, water, slide, normal, length, cohesion, tan_phi, dirs[0], water_total)
     if method in ("auto", "rigid"):
         return _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesion,
-                            tan_phi, water_total)
+                            tan_phi, water_total, inset)
     return _spencer(mass, surface, W, centroid, water, at, steep, cohesion, tan_phi,
                     np.asarray(pressure, float), unit_weight, slices, water_total)
 
@@ -195,13 +204,16 @@ def _planar(W, water, slide, normal, length, cohesion, tan_phi, direction, water
 
 
 def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesion, tan_phi,
-                 water_total) -> Safety:
+                 water_total, inset: float = 0.0) -> Safety:
     """The rigid block's factor (see the module docstring): bisection on F over [1/FS_CAP,
     FS_CAP] of the feasibility of the contact forces' linear program."""
     from scipy.optimize import linprog
 
     seg = np.flatnonzero(slide)
-    pts = np.concatenate([surface[seg], surface[seg + 1]])           # both ends of each segment
+    # two points on each segment, ``inset`` in from its ends (at most a quarter of it)
+    along = np.diff(surface, axis=0)[seg] / length[seg][:, None]
+    d = np.minimum(inset, 0.25 * length[seg])[:, None]
+    pts = np.concatenate([surface[seg] + d * along, surface[seg + 1] - d * along])
     n = np.concatenate([normal[seg], normal[seg]])                   # into the mass
     t = np.stack([-n[:, 1], n[:, 0]], axis=1)
     c = np.concatenate([0.5 * cohesion[seg] * length[seg]] * 2)

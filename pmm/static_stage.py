@@ -42,7 +42,8 @@ from .scene import Scene
 from .small_strain import largest, small_strain_warning
 from .snapshot import carried_covers, detached_outlines, probe_values
 from .fem.tractions import crack_water
-from .stability import FS_CAP, Safety, factor_of_safety, split_at_level, turns_back
+from .stability import (CONTACT_INSET_H, FS_CAP, Safety, factor_of_safety, split_at_level,
+                        turns_back)
 from .solvers.static import StaticSolution, solve_static
 
 
@@ -470,7 +471,8 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
         surface, cs, ts = split_at_level(line * mirror, problem.water_level, c, tp)
         water = (water_in.pressure(surface * mirror) if water_in is not None
                  else np.zeros(len(surface)))
-        return factor_of_safety(ring * mirror, surface, cs, ts, water, gamma)
+        return factor_of_safety(ring * mirror, surface, cs, ts, water, gamma,
+                                inset=CONTACT_INSET_H * problem.h)
 
     results = []
     for ring in masses:

@@ -48,12 +48,8 @@ def run(name: str, tmp: Path, **replace: str) -> tuple[dict, str, Path]:
 #: at h = 0.5 the open-close iteration cycles between about 16.5 and 17.1 m of water (the dry
 #: upper faces slip back and forth); the coarse copy starts the rain above that. Growth 3 h (the
 #: paper's "three times that of an element"; 1.2 m would leave the K ring below 2.5 h), and 0.4 s
-#: of motion in 40 ms steps. The water stands down to the cut's exit (exit = "standing", the
-#: paper's water at the level on every new face): drained (the default), this coarse path's
-#: rigid-block factor is 2.62, yet the deformable mass moves 0.10 m in 0.4 s all the same (the
-#: README's "known to differ")
+#: of motion in 40 ms steps
 RAIN = {"start_level = 16.0": "start_level = 16.6", "increments = 8 ": "increments = 6 ",
-        "unit_weight = 9810.0": 'unit_weight = 9810.0\nexit = "standing"',
         "growth_length = 1.2 ": "growth_length = 1.5 ", "time_step = 0.01 ": "time_step = 0.04 "}
 #: a few dynamic steps after separation (the examples run 0.4-1 s)
 SHORT = {"duration = 1.0 ": "duration = 0.03 "}
@@ -91,7 +87,8 @@ def test_slope_path_is_smooth_and_the_mass_moves_with_a_factor_below_one(slope):
     """The path curves down to the toe without a zigzag: every turn between steps but the
     exit one is small and towards the face (h = 0.5: +0.2 ... +18 degrees, then +55 at the
     exit; h = 0.4: up to +19, then +54). The separated column's factor of safety (rigid block,
-    water at the critical level) is below 1 (h = 0.5: 0.46; h = 0.4: 0.48), and the dynamic
+    water at the critical level, drained at the exit) is below 1 (h = 0.5: 0.54; h = 0.4: see
+    examples/slope.toml), and the dynamic
     stage moves the probe on it by more than 0.1 m from the stable start (0.136 m in 0.4 s here;
     0.1 m in the first 0.32 s at h = 0.4)."""
     summary, log, out = slope
