@@ -456,7 +456,7 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     ``turns_back``); None when it cannot be formed."""
     masses = detached_outlines(disc, [d.fix for d in problem.dirichlet])
     if not masses:
-        logger.info("static stage: every part the cracks cut is held by supports: no free "
+        logger.info("static stage: the parts the cracks cut off are held by supports: no free "
                     "mass, no factor of safety")
     if not masses or scene.joints is None:
         return None
