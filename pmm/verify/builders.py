@@ -170,6 +170,10 @@ def griffith(h: float, a: float = GRIFFITH["a"], p: float = GRIFFITH["p"],
 
 
 EDGE = dict(E=1.0e7, nu=0.3, s=1.0e4, W=1.0, height=2.0, ratio=0.5, y0=0.0037)
+#: Brown-Srawley's F (long strips) holds for EDGE's strip of height 2 W with free ends: body-fitted
+#: P1 graded to the tip (``fem_p1.edge_crack_K``, n = 120, 200, 300, 400 with first steps 5e-4,
+#: 2e-4, 1e-4, 5e-5 W) gives K_I 1.28, 0.60, 0.36, 0.25 % below it (Tada's F: 0.09 % below), and
+#: heights 4, 8, 12 W change K_I by 0.04 % (n = 200).
 
 
 def edge_crack(h: float, ratio: float = EDGE["ratio"], W: float = EDGE["W"],

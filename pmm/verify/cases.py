@@ -301,11 +301,29 @@ BENCHMARKS: list[Benchmark] = [
               float(exact.griffith_opening(0.0, G["p"], G["a"], G["E"], G["nu"])),
               "BENCHMARKS 6: 4 (1 - nu^2) p a / E",
               full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
-              measure=griffith_opening, reuse=True, a=1.0),
+              measure=griffith_opening, reuse=True, a=1.0,
+              fem=_fem("griffith_opening"), fem_full=(0.2, 0.1, 0.05, 0.025),
+              fem_quick=(0.2, 0.1, 0.05),
+              note="first order in h, its constant set by where each tip falls in its "
+                   "triangle: constant covers carry no jump in the tip's triangle, and that "
+                   "triangle's covers span both faces of the one or two cut triangles behind "
+                   "it, so the crack opens as one about 0.8 h shorter at each end (-0.8 h/a; "
+                   "-0.44 h/a when the tip lies next to a grid node, as at h = 0.1 here, hence "
+                   "the flat last step). With the tips at one place in their triangles at every "
+                   "h: -33.1, -16.4, -8.0, -4.0 %. P1 elements with the tip at a node: "
+                   "-0.36 h/a (below)"),
     Benchmark("edge crack, K_I", "K_I at a/W = 0.5 (Pa m^0.5)", _edge_reference(),
-              "BENCHMARKS 7: Brown-Srawley F(a/W) (Tada's F is 0.8% higher at most)",
+              "BENCHMARKS 7: Brown-Srawley F(a/W) (Tada's F is 0.8% higher at most); this "
+              "strip's own K_I (body-fitted P1 graded to the tip, "
+              "pmm.verify.fem_p1.edge_crack_K) is 0.25 % below it",
               full=(0.04, 0.02, 0.01, 0.005, 0.0035), quick=(0.04, 0.02, 0.01),
-              measure=edge_crack_K, a=B.EDGE["ratio"] * B.EDGE["W"]),
+              measure=edge_crack_K, a=B.EDGE["ratio"] * B.EDGE["W"],
+              note="first order in h, its constant set by where the tip falls in its triangle "
+                   "(the Griffith opening's cause, 4.3 times as strong here: dK/K = 4.3 da/W "
+                   "at a/W = 0.5): at h = 0.005 nine places of the tip give -1.4 to -3.2 %, "
+                   "and with the tip at one place at every h -6.15, -3.01, -1.41, -0.93 % "
+                   "(h = 0.02 to 0.0035); the ring of the interaction integral (2.5 to 32 h) "
+                   "moves it by 0.5 % at most"),
     Benchmark("inclined crack, kink", "MTS kink angle at beta = 45 deg (deg)",
               _inclined_reference(),
               "BENCHMARKS 8: Erdogan & Sih MTS with the exact K_I, K_II (K_II/K_I = 1: -53.13 deg)",

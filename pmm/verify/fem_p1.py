@@ -123,6 +123,47 @@ def timoshenko_tip(h: float) -> float:
     return float(u[basis.nodal_dofs[1, _node(mesh, (Lb, 0.0))]])
 
 
+def griffith_opening(h: float) -> float:
+    """Opening at the centre of the pressurized Griffith crack (BENCHMARKS 6) in the plate of
+    ``builders.GRIFFITH``: quarter model on a uniform tensor mesh of size h, the crack on
+    element edges with its tip at a node (x = a, y = 0), symmetry on both axes (u_y = 0 ahead
+    of the tip, u_x = 0 on x = 0), the exact infinite-plate tractions on the outer sides (as
+    pmm's plate takes them). Linear elements without a singular tip: the opening's error is
+    first order in h."""
+    from skfem import FacetBasis, LinearForm, MeshTri, asm
+
+    G = B.GRIFFITH
+    E, nu, p, a, w = G["E"], G["nu"], G["p"], G["a"], G["half_width"]
+    if abs(a / h - round(a / h)) > 1e-9 or abs(w / h - round(w / h)) > 1e-9:
+        raise ValueError(f"h = {h}: a = {a} and the half width {w} must be multiples of h")
+    n = int(round(w / h))
+    mesh = MeshTri.init_tensor(np.linspace(0.0, w, n + 1), np.linspace(0.0, w, n + 1))
+    basis, K = _system(mesh, E, nu, "strain")
+    tol = 1e-9 * a
+    face = mesh.facets_satisfying(lambda x: (np.abs(x[1]) < tol) & (x[0] < a + tol))
+    outer = mesh.facets_satisfying(lambda x: (np.abs(x[0] - w) < tol) | (np.abs(x[1] - w) < tol))
+
+    @LinearForm
+    def pressure(v, _):
+        return p * v.value[1]                   # t = -p n, n = -y on the face
+
+    @LinearForm
+    def remote(v, q):
+        xy = np.stack([q.x[0].ravel(), q.x[1].ravel()], -1)
+        s = exact.crack_plate_stress(xy, (0.0, 0.0), 0.0, a, (0.0, 0.0, 0.0), p)
+        sxx, syy, sxy = (s[:, i].reshape(q.x[0].shape) for i in range(3))
+        nx, ny = q.n
+        return (sxx * nx + sxy * ny) * v.value[0] + (sxy * nx + syy * ny) * v.value[1]
+
+    f = (asm(pressure, FacetBasis(mesh, basis.elem, facets=face))
+         + asm(remote, FacetBasis(mesh, basis.elem, facets=outer, intorder=6)))
+    x, y = mesh.p
+    fixed = np.unique(np.concatenate([_node_dofs(basis, np.abs(x) < tol, 0),
+                                      _node_dofs(basis, (np.abs(y) < tol) & (x > a - tol), 1)]))
+    u = _solve(K, f, fixed, np.zeros(len(fixed)))
+    return float(2.0 * u[basis.nodal_dofs[1, _node(mesh, (0.0, 0.0))]])
+
+
 def _graded(length: float, first: float, n: int) -> np.ndarray:
     """n + 1 points from 0 to length, the steps growing geometrically from ``first``."""
     from scipy.optimize import brentq
@@ -172,5 +213,47 @@ def hydro_edge_crack_K(n: int = 300, first: float = 1e-4, B_: float | None = Non
     r = y[sel] + a
     mu, kappa = E / (2 * (1 + nu)), 3 - 4 * nu
     K_apparent = -u[basis.nodal_dofs[0, sel]] * 2 * mu * np.sqrt(2 * np.pi / r) / (kappa + 1)
+    fit = (r > 0.02 * a) & (r < 0.2 * a)
+    return float(np.polyfit(r[fit], K_apparent[fit], 2)[-1])
+
+
+def edge_crack_K(n: int = 300, first: float = 1e-4, height: float | None = None,
+                 ratio: float | None = None) -> float:
+    """K_I of the edge crack in the strip of ``builders.EDGE`` (BENCHMARKS 7: width W, total
+    height ``height``, uniform tension s on both ends, ends free), crack depth ratio W.
+
+    Half model (the crack line is a line of symmetry: u_y = 0 ahead of the tip), P1 on a tensor
+    mesh graded geometrically to the tip (n steps each way, the first ``first`` W long); K from
+    the face opening, K = 2 mu v sqrt(2 pi / r) / (kappa + 1) (v the face's u_y, half the
+    opening), its quadratic fit over 0.02 a < r < 0.2 a taken at r = 0.
+    """
+    from skfem import FacetBasis, LinearForm, MeshTri, asm
+
+    Ed = B.EDGE
+    E, nu, s, W = Ed["E"], Ed["nu"], Ed["s"], Ed["W"]
+    a = (Ed["ratio"] if ratio is None else ratio) * W
+    half = 0.5 * (Ed["height"] if height is None else height)
+    xs = np.concatenate([a - _graded(a, first * W, n)[::-1],
+                         (a + _graded(W - a, first * W, n))[1:]])
+    ys = _graded(half, first * W, n)
+    mesh = MeshTri.init_tensor(xs, ys)
+    basis, K = _system(mesh, E, nu, "strain")
+    tol = 1e-9 * W
+    top = mesh.facets_satisfying(lambda x: np.abs(x[1] - half) < tol)
+
+    @LinearForm
+    def tension(v, w):
+        return s * v.value[1]
+
+    f = asm(tension, FacetBasis(mesh, basis.elem, facets=top))
+    x, y = mesh.p
+    ahead = (np.abs(y) < tol) & (x > a - tol)
+    corner = (np.abs(y) < tol) & (np.abs(x - W) < tol)
+    fixed = np.unique(np.concatenate([_node_dofs(basis, ahead, 1), _node_dofs(basis, corner, 0)]))
+    u = _solve(K, f, fixed, np.zeros(len(fixed)))
+    sel = np.flatnonzero((np.abs(y) < tol) & (x < a - tol))
+    r = a - x[sel]
+    mu, kappa = E / (2 * (1 + nu)), 3 - 4 * nu
+    K_apparent = u[basis.nodal_dofs[1, sel]] * 2 * mu * np.sqrt(2 * np.pi / r) / (kappa + 1)
     fit = (r > 0.02 * a) & (r < 0.2 * a)
     return float(np.polyfit(r[fit], K_apparent[fit], 2)[-1])
