@@ -320,7 +320,7 @@ BENCHMARKS: list[Benchmark] = [
               measure=edge_crack_K, a=B.EDGE["ratio"] * B.EDGE["W"],
               note="first order in h, its constant set by where the tip falls in its triangle "
                    "(the Griffith opening's cause, 4.3 times as strong here: dK/K = 4.3 da/W "
-                   "at a/W = 0.5): at h = 0.005 nine places of the tip give -1.4 to -3.2 %, "
+                   "at a/W = 0.5): at h = 0.005 ten places of the tip give -1.4 to -3.2 %, "
                    "and with the tip at one place at every h -6.15, -3.01, -1.41, -0.93 % "
                    "(h = 0.02 to 0.0035); the ring of the interaction integral (2.5 to 32 h) "
                    "moves it by 0.5 % at most"),
