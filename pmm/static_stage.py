@@ -39,7 +39,8 @@ from .problem import Problem
 from .refuse import refuse_unsound
 from .profiling import phase
 from .scene import Scene
-from .small_strain import largest, small_strain_warning
+from .small_strain import (SINGULAR_NEAR_H, SmallStrainCheck, largest, near_singular,
+                           singular_points)
 from .snapshot import carried_covers, detached_outlines, probe_values
 from .fem.tractions import crack_water
 from .stability import (CONTACT_INSET_H, FS_CAP, Safety, factor_of_safety, split_at_level,
@@ -82,6 +83,7 @@ class StaticStage:
         # this level does not arrest
         self.stable: tuple | None = None
         self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
+        self.small_strain = SmallStrainCheck(summary, problem.body_names)
 
     def run(self) -> Problem:
         try:
@@ -341,14 +343,15 @@ class StaticStage:
         return sol, contact
 
     def _check_small_strain(self, sol: StaticSolution) -> None:
-        """Warn when the largest strain or rotation is beyond small-strain validity."""
-        mine = largest(self.disc, sol.layout.pieces, sol.piece_u())
+        """Warn (once per stage, pmm.small_strain) when the largest strain or rotation away
+        from the singular points (re-entrant corners, crack tips) is beyond small strain."""
+        pieces = sol.layout.pieces
+        near = near_singular(self.disc, pieces, singular_points(self.problem),
+                             SINGULAR_NEAR_H * self.problem.h)
+        mine = largest(self.disc, pieces, sol.piece_u(), near)
         found = {key: max((g[key] for g in self.comm.allgather(mine)), key=lambda v: v[0])
                  for key in mine}
-        note = small_strain_warning(self.disc, self.problem.body_names, found, self.step)
-        if note is not None:
-            logger.warning(note)
-            self.summary.warn(note)
+        self.small_strain.add(self.step, found)
 
     @phase("criterion")
     def _judge_tips(self, sol: StaticSolution, contact: ContactResult | None) -> list[TipState]:

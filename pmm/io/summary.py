@@ -85,6 +85,15 @@ class Summary:
         if message not in self.data["warnings"]:
             self.data["warnings"].append(str(message))
 
+    def warn_replacing(self, old: str | None, message: str) -> None:
+        """Put ``message`` in the place of the warning ``old`` (a warning kept current as a
+        stage goes on, e.g. the small-strain check's), or add it when ``old`` is not there."""
+        warnings = self.data["warnings"]
+        if old is not None and old in warnings:
+            warnings[warnings.index(old)] = str(message)
+        else:
+            self.warn(message)
+
     def set_timings(self, timings: Mapping[str, float]) -> None:
         """Store wall times as their maximum over ranks (collective over comm)."""
         local = {str(k): float(v) for k, v in timings.items()}
