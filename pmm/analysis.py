@@ -232,6 +232,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
             if stage.separated:
                 why = "a crack path cut a body apart"
                 start = stage.carried
+            elif stage.carried is not None:     # max_events with tips growing: the last
+                start = stage.carried           # equilibrium (StaticStage._hand_over)
             elif stage.solved is not None:
                 start = _all_covers(stage.solved, comm)
         except NoStaticEquilibrium as err:

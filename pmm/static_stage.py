@@ -179,6 +179,10 @@ class StaticStage:
         logger.info("static stage ends, %s: %s", "standing" if outcome == "stands" else
                     "at max_events", reason)
         self.summary.update(static={"outcome": outcome, "reason": reason})
+        if self.max_events_reached and self.scene.analysis.dynamic == "on":
+            # the last solve is on the run of events, not a state the ground passes through
+            self._hand_over(reason)
+            self.summary.update(static={"dynamic_start": self.dynamic_start})
         self._save()
 
     @phase("geometry")
@@ -264,21 +268,32 @@ class StaticStage:
         self.separated = True
         self.solved = None
 
-    def _hand_over(self) -> None:
+    def _hand_over(self, cause: str | None = None) -> None:
         """The state the dynamic stage starts from once a path cut a body apart (``carried``,
         ``static.dynamic_start``): the first solve at the final level, the last equilibrium
         before the run of events that cut through, carried onto the cut geometry (each cut only
         subdivides pieces, so one carry from that discretization is the chain of carries
-        through every re-cut)."""
+        through every re-cut). ``cause``: another end of the stage while tips still grow (the
+        words of max_events); the state is carried onto the grown geometry alike, or is the
+        last solve itself when it was the first at its level."""
         if self.stable is None:
             return
         disc, piece_u, step, level, before = self.stable
+        run = self.events[before:]
+        onto = "the cut geometry" if cause is None else "the grown geometry"
+        if cause is not None and not run:       # the last solve is the level's first
+            self.dynamic_start = {
+                "static_step": step, "water_level": level, "events_before": before,
+                "unstable_events": [], "cause": "max_events",
+                "reason": f"{cause}, at the first solve of its level; the dynamic stage starts "
+                          f"at rest from static step {step}, that equilibrium"}
+            logger.info("static stage: %s", self.dynamic_start["reason"])
+            return
         if self.disc.split is not None:     # each rank carries onto its window, then gathered
             from .parallel.geometry import carried_covers_shared
             self.carried = carried_covers_shared(disc, piece_u, self.disc)
         else:
             self.carried = carried_covers(disc, piece_u, self.disc)
-        run = self.events[before:]
         unstable = [before + k + 1 for k, e in enumerate(run) if e.get("unstable")]
         at = f" at water level {level:g} m" if level is not None else ""
         if len(unstable) == len(run):
@@ -288,13 +303,15 @@ class StaticStage:
                    f"ground does not pass through the static solutions on the shrinking "
                    f"ligament)")
         else:                       # a crack arrested while another ran on to the cut
-            why = f"the first solve{at}, before the events that cut through"
+            why = (f"the first solve{at}, before the events that cut through" if cause is None
+                   else f"the first solve{at}, before the events since")
+        if cause is not None:
+            why = f"{cause}: {why}"
         self.dynamic_start = {
             "static_step": step, "water_level": level, "events_before": before,
-            "unstable_events": unstable,
+            "unstable_events": unstable, "cause": "separated" if cause is None else "max_events",
             "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
-                      f"equilibrium solved before event {before + 1}, carried onto the cut "
-                      f"geometry"}
+                      f"equilibrium solved before event {before + 1}, carried onto {onto}"}
         logger.info("static stage: %s", self.dynamic_start["reason"])
 
     @phase("solve")
