@@ -242,7 +242,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
             problem, why = stage.problem, str(err)
             summary.warn(f"static stage: {err}; the dynamic stage takes over")
             summary.update(static={"steps": len(outputs.pieces.steps), "events": len(stage.events),
-                                   "separated": False, "equilibrium": False})
+                                   "separated": stage.held_cut is not None,
+                                   "equilibrium": False})
         # the dynamic stage needs the whole geometry on every rank: a shared one is rebuilt
         disc = stage.disc if stage.disc is None or stage.disc.split is None else None
     if mode == "off" or (mode == "auto" and why is None and scene.analysis.static):

@@ -241,3 +241,24 @@ def _only(v: np.ndarray, p: int) -> np.ndarray:
     out = np.zeros_like(v)
     out[3 * p:3 * p + 3] = v[3 * p:3 * p + 3]
     return out
+
+
+def cut_off_parts(disc, fixes: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """(cut_off, held), bool (nparts,): every part but the largest (by area) is cut off; held:
+    its pieces carry support edges that fix x and y between them (``fixes``: each support's
+    "x", "y" or "xy"), so no rigid motion is left to it. A part cut off and not held is a free
+    mass. Over every rank when the geometry is shared (``disc.split``)."""
+    split = getattr(disc, "split", None)
+    n_parts = disc.n_parts()
+    labels = disc.piece_parts()
+    own = slice(None) if split is None else split.owned
+    area = np.bincount(labels[own], weights=disc.pieces.area[own], minlength=n_parts)
+    has = np.zeros((n_parts, 2), np.int64)
+    for edges, fix in zip(disc.supports, fixes):
+        parts = labels[edges.piece]
+        has[parts, 0] |= "x" in fix
+        has[parts, 1] |= "y" in fix
+    if split is not None:
+        area, has = split.sum(area), split.sum(has)
+    cut_off = np.arange(n_parts) != np.argmax(area) if n_parts else np.zeros(0, bool)
+    return cut_off, (has > 0).all(axis=1)

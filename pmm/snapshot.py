@@ -267,13 +267,8 @@ def held_parts(disc: Discretization, fixes: list[str], n_parts: int) -> np.ndarr
     """Which parts (bool, (n_parts,)) the supports hold in both directions: pieces of the
     part carry support edges that fix x and y between them (``fixes``: each support's "x",
     "y" or "xy"). Such a part is no free mass, whatever the cracks cut."""
-    labels = part_labels(disc.covers)
-    has = np.zeros((n_parts, 2), bool)
-    for edges, fix in zip(disc.supports, fixes):
-        parts = labels[edges.piece]
-        has[parts, 0] |= "x" in fix
-        has[parts, 1] |= "y" in fix
-    return has.all(axis=1)
+    from .mechanisms import cut_off_parts
+    return cut_off_parts(disc, fixes)[1][:n_parts]
 
 
 def detached_outlines(disc: Discretization,

@@ -43,6 +43,7 @@ from .small_strain import (SINGULAR_NEAR_H, SmallStrainCheck, largest, near_sing
                            singular_points)
 from .snapshot import carried_covers, detached_outlines, probe_values
 from .fem.tractions import crack_water
+from .mechanisms import cut_off_parts
 from .stability import (CONTACT_INSET_H, FS_CAP, Safety, factor_of_safety, split_at_level,
                         turns_back)
 from .solvers.static import StaticSolution, solve_static
@@ -84,6 +85,8 @@ class StaticStage:
         self.stable: tuple | None = None
         self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
         self.small_strain = SmallStrainCheck(summary, problem.body_names)
+        # a crack path cut a body apart, every part cut off held by supports: what was said
+        self.held_cut: str | None = None
 
     def run(self) -> Problem:
         try:
@@ -97,9 +100,10 @@ class StaticStage:
                         parts = self._discretize(new_segments)
                         new_segments = []
                         parts0 = parts if parts0 is None else parts0
-                        if parts > parts0:
+                        if parts > parts0 and not self._cut_held(parts):
                             self._stop_separated(parts)
                             return self.problem
+                        parts0 = parts
                     sol, contact = self._solve()
                     states = self._judge_tips(sol, contact)
                     if first:
@@ -151,11 +155,11 @@ class StaticStage:
         level that the solves of an unstable run are not states the ground passes through."""
         grows = {st.tip.crack for st in states if st.grows}
         n0 = sum(e["step"] < self.step for e in self.events)     # events before the last step
-        for e in self.events[n0:]:
-            e["unstable"] = e["crack"] in grows
+        for e in self.events[n0:]:      # one that cut a body apart stays unstable
+            e["unstable"] = bool(e.get("unstable")) or e["crack"] in grows
         self.summary.update(events=self.events)
         level_start = self.stable[4] if self.stable is not None else 0
-        if (any(e["unstable"] for e in self.events[n0:])
+        if (any(e["crack"] in grows for e in self.events[n0:])
                 and not any(e.get("unstable") for e in self.events[level_start:n0])):
             at = (f" at water level {self.problem.water_level:g} m"
                   if self.problem.water_level is not None else "")
@@ -176,6 +180,8 @@ class StaticStage:
             outcome = "stands"
             sol, contact, states = self.last
             reason = why_it_stands(self.problem, self.fracture is not None, contact, states)
+        if self.held_cut is not None:
+            reason += f"; {self.held_cut}"
         logger.info("static stage ends, %s: %s", "standing" if outcome == "stands" else
                     "at max_events", reason)
         self.summary.update(static={"outcome": outcome, "reason": reason})
@@ -224,6 +230,28 @@ class StaticStage:
         (the separated state is written from it and the dynamic stage runs on it); the state
         handed over was carried onto the windows before (``_hand_over``)."""
         self.disc = discretize(self.problem)
+
+    def _cut_held(self, parts: int) -> bool:
+        """A crack path cut a body apart: True when every part cut off is held by supports in
+        x and y (pmm.mechanisms.cut_off_parts): no free mass, nothing to slide, so the stage
+        goes on on the cut geometry (its parts have a static equilibrium); the log and
+        summary.json say so (``static.separated``, ``static.held_parts``)."""
+        cut_off, held = cut_off_parts(self.disc, [d.fix for d in self.problem.dirichlet])
+        if (cut_off & ~held).any():
+            return False
+        for e in self.events:
+            if e["step"] == self.step:          # it cut through: nothing arrested it
+                e["unstable"] = True
+        at = (f" at water level {self.problem.water_level:g} m"
+              if self.problem.water_level is not None else "")
+        n = int(cut_off.sum())
+        self.held_cut = (f"a crack path cut the body into {parts} parts after {len(self.events)} "
+                         f"event(s){at}, the part{'s' if n > 1 else ''} cut off held by "
+                         f"supports (fixed in x and y): no free mass, nothing to slide")
+        logger.info("static step %d: %s; the static stage goes on on the cut geometry",
+                    self.step, self.held_cut)
+        self.summary.update(static={"separated": True, "held_parts": n}, events=self.events)
+        return True
 
     @phase("output")
     def _stop_separated(self, parts: int) -> None:
@@ -418,7 +446,8 @@ class StaticStage:
                       stage="static", step=self.step, time=float(self.step))
         self.timings["output"] += time.perf_counter() - t0
         self.summary.update(static={"steps": self.step + 1, "events": len(self.events),
-                                    "separated": False}, tips=[st.record() for st in states])
+                                    "separated": self.held_cut is not None},
+                            tips=[st.record() for st in states])
         if contact is not None:
             self.summary.update(contact={"iterations": contact.iterations, **contact.counts()})
         self._save()
