@@ -20,7 +20,9 @@ get the physical time ``offset + t``, with ``offset`` the number of static steps
 Start: from the last solved static state, at rest (v0 = 0): on the same discretization when
 the static stage ended in equilibrium ("on"); carried onto the cut geometry when a crack path
 cut a body apart (pmm.snapshot.carried_covers, the map the separated output step shows), so
-that the stable part starts in equilibrium and only the released mass accelerates. a0 comes
+that the stable part starts in equilibrium and only the released mass accelerates; likewise,
+onto the grown geometry, the last equilibrium when max_events stopped growth that had not
+arrested ("on"; StaticStage._hand_over). a0 comes
 from the force out of balance at u0 (f - K u0, the rotation correction, the contact springs of
 the faces that touch at u0). Without a static solution (none found, or no static stage): from
 rest at u = 0 with the loads applied at t = 0.
