@@ -162,8 +162,9 @@ class SmallStrainCheck:
 
     def _say(self) -> None:
         n = len(self.beyond)
-        worst = ", ".join(f"largest {key} {_where(f, self.body_names)} (step {s})"
-                          for key, (f, s) in self.worst.items())
+        worst = ", ".join(f"largest {key} {_where(self.worst[key][0], self.body_names)} "
+                          f"(step {self.worst[key][1]})"
+                          for key in ("strain", "rotation") if key in self.worst)
         text = (f"{self.stage} stage: beyond small-strain validity ({SMALL_STRAIN_LIMIT:g}) in "
                 f"{n} of {self.steps} step(s), from step {self.beyond[0]} on: {worst}; the "
                 f"linear answer does not describe such deformations (pieces within "
