@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import petsc4py
+import pytest
 
 petsc4py.init([])
 from mpi4py import MPI  # noqa: E402
@@ -20,9 +21,9 @@ from pmm.problem import CrackData, Dirichlet, MaterialData, Problem, body_polygo
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
+@pytest.mark.skipif(MPI.COMM_WORLD.size < 2, reason="needs at least 2 MPI ranks")
 def test_cut_off_parts_on_windows_equal_the_whole():
     comm = MPI.COMM_WORLD
-    assert comm.size == 2
     body = body_polygon([(0, 0), (4, 0), (4, 4), (0, 4)])
     bottom = np.array([[0, 0, 0.0, 0.0, 4.0, 0.0]])
     left_top = np.array([[0, 0, 0.0, 3.0, 0.0, 4.0]])
