@@ -39,9 +39,11 @@ from .problem import Problem
 from .refuse import refuse_unsound
 from .profiling import phase
 from .scene import Scene
-from .small_strain import largest, small_strain_warning
+from .small_strain import (SINGULAR_NEAR_H, SmallStrainCheck, largest, near_singular,
+                           singular_points)
 from .snapshot import carried_covers, detached_outlines, probe_values
 from .fem.tractions import crack_water
+from .mechanisms import cut_off_parts
 from .stability import (CONTACT_INSET_H, FS_CAP, Safety, factor_of_safety, split_at_level,
                         turns_back)
 from .solvers.static import StaticSolution, solve_static
@@ -82,6 +84,9 @@ class StaticStage:
         # this level does not arrest
         self.stable: tuple | None = None
         self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
+        self.small_strain = SmallStrainCheck(summary, problem.body_names)
+        # a crack path cut a body apart, every part cut off held by supports: what was said
+        self.held_cut: str | None = None
 
     def run(self) -> Problem:
         try:
@@ -95,9 +100,10 @@ class StaticStage:
                         parts = self._discretize(new_segments)
                         new_segments = []
                         parts0 = parts if parts0 is None else parts0
-                        if parts > parts0:
+                        if parts > parts0 and not self._cut_held(parts):
                             self._stop_separated(parts)
                             return self.problem
+                        parts0 = parts
                     sol, contact = self._solve()
                     states = self._judge_tips(sol, contact)
                     if first:
@@ -149,11 +155,11 @@ class StaticStage:
         level that the solves of an unstable run are not states the ground passes through."""
         grows = {st.tip.crack for st in states if st.grows}
         n0 = sum(e["step"] < self.step for e in self.events)     # events before the last step
-        for e in self.events[n0:]:
-            e["unstable"] = e["crack"] in grows
+        for e in self.events[n0:]:      # one that cut a body apart stays unstable
+            e["unstable"] = bool(e.get("unstable")) or e["crack"] in grows
         self.summary.update(events=self.events)
         level_start = self.stable[4] if self.stable is not None else 0
-        if (any(e["unstable"] for e in self.events[n0:])
+        if (any(e["crack"] in grows for e in self.events[n0:])
                 and not any(e.get("unstable") for e in self.events[level_start:n0])):
             at = (f" at water level {self.problem.water_level:g} m"
                   if self.problem.water_level is not None else "")
@@ -174,9 +180,15 @@ class StaticStage:
             outcome = "stands"
             sol, contact, states = self.last
             reason = why_it_stands(self.problem, self.fracture is not None, contact, states)
+        if self.held_cut is not None:
+            reason += f"; {self.held_cut}"
         logger.info("static stage ends, %s: %s", "standing" if outcome == "stands" else
                     "at max_events", reason)
         self.summary.update(static={"outcome": outcome, "reason": reason})
+        if self.max_events_reached and self.scene.analysis.dynamic == "on":
+            # the last solve is on the run of events, not a state the ground passes through
+            self._hand_over(reason)
+            self.summary.update(static={"dynamic_start": self.dynamic_start})
         self._save()
 
     @phase("geometry")
@@ -218,6 +230,28 @@ class StaticStage:
         (the separated state is written from it and the dynamic stage runs on it); the state
         handed over was carried onto the windows before (``_hand_over``)."""
         self.disc = discretize(self.problem)
+
+    def _cut_held(self, parts: int) -> bool:
+        """A crack path cut a body apart: True when every part cut off is held by supports in
+        x and y (pmm.mechanisms.cut_off_parts): no free mass, nothing to slide, so the stage
+        goes on on the cut geometry (its parts have a static equilibrium); the log and
+        summary.json say so (``static.separated``, ``static.held_parts``)."""
+        cut_off, held = cut_off_parts(self.disc, [d.fix for d in self.problem.dirichlet])
+        if (cut_off & ~held).any():
+            return False
+        for e in self.events:
+            if e["step"] == self.step:          # it cut through: nothing arrested it
+                e["unstable"] = True
+        at = (f" at water level {self.problem.water_level:g} m"
+              if self.problem.water_level is not None else "")
+        n = int(cut_off.sum())
+        self.held_cut = (f"a crack path cut the body into {parts} parts after {len(self.events)} "
+                         f"event(s){at}, the part{'s' if n > 1 else ''} cut off held by "
+                         f"supports (fixed in x and y): no free mass, nothing to slide")
+        logger.info("static step %d: %s; the static stage goes on on the cut geometry",
+                    self.step, self.held_cut)
+        self.summary.update(static={"separated": True, "held_parts": n}, events=self.events)
+        return True
 
     @phase("output")
     def _stop_separated(self, parts: int) -> None:
@@ -262,21 +296,32 @@ class StaticStage:
         self.separated = True
         self.solved = None
 
-    def _hand_over(self) -> None:
+    def _hand_over(self, cause: str | None = None) -> None:
         """The state the dynamic stage starts from once a path cut a body apart (``carried``,
         ``static.dynamic_start``): the first solve at the final level, the last equilibrium
         before the run of events that cut through, carried onto the cut geometry (each cut only
         subdivides pieces, so one carry from that discretization is the chain of carries
-        through every re-cut)."""
+        through every re-cut). ``cause``: another end of the stage while tips still grow (the
+        words of max_events); the state is carried onto the grown geometry alike, or is the
+        last solve itself when it was the first at its level."""
         if self.stable is None:
             return
         disc, piece_u, step, level, before = self.stable
+        run = self.events[before:]
+        onto = "the cut geometry" if cause is None else "the grown geometry"
+        if cause is not None and not run:       # the last solve is the level's first
+            self.dynamic_start = {
+                "static_step": step, "water_level": level, "events_before": before,
+                "unstable_events": [], "cause": "max_events",
+                "reason": f"{cause}, at the first solve of its level; the dynamic stage starts "
+                          f"at rest from static step {step}, that equilibrium"}
+            logger.info("static stage: %s", self.dynamic_start["reason"])
+            return
         if self.disc.split is not None:     # each rank carries onto its window, then gathered
             from .parallel.geometry import carried_covers_shared
             self.carried = carried_covers_shared(disc, piece_u, self.disc)
         else:
             self.carried = carried_covers(disc, piece_u, self.disc)
-        run = self.events[before:]
         unstable = [before + k + 1 for k, e in enumerate(run) if e.get("unstable")]
         at = f" at water level {level:g} m" if level is not None else ""
         if len(unstable) == len(run):
@@ -286,13 +331,15 @@ class StaticStage:
                    f"ground does not pass through the static solutions on the shrinking "
                    f"ligament)")
         else:                       # a crack arrested while another ran on to the cut
-            why = f"the first solve{at}, before the events that cut through"
+            why = (f"the first solve{at}, before the events that cut through" if cause is None
+                   else f"the first solve{at}, before the events since")
+        if cause is not None:
+            why = f"{cause}: {why}"
         self.dynamic_start = {
             "static_step": step, "water_level": level, "events_before": before,
-            "unstable_events": unstable,
+            "unstable_events": unstable, "cause": "separated" if cause is None else "max_events",
             "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
-                      f"equilibrium solved before event {before + 1}, carried onto the cut "
-                      f"geometry"}
+                      f"equilibrium solved before event {before + 1}, carried onto {onto}"}
         logger.info("static stage: %s", self.dynamic_start["reason"])
 
     @phase("solve")
@@ -341,14 +388,15 @@ class StaticStage:
         return sol, contact
 
     def _check_small_strain(self, sol: StaticSolution) -> None:
-        """Warn when the largest strain or rotation is beyond small-strain validity."""
-        mine = largest(self.disc, sol.layout.pieces, sol.piece_u())
+        """Warn (once per stage, pmm.small_strain) when the largest strain or rotation away
+        from the singular points (re-entrant corners, crack tips) is beyond small strain."""
+        pieces = sol.layout.pieces
+        near = near_singular(self.disc, pieces, singular_points(self.problem),
+                             SINGULAR_NEAR_H * self.problem.h)
+        mine = largest(self.disc, pieces, sol.piece_u(), near)
         found = {key: max((g[key] for g in self.comm.allgather(mine)), key=lambda v: v[0])
                  for key in mine}
-        note = small_strain_warning(self.disc, self.problem.body_names, found, self.step)
-        if note is not None:
-            logger.warning(note)
-            self.summary.warn(note)
+        self.small_strain.add(self.step, found)
 
     @phase("criterion")
     def _judge_tips(self, sol: StaticSolution, contact: ContactResult | None) -> list[TipState]:
@@ -398,7 +446,8 @@ class StaticStage:
                       stage="static", step=self.step, time=float(self.step))
         self.timings["output"] += time.perf_counter() - t0
         self.summary.update(static={"steps": self.step + 1, "events": len(self.events),
-                                    "separated": False}, tips=[st.record() for st in states])
+                                    "separated": self.held_cut is not None},
+                            tips=[st.record() for st in states])
         if contact is not None:
             self.summary.update(contact={"iterations": contact.iterations, **contact.counts()})
         self._save()
