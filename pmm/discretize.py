@@ -104,6 +104,9 @@ def _distributed_again(problem: Problem, old: Discretization,
     global numbering, for patching the distributed system."""
     from .parallel.geometry import recut_window, table_ids
     segments = [np.asarray(s, float) for s in new_segments]
+    if not old.split.contact:       # what the ranks share updated, not built again
+        from .parallel.recut import recut_shared
+        return recut_shared(problem, old, segments)
     pieces, covers, split, stats = recut_window(
         old.grid, old.split, problem.bodies, [c.points for c in problem.cracks], segments)
     disc = _window_edges(problem, old.grid, pieces, covers, split)
@@ -205,9 +208,25 @@ def _with_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers) ->
 def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, covers: Covers,
                     splice: Splice, new_segments: list[np.ndarray],
                     change: CoverChange) -> Discretization:
-    """The loaded edges after a re-cut: the old ones carried over, except those of the pieces
-    of the triangles near the new segments, which are found again (a crack face of a carried
-    piece can only appear within round-off of a new segment)."""
+    """The discretization after a re-cut: the loaded edges spliced (``spliced_edges``), the
+    weak flags found again for the re-found covers, the ghost-penalty pairs."""
+    supports, loads, faces, face_crack, kept_same = spliced_edges(problem, old, pieces, splice,
+                                                                  new_segments)
+    grid = old.grid
+    weak = updated_weak_covers(grid, pieces, covers, old.weak_cover, change.old_to_new,
+                               change.refound, change.star)
+    return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
+                          loads, faces, face_crack, Event(change, kept_same),
+                          ghost_pairs(grid, pieces, covers, weak), weak)
+
+
+def spliced_edges(problem: Problem, old: Discretization, pieces: Pieces, splice: Splice,
+                  new_segments: list[np.ndarray]) -> tuple:
+    """The loaded edges after a re-cut (``pieces`` and ``splice`` of ``old.pieces``): the old
+    ones carried over, except those of the pieces of the triangles near the new segments,
+    which are found again (a crack face of a carried piece can only appear within round-off of
+    a new segment). Returns (supports, loads, faces, face_crack, whether every carried piece
+    whose edges were found again kept them)."""
     grid = old.grid
     near = np.unique(np.concatenate([triangles_near(grid, np.asarray(new_segments, float)
                                                     .reshape(-1, 2, 2)), splice.tris]))
@@ -260,8 +279,4 @@ def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, cover
         == np.count_nonzero(np.isin(old_e.piece, old_redo)
                             & ~np.isin(old_e.piece, splice.removed()))
         for new_e, old_e in zip(supports + loads + [faces], old.supports + old.loads + [old.faces]))
-    weak = updated_weak_covers(grid, pieces, covers, old.weak_cover, change.old_to_new,
-                               change.refound, change.star)
-    return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,
-                          loads, faces, face_crack, Event(change, kept_same),
-                          ghost_pairs(grid, pieces, covers, weak), weak)
+    return supports, loads, faces, face_crack, kept_same

@@ -14,6 +14,11 @@ the best of ``--repeat``, as the slowest rank:
   again, so the event patches its arrays in place (``in_place``; each repeat gets a copy of it,
   made untimed); the event into new arrays is reported too ("into new arrays").
 
+On more than one rank the geometry is shared over the ranks as the static stage shares it
+(each rank cuts its window: ``discretize(problem, comm)``, summary ``geometry``: windows), and
+the re-cut is the windowed one; the allocator is set as the command line sets it
+(pmm.memory.return_freed_memory).
+
 It checks that the patched system equals the rebuilt one (matrix and right-hand side, owned
 rows, to 1e-13 of the largest entry). The goal: the event under 5% of the rebuild at 500k pieces
 on 1 and 2 ranks.
@@ -39,6 +44,7 @@ import numpy as np  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
 from pmm.discretize import discretize, rediscretize  # noqa: E402
+from pmm.memory import return_freed_memory  # noqa: E402
 from pmm.geometry.grid import SQRT3  # noqa: E402
 from pmm.parallel.patch import owned_rows  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
@@ -109,8 +115,9 @@ def consumable(assembly):
 
 
 def run(target: int, comm, repeat: int) -> dict:
+    mpi = comm.tompi4py() if comm.size > 1 else None     # windows on more than one rank
     p0 = plate(target)
-    d0 = discretize(p0)
+    d0 = discretize(p0, mpi)
     base = assemble_static(p0, d0, comm)
     # a patched starting point (it keeps its rows, as after any earlier event)
     pa, seg_a = grow(p0, 1.5 * p0.h)
@@ -122,7 +129,7 @@ def run(target: int, comm, repeat: int) -> dict:
             "new_arrays": np.inf}
     split = {}
     for _ in range(repeat):
-        fresh, t_geom, c_geom = timed(comm, lambda: discretize(p1))
+        fresh, t_geom, c_geom = timed(comm, lambda: discretize(p1, mpi))
         full, t_asm, c_asm = timed(comm, lambda: assemble_static(p1, fresh, comm))
         if t_geom + t_asm < best["rebuild"]:
             best["rebuild"] = t_geom + t_asm
@@ -143,7 +150,8 @@ def run(target: int, comm, repeat: int) -> dict:
         full.destroy()
         patched.destroy()
     first.destroy()
-    return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": len(d1.pieces),
+    return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": d1.n_pieces,
+            "geometry": "whole" if d1.split is None else "windows",
             "covers": int(d1.covers.n), "event_stats": stats, "rebuild_s": best["rebuild"],
             "event_s": best["event"], "ratio": best["event"] / best["rebuild"],
             "rebuild_cpu_s": best["rebuild_cpu"], "event_cpu_s": best["event_cpu"],
@@ -166,6 +174,7 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--json", default=None)
     args, _ = ap.parse_known_args(argv)
     comm = PETSc.COMM_WORLD
+    return_freed_memory()       # as the command line does (pmm.cli)
     root = comm.rank == 0
     results = []
     for s in [x for x in args.sizes.split(",") if x.strip()]:
@@ -176,7 +185,7 @@ def main(argv: list[str]) -> int:
             fmt = lambda d: ", ".join(f"{k} {v:.4f}" for k, v in d.items()  # noqa: E731
                                       if k != "reused")
             print(f"== {s} pieces on {comm.size} rank(s): {r['pieces']} pieces, {r['covers']} "
-                  f"covers, the event re-cut {st['triangles_recut']} triangles and re-found "
+                  f"covers ({r['geometry']} geometry), the event re-cut {st['triangles_recut']} triangles and re-found "
                   f"{st['covers_refound']} covers")
             print(f"  rebuild {r['rebuild_s']:.4f} s ({fmt(sp['rebuild'])})")
             print(f"  event   {r['event_s']:.4f} s ({fmt(sp['event'])}; "

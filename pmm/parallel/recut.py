@@ -1,0 +1,197 @@
+"""A growth event on a geometry shared over the ranks, at the cost of what it changes.
+
+Each rank re-cuts its window's triangles that the new segments touch and finds again the covers
+of their nodes (pmm.geometry.pieces.recut, pmm.geometry.covers.update_covers, on the window's
+own table), as ``recut_window`` does; what the ranks share is then updated, not built again:
+
+- the covers' global numbering: the ranks give the nodes they own whose covers were found
+  again, with the new count of each (a few numbers); every rank splices the replicated node
+  array and the old-to-new map from them, as one rank's ``update_covers`` does on the whole;
+- the rank's table (the window less its outer halo strips) and its owned pieces are runs of
+  triangles, found by a search on the triangle ids;
+- the loaded and crack-face edges are spliced for the re-cut triangles only
+  (pmm.discretize.spliced_edges), the weak flags carried over and found again for the re-found
+  covers (each rank its owned ones, gathered);
+- the parts (pieces joined through shared covers): a crack only cuts, so a single part stays
+  one when the pieces of the re-found nodes' stars are still joined among themselves (every
+  path through the changed region goes round it); a rank whose window holds those stars whole
+  says so. Otherwise (a cut through, or several parts) they are found again over the windows.
+
+Pure numpy and mpi4py collectives of a few numbers; no Python loop over pieces or covers (the
+loops run over the re-cut triangles and re-found nodes).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from ..geometry.covers import CoverChange, Covers, star_pieces, update_covers
+from ..geometry.grid import Grid
+from ..geometry.pieces import Splice, piece_range, recut, strip_of
+from ..geometry.window import node_rows, window_covers
+from ..fem.ghost import WEAK_COVER
+
+
+def _exscan(comm, value: int) -> int:
+    from mpi4py import MPI
+    out = comm.exscan(int(value), op=MPI.SUM)
+    return 0 if out is None else int(out)
+
+
+def _ramp(counts: np.ndarray) -> np.ndarray:
+    counts = np.asarray(counts, dtype=np.int64)
+    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
+
+
+def spliced_numbering(old_node: np.ndarray, nodes: np.ndarray,
+                      counts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The covers after those of ``nodes`` (sorted) were found again, ``counts`` new ones each:
+    (new node of every cover, old_to_new (-1: found again), the new ids of the re-found
+    covers). Covers are numbered by node, so each node's old covers are one range, which the
+    new ones replace; every other cover shifts by the net count inserted before it."""
+    nodes = np.asarray(nodes, np.int64)
+    counts = np.asarray(counts, np.int64)
+    a = np.searchsorted(old_node, nodes, side="left")
+    b = np.searchsorted(old_node, nodes, side="right")
+    delta = np.concatenate([[0], np.cumsum(counts - (b - a))])
+    ids = np.arange(len(old_node))
+    old_to_new = ids + delta[np.searchsorted(b, ids, side="right")]
+    old_to_new[np.repeat(a, b - a) + _ramp(b - a)] = -1
+    start = a + delta[:-1]                              # new id of each node's first cover
+    refound = np.repeat(start, counts) + _ramp(counts)
+    node = np.empty(len(old_node) + int(delta[-1]), dtype=old_node.dtype)
+    kept = old_to_new >= 0
+    node[old_to_new[kept]] = old_node[kept]
+    node[refound] = np.repeat(nodes, counts)
+    return node, old_to_new, refound
+
+
+def _strip_start(grid: Grid, strip: int) -> int:
+    """The first triangle id of a strip (relative to the grid's first row)."""
+    return 2 * int(strip) * (grid.nx - 1)
+
+
+def _table_splice(splice: Splice, keep: np.ndarray, q0_old: int, q0_new: int, n_old: int,
+                  n_new: int) -> Splice:
+    """The window's splice restricted to its re-cut triangles ``keep`` (bool) within the rank's
+    table (the pieces q0 .. of the window, before and after)."""
+    return Splice(splice.tris[keep], splice.lo[keep] - q0_old, splice.hi[keep] - q0_old,
+                  splice.count[keep], splice.start[keep] - q0_new, n_old, n_new)
+
+
+def _star_joined(grid: Grid, pieces, piece_covers: np.ndarray, nodes: np.ndarray) -> bool:
+    """Whether the pieces of the stars of ``nodes`` are joined among themselves (through the
+    covers they share): one component."""
+    star = star_pieces(grid, pieces, nodes)
+    if len(star) == 0:
+        return True
+    cov, inv = np.unique(piece_covers[star].ravel(), return_inverse=True)
+    n = len(star)
+    rows = np.repeat(np.arange(n), 3)
+    graph = coo_matrix((np.ones(3 * n, np.int8), (rows, n + inv.ravel())),
+                       shape=(n + len(cov),) * 2)
+    return connected_components(graph, directed=False)[0] == 1
+
+
+def recut_shared(problem, old, segments: list[np.ndarray]):
+    """``rediscretize`` of a discretization shared over the ranks without contact pieces (see
+    the module's note). Returns (Discretization, stats), equal to pmm.discretize's full
+    windowed re-cut."""
+    from ..discretize import Discretization, Event, spliced_edges
+    from ..fem.ghost import ghost_pairs
+    from .geometry import _parts
+
+    grid, split = old.grid, old.split
+    comm, win = split.comm, split.win
+    cracks = [c.points for c in problem.cracks]
+    wp, affected, splice = recut(grid, split.window_pieces, problem.bodies, cracks, segments,
+                                 strips=(win.s0, win.s1))
+    wcov, change = update_covers(grid, wp, split.window_covers, splice, affected)
+
+    # the owned nodes whose covers were found again, with their new counts, from every rank
+    redo = np.unique(grid.triangle_nodes(affected)) if len(affected) else np.zeros(0, np.int64)
+    row = node_rows(grid, redo)
+    mine = redo[(row >= win.r0) & (row < win.r1)]
+    counts = (np.searchsorted(wcov.node, mine, side="right")
+              - np.searchsorted(wcov.node, mine, side="left"))
+    owned_tris = affected[(strip_of(grid, affected) >= win.r0) & (strip_of(grid, affected) < win.r1)]
+    added = wp.tri[splice.added()]
+    on_owned = lambda r: int(np.count_nonzero((r >= win.r0) & (r < win.r1)))  # noqa: E731
+    everyone = comm.allgather((mine, counts, len(owned_tris), on_owned(strip_of(grid, added))))
+    nodes = np.concatenate([e[0] for e in everyone]).astype(np.int64)
+    node_counts = np.concatenate([e[1] for e in everyone]).astype(np.int64)
+    node, old_to_new, refound = spliced_numbering(old.covers.node, nodes, node_counts)
+    stats = {"triangles_recut": sum(e[2] for e in everyone),
+             "pieces_recut": sum(e[3] for e in everyone),
+             "covers_refound": int(node_counts.sum())}
+
+    # the window's covers in the global numbering
+    wc = window_covers(grid, wcov, win)
+    n_owned = wc.n_owned
+    offset = _exscan(comm, n_owned)
+    bounds = np.concatenate([[0], np.cumsum(comm.allgather(n_owned))]).astype(np.int64)
+    assert bounds[-1] == len(node)
+    ids = wc.global_ids(offset)
+    # the table: the pieces whose covers are all complete (strips [c0, c1 - 1)); the owned
+    # ones: strips [r0, r1)
+    t0, t1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.c0, win.c1 - 1))
+    o0, o1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.r0, win.r1))
+    table = piece_range(wp, t0, t1)
+    piece_covers = ids[wcov.piece_covers[t0:t1]]
+    covers = Covers(piece_covers=piece_covers, node=node)
+    n_pieces = int(comm.allreduce(o1 - o0))
+    p_off = _exscan(comm, o1 - o0)
+
+    # the loaded edges of the table, spliced
+    q0_old = int(np.searchsorted(split.window_pieces.tri, _strip_start(grid, win.c0)))
+    in_table = (splice.tris >= _strip_start(grid, win.c0)) & (
+        splice.tris < _strip_start(grid, win.c1 - 1))
+    tsplice = _table_splice(splice, in_table, q0_old, t0, len(old.pieces), t1 - t0)
+    supports, loads, faces, face_crack, kept = spliced_edges(problem, old, table, tsplice,
+                                                             segments)
+    from mpi4py import MPI
+    kept = int(comm.allreduce(int(not kept), op=MPI.SUM)) == 0
+
+    # weak flags: carried over; the re-found covers' found again by their owners (every piece
+    # of a cover is in its node's star), summed as pmm.fem.ghost.weak_covers sums them
+    weak = np.zeros(len(node), dtype=bool)
+    carried = old_to_new >= 0
+    weak[old_to_new[carried]] = old.weak_cover[carried]
+    lo_l = wc.first
+    mine_new = change.refound[(change.refound >= lo_l) & (change.refound < lo_l + n_owned)]
+    star = change.star
+    support = np.zeros(len(mine_new))
+    pcs = wcov.piece_covers[star]
+    for k in range(3):
+        at = np.searchsorted(mine_new, pcs[:, k])
+        hit = (at < len(mine_new)) & (mine_new[np.minimum(at, len(mine_new) - 1)] == pcs[:, k]) \
+            if len(mine_new) else np.zeros(len(pcs), bool)
+        support += np.bincount(at[hit], weights=wp.area[star][hit], minlength=len(mine_new))
+    flags = comm.allgather((ids[mine_new], support < WEAK_COVER * grid.triangle_area))
+    weak[np.concatenate([f[0] for f in flags]).astype(np.int64)] = np.concatenate(
+        [f[1] for f in flags]).astype(bool)
+
+    # the parts: kept when one part stays joined round the re-found nodes, else found again
+    rows = node_rows(grid, nodes)
+    whole_star = bool(len(nodes) == 0 or (rows.min() - 1 >= win.c0 and rows.max() + 1 < win.c1))
+    joined = _star_joined(grid, wp, wcov.piece_covers, nodes) if whole_star else False
+    said = [j for w, j in comm.allgather((whole_star, joined)) if w]
+    if split.n_parts == 1 and said and said[0]:
+        cover_part = np.zeros(len(node), dtype=np.int32)
+        part_body = split.part_body
+    else:
+        cover_part, part_body = _parts(comm, wp, ids[wcov.piece_covers], np.arange(o0, o1),
+                                       win, grid, offset, n_owned, p_off, len(node))
+
+    new_split = replace(split, bounds=bounds, owned_range=(o0 - t0, o1 - t0), n_pieces=n_pieces,
+                        piece_offset=p_off, cover_part=cover_part, part_body=part_body,
+                        window_pieces=wp, window_covers=wcov, change=None)
+    in_t = (star >= t0) & (star < t1)
+    event = Event(CoverChange(old_to_new, refound, star[in_t] - t0), kept)
+    ghost = ghost_pairs(grid, table, covers, weak)
+    return Discretization(grid, table, covers, problem.body_material[table.body], supports,
+                          loads, faces, face_crack, event, ghost, weak, new_split), stats
