@@ -102,11 +102,18 @@ def _distributed_again(problem: Problem, old: Discretization,
     near the new segments (pmm.parallel.geometry.recut_window); the edges, weak flags and
     ghost-penalty pairs of the window are found again. The ``event`` says what changed in the
     global numbering, for patching the distributed system."""
-    from .parallel.geometry import recut_window, table_ids
     segments = [np.asarray(s, float) for s in new_segments]
     if not old.split.contact:       # what the ranks share updated, not built again
         from .parallel.recut import recut_shared
         return recut_shared(problem, old, segments)
+    return _distributed_again_full(problem, old, segments)
+
+
+def _distributed_again_full(problem: Problem, old: Discretization, segments: list[np.ndarray]
+                            ) -> tuple[Discretization, dict[str, int]]:
+    """The windowed re-cut with what the ranks share built again from the windows (the
+    contact pieces gathered anew); the same result as pmm.parallel.recut.recut_shared."""
+    from .parallel.geometry import recut_window, table_ids
     pieces, covers, split, stats = recut_window(
         old.grid, old.split, problem.bodies, [c.points for c in problem.cracks], segments)
     disc = _window_edges(problem, old.grid, pieces, covers, split)

@@ -1,0 +1,96 @@
+"""Run with mpirun -n 2: the windowed re-cut that updates what the ranks share
+(pmm.parallel.recut) equals the one that builds it again from the windows, field by field, over
+events on the ranks' boundary and a crack that cuts the plate apart (the parts found again)."""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import petsc4py
+import pytest
+
+petsc4py.init([])
+from petsc4py import PETSc  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+import test_parallel_events as tpe  # noqa: E402
+
+from pmm.discretize import _distributed_again_full, discretize, rediscretize  # noqa: E402
+
+two_ranks = pytest.mark.skipif(PETSc.COMM_WORLD.getSize() < 2, reason="needs 2 MPI ranks")
+MPI = PETSc.COMM_WORLD.tompi4py()
+
+
+def same_edges(a, b) -> bool:
+    return np.array_equal(a.piece, b.piece) and np.array_equal(a.xy, b.xy)
+
+
+def check_equal(a, b) -> None:
+    """Two windowed discretizations are the same on this rank (and over the ranks)."""
+    for key in ("tri", "body", "area", "centroid", "cut", "nodes", "ring_xy", "ring_start",
+                "ring_piece", "ring_outer"):
+        assert np.array_equal(getattr(a.pieces, key), getattr(b.pieces, key)), key
+    assert np.array_equal(a.covers.piece_covers, b.covers.piece_covers)
+    assert np.array_equal(a.covers.node, b.covers.node)
+    assert np.array_equal(a.material, b.material)
+    assert all(same_edges(x, y) for x, y in zip(a.supports + a.loads, b.supports + b.loads))
+    assert same_edges(a.faces, b.faces) and np.array_equal(a.face_crack, b.face_crack)
+    assert np.array_equal(a.weak_cover, b.weak_cover)
+    assert np.array_equal(a.ghost, b.ghost)
+    sa, sb = a.split, b.split
+    for key in ("bounds", "cover_part", "part_body"):
+        assert np.array_equal(getattr(sa, key), getattr(sb, key)), key
+    assert (sa.owned_range, sa.n_pieces, sa.piece_offset) == \
+        (sb.owned_range, sb.n_pieces, sb.piece_offset)
+    ea, eb = a.event, b.event
+    assert ea.edges_kept == eb.edges_kept
+    for key in ("old_to_new", "refound", "star"):
+        assert np.array_equal(getattr(ea.covers, key), getattr(eb.covers, key)), key
+
+
+def grow_both(problem, path):
+    """Each event by both re-cuts from the same discretization; checked equal, and each
+    event's parts one rank's. Returns the discretizations after each event."""
+    disc, out = discretize(problem, MPI), []
+    for to in path:
+        problem, seg = tpe.grown(problem, to)
+        quick, q_stats = rediscretize(problem, disc, [seg])
+        full, f_stats = _distributed_again_full(problem, disc, [np.asarray(seg, float)])
+        assert q_stats == f_stats
+        check_equal(quick, full)
+        whole = discretize(problem)
+        assert quick.n_parts() == whole.n_parts()
+        disc = quick
+        out.append(disc)
+    return out
+
+
+@two_ranks
+def test_windowed_recut_equals_the_rebuilt_windows_on_the_ranks_boundary():
+    problem = tpe.pulled_plate()
+    # the crack and its path moved onto the ranks' boundary (the lowest node row of rank 1)
+    disc = discretize(problem, MPI)
+    y = disc.grid.node_xy(disc.covers.node[disc.split.bounds[1]])[1] - 0.4 * problem.h
+    dy = y - problem.cracks[0].points[:, 1].mean()
+    crack = replace(problem.cracks[0], points=problem.cracks[0].points + [0.0, dy])
+    problem = replace(problem, cracks=[crack])
+    discs = grow_both(problem, [(x, y + dy) for x, y in tpe.PLATE_PATH])
+    assert discs[-1].n_parts() == 1
+
+    def on_both(disc) -> bool:       # both ranks own covers the event found again
+        refound = disc.event.covers.refound
+        lo, hi = disc.split.bounds[MPI.rank:MPI.rank + 2]
+        return MPI.allreduce(int(((refound >= lo) & (refound < hi)).any())) == 2
+    assert any(on_both(d) for d in discs)
+
+
+@two_ranks
+def test_windowed_recut_equals_the_rebuilt_windows_when_the_crack_cuts_through():
+    problem = tpe.pulled_plate()
+    crack = replace(problem.cracks[0], points=np.array([[-4.5, 0.03], [1.0, 0.08]]))
+    problem = replace(problem, cracks=[crack])
+    discs = grow_both(problem, [(2.5, 0.1), (4.5, 0.13)])
+    assert [d.n_parts() for d in discs] == [1, 2]
