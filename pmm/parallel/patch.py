@@ -512,3 +512,69 @@ def vector_of_rows(A: PETSc.Mat, rows: OwnedRows, lgmap: PETSc.LGMap) -> PETSc.V
     b.setArray(rows.rhs)
     b.setLGMap(lgmap)
     return b
+
+
+def assembled_rows(local: csr_matrix, local_covers: np.ndarray, n_owned: int,
+                   bounds: np.ndarray, band: int, comm: PETSc.Comm) -> OwnedRows:
+    """This rank's owned rows of a full assembly, from its local CSR (local dofs: the owned
+    covers, then the ghosts; sorted columns) and the ghost rows the other ranks summed: kept,
+    so that the first event after the assembly patches them without reading them back from
+    the matrix. The rows whose entries all lie in the diagonal block and that got nothing from
+    another rank (all but a few near the range's ends) are copied as they are, in long runs;
+    the others are summed again from their own and the received entries. The right-hand side
+    is set once the vector is assembled (``Distributed.vector``)."""
+    mpi = comm.tompi4py()
+    n = BS * n_owned
+    lo = int(bounds[mpi.rank])
+    indptr, indices, data = local.indptr, local.indices, local.data
+    gdof = lambda d: BS * local_covers[d // BS] + d % BS  # noqa: E731 - local -> global dof
+    # the ghost rows' entries go to their owners (global rows and columns)
+    g0, g1 = int(indptr[n]), int(indptr[-1])
+    g_row = gdof(np.repeat(np.arange(n, len(indptr) - 1), np.diff(indptr[n:])))
+    g_col, g_val = gdof(indices[g0:g1].astype(np.int64)), data[g0:g1]
+    dest = np.searchsorted(bounds, g_row // BS, side="right") - 1
+    order = np.argsort(dest, kind="stable")
+    cuts = np.searchsorted(dest[order], np.arange(mpi.size + 1))
+    out = [(g_row[order[a:b]], g_col[order[a:b]], g_val[order[a:b]])
+           for a, b in zip(cuts[:-1], cuts[1:])]
+    got = mpi.alltoall(out)
+    r_row = np.concatenate([g[0] for g in got]).astype(np.int64) - BS * lo
+    r_col = np.concatenate([g[1] for g in got]).astype(np.int64)
+    r_val = np.concatenate([g[2] for g in got])
+    # the owned rows built again: those with off-diagonal entries or received ones
+    ptr = indptr[:n + 1]
+    off = np.flatnonzero(indices[:g0] >= n)
+    redo = np.unique(np.concatenate([np.searchsorted(ptr, off, side="right") - 1, r_row]))
+    a, b = ptr[redo], ptr[redo + 1]
+    own = np.repeat(a, b - a) + _ramp(b - a)
+    s_row, s_col, s_val = _summed(
+        np.concatenate([np.repeat(redo, b - a), r_row]),
+        np.concatenate([gdof(indices[own].astype(np.int64)), r_col]),
+        np.concatenate([data[own], r_val]), BS * int(bounds[-1]))
+    sd = (s_col >= BS * lo) & (s_col < BS * lo + n)
+    d_rows, o_rows = s_row[sd], s_row[~sd]
+    d_len = np.diff(ptr).astype(np.int64)
+    d_len[redo] = np.bincount(d_rows, minlength=n)[redo]
+    o_len = np.bincount(o_rows, minlength=n)
+    d_ptr = np.concatenate([[0], np.cumsum(d_len)]).astype(PETSc.IntType)
+    o_ptr = np.concatenate([[0], np.cumsum(o_len)]).astype(PETSc.IntType)
+    nnz = int(d_ptr[-1])
+    spare = nnz // 128 + 1024           # room before and after for the next events
+    room_idx = np.empty(nnz + 2 * spare, dtype=PETSc.IntType)
+    room_val = np.empty(len(room_idx), dtype=PETSc.ScalarType)
+    d_idx, d_val = room_idx[spare:spare + nnz], room_val[spare:spare + nnz]
+    # the runs of rows kept as they are, between the rows built again
+    is_redo = np.zeros(n + 2, dtype=bool)
+    is_redo[redo + 1] = True
+    is_redo[0] = is_redo[-1] = True
+    edge = np.flatnonzero(np.diff(is_redo.astype(np.int8)))
+    for r0, r1 in zip(edge[::2], edge[1::2]):       # rows r0 .. r1 - 1 kept
+        s0, s1, t0 = int(ptr[r0]), int(ptr[r1]), int(d_ptr[r0])
+        d_idx[t0:t0 + s1 - s0] = indices[s0:s1]
+        d_val[t0:t0 + s1 - s0] = data[s0:s1]
+    dst = d_ptr[d_rows] + np.arange(len(d_rows)) - np.searchsorted(d_rows, d_rows)
+    d_idx[dst] = s_col[sd] - BS * lo
+    d_val[dst] = s_val[sd]
+    return OwnedRows(lo, lo + n_owned, d_ptr, d_idx, d_val, o_ptr,
+                     s_col[~sd].astype(PETSc.IntType), s_val[~sd], np.zeros(n), band,
+                     room_idx, room_val, spare)

@@ -61,9 +61,19 @@ class Distributed:
 
     def matrix_from_csr(self, local: csr_matrix) -> PETSc.Mat:
         """The matrix of a local CSR (sorted columns); serial: PETSc gets the arrays as they are
-        (a copy of the values, so that later insertions leave ``local`` alone)."""
+        (a copy of the values, so that later insertions leave ``local`` alone). In parallel the
+        owned rows are summed from it and the other ranks' ghost rows and kept (``rows``,
+        pmm.parallel.patch.assembled_rows: the first event patches them), and the matrix is
+        made on their arrays."""
         if self.comm.size > 1:
-            return self._insert(local)
+            from .patch import assembled_rows, cover_band, matrix_of_rows
+            lay = self.layout
+            mpi = self.comm.tompi4py()
+            bounds = np.array(mpi.allgather(lay.lo) + [lay.n_covers], dtype=np.int64)
+            self.rows = assembled_rows(local, lay.local_covers, lay.n_owned, bounds,
+                                       cover_band(lay.all_piece_covers), self.comm)
+            self._rows_rhs = True           # their right-hand side: the next ``vector``
+            return matrix_of_rows(self.rows, lay.n_covers, self.lgmap, self.comm)
         n = self.n_local_dofs
         A = PETSc.Mat().createAIJWithArrays(
             ((n, n), (n, n)), (local.indptr.astype(PETSc.IntType, copy=False),
@@ -97,7 +107,11 @@ class Distributed:
         The local sums stay in ``self.rhs`` (to patch after a growth event)."""
         self.rhs = np.bincount(element_dofs(elem_covers).ravel(), weights=fe.ravel(),
                                minlength=self.n_local_dofs)
-        return self.vector_from_local(A, self.rhs)
+        b = self.vector_from_local(A, self.rhs)
+        if getattr(self, "_rows_rhs", False):   # the owned rows kept (matrix_from_csr)
+            self.rows.rhs = b.getArray(readonly=True).copy()
+            self._rows_rhs = False
+        return b
 
     def vector_from_local(self, A: PETSc.Mat, local: np.ndarray) -> PETSc.Vec:
         """The vector of local sums (n_local_dofs,) at the rank's local covers."""

@@ -94,3 +94,31 @@ def test_windowed_recut_equals_the_rebuilt_windows_when_the_crack_cuts_through()
     problem = replace(problem, cracks=[crack])
     discs = grow_both(problem, [(2.5, 0.1), (4.5, 0.13)])
     assert [d.n_parts() for d in discs] == [1, 2]
+
+
+@two_ranks
+@pytest.mark.parametrize("contact", [False, True])
+def test_a_full_assembly_keeps_the_owned_rows_petsc_sums(contact):
+    """The owned rows a full assembly keeps for the first event (summed from the local CSR and
+    the ghost rows of the other rank) are those PETSc assembles from the local CSR: the same
+    pattern (the contact pairs' room included), the same values to round-off."""
+    from pmm.contact.iteration import contact_points, couplings
+    from pmm.parallel.patch import owned_rows
+    from pmm.static_assembly import assemble_static
+    problem = tpe.pressed_block() if contact else tpe.pulled_plate()
+    disc = discretize(problem, MPI, contact=contact)
+    pairs = couplings(contact_points(problem, disc), disc) if contact else None
+    bulk = assemble_static(problem, disc, PETSc.COMM_WORLD, not contact, pairs)
+    kept = bulk.dist.rows
+    A = bulk.dist._insert(bulk.dist.csr)            # PETSc's own sums of the local CSR
+    read = owned_rows(A, bulk.b, kept.band)
+    n = disc.covers.n
+    ka, ra = kept.csr(n), read.csr(n)
+    assert ka.nnz == ra.nnz and MPI.allreduce(ka.nnz) > 0
+    assert np.array_equal(ka.indptr, ra.indptr) and np.array_equal(ka.indices, ra.indices)
+    scale = MPI.allreduce(float(np.abs(ra.data).max()), op=max)
+    assert MPI.allreduce(float(np.abs(ka.data - ra.data).max()), op=max) <= 1e-14 * scale
+    assert np.array_equal(kept.rhs, read.rhs)
+    assert MPI.allreduce(len(kept.o_idx)) > 0       # rows near the ranks' boundary
+    A.destroy()
+    bulk.destroy()
