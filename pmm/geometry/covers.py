@@ -205,30 +205,66 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
     sorted_node[rank] = comp_node
 
     # the old covers of each re-found node are old.node[a:b]; the new ones take their place
-    a = np.searchsorted(old.node, redo_nodes, side="left")
-    b = np.searchsorted(old.node, redo_nodes, side="right")
+    node, old_to_new, new_ids, shift = renumbered(old.node, redo_nodes, np.bincount(
+        np.searchsorted(redo_nodes, comp_node), minlength=len(redo_nodes)))
+    # new cover of sorted rank q at re-found node k: the node's first new id + (q - c_lo[k])
     c_lo = np.searchsorted(sorted_node, redo_nodes, side="left")
-    c = np.searchsorted(sorted_node, redo_nodes, side="right") - c_lo
-    delta = np.concatenate([[0], np.cumsum(c - (b - a))])
-    ids = np.arange(old.n)
-    old_to_new = ids + delta[np.searchsorted(b, ids, side="right")]
-    for ak, bk in zip(a, b):
-        old_to_new[ak:bk] = -1
-    node_parts, prev = [], 0
-    for ak, bk, lk, ck in zip(a, b, c_lo, c):
-        node_parts += [old.node[prev:ak], sorted_node[lk:lk + ck]]
-        prev = bk
-    node_parts.append(old.node[prev:])
-    # new cover of sorted rank q at re-found node k: a[k] + delta[k] + (q - c_lo[k])
     k_of = np.searchsorted(redo_nodes, sorted_node)
-    new_id = a[k_of] + delta[k_of] + np.arange(ncomp) - c_lo[k_of]
+    first_new = np.searchsorted(node, redo_nodes, side="left")
+    new_id = first_new[k_of] + np.arange(ncomp) - c_lo[k_of]
 
     # carried-over pieces keep their covers, shifted; the re-found slots get the new ones
-    pc = old_to_new[splice.apply(old.piece_covers,
-                                 np.zeros((int(splice.count.sum()), 3), np.int64))]
+    pc = splice.apply(old.piece_covers, np.zeros((int(splice.count.sum()), 3), np.int64))
+    _shift_piece_covers(grid, pieces, pc, redo_nodes, old_to_new, shift)
     pc.reshape(-1)[global_slot] = new_id[rank[comp]]
-    return (Covers(piece_covers=pc, node=np.concatenate(node_parts)),
-            CoverChange(old_to_new, np.sort(new_id), star))
+    return (Covers(piece_covers=pc, node=node), CoverChange(old_to_new, np.sort(new_id), star))
+
+
+def renumbered(old_node: np.ndarray, nodes: np.ndarray,
+               counts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """The covers after those of ``nodes`` (sorted) were found again, ``counts`` new ones each:
+    (the new node of every cover, old_to_new (-1: found again), the new ids of the re-found
+    covers, the shift of the covers after the last of them). Covers are numbered by node, so
+    each node's old covers are one range, which its new ones replace; every other cover shifts
+    by the net count inserted before it: a few long runs, copied and shifted in place."""
+    nodes = np.asarray(nodes, np.int64)
+    counts = np.asarray(counts, np.int64)
+    a = np.searchsorted(old_node, nodes, side="left")
+    b = np.searchsorted(old_node, nodes, side="right")
+    delta = np.concatenate([[0], np.cumsum(counts - (b - a))])
+    start = a + delta[:-1]                              # new id of each node's first cover
+    old_to_new = np.empty(len(old_node), dtype=np.int64)
+    node = np.empty(len(old_node) + int(delta[-1]), dtype=old_node.dtype)
+    ends = np.concatenate([[0], b])
+    for k, (e0, e1) in enumerate(zip(ends, np.concatenate([a, [len(old_node)]]))):
+        out = old_to_new[e0:e1]                         # the run between re-found nodes
+        out[:] = np.arange(e0 + delta[k], e1 + delta[k])
+        node[e0 + delta[k]:e1 + delta[k]] = old_node[e0:e1]
+    for k in range(len(nodes)):
+        old_to_new[a[k]:b[k]] = -1
+        node[start[k]:start[k] + counts[k]] = nodes[k]
+    refound = np.repeat(start, counts) + (np.arange(counts.sum())
+                                          - np.repeat(np.cumsum(counts) - counts, counts))
+    return node, old_to_new, refound, int(delta[-1])
+
+
+def _shift_piece_covers(grid: Grid, pieces: Pieces, pc: np.ndarray, redo_nodes: np.ndarray,
+                        old_to_new: np.ndarray, shift: int) -> None:
+    """Old cover ids of the carried pieces ``pc`` (in the new piece order) to new ones, in
+    place: the triangles of the cell rows below those of the re-found nodes have only covers
+    before them (unchanged), those above only covers after them (all shifted alike); only the
+    pieces in between are looked up."""
+    if len(redo_nodes) == 0:
+        return
+    rows = redo_nodes // grid.nx
+    t_lo = 2 * max(int(rows.min()) - 1, 0) * (grid.nx - 1)
+    t_hi = 2 * (int(rows.max()) + 1) * (grid.nx - 1)
+    p_lo, p_hi = np.searchsorted(pieces.tri, [t_lo, t_hi])
+    mid = pc[p_lo:p_hi]
+    mid[:] = old_to_new[mid]
+    if shift:
+        above = pc[p_hi:]
+        above += shift
 
 
 def part_labels(covers: Covers) -> np.ndarray:

@@ -29,7 +29,7 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..geometry.covers import CoverChange, Covers, star_pieces, update_covers
+from ..geometry.covers import CoverChange, Covers, renumbered, star_pieces, update_covers
 from ..geometry.grid import Grid
 from ..geometry.pieces import Splice, piece_range, recut, strip_of
 from ..geometry.window import node_rows, window_covers
@@ -40,34 +40,6 @@ def _exscan(comm, value: int) -> int:
     from mpi4py import MPI
     out = comm.exscan(int(value), op=MPI.SUM)
     return 0 if out is None else int(out)
-
-
-def _ramp(counts: np.ndarray) -> np.ndarray:
-    counts = np.asarray(counts, dtype=np.int64)
-    return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
-
-
-def spliced_numbering(old_node: np.ndarray, nodes: np.ndarray,
-                      counts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The covers after those of ``nodes`` (sorted) were found again, ``counts`` new ones each:
-    (new node of every cover, old_to_new (-1: found again), the new ids of the re-found
-    covers). Covers are numbered by node, so each node's old covers are one range, which the
-    new ones replace; every other cover shifts by the net count inserted before it."""
-    nodes = np.asarray(nodes, np.int64)
-    counts = np.asarray(counts, np.int64)
-    a = np.searchsorted(old_node, nodes, side="left")
-    b = np.searchsorted(old_node, nodes, side="right")
-    delta = np.concatenate([[0], np.cumsum(counts - (b - a))])
-    ids = np.arange(len(old_node))
-    old_to_new = ids + delta[np.searchsorted(b, ids, side="right")]
-    old_to_new[np.repeat(a, b - a) + _ramp(b - a)] = -1
-    start = a + delta[:-1]                              # new id of each node's first cover
-    refound = np.repeat(start, counts) + _ramp(counts)
-    node = np.empty(len(old_node) + int(delta[-1]), dtype=old_node.dtype)
-    kept = old_to_new >= 0
-    node[old_to_new[kept]] = old_node[kept]
-    node[refound] = np.repeat(nodes, counts)
-    return node, old_to_new, refound
 
 
 def _strip_start(grid: Grid, strip: int) -> int:
@@ -124,7 +96,7 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     everyone = comm.allgather((mine, counts, len(owned_tris), on_owned(strip_of(grid, added))))
     nodes = np.concatenate([e[0] for e in everyone]).astype(np.int64)
     node_counts = np.concatenate([e[1] for e in everyone]).astype(np.int64)
-    node, old_to_new, refound = spliced_numbering(old.covers.node, nodes, node_counts)
+    node, old_to_new, refound, _ = renumbered(old.covers.node, nodes, node_counts)
     stats = {"triangles_recut": sum(e[2] for e in everyone),
              "pieces_recut": sum(e[3] for e in everyone),
              "covers_refound": int(node_counts.sum())}
@@ -135,13 +107,13 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     offset = _exscan(comm, n_owned)
     bounds = np.concatenate([[0], np.cumsum(comm.allgather(n_owned))]).astype(np.int64)
     assert bounds[-1] == len(node)
-    ids = wc.global_ids(offset)
+    to_global = offset - wc.first           # complete covers: global = local + to_global
     # the table: the pieces whose covers are all complete (strips [c0, c1 - 1)); the owned
     # ones: strips [r0, r1)
     t0, t1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.c0, win.c1 - 1))
     o0, o1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.r0, win.r1))
     table = piece_range(wp, t0, t1)
-    piece_covers = ids[wcov.piece_covers[t0:t1]]
+    piece_covers = wcov.piece_covers[t0:t1] + to_global
     covers = Covers(piece_covers=piece_covers, node=node)
     n_pieces = int(comm.allreduce(o1 - o0))
     p_off = _exscan(comm, o1 - o0)
@@ -171,7 +143,7 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
         hit = (at < len(mine_new)) & (mine_new[np.minimum(at, len(mine_new) - 1)] == pcs[:, k]) \
             if len(mine_new) else np.zeros(len(pcs), bool)
         support += np.bincount(at[hit], weights=wp.area[star][hit], minlength=len(mine_new))
-    flags = comm.allgather((ids[mine_new], support < WEAK_COVER * grid.triangle_area))
+    flags = comm.allgather((mine_new + to_global, support < WEAK_COVER * grid.triangle_area))
     weak[np.concatenate([f[0] for f in flags]).astype(np.int64)] = np.concatenate(
         [f[1] for f in flags]).astype(bool)
 
@@ -184,7 +156,7 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
         cover_part = np.zeros(len(node), dtype=np.int32)
         part_body = split.part_body
     else:
-        cover_part, part_body = _parts(comm, wp, ids[wcov.piece_covers], np.arange(o0, o1),
+        cover_part, part_body = _parts(comm, wp, wc.global_ids(offset)[wcov.piece_covers], np.arange(o0, o1),
                                        win, grid, offset, n_owned, p_off, len(node))
 
     new_split = replace(split, bounds=bounds, owned_range=(o0 - t0, o1 - t0), n_pieces=n_pieces,
