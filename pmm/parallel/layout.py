@@ -95,18 +95,27 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
         mine_c = np.flatnonzero((op >= lo) & (op < hi))
     else:
         mine_c = owner_piece
-    my_covers, my_cov = np.take(piece_covers, mine, axis=0), np.take(cov, mine_c, axis=0)
-    used = np.zeros(n_covers, dtype=bool)
-    used[my_covers.ravel()] = True
-    used[my_cov.ravel()] = True
-    used[lo:hi] = False
-    ghosts = np.flatnonzero(used)
+    if len(mine) and mine[-1] - mine[0] + 1 == len(mine):      # a run (shared geometry)
+        my_covers = piece_covers[mine[0]:mine[-1] + 1]
+    else:
+        my_covers = np.take(piece_covers, mine, axis=0)
+    my_cov = np.take(cov, mine_c, axis=0)
+    # local ids: owned covers first (id - lo), then the ghosts they touch, sorted
+    out_p = (my_covers < lo) | (my_covers >= hi)
+    out_c = (my_cov < lo) | (my_cov >= hi)
+    ghosts = np.unique(np.concatenate([my_covers[out_p], my_cov[out_c]]))
     local = np.concatenate([np.arange(lo, hi), ghosts])
-    position = np.empty(n_covers, dtype=np.int64)   # only read at local covers
-    position[lo:hi] = np.arange(hi - lo)
-    position[ghosts] = np.arange(hi - lo, len(local))
-    return Layout(rank, size, n_covers, lo, hi, local, mine, np.take(position, my_covers),
-                  piece_covers, mine_c, np.take(position, my_cov), cov)
+    return Layout(rank, size, n_covers, lo, hi, local, mine,
+                  _local_ids(my_covers, out_p, lo, hi, ghosts), piece_covers, mine_c,
+                  _local_ids(my_cov, out_c, lo, hi, ghosts), cov)
+
+
+def _local_ids(covers: np.ndarray, outside: np.ndarray, lo: int, hi: int,
+               ghosts: np.ndarray) -> np.ndarray:
+    """Local ids of global covers: owned ones id - lo, the ghosts after them."""
+    out = covers - lo
+    out[outside] = hi - lo + np.searchsorted(ghosts, covers[outside])
+    return out
 
 
 def _lowest(piece_covers: np.ndarray) -> np.ndarray:
