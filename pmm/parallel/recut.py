@@ -36,12 +36,6 @@ from ..geometry.window import node_rows, window_covers
 from ..fem.ghost import WEAK_COVER
 
 
-def _exscan(comm, value: int) -> int:
-    from mpi4py import MPI
-    out = comm.exscan(int(value), op=MPI.SUM)
-    return 0 if out is None else int(out)
-
-
 def _strip_start(grid: Grid, strip: int) -> int:
     """The first triangle id of a strip (relative to the grid's first row)."""
     return 2 * int(strip) * (grid.nx - 1)
@@ -84,40 +78,21 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
                                  strips=(win.s0, win.s1))
     wcov, change = update_covers(grid, wp, split.window_covers, splice, affected)
 
-    # the owned nodes whose covers were found again, with their new counts, from every rank
+    # what each rank gives the others, in one collective: the owned nodes whose covers were
+    # found again with their new counts, its owned counts (re-cut triangles and pieces,
+    # covers, pieces), whether its carried edges held, and its re-found covers' weak flags
     redo = np.unique(grid.triangle_nodes(affected)) if len(affected) else np.zeros(0, np.int64)
     row = node_rows(grid, redo)
     mine = redo[(row >= win.r0) & (row < win.r1)]
     counts = (np.searchsorted(wcov.node, mine, side="right")
               - np.searchsorted(wcov.node, mine, side="left"))
-    owned_tris = affected[(strip_of(grid, affected) >= win.r0) & (strip_of(grid, affected) < win.r1)]
-    added = wp.tri[splice.added()]
     on_owned = lambda r: int(np.count_nonzero((r >= win.r0) & (r < win.r1)))  # noqa: E731
-    everyone = comm.allgather((mine, counts, len(owned_tris), on_owned(strip_of(grid, added))))
-    nodes = np.concatenate([e[0] for e in everyone]).astype(np.int64)
-    node_counts = np.concatenate([e[1] for e in everyone]).astype(np.int64)
-    node, old_to_new, refound, _ = renumbered(old.covers.node, nodes, node_counts)
-    stats = {"triangles_recut": sum(e[2] for e in everyone),
-             "pieces_recut": sum(e[3] for e in everyone),
-             "covers_refound": int(node_counts.sum())}
-
-    # the window's covers in the global numbering
     wc = window_covers(grid, wcov, win)
-    n_owned = wc.n_owned
-    offset = _exscan(comm, n_owned)
-    bounds = np.concatenate([[0], np.cumsum(comm.allgather(n_owned))]).astype(np.int64)
-    assert bounds[-1] == len(node)
-    to_global = offset - wc.first           # complete covers: global = local + to_global
     # the table: the pieces whose covers are all complete (strips [c0, c1 - 1)); the owned
     # ones: strips [r0, r1)
     t0, t1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.c0, win.c1 - 1))
     o0, o1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.r0, win.r1))
     table = piece_range(wp, t0, t1)
-    piece_covers = wcov.piece_covers[t0:t1] + to_global
-    covers = Covers(piece_covers=piece_covers, node=node)
-    n_pieces = int(comm.allreduce(o1 - o0))
-    p_off = _exscan(comm, o1 - o0)
-
     # the loaded edges of the table, spliced
     q0_old = int(np.searchsorted(split.window_pieces.tri, _strip_start(grid, win.c0)))
     in_table = (splice.tris >= _strip_start(grid, win.c0)) & (
@@ -125,27 +100,41 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     tsplice = _table_splice(splice, in_table, q0_old, t0, len(old.pieces), t1 - t0)
     supports, loads, faces, face_crack, kept = spliced_edges(problem, old, table, tsplice,
                                                              segments)
-    from mpi4py import MPI
-    kept = int(comm.allreduce(int(not kept), op=MPI.SUM)) == 0
-
-    # weak flags: carried over; the re-found covers' found again by their owners (every piece
-    # of a cover is in its node's star), summed as pmm.fem.ghost.weak_covers sums them
-    weak = np.zeros(len(node), dtype=bool)
-    carried = old_to_new >= 0
-    weak[old_to_new[carried]] = old.weak_cover[carried]
-    lo_l = wc.first
-    mine_new = change.refound[(change.refound >= lo_l) & (change.refound < lo_l + n_owned)]
+    # the owned re-found covers' weak flags (every piece of a cover is in its node's star),
+    # summed as pmm.fem.ghost.weak_covers sums them
+    mine_new = change.refound[(change.refound >= wc.first)
+                              & (change.refound < wc.first + wc.n_owned)]
     star = change.star
     support = np.zeros(len(mine_new))
     pcs = wcov.piece_covers[star]
     for k in range(3):
-        at = np.searchsorted(mine_new, pcs[:, k])
-        hit = (at < len(mine_new)) & (mine_new[np.minimum(at, len(mine_new) - 1)] == pcs[:, k]) \
-            if len(mine_new) else np.zeros(len(pcs), bool)
+        at = np.minimum(np.searchsorted(mine_new, pcs[:, k]), max(len(mine_new) - 1, 0))
+        hit = (mine_new[at] == pcs[:, k]) if len(mine_new) else np.zeros(len(pcs), bool)
         support += np.bincount(at[hit], weights=wp.area[star][hit], minlength=len(mine_new))
-    flags = comm.allgather((mine_new + to_global, support < WEAK_COVER * grid.triangle_area))
-    weak[np.concatenate([f[0] for f in flags]).astype(np.int64)] = np.concatenate(
-        [f[1] for f in flags]).astype(bool)
+    everyone = comm.allgather((mine, counts, on_owned(strip_of(grid, affected)),
+                               on_owned(strip_of(grid, wp.tri[splice.added()])), wc.n_owned,
+                               o1 - o0, bool(kept), mine_new - wc.first,
+                               support < WEAK_COVER * grid.triangle_area))
+    nodes = np.concatenate([e[0] for e in everyone]).astype(np.int64)
+    node_counts = np.concatenate([e[1] for e in everyone]).astype(np.int64)
+    node, old_to_new, refound, _ = renumbered(old.covers.node, nodes, node_counts)
+    stats = {"triangles_recut": sum(e[2] for e in everyone),
+             "pieces_recut": sum(e[3] for e in everyone),
+             "covers_refound": int(node_counts.sum())}
+    bounds = np.concatenate([[0], np.cumsum([e[4] for e in everyone])]).astype(np.int64)
+    assert bounds[-1] == len(node)
+    offset = int(bounds[comm.rank])
+    owned_pieces = np.cumsum([0] + [e[5] for e in everyone])
+    n_pieces, p_off = int(owned_pieces[-1]), int(owned_pieces[comm.rank])
+    kept = all(e[6] for e in everyone)
+    to_global = offset - wc.first           # complete covers: global = local + to_global
+    covers = Covers(piece_covers=wcov.piece_covers[t0:t1] + to_global, node=node)
+    # weak flags: carried over, the re-found covers' from their owners
+    weak = np.zeros(len(node), dtype=bool)
+    carried = old_to_new >= 0
+    weak[old_to_new[carried]] = old.weak_cover[carried]
+    for r, e in enumerate(everyone):
+        weak[bounds[r] + e[7]] = e[8]
 
     # the parts: kept when one part stays joined round the re-found nodes, else found again
     rows = node_rows(grid, nodes)
@@ -156,8 +145,9 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
         cover_part = np.zeros(len(node), dtype=np.int32)
         part_body = split.part_body
     else:
-        cover_part, part_body = _parts(comm, wp, wc.global_ids(offset)[wcov.piece_covers], np.arange(o0, o1),
-                                       win, grid, offset, n_owned, p_off, len(node))
+        cover_part, part_body = _parts(comm, wp, wc.global_ids(offset)[wcov.piece_covers],
+                                       np.arange(o0, o1), win, grid, offset, wc.n_owned, p_off,
+                                       len(node))
 
     new_split = replace(split, bounds=bounds, owned_range=(o0 - t0, o1 - t0), n_pieces=n_pieces,
                         piece_offset=p_off, cover_part=cover_part, part_body=part_body,
