@@ -42,12 +42,26 @@ def updated_weak_covers(grid: Grid, pieces: Pieces, covers: Covers, old_weak: np
     weak = np.zeros(covers.n, dtype=bool)
     kept = old_to_new >= 0
     weak[old_to_new[kept]] = old_weak[kept]
-    pc = covers.piece_covers[star]
-    support = np.zeros(covers.n)
-    for k in range(3):
-        support += np.bincount(pc[:, k], weights=pieces.area[star], minlength=covers.n)
-    weak[refound] = support[refound] < WEAK_COVER * grid.triangle_area
+    weak[refound] = refound_support(pieces, covers, refound, star) < WEAK_COVER * grid.triangle_area
     return weak
+
+
+def refound_support(pieces: Pieces, covers: Covers, refound: np.ndarray,
+                    star: np.ndarray) -> np.ndarray:
+    """The summed area of the pieces of each cover ``refound`` (sorted ids), all of whose
+    pieces are among ``star`` (sorted), summed as ``weak_covers`` sums them (the same pieces in
+    the same order, so the same round-off)."""
+    refound = np.asarray(refound, np.int64)
+    support = np.zeros(len(refound))
+    if not len(refound):
+        return support
+    pc = covers.piece_covers[star]
+    area = pieces.area[star]
+    for k in range(3):
+        at = np.minimum(np.searchsorted(refound, pc[:, k]), len(refound) - 1)
+        hit = refound[at] == pc[:, k]
+        support += np.bincount(at[hit], weights=area[hit], minlength=len(refound))
+    return support
 
 
 def _pieces_on_covers(grid: Grid, pieces: Pieces, covers: Covers,

@@ -33,7 +33,7 @@ from ..geometry.covers import CoverChange, Covers, renumbered, star_pieces, upda
 from ..geometry.grid import Grid
 from ..geometry.pieces import Splice, piece_range, recut, strip_of
 from ..geometry.window import node_rows, window_covers
-from ..fem.ghost import WEAK_COVER
+from ..fem.ghost import WEAK_COVER, refound_support
 
 
 def _strip_start(grid: Grid, strip: int) -> int:
@@ -105,12 +105,7 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     mine_new = change.refound[(change.refound >= wc.first)
                               & (change.refound < wc.first + wc.n_owned)]
     star = change.star
-    support = np.zeros(len(mine_new))
-    pcs = wcov.piece_covers[star]
-    for k in range(3):
-        at = np.minimum(np.searchsorted(mine_new, pcs[:, k]), max(len(mine_new) - 1, 0))
-        hit = (mine_new[at] == pcs[:, k]) if len(mine_new) else np.zeros(len(pcs), bool)
-        support += np.bincount(at[hit], weights=wp.area[star][hit], minlength=len(mine_new))
+    support = refound_support(wp, wcov, mine_new, star)
     everyone = comm.allgather((mine, counts, on_owned(strip_of(grid, affected)),
                                on_owned(strip_of(grid, wp.tri[splice.added()])), wc.n_owned,
                                o1 - o0, bool(kept), mine_new - wc.first,
