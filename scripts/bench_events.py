@@ -9,10 +9,11 @@ the best of ``--repeat``, as the slowest rank:
   matrix, vector);
 - event: ``rediscretize`` plus ``reassemble_static``, which patches the previous system's owned
   rows (pmm.parallel.patch) on any number of ranks. The previous system is a patched one (it
-  keeps its rows); the one-time cost of taking the rows out of a fully assembled matrix is
-  reported apart ("first event"). As in the static stage, the previous system is not used
-  again, so the event patches its arrays in place (``in_place``; each repeat gets a copy of it,
-  made untimed); the event into new arrays is reported too ("into new arrays").
+  keeps its rows); the first event after a full assembly (on the rows the assembly kept, or
+  on one rank its CSR) is reported apart ("first event"). As in the static stage, the
+  previous system is not used again, so the event patches its arrays in place (``in_place``;
+  each repeat gets a copy of it, made untimed); the event into new arrays is reported too
+  ("into new arrays").
 
 On more than one rank the geometry is shared over the ranks as the static stage shares it
 (each rank cuts its window: ``discretize(problem, comm)``, summary ``geometry``: windows), and
@@ -122,7 +123,11 @@ def run(target: int, comm, repeat: int) -> dict:
     # a patched starting point (it keeps its rows, as after any earlier event)
     pa, seg_a = grow(p0, 1.5 * p0.h)
     da, _ = rediscretize(pa, d0, [seg_a])
-    first, t_first, _ = timed(comm, lambda: reassemble_static(pa, da, base, comm))
+    # the first event after a full assembly, in place as the static stage makes it (on one
+    # rank it takes the assembly's CSR; on more it takes the owned rows the assembly kept)
+    base_prev = consumable(base) if getattr(base.dist, "rows", None) is not None else base
+    first, t_first, c_first = timed(
+        comm, lambda: reassemble_static(pa, da, base_prev, comm, in_place=True))
     base.destroy()
     p1, seg = grow(pa, 3.0 * p0.h)
     best = {"rebuild": np.inf, "event": np.inf, "rebuild_cpu": np.inf, "event_cpu": np.inf,
@@ -157,7 +162,8 @@ def run(target: int, comm, repeat: int) -> dict:
             "rebuild_cpu_s": best["rebuild_cpu"], "event_cpu_s": best["event_cpu"],
             "cpu_ratio": best["event_cpu"] / best["rebuild_cpu"],
             "event_new_arrays_s": best["new_arrays"],
-            "first_event_assembly_s": t_first, "split": split,
+            "first_event_assembly_s": t_first, "first_event_assembly_cpu_s": c_first,
+            "split": split,
             "matrix_difference": dm, "rhs_difference": df}
 
 
@@ -195,7 +201,8 @@ def main(argv: list[str]) -> int:
             print(f"  the event into new arrays (not in place) {r['event_new_arrays_s']:.4f} s = "
                   f"{r['event_new_arrays_s'] / r['rebuild_s']:.3f} of the rebuild")
             print(f"  the first event after a full assembly: its assembly "
-                  f"{r['first_event_assembly_s']:.4f} s (the rows taken out of the matrix once)")
+                  f"{r['first_event_assembly_s']:.4f} s, CPU {r['first_event_assembly_cpu_s']:.4f}"
+                  f" s (in place, on the rows the assembly kept)")
             print(f"  patched - rebuilt: matrix {r['matrix_difference']:.1e}, right-hand side "
                   f"{r['rhs_difference']:.1e} (of the largest entry)")
     if root:
