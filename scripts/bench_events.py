@@ -178,9 +178,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--sizes", default="100k,500k")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--allocator-as-loaded", action="store_true",
+                    help="leave glibc's allocator as PETSc's libraries set it (the command line "
+                         "restores glibc's own behaviour, pmm.memory.return_freed_memory)")
     args, _ = ap.parse_known_args(argv)
     comm = PETSc.COMM_WORLD
-    return_freed_memory()       # as the command line does (pmm.cli)
+    if not args.allocator_as_loaded:
+        return_freed_memory()       # as the command line does (pmm.cli)
     root = comm.rank == 0
     results = []
     for s in [x for x in args.sizes.split(",") if x.strip()]:
