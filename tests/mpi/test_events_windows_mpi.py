@@ -88,6 +88,16 @@ def test_windowed_recut_equals_the_rebuilt_windows_on_the_ranks_boundary():
 
 
 @two_ranks
+def test_windowed_recut_equals_the_rebuilt_windows_with_a_rank_away_from_the_event():
+    problem = tpe.pulled_plate()
+    crack = replace(problem.cracks[0], points=problem.cracks[0].points + [0.0, 3.0])
+    discs = grow_both(replace(problem, cracks=[crack]),
+                      [(x, y + 3.0) for x, y in tpe.PLATE_PATH])
+    # one rank's window holds no triangle the events re-cut
+    assert MPI.allreduce(int(all(len(d.event.covers.star) == 0 for d in discs))) == 1
+
+
+@two_ranks
 def test_windowed_recut_equals_the_rebuilt_windows_when_the_crack_cuts_through():
     problem = tpe.pulled_plate()
     crack = replace(problem.cracks[0], points=np.array([[-4.5, 0.03], [1.0, 0.08]]))
