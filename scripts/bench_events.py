@@ -195,8 +195,8 @@ def main(argv: list[str]) -> int:
             fmt = lambda d: ", ".join(f"{k} {v:.4f}" for k, v in d.items()  # noqa: E731
                                       if k != "reused")
             print(f"== {s} pieces on {comm.size} rank(s): {r['pieces']} pieces, {r['covers']} "
-                  f"covers ({r['geometry']} geometry), the event re-cut {st['triangles_recut']} triangles and re-found "
-                  f"{st['covers_refound']} covers")
+                  f"covers ({r['geometry']} geometry), the event re-cut "
+                  f"{st['triangles_recut']} triangles and re-found {st['covers_refound']} covers")
             print(f"  rebuild {r['rebuild_s']:.4f} s ({fmt(sp['rebuild'])})")
             print(f"  event   {r['event_s']:.4f} s ({fmt(sp['event'])}; "
                   f"{'patched' if sp['event']['reused'] else 'ASSEMBLED IN FULL'})")
