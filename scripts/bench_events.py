@@ -9,10 +9,16 @@ the best of ``--repeat``, as the slowest rank:
   matrix, vector);
 - event: ``rediscretize`` plus ``reassemble_static``, which patches the previous system's owned
   rows (pmm.parallel.patch) on any number of ranks. The previous system is a patched one (it
-  keeps its rows); the one-time cost of taking the rows out of a fully assembled matrix is
-  reported apart ("first event"). As in the static stage, the previous system is not used
-  again, so the event patches its arrays in place (``in_place``; each repeat gets a copy of it,
-  made untimed); the event into new arrays is reported too ("into new arrays").
+  keeps its rows); the first event after a full assembly (on the rows the assembly kept, or
+  on one rank its CSR) is reported apart ("first event"). As in the static stage, the
+  previous system is not used again, so the event patches its arrays in place (``in_place``;
+  each repeat gets a copy of it, made untimed); the event into new arrays is reported too
+  ("into new arrays").
+
+On more than one rank the geometry is shared over the ranks as the static stage shares it
+(each rank cuts its window: ``discretize(problem, comm)``, summary ``geometry``: windows), and
+the re-cut is the windowed one; the allocator is set as the command line sets it
+(pmm.memory.return_freed_memory).
 
 It checks that the patched system equals the rebuilt one (matrix and right-hand side, owned
 rows, to 1e-13 of the largest entry). The goal: the event under 5% of the rebuild at 500k pieces
@@ -39,6 +45,7 @@ import numpy as np  # noqa: E402
 from petsc4py import PETSc  # noqa: E402
 
 from pmm.discretize import discretize, rediscretize  # noqa: E402
+from pmm.memory import return_freed_memory  # noqa: E402
 from pmm.geometry.grid import SQRT3  # noqa: E402
 from pmm.parallel.patch import owned_rows  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
@@ -109,20 +116,25 @@ def consumable(assembly):
 
 
 def run(target: int, comm, repeat: int) -> dict:
+    mpi = comm.tompi4py() if comm.size > 1 else None     # windows on more than one rank
     p0 = plate(target)
-    d0 = discretize(p0)
+    d0 = discretize(p0, mpi)
     base = assemble_static(p0, d0, comm)
     # a patched starting point (it keeps its rows, as after any earlier event)
     pa, seg_a = grow(p0, 1.5 * p0.h)
     da, _ = rediscretize(pa, d0, [seg_a])
-    first, t_first, _ = timed(comm, lambda: reassemble_static(pa, da, base, comm))
+    # the first event after a full assembly, in place as the static stage makes it (on one
+    # rank it takes the assembly's CSR; on more it takes the owned rows the assembly kept)
+    base_prev = consumable(base) if getattr(base.dist, "rows", None) is not None else base
+    first, t_first, c_first = timed(
+        comm, lambda: reassemble_static(pa, da, base_prev, comm, in_place=True))
     base.destroy()
     p1, seg = grow(pa, 3.0 * p0.h)
     best = {"rebuild": np.inf, "event": np.inf, "rebuild_cpu": np.inf, "event_cpu": np.inf,
             "new_arrays": np.inf}
     split = {}
     for _ in range(repeat):
-        fresh, t_geom, c_geom = timed(comm, lambda: discretize(p1))
+        fresh, t_geom, c_geom = timed(comm, lambda: discretize(p1, mpi))
         full, t_asm, c_asm = timed(comm, lambda: assemble_static(p1, fresh, comm))
         if t_geom + t_asm < best["rebuild"]:
             best["rebuild"] = t_geom + t_asm
@@ -143,13 +155,15 @@ def run(target: int, comm, repeat: int) -> dict:
         full.destroy()
         patched.destroy()
     first.destroy()
-    return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": len(d1.pieces),
+    return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": d1.n_pieces,
+            "geometry": "whole" if d1.split is None else "windows",
             "covers": int(d1.covers.n), "event_stats": stats, "rebuild_s": best["rebuild"],
             "event_s": best["event"], "ratio": best["event"] / best["rebuild"],
             "rebuild_cpu_s": best["rebuild_cpu"], "event_cpu_s": best["event_cpu"],
             "cpu_ratio": best["event_cpu"] / best["rebuild_cpu"],
             "event_new_arrays_s": best["new_arrays"],
-            "first_event_assembly_s": t_first, "split": split,
+            "first_event_assembly_s": t_first, "first_event_assembly_cpu_s": c_first,
+            "split": split,
             "matrix_difference": dm, "rhs_difference": df}
 
 
@@ -164,8 +178,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--sizes", default="100k,500k")
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--json", default=None)
+    ap.add_argument("--allocator-as-loaded", action="store_true",
+                    help="leave glibc's allocator as PETSc's libraries set it (the command line "
+                         "restores glibc's own behaviour, pmm.memory.return_freed_memory)")
     args, _ = ap.parse_known_args(argv)
     comm = PETSc.COMM_WORLD
+    if not args.allocator_as_loaded:
+        return_freed_memory()       # as the command line does (pmm.cli)
     root = comm.rank == 0
     results = []
     for s in [x for x in args.sizes.split(",") if x.strip()]:
@@ -176,8 +195,8 @@ def main(argv: list[str]) -> int:
             fmt = lambda d: ", ".join(f"{k} {v:.4f}" for k, v in d.items()  # noqa: E731
                                       if k != "reused")
             print(f"== {s} pieces on {comm.size} rank(s): {r['pieces']} pieces, {r['covers']} "
-                  f"covers, the event re-cut {st['triangles_recut']} triangles and re-found "
-                  f"{st['covers_refound']} covers")
+                  f"covers ({r['geometry']} geometry), the event re-cut "
+                  f"{st['triangles_recut']} triangles and re-found {st['covers_refound']} covers")
             print(f"  rebuild {r['rebuild_s']:.4f} s ({fmt(sp['rebuild'])})")
             print(f"  event   {r['event_s']:.4f} s ({fmt(sp['event'])}; "
                   f"{'patched' if sp['event']['reused'] else 'ASSEMBLED IN FULL'})")
@@ -186,7 +205,8 @@ def main(argv: list[str]) -> int:
             print(f"  the event into new arrays (not in place) {r['event_new_arrays_s']:.4f} s = "
                   f"{r['event_new_arrays_s'] / r['rebuild_s']:.3f} of the rebuild")
             print(f"  the first event after a full assembly: its assembly "
-                  f"{r['first_event_assembly_s']:.4f} s (the rows taken out of the matrix once)")
+                  f"{r['first_event_assembly_s']:.4f} s, CPU {r['first_event_assembly_cpu_s']:.4f}"
+                  f" s (in place, on the rows the assembly kept)")
             print(f"  patched - rebuilt: matrix {r['matrix_difference']:.1e}, right-hand side "
                   f"{r['rhs_difference']:.1e} (of the largest entry)")
     if root:
