@@ -53,6 +53,9 @@ class Split:
     part_body: np.ndarray        # (nparts,) body of each part
     window_pieces: Pieces | None = None   # the whole window's table (outer halo strips too)
     window_covers: Covers | None = None   # and its covers (local numbering), for a re-cut
+    # (or, when the rank's table is a copy of the window's run with pieces from afar around
+    # it, the rest of the window only: ``window_table`` makes the two again from it)
+    rest: WindowRest | None = None
     contact: bool = False        # the pieces contact needs from anywhere are added
     change: object | None = None  # after a re-cut: the covers' CoverChange, global ids (its
     # star in the window's own table)
@@ -66,10 +69,59 @@ class Split:
     def n_parts(self) -> int:
         return len(self.part_body)
 
+    def window_table(self) -> tuple[Pieces, Covers]:
+        """The window's own table (outer halo strips too) and its covers (local numbering),
+        as a re-cut takes them: kept, or made again from the rank's table and ``rest``."""
+        if self.rest is None:
+            return self.window_pieces, self.window_covers
+        r = self.rest
+        q = slice(r.start, r.start + r.n)
+        pieces = concat_pieces([r.below, piece_range(r.table, q.start, q.stop), r.above],
+                               r.table.grid)
+        run = (r.table_covers[q] - (int(self.bounds[self.comm.rank]) - r.first)).astype(
+            r.below_covers.dtype)
+        return pieces, Covers(piece_covers=np.concatenate([r.below_covers, run, r.above_covers]),
+                              node=r.node)
+
     def sum(self, x):
         """The sum over the ranks of a number or array."""
         from mpi4py import MPI
         return self.comm.allreduce(x, op=MPI.SUM)
+
+
+@dataclass(frozen=True)
+class WindowRest:
+    """What a rank keeps of its window's own table when its table (``table``, the pieces of
+    the discretization) is a copy of the window's run of known pieces with pieces from afar
+    around it (contact): the run's place in the table, the outer halo strips' pieces on
+    either side with their local covers, and the window's cover nodes. The window's table
+    (14 MiB at 200k pieces a rank) is then not held twice; a re-cut makes it again
+    (``Split.window_table``): local cover = global - (owned offset - ``first``) on the run."""
+
+    table: Pieces                # the rank's table (the same object as the discretization's)
+    table_covers: np.ndarray     # (len(table), 3) its global covers (the same array)
+    start: int                   # the window's run of known pieces is table[start:start + n]
+    n: int
+    below: Pieces                # the window's pieces before the run (outer halo strips)
+    above: Pieces                # and after it
+    below_covers: np.ndarray     # (len(below), 3) their local covers
+    above_covers: np.ndarray
+    node: np.ndarray             # (n_local,) the window's covers' nodes (local numbering)
+    first: int                   # local id of the first owned cover
+
+
+def _rest(split: Split, pieces: Pieces, piece_covers: np.ndarray, start: int) -> WindowRest:
+    """The WindowRest of a split just made (``_shared``: its window table kept whole) whose
+    window run starts at ``start`` of the rank's new table ``pieces`` (global covers
+    ``piece_covers``): the run of known pieces found as ``_shared`` finds it."""
+    wp, local = split.window_pieces, split.window_covers
+    wc = window_covers(pieces.grid, local, split.win)
+    known = np.flatnonzero(wc.complete[local.piece_covers].all(axis=1))
+    q0, q1 = (int(known[0]), int(known[-1]) + 1) if len(known) else (0, 0)
+    # copies, not views: a view would keep the whole window table alive
+    return WindowRest(pieces, piece_covers, start, q1 - q0, piece_subset(wp, np.arange(q0)),
+                      piece_subset(wp, np.arange(q1, len(wp))), local.piece_covers[:q0].copy(),
+                      local.piece_covers[q1:].copy(), local.node, wc.first)
 
 
 #: the arrays of a piece table (pmm.geometry.pieces.Pieces) sent between ranks
@@ -130,16 +182,18 @@ def recut_window(grid: Grid, split: Split, bodies: list[shapely.Polygon],
     counts as a fresh build does: the result is the one-rank rediscretize's, window by window.
     Also the counts redone on the owned strips, summed over the ranks."""
     win = split.win
-    pieces, affected, splice = recut(grid, split.window_pieces, bodies, cracks, new_segments,
+    window_pieces, window_local = split.window_table()
+    pieces, affected, splice = recut(grid, window_pieces, bodies, cracks, new_segments,
                                      strips=(win.s0, win.s1))
-    covers, change = update_covers(grid, pieces, split.window_covers, splice, affected)
+    del window_pieces
+    covers, change = update_covers(grid, pieces, window_local, splice, affected)
     # a triangle's pieces are owned where its strip (its lowest node's row) is
     on_owned = lambda rows: int(np.count_nonzero((rows >= win.r0) & (rows < win.r1)))  # noqa: E731
     counts = split.sum(np.array([on_owned(strip_of(grid, affected)),
                                  on_owned(strip_of(grid, pieces.tri[splice.added()])),
                                  on_owned(node_rows(grid, covers.node[change.refound]))]))
     stats = dict(zip(("triangles_recut", "pieces_recut", "covers_refound"), map(int, counts)))
-    old_wc = window_covers(grid, split.window_covers, win)
+    old_wc = window_covers(grid, window_local, win)
     pieces, covers, new = _shared(grid, split.comm, win, pieces, covers)
     return pieces, covers, replace(new, contact=split.contact, change=_global_change(
         grid, split, old_wc, new, change)), stats
@@ -366,5 +420,9 @@ def with_contact_pieces(grid: Grid, pieces: Pieces, covers: Covers, split: Split
     n_below = sum(len(pc) for _, pc in below)
     pieces = concat_pieces([t for t, _ in parts], grid)
     covers = Covers(piece_covers=np.concatenate([pc for _, pc in parts]), node=covers.node)
+    del parts
     p0, p1 = split.owned_range
-    return pieces, covers, replace(split, owned_range=(p0 + n_below, p1 + n_below))
+    # the table is a copy now: the window's own table is not kept beside it, only its rest
+    rest = _rest(split, pieces, covers.piece_covers, n_below)
+    return pieces, covers, replace(split, owned_range=(p0 + n_below, p1 + n_below),
+                                   window_pieces=None, window_covers=None, rest=rest)
