@@ -14,7 +14,10 @@ body interfaces (``with_contact_pieces``), which every rank then holds.
 
 Still replicated (one entry per cover, on every rank): the covers' math nodes, their parts and
 weak flags, the layout's cover maps; with contact, the face and interface pieces and so the
-contact points. The bulk of the pieces, their rings, edges and covers is not.
+contact points. The bulk of the pieces, their rings, edges and covers is not. Nor is it held
+twice: with contact the rank's table is a copy (the window's pieces with those from afar around
+them), and the window's own table, which a re-cut starts from, is then kept only as what the
+copy lacks (``WindowRest``: the outer halo strips) and made again when a re-cut needs it.
 """
 
 from __future__ import annotations
