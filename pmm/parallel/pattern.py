@@ -3,12 +3,13 @@
 
 An element joins k covers (3 for a piece, 6 for a coupling of two pieces) and brings a
 (2k, 2k) matrix. Its k*k cover pairs are the blocks of the pattern: the pairs are sorted and
-made unique once (a stable sort of int32 cover ids, which finds the runs that the cover
-numbering by node leaves in the pieces' order), each element block gets its position in that
-block pattern, the values are summed into the blocks by np.bincount, and the blocks are laid out
-as the scalar CSR with sorted columns that PETSc's AIJ takes. Compared with handing the 4k*k
+made unique once (a stable sort of int64 keys row * n + column, which finds the runs that the
+cover numbering by node leaves in the pieces' order), each element block gets its position in
+that block pattern, the values are summed into the blocks by np.bincount (all at once, or
+element group by group as they are computed: ``add_blocks``), and the blocks are laid out as
+the scalar CSR with sorted columns that PETSc's AIJ takes. Compared with handing the 4k*k
 scalar entries of every element to scipy's COO to CSR, the sort sees a quarter of the entries
-and there are no int64 row and column arrays of that length.
+and there are no int64 row and column arrays of the scalar entries.
 """
 
 from __future__ import annotations
@@ -29,42 +30,72 @@ class BlockPattern:
     indptr: np.ndarray      # (n + 1,) start of each block row
     cols: np.ndarray        # (nb,) int32 block column of each block
     position: list          # per element group: (m * k * k,) block of each element block
+                            # (int32 below 2**31 blocks)
 
     @property
     def n_blocks(self) -> int:
         return len(self.cols)
 
 
-def _pairs(covers: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Block rows and columns (m * k * k,) int32 of elements (m, k), in (element, i, j) order."""
-    c = np.ascontiguousarray(covers, dtype=np.int32)
-    k = c.shape[1]
-    return np.repeat(c, k, axis=1).ravel(), np.tile(c, (1, k)).ravel()
+def index_dtype(count: int) -> type:
+    """int32 for positions below ``count`` when they fit (half the memory), else int64."""
+    return np.int32 if count < 2**31 else np.int64
+
+
+def _pair_keys(n: int, groups: list[np.ndarray]) -> np.ndarray:
+    """One int64 key row * n + column (m * k * k,) per element block of every group, in
+    (element, i, j) order."""
+    key = np.empty(sum(g.shape[0] * g.shape[1] ** 2 for g in groups), dtype=np.int64)
+    at = 0
+    for g in groups:
+        m, k = g.shape
+        c = np.asarray(g, dtype=np.int64)
+        kk = key[at:at + m * k * k].reshape(m, k, k)
+        np.multiply(c[:, :, None], n, out=kk)
+        kk += c[:, None, :]
+        at += m * k * k
+    return key
 
 
 def block_pattern(n: int, groups: list[np.ndarray]) -> BlockPattern:
     """The block pattern of element groups (each (m, k) cover ids in [0, n)), with the
-    position of every element block in it."""
-    pairs = [_pairs(g) for g in groups]
-    rows = np.concatenate([p[0] for p in pairs])
-    cols = np.concatenate([p[1] for p in pairs])
-    del pairs
-    order = np.argsort(cols, kind="stable")
-    order = order[np.argsort(rows[order], kind="stable")]
-    r, c = rows[order], cols[order]
-    del rows, cols
-    first = np.empty(len(r), dtype=bool)
+    position of every element block in it (int32 while the blocks are fewer than 2**31).
+
+    The blocks are the unique keys row * n + column: one stable sort of int64 keys (about 25 B
+    per element block at its peak, where sorting rows and then columns took 36)."""
+    key = _pair_keys(n, groups)
+    order = np.argsort(key, kind="stable")
+    key = key[order]
+    first = np.empty(len(key), dtype=bool)
     first[:1] = True
-    np.not_equal(r[1:], r[:-1], out=first[1:])
-    first[1:] |= c[1:] != c[:-1]
-    position = np.empty(len(r), dtype=np.intp)
-    position[order] = np.cumsum(first) - 1
+    np.not_equal(key[1:], key[:-1], out=first[1:])
+    dtype = index_dtype(len(key))
+    position = np.empty(len(key), dtype=dtype)
+    position[order] = np.cumsum(first, dtype=dtype) - 1
     del order
+    blocks = key[first]
+    del key, first
+    rows, cols = np.divmod(blocks, n)
+    del blocks
     indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(r[first], minlength=n), out=indptr[1:])
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
     bounds = np.cumsum([0] + [g.shape[0] * g.shape[1] ** 2 for g in groups])
-    return BlockPattern(n, indptr, c[first], [position[a:b] for a, b in zip(bounds[:-1],
-                                                                           bounds[1:])])
+    return BlockPattern(n, indptr, cols.astype(np.int32),
+                        [position[a:b] for a, b in zip(bounds[:-1], bounds[1:])])
+
+
+def add_blocks(out: np.ndarray, position: np.ndarray, K: np.ndarray) -> None:
+    """Add element matrices K (m, 2k, 2k) into the block sums ``out`` (nb, 2, 2) at the blocks
+    ``position`` (m * k * k,) of their (element, i, j) blocks."""
+    m, k = K.shape[0], K.shape[1] // BS
+    if not m:
+        return
+    K5 = K.reshape(m, k, BS, k, BS)
+    position = position.astype(np.intp, copy=False)    # bincount would convert it 4 times
+    for a in range(BS):
+        for b in range(BS):
+            out[:, a, b] += np.bincount(position, weights=K5[:, :, a, :, b].ravel(),
+                                        minlength=len(out))
 
 
 def block_values(pattern: BlockPattern, matrices: list[np.ndarray]) -> np.ndarray:
@@ -72,14 +103,8 @@ def block_values(pattern: BlockPattern, matrices: list[np.ndarray]) -> np.ndarra
     in the pattern's blocks."""
     out = np.zeros((pattern.n_blocks, BS, BS))
     for pos, K in zip(pattern.position, matrices):
-        if K is None or not len(pos):
-            continue
-        m, k = K.shape[0], K.shape[1] // BS
-        K5 = K.reshape(m, k, BS, k, BS)
-        for a in range(BS):
-            for b in range(BS):
-                out[:, a, b] += np.bincount(pos, weights=K5[:, :, a, :, b].ravel(),
-                                            minlength=pattern.n_blocks)
+        if K is not None:
+            add_blocks(out, pos, K)
     return out
 
 
@@ -93,16 +118,18 @@ def scalar_csr(pattern: BlockPattern, blocks: np.ndarray) -> csr_matrix:
     indptr[0:-1:2] = BS * BS * start
     indptr[1::2] = BS * BS * start + BS * width
     indptr[-1] = BS * BS * nb
-    row = np.repeat(np.arange(n, dtype=np.int64), width)
-    base = BS * (np.arange(nb, dtype=np.int64) + start[row])      # 4 s_r + 2 t
-    step = BS * width[row]                                          # a scalar row of row r
+    dtype = index_dtype(BS * BS * nb)
+    row = np.repeat(np.arange(n, dtype=dtype), width)
+    base = BS * (np.arange(nb, dtype=dtype) + start.astype(dtype)[row])    # 4 s_r + 2 t
+    step = BS * width.astype(dtype)[row]                                  # a scalar row of row r
     del row
     indices = np.empty(BS * BS * nb, dtype=np.int32)
     data = np.empty(BS * BS * nb)
     col = BS * pattern.cols
+    at = np.empty(nb, dtype=dtype)
     for a in range(BS):
         for b in range(BS):
-            at = base + (a * step + b)
+            np.add(base, a * step + b, out=at)
             indices[at] = col + b
             data[at] = blocks[:, a, b]
     A = csr_matrix((data, indices, indptr), shape=(BS * n, BS * n), copy=False)
