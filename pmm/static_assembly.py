@@ -19,9 +19,14 @@ from .memory import trim
 from .parallel.layout import Layout, build_layout
 from .parallel.patch import (carried, cover_band, event_change, matrix_of_rows, owned_rows,
                              patch_rows, serial_rows, vector_of_rows, wide_covers)
-from .parallel.petsc import Distributed
+from .parallel.pattern import BS, add_blocks, block_pattern, scalar_csr
+from .parallel.petsc import Distributed, element_dofs
 from .profiling import phase
 from .system import static_contributions
+
+#: pieces whose element matrices are computed and summed at a time, so that those of all the
+#: rank's pieces (288 B a piece, about twice that with the temporaries) never exist at once
+PIECE_CHUNK = 1 << 16
 
 
 @dataclass
@@ -67,6 +72,27 @@ def _ghost_changes(previous: Assembly, old_to_new: np.ndarray, new: np.ndarray) 
     return np.unique(changed[changed >= 0])
 
 
+def _summed_contributions(problem, disc, layout: Layout, piece_position: np.ndarray,
+                          blocks: np.ndarray, face_loads: bool) -> np.ndarray:
+    """Add the element matrices of the rank's pieces (their stiffness and supports) into
+    ``blocks`` at the pieces' block positions ``piece_position`` (9 a piece, in the layout's
+    piece order), PIECE_CHUNK pieces at a time; return the summed right-hand side
+    (n_local_dofs,)."""
+    pieces = layout.pieces
+    local_of_piece = np.full(len(disc.pieces), -1)
+    local_of_piece[pieces] = np.arange(len(pieces))
+    piece_position = piece_position.reshape(len(pieces), -1)
+    rhs = np.zeros(BS * len(layout.local_covers))
+    for a in range(0, max(len(pieces), 1), PIECE_CHUNK):
+        c = static_contributions(problem, disc, pieces[a:a + PIECE_CHUNK], face_loads=face_loads)
+        local = local_of_piece[c.k_piece]
+        add_blocks(blocks, piece_position[local].ravel(), c.K)
+        local = local_of_piece[c.f_piece]
+        rhs += np.bincount(element_dofs(layout.piece_covers[local]).ravel(), weights=c.f.ravel(),
+                           minlength=len(rhs))
+    return rhs
+
+
 @phase("assembly")
 def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
                     couplings: tuple[np.ndarray, np.ndarray] | None = None) -> Assembly:
@@ -86,27 +112,31 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
                           all_couplings if len(all_couplings[0]) else None,
                           bounds=None if disc.split is None else disc.split.bounds)
     t1 = time.perf_counter()
-    contrib = static_contributions(problem, disc, layout.pieces, face_loads=face_loads)
+    dist = Distributed(layout, comm)
+    groups = [layout.piece_covers]
+    if len(layout.coupling_covers):
+        groups.append(layout.coupling_covers)
+    pattern = block_pattern(len(layout.local_covers), groups)     # before any element matrix
+    blocks = np.zeros((pattern.n_blocks, BS, BS))
+    rhs = _summed_contributions(problem, disc, layout, pattern.position[0], blocks, face_loads)
     own = layout.couplings
-    coupling_K = np.zeros((len(own), 12, 12))
     is_ghost = own < n_ghost
     if is_ghost.any():
+        coupling_K = np.zeros((len(own), 12, 12))       # contact pairs: room only, zeros
         pairs = ghost[own[is_ghost]]
         coupling_K[is_ghost] = ghost_matrices(disc.grid, disc.pieces.tri, pairs,
                                               problem.D()[disc.material[pairs[:, 0]]])
+        add_blocks(blocks, pattern.position[1], coupling_K)
+        del coupling_K
     t2 = time.perf_counter()
-    dist = Distributed(layout, comm)
-    local_of_piece = np.full(len(disc.pieces), -1)
-    local_of_piece[layout.pieces] = np.arange(len(layout.pieces))
-    f_covers, f = layout.piece_covers[local_of_piece[contrib.f_piece]], contrib.f
-    dist.csr = dist.local_csr(layout.piece_covers[local_of_piece[contrib.k_piece]], contrib.K,
-                              coupling_K)
-    del contrib, coupling_K     # the element matrices (288 B a piece) are summed: not kept
+    dist.csr = scalar_csr(pattern, blocks)
+    del pattern, blocks
     trim()                      # while PETSc builds the matrix from the CSR
     A = dist.matrix_from_csr(dist.csr)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
-    b = dist.vector(A, f_covers, f)
+    dist.rhs = rhs              # kept, as Distributed.vector keeps its sums
+    b = dist.vector_from_local(A, rhs)
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": False},
