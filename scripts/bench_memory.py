@@ -9,6 +9,12 @@ them: imports, the scene, the summary). The peak of a phase is found by resettin
 high-water mark (``/proc/self/clear_refs``) at every phase boundary, so it is the largest
 resident size reached while that phase was the innermost one running.
 
+The measure is the resident set size: a library's pages that several processes map (the code of
+PETSc, numpy, MPI, ...) count in full in every rank, as they do on a node that runs one rank.
+Each rank's resident memory when the imports are done and at the end is also split (private
+against shared pages, heap against mapped files, the proportional share PSS, MPI's shared-memory
+segments); the kernel keeps a high-water mark of the RSS only, so the peaks are RSS.
+
     python scripts/bench_memory.py --pieces 1.6m --json /tmp/mem-1.json
     mpirun -n 2 python scripts/bench_memory.py --pieces 1.6m --json /tmp/mem-2.json
     python scripts/bench_memory.py --compare /tmp/mem-1.json /tmp/mem-2.json   # the ratio
@@ -117,6 +123,43 @@ def _status_kib(key: str) -> int:
     raise KeyError(key)
 
 
+def resident_breakdown() -> dict:
+    """This process's resident memory now (MiB), from /proc/self/smaps: ``rss`` (what VmHWM
+    counts) split into ``private`` and ``shared`` pages (libraries' code mapped by other
+    processes too), ``anon`` (heap, arrays) against ``file`` (mapped files: the libraries),
+    ``pss`` (shared pages divided among the processes that map them) and ``mpi_shm`` (the MPI
+    shared-memory segments)."""
+    out = dict.fromkeys(("rss", "pss", "private", "shared", "anon", "mpi_shm"), 0.0)
+    name = ""
+    try:
+        lines = Path("/proc/self/smaps").read_text().splitlines()
+    except OSError:
+        return {}
+    for line in lines:
+        part = line.split()
+        if not part[0].endswith(":"):       # a mapping's header: address perms offset dev inode path
+            name = part[5] if len(part) > 5 else ""
+            continue
+        if len(part) < 3 or part[2] != "kB":
+            continue
+        kib = int(part[1]) / 1024.0
+        key = part[0][:-1]
+        if key == "Rss":
+            out["rss"] += kib
+            if "vader" in name or "/dev/shm" in name or "sm_segment" in name:
+                out["mpi_shm"] += kib
+        elif key == "Pss":
+            out["pss"] += kib
+        elif key in ("Private_Clean", "Private_Dirty"):
+            out["private"] += kib
+        elif key in ("Shared_Clean", "Shared_Dirty"):
+            out["shared"] += kib
+        elif key == "Anonymous":
+            out["anon"] += kib
+    out["file"] = out["rss"] - out["anon"]
+    return {k: round(v, 1) for k, v in out.items()}
+
+
 class PhasePeaks:
     """Peak RSS (MiB) per phase: at each phase boundary, the high-water mark since the last
     boundary goes to the innermost phase that was running, and the mark is reset."""
@@ -175,8 +218,9 @@ def run(pieces: int, petsc_args: list[str], crack: bool = False) -> dict:
         if comm.rank == 0:
             scene.write_text(column_scene(pieces, crack))
         comm.barrier()
-        from pmm import cli
+        from pmm import analysis, cli  # noqa: F401 - what the run imports, before it starts
 
+        start = resident_breakdown()
         peaks.install()
         status = cli.main([str(scene), "--out", str(tmp / "out"), *petsc_args])
         peaks.boundary()
@@ -187,6 +231,7 @@ def run(pieces: int, petsc_args: list[str], crack: bool = False) -> dict:
             shutil.rmtree(tmp, ignore_errors=True)
     use = resource.getrusage(resource.RUSAGE_SELF)
     mine = {"peak": peaks.overall, "phases": peaks.peak, "start": peaks.start,
+            "imports": start, "end": resident_breakdown(),
             "cpu_user": use.ru_utime, "cpu_system": use.ru_stime}
     ranks = comm.allgather(mine)
     return {"pieces_target": pieces, "ranks": comm.size, "status": status, "crack": crack,
@@ -211,6 +256,10 @@ def report(r: dict) -> None:
               + "  ".join(f"{pr['phases'].get(p, float('nan')):9.1f}" for p in phases))
     print("RSS (MiB) when each phase is first entered, rank 0: " + ", ".join(
         f"{p} {v:.1f}" for p, v in r["per_rank"][0]["start"].items()))
+    for when in ("imports", "end"):
+        print(f"resident at {'the start (imports done)' if when == 'imports' else 'the end'}, "
+              "MiB per rank: " + "; ".join(", ".join(f"{k} {v}" for k, v in pr[when].items())
+                                          for pr in r["per_rank"] if pr.get(when)))
     t = r["timings"] or {}
     print("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in t.items()))
     print("CPU seconds per rank (user + system): " + ", ".join(
