@@ -137,7 +137,9 @@ def resident_breakdown() -> dict:
         return {}
     for line in lines:
         part = line.split()
-        if not part[0].endswith(":"):       # a mapping's header: address perms offset dev inode path
+        if not part:
+            continue
+        if not part[0].endswith(":"):   # a mapping's header: address perms offset dev inode path
             name = part[5] if len(part) > 5 else ""
             continue
         if len(part) < 3 or part[2] != "kB":
