@@ -81,7 +81,7 @@ def _summed_contributions(problem, disc, layout: Layout, piece_position: np.ndar
     pieces = layout.pieces
     local_of_piece = np.full(len(disc.pieces), -1)
     local_of_piece[pieces] = np.arange(len(pieces))
-    piece_position = piece_position.reshape(len(pieces), -1)
+    piece_position = piece_position.reshape(len(pieces), layout.piece_covers.shape[1] ** 2)
     rhs = np.zeros(BS * len(layout.local_covers))
     for a in range(0, max(len(pieces), 1), PIECE_CHUNK):
         c = static_contributions(problem, disc, pieces[a:a + PIECE_CHUNK], face_loads=face_loads)
