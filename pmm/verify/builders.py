@@ -7,6 +7,9 @@ cases, the stability cases, the tests) build their problems here: one way to bui
 
 from __future__ import annotations
 
+from dataclasses import replace
+from typing import Callable
+
 import numpy as np
 
 from ..problem import CrackData, Dirichlet, MaterialData, Neumann, Problem, body_polygon
@@ -246,8 +249,31 @@ def sheared_crack(h: float, a: float = FRICTION["a"],
     field plus a mode II crack driven by tau - c - mu sigma_n (the faces carry c + mu sigma)."""
     F = FRICTION
     t_eff = friction_driving_shear()
-    return cracked_plate(h, a, 0.0, (0.0, 0.0, t_eff), 0.0, half_width, F["E"], F["nu"],
-                         F["centre"], uniform=(-F["sigma"], -F["sigma"], F["tau"] - t_eff))
+    plate = cracked_plate(h, a, 0.0, (0.0, 0.0, t_eff), 0.0, half_width, F["E"], F["nu"],
+                          F["centre"], uniform=(-F["sigma"], -F["sigma"], F["tau"] - t_eff))
+    # the held base segment takes the displacement of the remote field: held at zero it would
+    # stop the plate's strain (1e-2) along its metre, and the stress that grips it reaches
+    # the crack (the faces carried 0.5 % less than sigma at every h, the slip 5 % more)
+    (held,) = plate.dirichlet
+    remote = uniform_displacement((-F["sigma"], -F["sigma"], F["tau"]), F["E"], F["nu"],
+                                  (0.0, -half_width))
+    return replace(plate, dirichlet=[Dirichlet(held.segments, "xy", remote)])
+
+
+def uniform_displacement(stress, E: float, nu: float, about) -> Callable:
+    """u(x) (m, 2) of a uniform plane-strain stress (xx, yy, xy), zero with no rotation at
+    the point ``about``."""
+    sxx, syy, sxy = stress
+    exx = (1 + nu) / E * ((1 - nu) * sxx - nu * syy)
+    eyy = (1 + nu) / E * ((1 - nu) * syy - nu * sxx)
+    half_gamma = (1 + nu) / E * sxy
+    ref = np.asarray(about, float)
+
+    def field(x: np.ndarray) -> np.ndarray:
+        d = np.asarray(x, float) - ref
+        return np.stack([exx * d[:, 0] + half_gamma * d[:, 1],
+                         eyy * d[:, 1] + half_gamma * d[:, 0]], -1)
+    return field
 
 
 # -- extremes -----------------------------------------------------------------------------------
