@@ -3,11 +3,13 @@
 Two sources act on a face: the pressure in the crack (uniform plus water below its level, in
 every contact state: effective stress) and, where the faces touch, the contact springs of the
 converged open-close state (normal compression and the stick or friction shear). The springs
-are known at the contact points only; along the crack they are interpolated in arc length. The
-points within END_SKIP h of a crack's end are left out and the traction there is held at the
-next one's: next to a tip the faces belong to the tip's own triangle or touch it, the jump
-there is not the crack's, and those springs carry only a fraction of the contact stress that
-the material transmits around the tip.
+are known at the contact points only; along the crack they are fitted in arc length
+(``ContactTractions.at``). The points within END_SKIP h of a crack's end are left out and the
+traction there is the line of the next ones extended: the tip triangle's nodes keep their
+covers whole across the crack, and their stars reach 2 h from the tip, so the jump there is
+not the crack's, and those springs carry a fraction of the contact stress (down to 0.1 of it
+at h/4 from the tip, 1.5 of it at 1 h) that the material transmits around the tip. (With 1.5 h
+the closed crack of BENCHMARKS 12 at h = a/40 had one tip's K_II 2.5 % high, with 3 h 0.2 %.)
 """
 
 from __future__ import annotations
@@ -20,9 +22,10 @@ import shapely
 
 
 #: contact points this close to a crack's end (in h) do not set the face traction
-END_SKIP = 1.5
-#: half-width of the moving average of the spring tractions along the crack (in h)
-SMOOTH_H = 1.0
+END_SKIP = 3.0
+#: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
+#: periods of their up/down alternation from edge to edge
+SMOOTH_H = 2.0
 
 
 def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
@@ -49,24 +52,58 @@ class ContactTractions:
     window: float = 0.0                 # half-width of the moving average, m
 
     def at(self, s: np.ndarray) -> np.ndarray:
-        """Traction on the left face (m, 2) at arc lengths s: the weighted mean of the points
-        within ``window`` (the penalty tractions alternate from point to point by tens of
-        percent, and the tip's end weighs most in the integrals), held at the mean of the last
-        2 window beyond the ends."""
+        """Traction on the left face (m, 2) at arc lengths s: the straight line fitted to the
+        points within ``window`` of s, weighted by their length and a hat falling from 1 at s
+        to 0 at s +- window, taken at s; beyond the ends, the value of the last window's line
+        at its centre, extended with the slope of the last 2 window's line.
+
+        Why a hat: the penalty tractions alternate from face edge to face edge (the grid's up
+        and down triangles along the crack, +-7 % in the middle, tens of percent near a tip),
+        and a flat window holds a whole edge more or less of one kind depending on where it
+        stands: its mean next to the two tips of the closed crack of BENCHMARKS 12 (h = a/20)
+        was 1.030 and 0.947 of sigma, the hat's 0.996-0.998; the tip's end weighs most in the
+        integrals. Why extended: the contact stress of a crack in the ground grows with depth,
+        and the end's value held flat is the one some h short of the tip (K_I of the closed
+        edge crack of BENCHMARKS 19: -5.8 % of the water-only value held, +0.1 % extended);
+        the slope from twice the window (at most half the points' span, at least the window), as
+        the window's own swings with the alternation."""
         s = np.asarray(s, float)
         if len(self.s) == 0:
             return np.zeros((len(s), 2))
+        W = max(self.window, np.finfo(float).tiny)
+        c = self._centre(s, W)
+        level, _ = self._line(c, W)
+        W2 = float(np.clip(0.5 * (self.s[-1] - self.s[0]), W, 2 * W))
+        _, slope = self._line(self._centre(s, W2), W2)
+        return level + slope * (s - c)[:, None]
+
+    def _centre(self, s: np.ndarray, W: float) -> np.ndarray:
+        """s kept at least W inside the points' span (the middle of a span shorter than 2 W)."""
+        lo, hi = self.s[0] + W, self.s[-1] - W
+        return np.clip(s, lo, hi) if lo < hi else np.full(len(s), 0.5 * (lo + hi))
+
+    def _line(self, c: np.ndarray, W: float) -> tuple[np.ndarray, np.ndarray]:
+        """(value (m, 2) at c, slope (m, 2)) of the line fitted to the points within W of each
+        c, weighted by length times the hat 1 - |s - c| / W (a lone point: its value, flat)."""
         w = np.ones(len(self.s)) if self.weight is None else self.weight
-        lo_end, hi_end = self.s[0] + self.window, self.s[-1] - self.window
-        q = np.clip(s, lo_end, hi_end) if lo_end < hi_end else np.full(len(s), 0.5 * (lo_end + hi_end))
-        cw = np.concatenate([[0.0], np.cumsum(w)])
-        ct = np.vstack([np.zeros((1, 2)), np.cumsum(w[:, None] * self.left, axis=0)])
-        lo = np.searchsorted(self.s, q - self.window, side="left")
-        hi = np.searchsorted(self.s, q + self.window, side="right")
-        empty = hi <= lo
-        hi = np.where(empty, np.minimum(lo + 1, len(self.s)), hi)
-        lo = np.where(empty, hi - 1, lo)
-        return (ct[hi] - ct[lo]) / np.maximum(cw[hi] - cw[lo], np.finfo(float).tiny)[:, None]
+        lo = np.searchsorted(self.s, c - W, side="left")
+        hi = np.searchsorted(self.s, c + W, side="right")
+        hi = np.maximum(hi, np.minimum(lo + 1, len(self.s)))
+        lo = np.minimum(lo, hi - 1)
+        count = hi - lo                        # the (query, point) pairs, flattened
+        q = np.repeat(np.arange(len(c)), count)
+        i = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + lo[q]
+        d = self.s[i] - c[q]
+        k = w[i] * np.maximum(1.0 - np.abs(d) / W, 0.0)
+        k = np.where(np.bincount(q, k, len(c))[q] > 0, k, w[i])
+        S0, S1, S2 = (np.bincount(q, k * d**j, len(c)) for j in range(3))
+        F0, F1 = (np.stack([np.bincount(q, k * d**j * self.left[i, a], len(c))
+                            for a in range(2)], 1) for j in range(2))
+        det = S0 * S2 - S1**2
+        ok = det > 1e-12 * np.maximum(S0 * S2, np.finfo(float).tiny)
+        slope = np.where(ok[:, None], (S0[:, None] * F1 - S1[:, None] * F0)
+                         / np.where(ok, det, 1.0)[:, None], 0.0)
+        return (F0 - slope * S1[:, None]) / S0[:, None], slope
 
     def closed_near(self, s: float, reach: float) -> bool:
         """Whether the contact point nearest to arc length s (within reach) is closed."""
