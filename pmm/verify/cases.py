@@ -337,13 +337,18 @@ BENCHMARKS: list[Benchmark] = [
                                     F["E"], F["nu"]),
               "BENCHMARKS 12: Coulomb slip, 4 (1 - nu^2) (tau - c - mu sigma_n) a / E",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
-              measure=friction_slip, a=1.0),
+              measure=friction_slip, a=1.0,
+              note="the base segment held at the remote field's displacement; the traction-free "
+                   "crack under tau - mu sigma alone (no contact) has the same error within "
+                   "0.4 % at h = a/10 and a/20: the jump ends at the tip's triangle"),
     Benchmark("closed crack with friction, K_II", "K_II, mean of the two tips (Pa m^0.5)",
               B.friction_driving_shear() * np.sqrt(np.pi * F["a"]),
               "BENCHMARKS 12: K_II = (tau - c - mu sigma_n) sqrt(pi a)",
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=friction_K_II, reuse=True, a=1.0,
-              note="with the converged contact state's spring tractions on the faces"),
+              note="with the converged contact state's spring tractions on the faces (a "
+                   "hat-weighted line fit along the crack, extended over the last 3 h to the "
+                   "tips)"),
     # -- dynamics: against dt on a fixed mesh
     Benchmark("block on an incline", f"slide d(1 s), alpha = 30, phi = {INCLINE_PHI:g} deg (m)",
               B.incline_sliding(INCLINE_PHI),
