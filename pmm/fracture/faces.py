@@ -49,7 +49,7 @@ class ContactTractions:
     left: np.ndarray
     closed: np.ndarray
     weight: np.ndarray | None = None    # (k,) length each point stands for
-    window: float = 0.0                 # half-width of the moving average, m
+    window: float = 0.0                 # half-width of the hat of the fit, m
 
     def at(self, s: np.ndarray) -> np.ndarray:
         """Traction on the left face (m, 2) at arc lengths s: the straight line fitted to the
@@ -64,7 +64,8 @@ class ContactTractions:
         was 1.030 and 0.947 of sigma, the hat's 0.996-0.998; the tip's end weighs most in the
         integrals. Why extended: the contact stress of a crack in the ground grows with depth,
         and the end's value held flat is the one some h short of the tip (K_I of the closed
-        edge crack of BENCHMARKS 19: -5.8 % of the water-only value held, +0.1 % extended);
+        edge crack of BENCHMARKS 19, h = a/10: -9.0 % of the water-only value held flat,
+        +0.08 % extended);
         the slope from twice the window (at most half the points' span, at least the window), as
         the window's own swings with the alternation."""
         s = np.asarray(s, float)
