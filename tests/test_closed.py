@@ -48,6 +48,21 @@ def test_face_traction_ignores_the_edge_alternation_and_follows_a_gradient(gradi
     assert t.at(q) == pytest.approx(trend(q), rel=0.005)
 
 
+def test_face_traction_is_not_extended_through_an_open_stretch():
+    """Closed near the mouth, open in the middle, closed again over less than a window
+    before the tip's skipped end (the dry slope's crack): the end is held, not extended along
+    a line through the gap (which would put several times the traction at the tip)."""
+    h = 0.5
+    s = np.linspace(0.05, 2.45, 25)
+    closed = (s < 0.2) | (s > 1.75)
+    left = np.where(closed[:, None], np.array([[500.0, 4000.0]]), 0.0)
+    left[s < 0.2] = [6000.0, 7000.0]
+    t = ContactTractions(s, left, closed, np.full(len(s), 0.1), 2.0 * h)
+    at_tip = t.at(np.array([4.0]))[0]
+    assert np.all(np.abs(at_tip) <= np.abs(left).max(axis=0))
+    assert at_tip == pytest.approx(t.at(np.array([s[-1]]))[0])
+
+
 @pytest.fixture(scope="module")
 def sheared():
     """The closed crack at h = a/10 (all 78 points slip), and the open crack under the same

@@ -4,12 +4,15 @@ Two sources act on a face: the pressure in the crack (uniform plus water below i
 every contact state: effective stress) and, where the faces touch, the contact springs of the
 converged open-close state (normal compression and the stick or friction shear). The springs
 are known at the contact points only; along the crack they are fitted in arc length
-(``ContactTractions.at``). The points within END_SKIP h of a crack's end are left out and the
+(``ContactTractions.at``). The points within END_SKIP h of a tip are left out and the
 traction there is the line of the next ones extended: the tip triangle's nodes keep their
 covers whole across the crack, and their stars reach 2 h from the tip, so the jump there is
 not the crack's, and those springs carry a fraction of the contact stress (down to 0.1 of it
-at h/4 from the tip, 1.5 of it at 1 h) that the material transmits around the tip. (With 1.5 h
-the closed crack of BENCHMARKS 12 at h = a/40 had one tip's K_II 2.5 % high, with 3 h 0.2 %.)
+at h/4 from the tip, 1.5 of it at 1 h) that the material transmits around the tip. (Their
+overshoot reaches 3 h: with 3 h the closed friction crack of BENCHMARKS 12 at h = a/40 has
+K_II -0.3 %, with 1.5 h +1.7 %; but a crack only 8 h long, the dry slope's at h = 0.5, then
+keeps too little of its closed faces.) A crack's end on a body's boundary is no tip: its
+points are kept.
 """
 
 from __future__ import annotations
@@ -21,8 +24,8 @@ import shapely
 
 
 
-#: contact points this close to a crack's end (in h) do not set the face traction
-END_SKIP = 3.0
+#: contact points this close to a tip (in h) do not set the face traction
+END_SKIP = 1.5
 #: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
 #: periods of their up/down alternation from edge to edge
 SMOOTH_H = 2.0
@@ -64,10 +67,13 @@ class ContactTractions:
         was 1.030 and 0.947 of sigma, the hat's 0.996-0.998; the tip's end weighs most in the
         integrals. Why extended: the contact stress of a crack in the ground grows with depth,
         and the end's value held flat is the one some h short of the tip (K_I of the closed
-        edge crack of BENCHMARKS 19, h = a/10: -9.0 % of the water-only value held flat,
-        +0.08 % extended);
-        the slope from twice the window (at most half the points' span, at least the window), as
-        the window's own swings with the alternation."""
+        edge crack of BENCHMARKS 19 at h = a/10, of the water-only value: 3.2 % with the flat
+        mean held, -9.0 % with the hat's held from 3 h, -0.02 % extended from 1.5 h); the slope from twice the window (at most half the points' span, at least the window), as
+        the window's own swings with the alternation, and from the closed points next to the
+        end up to the first open one, where they span one window at least (else flat): a line
+        through the faces' open-to-closed turn is no trend (the dry slope's crack,
+        examples/slope_dry.toml at h = 0.5, is open from 0.2 to 1.7 m of its 4 m: a line
+        through both sides of that gap took K_II to -15 kPa m^0.5, held it is -1.7)."""
         s = np.asarray(s, float)
         if len(self.s) == 0:
             return np.zeros((len(s), 2))
@@ -75,7 +81,14 @@ class ContactTractions:
         c = self._centre(s, W)
         level, _ = self._line(c, W)
         W2 = float(np.clip(0.5 * (self.s[-1] - self.s[0]), W, 2 * W))
-        _, slope = self._line(self._centre(s, W2), W2)
+        # each end's slope from the closed points it reaches without crossing an open one
+        shut = np.flatnonzero(~self.closed)
+        low = np.arange(len(self.s)) < (shut[0] if len(shut) else len(self.s))
+        high = np.arange(len(self.s)) > (shut[-1] if len(shut) else -1)
+        ends = np.array([self.s[0] + W2, self.s[-1] - W2])
+        _, slope_low = self._line(ends[:1], W2, low, W)
+        _, slope_high = self._line(ends[1:], W2, high, W)
+        slope = np.where((s < c)[:, None], slope_low, np.where((s > c)[:, None], slope_high, 0.0))
         return level + slope * (s - c)[:, None]
 
     def _centre(self, s: np.ndarray, W: float) -> np.ndarray:
@@ -83,10 +96,14 @@ class ContactTractions:
         lo, hi = self.s[0] + W, self.s[-1] - W
         return np.clip(s, lo, hi) if lo < hi else np.full(len(s), 0.5 * (lo + hi))
 
-    def _line(self, c: np.ndarray, W: float) -> tuple[np.ndarray, np.ndarray]:
+    def _line(self, c: np.ndarray, W: float, use: np.ndarray | None = None,
+              min_span: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
         """(value (m, 2) at c, slope (m, 2)) of the line fitted to the points within W of each
-        c, weighted by length times the hat 1 - |s - c| / W (a lone point: its value, flat)."""
+        c, weighted by length times the hat 1 - |s - c| / W (a lone point: its value, flat);
+        only the points ``use`` (all if None), and flat where those span less than min_span."""
         w = np.ones(len(self.s)) if self.weight is None else self.weight
+        if use is not None:
+            w = np.where(use, w, 0.0)
         lo = np.searchsorted(self.s, c - W, side="left")
         hi = np.searchsorted(self.s, c + W, side="right")
         hi = np.maximum(hi, np.minimum(lo + 1, len(self.s)))
@@ -102,9 +119,16 @@ class ContactTractions:
                             for a in range(2)], 1) for j in range(2))
         det = S0 * S2 - S1**2
         ok = det > 1e-12 * np.maximum(S0 * S2, np.finfo(float).tiny)
+        if min_span > 0:
+            used = k > 0
+            first = np.full(len(c), np.inf)
+            last = np.full(len(c), -np.inf)
+            np.minimum.at(first, q[used], self.s[i[used]])
+            np.maximum.at(last, q[used], self.s[i[used]])
+            ok &= last - first >= min_span
         slope = np.where(ok[:, None], (S0[:, None] * F1 - S1[:, None] * F0)
                          / np.where(ok, det, 1.0)[:, None], 0.0)
-        return (F0 - slope * S1[:, None]) / S0[:, None], slope
+        return (F0 - slope * S1[:, None]) / np.maximum(S0, np.finfo(float).tiny)[:, None], slope
 
     def closed_near(self, s: float, reach: float) -> bool:
         """Whether the contact point nearest to arc length s (within reach) is closed."""
@@ -143,7 +167,9 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     on_b = sigma[sel, None] * n + tau[sel, None] * t          # traction on face b (side +n)
     line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
     s = shapely.line_locate_point(line, shapely.points(pts.xy[sel]))
-    inner = (s > END_SKIP * problem.h) & (s < line.length - END_SKIP * problem.h)
+    first_tip, last_tip = _ends_inside(problem, crack)
+    skip = END_SKIP * problem.h
+    inner = ((s > skip) | (not first_tip)) & ((s < line.length - skip) | (not last_tip))
     if np.any(inner):
         sel, s, on_b, n = sel[inner], s[inner], on_b[inner], n[inner]
     w = pts.weight[sel]
@@ -153,6 +179,18 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     order = np.argsort(s, kind="stable")
     return ContactTractions(s[order], left[order], (contact.state[sel] != OPEN)[order],
                             w[order], SMOOTH_H * problem.h)
+
+
+def _ends_inside(problem, crack: int) -> tuple[bool, bool]:
+    """Whether the crack's first and last points lie strictly inside a body (tips, where the
+    jump dies in the tip's triangle; an end on the boundary is a mouth, its springs are sound)."""
+    pts = np.asarray(problem.cracks[crack].points, float)
+    ends = shapely.points(pts[[0, -1]])
+    tol = 1e-6 * problem.h
+    inside = np.zeros(2, dtype=bool)
+    for body in problem.bodies:
+        inside |= shapely.contains(body, ends) & (shapely.distance(body.boundary, ends) > tol)
+    return bool(inside[0]), bool(inside[1])
 
 
 def _left_normals(points: np.ndarray, s: np.ndarray) -> np.ndarray:
