@@ -10,9 +10,8 @@ covers whole across the crack, and their stars reach 2 h from the tip, so the ju
 not the crack's, and those springs carry a fraction of the contact stress (down to 0.1 of it
 at h/4 from the tip, 1.5 of it at 1 h) that the material transmits around the tip. (Their
 overshoot reaches 3 h: with 3 h the closed friction crack of BENCHMARKS 12 at h = a/40 has
-K_II -0.3 %, with 1.5 h +1.7 %; but a crack only 8 h long, the dry slope's at h = 0.5, then
-keeps too little of its closed faces.) A crack's end on a body's boundary is no tip: its
-points are kept.
+K_II -0.3 %, with 1.5 h +1.7 %.) A crack's end on a body's boundary is no tip: its points are
+kept.
 """
 
 from __future__ import annotations
@@ -25,7 +24,7 @@ import shapely
 
 
 #: contact points this close to a tip (in h) do not set the face traction
-END_SKIP = 1.5
+END_SKIP = 3.0
 #: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
 #: periods of their up/down alternation from edge to edge
 SMOOTH_H = 2.0
@@ -68,12 +67,14 @@ class ContactTractions:
         integrals. Why extended: the contact stress of a crack in the ground grows with depth,
         and the end's value held flat is the one some h short of the tip (K_I of the closed
         edge crack of BENCHMARKS 19 at h = a/10, of the water-only value: 3.2 % with the flat
-        mean held, -9.0 % with the hat's held from 3 h, -0.02 % extended from 1.5 h); the slope from twice the window (at most half the points' span, at least the window), as
+        mean held, -9.0 % with the hat's held from 3 h, -0.1 % extended); the slope from twice the window (at most half the points' span, at least the window), as
         the window's own swings with the alternation, and from the closed points next to the
-        end up to the first open one, where they span one window at least (else flat): a line
+        end up to the first open one, where they span one window at least (else flat), and
+        the end's value too from those where open points fall in its window: a line or a mean
         through the faces' open-to-closed turn is no trend (the dry slope's crack,
         examples/slope_dry.toml at h = 0.5, is open from 0.2 to 1.7 m of its 4 m: a line
-        through both sides of that gap took K_II to -15 kPa m^0.5, held it is -1.7)."""
+        through both sides of that gap took K_II to -15 kPa m^0.5 and grew the crack; from
+        the closed side alone K_I, K_II are -4.2, -1.3 kPa m^0.5)."""
         s = np.asarray(s, float)
         if len(self.s) == 0:
             return np.zeros((len(s), 2))
@@ -81,13 +82,19 @@ class ContactTractions:
         c = self._centre(s, W)
         level, _ = self._line(c, W)
         W2 = float(np.clip(0.5 * (self.s[-1] - self.s[0]), W, 2 * W))
-        # each end's slope from the closed points it reaches without crossing an open one
+        # each end from the closed points it reaches without crossing an open one: its slope,
+        # and its level where open points fall in the end's window
         shut = np.flatnonzero(~self.closed)
-        low = np.arange(len(self.s)) < (shut[0] if len(shut) else len(self.s))
-        high = np.arange(len(self.s)) > (shut[-1] if len(shut) else -1)
+        order = np.arange(len(self.s))
+        low = order < (shut[0] if len(shut) else len(self.s))
+        high = order > (shut[-1] if len(shut) else -1)
         ends = np.array([self.s[0] + W2, self.s[-1] - W2])
         _, slope_low = self._line(ends[:1], W2, low, W)
         _, slope_high = self._line(ends[1:], W2, high, W)
+        for run, centre, side in ((low, self.s[0] + W, s < c), (high, self.s[-1] - W, s > c)):
+            if len(shut) and np.any(run & (np.abs(self.s - centre) < W)):
+                run_level, _ = self._line(np.array([centre]), W, run)
+                level = np.where(side[:, None], run_level, level)
         slope = np.where((s < c)[:, None], slope_low, np.where((s > c)[:, None], slope_high, 0.0))
         return level + slope * (s - c)[:, None]
 

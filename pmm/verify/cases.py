@@ -347,7 +347,7 @@ BENCHMARKS: list[Benchmark] = [
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=friction_K_II, reuse=True, a=1.0,
               note="with the converged contact state's spring tractions on the faces (a "
-                   "hat-weighted line fit along the crack, extended over the last 1.5 h to the "
+                   "hat-weighted line fit along the crack, extended over the last 3 h to the "
                    "tips)"),
     # -- dynamics: against dt on a fixed mesh
     Benchmark("block on an incline", f"slide d(1 s), alpha = 30, phi = {INCLINE_PHI:g} deg (m)",
