@@ -10,8 +10,9 @@ covers whole across the crack, and their stars reach 2 h from the tip, so the ju
 not the crack's, and those springs carry a fraction of the contact stress (down to 0.1 of it
 at h/4 from the tip, 1.5 of it at 1 h) that the material transmits around the tip. (Their
 overshoot reaches 3 h: with 3 h the closed friction crack of BENCHMARKS 12 at h = a/40 has
-K_II -0.3 %, with 1.5 h +1.7 %.) A crack's end on a body's boundary is no tip: its points are
-kept.
+K_II -0.3 %, with 1.5 h +1.7 %; a crack 8 to 20 h long keeps 1.5 h, as 3 h leaves too little of
+it: the closed cracks of the slope story and of the inclined crack at h = a/5 came out with
+K_I > 0.) A crack's end on a body's boundary is no tip: its points are kept.
 """
 
 from __future__ import annotations
@@ -25,6 +26,10 @@ import shapely
 
 #: contact points this close to a tip (in h) do not set the face traction
 END_SKIP = 3.0
+#: ... but at most this fraction of the crack's length, and at least END_SKIP_MIN h: a crack
+#: only 10 to 20 h long keeps its closed faces' trend (the closed cracks of the slope story)
+END_SKIP_CRACK = 0.1
+END_SKIP_MIN = 1.5
 #: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
 #: periods of their up/down alternation from edge to edge
 SMOOTH_H = 2.0
@@ -74,7 +79,7 @@ class ContactTractions:
         through the faces' open-to-closed turn is no trend (the dry slope's crack,
         examples/slope_dry.toml at h = 0.5, is open from 0.2 to 1.7 m of its 4 m: a line
         through both sides of that gap took K_II to -15 kPa m^0.5 and grew the crack; from
-        the closed side alone K_I, K_II are -4.2, -1.3 kPa m^0.5)."""
+        the closed side alone K_I, K_II are -0.8, -3.0 kPa m^0.5: it stays shut)."""
         s = np.asarray(s, float)
         if len(self.s) == 0:
             return np.zeros((len(s), 2))
@@ -175,7 +180,7 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
     s = shapely.line_locate_point(line, shapely.points(pts.xy[sel]))
     first_tip, last_tip = _ends_inside(problem, crack)
-    skip = END_SKIP * problem.h
+    skip = max(min(END_SKIP * problem.h, END_SKIP_CRACK * line.length), END_SKIP_MIN * problem.h)
     inner = ((s > skip) | (not first_tip)) & ((s < line.length - skip) | (not last_tip))
     if np.any(inner):
         sel, s, on_b, n = sel[inner], s[inner], on_b[inner], n[inner]
