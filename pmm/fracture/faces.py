@@ -3,11 +3,16 @@
 Two sources act on a face: the pressure in the crack (uniform plus water below its level, in
 every contact state: effective stress) and, where the faces touch, the contact springs of the
 converged open-close state (normal compression and the stick or friction shear). The springs
-are known at the contact points only; along the crack they are interpolated in arc length. The
-points within END_SKIP h of a crack's end are left out and the traction there is held at the
-next one's: next to a tip the faces belong to the tip's own triangle or touch it, the jump
-there is not the crack's, and those springs carry only a fraction of the contact stress that
-the material transmits around the tip.
+are known at the contact points only; along the crack they are fitted in arc length
+(``ContactTractions.at``). The points within END_SKIP h of a tip are left out and the
+traction there is the line of the next ones extended: the tip triangle's nodes keep their
+covers whole across the crack, and their stars reach 2 h from the tip, so the jump there is
+not the crack's, and those springs carry a fraction of the contact stress (down to 0.1 of it
+at h/4 from the tip, 1.5 of it at 1 h) that the material transmits around the tip. (Their
+overshoot reaches 3 h: with 3 h the closed friction crack of BENCHMARKS 12 at h = a/40 has
+K_II -0.3 %, with 1.5 h +1.7 %; a crack 8 to 20 h long keeps 1.5 h, as 3 h leaves too little of
+it: the closed cracks of the slope story and of the inclined crack at h = a/5 came out with
+K_I > 0.) A crack's end on a body's boundary is no tip: its points are kept.
 """
 
 from __future__ import annotations
@@ -19,10 +24,15 @@ import shapely
 
 
 
-#: contact points this close to a crack's end (in h) do not set the face traction
-END_SKIP = 1.5
-#: half-width of the moving average of the spring tractions along the crack (in h)
-SMOOTH_H = 1.0
+#: contact points this close to a tip (in h) do not set the face traction
+END_SKIP = 3.0
+#: ... but at most this fraction of the crack's length, and at least END_SKIP_MIN h: a crack
+#: only 10 to 20 h long keeps its closed faces' trend (the closed cracks of the slope story)
+END_SKIP_CRACK = 0.1
+END_SKIP_MIN = 1.5
+#: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
+#: periods of their up/down alternation from edge to edge
+SMOOTH_H = 2.0
 
 
 def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
@@ -46,27 +56,91 @@ class ContactTractions:
     left: np.ndarray
     closed: np.ndarray
     weight: np.ndarray | None = None    # (k,) length each point stands for
-    window: float = 0.0                 # half-width of the moving average, m
+    window: float = 0.0                 # half-width of the hat of the fit, m
 
     def at(self, s: np.ndarray) -> np.ndarray:
-        """Traction on the left face (m, 2) at arc lengths s: the weighted mean of the points
-        within ``window`` (the penalty tractions alternate from point to point by tens of
-        percent, and the tip's end weighs most in the integrals), held at the mean of the last
-        2 window beyond the ends."""
+        """Traction on the left face (m, 2) at arc lengths s: the straight line fitted to the
+        points within ``window`` of s, weighted by their length and a hat falling from 1 at s
+        to 0 at s +- window, taken at s; beyond the ends, the value of the last window's line
+        at its centre, extended with the slope of the last 2 window's line.
+
+        Why a hat: the penalty tractions alternate from face edge to face edge (the grid's up
+        and down triangles along the crack, +-7 % in the middle, tens of percent near a tip),
+        and a flat window holds a whole edge more or less of one kind depending on where it
+        stands: its mean next to the two tips of the closed crack of BENCHMARKS 12 (h = a/20)
+        was 1.030 and 0.947 of sigma, the hat's 0.996-0.998; the tip's end weighs most in the
+        integrals. Why extended: the contact stress of a crack in the ground grows with depth,
+        and the end's value held flat is the one some h short of the tip (K_I of the closed
+        edge crack of BENCHMARKS 19 at h = a/10, of the water-only value: 3.2 % with the flat
+        mean held, -9.0 % with the hat's held from 3 h, -0.1 % extended); the slope from twice the window (at most half the points' span, at least the window), as
+        the window's own swings with the alternation, and from the closed points next to the
+        end up to the first open one, where they span one window at least (else flat), and
+        the end's value too from those where open points fall in its window: a line or a mean
+        through the faces' open-to-closed turn is no trend (the dry slope's crack,
+        examples/slope_dry.toml at h = 0.5, is open from 0.2 to 1.7 m of its 4 m: a line
+        through both sides of that gap took K_II to -15 kPa m^0.5 and grew the crack; from
+        the closed side alone K_I, K_II are -0.8, -3.0 kPa m^0.5: it stays shut)."""
         s = np.asarray(s, float)
         if len(self.s) == 0:
             return np.zeros((len(s), 2))
+        W = max(self.window, np.finfo(float).tiny)
+        c = self._centre(s, W)
+        level, _ = self._line(c, W)
+        W2 = float(np.clip(0.5 * (self.s[-1] - self.s[0]), W, 2 * W))
+        # each end from the closed points it reaches without crossing an open one: its slope,
+        # and its level where open points fall in the end's window
+        shut = np.flatnonzero(~self.closed)
+        order = np.arange(len(self.s))
+        low = order < (shut[0] if len(shut) else len(self.s))
+        high = order > (shut[-1] if len(shut) else -1)
+        ends = np.array([self.s[0] + W2, self.s[-1] - W2])
+        _, slope_low = self._line(ends[:1], W2, low, W)
+        _, slope_high = self._line(ends[1:], W2, high, W)
+        for run, centre, side in ((low, self.s[0] + W, s < c), (high, self.s[-1] - W, s > c)):
+            if len(shut) and np.any(run & (np.abs(self.s - centre) < W)):
+                run_level, _ = self._line(np.array([centre]), W, run)
+                level = np.where(side[:, None], run_level, level)
+        slope = np.where((s < c)[:, None], slope_low, np.where((s > c)[:, None], slope_high, 0.0))
+        return level + slope * (s - c)[:, None]
+
+    def _centre(self, s: np.ndarray, W: float) -> np.ndarray:
+        """s kept at least W inside the points' span (the middle of a span shorter than 2 W)."""
+        lo, hi = self.s[0] + W, self.s[-1] - W
+        return np.clip(s, lo, hi) if lo < hi else np.full(len(s), 0.5 * (lo + hi))
+
+    def _line(self, c: np.ndarray, W: float, use: np.ndarray | None = None,
+              min_span: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+        """(value (m, 2) at c, slope (m, 2)) of the line fitted to the points within W of each
+        c, weighted by length times the hat 1 - |s - c| / W (a lone point: its value, flat);
+        only the points ``use`` (all if None), and flat where those span less than min_span."""
         w = np.ones(len(self.s)) if self.weight is None else self.weight
-        lo_end, hi_end = self.s[0] + self.window, self.s[-1] - self.window
-        q = np.clip(s, lo_end, hi_end) if lo_end < hi_end else np.full(len(s), 0.5 * (lo_end + hi_end))
-        cw = np.concatenate([[0.0], np.cumsum(w)])
-        ct = np.vstack([np.zeros((1, 2)), np.cumsum(w[:, None] * self.left, axis=0)])
-        lo = np.searchsorted(self.s, q - self.window, side="left")
-        hi = np.searchsorted(self.s, q + self.window, side="right")
-        empty = hi <= lo
-        hi = np.where(empty, np.minimum(lo + 1, len(self.s)), hi)
-        lo = np.where(empty, hi - 1, lo)
-        return (ct[hi] - ct[lo]) / np.maximum(cw[hi] - cw[lo], np.finfo(float).tiny)[:, None]
+        if use is not None:
+            w = np.where(use, w, 0.0)
+        lo = np.searchsorted(self.s, c - W, side="left")
+        hi = np.searchsorted(self.s, c + W, side="right")
+        hi = np.maximum(hi, np.minimum(lo + 1, len(self.s)))
+        lo = np.minimum(lo, hi - 1)
+        count = hi - lo                        # the (query, point) pairs, flattened
+        q = np.repeat(np.arange(len(c)), count)
+        i = np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count) + lo[q]
+        d = self.s[i] - c[q]
+        k = w[i] * np.maximum(1.0 - np.abs(d) / W, 0.0)
+        k = np.where(np.bincount(q, k, len(c))[q] > 0, k, w[i])
+        S0, S1, S2 = (np.bincount(q, k * d**j, len(c)) for j in range(3))
+        F0, F1 = (np.stack([np.bincount(q, k * d**j * self.left[i, a], len(c))
+                            for a in range(2)], 1) for j in range(2))
+        det = S0 * S2 - S1**2
+        ok = det > 1e-12 * np.maximum(S0 * S2, np.finfo(float).tiny)
+        if min_span > 0:
+            used = k > 0
+            first = np.full(len(c), np.inf)
+            last = np.full(len(c), -np.inf)
+            np.minimum.at(first, q[used], self.s[i[used]])
+            np.maximum.at(last, q[used], self.s[i[used]])
+            ok &= last - first >= min_span
+        slope = np.where(ok[:, None], (S0[:, None] * F1 - S1[:, None] * F0)
+                         / np.where(ok, det, 1.0)[:, None], 0.0)
+        return (F0 - slope * S1[:, None]) / np.maximum(S0, np.finfo(float).tiny)[:, None], slope
 
     def closed_near(self, s: float, reach: float) -> bool:
         """Whether the contact point nearest to arc length s (within reach) is closed."""
@@ -105,7 +179,9 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     on_b = sigma[sel, None] * n + tau[sel, None] * t          # traction on face b (side +n)
     line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
     s = shapely.line_locate_point(line, shapely.points(pts.xy[sel]))
-    inner = (s > END_SKIP * problem.h) & (s < line.length - END_SKIP * problem.h)
+    first_tip, last_tip = _ends_inside(problem, crack)
+    skip = max(min(END_SKIP * problem.h, END_SKIP_CRACK * line.length), END_SKIP_MIN * problem.h)
+    inner = ((s > skip) | (not first_tip)) & ((s < line.length - skip) | (not last_tip))
     if np.any(inner):
         sel, s, on_b, n = sel[inner], s[inner], on_b[inner], n[inner]
     w = pts.weight[sel]
@@ -115,6 +191,18 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     order = np.argsort(s, kind="stable")
     return ContactTractions(s[order], left[order], (contact.state[sel] != OPEN)[order],
                             w[order], SMOOTH_H * problem.h)
+
+
+def _ends_inside(problem, crack: int) -> tuple[bool, bool]:
+    """Whether the crack's first and last points lie strictly inside a body (tips, where the
+    jump dies in the tip's triangle; an end on the boundary is a mouth, its springs are sound)."""
+    pts = np.asarray(problem.cracks[crack].points, float)
+    ends = shapely.points(pts[[0, -1]])
+    tol = 1e-6 * problem.h
+    inside = np.zeros(2, dtype=bool)
+    for body in problem.bodies:
+        inside |= shapely.contains(body, ends) & (shapely.distance(body.boundary, ends) > tol)
+    return bool(inside[0]), bool(inside[1])
 
 
 def _left_normals(points: np.ndarray, s: np.ndarray) -> np.ndarray:
