@@ -135,8 +135,7 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     A = dist.matrix_from_csr(dist.csr)
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
-    dist.rhs = rhs              # kept, as Distributed.vector keeps its sums
-    b = dist.vector_from_local(A, rhs)
+    b = dist.vector(A, rhs)     # the sums kept for the next event
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": False},

@@ -101,13 +101,13 @@ class Distributed:
         A.assemble()
         return A
 
-    def vector(self, A: PETSc.Mat, elem_covers: np.ndarray, fe: np.ndarray) -> PETSc.Vec:
-        """Assemble element vectors fe (m, 6) into a vector laid out like A's rows.
+    def vector(self, A: PETSc.Mat, local: np.ndarray) -> PETSc.Vec:
+        """The right-hand side from the rank's local sums (n_local_dofs,) at its local covers.
 
-        The local sums stay in ``self.rhs`` (to patch after a growth event)."""
-        self.rhs = np.bincount(element_dofs(elem_covers).ravel(), weights=fe.ravel(),
-                               minlength=self.n_local_dofs)
-        b = self.vector_from_local(A, self.rhs)
+        The local sums stay in ``self.rhs``, and the owned rows kept by ``matrix_from_csr`` get
+        the assembled values (both patched after a growth event)."""
+        self.rhs = local
+        b = self.vector_from_local(A, local)
         if getattr(self, "_rows_rhs", False):   # the owned rows kept (matrix_from_csr)
             self.rows.rhs = b.getArray(readonly=True).copy()
             self._rows_rhs = False
