@@ -49,7 +49,7 @@ class ContactTractions:
     """Spring tractions of one crack's contact points, along the crack.
 
     ``s`` (k,) arc length from the crack's first point (sorted); ``left`` (k, 2) the traction
-    (global components) acting on the face on the crack's left (the right face takes minus it);
+    (global components, or local ones with ``polyline``) acting on the face on the crack's left (the right face takes minus it);
     ``closed`` (k,) whether the point touches."""
 
     s: np.ndarray
@@ -57,6 +57,10 @@ class ContactTractions:
     closed: np.ndarray
     weight: np.ndarray | None = None    # (k,) length each point stands for
     window: float = 0.0                 # half-width of the hat of the fit, m
+    #: the crack's polyline: when given, ``left`` holds the components along the left normal
+    #: and along the crack at each point, fitted so, and ``at`` turns them back at s (a fit
+    #: of global components across a kink would carry one segment's direction onto the next)
+    polyline: np.ndarray | None = None
 
     def at(self, s: np.ndarray) -> np.ndarray:
         """Traction on the left face (m, 2) at arc lengths s: the straight line fitted to the
@@ -101,7 +105,12 @@ class ContactTractions:
                 run_level, _ = self._line(np.array([centre]), W, run)
                 level = np.where(side[:, None], run_level, level)
         slope = np.where((s < c)[:, None], slope_low, np.where((s > c)[:, None], slope_high, 0.0))
-        return level + slope * (s - c)[:, None]
+        value = level + slope * (s - c)[:, None]
+        if self.polyline is None:
+            return value
+        normal = _left_normals(self.polyline, s)
+        along = np.stack([normal[:, 1], -normal[:, 0]], axis=1)
+        return value[:, :1] * normal + value[:, 1:] * along
 
     def _centre(self, s: np.ndarray, W: float) -> np.ndarray:
         """s kept at least W inside the points' span (the middle of a span shorter than 2 W)."""
@@ -188,9 +197,13 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     left_normal = _left_normals(np.asarray(problem.cracks[crack].points, float), s)
     b_left = np.einsum("mk,mk->m", n, left_normal) > 0
     left = np.where(b_left[:, None], on_b, -on_b)
+    along = np.stack([left_normal[:, 1], -left_normal[:, 0]], axis=1)
+    local = np.stack([np.einsum("mk,mk->m", left, left_normal),
+                      np.einsum("mk,mk->m", left, along)], axis=1)
     order = np.argsort(s, kind="stable")
-    return ContactTractions(s[order], left[order], (contact.state[sel] != OPEN)[order],
-                            w[order], SMOOTH_H * problem.h)
+    return ContactTractions(s[order], local[order], (contact.state[sel] != OPEN)[order],
+                            w[order], SMOOTH_H * problem.h,
+                            np.asarray(problem.cracks[crack].points, float))
 
 
 def _ends_inside(problem, crack: int) -> tuple[bool, bool]:
