@@ -107,11 +107,7 @@ class Distributed:
         The local sums stay in ``self.rhs`` (to patch after a growth event)."""
         self.rhs = np.bincount(element_dofs(elem_covers).ravel(), weights=fe.ravel(),
                                minlength=self.n_local_dofs)
-        b = self.vector_from_local(A, self.rhs)
-        if getattr(self, "_rows_rhs", False):   # the owned rows kept (matrix_from_csr)
-            self.rows.rhs = b.getArray(readonly=True).copy()
-            self._rows_rhs = False
-        return b
+        return self.vector_from_local(A, self.rhs)
 
     def vector_from_local(self, A: PETSc.Mat, local: np.ndarray) -> PETSc.Vec:
         """The vector of local sums (n_local_dofs,) at the rank's local covers."""
@@ -120,6 +116,9 @@ class Distributed:
         b.setValuesLocal(np.arange(self.n_local_dofs, dtype=PETSc.IntType), local,
                          addv=PETSc.InsertMode.ADD_VALUES)
         b.assemble()
+        if getattr(self, "_rows_rhs", False):   # the owned rows kept (matrix_from_csr)
+            self.rows.rhs = b.getArray(readonly=True).copy()
+            self._rows_rhs = False
         return b
 
     def local_values(self, x: PETSc.Vec) -> np.ndarray:
