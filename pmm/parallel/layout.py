@@ -101,21 +101,30 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
         my_covers = np.take(piece_covers, mine, axis=0)
     my_cov = np.take(cov, mine_c, axis=0)
     # local ids: owned covers first (id - lo), then the ghosts they touch, sorted
-    out_p = (my_covers < lo) | (my_covers >= hi)
-    out_c = (my_cov < lo) | (my_cov >= hi)
-    ghosts = np.unique(np.concatenate([my_covers[out_p], my_cov[out_c]]))
+    loc_p, out_p = _shifted(my_covers, lo, hi)
+    loc_c, out_c = _shifted(my_cov, lo, hi)
+    ghosts = np.unique(np.concatenate([my_covers.ravel()[out_p], my_cov.ravel()[out_c]]))
     local = np.concatenate([np.arange(lo, hi), ghosts])
     return Layout(rank, size, n_covers, lo, hi, local, mine,
-                  _local_ids(my_covers, out_p, lo, hi, ghosts), piece_covers, mine_c,
-                  _local_ids(my_cov, out_c, lo, hi, ghosts), cov)
+                  _local_ids(loc_p, out_p, hi - lo, ghosts + (-lo)), piece_covers, mine_c,
+                  _local_ids(loc_c, out_c, hi - lo, ghosts + (-lo)), cov)
 
 
-def _local_ids(covers: np.ndarray, outside: np.ndarray, lo: int, hi: int,
+def _shifted(covers: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """covers - lo, and the flat positions of the covers outside [lo, hi) (few: the pieces
+    near the range's ends). One pass and one mask, read as unsigned (below lo wraps round)."""
+    out = np.subtract(covers, lo, dtype=np.int64)
+    unsigned = out.view(np.uint64)
+    return out, np.flatnonzero(unsigned >= np.uint64(hi - lo))
+
+
+def _local_ids(shifted: np.ndarray, outside: np.ndarray, n_owned: int,
                ghosts: np.ndarray) -> np.ndarray:
-    """Local ids of global covers: owned ones id - lo, the ghosts after them."""
-    out = covers - lo
-    out[outside] = hi - lo + np.searchsorted(ghosts, covers[outside])
-    return out
+    """Local ids from covers - lo (``shifted``, changed in place) and the flat positions of
+    those outside the owned range: owned ones id - lo, the ghosts (- lo) after them."""
+    flat = shifted.reshape(-1)
+    flat[outside] = n_owned + np.searchsorted(ghosts, flat[outside])
+    return shifted
 
 
 def _lowest(piece_covers: np.ndarray) -> np.ndarray:
