@@ -125,9 +125,11 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     to_global = offset - wc.first           # complete covers: global = local + to_global
     covers = Covers(piece_covers=wcov.piece_covers[t0:t1] + to_global, node=node)
     # weak flags: carried over, the re-found covers' from their owners
+    # (the carried covers keep their order: they take every new id but the re-found ones)
     weak = np.zeros(len(node), dtype=bool)
-    carried = old_to_new >= 0
-    weak[old_to_new[carried]] = old.weak_cover[carried]
+    kept_ids = np.ones(len(node), dtype=bool)
+    kept_ids[refound] = False
+    weak[kept_ids] = old.weak_cover[old_to_new >= 0]
     for r, e in enumerate(everyone):
         weak[bounds[r] + e[7]] = e[8]
 
