@@ -188,7 +188,8 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
         old_band = cover_band(previous.layout.all_piece_covers)
         if comm.size == 1:
             csr = previous.dist.csr
-            rows = serial_rows(csr.indptr, csr.indices, csr.data, previous.dist.rhs, old_band)
+            rows = serial_rows(csr.indptr, csr.indices, csr.data, previous.dist.rhs, old_band,
+                               getattr(csr, "room", None))
         else:
             rows = owned_rows(previous.A, previous.b, old_band)
     dist = Distributed(layout, comm)

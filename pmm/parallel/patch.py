@@ -113,13 +113,18 @@ def owned_rows(A: PETSc.Mat, b: PETSc.Vec, band: int) -> OwnedRows:
 
 
 def serial_rows(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, rhs: np.ndarray,
-                band: int) -> OwnedRows:
-    """OwnedRows of a one-rank system's CSR and right-hand side (shared, no copy)."""
+                band: int, room: tuple | None = None) -> OwnedRows:
+    """OwnedRows of a one-rank system's CSR and right-hand side (shared, no copy). ``room``:
+    (indices', data', offset) when ``indices`` and ``data`` are views into those longer arrays
+    from offset on (pmm.parallel.pattern.scalar_csr), which an event then patches in place."""
     n = (len(indptr) - 1) // BS
     empty = np.zeros(len(indptr), PETSc.IntType)
-    return OwnedRows(0, n, indptr.astype(PETSc.IntType, copy=False),
-                     indices.astype(PETSc.IntType, copy=False), data, empty,
-                     np.zeros(0, PETSc.IntType), np.zeros(0), rhs, band)
+    idx = indices.astype(PETSc.IntType, copy=False)
+    extra = {}
+    if room is not None and idx is indices and room[0].dtype == idx.dtype:
+        extra = dict(room_idx=room[0], room_val=room[1], room_at=int(room[2]))
+    return OwnedRows(0, n, indptr.astype(PETSc.IntType, copy=False), idx, data, empty,
+                     np.zeros(0, PETSc.IntType), np.zeros(0), rhs, band, **extra)
 
 
 def cover_band(*elements: np.ndarray) -> int:

@@ -110,7 +110,9 @@ def block_values(pattern: BlockPattern, matrices: list[np.ndarray]) -> np.ndarra
 
 def scalar_csr(pattern: BlockPattern, blocks: np.ndarray) -> csr_matrix:
     """The (2n, 2n) CSR, int32 indices sorted in each row, of block values (nb, 2, 2): scalar
-    row 2r + a holds the a-th rows of block row r's blocks, side by side."""
+    row 2r + a holds the a-th rows of block row r's blocks, side by side. Its indices and data
+    are views into longer arrays, ``A.room`` = (indices', data', offset), so that the first
+    growth event after a full assembly patches them in place (pmm.parallel.patch)."""
     n, nb = pattern.n, pattern.n_blocks
     start = pattern.indptr[:-1]
     width = np.diff(pattern.indptr)
@@ -123,8 +125,11 @@ def scalar_csr(pattern: BlockPattern, blocks: np.ndarray) -> csr_matrix:
     base = BS * (np.arange(nb, dtype=dtype) + start.astype(dtype)[row])    # 4 s_r + 2 t
     step = BS * width.astype(dtype)[row]                                  # a scalar row of row r
     del row
-    indices = np.empty(BS * BS * nb, dtype=np.int32)
-    data = np.empty(BS * BS * nb)
+    nnz = BS * BS * nb
+    spare = nnz // 128 + 1024       # room before and after, for a growth event to patch in place
+    room_idx = np.empty(nnz + 2 * spare, dtype=np.int32)
+    room_val = np.empty(len(room_idx))
+    indices, data = room_idx[spare:spare + nnz], room_val[spare:spare + nnz]
     col = BS * pattern.cols
     at = np.empty(nb, dtype=dtype)
     for a in range(BS):
@@ -132,8 +137,10 @@ def scalar_csr(pattern: BlockPattern, blocks: np.ndarray) -> csr_matrix:
             np.add(base, a * step + b, out=at)
             indices[at] = col + b
             data[at] = blocks[:, a, b]
-    A = csr_matrix((data, indices, indptr), shape=(BS * n, BS * n), copy=False)
+    A = csr_matrix((BS * n, BS * n))    # empty, then the arrays set: scipy's constructor copies
+    A.indptr, A.indices, A.data = indptr, indices, data
     A.has_canonical_format = True
+    A.room = (room_idx, room_val, spare)
     return A
 
 
