@@ -19,9 +19,9 @@ steps, the first, and the largest strain and rotation with their place and step.
 from __future__ import annotations
 
 import numpy as np
-import shapely
 
 from .fem.elasticity import piece_strain
+from .fracture.faces import crack_ends_inside
 from .log import logger
 
 #: strain or rotation (radians) beyond which the small-strain answer is not valid
@@ -60,14 +60,8 @@ def singular_points(problem) -> np.ndarray:
             # the signed turn at each vertex: negative is a right turn, a re-entrant corner
             angle = np.arctan2(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0], np.einsum("ij,ij->i", a, b))
             out.append(xy[angle < -turn])
-    tol = 1e-6 * problem.h
-    for c in problem.cracks:
-        ends = np.asarray(c.points, float)[[0, -1]]
-        pts = shapely.points(ends)
-        inside = np.zeros(2, bool)
-        for poly in problem.bodies:
-            inside |= shapely.contains(poly, pts) & (shapely.distance(poly.boundary, pts) > tol)
-        out.append(ends[inside])
+    for k, c in enumerate(problem.cracks):
+        out.append(np.asarray(c.points, float)[[0, -1]][crack_ends_inside(problem, k)])
     return np.concatenate(out) if out else np.zeros((0, 2))
 
 

@@ -188,7 +188,7 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     on_b = sigma[sel, None] * n + tau[sel, None] * t          # traction on face b (side +n)
     line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
     s = shapely.line_locate_point(line, shapely.points(pts.xy[sel]))
-    first_tip, last_tip = _ends_inside(problem, crack)
+    first_tip, last_tip = crack_ends_inside(problem, crack)
     skip = max(min(END_SKIP * problem.h, END_SKIP_CRACK * line.length), END_SKIP_MIN * problem.h)
     inner = ((s > skip) | (not first_tip)) & ((s < line.length - skip) | (not last_tip))
     if np.any(inner):
@@ -206,16 +206,17 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
                             np.asarray(problem.cracks[crack].points, float))
 
 
-def _ends_inside(problem, crack: int) -> tuple[bool, bool]:
-    """Whether the crack's first and last points lie strictly inside a body (tips, where the
-    jump dies in the tip's triangle; an end on the boundary is a mouth, its springs are sound)."""
+def crack_ends_inside(problem, crack: int) -> np.ndarray:
+    """(2,) whether the crack's first and last points lie strictly inside a body (more than
+    1e-6 h from every boundary): tips, where the jump dies in the tip's triangle and the elastic
+    strain is singular; an end on the boundary is a mouth."""
     pts = np.asarray(problem.cracks[crack].points, float)
     ends = shapely.points(pts[[0, -1]])
     tol = 1e-6 * problem.h
     inside = np.zeros(2, dtype=bool)
     for body in problem.bodies:
         inside |= shapely.contains(body, ends) & (shapely.distance(body.boundary, ends) > tol)
-    return bool(inside[0]), bool(inside[1])
+    return inside
 
 
 def _left_normals(points: np.ndarray, s: np.ndarray) -> np.ndarray:
