@@ -108,7 +108,7 @@ class ContactTractions:
         value = level + slope * (s - c)[:, None]
         if self.polyline is None:
             return value
-        normal = _left_normals(self.polyline, s)
+        normal = left_normals(self.polyline, s)
         along = np.stack([normal[:, 1], -normal[:, 0]], axis=1)
         return value[:, :1] * normal + value[:, 1:] * along
 
@@ -194,7 +194,7 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     if np.any(inner):
         sel, s, on_b, n = sel[inner], s[inner], on_b[inner], n[inner]
     w = pts.weight[sel]
-    left_normal = _left_normals(np.asarray(problem.cracks[crack].points, float), s)
+    left_normal = left_normals(np.asarray(problem.cracks[crack].points, float), s)
     b_left = np.einsum("mk,mk->m", n, left_normal) > 0
     left = np.where(b_left[:, None], on_b, -on_b)
     along = np.stack([left_normal[:, 1], -left_normal[:, 0]], axis=1)
@@ -219,7 +219,7 @@ def crack_ends_inside(problem, crack: int) -> np.ndarray:
     return inside
 
 
-def _left_normals(points: np.ndarray, s: np.ndarray) -> np.ndarray:
+def left_normals(points: np.ndarray, s: np.ndarray) -> np.ndarray:
     """Left unit normals (m, 2) of a polyline at arc lengths s."""
     d = np.diff(points, axis=0)
     L = np.linalg.norm(d, axis=1)

@@ -40,7 +40,7 @@ import numpy as np
 import shapely
 
 from ..fem.elasticity import piece_strain
-from .faces import crack_contact_tractions, face_pressure
+from .faces import crack_contact_tractions, face_pressure, left_normals
 
 #: Dunavant degree-5 rule: barycentric points (7, 3), weights (7,) summing to 1
 _A1, _B1 = 0.059715871789770, 0.470142064105115
@@ -274,7 +274,7 @@ def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out
         line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
         s = shapely.line_locate_point(line, shapely.points(x))
         t_left = springs.at(s)
-        left = _left_unit(np.asarray(problem.cracks[crack].points, float), s)
+        left = left_normals(np.asarray(problem.cracks[crack].points, float), s)
     for side in (1.0, -1.0):                  # material on the side +side * nrm
         m = -side * nrm                       # its outward normal
         t = -p[:, None] * m
@@ -289,14 +289,6 @@ def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out
             tk = t_n if k == 2 else t_l
             out[k] -= np.sum(w * q * np.einsum("mi,mi->m", tk, grad[:, :, 0]))
     return out
-
-
-def _left_unit(points: np.ndarray, s: np.ndarray) -> np.ndarray:
-    d = np.diff(points, axis=0)
-    L = np.linalg.norm(d, axis=1)
-    seg = np.clip(np.searchsorted(np.cumsum(L), s, side="left"), 0, len(L) - 1)
-    u = d[seg] / L[seg, None]
-    return np.stack([-u[:, 1], u[:, 0]], axis=1)
 
 
 def _disc_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_out: float):
@@ -421,7 +413,7 @@ def _tip_face_traction(problem, ordered: np.ndarray, crack: int, R, springs) -> 
         line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
         s = float(shapely.line_locate_point(line, shapely.Point(tip)))
         t_left = springs.at(np.array([s]))[0]
-        left = _left_unit(np.asarray(problem.cracks[crack].points, float), np.array([s]))[0]
+        left = left_normals(np.asarray(problem.cracks[crack].points, float), np.array([s]))[0]
         t_up = R @ (t_left if left @ R[1] > 0 else -t_left)   # upper face (x2 > 0), m = -e2
         sigma_22 -= float(t_up[1])
         sigma_12 = -float(t_up[0])
