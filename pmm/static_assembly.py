@@ -11,7 +11,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from petsc4py import PETSc
-from scipy.sparse import csr_matrix
 
 from .fem.ghost import ghost_matrices
 from .geometry.covers import star_pieces
@@ -19,7 +18,7 @@ from .memory import trim
 from .parallel.layout import Layout, build_layout
 from .parallel.patch import (carried, cover_band, event_change, matrix_of_rows, owned_rows,
                              patch_rows, serial_rows, vector_of_rows, wide_covers)
-from .parallel.pattern import BS, add_blocks, block_pattern, scalar_csr
+from .parallel.pattern import BS, add_blocks, block_pattern, scalar_csr, shared_csr
 from .parallel.petsc import Distributed, element_dofs
 from .profiling import phase
 from .system import static_contributions
@@ -206,7 +205,7 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     b = vector_of_rows(A, dist.rows, dist.lgmap)
     if comm.size == 1:      # the one-rank CSR and sums, as a full assembly keeps them
         r = dist.rows
-        dist.csr, dist.rhs = csr_matrix((r.d_val, r.d_idx, r.d_ptr), shape=(2 * n,) * 2), r.rhs
+        dist.csr, dist.rhs = shared_csr(r.d_ptr, r.d_idx, r.d_val, 2 * n), r.rhs
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": True},

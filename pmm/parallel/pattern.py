@@ -137,10 +137,17 @@ def scalar_csr(pattern: BlockPattern, blocks: np.ndarray) -> csr_matrix:
             np.add(base, a * step + b, out=at)
             indices[at] = col + b
             data[at] = blocks[:, a, b]
-    A = csr_matrix((BS * n, BS * n))    # empty, then the arrays set: scipy's constructor copies
+    A = shared_csr(indptr, indices, data, BS * n)
+    A.room = (room_idx, room_val, spare)
+    return A
+
+
+def shared_csr(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, n: int) -> csr_matrix:
+    """The (n, n) CSR on these arrays themselves (sorted columns, no duplicates): scipy's
+    constructor copies them even with copy=False, a copy of the whole matrix."""
+    A = csr_matrix((n, n))
     A.indptr, A.indices, A.data = indptr, indices, data
     A.has_canonical_format = True
-    A.room = (room_idx, room_val, spare)
     return A
 
 
