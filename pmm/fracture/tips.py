@@ -15,11 +15,22 @@ integral's K_I, K_II and T (with the body force and every face traction, contact
   is large against K, as in the ground, and the path then zigzags. A negative K_I (faces
   pressed together) enters the criterion as 0: the kink is then the shear one of the MTS
   criterion (up to 70.5 degrees), never a crack turned backwards.
+
+A closed tip (the faces touch next to it, ``tip_is_closed``) has K_I = 0 in both criteria and in
+what is reported: contact keeps the faces from opening, so there is no opening mode. The
+integral's K_I there is no measurement of one: it is the small difference of a domain term
+and the springs' face term, each about the contact stress times sqrt(ring), which cancel
+(on the closed, kinked tips of examples/slope_slanted.toml -96 and +114, -127 and +301, -167
+and -419 kPa m^0.5, leaving +17.5, +173, -587), and its sign follows the fit of the springs'
+tractions (a flat mean had given -45 where the line fit gives +17.5); on the straight friction
+crack of BENCHMARKS 12 it is -1.5 % of K_II at h = a/10 and -2.6 % at a/20, the penalty's
+interpenetration and the fit. K_II stays the integral's with the tractions (friction crack:
+within 0.2 % at a/20). The integral's own value is kept as ``K_I_integral``.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -74,13 +85,15 @@ class TipState:
     closed: bool = False      # the faces touch next to the tip (converged contact state)
     kink_at_edge: bool = False  # the largest sigma_theta is at the edge of the search range
     radius: float = 0.0       # outer radius of the interaction integral's ring, m
+    K_I_integral: float | None = None  # the interaction integral's K_I (K_I is 0 when closed)
 
     def record(self) -> dict:
         """The summary.json entry."""
         return {"crack": self.tip.crack, "point": self.tip.point.tolist(),
                 "direction_deg": float(np.degrees(self.tip.direction)),  # atan2: (-180, 180]
                 "K_I": self.K_I, "K_II": self.K_II, "T": self.T, "r0": self.r0,
-                "closed": self.closed, "sif_radius": self.radius,
+                "closed": self.closed, "K_I_integral": self.K_I_integral,
+                "sif_radius": self.radius,
                 "sigma_theta_max": float(self.sigma_theta_max),
                 "kink_deg": float(np.degrees(self.kink)), "strength": float(self.strength),
                 "grows": bool(self.grows)}
@@ -268,12 +281,16 @@ def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, ti
     ``interaction_integral``: whether it grows from the MTS K_eq; the kink of a step of
     ``growth_length`` from an open tip (K_I > 0) by local symmetry with T
     (``local_symmetry_kink``); the MTS kink for a closed tip or when ``growth_length`` is
-    None."""
+    None.
+
+    A closed tip (``tip_is_closed``) has K_I = 0 in both (the faces in contact do not open);
+    the integral's value is kept in ``K_I_integral``."""
     mat = problem.materials[problem.body_material[tip.body]]
     radius = sif_radius(problem, tip)
-    ii = interaction_integrals(problem, disc, np.arange(len(disc.pieces)), piece_u, tip.point,
-                               tip.direction, radius, contact)
+    integral = interaction_integrals(problem, disc, np.arange(len(disc.pieces)), piece_u,
+                                     tip.point, tip.direction, radius, contact)
     closed = tip_is_closed(problem, tip, contact)
+    ii = replace(integral, K_I=0.0) if closed else integral
     toughness = (mat.fracture_toughness if mat.fracture_toughness is not None
                  else mat.tensile_strength * np.sqrt(2 * np.pi * r)
                  if mat.tensile_strength is not None else None)
@@ -300,7 +317,8 @@ def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, ti
     grows = strength is not None and smax >= strength
     return TipState(tip, ii.K_I, ii.K_II, smax, kink,
                     float(strength) if strength is not None else float("inf"), grows,
-                    T=ii.T, r0=r, closed=closed, kink_at_edge=edge, radius=radius)
+                    T=ii.T, r0=r, closed=closed, kink_at_edge=edge, radius=radius,
+                    K_I_integral=integral.K_I)
 
 
 def tip_is_closed(problem: Problem, tip: Tip, contact) -> bool:
