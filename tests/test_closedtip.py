@@ -198,3 +198,42 @@ def test_summary_reports_K_I_zero_at_closed_tips(tmp_path):
     for t in summary["tips"]:
         assert isinstance(t["K_I_integral"], float)
         assert t["K_I"] == (0.0 if t["closed"] else t["K_I_integral"])
+
+
+def test_sliver_points_do_not_open_a_closed_tip(sheared):
+    """A contact point of next to no length nearest the tip (a sliver edge across the crack's
+    strip, where the crack passes through a grid node) reads open with a jump of about 0: it
+    does not make the tip open; a real point there does."""
+    c = sheared.contact
+    p = c.points
+    for tip in find_tips(sheared.problem):
+        nearest = np.argmin(np.where(p.crack == tip.crack, np.hypot(*(p.xy - tip.point).T),
+                                     np.inf))
+        state = c.state.copy()
+        state[nearest] = OPEN
+        for weight, closed in ((1e-8 * sheared.problem.h, True), (p.weight[nearest], False)):
+            w = p.weight.copy()
+            w[nearest] = weight
+            contact = replace(c, state=state, points=replace(p, weight=w))
+            st = evaluate_tip(sheared.problem, sheared.disc, sheared.piece_u, tip,
+                              "interaction_integral", 0.1, contact)
+            assert st.closed == closed
+
+
+def test_dry_slope_tip_is_closed(tmp_path):
+    """examples/slope_dry.toml (h = 0.4, no water): the faces next to the tip touch (the crack
+    passes through a grid node 0.28 m above it, where sliver points read open), so K_I = 0
+    where the integral gives -434 Pa m^0.5; the tip stays shut (sigma_theta 0.7 kPa against
+    12.0, the shear alone)."""
+    from runner import ROOT, run_cli
+
+    r = run_cli([str(ROOT / "examples" / "slope_dry.toml"), "--out", str(tmp_path / "out")],
+                tmp_path)
+    assert r.returncode == 0, r.stderr
+    summary = json.loads((tmp_path / "out" / "summary.json").read_text())
+    (tip,) = summary["tips"]
+    assert tip["closed"] and tip["K_I"] == 0.0
+    assert tip["K_I_integral"] == pytest.approx(-434.2, abs=1.0)
+    assert not tip["grows"] and not summary["events"]
+    assert tip["sigma_theta_max"] == pytest.approx(
+        2 / np.sqrt(3) * abs(tip["K_II"]) / np.sqrt(2 * np.pi * tip["r0"]), rel=1e-9)

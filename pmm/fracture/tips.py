@@ -60,6 +60,8 @@ SIF_SEGMENT = 0.9
 #: below this radius (in h) the integral loses accuracy (Griffith and 45-degree cracks, h = a/10
 #: to a/2.5: within 1-2 % of the 4 h value from 2.5 h up, 3-11 % low at 1.5-2 h)
 SIF_MIN_RADIUS_H = 2.5
+#: contact points standing for less than this length (in h) do not say whether a tip is closed
+MIN_POINT_WEIGHT = 1e-6
 
 
 @dataclass(frozen=True)
@@ -323,11 +325,16 @@ def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, ti
 
 def tip_is_closed(problem: Problem, tip: Tip, contact) -> bool:
     """Whether the faces touch next to the tip in the converged contact state: the contact
-    point of its crack nearest the tip (within 2 h) is closed."""
+    point of its crack nearest the tip (within 2 h) is closed. Points that stand for next to
+    no length (below MIN_POINT_WEIGHT h: the sliver edges across the crack's strip, a few
+    CRACK_GAP h long, where a crack passes through a grid node) carry no spring to speak of
+    and are left out: their jump is about 0 and they read open (the dry slope's crack passes
+    through the node 0.28 m above its tip: its tip read open, K_I -434 Pa m^0.5, between
+    closed faces)."""
     if contact is None:
         return False
     pts = contact.points
-    sel = np.flatnonzero(pts.crack == tip.crack)
+    sel = np.flatnonzero((pts.crack == tip.crack) & (pts.weight > MIN_POINT_WEIGHT * problem.h))
     if len(sel) == 0:
         return False
     d = np.hypot(*(pts.xy[sel] - tip.point).T)
