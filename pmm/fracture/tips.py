@@ -18,11 +18,12 @@ integral's K_I, K_II and T (with the body force and every face traction, contact
 
 A closed tip (the faces touch next to it, ``tip_is_closed``) has K_I = 0 in both criteria and in
 what is reported: contact keeps the faces from opening, so there is no opening mode. The
-integral's K_I there is no measurement of one: it is the small difference of a domain term
-and the springs' face term, each about the contact stress times sqrt(ring), which cancel
-(on the closed, kinked tips of examples/slope_slanted.toml -96 and +114, -127 and +301, -167
-and -419 kPa m^0.5, leaving +17.5, +173, -587), and its sign follows the fit of the springs'
-tractions (a flat mean had given -45 where the line fit gives +17.5); on the straight friction
+integral's K_I there is no measurement of one: it is the difference of a domain term and the
+springs' face term, each about the contact stress times sqrt(ring), which nearly cancel (on
+the closed, kinked tips of the path examples/slope_slanted.toml took with the integral's K_I,
+events 2-4: -96 and +114, -127 and +301, -167 and -419 kPa m^0.5, leaving +17.5, +173, -587),
+and its sign follows the fit of the springs' tractions (a flat mean had given -45 where the
+line fit gives +17.5); on the straight friction
 crack of BENCHMARKS 12 it is -1.5 % of K_II at h = a/10 and -2.6 % at a/20, the penalty's
 interpenetration and the fit. K_II stays the integral's with the tractions (friction crack:
 within 0.2 % at a/20). The integral's own value is kept as ``K_I_integral``.
