@@ -20,6 +20,7 @@ import shapely
 import tomli_w
 
 from pmm.geometry.narrow import narrowest_feature
+from pmm.selectors import RELATIVE_TOLERANCE  # the selectors' "on the boundary"
 from pmm.selectors import select_segments  # it needs this module's types for type checking only
 
 Point = tuple[float, float]
@@ -862,13 +863,17 @@ def _read_solver(doc: _Table) -> dict[str, str]:
 
 def _read_probes(doc: _Table, polygons: list[shapely.Polygon]) -> tuple[Probe, ...]:
     probes: list[Probe] = []
+    # "on the boundary" as the selectors take it: a point given to round-off, e.g. a vertex of an
+    # arc computed in another order, is on it
+    x0, y0, x1, y1 = shapely.total_bounds(polygons)
+    tol = RELATIVE_TOLERANCE * float(np.hypot(x1 - x0, y1 - y0))
     for t in doc.array_of_tables("probes", _KEYS["probes"]):
         name = t.string("name")
         for j, other in enumerate(probes):
             if other.name == name:
                 raise t.error("name", f"duplicate probe name {json.dumps(name)} (also probes[{j}])")
         point = t.read("point", _REQUIRED, _position)
-        if not any(p.covers(shapely.Point(point)) for p in polygons):
+        if not any(p.distance(shapely.Point(point)) <= tol for p in polygons):
             raise t.error("point", f"the point {list(point)} lies outside every body")
         probes.append(Probe(name=name, point=point))
     return tuple(probes)
