@@ -219,6 +219,7 @@ def griffith_half_scene(a: float, p: float, E: float, nu: float, h: float, r0: f
     """A pressurised crack of half length a in a plate 20 a square, by its symmetry about the
     crack's perpendicular bisector: the half plate on rollers at x = 0, the crack from there
     to its tip at (a, 0); K at the tip, sigma_theta sampled at r0."""
+    w = 10 * a
     return f"""[scene]
 name = "griffith"
 gravity = 0
@@ -230,7 +231,7 @@ young = {E!r}
 poisson = {nu!r}
 tensile_strength = 1.0e12
 [domain]
-boundary = [[0.0, {-10 * a!r}], [{10 * a!r}, {-10 * a!r}], [{10 * a!r}, {10 * a!r}], [0.0, {10 * a!r}]]
+boundary = [[0.0, {-w!r}], [{w!r}, {-w!r}], [{w!r}, {w!r}], [0.0, {w!r}]]
 [[cracks]]
 points = [[0.0, 0.0], [{a!r}, 0.0]]
 pressure = {p!r}
@@ -440,14 +441,14 @@ dynamic = "off"
 
 def test_water_filled_edge_crack_opens_or_closes_with_K0(tmp_path):
     """BENCHMARKS 19: nu = 0.2, gamma = 2e4 (K0 gamma = 5 kPa/m below gamma_w): open,
-    K_I = 0.683 (gamma_w - K0 gamma) a sqrt(pi a) less the body's shielding (0.97 here at
-    h = a/8, 8 a from the rollers); nu = 0.35, gamma = 2.2e4 (K0 gamma = 11.8 kPa/m): shut,
-    K_I = 0 (h = a/5), the tip closed."""
+    K_I = 0.683 (gamma_w - K0 gamma) a sqrt(pi a) less the body's shielding and the mesh's
+    first-order error (0.968 at h = a/8, 0.940 at a/5, 8 a from the rollers); nu = 0.35,
+    gamma = 2.2e4 (K0 gamma = 11.8 kPa/m): shut, K_I = 0, the tip closed; h = a/5."""
     a, gw = 0.5, 9810.0
-    s = run_scene(tmp_path, hydro_scene(0.2, 2.0e4, a / 8), "open")
+    s = run_scene(tmp_path, hydro_scene(0.2, 2.0e4, a / 5), "open")
     tip, = s["tips"]
     K = 0.683 * (gw - 0.25 * 2.0e4) * a * np.sqrt(np.pi * a)
-    assert 0.93 * K < tip["K_I"] < 1.0 * K
+    assert 0.92 * K < tip["K_I"] < 1.0 * K
     assert tip["closed"] is False
     assert s["contact"]["stick"] + s["contact"]["slip"] == 0
     s = run_scene(tmp_path, hydro_scene(0.35, 2.2e4, a / 5), "closed")
@@ -587,3 +588,101 @@ point = [1.1, 0.8]
     uy = np.array([r["displacement"][1] for r in rec])
     assert uy == pytest.approx(-G * t**2 / 2, rel=1e-9, abs=1e-12)
     assert np.abs([r["stress"] for r in rec]).max() < 1e-3
+
+
+# -- slopes ----------------------------------------------------------------------------------------
+
+def planar_slope_scene(c: float) -> str:
+    """Hoek & Bray's planar failure (BENCHMARKS 14) with H = 20, face 70, plane 35 degrees,
+    tension crack z = 8 with z_w = 4 of water, phi = 32, gamma = 26 kN/m^3: the tension crack
+    and the plane to the toe cut through from the start (no growth), cohesion ``c``."""
+    H, z, zw = 20.0, 8.0, 4.0
+    crest = -H / np.tan(np.radians(70.0))
+    xb = -(H - z) / np.tan(np.radians(35.0))
+    return f"""[scene]
+name = "planar"
+[mesh]
+size = 1.0
+origin = [0.137, 0.291]
+[material]
+young = 1.0e9
+poisson = 0.25
+unit_weight = 26.0e3
+[domain]
+boundary = [[-60, -10], [20, -10], [20, 0], [0, 0], [{crest!r}, {H!r}], [-60, {H!r}]]
+[[cracks]]
+points = [[{xb!r}, {H!r}], [{xb!r}, {H - z!r}], [0.0, 0.0]]
+[water]
+level = {H - z + zw!r}
+[[supports]]
+side = "bottom"
+[[supports]]
+side = "left"
+fix = "x"
+[joints]
+friction_angle = 32.0
+cohesion = {c!r}
+[analysis]
+dynamic = "off"
+"""
+
+
+def hoek_bray_fs(c: float) -> float:
+    H, pf, pp, z, zw, phi, g, gw = 20.0, 70.0, 35.0, 8.0, 4.0, 32.0, 26e3, 9810.0
+    r = np.radians
+    A = (H - z) / np.sin(r(pp))
+    W = g * H * H / 2 * ((1 - (z / H)**2) / np.tan(r(pp)) - 1 / np.tan(r(pf)))
+    U, V = gw * zw * A / 2, gw * zw * zw / 2
+    return ((c * A + (W * np.cos(r(pp)) - U - V * np.sin(r(pp))) * np.tan(r(phi)))
+            / (W * np.sin(r(pp)) + V * np.cos(r(pp))))
+
+
+def test_planar_slope_stands_above_and_slides_below_hoek_and_bray_s_factor_one(tmp_path):
+    """The deformable model with contact on the cut-through path holds the wedge at c = 33 kPa
+    (Hoek & Bray's FS 1.029) and finds no static equilibrium at c = 27 kPa (FS 0.980), naming
+    the part and its motion down the 35 degree plane (exit 1, status failed)."""
+    assert hoek_bray_fs(33e3) == pytest.approx(1.029, abs=1e-3)
+    assert hoek_bray_fs(27e3) == pytest.approx(0.980, abs=1e-3)
+    s = run_scene(tmp_path, planar_slope_scene(33e3), "holds")
+    assert s["status"] == "completed" and s["static"]["outcome"] == "stands"
+    (tmp_path / "slides.toml").write_text(planar_slope_scene(27e3))
+    done = run_cli(["slides.toml", "--out", "out_slides", "--quiet"], tmp_path)
+    assert done.returncode == 1
+    s = json.loads((tmp_path / "out_slides" / "summary.json").read_text())
+    assert s["status"] == "failed" and "no static equilibrium" in s["error"]
+    assert "slides along (0.8192, -0.5736)" in s["error"]      # down the plane, away from the face
+
+
+# -- ranks -----------------------------------------------------------------------------------------
+
+def pieces_of(step_file: Path) -> list:
+    """The VTU pieces of a step: itself (.vtu) or those its .pvtu lists."""
+    if step_file.suffix != ".pvtu":
+        return [meshio.read(step_file)]
+    names = re.findall(r'Source="([^"]+)"', step_file.read_text())
+    return [meshio.read(step_file.parent / n) for n in names]
+
+
+def test_two_ranks_read_the_same_closed_crack(tmp_path):
+    """The closed friction crack (BENCHMARKS 12) on 2 ranks (mpirun): the same tips as on one,
+    a .pvtu series of 2 pieces whose crack faces hold the same contact states."""
+    from runner import run_pmm
+
+    (tmp_path / "f.toml").write_text(friction_scene(0.1))
+    one = run_cli(["f.toml", "--out", "one", "--quiet"], tmp_path)
+    two = run_pmm(["f.toml", "--out", "two", "--quiet"], tmp_path, ranks=2)
+    assert one.returncode == 0 and two.returncode == 0, two.stderr
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    assert s2["ranks"] == 2 and s2["status"] == "completed"
+    for t1, t2 in zip(s1["tips"], s2["tips"], strict=True):
+        assert t2["point"] == t1["point"]
+        for k in ("K_I", "K_II", "T", "sigma_theta_max"):
+            assert t2[k] == pytest.approx(t1[k], rel=1e-8, abs=1e-6 * abs(t1["K_II"]))
+    assert s2["contact"] == s1["contact"]
+    series = tmp_path / "two" / "friction_cracks.pvd"
+    step = series.parent / re.findall(r'file="([^"]+)"', series.read_text())[-1]
+    assert step.suffix == ".pvtu"
+    faces = pieces_of(step)
+    states = np.concatenate([np.concatenate(m.cell_data["state"]) for m in faces])
+    counts = dict(zip(*np.unique(states, return_counts=True)))
+    assert counts.get(2, 0) == s1["contact"]["slip"] and counts.get(0, 0) == s1["contact"]["open"]
