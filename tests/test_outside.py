@@ -686,3 +686,60 @@ def test_two_ranks_read_the_same_closed_crack(tmp_path):
     states = np.concatenate([np.concatenate(m.cell_data["state"]) for m in faces])
     counts = dict(zip(*np.unique(states, return_counts=True)))
     assert counts.get(2, 0) == s1["contact"]["slip"] and counts.get(0, 0) == s1["contact"]["open"]
+
+
+def test_newmark_period_elongation_at_a_tenth_of_the_period(tmp_path):
+    """BENCHMARKS 16 on the column of BENCHMARKS 17 (H = 6, rho = 2500) with dt = T1 / 10:
+    the top's period is Newmark's elongated one, (w dt / 2) / atan(w dt / 2) = 1.032 T1, and the
+    energy total does not move after the first step (the start's acceleration, solved with
+    the effective operator, shifts it once: docs/scene.md, [dynamic])."""
+    E, nu, rho, H = 5.0e7, 0.2, 2500.0, 6.0
+    M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
+    T1 = 4 * H / np.sqrt(M / rho)
+    dt = T1 / 10
+    s = run_scene(tmp_path, f"""[scene]
+name = "newmark"
+[mesh]
+size = 0.5
+origin = [0.013, 0.017]
+[material]
+young = {E!r}
+poisson = {nu!r}
+unit_weight = 2.2e4
+density = {rho!r}
+[domain]
+boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {H!r}], [0.0, {H!r}]]
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[supports]]
+side = "bottom"
+[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = {3.05 * T1!r}
+time_step = {dt!r}
+[[probes]]
+name = "top"
+point = [0.5, {H!r}]
+""", "newmark")
+    rec = [r for r in s["probes"]["top"] if r["stage"] == "dynamic"]
+    t = np.array([r["time"] for r in rec])
+    u = np.array([r["displacement"][1] for r in rec])
+    lows = []                                  # the minima, by a parabola through 3 samples
+    for i in range(1, len(u) - 1):
+        if u[i] < u[i - 1] and u[i] <= u[i + 1]:
+            y0, y1, y2 = u[i - 1:i + 2]
+            lows.append(t[i] + dt * (y0 - y2) / (2 * (y0 - 2 * y1 + y2)))
+    assert len(lows) == 3
+    w = 2 * np.pi / T1
+    assert np.diff(lows).mean() / T1 == pytest.approx((w * dt / 2) / np.arctan(w * dt / 2),
+                                                      abs=0.005)
+    total = np.array([e["total"] for e in s["dynamic"]["energy"]])
+    peak = max(e["strain"] for e in s["dynamic"]["energy"])
+    assert len(total) == len(rec)
+    assert np.ptp(total[1:]) < 1e-7 * peak
