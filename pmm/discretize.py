@@ -102,11 +102,11 @@ def _distributed_again(problem: Problem, old: Discretization,
     near the new segments (pmm.parallel.geometry.recut_window); the edges, weak flags and
     ghost-penalty pairs of the window are found again. The ``event`` says what changed in the
     global numbering, for patching the distributed system."""
+    from .parallel.recut import recut_shared, recut_shared_contact
     segments = [np.asarray(s, float) for s in new_segments]
-    if not old.split.contact:       # what the ranks share updated, not built again
-        from .parallel.recut import recut_shared
-        return recut_shared(problem, old, segments)
-    return _distributed_again_full(problem, old, segments)
+    # what the ranks share updated, not built again (with contact, the pieces from afar
+    # gathered again)
+    return (recut_shared_contact if old.split.contact else recut_shared)(problem, old, segments)
 
 
 def _distributed_again_full(problem: Problem, old: Discretization, segments: list[np.ndarray]

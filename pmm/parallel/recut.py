@@ -67,6 +67,90 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     """``rediscretize`` of a discretization shared over the ranks without contact pieces (see
     the module's note). Returns (Discretization, stats), equal to pmm.discretize's full
     windowed re-cut."""
+    disc, stats, _ = _recut_run(problem, old, segments)
+    return disc, stats
+
+
+def recut_shared_contact(problem, old, segments: list[np.ndarray]):
+    """``rediscretize`` of a shared discretization whose tables hold the pieces contact needs
+    from afar (pmm.parallel.geometry.with_contact_pieces): the window's run is re-cut and what
+    the ranks share updated as without contact (``recut_shared``, on the old table's run and
+    its edges); the pieces from afar are then gathered again (O(crack length) pieces) and
+    only their edges found, those of the run carried over. Returns (Discretization, stats),
+    equal to pmm.discretize's full windowed re-cut with contact."""
+    from ..discretize import Event, boundary_tolerance
+    from ..fem.edges import Edges, clip_to_segments, crack_faces
+    from ..fem.ghost import ghost_pairs
+    from .geometry import table_ids, with_contact_pieces
+
+    disc, stats, window_star = _recut_run(problem, _old_run(old), segments)
+    split = disc.split
+    cracks = [c.points for c in problem.cracks]
+    if not (cracks or len(problem.bodies) > 1):
+        return disc, stats
+    face = (np.flatnonzero(disc.pieces.cut) if len(problem.bodies) > 1
+            else np.unique(disc.faces.piece))
+    pieces, covers, big = with_contact_pieces(disc.grid, disc.pieces, disc.covers, split, face)
+    n_below = big.owned_range[0] - split.owned_range[0]
+    n_run = len(disc.pieces)
+    # the edges: the run's carried over (shifted), those of the pieces from afar found
+    afar = np.concatenate([np.arange(n_below), np.arange(n_below + n_run, len(pieces))])
+    afar = afar[pieces.cut[afar]]
+    piece, xy = pieces.edges(only_cut=True, of=afar)
+    edges = Edges(piece, xy)
+    edges = edges.subset(edges.length > 0)
+    tol = boundary_tolerance(problem)
+
+    def joined(run_edges: Edges, found: Edges) -> Edges:
+        lo = found.piece < n_below
+        return Edges.concat([found.subset(lo), Edges(run_edges.piece + n_below, run_edges.xy),
+                             found.subset(~lo)])
+
+    supports = [joined(e, clip_to_segments(edges, pieces.body, d.segments, tol))
+                for d, e in zip(problem.dirichlet, disc.supports)]
+    loads = [joined(e, clip_to_segments(edges, pieces.body, n.segments, tol))
+             for n, e in zip(problem.neumann, disc.loads)]
+    found, found_crack = crack_faces(edges, cracks, problem.h)
+    lo = found.piece < n_below
+    faces = joined(disc.faces, found)
+    face_crack = np.concatenate([found_crack[lo], disc.face_crack, found_crack[~lo]])
+    star = table_ids(pieces, split.window_pieces, window_star)
+    event = Event(replace(disc.event.covers, star=star), disc.event.edges_kept)
+    ghost = ghost_pairs(disc.grid, pieces, covers, disc.weak_cover)
+    return replace(disc, pieces=pieces, covers=covers,
+                   material=problem.body_material[pieces.body], supports=supports, loads=loads,
+                   faces=faces, face_crack=face_crack, event=event, ghost=ghost,
+                   split=big), stats
+
+
+def _old_run(old):
+    """A shared discretization with contact's pieces from afar restricted to its window's run
+    of known pieces (edges and covers too), its Split holding the window's own table again:
+    what the re-cut without contact takes."""
+    from ..fem.edges import Edges
+    split = old.split
+    if split.rest is None:
+        return old
+    a, b = split.rest.start, split.rest.start + split.rest.n
+
+    def on_run(e):
+        sel = (e.piece >= a) & (e.piece < b)
+        return Edges(e.piece[sel] - a, e.xy[sel]), sel
+
+    faces, in_run = on_run(old.faces)
+    wp, wc = split.window_table()
+    p0, p1 = split.owned_range
+    return replace(old, pieces=piece_range(old.pieces, a, b),
+                   covers=Covers(piece_covers=old.covers.piece_covers[a:b], node=old.covers.node),
+                   material=old.material[a:b], supports=[on_run(e)[0] for e in old.supports],
+                   loads=[on_run(e)[0] for e in old.loads], faces=faces,
+                   face_crack=old.face_crack[in_run],
+                   split=replace(split, owned_range=(p0 - a, p1 - a), window_pieces=wp,
+                                 window_covers=wc, rest=None))
+
+
+def _recut_run(problem, old, segments: list[np.ndarray]):
+    """recut_shared, also returning the star of the event in the window's own table."""
     from ..discretize import Discretization, Event, spliced_edges
     from ..fem.ghost import ghost_pairs
     from .geometry import _parts
@@ -153,4 +237,4 @@ def recut_shared(problem, old, segments: list[np.ndarray]):
     event = Event(CoverChange(old_to_new, refound, star[in_t] - t0), kept)
     ghost = ghost_pairs(grid, table, covers, weak)
     return Discretization(grid, table, covers, problem.body_material[table.body], supports,
-                          loads, faces, face_crack, event, ghost, weak, new_split), stats
+                          loads, faces, face_crack, event, ghost, weak, new_split), stats, star
