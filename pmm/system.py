@@ -10,8 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .discretize import Discretization
-from .fem.edges import Edges
+from .discretize import Discretization, boundary_tolerance
+from .fem.edges import Edges, point_segment_distance
 from .fem.elasticity import body_force, piece_stiffness
 from .fem.supports import FIX_PROJECTOR, nitsche_matrices, nitsche_rhs
 from .fem.tractions import edge_load, pressure_load, water_face_loads
@@ -66,14 +66,19 @@ def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarr
             fs.append(nitsche_rhs(grid, pieces.tri, pieces.area, e, P, De, d.value))
             fp.append(e.piece)
 
+    held = [(_owned(edges, mask), FIX_PROJECTOR[d.fix])
+            for d, edges in zip(problem.dirichlet, disc.supports)]
     for n, edges in zip(problem.neumann, disc.loads):
         e = _owned(edges, mask)
         if n.traction is not None:
             t = np.asarray(n.traction, float)
-            fs.append(edge_load(grid, pieces.tri, e, lambda x, t=t: np.broadcast_to(t, x.shape)))
+            load = lambda x, t=t: np.broadcast_to(t, x.shape)      # noqa: E731
         else:
             p = float(n.pressure)
-            fs.append(pressure_load(grid, pieces.tri, e, lambda x, p=p: np.full(len(x), p)))
+            normal = e.normal
+            load = lambda x, p=p, nrm=normal: -p * nrm              # noqa: E731
+        free = _free_of_supports(e, held, boundary_tolerance(problem))
+        fs.append(edge_load(grid, pieces.tri, e, lambda x, f=load, g=free: g(x, f(x))))
         fp.append(e.piece)
 
     if face_loads:
@@ -88,6 +93,37 @@ def static_contributions(problem: Problem, disc: Discretization, owned: np.ndarr
     return Contributions(np.concatenate(kp), K,
                          np.concatenate(fp) if fp else np.zeros(0, np.int64),
                          np.concatenate(fs) if fs else np.zeros((0, 6)))
+
+
+def _free_of_supports(loaded: Edges, held: list[tuple[Edges, np.ndarray]], tol: float):
+    """The part of a boundary load that a support does not take: at a point of a loaded edge
+    that also lies on a supported edge of the same piece, the held components (P) of the
+    traction go into the support's reaction, as with a strong support, and only (I - P) t
+    loads the body. Nitsche's weak support would otherwise be pushed off its value by t / beta.
+    Returns ``free(x, t)`` for the loaded edges' points x (m, 2) and tractions t (m, 2)."""
+    pairs = []
+    for edges, P in held:
+        if len(edges.piece) == 0 or len(loaded.piece) == 0:
+            continue
+        order = np.argsort(edges.piece, kind="stable")
+        lo = np.searchsorted(edges.piece[order], loaded.piece, "left")
+        hi = np.searchsorted(edges.piece[order], loaded.piece, "right")
+        count = hi - lo
+        if not count.any():
+            continue
+        i = np.repeat(np.arange(len(loaded.piece)), count)      # loaded edge
+        j = order[np.repeat(lo, count) + np.arange(count.sum()) - np.repeat(np.cumsum(count) - count, count)]
+        pairs.append((i, edges.xy[j], P))
+    if not pairs:
+        return lambda x, t: t
+
+    def free(x: np.ndarray, t: np.ndarray) -> np.ndarray:
+        keep = np.broadcast_to(np.eye(2), (len(x), 2, 2)).copy()
+        for i, seg, P in pairs:
+            on = point_segment_distance(x[i], seg[:, 0], seg[:, 1]) <= tol
+            keep[i[on]] = keep[i[on]] @ (np.eye(2) - P)
+        return np.einsum("mij,mj->mi", keep, t)
+    return free
 
 
 def crack_face_loads(problem: Problem, disc: Discretization, mask: np.ndarray):
