@@ -64,10 +64,22 @@ def new_segment(problem: Problem, state: TipState, length: float) -> Event:
     if near[0] < reach:
         target = np.asarray(shapely.get_coordinates(
             shapely.shortest_line(p_end, near[1]))[1], float)
+        target = _first_crossing(start, target, obstacles, length)
         v = target - start
         return Event(tip.crack, start, target, float(np.arctan2(v[1], v[0])), True, state,
                      extended=True)
     return Event(tip.crack, start, end, float(angle), False, state)
+
+
+def _first_crossing(start: np.ndarray, target: np.ndarray, obstacles: list,
+                    length: float) -> np.ndarray:
+    """Where the straight run from ``start`` to ``target`` first meets a boundary or a crack:
+    a run to the nearest point of the boundary can leave the body on the way (past a corner,
+    through a face near the toe) and must end where it does."""
+    run = shapely.LineString([start, target])
+    hits = [h for o in obstacles for h in _points(run.intersection(o))]
+    far = [h for h in hits if np.hypot(*(h - start)) > 1e-9 * length]
+    return min(far, key=lambda h: np.hypot(*(h - start))) if far else target
 
 
 def _obstacles(problem: Problem, tip) -> list:
