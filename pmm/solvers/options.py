@@ -9,6 +9,7 @@ are named, as -options_left does.
 from __future__ import annotations
 
 import ctypes
+from contextlib import contextmanager
 
 import numpy as np
 from petsc4py import PETSc
@@ -203,6 +204,34 @@ GAMG_DEFAULTS = {"mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi
 #: GAMG rebuilds its levels unless -pc_gamg_reuse_interpolation is given, which then keeps
 #: them). On 2 ranks the set-up keeps 0.37x the memory per rank (docs/scaling.md)
 GAMG_PRODUCTS = {"mat_product_clear": "1"}
+
+
+#: ... and, when the matrix is distributed (MPIAIJ, more than one rank), its P^T A P formed all
+#: at once, without the intermediate A P of the rank's rows that PETSc's default forms: on 2
+#: ranks GAMG's set-up then grows the resident size per rank by 0.66x as much (1.6M pieces:
+#: the run's peak 0.89x), at about 2.3x the set-up's CPU time (docs/scaling.md). Only while a
+#: distributed system is set up (``distributed_products``): PETSc's serial P^T A P has no such
+#: algorithm and refuses the option, and a process may solve on one rank too (COMM_SELF)
+GAMG_DISTRIBUTED_PRODUCTS = {"matptap_via": "allatonce"}
+
+
+@contextmanager
+def distributed_products(ksp: PETSc.KSP):
+    """Within (the KSP's set-up): GAMG_DISTRIBUTED_PRODUCTS in the options database where
+    nothing set them, when ``ksp`` (options set) runs GAMG on more than one rank; then the
+    database as before."""
+    opts = PETSc.Options()
+    added = []
+    if ksp.getComm().getSize() > 1 and ksp.getPC().getType() == PETSc.PC.Type.GAMG:
+        for key, value in GAMG_DISTRIBUTED_PRODUCTS.items():
+            if not opts.hasName(key):
+                opts.setValue(key, value)
+                added.append(key)
+    try:
+        yield
+    finally:
+        for key in added:
+            opts.delValue(key)
 
 
 def choose_default_solver(n_unknowns: int, scene_solver: dict[str, str],

@@ -17,6 +17,7 @@ from ..parallel.layout import Layout
 from ..parallel.petsc import element_dofs
 from ..problem import Problem
 from ..static_assembly import Assembly, assemble_static
+from .options import distributed_products
 
 
 class SolverError(RuntimeError):
@@ -158,16 +159,20 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     t1 = time.perf_counter()
 
     A_s = _pinned(A, modes, V, scale, layout) if V.shape[1] else A
+    if not V.shape[1]:
+        modes = None        # only free motions need it after the solve: not alive beside GAMG
     ksp = PETSc.KSP().create(comm=comm)
     ksp.setOperators(A_s)
     ksp.setFromOptions()
     x = A.createVecRight()
-    r = b.duplicate()
+    r = None                # made after the solve: one vector less beside GAMG's set-up
     warnings: list[str] = []
     driven: list[str] = []
     driven_u = None
     try:
-        ksp.solve(b, x)
+        with distributed_products(ksp):
+            ksp.solve(b, x)
+        r = b.duplicate()
         reason = ksp.getConvergedReason()
         iterations = ksp.getIterationNumber()
         bnorm = b.norm()
@@ -208,7 +213,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
         all_u = gather_everywhere(x) if gather_all else None
     finally:
         for obj in (ksp, x, r):
-            obj.destroy()
+            if obj is not None:
+                obj.destroy()
         if A_s is not A:
             A_s.destroy()
         if extra is not None:
