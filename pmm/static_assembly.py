@@ -135,6 +135,8 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout))
     t3 = time.perf_counter()
     b = dist.vector(A, rhs)     # the sums kept for the next event
+    if comm.size > 1:           # ... on one rank: on more, the owned rows keep their assembled
+        dist.rhs = None         # right-hand side (``dist.rows.rhs``), which the event patches
     t4 = time.perf_counter()
     return Assembly(layout, dist, A, b, {"layout": t1 - t0, "contributions": t2 - t1,
                                          "matrix": t3 - t2, "vector": t4 - t3, "reused": False},

@@ -57,7 +57,8 @@ class Split:
     window_pieces: Pieces | None = None   # the whole window's table (outer halo strips too)
     window_covers: Covers | None = None   # and its covers (local numbering), for a re-cut
     # (or, when the rank's table is a copy of the window's run with pieces from afar around
-    # it, the rest of the window only: ``window_table`` makes the two again from it)
+    # it, the rest of the window only: ``window_table`` makes the two again from it; neither
+    # in a scene of one body without cracks, where nothing re-cuts or gathers pieces)
     rest: WindowRest | None = None
     contact: bool = False        # the pieces contact needs from anywhere are added
     change: object | None = None  # after a re-cut: the covers' CoverChange, global ids (its
@@ -172,7 +173,12 @@ def distributed_geometry(grid: Grid, bodies: list[shapely.Polygon], comm,
     rows = split_rows(grid, bodies, comm.size)
     win = window(grid, int(rows[comm.rank]), int(rows[comm.rank + 1]), HALO)
     pieces = build_pieces(grid, bodies, list(cracks), strips=(win.s0, win.s1))
-    return _shared(grid, comm, win, pieces, build_covers(grid, pieces))
+    pieces, covers, split = _shared(grid, comm, win, pieces, build_covers(grid, pieces))
+    if not len(cracks) and len(bodies) == 1:
+        # nothing re-cuts the window (no crack) and contact gathers no pieces (one body): its
+        # covers in local numbering (a second piece_covers, 8 B a cover slot) are not kept
+        split = replace(split, window_pieces=None, window_covers=None)
+    return pieces, covers, split
 
 
 def recut_window(grid: Grid, split: Split, bodies: list[shapely.Polygon],
