@@ -39,7 +39,9 @@ def test_all_at_once_products_change_nothing_in_the_solve():
     default = _solve(problem, disc, PETSc.COMM_WORLD, None)
     for key in GAMG_DISTRIBUTED_PRODUCTS:
         assert not opts.hasName(key)            # only while the distributed set-up runs
-    petsc = _solve(problem, disc, PETSc.COMM_WORLD, "nonscalable")   # PETSc's default here
+    # PETSc's default on several ranks ("nonscalable" is refused by the serial product)
+    petsc = _solve(problem, disc, PETSc.COMM_WORLD,
+                   "nonscalable" if PETSc.COMM_WORLD.getSize() > 1 else "scalable")
     serial = _solve(problem, disc, PETSc.COMM_SELF, None)   # the option would fail there
     assert default.iterations == petsc.iterations <= 50
     assert max(default.iterations, serial.iterations) <= 1.3 * min(default.iterations,
