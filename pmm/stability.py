@@ -59,10 +59,20 @@ class Safety:
     weight: float               # N/m
     water_force: float          # N/m, magnitude of the resultant water force on the surface
     theta_deg: float | None     # Spencer's interslice angle
+    #: rigid block: the path segments whose contact forces hold the block at the reported F
+    #: (at FS_CAP when it is held at any strength), each {"from", "to" (m), "normal",
+    #: "shear" (N/m)}: the equilibrium of least total normal force (one of many)
+    seat: tuple[dict, ...] = ()
+    #: rigid block: about the exit (the path's last vertex, the foot the block would topple
+    #: about) the moment turning the mass out of the slope over the one turning it back
+    #: (weight and water, N m/m): below 1 the loads press the block back into its seat
+    overturning: float | None = None
 
     def record(self) -> dict:
         return {"factor": self.factor, "method": self.method, "weight": self.weight,
-                "water_force": self.water_force, "theta_deg": self.theta_deg}
+                "water_force": self.water_force, "theta_deg": self.theta_deg,
+                **({"seat": list(self.seat), "overturning": self.overturning}
+                   if self.method == "rigid block" else {})}
 
 
 def polygon_area_centroid(ring: np.ndarray) -> tuple[float, np.ndarray]:
@@ -234,13 +244,16 @@ def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesio
     eye = np.eye(m)
     bounds = [(0, None)] * m + [(None, None)] * m
 
-    def holds(F: float) -> bool:
+    def solve(F: float, least: bool = False):
         # |T| <= (c + N tan phi) / F as two rows: T - N tan phi / F <= c / F and -T - ... <= c / F
         A_ub = np.vstack([np.hstack([-np.diag(tp) / F, eye]), np.hstack([-np.diag(tp) / F, -eye])])
         b_ub = np.concatenate([c, c]) / F
-        r = linprog(np.zeros(2 * m), A_ub=A_ub / ref, b_ub=b_ub / ref, A_eq=A_eq / scale,
-                    b_eq=b_eq / scale[:, 0], bounds=bounds, method="highs")
-        return r.status == 0
+        cost = np.concatenate([np.ones(m), np.zeros(m)]) if least else np.zeros(2 * m)
+        return linprog(cost, A_ub=A_ub / ref, b_ub=b_ub / ref, A_eq=A_eq / scale,
+                       b_eq=b_eq / scale[:, 0], bounds=bounds, method="highs")
+
+    def holds(F: float) -> bool:
+        return solve(F).status == 0
 
     lo, hi = 1.0 / FS_CAP, FS_CAP
     if m == 0 or not holds(lo):
@@ -252,7 +265,28 @@ def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesio
             mid = np.sqrt(lo * hi)
             lo, hi = (mid, hi) if holds(mid) else (lo, mid)
         factor = float(np.sqrt(lo * hi))
-    return Safety(factor, "rigid block", float(W), water_total, None)
+    seat: tuple[dict, ...] = ()
+    if factor > 0:
+        r = solve(FS_CAP if factor >= FS_CAP else lo, least=True)
+        if r.status == 0:
+            k = len(seg)
+            N, T = r.x[:k] + r.x[k:m], r.x[m:m + k] + r.x[m + k:]
+            seat = tuple({"from": surface[i].tolist(), "to": surface[i + 1].tolist(),
+                          "normal": float(N[j]), "shear": float(T[j])}
+                         for j, i in enumerate(seg) if N[j] > 1e-3 * ref or abs(T[j]) > 1e-3 * ref)
+    return Safety(factor, "rigid block", float(W), water_total, None, seat,
+                  _overturning(surface[-1], W, centroid, water, at))
+
+
+def _overturning(foot: np.ndarray, W: float, centroid: np.ndarray, water: np.ndarray,
+                 at: np.ndarray) -> float | None:
+    """About ``foot`` the clockwise moment (turning a mass that moves towards +x out of the
+    slope) of the weight and the water forces over their counter-clockwise one."""
+    r = np.vstack([at, centroid[None]]) - foot
+    f = np.vstack([water, [[0.0, -W]]])
+    moment = r[:, 0] * f[:, 1] - r[:, 1] * f[:, 0]
+    back = float(moment[moment > 0].sum())
+    return float(np.sum(-moment[moment < 0]) / back) if back > 0 else None
 
 
 def _lower_boundary(ring: np.ndarray, x: np.ndarray) -> np.ndarray:

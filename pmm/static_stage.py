@@ -282,6 +282,9 @@ class StaticStage:
             reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
             if safety.factor >= FS_CAP:
                 reason += ": the path holds the block in its seat at any strength"
+                if safety.overturning is not None:
+                    reason += (f" (about its foot the loads' moment out of the slope is "
+                               f"{safety.overturning:.2f} of their moment back into it)")
             logger.info("static stage: the separated mass weighs %.4g kN/m; its factor of "
                         "safety on the crack path is %.3f (%s; water force %.4g kN/m)",
                         safety.weight / 1e3, safety.factor, safety.method,
@@ -532,7 +535,10 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     if not results:
         return None
     safety = min(results, key=lambda r: r.factor)
-    return safety, {**safety.record(), "interlocked": turns_back(path * mirror)}
+    record = safety.record()
+    for part in record.get("seat", []):         # back from the mirrored frame
+        part["from"], part["to"] = ((np.asarray(part[k]) * mirror).tolist() for k in ("from", "to"))
+    return safety, {**record, "interlocked": turns_back(path * mirror)}
 
 
 def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,
