@@ -285,6 +285,14 @@ class StaticStage:
                 if safety.overturning is not None:
                     reason += (f" (about its foot the loads' moment out of the slope is "
                                f"{safety.overturning:.2f} of their moment back into it)")
+                if self.dynamic_start and self.dynamic_start.get("unstable_events"):
+                    message = ("static stage: the separated mass is held as a rigid block at any "
+                               "strength, but the dynamic stage starts from the equilibrium "
+                               "before the cut, in which the ligament the unstable events cut "
+                               "still carried it: on the cut geometry the mass starts out of "
+                               "balance, and its motion begins as that release")
+                    logger.warning(message)
+                    self.summary.warn(message)
             logger.info("static stage: the separated mass weighs %.4g kN/m; its factor of "
                         "safety on the crack path is %.3f (%s; water force %.4g kN/m)",
                         safety.weight / 1e3, safety.factor, safety.method,
