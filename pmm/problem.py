@@ -85,6 +85,14 @@ def body_polygon(boundary, holes=()) -> shapely.Polygon:
     return shapely.orient_polygons(shapely.Polygon(boundary, list(holes)))
 
 
+def imposed(displacement) -> Field | None:
+    """The field of a support's imposed displacement: None for zero (nothing to integrate)."""
+    g = np.asarray(displacement, float)
+    if not np.any(g):
+        return None
+    return lambda x: np.broadcast_to(g, x.shape)
+
+
 def problem_from_scene(scene) -> Problem:
     """Map a validated Scene onto a Problem (gravity becomes unit weight along -y)."""
     names = list(scene.materials)
@@ -95,7 +103,8 @@ def problem_from_scene(scene) -> Problem:
     body_material = np.array([names.index(b.material) for b in scene.bodies])
     cracks = [CrackData(np.asarray(c.points, float), c.pressure,
                         c.water and scene.water is not None, c.grow) for c in scene.cracks]
-    dirichlet = [Dirichlet(select_segments(scene, s.selector), s.fix) for s in scene.supports]
+    dirichlet = [Dirichlet(select_segments(scene, s.selector), s.fix, imposed(s.displacement))
+                 for s in scene.supports]
     neumann = [Neumann(select_segments(scene, ld.selector),
                        tuple(ld.traction) if ld.traction is not None else None, ld.pressure)
                for ld in scene.loads]

@@ -108,6 +108,7 @@ class Selector:
 class Support:
     selector: Selector
     fix: str  # "x" | "y" | "xy"
+    displacement: Point = (0.0, 0.0)  # m, the imposed value of the fixed components
 
 
 @dataclass(frozen=True)
@@ -214,7 +215,7 @@ _KEYS = {
     "bodies": ("name", "material", "boundary", "holes"),
     "cracks": ("points", "grow", "water", "pressure"),
     "water": ("level", "unit_weight", "start_level", "increments", "exit"),
-    "supports": ("side", "segment", "body", "fix"),
+    "supports": ("side", "segment", "body", "fix", "displacement"),
     "loads": ("side", "segment", "body", "traction", "pressure"),
     "fracture": ("method", "r0", "growth_length", "max_events"),
     "joints": ("friction_angle", "cohesion", "tensile_strength"),
@@ -730,7 +731,14 @@ def _read_selector(t: _Table, bodies: tuple[Body, ...]) -> Selector:
 
 
 def _read_support(t: _Table, bodies: tuple[Body, ...]) -> Support:
-    return Support(selector=_read_selector(t, bodies), fix=t.string("fix", "xy", FIXES))
+    selector = _read_selector(t, bodies)
+    fix = t.string("fix", "xy", FIXES)
+    displacement = tuple(float(v) for v in t.point("displacement", (0.0, 0.0)))
+    for axis, value in zip("xy", displacement):
+        if value != 0.0 and axis not in fix:
+            raise t.error("displacement", f"the {axis} component is {value:g} m but fix = "
+                          f"\"{fix}\" leaves {axis} free: a free component takes no value (use 0)")
+    return Support(selector=selector, fix=fix, displacement=displacement)
 
 
 def _read_load(t: _Table, bodies: tuple[Body, ...]) -> Load:
@@ -1017,7 +1025,8 @@ def scene_document(scene: Scene) -> dict[str, Any]:
                                       "increments": w.increments if w.start_level is not None
                                       else None, "exit": w.exit})
     if scene.supports:
-        doc["supports"] = [{**_selector_table(s.selector), "fix": s.fix} for s in scene.supports]
+        doc["supports"] = [{**_selector_table(s.selector), "fix": s.fix,
+                            "displacement": list(s.displacement)} for s in scene.supports]
     if scene.loads:
         doc["loads"] = [{**_selector_table(l.selector),
                          **_without_none({"traction": l.traction and list(l.traction),
