@@ -512,3 +512,58 @@ def priest_slope():
     surface, = split_at_level(np.array([mouth, bottom, toe]), level)
     return (np.array([toe, crest, mouth, bottom]), surface,
             crack_then_drain(surface, 2, level, P["gamma_w"]))
+
+
+# -- crack paths ---------------------------------------------------------------------------------
+
+#: BENCHMARKS 9's plate with two holes and two edge cracks (Bittencourt et al. 1996): 20 x 10,
+#: holes r = 2 at (3, 7) and (17, 3), cracks of length 1 from (0, 2.85) and (20, 7.15), the
+#: bottom fixed, the top displaced, MTS steps of da = 1; point-symmetric about (10, 5)
+TWO_HOLES = dict(W=20.0, Hp=10.0, r=2.0, holes=((3.0, 7.0), (17.0, 3.0)), a=1.0,
+                 mouths=((0.0, 2.85), (20.0, 7.15)), da=1.0, E=2.0e11, nu=0.3, d=1.0e-3,
+                 strength=1.0e6, hole_sides=48)
+
+
+def plate_two_holes_scene(h: float, method: str = "interaction_integral",
+                          max_events: int = 50) -> str:
+    """The two-holes plate as a scene (TOML text) on a generic grid origin: the grid is not
+    point-symmetric about the centre, so the paths' asymmetry is the discretization's."""
+    P = TWO_HOLES
+    t = np.linspace(0.0, 2 * np.pi, P["hole_sides"], endpoint=False)
+    rings = [np.stack([cx + P["r"] * np.cos(t), cy + P["r"] * np.sin(t)], 1)
+             for cx, cy in P["holes"]]
+    (x0, y0), (x1, y1) = P["mouths"]
+    ox, oy = generic_origin(h)
+    return f"""
+[scene]
+name = "plate_two_holes"
+plane = "stress"
+gravity = 0.0
+[mesh]
+size = {h!r}
+origin = [{ox!r}, {oy!r}]
+[material]
+young = {P["E"]!r}
+poisson = {P["nu"]!r}
+tensile_strength = {P["strength"]!r}
+[domain]
+boundary = [[0, 0], [{P["W"]!r}, 0], [{P["W"]!r}, {P["Hp"]!r}], [0, {P["Hp"]!r}]]
+holes = [[{_xy(rings[0])}], [{_xy(rings[1])}]]
+[[cracks]]
+points = [[{x0!r}, {y0!r}], [{x0 + P["a"]!r}, {y0!r}]]
+[[cracks]]
+points = [[{x1!r}, {y1!r}], [{x1 - P["a"]!r}, {y1!r}]]
+[[supports]]
+side = "bottom"
+[[supports]]
+side = "top"
+displacement = [0.0, {P["d"]!r}]
+[fracture]
+method = "{method}"
+growth_length = {P["da"]!r}
+max_events = {max_events}
+[contact]
+max_iterations = 150
+[analysis]
+dynamic = "off"
+"""

@@ -22,7 +22,7 @@ import numpy as np
 
 from . import builders as B
 from . import exact
-from .solve import Moved, Solved, run_dynamic, solve, solve_contact
+from .solve import Moved, Solved, run_dynamic, run_scene, solve, solve_contact
 
 
 @dataclass(frozen=True)
@@ -248,6 +248,28 @@ C, K, L, T, G = B.COLUMN, B.KIRSCH, B.LAME, B.TIMOSHENKO, B.GRIFFITH
 H_, F = B.HYDRO, B.FRICTION
 
 
+#: growth steps per crack of the two-holes benchmark: both tips still inside the plate, past
+#: each other (x = 12 and 8) and short of the holes ahead, where the paths skim the holes and
+#: whether one ends in its hole or runs past turns on a few hundredths of a metre
+TWO_HOLES_STEPS = 12
+
+
+def two_holes_asymmetry(h: float) -> float:
+    """The Hausdorff distance (m) between the left crack's path and the point reflection of the
+    right one's about the plate centre after TWO_HOLES_STEPS steps each (BENCHMARKS 9; 0 by the
+    problem's symmetry), on a grid that is not point-symmetric."""
+    import shapely
+
+    P = B.TWO_HOLES
+    summary, _, _ = run_scene(B.plate_two_holes_scene(h, max_events=2 * TWO_HOLES_STEPS))
+    left, right = (np.array(c["points"]) for c in summary["cracks"])
+    if summary["status"] != "completed" or len(left) != len(right):
+        return float("inf")
+    centre = 0.5 * np.array([P["W"], P["Hp"]])
+    return float(shapely.LineString(left).hausdorff_distance(
+        shapely.LineString(2 * centre - right)))
+
+
 def _fem(name: str):
     def run(h: float) -> float:
         from . import fem_p1
@@ -399,4 +421,16 @@ BENCHMARKS: list[Benchmark] = [
               resolution="dt", duration=ENERGY_PERIODS * _COLUMN_T,
               note="error = the drift itself; it is the first step's (the start's regularized "
                    "acceleration, see DynamicSolver.initial_acceleration), constant after it"),
+    # -- crack paths
+    Benchmark("plate with two holes, path symmetry", "Hausdorff distance between the left "
+              f"crack's path and the point reflection of the right one's after "
+              f"{TWO_HOLES_STEPS} steps (m)", 0.0,
+              "BENCHMARKS 9: Bittencourt et al. 1996, 20 x 10 plate, holes r = 2 at (3, 7) and "
+              "(17, 3), edge cracks of 1 from (0, 2.85) and (20, 7.15), top displaced, da = 1: "
+              "point-symmetric about (10, 5)",
+              full=(0.5, 0.25, 0.125), quick=(0.5, 0.25), measure=two_holes_asymmetry,
+              note=f"error = the asymmetry itself after {TWO_HOLES_STEPS} steps per crack, on a "
+                   "grid not point-symmetric about the centre (on a point-symmetric one, "
+                   "examples/plate_two_holes.toml, the whole paths agree within 2e-5 m); "
+                   "interaction integral"),
 ]

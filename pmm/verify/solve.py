@@ -137,6 +137,13 @@ class Moved:
 def run_dynamic(scene_text: str) -> Moved:
     """Run a scene (TOML text) through pmm's stages on one rank, in this process, its outputs in
     a temporary directory; its wall time in ``seconds``."""
+    summary, history, seconds = run_scene(scene_text, probes=True)
+    return Moved(history, summary["dynamic"]["energy"], summary, seconds)
+
+
+def run_scene(scene_text: str, probes: bool = False):
+    """(summary, probe history or None, wall seconds) of a scene (TOML text) run through pmm's
+    stages on one rank, in this process, its outputs in a temporary directory."""
     import json
     import logging
     import tempfile
@@ -153,6 +160,7 @@ def run_dynamic(scene_text: str) -> Moved:
     scene = parse_scene(tomllib.loads(scene_text), "<verify>")
     level = logger.level
     logger.setLevel(logging.WARNING)
+    history = None
     try:
         with tempfile.TemporaryDirectory(prefix="pmm-verify-") as tmp:
             out = Path(tmp) / "out"
@@ -160,7 +168,8 @@ def run_dynamic(scene_text: str) -> Moved:
             run(scene, out, MPI.COMM_SELF)
             seconds = time.perf_counter() - t0
             summary = json.loads((out / "summary.json").read_text())
-            history = np.loadtxt(out / "probes.csv", delimiter=",", skiprows=1, ndmin=2)
+            if probes:
+                history = np.loadtxt(out / "probes.csv", delimiter=",", skiprows=1, ndmin=2)
     finally:
         logger.setLevel(level)
-    return Moved(history, summary["dynamic"]["energy"], summary, seconds)
+    return summary, history, seconds
