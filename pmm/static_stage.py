@@ -29,7 +29,7 @@ from petsc4py import PETSc
 
 from .contact.iteration import ContactResult, contact_points, couplings, scene_law, solve_with_contact
 from .discretize import Discretization, discretize, rediscretize
-from .fracture.growth import Event, apply_events, new_segment, wrap_degrees
+from .fracture.growth import Event, apply_events, step_events, wrap_degrees
 from .fracture.tips import (SIF_MIN_RADIUS_H, SIF_SEGMENT, TipState, crack_length, evaluate_tips,
                             last_segment_length)
 from .io import Summary
@@ -467,8 +467,7 @@ class StaticStage:
             logger.warning("static stage: max_events = %d reached with tips still growing",
                            self.fracture.max_events)
             return []
-        return [new_segment(self.problem, st, self.fracture.growth_length)
-                for st in growing][:room]
+        return step_events(self.problem, growing[:room], self.fracture.growth_length)
 
     @phase("events")
     def _grow(self, new: list[Event]) -> list[np.ndarray]:

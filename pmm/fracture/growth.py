@@ -4,7 +4,9 @@ boundary or another crack (the crack then runs out there and that end is no long
 A segment that would end closer than max(length / 2, h) to a boundary or another crack is
 extended to meet it (along its direction if it reaches there, else straight to the nearest
 point): a ligament thinner than that cannot be resolved by the mesh, and leaving it would keep
-the body from separating."""
+the body from separating. Tips that grow in the same step see each other's new segments: two
+that cross (or overlap, head on) are both cut back to where they meet, so the cracks join there
+and neither runs on through the other."""
 
 from __future__ import annotations
 
@@ -68,6 +70,27 @@ def new_segment(problem: Problem, state: TipState, length: float) -> Event:
         return Event(tip.crack, start, target, float(np.arctan2(v[1], v[0])), True, state,
                      extended=True)
     return Event(tip.crack, start, end, float(angle), False, state)
+
+
+def step_events(problem: Problem, states: list[TipState], length: float) -> list[Event]:
+    """The events of one step: each growing tip's new segment (``new_segment``), and those that
+    cross one another cut back to their meeting point (the nearest to its start on each)."""
+    events = [new_segment(problem, st, length) for st in states]
+    ends = [ev.end for ev in events]
+    for i in range(len(events)):
+        for j in range(i + 1, len(events)):
+            a = shapely.LineString([events[i].start, ends[i]])
+            b = shapely.LineString([events[j].start, ends[j]])
+            meet = a.intersection(b)
+            if meet.is_empty:
+                continue
+            x = np.asarray(shapely.get_coordinates(
+                meet if meet.geom_type == "Point" else meet.centroid)[0], float)
+            for k in (i, j):
+                if np.hypot(*(x - events[k].start)) > 1e-9 * length:
+                    ends[k] = x
+    return [ev if ev.end is end else replace(ev, end=end, clipped=True)
+            for ev, end in zip(events, ends)]
 
 
 def _obstacles(problem: Problem, tip) -> list:
