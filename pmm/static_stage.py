@@ -28,6 +28,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .contact.iteration import ContactResult, contact_points, couplings, scene_law, solve_with_contact
+from .contact.warm import carried_states
 from .discretize import Discretization, discretize, rediscretize
 from .fracture.growth import Event, apply_events, step_events, wrap_degrees
 from .fracture.tips import (SIF_MIN_RADIUS_H, SIF_SEGMENT, TipState, crack_length, evaluate_tips,
@@ -366,11 +367,15 @@ class StaticStage:
         self.timings["assemble"] += time.perf_counter() - t0
         contact = None
         if self.law is not None:
+            before = self.last[1] if self.last is not None else None
+            start = (carried_states(before.points, before.state, before.slip_sign, points,
+                                    problem.h) if before is not None else None)
             contact = phase("contact")(solve_with_contact)(
                 problem, disc, world, self.law, self.scene.contact.max_iterations,
                 log=lambda it, changed, n: logger.info(
                     "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
-                    n["stick"], n["slip"], changed), assembly=self.bulk, points=points)
+                    n["stick"], n["slip"], changed), assembly=self.bulk, points=points,
+                start=start)
             sol, times = contact.solution, contact.timings
         else:
             sol = solve_static(problem, disc, world, gather_all=self.fracture is not None,

@@ -78,26 +78,30 @@ def couplings(points: ContactPoints, disc: Discretization) -> tuple[np.ndarray, 
 
 def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointLaw,
                        max_iterations: int, log=None, assembly=None,
-                       points: ContactPoints | None = None) -> ContactResult:
+                       points: ContactPoints | None = None, start=None) -> ContactResult:
     """Static solve with contact on the crack faces and body interfaces, to a settled state.
 
     ``assembly``: the bulk system without face loads (built with the points' couplings), kept
-    by the caller; else built here. ``points``: the contact points, if already found."""
+    by the caller; else built here. ``points``: the contact points, if already found.
+    ``start``: the (state, slip sign) to start from (pmm.contact.warm), else all closed."""
     points = contact_points(problem, disc) if points is None else points
     own = assembly is None
     if own:
         assembly = assemble_static(problem, disc, comm, face_loads=False,
                                    couplings=couplings(points, disc))
     try:
-        return _iterate(problem, disc, comm, law, max_iterations, log, assembly, points)
+        return _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, start)
     finally:
         if own:
             assembly.destroy()
 
 
-def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points) -> ContactResult:
+def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
+             start=None) -> ContactResult:
     state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
     sign = np.zeros(len(points))
+    if start is not None:
+        state, sign = np.array(start[0], dtype=np.int8), np.array(start[1], float)
     pressure = face_pressure(problem, points)
     history = []
     solved: dict[bytes, int] = {}      # the contact states solved, and the iteration
