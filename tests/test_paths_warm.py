@@ -1,5 +1,6 @@
 """pmm.contact.warm: a contact point that the last solve had too (same place, normal, crack)
-starts the open-close iteration in the state it settled in; any other starts closed."""
+starts the open-close iteration in the state it settled in; a new one as the nearest old point
+of its crack; one on a crack that had none (or between bodies) closed."""
 
 from __future__ import annotations
 
@@ -23,9 +24,13 @@ def test_states_carry_over_to_the_same_points_only():
     old = points([[0.0, 0.0], [1.0, 0.0], [2.0, 0.0]], [[0, 1], [0, 1], [0, 1]], [0, 0, 1])
     state = np.array([OPEN, SLIP, OPEN], dtype=np.int8)
     sign = np.array([0.0, -1.0, 0.0])
-    new = points([[2.0, 0.0], [1.0, 1e-12], [0.0, 0.0], [0.0, 0.0], [3.0, 0.0], [1.0, 0.0]],
-                 [[0, 1], [0, 1], [0, -1], [0, 1], [0, 1], [0, 1]], [1, 0, 0, 1, 1, 0])
+    new = points([[2.0, 0.0], [1.0, 1e-12], [0.1, 0.0], [0.0, 0.0], [3.0, 0.0], [1.0, 0.0],
+                  [0.5, 0.5], [0.5, 0.5]],
+                 [[0, 1], [0, 1], [0, -1], [0, 1], [0, 1], [0, 1], [0, 1], [0, 1]],
+                 [1, 0, 0, 1, 1, 0, 2, -1])
     got, got_sign = carried_states(old, state, sign, new, h)
-    # same point; same within round-off; opposite normal; other crack; new place; same point
-    assert got.tolist() == [OPEN, SLIP, STICK, STICK, STICK, SLIP]
-    assert got_sign.tolist() == [0.0, -1.0, 0.0, 0.0, 0.0, -1.0]
+    # same point; same within round-off; new, nearest of crack 0 is (0, 0); new, nearest of
+    # crack 1 is (2, 0) (crack 0's (0, 0) does not count); new on crack 1; same point; a crack
+    # with no old point; between bodies
+    assert got.tolist() == [OPEN, SLIP, OPEN, OPEN, OPEN, SLIP, STICK, STICK]
+    assert got_sign.tolist() == [0.0, -1.0, 0.0, 0.0, 0.0, -1.0, 0.0, 0.0]
