@@ -60,3 +60,20 @@ def test_head_on_cracks_meet_and_stop_where_they_meet(tmp_path):
     last = [e for e in summary["events"] if e["step"] == 3]
     assert len(last) == 2 and all(e["reached"] == "boundary or crack" for e in last)
     assert summary["static"]["separated"] and summary["static"]["held_parts"] == 1
+
+
+def test_where_two_new_segments_meet():
+    """Crossing: at the crossing; along each other (within round-off of one line, as when each
+    ran out to the other's tip): the middle of the overlap; a T or apart: nowhere."""
+    from pmm.fracture.growth import _meeting_point
+
+    p = np.array
+    tol = 1e-9
+    assert np.allclose(_meeting_point(p([4, 2.0]), p([6, 2.0]), p([6, 2.0]), p([4, 2 + 1e-13]),
+                                      tol), [5.0, 2.0])
+    assert np.allclose(_meeting_point(p([4, 2.0]), p([5.5, 2.0]), p([6, 2.0]), p([4.5, 2.0]),
+                                      tol), [5.0, 2.0])
+    assert np.allclose(_meeting_point(p([0, 0.0]), p([2, 2.0]), p([0, 2.0]), p([2, 0.0]), tol),
+                       [1.0, 1.0])
+    assert _meeting_point(p([0, 0.0]), p([1, 1.0]), p([0, 2.0]), p([2, 0.0]), tol) is None
+    assert _meeting_point(p([0, 0.0]), p([1, 0.0]), p([0, 1.0]), p([1, 1.0]), tol) is None

@@ -74,23 +74,39 @@ def new_segment(problem: Problem, state: TipState, length: float) -> Event:
 
 def step_events(problem: Problem, states: list[TipState], length: float) -> list[Event]:
     """The events of one step: each growing tip's new segment (``new_segment``), and those that
-    cross one another cut back to their meeting point (the nearest to its start on each)."""
+    meet one another cut back to where they meet: two that cross, at the crossing; two that run
+    along each other (head on, within round-off of one line), at the middle of their overlap
+    (the mean of the ends that lie on the other segment)."""
     events = [new_segment(problem, st, length) for st in states]
     ends = [ev.end for ev in events]
+    tol = 1e-9 * max(length, problem.h)
     for i in range(len(events)):
         for j in range(i + 1, len(events)):
-            a = shapely.LineString([events[i].start, ends[i]])
-            b = shapely.LineString([events[j].start, ends[j]])
-            meet = a.intersection(b)
-            if meet.is_empty:
+            meet = _meeting_point(events[i].start, ends[i], events[j].start, ends[j], tol)
+            if meet is None:
                 continue
-            x = np.asarray(shapely.get_coordinates(
-                meet if meet.geom_type == "Point" else meet.centroid)[0], float)
             for k in (i, j):
-                if np.hypot(*(x - events[k].start)) > 1e-9 * length:
-                    ends[k] = x
+                if np.hypot(*(meet - events[k].start)) > tol:
+                    ends[k] = meet
     return [ev if ev.end is end else replace(ev, end=end, clipped=True)
             for ev, end in zip(events, ends)]
+
+
+def _meeting_point(a0, a1, b0, b1, tol: float) -> np.ndarray | None:
+    """Where two new segments meet: their crossing, or the middle of their overlap when they
+    run along each other; None when they do not meet, or one only ends on the other (it has
+    stopped there already)."""
+    a, b = shapely.LineString([a0, a1]), shapely.LineString([b0, b1])
+    if a.distance(b) > tol:
+        return None
+    ends = [p for p, other in ((a0, b), (a1, b), (b0, a), (b1, a))
+            if other.distance(shapely.Point(p)) <= tol]
+    if len(ends) >= 2:                  # along each other (or touching end to end)
+        return np.mean(ends, axis=0)
+    if len(ends) == 1:                  # a T: one ends on the other, which runs on
+        return None
+    x = a.intersection(b)               # a crossing inside both
+    return np.asarray(shapely.get_coordinates(x)[0], float)
 
 
 def _obstacles(problem: Problem, tip) -> list:
