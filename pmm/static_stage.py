@@ -28,8 +28,9 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .contact.iteration import ContactResult, contact_points, couplings, scene_law, solve_with_contact
+from .contact.warm import carried_states
 from .discretize import Discretization, discretize, rediscretize
-from .fracture.growth import Event, apply_events, new_segment, wrap_degrees
+from .fracture.growth import Event, apply_events, step_events, wrap_degrees
 from .fracture.tips import (SIF_MIN_RADIUS_H, SIF_SEGMENT, TipState, crack_length, evaluate_tips,
                             last_segment_length)
 from .io import Summary
@@ -377,11 +378,15 @@ class StaticStage:
         self.timings["assemble"] += time.perf_counter() - t0
         contact = None
         if self.law is not None:
+            before = self.last[1] if self.last is not None else None
+            start = (carried_states(before.points, before.state, before.slip_sign, points,
+                                    problem.h) if before is not None else None)
             contact = phase("contact")(solve_with_contact)(
                 problem, disc, world, self.law, self.scene.contact.max_iterations,
                 log=lambda it, changed, n: logger.info(
                     "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
-                    n["stick"], n["slip"], changed), assembly=self.bulk, points=points)
+                    n["stick"], n["slip"], changed), assembly=self.bulk, points=points,
+                start=start)
             sol, times = contact.solution, contact.timings
         else:
             sol = solve_static(problem, disc, world, gather_all=self.fracture is not None,
@@ -478,8 +483,7 @@ class StaticStage:
             logger.warning("static stage: max_events = %d reached with tips still growing",
                            self.fracture.max_events)
             return []
-        return [new_segment(self.problem, st, self.fracture.growth_length)
-                for st in growing][:room]
+        return step_events(self.problem, growing[:room], self.fracture.growth_length)
 
     @phase("events")
     def _grow(self, new: list[Event]) -> list[np.ndarray]:

@@ -4,7 +4,9 @@ boundary or another crack (the crack then runs out there and that end is no long
 A segment that would end closer than max(length / 2, h) to a boundary or another crack is
 extended to meet it (along its direction if it reaches there, else straight to the nearest
 point): a ligament thinner than that cannot be resolved by the mesh, and leaving it would keep
-the body from separating."""
+the body from separating. Tips that grow in the same step see each other's new segments: two
+that cross (or overlap, head on) are both cut back to where they meet, so the cracks join there
+and neither runs on through the other."""
 
 from __future__ import annotations
 
@@ -80,6 +82,43 @@ def _first_crossing(start: np.ndarray, target: np.ndarray, obstacles: list,
     hits = [h for o in obstacles for h in _points(run.intersection(o))]
     far = [h for h in hits if np.hypot(*(h - start)) > 1e-9 * length]
     return min(far, key=lambda h: np.hypot(*(h - start))) if far else target
+
+
+def step_events(problem: Problem, states: list[TipState], length: float) -> list[Event]:
+    """The events of one step: each growing tip's new segment (``new_segment``), and those that
+    meet one another cut back to where they meet: two that cross, at the crossing; two that run
+    along each other (head on, within round-off of one line), at the middle of their overlap
+    (the mean of the ends that lie on the other segment)."""
+    events = [new_segment(problem, st, length) for st in states]
+    ends = [ev.end for ev in events]
+    tol = 1e-9 * max(length, problem.h)
+    for i in range(len(events)):
+        for j in range(i + 1, len(events)):
+            meet = _meeting_point(events[i].start, ends[i], events[j].start, ends[j], tol)
+            if meet is None:
+                continue
+            for k in (i, j):
+                if np.hypot(*(meet - events[k].start)) > tol:
+                    ends[k] = meet
+    return [ev if ev.end is end else replace(ev, end=end, clipped=True)
+            for ev, end in zip(events, ends)]
+
+
+def _meeting_point(a0, a1, b0, b1, tol: float) -> np.ndarray | None:
+    """Where two new segments meet: their crossing, or the middle of their overlap when they
+    run along each other; None when they do not meet, or one only ends on the other (it has
+    stopped there already)."""
+    a, b = shapely.LineString([a0, a1]), shapely.LineString([b0, b1])
+    if a.distance(b) > tol:
+        return None
+    ends = [p for p, other in ((a0, b), (a1, b), (b0, a), (b1, a))
+            if other.distance(shapely.Point(p)) <= tol]
+    if len(ends) >= 2:                  # along each other (or touching end to end)
+        return np.mean(ends, axis=0)
+    if len(ends) == 1:                  # a T: one ends on the other, which runs on
+        return None
+    x = a.intersection(b)               # a crossing inside both
+    return np.asarray(shapely.get_coordinates(x)[0], float)
 
 
 def _obstacles(problem: Problem, tip) -> list:
