@@ -171,10 +171,13 @@ def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray
     part is one plane of one strength, else the rigid block), "rigid" or "spencer". ``inset``
     (m): the rigid block's contact points sit this far in from each segment's ends (at most a
     quarter of the segment), so that its contact forces cannot balance the block on a single
-    path vertex (a knife edge no deformable ground holds)."""
+    path vertex (a knife edge no deformable ground holds). Path segments shorter than
+    ``inset`` are merged into their neighbours first (``without_short_segments``)."""
     mass, surface = np.asarray(mass, float), np.asarray(surface, float)
     cohesion = np.broadcast_to(np.asarray(cohesion, float), (len(surface) - 1,))
     tan_phi = np.broadcast_to(np.asarray(tan_phi, float), (len(surface) - 1,))
+    surface, cohesion, tan_phi, pressure = without_short_segments(
+        surface, cohesion, tan_phi, np.asarray(pressure, float), inset)
     area, centroid = polygon_area_centroid(mass)
     W = unit_weight * area
     normal, force, at, length = _segment_water(surface, np.asarray(pressure, float))
@@ -195,6 +198,29 @@ def factor_of_safety(mass: np.ndarray, surface: np.ndarray, cohesion: np.ndarray
                             tan_phi, water_total, inset)
     return _spencer(mass, surface, W, centroid, water, at, steep, cohesion, tan_phi,
                     np.asarray(pressure, float), unit_weight, slices, water_total)
+
+
+def without_short_segments(surface: np.ndarray, cohesion: np.ndarray, tan_phi: np.ndarray,
+                           pressure: np.ndarray, shortest: float):
+    """The path with every segment shorter than ``shortest`` merged into a neighbour: the
+    vertex between them goes (at the path's ends, the inner one, so the path still starts and
+    ends where it did), and the merged segment keeps the longer one's strength. A facet of a
+    few centimetres where a growth step met the face is below the mesh's resolution, yet a
+    near-flat one would be a seat that carries any force in the rigid block (a block on a 35
+    degree plane with a 3 cm step at its toe read 1.73 against Hoek & Bray's 0.88)."""
+    pts, c, t, p = surface, np.array(cohesion), np.array(tan_phi), pressure
+    while len(pts) > 2 and shortest > 0:
+        L = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+        k = int(np.argmin(L))
+        if L[k] >= shortest:
+            break
+        # drop vertex v, joining segments v - 1 and v
+        v = k if k == len(L) - 1 else k + 1
+        keep = v - 1 if L[v - 1] >= L[v] else v        # the segment whose strength stays
+        c[v - 1], t[v - 1] = c[keep], t[keep]
+        pts, p = np.delete(pts, v, axis=0), np.delete(p, v)
+        c, t = np.delete(c, v), np.delete(t, v)
+    return pts, c, t, p
 
 
 def _planar(W, water, slide, normal, length, cohesion, tan_phi, direction, water_total) -> Safety:
