@@ -144,7 +144,10 @@ def test_block_slides_down_incline(tmp_path, phi, exact):
     assert h[-1, 0] == pytest.approx(1.0)
     assert slide(h)[-1] == pytest.approx(sliding(phi), rel=0.03)
     assert s["contact"]["slip"] > 0
-    assert len(s["dynamic"]["energy"]) == 3
+    # records at steps 0, 25, 50 and, when a step was cut on the way (phi = 10: one
+    # open-close cycle at t = 0.78 s), at the last step
+    assert len(s["dynamic"]["energy"]) in (3, 4)
+    assert s["dynamic"]["energy"][-1]["time"] == pytest.approx(1.0)
 
 
 def test_block_stays_on_incline_above_friction_angle(tmp_path):

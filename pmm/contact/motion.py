@@ -3,7 +3,8 @@ pmm.contact.search, Mohr-Coulomb open / stick / slip (pmm.contact.law's springs 
 
 The unknown of a step is the increment du. A pair has the current normal gap g0_n (from the
 search) and a shear offset g0_t (the tangential displacement its shear spring has taken since
-it stuck, carried from step to step while it sticks; at the friction limit when it slips), so
+it stuck, carried from step to step while it sticks; at the friction limit when it slips;
+at the start, the tangential jump of the start displacement), so
 that in the step g_n = g0_n + Gn du and g_t = g0_t + Gt du, with G the jump operator u_b - u_a
 of pmm.contact.points. A closed pair carries sigma_n = -k_n g_n; a sticking one also
 tau = -k_s g_t; a slipping one tau = -s (c + tan(phi) sigma_n), s the slip direction.
@@ -92,29 +93,52 @@ class MovingContact:
         b = self.bnd
         pairs = find_pairs(b, U, self.pc, reach)
         s, e = pairs.sample, pairs.edge
+        pa, pb = b.piece[s], b.edge_piece[e]
+        Xb = b.edge_X[e, 0] + pairs.t[:, None] * (b.edge_X[e, 1] - b.edge_X[e, 0])
+        phi_b = barycentric(self.disc.grid.triangle_xy(self.disc.pieces.tri[pb]), Xb)
+        # both faces of a contact are sampled, each against the other's edges: each pair
+        # stands for half of its point's length, so the interface has the springs k_n, k_s
+        pts = ContactPoints(pairs.x, pa, pb, b.phi[s], phi_b, pairs.normal, 0.5 * b.weight[s],
+                            b.edge_crack[b.edge[s]])
+        G = pts.jump_operator()
+        Gn = np.einsum("mak,ma->mk", G, pts.normal)
+        Gt = np.einsum("mak,ma->mk", G, pts.tangent)
+        covers = np.concatenate([self.pc[pa], self.pc[pb]], axis=1)
         if self.strong is None:       # the joints that touch at the start keep their strength
             self.strong = np.zeros(len(b), dtype=bool)
             self.strong[s[pairs.gap <= REACH_MIN * self.h]] = True
+            self._carry_start(U, s, e, pairs.gap, Gt, covers)
         same = self.partner[s] == b.edge_part[e]
         state = np.where(same, self.state[s], OPEN).astype(np.int8)
         state[(state == OPEN) & (pairs.gap <= 0)] = STICK
         g0t = np.where(same & (state != OPEN), self.g_t[s], 0.0)
         sign = np.where(same, self.sign[s], 0.0)
-        pa, pb = b.piece[s], b.edge_piece[e]
-        Xb = b.edge_X[e, 0] + pairs.t[:, None] * (b.edge_X[e, 1] - b.edge_X[e, 0])
-        phi_b = barycentric(self.disc.grid.triangle_xy(self.disc.pieces.tri[pb]), Xb)
-        pts = ContactPoints(pairs.x, pa, pb, b.phi[s], phi_b, pairs.normal, b.weight[s],
-                            b.edge_crack[b.edge[s]])
-        G = pts.jump_operator()
-        Gn = np.einsum("mak,ma->mk", G, pts.normal)
-        Gt = np.einsum("mak,ma->mk", G, pts.tangent)
         coh = np.where(self.strong[s], self.law.cohesion, 0.0)
         ten = np.where(self.strong[s], self.law.tensile, 0.0)
         m = len(s)
         tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
-        self.active = _Active(pairs, pts, np.concatenate([self.pc[pa], self.pc[pb]], axis=1),
-                              Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten, state, sign,
-                              pairs.gap.copy(), g0t.copy(), np.zeros(m))
+        self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
+                              state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
+
+    def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
+                     Gt: np.ndarray, covers: np.ndarray) -> None:
+        """The pairs that touch at the start (gap <= 0) stick, each shear spring stretched by
+        the tangential jump of the start displacement u0 (Gt u0 = t . (X_point - X_foot):
+        how far the faces slid on each other since the reference configuration), which is
+        the offset a static solve's shear spring has at u0. So a static equilibrium starts
+        with the shear its springs carried (a point stretched beyond c + sigma_n tan(phi)
+        slips at that limit, as it did in the static solve); from rest at u = 0 the offsets
+        are 0."""
+        touch = gap <= 0
+        g_t = np.einsum("mk,mk->m", Gt, U[covers].reshape(-1, 12))
+        b, law = self.bnd, self.law
+        tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
+        limit = law.cohesion + np.maximum(-law.k_n * gap, 0.0) * tan
+        slip = touch & (np.abs(law.k_s * g_t) > limit)      # beyond the limit: slipping at it
+        self.state[s[touch]] = np.where(slip, SLIP, STICK)[touch]
+        self.sign[s[slip]] = np.sign(g_t[slip])
+        self.partner[s[touch]] = b.edge_part[e[touch]]
+        self.g_t[s[touch]] = np.where(slip, np.sign(g_t) * limit / law.k_s, g_t)[touch]
 
     def reset_step(self) -> None:
         """The step is taken again (smaller dt): the next search starts from the accepted states."""
