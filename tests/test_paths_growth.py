@@ -73,6 +73,10 @@ def test_where_two_new_segments_meet():
                                       tol), [5.0, 2.0])
     assert np.allclose(_meeting_point(p([4, 2.0]), p([5.5, 2.0]), p([6, 2.0]), p([4.5, 2.0]),
                                       tol), [5.0, 2.0])
+    # one run-out ends a hair (beyond tol) short of the other's start: still the middle (it
+    # read 5.333, the mean of the three ends found, in a two-rank run)
+    assert np.allclose(_meeting_point(p([4, 2.0]), p([6, 2.0]), p([6, 2.0]), p([4 + 1e-7, 2.0]),
+                                      tol), [5.0, 2.0], atol=1e-6)
     assert np.allclose(_meeting_point(p([0, 0.0]), p([2, 2.0]), p([0, 2.0]), p([2, 0.0]), tol),
                        [1.0, 1.0])
     assert _meeting_point(p([0, 0.0]), p([1, 1.0]), p([0, 2.0]), p([2, 0.0]), tol) is None

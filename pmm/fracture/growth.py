@@ -114,11 +114,30 @@ def _meeting_point(a0, a1, b0, b1, tol: float) -> np.ndarray | None:
     ends = [p for p, other in ((a0, b), (a1, b), (b0, a), (b1, a))
             if other.distance(shapely.Point(p)) <= tol]
     if len(ends) >= 2:                  # along each other (or touching end to end)
+        if _on_one_line(a0, a1, b0, b1, tol):
+            return _middle_of_overlap(a0, a1, b0, b1, tol)
         return np.mean(ends, axis=0)
     if len(ends) == 1:                  # a T: one ends on the other, which runs on
         return None
     x = a.intersection(b)               # a crossing inside both
     return np.asarray(shapely.get_coordinates(x)[0], float)
+
+
+def _on_one_line(a0, a1, b0, b1, tol: float) -> bool:
+    """Both ends of b within ``tol`` of the line through a."""
+    u = (a1 - a0) / np.hypot(*(a1 - a0))
+    return all(abs(u[0] * (q - a0)[1] - u[1] * (q - a0)[0]) <= tol for q in (b0, b1))
+
+
+def _middle_of_overlap(a0, a1, b0, b1, tol: float) -> np.ndarray:
+    """The middle of the overlap of two segments along one line, from the ends' positions along
+    a: the mean of the ends found on the other would lose an end that round-off puts just
+    beyond ``tol`` (two head-on run-outs, one ending a hair short of the other's start)."""
+    length = float(np.hypot(*(a1 - a0)))
+    u = (a1 - a0) / length
+    tb = sorted((float((b0 - a0) @ u), float((b1 - a0) @ u)))
+    lo, hi = max(0.0, tb[0]), min(length, tb[1])
+    return a0 + u * (0.5 * (lo + hi)) if hi >= lo - tol else 0.5 * (a1 + b1)
 
 
 def _obstacles(problem: Problem, tip) -> list:
