@@ -104,10 +104,11 @@ class MovingContact:
         Gn = np.einsum("mak,ma->mk", G, pts.normal)
         Gt = np.einsum("mak,ma->mk", G, pts.tangent)
         covers = np.concatenate([self.pc[pa], self.pc[pb]], axis=1)
+        tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
         if self.strong is None:       # the joints that touch at the start keep their strength
             self.strong = np.zeros(len(b), dtype=bool)
             self.strong[s[pairs.gap <= REACH_MIN * self.h]] = True
-            self._carry_start(U, s, e, pairs.gap, Gt, covers)
+            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan)
         same = self.partner[s] == b.edge_part[e]
         state = np.where(same, self.state[s], OPEN).astype(np.int8)
         state[(state == OPEN) & (pairs.gap <= 0)] = STICK
@@ -116,12 +117,11 @@ class MovingContact:
         coh = np.where(self.strong[s], self.law.cohesion, 0.0)
         ten = np.where(self.strong[s], self.law.tensile, 0.0)
         m = len(s)
-        tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
                               state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
-                     Gt: np.ndarray, covers: np.ndarray) -> None:
+                     Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray) -> None:
         """The pairs that touch at the start (gap <= 0) stick, each shear spring stretched by
         the tangential jump of the start displacement u0 (Gt u0 = t . (X_point - X_foot):
         how far the faces slid on each other since the reference configuration), which is
@@ -132,7 +132,6 @@ class MovingContact:
         touch = gap <= 0
         g_t = np.einsum("mk,mk->m", Gt, U[covers].reshape(-1, 12))
         b, law = self.bnd, self.law
-        tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
         limit = law.cohesion + np.maximum(-law.k_n * gap, 0.0) * tan
         slip = touch & (np.abs(law.k_s * g_t) > limit)      # beyond the limit: slipping at it
         self.state[s[touch]] = np.where(slip, SLIP, STICK)[touch]
