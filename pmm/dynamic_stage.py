@@ -57,6 +57,7 @@ from .problem import Problem
 from .profiling import phase
 from .scene import Scene
 from .solvers.dynamic import DynamicSolver, dynamic_options
+from .solvers.dynamic_start import dynamic_start
 from .solvers.static import SolverError, StaticSolution
 from .static_stage import record_probes
 
@@ -137,6 +138,7 @@ class DynamicStage:
         self.points = MaterialPoints(disc, self.contact)
         self.jumps: list[tuple[float, float]] = []      # (dt, move) of the cuts in a row
         if resume is None:
+            self.u = dynamic_start(self)        # a static equilibrium settled in this model
             self.a = self.solver.initial_acceleration(self._start_force(),
                                                       1.0 / (self.beta * self.cfg.time_step ** 2))
         self.timings["assemble"] += time.perf_counter() - t0

@@ -58,7 +58,14 @@ def corotated(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
     (m, 6) the positions of its triangle's nodes (x0, y0, x1, ...)."""
     theta = rotations(grid, tri, piece_u, grad)
     c, s = np.cos(theta), np.sin(theta)
+    X = _local(X)
     return theta, _turn(c, s, X + piece_u, inverse=True) - X
+
+
+def _local(X: np.ndarray) -> np.ndarray:
+    """Node positions (m, 6) relative to each piece's first node: R^T X0 - X0 is a translation,
+    which K_P does not see, so u' is the same, without the round-off of far coordinates."""
+    return X - np.tile(X[:, :2], 3)
 
 
 def node_positions(grid: Grid, nodes: np.ndarray) -> np.ndarray:
@@ -90,3 +97,44 @@ def internal_correction(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.
     f = _turn(np.cos(theta), np.sin(theta), kup) - ku
     e = 0.5 * ((up * kup).sum(1) - (piece_u * ku).sum(1))
     return f, e
+
+
+def correction_tangent(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
+                       Ke: np.ndarray, grad: tuple[np.ndarray, np.ndarray] | None = None
+                       ) -> np.ndarray:
+    """d(R K_P u' - K_P u)/du (m, 6, 6): the tangent of ``internal_correction``, the turned
+    stiffness R K_P R^T - K_P plus the stress's turn, R (J K_P u' - K_P J u') (x) d theta/du
+    (J the quarter turn of each node's vector; K_P J X = 0, a rigid turn has no strain).
+    The second term is what makes a compressed column lean further (P-delta): the linear
+    theory and the turned stiffness alone have none of it."""
+    dx, dy = gradients(grid, tri) if grad is None else grad
+    ux, uy = piece_u[:, 0::2], piece_u[:, 1::2]
+    f11 = 1.0 + (ux * dx).sum(1)
+    f12 = (ux * dy).sum(1)
+    f21 = (uy * dx).sum(1)
+    f22 = 1.0 + (uy * dy).sum(1)
+    num, den = f21 - f12, f11 + f22
+    theta = np.arctan2(num, den)
+    c, s = np.cos(theta), np.sin(theta)
+    X = _local(X)
+    up = _turn(c, s, X + piece_u, inverse=True) - X
+    m = len(theta)
+    T = np.zeros((m, 6, 6))
+    for k in range(3):                  # R per node (3 blocks; not a loop over pieces)
+        T[:, 2 * k, 2 * k], T[:, 2 * k, 2 * k + 1] = c, -s
+        T[:, 2 * k + 1, 2 * k], T[:, 2 * k + 1, 2 * k + 1] = s, c
+    turned = np.einsum("mij,mjk,mlk->mil", T, Ke, T) - Ke
+    kup = np.matmul(Ke, up[:, :, None])[:, :, 0]
+    a = _turn(c, s, _quarter(kup) - np.matmul(Ke, _quarter(up)[:, :, None])[:, :, 0])
+    q = num * num + den * den
+    b = np.empty((m, 6))
+    b[:, 0::2] = (-den[:, None] * dy - num[:, None] * dx) / q[:, None]
+    b[:, 1::2] = (den[:, None] * dx - num[:, None] * dy) / q[:, None]
+    return turned + a[:, :, None] * b[:, None, :]
+
+
+def _quarter(v: np.ndarray) -> np.ndarray:
+    """J v: each node's vector of (m, 6) turned by a quarter (x, y) -> (-y, x)."""
+    out = np.empty_like(v)
+    out[:, 0::2], out[:, 1::2] = -v[:, 1::2], v[:, 0::2]
+    return out
