@@ -7,7 +7,8 @@ u'_k = R^T (X_k + u_k) - X_k (X_k the triangle's nodes), so that eps' = B u' is 
 rigid motion, however large the rotation; the stress is D B u' turned back by R, and the
 piece's internal force is R K_P u' (K_P = A_P B^T D B). For R = I all of this is the linear
 theory; the difference from it, ``internal_correction``, is what the dynamic stage adds to
-K u. The strain energy is 1/2 u'^T K_P u'.
+K u, and ``correction_tangent`` its derivative (for Newton on the dynamic model's static
+problem, pmm.solvers.dynamic_start). The strain energy is 1/2 u'^T K_P u'.
 
 This is the total (path-independent) form of "accumulate the stress increments and rotate the
 accumulated stress with the piece": for a linear elastic piece both give the same stress for
@@ -64,7 +65,9 @@ def corotated(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
 
 def _local(X: np.ndarray) -> np.ndarray:
     """Node positions (m, 6) relative to each piece's first node: R^T X0 - X0 is a translation,
-    which K_P does not see, so u' is the same, without the round-off of far coordinates."""
+    which K_P does not see, so u' is the same, its round-off that of the piece's size and not
+    of its distance from the origin (a 10 m cantilever settles to 2e-11 of its weight instead
+    of stalling at 4e-10)."""
     return X - np.tile(X[:, :2], 3)
 
 
