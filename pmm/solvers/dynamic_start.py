@@ -1,25 +1,30 @@
 """The dynamic stage's start: an equilibrium of the dynamic model itself.
 
 The static stage is linear: its strain of a piece turned by theta holds a spurious -theta^2/2
-(a linearized rotation stretches), and its contact is judged on the reference geometry. The
-dynamic stage co-rotates each piece's strain (pmm.fem.rotation) and finds its contact pairs at
-the current positions. So a static equilibrium whose pieces have turned, or whose faces have
-slid, is out of balance in the dynamic model's terms: started from it, a body that the static
-stage holds moves (the slanted slope's block, turned 0.028 rad: crest 0.427 -> 0.477 m in
-0.5 s, +54 kPa at the crest from the rotation correction alone).
+(a linearized rotation stretches), its compressed pieces do not lean further as they turn
+(no P-delta), and its contact is judged on the reference geometry. The dynamic stage
+co-rotates each piece's strain (pmm.fem.rotation) and finds its contact pairs at the current
+positions. So a static equilibrium whose pieces have turned, or whose faces have slid, is out
+of balance in the dynamic model's terms, and a body the static stage holds can move when the
+dynamic stage starts from it.
 
 ``settle`` solves the dynamic model's static problem from the static state u0 (what a time
-step solves, without the mass term): pseudo-steps, each one the open-close iteration and the
-rotation correction's fixed point with the contact pairs found at the current positions,
+step solves, without the mass term) by Newton: pseudo-steps, each one search of the contact
+pairs at the current positions and the open-close iteration with Newton on the rotation
+correction g inside it (its exact tangent K_g = dg/du, pmm.fem.rotation.correction_tangent,
+in the place of the stage's turned stiffness),
 
-    (K + K_turn + C) du = f - K u - g(u + du) + K_turn du + f_C(du),
+    (K + K_g(u + du) + C) du_new = f - K u - g(u + du) + K_g(u + du) du + f_C,
 
-until the out-of-balance force f - K u - g(u) + f_C(u) is below ``RTOL`` of the loads. A tiny
-mass term (``REGULARIZE`` of the step's) keeps the operator regular along a free motion that
-no load drives (a body on rollers); it vanishes with du, so it does not change the answer.
-When the iteration does not settle (no equilibrium of the dynamic model near u0: a body the
-linear stage held tips or slides once its turn is counted), the stage starts from u0 as
-before, with a warning: then the motion is the dynamic model's verdict.
+until the out-of-balance force f - K u - g(u) + f_C(u) is below ``RTOL`` of the loads
+(2-norms). A tiny mass term (``REGULARIZE`` of the first step's) keeps the operator regular
+along a free motion that no load drives (a body on rollers); it vanishes with du. When the
+iteration does not settle within ``MAX_MOVE`` h of u0 (no equilibrium of the dynamic model
+near the static one: a body the linear stage holds is not held once its turn is counted), the
+stage starts from u0 as before, with a warning: the motion is then the dynamic model's
+verdict. (The block examples/slope_slanted.toml cuts off, held by the static solve of the cut
+geometry leaning 0.028 rad on a 1.3 m lip: Newton walks away, 0.39, 0.74, 1.07, 1.49, 2.1 m,
+and in time the block topples, its kinetic energy doubling about every 0.3 s.)
 
 Only a start that is a solved static equilibrium is settled (the last solve of a stage that
 ended standing): a state carried onto a cut geometry is out of balance by design (what the cut
