@@ -12,7 +12,7 @@ import math
 import os
 import re
 import tomllib
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Callable, Iterable
 
 import numpy as np
@@ -78,6 +78,7 @@ class Crack:
     grow: bool
     water: bool
     pressure: float
+    joints: Joints | None = None  # the crack's own joint law; None: the scene's [joints]
 
 
 @dataclass(frozen=True)
@@ -132,6 +133,14 @@ class Joints:
     friction_angle: float
     cohesion: float
     tensile_strength: float
+
+
+@dataclass(frozen=True)
+class Interface:
+    """The joint law between two named bodies (instead of [joints] there)."""
+
+    bodies: tuple[str, str]
+    joints: Joints
 
 
 @dataclass(frozen=True)
@@ -194,6 +203,7 @@ class Scene:
     output: Output
     solver: dict[str, str]
     probes: tuple[Probe, ...]
+    interfaces: tuple[Interface, ...] = ()   # joint laws between named bodies
 
     __hash__ = None  # type: ignore[assignment]  # holds dicts
 
@@ -204,7 +214,7 @@ class Scene:
 
 SECTIONS = (
     "scene", "mesh", "material", "materials", "domain", "bodies", "cracks", "water",
-    "supports", "loads", "fracture", "joints", "contact", "analysis", "dynamic", "output",
+    "supports", "loads", "fracture", "joints", "interfaces", "contact", "analysis", "dynamic", "output",
     "solver", "probes", "run",
 )
 _KEYS = {
@@ -214,12 +224,13 @@ _KEYS = {
                  "fracture_toughness"),
     "domain": ("boundary", "holes", "material"),
     "bodies": ("name", "material", "boundary", "holes"),
-    "cracks": ("points", "grow", "water", "pressure"),
+    "cracks": ("points", "grow", "water", "pressure", "joints"),
     "water": ("level", "unit_weight", "start_level", "increments", "exit"),
     "supports": ("side", "segment", "body", "fix", "displacement"),
     "loads": ("side", "segment", "body", "traction", "pressure"),
     "fracture": ("method", "r0", "growth_length", "max_events"),
     "joints": ("friction_angle", "cohesion", "tensile_strength"),
+    "interfaces": ("bodies", "friction_angle", "cohesion", "tensile_strength"),
     "contact": ("penalty", "max_iterations"),
     "analysis": ("static", "dynamic"),
     "dynamic": ("duration", "time_step", "beta", "gamma"),
@@ -793,13 +804,66 @@ def _check_r0(file: str, fracture: Fracture | None, cracks: tuple[Crack, ...],
                              "r0 must be smaller")
 
 
-def _read_joints(doc: _Table) -> Joints:
-    t = doc.section("joints", _KEYS["joints"])
+def _read_law(t: _Table, default: Joints) -> Joints:
+    """A Mohr-Coulomb joint law: the keys of [joints], each defaulting to ``default``'s."""
     return Joints(
-        friction_angle=t.number("friction_angle", 0.0, ge=0.0, lt=90.0),
-        cohesion=t.number("cohesion", 0.0, ge=0.0),
-        tensile_strength=t.number("tensile_strength", 0.0, ge=0.0),
+        friction_angle=t.number("friction_angle", default.friction_angle, ge=0.0, lt=90.0),
+        cohesion=t.number("cohesion", default.cohesion, ge=0.0),
+        tensile_strength=t.number("tensile_strength", default.tensile_strength, ge=0.0),
     )
+
+
+def _read_joints(doc: _Table) -> Joints:
+    return _read_law(doc.section("joints", _KEYS["joints"]), Joints(0.0, 0.0, 0.0))
+
+
+def _read_crack_joints(doc: _Table, cracks: tuple[Crack, ...],
+                       joints: Joints) -> tuple[Crack, ...]:
+    """Each crack with its own `joints` table (its keys default to [joints]'s) carries it."""
+    tables = doc.array_of_tables("cracks", _KEYS["cracks"])
+    return tuple(replace(c, joints=_read_law(t.table("joints", _KEYS["joints"]), joints))
+                 if t.has("joints") else c for c, t in zip(cracks, tables))
+
+
+def _body_pair(names: list[str]) -> Callable[[str, str, Any], tuple[str, str]]:
+    def read(file: str, key: str, value: Any) -> tuple[str, str]:
+        if (not isinstance(value, list) or len(value) != 2
+                or not all(isinstance(v, str) for v in value)):
+            raise SceneError(file, key, f'must be two body names ["a", "b"], got {_describe(value)}')
+        for v in value:
+            if v not in names:
+                raise SceneError(file, key, f"unknown body {json.dumps(v)} (the bodies are: "
+                                 f"{', '.join(names)})")
+        if value[0] == value[1]:
+            raise SceneError(file, key, f"the two bodies must differ, got {json.dumps(value[0])} "
+                             "twice (a body's own cracks take [[cracks]] joints)")
+        return (value[0], value[1])
+    return read
+
+
+def _read_interfaces(doc: _Table, bodies: tuple[Body, ...],
+                     joints: Joints) -> tuple[Interface, ...]:
+    """[[interfaces]]: the joint law between two named bodies, each pair once."""
+    tables = doc.array_of_tables("interfaces", _KEYS["interfaces"])
+    if tables and len(bodies) < 2:
+        raise doc.error("interfaces", "an interface lies between two bodies ([[bodies]]), and "
+                        "the scene has one")
+    names = [b.name for b in bodies]
+    found: list[Interface] = []
+    for i, t in enumerate(tables):
+        pair = t.read("bodies", _REQUIRED, _body_pair(names))
+        for j, other in enumerate(found):
+            if set(other.bodies) == set(pair):
+                raise t.error("bodies", f"duplicate pair {json.dumps(list(pair))} (also "
+                              f"interfaces[{j}])")
+        found.append(Interface(bodies=pair, joints=_read_law(t, joints)))
+    return tuple(found)
+
+
+def crack_joints(scene: Scene, crack: int) -> Joints | None:
+    """The joint law of crack ``crack``'s faces: its own, else the scene's [joints]."""
+    own = scene.cracks[crack].joints if 0 <= crack < len(scene.cracks) else None
+    return own if own is not None else scene.joints
 
 
 def _read_contact(doc: _Table) -> Contact:
@@ -929,6 +993,8 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
     fracture = _read_fracture(doc, mesh)
     _check_r0(file, fracture, cracks, bodies, polygons)
     joints, contact = _read_joints(doc), _read_contact(doc)
+    cracks = _read_crack_joints(doc, cracks, joints)
+    laws = _read_interfaces(doc, bodies, joints)
     interfaces = bool(cracks) or len(bodies) > 1  # otherwise nothing can come into contact
     dynamic = _read_dynamic(doc)
     scene = Scene(
@@ -942,6 +1008,7 @@ def parse_scene(data: dict, path: str = "<scene>") -> Scene:
         output=_read_output(doc, name, analysis),
         solver=_read_solver(doc),
         probes=_read_probes(doc, polygons),
+        interfaces=laws,
     )
     _check_selectors(file, scene)
     doc.table("run", _KEYS["run"])       # a record of an earlier run: read, checked, unused
@@ -1006,6 +1073,11 @@ def _body_table(b: Body, with_name: bool) -> dict[str, Any]:
     return table
 
 
+def _law_table(j: Joints) -> dict[str, Any]:
+    return {"friction_angle": j.friction_angle, "cohesion": j.cohesion,
+            "tensile_strength": j.tensile_strength}
+
+
 def scene_document(scene: Scene) -> dict[str, Any]:
     """The resolved scene as a TOML-ready dict, in the short forms where they apply."""
     doc: dict[str, Any] = {
@@ -1022,7 +1094,9 @@ def scene_document(scene: Scene) -> dict[str, Any]:
         doc["bodies"] = [_body_table(b, with_name=True) for b in scene.bodies]
     if scene.cracks:
         doc["cracks"] = [{"points": _coords(c.points), "grow": c.grow, "water": c.water,
-                          "pressure": c.pressure} for c in scene.cracks]
+                          "pressure": c.pressure,
+                          **({"joints": _law_table(c.joints)} if c.joints is not None else {})}
+                         for c in scene.cracks]
     if scene.water is not None:
         w = scene.water
         doc["water"] = _without_none({"level": w.level, "unit_weight": w.unit_weight,
@@ -1044,6 +1118,9 @@ def scene_document(scene: Scene) -> dict[str, Any]:
         j = scene.joints
         doc["joints"] = {"friction_angle": j.friction_angle, "cohesion": j.cohesion,
                          "tensile_strength": j.tensile_strength}
+    if scene.interfaces:
+        doc["interfaces"] = [{"bodies": list(i.bodies), **_law_table(i.joints)}
+                             for i in scene.interfaces]
     if scene.contact is not None:
         doc["contact"] = {"penalty": scene.contact.penalty, "max_iterations": scene.contact.max_iterations}
     doc["analysis"] = {"static": scene.analysis.static, "dynamic": scene.analysis.dynamic}
@@ -1074,8 +1151,19 @@ def _compact_number_arrays(text: str) -> str:
 def _section_toml(name: str, value: dict[str, Any] | list[dict[str, Any]]) -> str:
     """One section; arrays of tables always as [[name]] blocks, however short their items."""
     if isinstance(value, list):
-        return "\n".join(f"[[{name}]]\n" + tomli_w.dumps(item) for item in value)
+        return "\n".join(_table_item_toml(name, item) for item in value)
     return tomli_w.dumps({name: value})
+
+
+def _table_item_toml(name: str, item: dict[str, Any]) -> str:
+    """One [[name]] block; its sub-tables (a crack's joints) as [name.key] after it, so that
+    they stay inside the item."""
+    flat = {k: v for k, v in item.items() if not isinstance(v, dict)}
+    text = f"[[{name}]]\n" + tomli_w.dumps(flat)
+    for key, sub in item.items():
+        if isinstance(sub, dict):
+            text += f"\n[{name}.{key}]\n" + tomli_w.dumps(sub)
+    return text
 
 
 def run_record_toml(record: dict[str, Any]) -> str:

@@ -186,7 +186,7 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
         g_n = np.einsum("mk,mk->m", contact.jump[on], p.normal[on])
         g_t = np.einsum("mk,mk->m", contact.jump[on], p.tangent[on])
         state = contact.state[on]
-        law = contact.law
+        law = contact.point_law
         closed = state != 0
         sigma_n = np.where(closed, -law.k_n * g_n, 0.0)
         # the shear stress carried, signed like the tangential gap g_t

@@ -39,7 +39,7 @@ from .static_assembly import Assembly, assemble_static, reassemble_static
 from .problem import Problem
 from .refuse import refuse_unsound
 from .profiling import phase
-from .scene import Scene
+from .scene import Scene, crack_joints
 from .small_strain import (SINGULAR_NEAR_H, SmallStrainCheck, largest, near_singular,
                            singular_points)
 from .snapshot import carried_covers, detached_outlines, probe_values
@@ -514,7 +514,7 @@ class StaticStage:
 def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
                      crack: int) -> tuple[Safety, dict] | None:
     """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
-    off: [joints] c and phi on every segment, the model's crack water (pmm.fem.tractions
+    off: the crack's joint law (its own, else [joints]) c and phi on every segment, the model's crack water (pmm.fem.tractions
     crack_water: it drains at the cut's exit). The lowest over the detached masses, with its
     summary record (``interlocked``: the path steps back against its run-out, see
     ``turns_back``); None when it cannot be formed."""
@@ -527,7 +527,8 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     path = np.asarray(problem.cracks[crack].points, float)
     flip = path[-1, 0] < path[0, 0]                   # the mass moves towards -x: mirror
     mirror = np.array([-1.0 if flip else 1.0, 1.0])
-    c, tp = scene.joints.cohesion, np.tan(np.radians(scene.joints.friction_angle))
+    law = crack_joints(scene, crack)                  # the crack's own law, else [joints]
+    c, tp = law.cohesion, np.tan(np.radians(law.friction_angle))
     gamma = problem.materials[int(problem.body_material[0])].unit_weight
     water_in = crack_water(problem, crack)
 

@@ -35,7 +35,8 @@ class ContactResult:
     iterations: int
     history: list[dict]         # state counts per iteration
     timings: dict[str, float]   # summed over the iterations
-    law: JointLaw
+    law: JointLaw               # the scene's (the default strength)
+    point_law: JointLaw | None = None   # the strength of each point (its crack's, or bodies')
 
     def counts(self) -> dict[str, int]:
         return {name: int(np.sum(self.state == k)) for k, name in enumerate(STATE_NAMES)}
@@ -89,8 +90,12 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
     if own:
         assembly = assemble_static(problem, disc, comm, face_loads=False,
                                    couplings=couplings(points, disc))
+    point_law = law.at_points(points, disc.pieces.body)     # each point's crack or bodies
     try:
-        return _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, start)
+        result = _iterate(problem, disc, comm, point_law, max_iterations, log, assembly, points,
+                          start)
+        result.law, result.point_law = law, point_law
+        return result
     finally:
         if own:
             assembly.destroy()
@@ -296,7 +301,13 @@ def _symmetric_solver() -> str | None:
 
 
 def scene_law(scene, problem: Problem) -> JointLaw:
-    """The joint law of a scene's [joints] and [contact] (penalty from the stiffest material)."""
+    """The joint law of a scene's [joints] and [contact] (penalty from the stiffest material),
+    with the cracks' own laws and the [[interfaces]] between bodies."""
     j, c = scene.joints, scene.contact
+    names = [b.name for b in scene.bodies]
+    pairs = [(names.index(i.bodies[0]), names.index(i.bodies[1]), i.joints)
+             for i in scene.interfaces]
     return joint_law(max(m.young for m in problem.materials), problem.h, c.penalty,
-                     j.friction_angle, j.cohesion, j.tensile_strength)
+                     j.friction_angle, j.cohesion, j.tensile_strength,
+                     cracks=[k.joints for k in scene.cracks], interfaces=pairs,
+                     bodies=len(names))

@@ -6,13 +6,18 @@ fixed states). Water in a crack presses on its faces in every state (effective s
 open-close iteration solves with fixed states, updates them from the gaps,
 and repeats until no state changes.
 
+The strength (tan phi, c, tensile strength) may differ per crack and per pair of bodies
+([[cracks]] joints, [[interfaces]]): ``JointLaw.at`` gives the law of each contact point as
+arrays, which every function here takes as it takes the scene's one law.
+
 Sign conventions: g = u_b - u_a is the jump from face a to face b, g_n = g . n with n from a to
 b (g_n < 0 is interpenetration), g_t = g . t; sigma_n = -k_n g_n is the compression carried.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
+from typing import Sequence
 
 import numpy as np
 
@@ -28,19 +33,82 @@ SHEAR_RATIO = 0.4
 
 @dataclass(frozen=True)
 class JointLaw:
-    k_n: float            # Pa/m
-    k_s: float            # Pa/m
-    tan_phi: float
-    cohesion: float       # Pa
-    tensile: float        # Pa
+    """Penalty springs and Mohr-Coulomb strength. ``tan_phi``, ``cohesion``, ``tensile`` are
+    the default law's (floats), or, once taken ``at`` contact points, per point ((m,) arrays).
+    ``crack_strength`` (ncracks, 3) and ``pair_strength`` (nbodies, nbodies, 3) hold
+    [tan phi, c, tensile strength] of each crack's faces and of each pair of bodies (the
+    default where the scene gives none); None: the default everywhere."""
+
+    k_n: float                          # Pa/m
+    k_s: float                          # Pa/m
+    tan_phi: float | np.ndarray
+    cohesion: float | np.ndarray        # Pa
+    tensile: float | np.ndarray         # Pa
+    crack_strength: np.ndarray | None = field(default=None, compare=False, repr=False)
+    pair_strength: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    def strength(self, crack_a: np.ndarray, crack_b: np.ndarray, body_a: np.ndarray,
+                 body_b: np.ndarray) -> np.ndarray:
+        """[tan phi, c, tensile] (m, 3) of pairs of faces: a face of crack k (>= 0) has that
+        crack's law, a body's boundary (-1) the law of the pair of bodies; a pair of faces
+        takes the lesser of its two faces' values (two faces of one crack: the crack's; two
+        bodies' boundaries: the interface's)."""
+        base = np.array([self.tan_phi, self.cohesion, self.tensile], float)
+        if self.pair_strength is not None:
+            between = self.pair_strength[np.asarray(body_a), np.asarray(body_b)]
+        else:
+            between = np.tile(base, (len(body_a), 1))
+        crack_table = self.crack_strength
+        side = []
+        for crack in (np.asarray(crack_a), np.asarray(crack_b)):
+            out = between.copy()
+            on = crack >= 0
+            out[on] = crack_table[crack[on]] if crack_table is not None else base
+            side.append(out)
+        return np.minimum(side[0], side[1])
+
+    def at(self, crack_a: np.ndarray, crack_b: np.ndarray, body_a: np.ndarray,
+           body_b: np.ndarray) -> JointLaw:
+        """The law per pair of faces (see ``strength``): tan_phi, cohesion, tensile as (m,)."""
+        s = self.strength(crack_a, crack_b, body_a, body_b)
+        return replace(self, tan_phi=s[:, 0].copy(), cohesion=s[:, 1].copy(),
+                       tensile=s[:, 2].copy())
+
+    def at_points(self, points: ContactPoints, piece_body: np.ndarray) -> JointLaw:
+        """The law at static contact points (both faces on the points' crack, or the two
+        bodies' boundaries), ``piece_body`` the body of each piece."""
+        return self.at(points.crack, points.crack, piece_body[points.piece_a],
+                       piece_body[points.piece_b])
+
+
+def _strength_row(friction_angle: float, cohesion: float, tensile_strength: float) -> list[float]:
+    return [float(np.tan(np.radians(friction_angle))), float(cohesion), float(tensile_strength)]
 
 
 def joint_law(young_max: float, h: float, penalty: float, friction_angle: float,
-              cohesion: float, tensile_strength: float) -> JointLaw:
-    """The law of the scene; penalty 0 means automatic (PENALTY_FACTOR * E_max / h)."""
+              cohesion: float, tensile_strength: float, cracks: Sequence = (),
+              interfaces: Sequence = (), bodies: int = 0) -> JointLaw:
+    """The law of the scene; penalty 0 means automatic (PENALTY_FACTOR * E_max / h).
+
+    ``cracks``: per crack, its own law (anything with friction_angle (degrees), cohesion and
+    tensile_strength, e.g. a scene's Joints) or None for the default; ``interfaces``:
+    (body a, body b, law) between ``bodies`` bodies."""
     k_n = penalty if penalty > 0 else PENALTY_FACTOR * young_max / h
-    return JointLaw(k_n, SHEAR_RATIO * k_n, float(np.tan(np.radians(friction_angle))),
-                    cohesion, tensile_strength)
+    default = _strength_row(friction_angle, cohesion, tensile_strength)
+    crack_table = None
+    if any(c is not None for c in cracks):
+        crack_table = np.array([default if c is None else
+                                _strength_row(c.friction_angle, c.cohesion, c.tensile_strength)
+                                for c in cracks])
+    pair_table = None
+    if interfaces:
+        n = max(bodies, 1 + max(max(a, b) for a, b, _ in interfaces))
+        pair_table = np.tile(np.array(default), (n, n, 1))
+        for a, b, j in interfaces:
+            pair_table[a, b] = pair_table[b, a] = _strength_row(j.friction_angle, j.cohesion,
+                                                                j.tensile_strength)
+    return JointLaw(k_n, SHEAR_RATIO * k_n, default[0], float(cohesion), float(tensile_strength),
+                    crack_table, pair_table)
 
 
 def contact_terms(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
@@ -129,7 +197,8 @@ def law_excess(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
     excess = np.maximum(excess, np.where(backwards, -slip_sign * law.k_s * g_t, 0.0))
     w = points.weight * closed
     mean = float(np.sum(w * np.maximum(sigma_n, 0.0)) / np.sum(w)) if np.sum(w) > 0 else 0.0
-    return np.maximum(excess, 0.0), max(mean, law.cohesion, law.tensile, np.finfo(float).tiny)
+    strength = max(float(np.max(law.cohesion, initial=0.0)), float(np.max(law.tensile, initial=0.0)))
+    return np.maximum(excess, 0.0), max(mean, strength, np.finfo(float).tiny)
 
 
 def friction_resists(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
@@ -165,8 +234,9 @@ def against_motion(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarr
     reverse = slides & (slip_sign * g_t < 0)
     new, sign = state.copy(), slip_sign.copy()
     new[presses] = STICK
-    if law.cohesion > 0 or law.tan_phi > 0:
-        new[reverse] = STICK
-    else:
-        sign[reverse] = np.sign(g_t[reverse])
+    strong = np.broadcast_to((np.asarray(law.cohesion) > 0) | (np.asarray(law.tan_phi) > 0),
+                             reverse.shape)
+    new[reverse & strong] = STICK
+    free = reverse & ~strong
+    sign[free] = np.sign(g_t[free])
     return new, sign

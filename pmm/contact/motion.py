@@ -9,7 +9,10 @@ that in the step g_n = g0_n + Gn du and g_t = g0_t + Gt du, with G the jump oper
 of pmm.contact.points. A closed pair carries sigma_n = -k_n g_n; a sticking one also
 tau = -k_s g_t; a slipping one tau = -s (c + tan(phi) sigma_n), s the slip direction.
 
-Strength once broken: cohesion and tensile strength ([joints]) belong only to the pairs that
+Each pair has the joint law of its two faces (pmm.contact.law.JointLaw.strength: a crack's
+own, the interface's between two bodies, else [joints]).
+
+Strength once broken: cohesion and tensile strength belong only to the pairs that
 touch when the dynamic stage starts (a joint that has not moved yet). A pair that opens or
 slips loses both for good (its point is broken: friction only, no tension); pairs that form
 later, between parts that met in motion, never have them.
@@ -77,10 +80,7 @@ class MovingContact:
         self.strong = None                                # set by the first search
         self.active: _Active | None = None
         self._penalty = 0.0
-        # friction per part (the scene's [joints] for all; a pair takes the lower of its two
-        # parts' values: the API lets a test give the parts of one scene different ones)
-        nparts = int(max(self.bnd.part.max(initial=-1), self.bnd.edge_part.max(initial=-1))) + 1
-        self.part_tan_phi = np.full(nparts, self.law.tan_phi)
+        self.body = disc.pieces.body
 
     # -- a step ---------------------------------------------------------------------------------
 
@@ -104,24 +104,26 @@ class MovingContact:
         Gn = np.einsum("mak,ma->mk", G, pts.normal)
         Gt = np.einsum("mak,ma->mk", G, pts.tangent)
         covers = np.concatenate([self.pc[pa], self.pc[pb]], axis=1)
-        tan = np.minimum(self.part_tan_phi[b.part[s]], self.part_tan_phi[b.edge_part[e]])
+        tan, cohesion, tensile = self.law.strength(b.edge_crack[b.edge[s]], b.edge_crack[e],
+                                                   self.body[pa], self.body[pb]).T
         if self.strong is None:       # the joints that touch at the start keep their strength
             self.strong = np.zeros(len(b), dtype=bool)
             self.strong[s[pairs.gap <= REACH_MIN * self.h]] = True
-            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan)
+            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan, cohesion)
         same = self.partner[s] == b.edge_part[e]
         state = np.where(same, self.state[s], OPEN).astype(np.int8)
         state[(state == OPEN) & (pairs.gap <= 0)] = STICK
         g0t = np.where(same & (state != OPEN), self.g_t[s], 0.0)
         sign = np.where(same, self.sign[s], 0.0)
-        coh = np.where(self.strong[s], self.law.cohesion, 0.0)
-        ten = np.where(self.strong[s], self.law.tensile, 0.0)
+        coh = np.where(self.strong[s], cohesion, 0.0)
+        ten = np.where(self.strong[s], tensile, 0.0)
         m = len(s)
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
                               state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
-                     Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray) -> None:
+                     Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,
+                     cohesion: np.ndarray) -> None:
         """The pairs that touch at the start (gap <= 0) stick, each shear spring stretched by
         the tangential jump of the start displacement u0 (Gt u0 = t . (X_point - X_foot):
         how far the faces slid on each other since the reference configuration), which is
@@ -132,7 +134,7 @@ class MovingContact:
         touch = gap <= 0
         g_t = np.einsum("mk,mk->m", Gt, U[covers].reshape(-1, 12))
         b, law = self.bnd, self.law
-        limit = law.cohesion + np.maximum(-law.k_n * gap, 0.0) * tan
+        limit = cohesion + np.maximum(-law.k_n * gap, 0.0) * tan
         slip = touch & (np.abs(law.k_s * g_t) > limit)      # beyond the limit: slipping at it
         self.state[s[touch]] = np.where(slip, SLIP, STICK)[touch]
         self.sign[s[slip]] = np.sign(g_t[slip])
@@ -242,5 +244,6 @@ class MovingContact:
         tri = self.disc.grid.triangle_xy(self.disc.pieces.tri[p.piece_a])
         reference = replace(p, xy=np.einsum("mk,mkc->mc", p.phi_a, tri))
         jump = A.g_n[:, None] * p.normal + A.g_t[:, None] * p.tangent
+        law = replace(self.law, tan_phi=A.tan_phi, cohesion=A.cohesion, tensile=A.tensile)
         return SimpleNamespace(points=reference, jump=jump, state=A.state, slip_sign=A.sign,
-                               law=self.law, solution=solution)
+                               law=self.law, point_law=law, solution=solution)

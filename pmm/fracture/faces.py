@@ -165,7 +165,7 @@ def spring_tractions(contact) -> tuple[np.ndarray, np.ndarray]:
     c + tan(phi) sigma_n); zero at open points."""
     from ..contact.law import OPEN, SLIP, STICK     # contact needs fracture's point lookup
 
-    law, state, p = contact.law, contact.state, contact.points
+    law, state, p = contact.point_law, contact.state, contact.points
     g_n = np.einsum("mk,mk->m", contact.jump, p.normal)
     g_t = np.einsum("mk,mk->m", contact.jump, p.tangent)
     sigma = np.where(state != OPEN, -law.k_n * g_n, 0.0)

@@ -479,6 +479,36 @@ point = [{_xy([c - 0.05 * N])[1:-1]}]
 """
 
 
+def train_scene(phi_lower: float, phi_upper: float, dt: float = 0.02, duration: float = 1.0,
+                every: int = 25) -> str:
+    """BENCHMARKS 11: incline_scene's two blocks, the lower one ("block0") on the incline with
+    phi_lower ([joints]), the upper one ("block1", behind it up the slope) with phi_upper
+    ([[interfaces]]); the face between the blocks frictionless, as the closed form takes it
+    (with phi_lower there its shear moves weight from one block to the other: d(1 s) 1.3 %
+    short at 25 / 15 degrees); a probe "upper" just above the interface in the upper block."""
+    L, b, o = 6.0, 0.5, np.array([0.013, 0.021])
+    A, B = o + [0.0, b], o + [L, b + L * np.tan(INCLINE_ALPHA)]
+    c = A + 0.62 * (B - A) + 1.5 * INCLINE_S_UP
+    return incline_scene(phi_lower, blocks=2, duration=duration, dt=dt, every=every) + f"""
+[[interfaces]]
+bodies = ["base", "block1"]
+friction_angle = {phi_upper!r}
+[[interfaces]]
+bodies = ["block0", "block1"]
+friction_angle = 0.0
+[[probes]]
+name = "upper"
+point = [{_xy([c + 0.05 * INCLINE_N_UP])[1:-1]}]
+"""
+
+
+def train_acceleration(phi_lower: float, phi_upper: float) -> float:
+    """The common acceleration of two equal blocks in a train on the incline:
+    g [sin a - cos a (tan phi_lower + tan phi_upper) / 2]."""
+    tan = (np.tan(np.radians(phi_lower)) + np.tan(np.radians(phi_upper))) / 2
+    return G * (np.sin(INCLINE_ALPHA) - np.cos(INCLINE_ALPHA) * tan)
+
+
 def incline_slide(history: np.ndarray) -> np.ndarray:
     """Displacement of the block relative to the base, down the slope, per row of the probe
     history (time, then ux, uy, sxx, syy, sxy of "block", then of "base")."""
