@@ -171,46 +171,6 @@ def test_auto_takes_over_when_static_stage_finds_no_equilibrium(tmp_path):
     assert slide(h)[-1] == pytest.approx(sliding(20.0), rel=0.03)
 
 
-def test_two_block_train(tmp_path):
-    """BENCHMARKS 11: the upper block (phi 10) pushes the lower one (phi 20); they slide
-    together with a = g [sin a - cos a (tan 10 + tan 20) / 2] within 5% (measured 2.6104 of
-    2.6099 m/s^2, +0.02%).
-    The scene has one [joints] table: the test gives the parts their friction via the API."""
-    from mpi4py import MPI
-
-    from pmm.analysis import Outputs
-    from pmm.contact.search import part_labels
-    from pmm.discretize import discretize
-    from pmm.dynamic_stage import DynamicStage
-    from pmm.io import Summary
-    from pmm.problem import problem_from_scene
-    from pmm.scene import load_scene
-
-    path = tmp_path / "train.toml"
-    path.write_text(incline(20.0, blocks=2).replace("duration = 1.0", "duration = 0.5"))
-    scene = load_scene(path)
-    problem = problem_from_scene(scene)
-    disc = discretize(problem)
-    comm = MPI.COMM_SELF
-    summary = Summary(tmp_path / "summary.json", scene.name, 1)
-    outputs = Outputs(tmp_path, scene.name, comm, with_cracks=True)
-    timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
-    from petsc4py import PETSc
-    stage = DynamicStage(scene, problem, disc, outputs, summary, comm, timings, 0.0,
-                         world=PETSc.COMM_SELF)
-    part = part_labels(disc)
-    body_part = [int(part[np.flatnonzero(disc.pieces.body == k)[0]]) for k in range(3)]
-    tan = stage.contact.part_tan_phi
-    tan[body_part[0]] = np.tan(np.radians(80.0))     # the base: the blocks' values count
-    tan[body_part[1]] = np.tan(np.radians(20.0))     # block0, the lower one
-    tan[body_part[2]] = np.tan(np.radians(10.0))     # block1, behind it
-    stage.run()
-    h = np.loadtxt(tmp_path / "probes.csv", delimiter=",", skiprows=1)
-    a = G * (np.sin(ALPHA) - np.cos(ALPHA) * (np.tan(np.radians(10)) + np.tan(np.radians(20))) / 2)
-    assert h[-1, 0] == pytest.approx(0.5)
-    assert 2 * slide(h)[-1] / 0.5**2 == pytest.approx(a, rel=0.05)
-
-
 # -------------------------------------------------------------- rotation correction (item 4)
 
 def rotated_square():

@@ -509,6 +509,13 @@ def train_acceleration(phi_lower: float, phi_upper: float) -> float:
     return G * (np.sin(INCLINE_ALPHA) - np.cos(INCLINE_ALPHA) * tan)
 
 
+def train_slides(history: np.ndarray) -> np.ndarray:
+    """(rows, 2): the slide of the lower and of the upper block of ``train_scene`` relative to
+    the base, down the slope, per row of its probe history (time, then block, base, upper)."""
+    return np.stack([incline_slide(history),
+                     -((history[:, 11:13] - history[:, 6:8]) @ INCLINE_S_UP)], axis=1)
+
+
 def incline_slide(history: np.ndarray) -> np.ndarray:
     """Displacement of the block relative to the base, down the slope, per row of the probe
     history (time, then ux, uy, sxx, syy, sxy of "block", then of "base")."""

@@ -85,12 +85,14 @@ def _solved_friction(h: float) -> tuple[Solved, float]:
 @lru_cache(maxsize=8)
 def _moved(builder: str, dt: float) -> Moved:
     """A dynamic run by builder name: "column" (to 3/4 of the first period), "column_energy"
-    (ten periods, the energy 40 times), "incline" (phi = 20 deg, 1 s)."""
+    (ten periods, the energy 40 times), "incline" (phi = 20 deg, 1 s), "train" (two blocks,
+    TRAIN_PHI, 1 s)."""
     _, T, _ = B.column_constants()
     text = {"column": lambda: B.column_scene(COLUMN_RUN * T, dt, 10**6),
             "column_energy": lambda: B.column_scene(ENERGY_PERIODS * T, dt,
                                                     max(1, round(ENERGY_PERIODS * T / dt / 40))),
-            "incline": lambda: B.incline_scene(INCLINE_PHI, dt=dt, every=10**6)}[builder]()
+            "incline": lambda: B.incline_scene(INCLINE_PHI, dt=dt, every=10**6),
+            "train": lambda: B.train_scene(*TRAIN_PHI, dt=dt, every=10**6)}[builder]()
     m = run_dynamic(text)
     SOLVE_SECONDS[builder, dt] = m.seconds
     return m
@@ -99,6 +101,8 @@ def _moved(builder: str, dt: float) -> Moved:
 COLUMN_RUN = 0.75                  # the column's runs for its peak: 3/4 of the first period
 ENERGY_PERIODS = 10
 INCLINE_PHI = 20.0
+#: the two blocks' friction angles in the train: the lower block's, the upper block's (deg)
+TRAIN_PHI = (25.0, 15.0)
 
 
 def _column_peak(dt: float) -> tuple[float, float]:
@@ -129,6 +133,11 @@ def column_energy_drift(dt: float) -> float:
 
 def incline_slide(dt: float) -> float:
     return float(B.incline_slide(_moved("incline", dt).history)[-1])
+
+
+def train_slide(dt: float) -> float:
+    """The mean of the two blocks' slides at the end of the run (they move as one)."""
+    return float(np.mean(B.train_slides(_moved("train", dt).history)[-1]))
 
 
 def newmark_period_ratio(dt: float, T: float) -> float:
@@ -398,6 +407,16 @@ BENCHMARKS: list[Benchmark] = [
               note="DDA's Newmark (beta = 1/2, gamma = 1) as the test of the dynamic stage runs "
                    "it; h = 0.3, penalty contact with Coulomb friction; constant acceleration is "
                    "integrated exactly, the error is the contact's elastic start"),
+    Benchmark("two blocks in a train", f"common slide d(1 s), alpha = 30, phi = "
+              f"{TRAIN_PHI[0]:g} (lower) and {TRAIN_PHI[1]:g} deg (upper) (m)",
+              B.train_acceleration(*TRAIN_PHI) / 2,
+              "BENCHMARKS 11: a t^2 / 2, a = g [sin alpha - cos alpha (mA tan phiA + mB tan "
+              "phiB) / (mA + mB)], equal masses",
+              full=(0.05, 0.02, 0.01, 0.005), quick=(0.05, 0.02, 0.01), measure=train_slide,
+              resolution="dt", duration=1.0,
+              note="the block on an incline's scene with a second block behind the first, the "
+                   "friction per block by [[interfaces]], the face between them frictionless "
+                   "(the closed form has no shear there); the mean of the two blocks' slides"),
     Benchmark("column, first period", "T_1 = 2 x time of the top's first lowest point (s)",
               _COLUMN_T, "BENCHMARKS 17: T_1 = 4 H / c, c = sqrt(M / rho)",
               full=tuple(_COLUMN_T / n for n in (10, 20, 40, 80, 160)),
