@@ -214,8 +214,9 @@ class Scene:
 
 SECTIONS = (
     "scene", "mesh", "material", "materials", "domain", "bodies", "cracks", "water",
-    "supports", "loads", "fracture", "joints", "interfaces", "contact", "analysis", "dynamic", "output",
+    "supports", "loads", "fracture", "joints", "contact", "analysis", "dynamic", "output",
     "solver", "probes", "run",
+    "interfaces",
 )
 _KEYS = {
     "scene": ("name", "plane", "gravity"),
@@ -829,7 +830,8 @@ def _body_pair(names: list[str]) -> Callable[[str, str, Any], tuple[str, str]]:
     def read(file: str, key: str, value: Any) -> tuple[str, str]:
         if (not isinstance(value, list) or len(value) != 2
                 or not all(isinstance(v, str) for v in value)):
-            raise SceneError(file, key, f'must be two body names ["a", "b"], got {_describe(value)}')
+            raise SceneError(file, key,
+                             f'must be two body names ["a", "b"], got {_describe(value)}')
         for v in value:
             if v not in names:
                 raise SceneError(file, key, f"unknown body {json.dumps(v)} (the bodies are: "

@@ -514,8 +514,8 @@ class StaticStage:
 def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
                      crack: int) -> tuple[Safety, dict] | None:
     """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
-    off: the crack's joint law (its own, else [joints]) c and phi on every segment, the model's crack water (pmm.fem.tractions
-    crack_water: it drains at the cut's exit). The lowest over the detached masses, with its
+    off: the crack's joint law (its own, else [joints]) c and phi on every segment, the
+    model's crack water (pmm.fem.tractions crack_water: it drains at the cut's exit). The lowest over the detached masses, with its
     summary record (``interlocked``: the path steps back against its run-out, see
     ``turns_back``); None when it cannot be formed."""
     masses = detached_outlines(disc, [d.fix for d in problem.dirichlet])

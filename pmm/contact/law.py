@@ -197,7 +197,8 @@ def law_excess(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
     excess = np.maximum(excess, np.where(backwards, -slip_sign * law.k_s * g_t, 0.0))
     w = points.weight * closed
     mean = float(np.sum(w * np.maximum(sigma_n, 0.0)) / np.sum(w)) if np.sum(w) > 0 else 0.0
-    strength = max(float(np.max(law.cohesion, initial=0.0)), float(np.max(law.tensile, initial=0.0)))
+    strength = max(float(np.max(law.cohesion, initial=0.0)),
+                   float(np.max(law.tensile, initial=0.0)))
     return np.maximum(excess, 0.0), max(mean, strength, np.finfo(float).tiny)
 
 
