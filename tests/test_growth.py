@@ -204,8 +204,9 @@ def test_sampled_kink_against_generalized_mts(beta_deg):
             assert abs(st.kink) < abs(th_mts) - np.radians(5.0)
         elif T > 1e-6 * s:
             assert abs(st.kink) >= abs(th_mts) - np.radians(1.0)
-    # the two tips are point-symmetric: the same kink in their own frames
-    assert states[0].kink == pytest.approx(states[1].kink, abs=1e-9)
+    # the two tips are point-symmetric: the same kink in their own frames (the largest sample
+    # refined between the 1-degree samples: within the grid's asymmetry, 1e-5 rad here)
+    assert states[0].kink == pytest.approx(states[1].kink, abs=1e-4)
 
 
 # -- the sampled stress behind the tip ----------------------------------------------------------

@@ -46,12 +46,20 @@ from .sif import TRI_POINTS, TRI_WEIGHTS, TipIntegrals, tip_frame, interaction_i
 #: fitted ahead of it, and MTS kinks of a tensile crack stay within +-70.5 deg anyway)
 SAMPLE_DEG = np.linspace(-90.0, 90.0, 181)
 #: the regular stress is fitted on whole triangles from this distance to the tip (in h) ...
-FIT_INNER_H = 5.0
+FIT_INNER_H = 3.0
 #: ... out to this far beyond max(r0, FIT_INNER_H h) (in h) ...
-FIT_REACH_H = 8.0
+FIT_REACH_H = 7.0
 #: ... and within this angle of the crack's direction (degrees): behind, across the faces, the
 #: regular stress jumps
 FIT_DEG = 120.0
+#: the Williams terms (n: stress ~ r^(n/2 - 1)) of the fit, both modes each: n = 3, the
+#: r^(1/2) term, is the first regular one a polynomial cannot give; n = -1, r^(-3/2), stands for
+#: the discretization's error near the tip (a tip shifted along the crack: the crack opens as
+#: one about 0.8 h shorter) and is left out of the stress at r0
+FIT_WILLIAMS = (3,)
+FIT_ERROR_TERM = -1
+#: fewer whole triangles than this in the fit region: the regular stress is their mean only
+MIN_FIT_TRIANGLES = 16
 #: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length and
 #: SIF_SEGMENT of the tip's last straight segment)
 SIF_RADIUS_H = 4.0
@@ -180,17 +188,32 @@ def sif_radius(problem: Problem, tip: Tip) -> float:
                SIF_SEGMENT * last_segment_length(problem, tip))
 
 
-def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
-                       ii: TipIntegrals, reach: float) -> np.ndarray:
-    """Coefficients C (3, 4) of the regular stress in tip coordinates:
-    sigma_reg(x) = C @ regular_basis(x) (global xx, yy, xy), ahead of the tip.
+@dataclass(frozen=True)
+class RegularStress:
+    """The fitted regular stress near a tip: sigma_reg(xl) = regular_basis(xl, scale) @ coefficients
+    in global components (xx, yy, xy), xl in tip coordinates; the error term's coefficients are
+    zero (``regular_stress_fit``)."""
+    frame: np.ndarray          # (2, 2) tip_frame
+    scale: float               # length the basis is written in (the fit's outer radius), m
+    coefficients: np.ndarray   # (nbasis,)
 
-    The regular stress is what is left of the computed stress when the singular K_I, K_II
-    field is taken out: per whole triangle, its constant stress minus the mean of the K field
-    over it. Triangles between FIT_INNER_H h and ``reach`` from the tip, ahead of the crack
-    (within FIT_DEG of its direction), enter a least-squares fit weighted by area. The
-    regular stress is smooth there, so a linear fit is accurate where the raw stress of
-    linear elements (constant per triangle) is not."""
+    def at(self, xl: np.ndarray) -> np.ndarray:
+        """Global stress (m, 3) at tip coordinates xl (m, 2)."""
+        return regular_basis(xl, self.frame, self.scale) @ self.coefficients
+
+
+def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
+                       ii: TipIntegrals, reach: float) -> RegularStress:
+    """The regular stress near a tip, fitted on the computed stress with the K field taken out.
+
+    Per whole triangle between FIT_INNER_H h and ``reach`` from the tip, ahead of the crack
+    (within FIT_DEG of its direction): its constant stress minus the mean of the singular
+    K_I, K_II field over it. These enter a least-squares fit weighted by area with
+    ``regular_basis``: a linear polynomial per component (the T-stress, the faces' pressure,
+    gravity, the r^1 Williams terms), the r^(1/2) Williams terms of both modes (the regular field's
+    curvature: on a Griffith crack it is +0.53 p sqrt(r/a) of sigma_yy ahead) and the r^(-3/2)
+    ones, which take up the linear elements' error near a tip (about 0.6 h/r of the K field there,
+    as of a tip shifted along the crack) and are then left out."""
     R = tip_frame(tip.direction)
     cen = disc.pieces.centroid
     d = cen - tip.point
@@ -198,23 +221,73 @@ def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarr
     ahead = np.cos(np.radians(FIT_DEG)) * dist <= d @ R[0]
     sel = np.flatnonzero(~disc.pieces.cut & (dist >= FIT_INNER_H * problem.h) & (dist <= reach)
                          & ahead & (disc.material >= 0))
-    if len(sel) < 8:
-        return np.zeros((3, 4))
+    nb = regular_basis(np.zeros((0, 2)), R, reach).shape[-1]
+    coef = np.zeros(nb)
+    if len(sel) == 0:
+        return RegularStress(R, reach, coef)
     xy = disc.grid.triangle_xy(disc.pieces.tri[sel])                    # (n, 3, 2)
     pts = np.einsum("qk,nkc->nqc", TRI_POINTS, xy)                     # (n, 7, 2)
     singular = k_field_stress(problem, disc, tip, ii, pts.reshape(-1, 2)).reshape(len(sel), -1, 3)
     mean_k = np.einsum("q,nqi->ni", TRI_WEIGHTS, singular)
-    reg = piece_stress(disc, problem.D(), sel, piece_u[sel]) - mean_k
-    A = regular_basis((cen[sel] - tip.point) @ R.T)
-    w = np.sqrt(disc.pieces.area[sel])[:, None]
-    C, *_ = np.linalg.lstsq(A * w, reg * w, rcond=None)
-    return C.T
+    reg = piece_stress(disc, problem.D(), sel, piece_u[sel]) - mean_k   # (n, 3)
+    area = disc.pieces.area[sel]
+    if len(sel) < MIN_FIT_TRIANGLES:
+        coef[:3] = area @ reg / area.sum()                              # the constant terms
+        return RegularStress(R, reach, coef)
+    A = regular_basis((cen[sel] - tip.point) @ R.T, R, reach)           # (n, 3, nb)
+    w = np.sqrt(area)[:, None]
+    c, *_ = np.linalg.lstsq((A * w[:, :, None]).reshape(-1, nb), (reg * w).reshape(-1),
+                            rcond=None)
+    c[nb - 2:] = 0.0                        # the error term (FIT_ERROR_TERM, the last two)
+    return RegularStress(R, reach, c)
 
 
-def regular_basis(xl: np.ndarray) -> np.ndarray:
-    """The functions (m, 4) the regular stress is fitted with, at tip coordinates xl (m, 2):
-    1, x1, x2 and sqrt(r) (the order of the next Williams terms)."""
-    return np.column_stack([np.ones(len(xl)), xl, np.sqrt(np.hypot(xl[:, 0], xl[:, 1]))])
+def regular_basis(xl: np.ndarray, frame: np.ndarray, scale: float) -> np.ndarray:
+    """The stress fields (m, 3, nbasis) the regular stress is fitted with, in global components
+    (xx, yy, xy), at tip coordinates xl (m, 2), lengths in ``scale``: 1, x1, x2 for each
+    component (9), then the Williams terms FIT_WILLIAMS and last FIT_ERROR_TERM, mode I and II
+    each (``williams_stress``)."""
+    x = np.asarray(xl, float) / scale
+    m = len(x)
+    poly = np.zeros((m, 3, 9))
+    for k, f in enumerate((np.ones(m), x[:, 0], x[:, 1])):
+        for c in range(3):
+            poly[:, c, 3 * k + c] = f
+    terms = [williams_stress(x, n, mode) for n in (*FIT_WILLIAMS, FIT_ERROR_TERM) for mode in (1, 2)]
+    local = np.stack(terms, axis=-1)                                   # (m, 3, 2 nterms)
+    return np.concatenate([poly, rotate_to_global(local, frame)], axis=-1)
+
+
+def williams_stress(xl: np.ndarray, n: int, mode: int) -> np.ndarray:
+    """Term n of the Williams series of a traction-free crack along -x1 (stress ~ r^(n/2 - 1),
+    unit coefficient), mode 1 or 2, at tip coordinates xl (m, 2): (m, 3) local s11, s22, s12.
+    n = 1 is the K field (K = sqrt(2 pi) times the coefficient; mode 2 with the opposite sign of
+    ``williams_fields``), n = 2 mode I the T-stress (4 per unit), integer n / 2 polynomials."""
+    r = np.hypot(xl[:, 0], xl[:, 1])
+    th = np.arctan2(xl[:, 1], xl[:, 0])
+    h, sg = 0.5 * n, (-1.0) ** n
+    amp = h * r ** (h - 1.0)
+    c1, c3 = np.cos((h - 1.0) * th), np.cos((h - 3.0) * th)
+    s1, s3 = np.sin((h - 1.0) * th), np.sin((h - 3.0) * th)
+    if mode == 1:
+        out = [(2.0 + h + sg) * c1 - (h - 1.0) * c3, (2.0 - h - sg) * c1 + (h - 1.0) * c3,
+               (h - 1.0) * s3 - (h + sg) * s1]
+    elif mode == 2:
+        out = [-(2.0 + h - sg) * s1 + (h - 1.0) * s3, -(2.0 - h + sg) * s1 - (h - 1.0) * s3,
+               (h - 1.0) * c3 - (h - sg) * c1]
+    else:
+        raise ValueError(f"mode must be 1 or 2, not {mode}")
+    return amp[:, None] * np.stack(out, axis=1)
+
+
+def rotate_to_global(local: np.ndarray, frame: np.ndarray) -> np.ndarray:
+    """Stress components (m, 3, ...) xx, yy, xy from tip axes (rows of ``frame``) to global ones."""
+    (a, b), (c, d) = frame                  # e1 = (a, b), e2 = (c, d)
+    s11, s22, s12 = local[:, 0], local[:, 1], local[:, 2]
+    xx = a * a * s11 + c * c * s22 + 2.0 * a * c * s12
+    yy = b * b * s11 + d * d * s22 + 2.0 * b * d * s12
+    xy = a * b * s11 + c * d * s22 + (a * d + b * c) * s12
+    return np.stack([xx, yy, xy], axis=1)
 
 
 def k_field_stress(problem: Problem, disc: Discretization, tip: Tip, ii: TipIntegrals,
@@ -227,17 +300,33 @@ def k_field_stress(problem: Problem, disc: Discretization, tip: Tip, ii: TipInte
     return np.stack([g[:, 0, 0], g[:, 1, 1], g[:, 0, 1]], axis=1)
 
 
+def fit_reach(problem: Problem, r0: float) -> float:
+    """Outer radius of the regular-stress fit: FIT_REACH_H h beyond max(r0, FIT_INNER_H h)."""
+    return max(r0, FIT_INNER_H * problem.h) + FIT_REACH_H * problem.h
+
+
 def sampled_sigma_theta(problem: Problem, disc: Discretization, piece_u: np.ndarray, tip: Tip,
                         ii: TipIntegrals, r0: float, theta: np.ndarray) -> np.ndarray:
     """sigma_tt (m,) at distance r0 and angles theta (from the tip direction) of the whole
     stress field: the singular K_I, K_II field plus the fitted regular stress."""
-    C = regular_stress_fit(problem, disc, piece_u, tip, ii, max(r0, FIT_INNER_H * problem.h)
-                           + FIT_REACH_H * problem.h)
+    fit = regular_stress_fit(problem, disc, piece_u, tip, ii, fit_reach(problem, r0))
     ang = tip.direction + np.asarray(theta, float)
     pts = tip.point + r0 * np.stack([np.cos(ang), np.sin(ang)], axis=1)
     xl = np.stack([r0 * np.cos(theta), r0 * np.sin(theta)], axis=1)
-    sigma = k_field_stress(problem, disc, tip, ii, pts) + regular_basis(xl) @ C.T
+    sigma = k_field_stress(problem, disc, tip, ii, pts) + fit.at(xl)
     return tangential_stress(sigma, ang)
+
+
+def largest_sample(theta: np.ndarray, values: np.ndarray) -> tuple[float, float, bool]:
+    """(angle, value, at_edge) of the largest of equally spaced samples, refined by the parabola
+    through it and its two neighbours (off the grid's step; at an edge the sample itself)."""
+    k = int(np.argmax(values))
+    if k in (0, len(values) - 1):
+        return float(theta[k]), float(values[k]), True
+    a, b, c = values[k - 1], values[k], values[k + 1]
+    curv = a - 2.0 * b + c
+    s = 0.5 * (a - c) / curv if curv < 0.0 else 0.0
+    return (float(theta[k] + s * (theta[k + 1] - theta[k])), float(b - 0.25 * (a - c) * s), False)
 
 
 def evaluate_tips(problem: Problem, disc: Discretization, piece_u: np.ndarray, method: str,
@@ -258,8 +347,7 @@ def tip_reach(problem: Problem, tip: Tip, r: float) -> float:
     """How far from the tip the pieces its evaluation reads may lie (their centroids): the
     interaction integral's ring (its radius and 1.5 h, ``interaction_integrals``) and the
     regular-stress fit (``regular_stress_fit``), with one h to spare."""
-    fit = max(r, FIT_INNER_H * problem.h) + FIT_REACH_H * problem.h
-    return max(sif_radius(problem, tip) + 1.5 * problem.h, fit) + problem.h
+    return max(sif_radius(problem, tip) + 1.5 * problem.h, fit_reach(problem, r)) + problem.h
 
 
 def _gathered_surroundings(problem: Problem, disc: Discretization, piece_u: np.ndarray,
@@ -302,9 +390,7 @@ def evaluate_tip(problem: Problem, disc: Discretization, piece_u: np.ndarray, ti
                     if mat.fracture_toughness is not None else mat.tensile_strength)
         theta = np.radians(SAMPLE_DEG)
         stt = sampled_sigma_theta(problem, disc, piece_u, tip, ii, r, theta)
-        k = int(np.argmax(stt))
-        smax, kink = float(stt[k]), float(theta[k])
-        edge = k in (0, len(theta) - 1)
+        kink, smax, edge = largest_sample(theta, stt)
     else:
         # a closing K_I means the faces press on each other: the criterion then sees the
         # shear alone (K_I = 0), not a crack pulled open backwards
