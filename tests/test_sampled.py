@@ -60,25 +60,25 @@ def griffith():
 @pytest.mark.parametrize("r0", [0.1, 0.2])
 def test_griffith_stress_ahead_of_the_tip(griffith, r0):
     """BENCHMARKS 20 at h = a/10: sigma_yy = p [x / sqrt(x^2 - a^2) - 1], x = a + r0 (1.40 p at
-    0.1 a, 0.809 p at 0.2 a). Measured (both tips): -2.5 and -2.7 % at 0.1 a, -2.8 and -3.0 %
-    at 0.2 a (the fit with 1, x1, x2 and sqrt(r) per component: -3.7 and -8.5 %); about 0.7 % of
-    it is the interaction integral's K_I (-0.9 %), the rest the fit of the computed stress (with
-    the exact K_I: -1.3 and -1.5 % on the plate 20 a wide)."""
+    0.1 a, 0.809 p at 0.2 a). Measured (both tips): -1.3 and -1.4 % at 0.1 a, -1.4 and -1.6 %
+    at 0.2 a (the fit with 1, x1, x2 and sqrt(r) per component: -3.7 and -8.5 %); the
+    interaction integral's K_I is -0.9 % here, which alone gives -1.4 % at 0.1 a and -1.8 % at
+    0.2 a."""
     s, a, p = griffith, B.GRIFFITH["a"], B.GRIFFITH["p"]
     x = a + r0
     ref = p * (x / np.sqrt(x * x - a * a) - 1.0)
     for tip in find_tips(s.problem):
         st = evaluate_tip(s.problem, s.disc, s.piece_u, tip, "sampled_stress", r0)
-        assert st.sigma_theta_max == pytest.approx(ref, rel=0.04)
+        assert st.sigma_theta_max == pytest.approx(ref, rel=0.025)
         assert abs(np.degrees(st.kink)) < 0.5
 
 
 @pytest.mark.parametrize("h", [0.4, 0.2])
 def test_inclined_crack_sampled_kink_at_coarse_h(h):
     """BENCHMARKS 8, beta = 45 deg, r0 = 0.6 a: the direction of the largest sigma_tt of the
-    exact (Westergaard) field is -44.46 deg. Measured (both tips): -44.72 and -44.89 deg at
-    h = a/2.5, -44.61 and -44.62 at a/5 (the fit with 1, x1, x2 and sqrt(r) per component: -53
-    and -51 deg); the largest sigma_tt +5.4 and +6.7 % at a/2.5, +0.1 and -1.1 % at a/5."""
+    exact (Westergaard) field is -44.46 deg. Measured (both tips): -44.89 and -45.30 deg at
+    h = a/2.5, -45.01 and -45.03 at a/5 (the fit with 1, x1, x2 and sqrt(r) per component: -53
+    and -51 deg); the largest sigma_tt -6.7 and -3.0 % at a/2.5, -0.8 and -2.5 % at a/5."""
     I = B.INCLINED
     beta, r0 = np.radians(I["beta_deg"]), 0.6 * I["a"]
     s = solve(B.inclined_crack(h, half_width=HALF_WIDTH))

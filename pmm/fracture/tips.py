@@ -223,23 +223,23 @@ def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarr
                          & ahead & (disc.material >= 0))
     nb = regular_basis(np.zeros((0, 2)), R, reach).shape[-1]
     coef = np.zeros(nb)
-    if len(sel) == 0:
+    # the constant terms are the integral's: T along the crack, the faces' normal and shear
+    # stress across it (the first three functions, xx, yy, xy)
+    coef[:3] = rotate_to_global(np.array([[ii.T, ii.face_sigma_22, ii.face_sigma_12]]), R)[0]
+    if len(sel) < MIN_FIT_TRIANGLES:
         return RegularStress(R, reach, coef)
     xy = disc.grid.triangle_xy(disc.pieces.tri[sel])                    # (n, 3, 2)
     pts = np.einsum("qk,nkc->nqc", TRI_POINTS, xy)                     # (n, 7, 2)
     singular = k_field_stress(problem, disc, tip, ii, pts.reshape(-1, 2)).reshape(len(sel), -1, 3)
     mean_k = np.einsum("q,nqi->ni", TRI_WEIGHTS, singular)
-    reg = piece_stress(disc, problem.D(), sel, piece_u[sel]) - mean_k   # (n, 3)
-    area = disc.pieces.area[sel]
-    if len(sel) < MIN_FIT_TRIANGLES:
-        coef[:3] = area @ reg / area.sum()                              # the constant terms
-        return RegularStress(R, reach, coef)
-    A = regular_basis((cen[sel] - tip.point) @ R.T, R, reach)           # (n, 3, nb)
-    w = np.sqrt(area)[:, None]
-    c, *_ = np.linalg.lstsq((A * w[:, :, None]).reshape(-1, nb), (reg * w).reshape(-1),
+    reg = piece_stress(disc, problem.D(), sel, piece_u[sel]) - mean_k - coef[:3]   # (n, 3)
+    A = regular_basis((cen[sel] - tip.point) @ R.T, R, reach)[:, :, 3:]  # (n, 3, nb - 3)
+    w = np.sqrt(disc.pieces.area[sel])[:, None]
+    c, *_ = np.linalg.lstsq((A * w[:, :, None]).reshape(-1, nb - 3), (reg * w).reshape(-1),
                             rcond=None)
-    c[nb - 2:] = 0.0                        # the error term (FIT_ERROR_TERM, the last two)
-    return RegularStress(R, reach, c)
+    coef[3:] = c
+    coef[nb - 2:] = 0.0                     # the error term (FIT_ERROR_TERM, the last two)
+    return RegularStress(R, reach, coef)
 
 
 def regular_basis(xl: np.ndarray, frame: np.ndarray, scale: float) -> np.ndarray:
