@@ -184,6 +184,16 @@ def griffith_opening(h: float) -> float:
     return float(s.jump(B.GRIFFITH_CENTRE, (0.0, 1.0))[1])
 
 
+#: r0 of the Griffith crack's sampled stress (BENCHMARKS 20), in crack half lengths
+GRIFFITH_R0 = 0.2
+
+
+def griffith_sampled_stress(h: float) -> float:
+    s, _ = _solved("griffith", h)
+    states = s.tips("sampled_stress", r0=GRIFFITH_R0 * B.GRIFFITH["a"])
+    return float(np.mean([t.sigma_theta_max for t in states]))
+
+
 def edge_crack_K(h: float) -> float:
     s, _ = _solved("edge_crack", h)
     (state,) = s.tips("interaction_integral")
@@ -235,6 +245,13 @@ def _inclined_sampled_reference() -> float:
     return float(np.degrees(exact.sampled_kink_exact(I["centre"], np.radians(I["beta_deg"]), I["a"],
                                                      (0.0, I["s"], 0.0), 0.0,
                                                      SAMPLED_R0 * I["a"])))
+
+
+def _griffith_stress_reference() -> float:
+    """sigma_yy = p [x / sqrt(x^2 - a^2) - 1] at x = a + r0 ahead of the tip (BENCHMARKS 20)."""
+    a, p = B.GRIFFITH["a"], B.GRIFFITH["p"]
+    x = a + GRIFFITH_R0 * a
+    return float(p * (x / np.sqrt(x * x - a * a) - 1.0))
 
 
 def _edge_reference() -> float:
@@ -334,6 +351,18 @@ BENCHMARKS: list[Benchmark] = [
                    "the flat last step). With the tips at one place in their triangles at every "
                    "h: -33.1, -16.4, -8.0, -4.0 %. P1 elements with the tip at a node: "
                    "-0.36 h/a (below)"),
+    Benchmark("Griffith crack, sampled stress", f"sigma_theta_max at r0 = {GRIFFITH_R0:g} a, mean "
+              "of the two tips (Pa)", _griffith_stress_reference(),
+              "BENCHMARKS 20: the exact stress ahead of the tip, p [x / sqrt(x^2 - a^2) - 1], "
+              "x = a + r0 (the K field alone: 1.58 p)",
+              full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
+              measure=griffith_sampled_stress, reuse=True, a=1.0,
+              note="Lin & Ku's criterion (the scene's default method): the interaction "
+                   "integral's K field plus the regular stress: its constant the integral's "
+                   "(T, the faces' stress), the rest fitted on whole triangles 3 h to "
+                   "max(r0, 3 h) + 7 h ahead (x1, x2 per component and the r^(1/2) and "
+                   "r^(-3/2) Williams terms, the latter left out at r0); K_I's error enters "
+                   "x 1.96 (at h = a/10 K_I is -0.9 %, alone -1.8 %)"),
     Benchmark("edge crack, K_I", "K_I at a/W = 0.5 (Pa m^0.5)", _edge_reference(),
               "BENCHMARKS 7: Brown-Srawley F(a/W) (Tada's F is 0.8% higher at most); this "
               "strip's own K_I (body-fitted P1 graded to the tip, "
@@ -358,9 +387,11 @@ BENCHMARKS: list[Benchmark] = [
               "2001) keeps only its K and T terms and is -53.13 deg here (T = 0 at 45 deg)",
               full=(0.4, 0.2, 0.1, 0.05), quick=(0.4, 0.2, 0.1),
               measure=inclined_sampled_kink, reuse=True, a=1.0,
-              note="Lin & Ku's criterion (the scene's default method): the largest sigma_tt of "
-                   "the cover-averaged stress on a circle of radius r0, 1-degree steps; the GMTS "
-                   "keeps only the K and T terms of the exact field at r0"),
+              note="Lin & Ku's criterion (the scene's default method): the largest sigma_tt on "
+                   "a circle of radius r0 (1-degree steps, refined by a parabola) of the "
+                   "interaction integral's K field plus the fitted regular stress (see the "
+                   "Griffith crack's sampled stress); the GMTS keeps only the K and T terms of "
+                   "the exact field at r0"),
     Benchmark("hydro-gravity edge crack, K_I", "K_I, water to the surface (Pa m^0.5)",
               exact.hydro_edge_crack_K(H_["gamma_w"], H_["gamma"], H_["nu"], H_["a"],
                                        B.HYDRO_BODY_FACTOR),
