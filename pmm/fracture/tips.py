@@ -58,7 +58,7 @@ FIT_DEG = 120.0
 #: one about 0.8 h shorter) and is left out of the stress at r0
 FIT_WILLIAMS = (3,)
 FIT_ERROR_TERM = -1
-#: fewer whole triangles than this in the fit region: the regular stress is their mean only
+#: fewer whole triangles than this in the fit region: the regular stress is its constant only
 MIN_FIT_TRIANGLES = 16
 #: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length and
 #: SIF_SEGMENT of the tip's last straight segment)
@@ -208,12 +208,14 @@ def regular_stress_fit(problem: Problem, disc: Discretization, piece_u: np.ndarr
 
     Per whole triangle between FIT_INNER_H h and ``reach`` from the tip, ahead of the crack
     (within FIT_DEG of its direction): its constant stress minus the mean of the singular
-    K_I, K_II field over it. These enter a least-squares fit weighted by area with
-    ``regular_basis``: a linear polynomial per component (the T-stress, the faces' pressure,
-    gravity, the r^1 Williams terms), the r^(1/2) Williams terms of both modes (the regular field's
-    curvature: on a Griffith crack it is +0.53 p sqrt(r/a) of sigma_yy ahead) and the r^(-3/2)
-    ones, which take up the linear elements' error near a tip (about 0.6 h/r of the K field there,
-    as of a tip shifted along the crack) and are then left out."""
+    K_I, K_II field over it. The constant terms are the interaction integral's (T along the
+    crack, the faces' normal and shear stress across it: the regular stress at the tip); the
+    rest enters a least-squares fit weighted by area with ``regular_basis``: x1, x2 per component
+    (gravity, linear face loads, the r^1 Williams terms), the r^(1/2) Williams terms of both modes
+    (on a Griffith crack +0.53 p sqrt(r/a) of sigma_yy ahead) and the r^(-3/2) ones, which take
+    up the linear elements' error near a tip (about 0.6 h/r of the K field there, as of a tip
+    shifted along the crack) and are then left out. Fewer than MIN_FIT_TRIANGLES triangles: the
+    constant terms alone."""
     R = tip_frame(tip.direction)
     cen = disc.pieces.centroid
     d = cen - tip.point
