@@ -15,11 +15,14 @@ from runner import BOX_SCENE, run_cli, run_pmm, start_pmm  # noqa: E402
 
 BASE = BOX_SCENE.replace("unit_weight = 2.0e4\n", "unit_weight = 2.0e4\ntensile_strength = 1.0\n")
 # a crack that grows for many events on a fine mesh: a run that lasts long enough to interrupt
+# (by the interaction integral: on steps of 0.07 h the K ring is 0.06 h and K_I 7 times low,
+# 4.6e4 for 3.2e5, and the sampled stress at r0 = 0.1 m then falls below zero after one event)
 LONG = BASE.replace("size = 1.0", "size = 0.15") + """
 [[cracks]]
 points = [[5, 5], [5, 3]]
 pressure = 1e5
 [fracture]
+method = "interaction_integral"
 growth_length = 0.01
 """
 
