@@ -1,0 +1,37 @@
+"""Outside checks, second pass: BENCHMARKS 10 cases that fail today, kept as strict expected
+failures so that the fix shows (and the marker must then go).
+
+A soft block (E = 2e7) resting on a stiff incline (E = 5e9) at 35 degrees with phi = 40 must
+stay: its static contact solve (automatic penalty 100 x 5e9 / h, 25 000 x the block's E / h)
+settles with 8 of 15 points open and 6 slipping, and the dynamic stage started from that
+equilibrium sends the block down the slope (0.178 m in 0.5 s on 1 and 2 ranks; the energy
+total jumps from -2.2 J to +569 J in the first step).
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from runner import run_cli
+from test_outside2 import history, incline, slid
+
+pytest.importorskip("petsc4py")
+
+
+@pytest.mark.xfail(strict=True, reason="the dynamic stage started from a static contact "
+                   "equilibrium under a large stiffness contrast kicks the block off it")
+def test_a_soft_block_in_static_equilibrium_on_a_stiff_incline_stays(tmp_path):
+    text = incline(35.0, 40.0).replace("static = false\n", "")
+    (tmp_path / "stay.toml").write_text(text)
+    done = run_cli(["stay.toml", "--out", "out", "--quiet"], tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["static"]["outcome"] == "stands"
+    h = history(s, "c")
+    d = slid(h, 35.0)
+    assert np.abs(d - d[0]).max() < 1e-3                       # measured 0.178 m
+    energy = [e["total"] for e in s["dynamic"]["energy"]]
+    assert np.ptp(energy) < 10.0                               # J; measured 573
