@@ -136,3 +136,44 @@ def test_bad_input_on_two_ranks_ends_both_with_status_2(tmp_path):
     assert done.returncode == 2
     assert done.stderr.count("pmm: error: bad.toml: " + message) == 1
     assert "Traceback" not in done.stderr + done.stdout
+
+
+def test_pressure_on_a_whole_body_with_a_hole_is_hydrostatic(tmp_path):
+    """`body` selects every edge of the boundary and of its hole: a pressure there gives the
+    uniform stress -p in every piece (plane strain, the hole a slanted triangle), on a y
+    roller whose free x motion, undriven, is removed with a warning naming it."""
+    E_, nu, p = 2.0e8, 0.35, 7.0e4
+    (tmp_path / "hyd.toml").write_text(f"""[scene]
+name = "hyd"
+gravity = 0
+[mesh]
+size = 0.25
+origin = [0.013, 0.029]
+[material]
+young = {E_!r}
+poisson = {nu!r}
+[domain]
+boundary = [[0.0, 0.0], [3.0, 0.0], [2.6, 2.5], [0.3, 2.0]]
+holes = [[[1.0, 0.8], [1.8, 0.9], [1.4, 1.5]]]
+[[loads]]
+body = "domain"
+pressure = {p!r}
+[[supports]]
+side = "bottom"
+fix = "y"
+[analysis]
+dynamic = "off"
+[[probes]]
+name = "p"
+point = [2.0, 1.8]
+""")
+    done = run_cli(["hyd.toml", "--out", "out", "--quiet"], tmp_path)
+    assert done.returncode == 0, done.stderr
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["warnings"] == ["body 'domain' is free to move in x, and no load acts along it: "
+                             "its mean motion is set to zero"]
+    eps = -(1 + nu) * (1 - 2 * nu) * p / E_
+    assert s["probes"]["p"][-1]["displacement"][1] == pytest.approx(eps * 1.8, rel=1e-7)
+    pvd = (tmp_path / "out" / "hyd.pvd").read_text()
+    m = meshio.read(tmp_path / "out" / re.findall(r'file="([^"]+)"', pvd)[-1])
+    assert np.abs(np.concatenate(m.cell_data["stress"]) - [-p, -p, 0.0]).max() < 1e-4 * p
