@@ -35,3 +35,24 @@ def test_a_soft_block_in_static_equilibrium_on_a_stiff_incline_stays(tmp_path):
     assert np.abs(d - d[0]).max() < 1e-3                       # measured 0.178 m
     energy = [e["total"] for e in s["dynamic"]["energy"]]
     assert np.ptp(energy) < 10.0                               # J; measured 573
+
+
+@pytest.mark.xfail(strict=True, reason="at rest the rotation correction's settling test is "
+                   "relative to a right-hand side at round-off, so it never settles")
+def test_a_column_in_static_equilibrium_steps_on_without_cuts(tmp_path):
+    """BENCHMARKS 17's column after its static stage (dynamic = "on"): it stays at the static
+    settlement (measured 7e-9 m of drift), but every few steps the time step is cut ("the
+    rotation correction did not settle in 30 iterations") because the settling test is
+    relative to ||f - K u||, which is round-off for a state in equilibrium: 289 steps and 55
+    factorizations where 88 steps of T1 / 80 do."""
+    from test_outside2 import T1, column
+
+    text = column(T1 / 80, 1.1 * T1).replace("static = false\n", "")
+    (tmp_path / "col.toml").write_text(text)
+    done = run_cli(["col.toml", "--out", "out", "--quiet"], tmp_path)
+    assert done.returncode == 0, done.stderr[-2000:]
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    top = history(s, "top")[:, 2]
+    static = [r for r in s["probes"]["top"] if r["stage"] == "static"][-1]["displacement"][1]
+    assert np.abs(top - static).max() < 1e-6 * abs(static)
+    assert s["dynamic"]["steps"] <= 89                         # measured 289
