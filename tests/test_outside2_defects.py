@@ -1,5 +1,7 @@
 """Outside checks, second pass: BENCHMARKS 10 cases that fail today, kept as strict expected
-failures so that the fix shows (and the marker must then go).
+failures so that the fix shows (and the marker must then go). The column at rest, whose time
+step was cut again and again (the rotation correction's settling judged against a right-hand
+side at round-off), steps on without cuts since the dynamic stage settles its start.
 
 A soft block (E = 2e7) resting on a stiff incline (E = 5e9) at 35 degrees with phi = 40 must
 stay: its static contact solve (automatic penalty 100 x 5e9 / h, 25 000 x the block's E / h)
@@ -37,14 +39,12 @@ def test_a_soft_block_in_static_equilibrium_on_a_stiff_incline_stays(tmp_path):
     assert np.ptp(energy) < 10.0                               # J; measured 573
 
 
-@pytest.mark.xfail(strict=True, reason="at rest the rotation correction's settling test is "
-                   "relative to a right-hand side at round-off, so it never settles")
 def test_a_column_in_static_equilibrium_steps_on_without_cuts(tmp_path):
     """BENCHMARKS 17's column after its static stage (dynamic = "on"): it stays at the static
-    settlement (measured 7e-9 m of drift), but every few steps the time step is cut ("the
-    rotation correction did not settle in 30 iterations") because the settling test is
-    relative to ||f - K u||, which is round-off for a state in equilibrium: 289 steps and 55
-    factorizations where 88 steps of T1 / 80 do."""
+    settlement (7e-9 m of drift). Before the dynamic start was settled, every few steps the
+    time step was cut ("the rotation correction did not settle in 30 iterations"): the
+    settling test is relative to ||f - K u||, round-off for a state in equilibrium; 289 steps
+    and 55 factorizations where 88 steps of T1 / 80 do."""
     from test_outside2 import T1, column
 
     text = column(T1 / 80, 1.1 * T1).replace("static = false\n", "")
