@@ -60,13 +60,70 @@ class ExtraElements:
     K_hold: np.ndarray | None = None
 
 
+def extra_in_pattern(extra: ExtraElements, assembly: Assembly) -> bool:
+    """Whether the bulk system was built with the extra elements as couplings (the layout and
+    the matrix's pattern hold their covers' blocks): the same answer on every rank."""
+    return np.array_equal(assembly.layout.all_coupling_covers[assembly.n_ghost:], extra.covers)
+
+
+@dataclass
+class SavedEntries:
+    """The bulk system's values at the owned rows and columns that extra elements touch (global
+    scalar rows, columns, values; right-hand side rows, values), to set them back exactly after
+    a solve that added the elements in place."""
+
+    rows: np.ndarray
+    cols: np.ndarray
+    vals: np.ndarray
+    b_rows: np.ndarray
+    b_vals: np.ndarray
+
+    @property
+    def nbytes(self) -> int:
+        return sum(a.nbytes for a in (self.rows, self.cols, self.vals, self.b_rows, self.b_vals))
+
+
+def save_entries(A: PETSc.Mat, b: PETSc.Vec, covers: np.ndarray) -> SavedEntries:
+    """The values of A at the pattern's entries in the owned rows and the columns of the
+    elements on ``covers`` (m, k) (global cover ids, every element, on every rank), and of b at
+    those rows: what adding the elements changes on this rank. A sequential submatrix of A
+    (collective), so no loop over the elements."""
+    touched = np.unique(element_dofs(np.asarray(covers, dtype=np.int64)))
+    lo, hi = A.getOwnershipRange()
+    rows = touched[(touched >= lo) & (touched < hi)].astype(PETSc.IntType)
+    cols = touched.astype(PETSc.IntType)
+    isr = PETSc.IS().createGeneral(rows, comm=PETSc.COMM_SELF)
+    isc = PETSc.IS().createGeneral(cols, comm=PETSc.COMM_SELF)
+    sub = A.createSubMatrices(isr, isc)[0]
+    try:
+        ptr, idx, vals = sub.getValuesCSR()
+    finally:
+        for obj in (sub, isr, isc):
+            obj.destroy()
+    r = np.repeat(rows, np.diff(ptr)).astype(PETSc.IntType)
+    b_vals = b.getValues(rows) if len(rows) else np.zeros(0)
+    return SavedEntries(r, cols[idx], np.array(vals, copy=True), rows, np.array(b_vals))
+
+
+def restore_entries(A: PETSc.Mat, b: PETSc.Vec, saved: SavedEntries) -> None:
+    """Set the saved values back (collective): A and b are bit for bit what they were."""
+    insert = PETSc.InsertMode.INSERT_VALUES
+    if len(saved.rows):
+        A.setValuesRCV(saved.rows[:, None], saved.cols[:, None], saved.vals[:, None, None],
+                       addv=insert)
+    A.assemble()
+    if len(saved.b_rows):
+        b.setValues(saved.b_rows, saved.b_vals, addv=insert)
+    b.assemble()
+
+
 def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, assembly: Assembly) -> None:
     """Add the extra elements this rank owns, through the LGMap (the layout made their covers
-    local when it was built with them as couplings; else they are added by global index)."""
+    local when it was built with them as couplings: into room the pattern holds; else they are
+    added by global index, as new entries)."""
     layout, lgmap = assembly.layout, assembly.dist.lgmap
-    A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
     g = assembly.n_ghost
-    if np.array_equal(layout.all_coupling_covers[g:], extra.covers):
+    if extra_in_pattern(extra, assembly):
         mine = layout.couplings >= g              # the owned contact pairs (after the ghosts)
         own = layout.couplings[mine] - g
         dofs = element_dofs(layout.coupling_covers[mine]).astype(PETSc.IntType)
@@ -75,7 +132,8 @@ def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, assembly: Assem
         if len(own):
             A.setValuesLocalRCV(dofs, dofs, extra.K[own], addv=PETSc.InsertMode.ADD_VALUES)
             b.setValuesLocal(dofs.ravel(), extra.f[own].ravel(), addv=PETSc.InsertMode.ADD_VALUES)
-    else:   # the bulk system was built without these couplings (after a growth event)
+    else:   # the bulk system was built without these couplings (a copy of it, then)
+        A.setOption(PETSc.Mat.Option.NEW_NONZERO_ALLOCATION_ERR, False)
         own = np.flatnonzero(np.isin(extra.owner_piece, layout.pieces))
         dofs = element_dofs(extra.covers[own]).astype(PETSc.IntType)
         if len(own):
@@ -127,7 +185,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted.
 
     ``gather_all`` also gives every rank the whole solution (crack tips need their surroundings).
-    ``extra``: more elements (contact), added to a copy of the bulk system; ``face_loads`` False
+    ``extra``: more elements (contact), added into the bulk system's room for them and set
+    back exactly after the solve (into a copy when its pattern lacks them); ``face_loads`` False
     leaves the crack-face pressures to them. ``assembly``: the bulk system, when the caller
     keeps it (open-close iterations, growth events); otherwise it is built and freed here.
 
@@ -144,32 +203,38 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     if own:
         assembly = assemble_static(problem, disc, comm, face_loads)
     A, b = assembly.A, assembly.b
-    if extra is not None:
-        A, b = A.duplicate(copy=True), b.copy()
-        A.setNearNullSpace(assembly.A.getNearNullSpace())   # a copy does not carry it
-        _add_extra(A, b, extra, assembly)
     layout, dist = assembly.layout, assembly.dist
     mpi = comm.tompi4py()
     modes = rigid_modes(disc, problem.body_names)
-    M, scale = _bulk_mode_matrix(assembly.A, modes, layout, mpi)
+    M, scale = _bulk_mode_matrix(A, modes, layout, mpi)     # the bulk's, before any extra
     if extra is not None:
         M += element_mode_matrix(modes, extra.covers,
                                  extra.K if extra.K_hold is None else extra.K_hold)
     V = free_motions(M, scale)
-    t1 = time.perf_counter()
-
-    A_s = _pinned(A, modes, V, scale, layout) if V.shape[1] else A
-    if not V.shape[1]:
-        modes = None        # only free motions need it after the solve: not alive beside GAMG
-    ksp = PETSc.KSP().create(comm=comm)
-    ksp.setOperators(A_s)
-    ksp.setFromOptions()
-    x = A.createVecRight()
+    saved = None
+    if extra is not None and extra_in_pattern(extra, assembly):
+        # into the bulk system itself, set back after the solve: no copy beside GAMG's set-up
+        saved = save_entries(A, b, extra.covers)
+    elif extra is not None:
+        A, b = A.duplicate(copy=True), b.copy()
+        A.setNearNullSpace(assembly.A.getNearNullSpace())   # a copy does not carry it
+    A_s, ksp, x = A, None, None
     r = None                # made after the solve: one vector less beside GAMG's set-up
     warnings: list[str] = []
     driven: list[str] = []
     driven_u = None
     try:
+        if extra is not None:
+            _add_extra(A, b, extra, assembly)
+        t1 = time.perf_counter()
+        if V.shape[1]:
+            A_s = _pinned(A, modes, V, scale, layout)
+        else:
+            modes = None    # only free motions need it after the solve: not alive beside GAMG
+        ksp = PETSc.KSP().create(comm=comm)
+        ksp.setOperators(A_s)
+        ksp.setFromOptions()
+        x = A.createVecRight()
         with distributed_products(ksp):
             ksp.solve(b, x)
         r = b.duplicate()
@@ -217,7 +282,9 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                 obj.destroy()
         if A_s is not A:
             A_s.destroy()
-        if extra is not None:
+        if saved is not None:
+            restore_entries(A, b, saved)
+        elif extra is not None:
             A.destroy()
             b.destroy()
         if own:
