@@ -14,7 +14,6 @@ plate on its symmetric grid): it starts as its crack's faces next to it.
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from .law import STICK
 from .points import ContactPoints
@@ -41,6 +40,8 @@ def carried_states(old: ContactPoints, old_state: np.ndarray, old_sign: np.ndarr
         if len(mine) == 0:
             continue
         want = np.flatnonzero(~found & (new.crack == c))
+        from scipy.spatial import cKDTree   # here: a run without contact never loads it
+
         _, k = cKDTree(old.xy[mine]).query(new.xy[want])
         source[want] = mine[k]
         found[want] = True
