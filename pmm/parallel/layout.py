@@ -112,10 +112,13 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
 
 def _shifted(covers: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
     """covers - lo, and the flat positions of the covers outside [lo, hi) (few: the pieces
-    near the range's ends). One pass and one mask, read as unsigned (below lo wraps round)."""
-    out = np.subtract(covers, lo, dtype=np.int64)
-    unsigned = out.view(np.uint64)
-    return out, np.flatnonzero(unsigned >= np.uint64(hi - lo))
+    near the range's ends). One pass and one mask, read as unsigned (below lo wraps round).
+    int32 while the global cover count fits (local ids are below it): the rank's local
+    piece covers are a copy that one rank does not hold, half the size so."""
+    signed, unsigned = ((np.int32, np.uint32) if int(covers.max(initial=0)) < 2**31 - 1
+                        else (np.int64, np.uint64))
+    out = np.subtract(covers, lo, dtype=signed)
+    return out, np.flatnonzero(out.view(unsigned) >= unsigned(hi - lo))
 
 
 def _local_ids(shifted: np.ndarray, outside: np.ndarray, n_owned: int,
