@@ -96,8 +96,8 @@ def _distributed(problem: Problem, grid: Grid, comm, contact: bool) -> Discretiz
     return _window_edges(problem, grid, pieces, covers, replace(split, contact=contact))
 
 
-def _distributed_again(problem: Problem, old: Discretization,
-                       new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
+def _distributed_again(problem: Problem, old: Discretization, new_segments: list[np.ndarray],
+                       in_place: bool = False) -> tuple[Discretization, dict[str, int]]:
     """``rediscretize`` of a shared discretization: each rank re-cuts its window's triangles
     near the new segments (pmm.parallel.geometry.recut_window); the edges, weak flags and
     ghost-penalty pairs of the window are found again. The ``event`` says what changed in the
@@ -106,7 +106,9 @@ def _distributed_again(problem: Problem, old: Discretization,
     segments = [np.asarray(s, float) for s in new_segments]
     # what the ranks share updated, not built again (with contact, the pieces from afar
     # gathered again)
-    return (recut_shared_contact if old.split.contact else recut_shared)(problem, old, segments)
+    if old.split.contact:
+        return recut_shared_contact(problem, old, segments)
+    return recut_shared(problem, old, segments, in_place)
 
 
 def _distributed_again_full(problem: Problem, old: Discretization, segments: list[np.ndarray]
@@ -167,17 +169,21 @@ def _window_edges(problem: Problem, grid: Grid, pieces: Pieces, covers: Covers,
                           loads, faces, face_crack, None, ghost, weak, split)
 
 
-def rediscretize(problem: Problem, old: Discretization,
-                 new_segments: list[np.ndarray]) -> tuple[Discretization, dict[str, int]]:
+def rediscretize(problem: Problem, old: Discretization, new_segments: list[np.ndarray],
+                 in_place: bool = False) -> tuple[Discretization, dict[str, int]]:
     """The discretization after cracks grew by ``new_segments`` (each (2, 2)): only the
     triangles they touch are re-cut and only the covers of those triangles' nodes re-found.
     Equal to ``discretize(problem)``; also says how much was redone.
 
     A discretization shared over the ranks is cut again window by window
     (pmm.parallel.geometry.recut_window); its ``event`` is in the global numbering, so the
-    distributed system is patched as after a one-rank event."""
+    distributed system is patched as after a one-rank event.
+
+    ``in_place``: ``old`` is not used again (the static stage drops it), so on the shared
+    geometry without contact its tables take the new ones (pmm.parallel.recut.recut_shared):
+    no fresh memory per piece. Elsewhere it changes nothing."""
     if old.split is not None:
-        return _distributed_again(problem, old, new_segments)
+        return _distributed_again(problem, old, new_segments, in_place)
     pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,
                                      [c.points for c in problem.cracks], new_segments)
     covers, change = update_covers(old.grid, pieces, old.covers, splice, affected)
@@ -242,9 +248,8 @@ def spliced_edges(problem: Problem, old: Discretization, pieces: Pieces, splice:
     redo = np.concatenate([np.arange(a, b) for a, b in zip(lo, hi)] + [np.zeros(0, np.int64)])
     redo = redo[pieces.cut[redo]]
     # old pieces of those triangles (their edges are dropped): the carried ones and the re-cut
-    olo = np.searchsorted(old.pieces.tri, near, side="left")
-    ohi = np.searchsorted(old.pieces.tri, near, side="right")
-    ranges = np.stack([olo, ohi], axis=1)
+    # (from the splice: a re-cut in place has taken the old table)
+    ranges = np.stack(splice.old_ranges(near, lo, hi), axis=1)
 
     def carried(edges: Edges) -> Edges:
         # edges come in piece order; drop the ranges of the old pieces found again

@@ -204,7 +204,9 @@ class StaticStage:
             refuse_unsound(self.scene, self.problem, self.disc)
             self._say_geometry()
         else:
-            self.disc, redone = rediscretize(self.problem, self.disc, new_segments)
+            # in place (the old tables take the new ones) unless the last stable state holds it
+            self.disc, redone = rediscretize(self.problem, self.disc, new_segments, in_place=(
+                self.stable is None or self.stable[0] is not self.disc))
             logger.info("static step %d: re-cut %d triangle(s), re-found %d cover(s)", self.step,
                         redone["triangles_recut"], redone["covers_refound"])
         self.timings["geometry"] += time.perf_counter() - t0

@@ -8,7 +8,9 @@ the best of ``--repeat``, as the slowest rank:
 - rebuild: ``discretize`` of the grown plate plus ``assemble_static`` (layout, contributions,
   matrix, vector);
 - event: ``rediscretize`` plus ``reassemble_static``, which patches the previous system's owned
-  rows (pmm.parallel.patch) on any number of ranks. The previous system is a patched one (it
+  rows (pmm.parallel.patch) on any number of ranks. As in the static stage, the previous
+  discretization is not used again, so on a shared geometry its tables take the new ones
+  (``in_place``; each repeat re-cuts a copy of it, made untimed, ``pmm.parallel.recut.copied``). The previous system is a patched one (it
   keeps its rows); the first event after a full assembly (on the rows the assembly kept, or
   on one rank its CSR) is reported apart ("first event"). As in the static stage, the
   previous system is not used again, so the event patches its arrays in place (``in_place``;
@@ -48,6 +50,7 @@ from pmm.discretize import discretize, rediscretize  # noqa: E402
 from pmm.memory import return_freed_memory  # noqa: E402
 from pmm.geometry.grid import SQRT3  # noqa: E402
 from pmm.parallel.patch import owned_rows  # noqa: E402
+from pmm.parallel.recut import copied  # noqa: E402
 from pmm.problem import (CrackData, Dirichlet, MaterialData, Neumann, Problem,  # noqa: E402
                          body_polygon)
 from pmm.static_assembly import assemble_static, reassemble_static  # noqa: E402
@@ -122,7 +125,7 @@ def run(target: int, comm, repeat: int) -> dict:
     base = assemble_static(p0, d0, comm)
     # a patched starting point (it keeps its rows, as after any earlier event)
     pa, seg_a = grow(p0, 1.5 * p0.h)
-    da, _ = rediscretize(pa, d0, [seg_a])
+    da, _ = rediscretize(pa, d0, [seg_a], in_place=True)    # d0's arrays have no room: kept
     # the first event after a full assembly, in place as the static stage makes it (on one
     # rank it takes the assembly's CSR; on more it takes the owned rows the assembly kept)
     base_prev = consumable(base) if getattr(base.dist, "rows", None) is not None else base
@@ -140,7 +143,10 @@ def run(target: int, comm, repeat: int) -> dict:
             best["rebuild"] = t_geom + t_asm
             split["rebuild"] = {"geometry": t_geom, **full.timings}
         best["rebuild_cpu"] = min(best["rebuild_cpu"], c_geom + c_asm)
-        (d1, stats), t_regeom, c_regeom = timed(comm, lambda: rediscretize(p1, da, [seg]))
+        old = copied(da) if da.split is not None else da     # the re-cut takes its tables
+        (d1, stats), t_regeom, c_regeom = timed(
+            comm, lambda: rediscretize(p1, old, [seg], in_place=True))
+        del old
         prev = consumable(first)
         patched, t_patch, c_patch = timed(
             comm, lambda: reassemble_static(p1, d1, prev, comm, in_place=True))

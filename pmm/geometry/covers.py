@@ -173,8 +173,8 @@ def _ramp(counts: np.ndarray) -> np.ndarray:
     return np.arange(counts.sum()) - np.repeat(np.cumsum(counts) - counts, counts)
 
 
-def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
-                  affected: np.ndarray) -> tuple[Covers, CoverChange]:
+def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice, affected: np.ndarray,
+                  in_place: bool = False) -> tuple[Covers, CoverChange]:
     """Covers after the triangles ``affected`` were re-cut (pieces and splice from ``recut``).
 
     Only the covers of the affected triangles' nodes are found again, by union-find over the
@@ -182,7 +182,8 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
     build from scratch gives: covers are ordered by node, so the old covers of the re-found
     nodes are contiguous ranges, which the new ones replace; every other cover id shifts by the
     net count inserted before it, and within an unchanged node the order by first slot holds
-    because carried-over pieces keep their order. Also says what changed.
+    because carried-over pieces keep their order. Also says what changed. ``in_place``: the
+    old piece covers are not used again and take the new ones (Splice.apply).
     """
     redo_nodes = np.unique(grid.triangle_nodes(affected))
     star = star_pieces(grid, pieces, redo_nodes)
@@ -214,7 +215,8 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice,
     new_id = first_new[k_of] + np.arange(ncomp) - c_lo[k_of]
 
     # carried-over pieces keep their covers, shifted; the re-found slots get the new ones
-    pc = splice.apply(old.piece_covers, np.zeros((int(splice.count.sum()), 3), np.int64))
+    pc = splice.apply(old.piece_covers, np.zeros((int(splice.count.sum()), 3), np.int64),
+                      in_place)
     _shift_piece_covers(grid, pieces, pc, redo_nodes, old_to_new, shift)
     pc.reshape(-1)[global_slot] = new_id[rank[comp]]
     return (Covers(piece_covers=pc, node=node), CoverChange(old_to_new, np.sort(new_id), star))

@@ -9,7 +9,7 @@ piece with a notch: exactly the manifold method's rule that the jump stops at th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -333,9 +333,16 @@ class Splice:
         return np.concatenate([np.arange(a, a + c) for a, c in zip(self.start, self.count)]
                               + [np.zeros(0, np.int64)])
 
-    def apply(self, old: np.ndarray, new: np.ndarray) -> np.ndarray:
+    def apply(self, old: np.ndarray, new: np.ndarray, in_place: bool = False) -> np.ndarray:
         """The new table of a per-piece array: ``old`` with each re-cut triangle's rows
-        replaced by its block of ``new`` (rows of the new pieces, in order)."""
+        replaced by its block of ``new`` (rows of the new pieces, in order).
+
+        ``in_place``: ``old`` is not used again, so the new table is written into the array it
+        is a view of when that has room (``with_room``): the longest carried run stays where
+        it is, the others move by the net count inserted before them, no fresh memory; else
+        it is made in a new array with room (for the next events)."""
+        if in_place:
+            return _spliced_in_place(old, self, new)
         parts, prev, off = [], 0, 0
         for a, b, c in zip(self.lo, self.hi, self.count):
             parts.append(old[prev:a])
@@ -344,6 +351,22 @@ class Splice:
         parts.append(old[prev:])
         return np.concatenate(parts)
 
+    def old_ranges(self, tris: np.ndarray, new_lo: np.ndarray,
+                   new_hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The old piece ranges of the triangles ``tris`` (sorted), from their new ranges
+        [new_lo, new_hi): a carried triangle's pieces moved by the net count inserted before
+        it, a re-cut one's are (lo, hi). For finding old pieces once the old table is gone
+        (an in-place re-cut)."""
+        tris = np.asarray(tris, np.int64)
+        k = np.searchsorted(self.tris, tris)
+        delta = np.concatenate([[0], np.cumsum(self.count - (self.hi - self.lo))])
+        olo, ohi = new_lo - delta[k], new_hi - delta[k]
+        if len(self.tris):
+            kk = np.minimum(k, len(self.tris) - 1)
+            recut = self.tris[kk] == tris
+            olo[recut], ohi[recut] = self.lo[kk[recut]], self.hi[kk[recut]]
+        return olo, ohi
+
     @property
     def source(self) -> np.ndarray:
         """Old id of each new piece, -1 for the re-cut ones."""
@@ -351,15 +374,105 @@ class Splice:
         return src
 
 
+def room(n: int) -> int:
+    """Spare rows kept at either end of a table of ``n`` rows that events splice in place."""
+    return n // 128 + 1024
+
+
+def with_room(a: np.ndarray, n_before: int | None = None) -> np.ndarray:
+    """A copy of ``a`` (rows along the first axis) as a view of a longer array, with ``room``
+    spare rows before and after it (``n_before`` before, when given)."""
+    spare = room(len(a))
+    before = spare if n_before is None else n_before
+    buf = np.empty((len(a) + before + spare,) + a.shape[1:], dtype=a.dtype)
+    out = buf[before:before + len(a)]
+    out[...] = a
+    return out
+
+
+def copy_with_room(a: np.ndarray) -> np.ndarray:
+    """A copy of ``a`` that keeps the room around it (the whole array it is a view of copied):
+    what a later in-place splice of the copy finds is what it would find in ``a``."""
+    place = _place(a)
+    if place is None:
+        return a.copy()
+    base = place[0].copy()
+    return base[place[1]:place[1] + len(a)]
+
+
+def copy_pieces(pieces: Pieces) -> Pieces:
+    """A copy of a table (its per-piece arrays with their room, see copy_with_room) that an
+    in-place re-cut may take while ``pieces`` stays as it is."""
+    return replace(pieces, **{k: copy_with_room(getattr(pieces, k)) for k in
+                              ("tri", "body", "area", "centroid", "cut", "geoms", "nodes")})
+
+
+def rows_for(old: np.ndarray, n: int, in_place: bool) -> np.ndarray:
+    """An array of ``n`` rows shaped like ``old``'s to write a new table into: with
+    ``in_place`` (``old`` is not used again) the rows of the array ``old`` is a view of,
+    from where ``old`` starts, when they fit; else a new array with room."""
+    place = _place(old) if in_place else None
+    if place is not None and place[1] + n <= len(place[0]):
+        return place[0][place[1]:place[1] + n]
+    spare = room(n)
+    return np.empty((n + 2 * spare,) + old.shape[1:], dtype=old.dtype)[spare:spare + n]
+
+
+def _place(a: np.ndarray) -> tuple[np.ndarray, int] | None:
+    """(the array ``a`` is a view of, the row ``a`` starts at) when ``a`` is a run of whole
+    rows of a C-contiguous array, else None."""
+    base = a.base
+    if (not isinstance(base, np.ndarray) or base.dtype != a.dtype or base.ndim != a.ndim
+            or base.shape[1:] != a.shape[1:] or not base.flags.c_contiguous
+            or not a.flags.c_contiguous):
+        return None
+    row = a.itemsize * int(np.prod(a.shape[1:], dtype=np.int64))
+    at, rest = divmod(a.ctypes.data - base.ctypes.data, row) if row else (0, 0)
+    return (base, int(at)) if rest == 0 and 0 <= at <= len(base) - len(a) else None
+
+
+def _spliced_in_place(old: np.ndarray, splice: Splice, new: np.ndarray) -> np.ndarray:
+    """``splice.apply(old, new)`` written into the array ``old`` is a view of (see
+    Splice.apply). The carried runs keep their order, so moving those that go down first,
+    from the lowest, then those that go up, from the highest, never overwrites a run not yet
+    moved."""
+    n_old, n_new = len(old), splice.n_new
+    place = _place(old)
+    ends = np.concatenate([[0], splice.hi])                        # run j: old [a_j, b_j)
+    starts = np.concatenate([splice.lo, [n_old]])
+    shift = np.concatenate([[0], np.cumsum(splice.count - (splice.hi - splice.lo))])
+    longest = int(np.argmax(starts - ends))
+    if place is not None:
+        base, at = place
+        to = at - int(shift[longest])                   # the new table's first row
+        if to < 0 or to + n_new > len(base):
+            place = None
+    if place is None:                                   # no room: a new array with room
+        parts = splice.apply(old, new)
+        return with_room(parts)
+    moves = [(int(a) + at, int(b) + at, int(a) + to + int(d))
+             for a, b, d in zip(ends, starts, shift) if b > a and int(a) + to + d != a + at]
+    down = [m for m in moves if m[2] < m[0]]
+    up = [m for m in moves if m[2] > m[0]][::-1]
+    for a, b, d in down + up:
+        base[d:d + b - a] = base[a:b]                   # numpy copies through overlap
+    off = 0
+    for s, c in zip(splice.start, splice.count):
+        base[to + int(s):to + int(s) + int(c)] = new[off:off + int(c)]
+        off += int(c)
+    return base[to:to + n_new]
+
+
 def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: list[np.ndarray],
-          new_segments: list[np.ndarray],
-          strips: tuple[int, int] | None = None) -> tuple[Pieces, np.ndarray, Splice]:
+          new_segments: list[np.ndarray], strips: tuple[int, int] | None = None,
+          in_place: bool = False) -> tuple[Pieces, np.ndarray, Splice]:
     """Pieces after cracks grew by ``new_segments``: only the triangles they touch are cut again.
 
     The touch test is the one a build from scratch uses, so the result is the same. Returns the new pieces, the re-cut triangle ids and the splice of the piece table.
     Carried-over pieces are copied slice by slice, nothing is derived again. With ``strips``
     (s0, s1), ``pieces`` are those of the strips s0 <= s < s1 (``build_pieces(...,
-    strips=)``), and only their triangles are cut again.
+    strips=)``), and only their triangles are cut again. ``in_place``: ``pieces`` are not used
+    again, so the per-piece arrays take the new table (Splice.apply), no fresh memory.
     """
     affected = crack_touched_triangles(grid, list(new_segments), strips)
     cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected, bodies, cracks)
@@ -394,15 +507,16 @@ def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: lis
 
     geoms_new = np.empty(nc, dtype=object)
     geoms_new[:] = list(cut_geoms)
+    apply = lambda old, rows: splice.apply(old, rows, in_place)  # noqa: E731
     new = Pieces(
-        tri=splice.apply(pieces.tri, cut_tri),
-        body=splice.apply(pieces.body, cut_body.astype(np.int64)),
-        area=splice.apply(pieces.area, shapely.area(cut_geoms)),
-        centroid=splice.apply(pieces.centroid, cen),
-        cut=splice.apply(pieces.cut, np.ones(nc, dtype=bool)),
+        tri=apply(pieces.tri, cut_tri),
+        body=apply(pieces.body, cut_body.astype(np.int64)),
+        area=apply(pieces.area, shapely.area(cut_geoms)),
+        centroid=apply(pieces.centroid, cen),
+        cut=apply(pieces.cut, np.ones(nc, dtype=bool)),
         ring_xy=ring_xy, ring_start=ring_start, ring_piece=ring_piece, ring_outer=ring_outer,
-        geoms=splice.apply(pieces.geoms, geoms_new),
-        nodes=splice.apply(pieces.nodes, grid.triangle_nodes(cut_tri).reshape(-1, 3)),
+        geoms=apply(pieces.geoms, geoms_new),
+        nodes=apply(pieces.nodes, grid.triangle_nodes(cut_tri).reshape(-1, 3)),
         grid=grid)
     return new, affected, splice
 

@@ -31,7 +31,8 @@ from scipy.sparse.csgraph import connected_components
 
 from ..geometry.covers import CoverChange, Covers, renumbered, star_pieces, update_covers
 from ..geometry.grid import Grid
-from ..geometry.pieces import Splice, piece_range, recut, strip_of
+from ..geometry.pieces import (Splice, copy_pieces, copy_with_room, piece_range, recut,
+                               rows_for, strip_of)
 from ..geometry.window import node_rows, window_covers
 from ..fem.ghost import WEAK_COVER, refound_support
 
@@ -63,11 +64,13 @@ def _star_joined(grid: Grid, pieces, piece_covers: np.ndarray, nodes: np.ndarray
     return connected_components(graph, directed=False)[0] == 1
 
 
-def recut_shared(problem, old, segments: list[np.ndarray]):
+def recut_shared(problem, old, segments: list[np.ndarray], in_place: bool = False):
     """``rediscretize`` of a discretization shared over the ranks without contact pieces (see
     the module's note). Returns (Discretization, stats), equal to pmm.discretize's full
-    windowed re-cut."""
-    disc, stats, _ = _recut_run(problem, old, segments)
+    windowed re-cut. ``in_place``: ``old`` is not used again: its window table, the window's
+    covers and the table's global covers take the new ones (pmm.geometry.pieces.Splice.apply),
+    so that an event writes no fresh memory per piece."""
+    disc, stats, _ = _recut_run(problem, old, segments, in_place)
     return disc, stats
 
 
@@ -123,6 +126,23 @@ def recut_shared_contact(problem, old, segments: list[np.ndarray]):
                    split=big), stats
 
 
+def copied(disc):
+    """A copy of a shared discretization without contact pieces that an in-place re-cut
+    (``recut_shared(..., in_place=True)``) may take while ``disc`` stays as it is: its window
+    table, window covers and table covers copied with their room, the table views of the
+    copied window table."""
+    split = disc.split
+    wp = copy_pieces(split.window_pieces)
+    tri = disc.pieces.tri
+    q0 = (tri.ctypes.data - split.window_pieces.tri.ctypes.data) // tri.itemsize if len(tri) else 0
+    wcov = Covers(piece_covers=copy_with_room(split.window_covers.piece_covers),
+                  node=split.window_covers.node)
+    return replace(disc, pieces=piece_range(wp, q0, q0 + len(disc.pieces)),
+                   covers=Covers(piece_covers=copy_with_room(disc.covers.piece_covers),
+                                 node=disc.covers.node),
+                   split=replace(split, window_pieces=wp, window_covers=wcov))
+
+
 def _old_run(old):
     """A shared discretization with contact's pieces from afar restricted to its window's run
     of known pieces (edges and covers too), its Split holding the window's own table again:
@@ -149,7 +169,7 @@ def _old_run(old):
                                  window_covers=wc, rest=None))
 
 
-def _recut_run(problem, old, segments: list[np.ndarray]):
+def _recut_run(problem, old, segments: list[np.ndarray], in_place: bool = False):
     """recut_shared, also returning the star of the event in the window's own table."""
     from ..discretize import Discretization, Event, spliced_edges
     from ..fem.ghost import ghost_pairs
@@ -158,9 +178,11 @@ def _recut_run(problem, old, segments: list[np.ndarray]):
     grid, split = old.grid, old.split
     comm, win = split.comm, split.win
     cracks = [c.points for c in problem.cracks]
+    # read from the old window table before a re-cut in place takes it
+    q0_old = int(np.searchsorted(split.window_pieces.tri, _strip_start(grid, win.c0)))
     wp, affected, splice = recut(grid, split.window_pieces, problem.bodies, cracks, segments,
-                                 strips=(win.s0, win.s1))
-    wcov, change = update_covers(grid, wp, split.window_covers, splice, affected)
+                                 strips=(win.s0, win.s1), in_place=in_place)
+    wcov, change = update_covers(grid, wp, split.window_covers, splice, affected, in_place)
 
     # what each rank gives the others, in one collective: the owned nodes whose covers were
     # found again with their new counts, its owned counts (re-cut triangles and pieces,
@@ -178,7 +200,6 @@ def _recut_run(problem, old, segments: list[np.ndarray]):
     o0, o1 = (int(np.searchsorted(wp.tri, _strip_start(grid, s))) for s in (win.r0, win.r1))
     table = piece_range(wp, t0, t1)
     # the loaded edges of the table, spliced
-    q0_old = int(np.searchsorted(split.window_pieces.tri, _strip_start(grid, win.c0)))
     in_table = (splice.tris >= _strip_start(grid, win.c0)) & (
         splice.tris < _strip_start(grid, win.c1 - 1))
     tsplice = _table_splice(splice, in_table, q0_old, t0, len(old.pieces), t1 - t0)
@@ -207,7 +228,9 @@ def _recut_run(problem, old, segments: list[np.ndarray]):
     n_pieces, p_off = int(owned_pieces[-1]), int(owned_pieces[comm.rank])
     kept = all(e[6] for e in everyone)
     to_global = offset - wc.first           # complete covers: global = local + to_global
-    covers = Covers(piece_covers=wcov.piece_covers[t0:t1] + to_global, node=node)
+    table_covers = rows_for(old.covers.piece_covers, t1 - t0, in_place)
+    np.add(wcov.piece_covers[t0:t1], to_global, out=table_covers)
+    covers = Covers(piece_covers=table_covers, node=node)
     # weak flags: carried over, the re-found covers' from their owners
     # (the carried covers keep their order: they take every new id but the re-found ones)
     weak = np.zeros(len(node), dtype=bool)
