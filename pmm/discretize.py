@@ -55,6 +55,16 @@ class Discretization:
         """Pieces over every rank."""
         return len(self.pieces) if self.split is None else self.split.n_pieces
 
+    def owned_run(self) -> tuple[int, int, int] | None:
+        """On a shared geometry: the owned pieces' run and where its last strip starts, the
+        only owned pieces with covers above the owned range (``build_layout``'s ``owned``);
+        None on one rank."""
+        if self.split is None:
+            return None
+        from .parallel.layout import owned_run
+        return owned_run(self.pieces.tri, self.split.owned_range,
+                         2 * (self.split.win.r1 - 1) * (self.grid.nx - 1))
+
     def n_parts(self) -> int:
         """Separate parts of the material (pieces joined through shared covers)."""
         return count_parts(self.covers) if self.split is None else self.split.n_parts

@@ -109,7 +109,8 @@ def assemble_static(problem, disc, comm: PETSc.Comm, face_loads: bool = True,
     all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
     layout = build_layout(pc, disc.covers.n, comm.rank, comm.size,
                           all_couplings if len(all_couplings[0]) else None,
-                          bounds=None if disc.split is None else disc.split.bounds)
+                          bounds=None if disc.split is None else disc.split.bounds,
+                          owned=disc.owned_run())
     t1 = time.perf_counter()
     dist = Distributed(layout, comm)
     groups = [layout.piece_covers]
@@ -166,7 +167,8 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
     all_couplings = (np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov]))
     bounds = None if disc.split is None else disc.split.bounds
     layout = build_layout(pc, n, comm.rank, comm.size,
-                          all_couplings if len(all_couplings[0]) else None, bounds=bounds)
+                          all_couplings if len(all_couplings[0]) else None, bounds=bounds,
+                          owned=disc.owned_run())
     t1 = time.perf_counter()
     ghosted = _ghost_changes(previous, change.old_to_new, g_cov)
     redo = np.union1d(change.refound, ghosted)

@@ -67,7 +67,8 @@ def cover_ranges(n_covers: int, size: int) -> np.ndarray:
 
 def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
                  couplings: tuple[np.ndarray, np.ndarray] | None = None,
-                 bounds: np.ndarray | None = None) -> Layout:
+                 bounds: np.ndarray | None = None,
+                 owned: tuple[int, int, int] | None = None) -> Layout:
     """Owned covers and pieces of ``rank``; the matrix preallocation of its rows is found
     when first asked for (a serial matrix built from a ready CSR needs none).
 
@@ -79,6 +80,10 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
     the ranks (pmm.parallel.geometry); then ``piece_covers`` are the rank's window (-1 for
     covers it does not know: such pieces are nobody's here) and hold every element that
     touches the owned rows. Default: equal ranges over the whole geometry.
+
+    ``owned`` (p0, p1, tail), on a shared geometry (``owned_run``): the owned pieces are the run
+    p0 .. p1 - 1, and only those from ``tail`` on (the last owned strip) may have covers above
+    the owned range; then neither the lowest covers nor the pieces below ``tail`` are searched.
     """
     bounds = cover_ranges(n_covers, size) if bounds is None else np.asarray(bounds)
     lo, hi = int(bounds[rank]), int(bounds[rank + 1])
@@ -88,20 +93,24 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
         return Layout(rank, size, n_covers, lo, hi, np.arange(n_covers),
                       np.arange(len(piece_covers)), piece_covers, piece_covers,
                       np.arange(len(owner_piece)), cov, cov)
-    lowest = _lowest(piece_covers)
-    mine = np.flatnonzero((lowest >= lo) & (lowest < hi))      # -1 (unknown) is below lo
-    if len(owner_piece):
+    if owned is None:
+        lowest = _lowest(piece_covers)
+        mine = np.flatnonzero((lowest >= lo) & (lowest < hi))      # -1 (unknown) is below lo
         op = lowest[owner_piece]
-        mine_c = np.flatnonzero((op >= lo) & (op < hi))
+        tail = 0
     else:
-        mine_c = owner_piece
+        p0, p1, tail = owned
+        mine = np.arange(p0, p1)
+        op = _lowest(np.take(piece_covers, owner_piece, axis=0))
+        tail -= p0
+    mine_c = np.flatnonzero((op >= lo) & (op < hi)) if len(owner_piece) else owner_piece
     if len(mine) and mine[-1] - mine[0] + 1 == len(mine):      # a run (shared geometry)
         my_covers = piece_covers[mine[0]:mine[-1] + 1]
     else:
         my_covers = np.take(piece_covers, mine, axis=0)
     my_cov = np.take(cov, mine_c, axis=0)
     # local ids: owned covers first (id - lo), then the ghosts they touch, sorted
-    loc_p, out_p = _shifted(my_covers, lo, hi)
+    loc_p, out_p = _shifted(my_covers, lo, hi, tail)
     loc_c, out_c = _shifted(my_cov, lo, hi)
     ghosts = np.unique(np.concatenate([my_covers.ravel()[out_p], my_cov.ravel()[out_c]]))
     local = np.concatenate([np.arange(lo, hi), ghosts])
@@ -110,12 +119,23 @@ def build_layout(piece_covers: np.ndarray, n_covers: int, rank: int, size: int,
                   _local_ids(loc_c, out_c, hi - lo, ghosts + (-lo)), cov)
 
 
-def _shifted(covers: np.ndarray, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
+def _shifted(covers: np.ndarray, lo: int, hi: int,
+             tail: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """covers - lo, and the flat positions of the covers outside [lo, hi) (few: the pieces
-    near the range's ends). One pass and one mask, read as unsigned (below lo wraps round)."""
+    near the range's ends; only rows from ``tail`` on are searched). One pass and one mask,
+    read as unsigned (below lo wraps round)."""
     out = np.subtract(covers, lo, dtype=np.int64)
-    unsigned = out.view(np.uint64)
-    return out, np.flatnonzero(unsigned >= np.uint64(hi - lo))
+    unsigned = out[tail:].view(np.uint64)
+    k = covers.shape[1] if covers.ndim > 1 else 1
+    return out, np.flatnonzero(unsigned >= np.uint64(hi - lo)) + k * tail
+
+
+def owned_run(tri: np.ndarray, owned_range: tuple[int, int], tail_triangle: int
+              ) -> tuple[int, int, int]:
+    """``build_layout``'s ``owned`` on a shared geometry: the owned pieces' run and where its
+    last strip starts (the first owned piece of triangle ``tail_triangle`` or after)."""
+    p0, p1 = owned_range
+    return p0, p1, p0 + int(np.searchsorted(tri[p0:p1], tail_triangle))
 
 
 def _local_ids(shifted: np.ndarray, outside: np.ndarray, n_owned: int,

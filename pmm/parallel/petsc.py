@@ -31,10 +31,19 @@ class Distributed:
         self.comm = comm
         self.lgmap = PETSc.LGMap().create(layout.local_covers.astype(PETSc.IntType), bsize=BS,
                                           comm=comm)
-        self.owned = PETSc.IS().createStride(BS * layout.n_owned, first=BS * layout.lo, step=1,
-                                             comm=comm)
+        self._owned: PETSc.IS | None = None        # made when first asked for (owned)
         self.n_local_dofs = BS * len(layout.local_covers)
         self._local_is: PETSc.IS | None = None     # made when first needed (local_values)
+
+    @property
+    def owned(self) -> PETSc.IS:
+        """The owned dofs' index set (made when first asked for: a collective, which a patched
+        system after a growth event need not wait in)."""
+        if self._owned is None:
+            lay = self.layout
+            self._owned = PETSc.IS().createStride(BS * lay.n_owned, first=BS * lay.lo, step=1,
+                                                  comm=self.comm)
+        return self._owned
 
     def local_csr(self, elem_covers: np.ndarray, Ke: np.ndarray,
                   coupling_K: np.ndarray | None = None) -> csr_matrix:
@@ -151,6 +160,7 @@ class Distributed:
 
     def destroy(self) -> None:
         self.lgmap.destroy()
-        self.owned.destroy()
+        if self._owned is not None:
+            self._owned.destroy()
         if self._local_is is not None:
             self._local_is.destroy()

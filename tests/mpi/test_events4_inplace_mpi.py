@@ -116,3 +116,27 @@ def test_copied_leaves_the_original_alone():
         assert np.array_equal(getattr(disc.pieces, key), getattr(before.pieces, key)), key
     assert np.array_equal(disc.covers.piece_covers, before.covers.piece_covers)
     check_windows(disc, before)
+
+
+@two_ranks
+@pytest.mark.parametrize("contact", [False, True])
+def test_the_layout_from_the_owned_run_equals_the_searched_one(contact):
+    """On the shared geometry the layout takes the owned pieces' run and searches only its last
+    strip for ghosts (``Discretization.owned_run``): the same layout as searching every piece."""
+    from pmm.contact.iteration import contact_points, couplings
+    from pmm.parallel.layout import build_layout
+    from pmm.static_assembly import _ghost_couplings
+    problem = tpe.pressed_block() if contact else tpe.pulled_plate()
+    disc = discretize(problem, MPI, contact=contact)
+    g_owner, g_cov = _ghost_couplings(disc)
+    if contact:
+        c_owner, c_cov = couplings(contact_points(problem, disc), disc)
+        g_owner, g_cov = np.concatenate([g_owner, c_owner]), np.concatenate([g_cov, c_cov])
+    args = (disc.covers.piece_covers, disc.covers.n, MPI.rank, MPI.size,
+            (g_owner, g_cov) if len(g_owner) else None)
+    a = build_layout(*args, bounds=disc.split.bounds)
+    b = build_layout(*args, bounds=disc.split.bounds, owned=disc.owned_run())
+    for key in ("lo", "hi", "local_covers", "pieces", "piece_covers", "couplings",
+                "coupling_covers"):
+        assert np.array_equal(getattr(a, key), getattr(b, key)), key
+    assert MPI.allreduce(len(a.local_covers) - a.n_owned, op=max) > 0   # ghosts to find
