@@ -237,6 +237,7 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
             elif stage.solved is not None:
                 start = _all_covers(stage.solved, comm)
         except NoStaticEquilibrium as err:
+            stage.safety_of_cut_off()           # a mass the scene's cracks cut off: its factor
             if mode == "off":
                 raise
             problem, why = stage.problem, str(err)

@@ -183,6 +183,8 @@ class StaticStage:
             reason = why_it_stands(self.problem, self.fracture is not None, contact, states)
         if self.held_cut is not None:
             reason += f"; {self.held_cut}"
+        if outcome == "stands":
+            reason += self.safety_of_cut_off()
         logger.info("static stage ends, %s: %s", "standing" if outcome == "stands" else
                     "at max_events", reason)
         self.summary.update(static={"outcome": outcome, "reason": reason})
@@ -191,6 +193,32 @@ class StaticStage:
             self._hand_over(reason)
             self.summary.update(static={"dynamic_start": self.dynamic_start})
         self._save()
+
+    def safety_of_cut_off(self) -> str:
+        """A free mass that the scene's own cracks cut off from the start and that stands (a
+        planar or wedge failure given as a tension crack and its sliding surface): its
+        limit-equilibrium factor of safety on the crack that bounds it, as for a mass a growth
+        path cuts off (``separated_safety``), in summary.json ``static.factor_of_safety`` and
+        ``static.safety``; the clause for the reason ("" when there is no such mass). Also
+        when it does not stand (no static equilibrium): the factor then says by how much."""
+        if (self.disc is None or not self.problem.cracks or self.scene.joints is None
+                or self.disc.n_parts() < 2):
+            return ""
+        disc = self.disc if self.disc.split is None else discretize(self.problem)
+        masses = detached_outlines(disc, [d.fix for d in self.problem.dirichlet])
+        crack = bounding_crack(self.problem, masses)
+        if crack is None:
+            return ""
+        found = separated_safety(self.scene, self.problem, disc, crack)
+        if found is None:
+            return ""
+        safety, record = found
+        logger.info("static stage: the mass crack %d cuts off weighs %.4g kN/m; its factor of "
+                    "safety on the crack is %.3f (%s; water force %.4g kN/m)", crack,
+                    safety.weight / 1e3, safety.factor, safety.method, safety.water_force / 1e3)
+        self.summary.update(static={"factor_of_safety": safety.factor, "safety": record})
+        return (f"; the mass crack {crack} cuts off stands, its factor of safety on the crack "
+                f"{safety.factor:.3f} ({safety.method})")
 
     @phase("geometry")
     def _discretize(self, new_segments: list[np.ndarray]) -> int:
@@ -554,6 +582,22 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     for part in record.get("seat", []):         # back from the mirrored frame
         part["from"], part["to"] = ((np.asarray(part[k]) * mirror).tolist() for k in ("from", "to"))
     return safety, {**record, "interlocked": turns_back(path * mirror)}
+
+
+def bounding_crack(problem: Problem, masses: list[np.ndarray]) -> int | None:
+    """The crack that bounds the masses (rings) over the greatest length (within a hundredth
+    of h of their outlines), or None when no crack bounds any: a body apart from the start (a
+    block on an incline) has no crack path to judge."""
+    if not masses:
+        return None
+    import shapely
+    near = shapely.union_all([shapely.buffer(shapely.polygons(m).exterior, 0.01 * problem.h)
+                              for m in masses])
+    lines = shapely.linestrings([np.asarray(c.points, float) for c in problem.cracks])
+    along = shapely.length(shapely.intersection(lines, near))
+    total = shapely.length(lines)
+    best = int(np.argmax(along))
+    return best if along[best] > 0.5 * total[best] else None
 
 
 def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,
