@@ -89,12 +89,19 @@ PROGRESS_EVERY = 3.0
 
 
 def densities(scene: Scene, summary: Summary | None = None) -> np.ndarray:
-    """Density of each material: given, or unit_weight / gravity; with gravity = 0,
-    unit_weight / 9.81 (standard gravity), with a warning; a material without either fails."""
+    """Density of each material: given (with a warning when it is more than 1 % off
+    unit_weight / gravity), or unit_weight / gravity; with gravity = 0, unit_weight / 9.81
+    (standard gravity), with a warning; a material without either fails."""
     out = []
     for name, m in scene.materials.items():
         if m.density is not None:
             out.append(m.density)
+            implied = m.unit_weight / scene.gravity if scene.gravity > 0 else 0.0
+            if summary is not None and implied > 0 and abs(m.density / implied - 1) > 0.01:
+                summary.warn(f"material '{name}': density {m.density:.6g} kg/m^3 is not "
+                             f"unit_weight / gravity = {implied:.6g}: the weight is "
+                             f"unit_weight, the inertia density, so a free body falls at "
+                             f"{m.unit_weight / m.density:.4g} m/s^2, not {scene.gravity:g}")
         elif scene.gravity > 0 and m.unit_weight > 0:
             out.append(m.unit_weight / scene.gravity)
         elif m.unit_weight > 0:
