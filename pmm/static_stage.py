@@ -24,6 +24,7 @@ import dataclasses
 import time
 
 import numpy as np
+import shapely
 from mpi4py import MPI
 from petsc4py import PETSc
 
@@ -590,7 +591,6 @@ def bounding_crack(problem: Problem, masses: list[np.ndarray]) -> int | None:
     block on an incline) has no crack path to judge."""
     if not masses:
         return None
-    import shapely
     near = shapely.union_all([shapely.buffer(shapely.polygons(m).exterior, 0.01 * problem.h)
                               for m in masses])
     lines = shapely.linestrings([np.asarray(c.points, float) for c in problem.cracks])

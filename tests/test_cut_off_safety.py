@@ -10,6 +10,7 @@ import json
 import numpy as np
 import pytest
 
+from pmm.verify import exact
 from runner import run_cli
 
 pytest.importorskip("petsc4py")
@@ -52,13 +53,8 @@ dynamic = "off"
 """
 
 
-def hoek_bray(H, face, plane, z, zw, c, phi, gamma, gamma_w=9810.0):
-    r = np.radians
-    A = (H - z) / np.sin(r(plane))
-    W = gamma * H * H / 2 * ((1 - (z / H) ** 2) / np.tan(r(plane)) - 1 / np.tan(r(face)))
-    U, V = gamma_w * zw * A / 2, gamma_w * zw * zw / 2
-    return ((c * A + (W * np.cos(r(plane)) - U - V * np.sin(r(plane))) * np.tan(r(phi)))
-            / (W * np.sin(r(plane)) + V * np.cos(r(plane))))
+def hoek_bray(H, face, plane, z, zw, c, phi, gamma):
+    return exact.hoek_bray_planar(H, face, plane, z, zw, c, phi, gamma, 9810.0)
 
 
 def run(tmp_path, text: str, name: str):

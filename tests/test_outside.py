@@ -628,13 +628,8 @@ dynamic = "off"
 
 
 def hoek_bray_fs(c: float) -> float:
-    H, pf, pp, z, zw, phi, g, gw = 20.0, 70.0, 35.0, 8.0, 4.0, 32.0, 26e3, 9810.0
-    r = np.radians
-    A = (H - z) / np.sin(r(pp))
-    W = g * H * H / 2 * ((1 - (z / H)**2) / np.tan(r(pp)) - 1 / np.tan(r(pf)))
-    U, V = gw * zw * A / 2, gw * zw * zw / 2
-    return ((c * A + (W * np.cos(r(pp)) - U - V * np.sin(r(pp))) * np.tan(r(phi)))
-            / (W * np.sin(r(pp)) + V * np.cos(r(pp))))
+    from pmm.verify import exact
+    return exact.hoek_bray_planar(20.0, 70.0, 35.0, 8.0, 4.0, c, 32.0, 26e3, 9810.0)
 
 
 def test_planar_slope_stands_above_and_slides_below_hoek_and_bray_s_factor_one(tmp_path):

@@ -118,12 +118,8 @@ H_, FACE, PLANE, Z, ZW, PHI, GAMMA = 16.0, 65.0, 28.0, 5.0, 3.0, 25.0, 2.4e4
 
 
 def hoek_bray(c: float) -> float:
-    r = np.radians
-    A = (H_ - Z) / np.sin(r(PLANE))
-    W = GAMMA * H_**2 / 2 * ((1 - (Z / H_) ** 2) / np.tan(r(PLANE)) - 1 / np.tan(r(FACE)))
-    U, V = 9810.0 * ZW * A / 2, 9810.0 * ZW**2 / 2
-    return ((c * A + (W * np.cos(r(PLANE)) - U - V * np.sin(r(PLANE))) * np.tan(r(PHI)))
-            / (W * np.sin(r(PLANE)) + V * np.cos(r(PLANE))))
+    from pmm.verify import exact
+    return exact.hoek_bray_planar(H_, FACE, PLANE, Z, ZW, c, PHI, GAMMA, 9810.0)
 
 
 def planar(c: float) -> str:
