@@ -40,7 +40,8 @@ arguments:
                         change), the number of ranks may differ
   --check               validate the scene and the options, build the covers, print their
                         counts and exit without solving (writes nothing)
-  --quiet               log warnings only
+  --quiet               print nothing but errors: no progress, no warnings (the warnings
+                        are in summary.json "warnings" all the same)
   --help                show this help and exit
   --version             print pmm's version and exit
   --scene-reference     print the scene reference (every key, its default and unit, the
