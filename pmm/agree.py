@@ -11,6 +11,8 @@ rank that failed is printed once, by rank 0.
 
 from __future__ import annotations
 
+import faulthandler
+import os
 import sys
 import threading
 import time
@@ -21,9 +23,53 @@ from mpi4py import MPI
 
 #: seconds a failed rank waits for the others before it aborts the job
 FAILURE_GRACE = 3.0
+#: seconds after a SIGINT or SIGTERM on more than one rank at which the interrupted process
+#: ends itself (exit 1) however it is held: past the agreement's grace and its abort
+INTERRUPT_LIMIT = 2 * FAILURE_GRACE
 
 
 _watchdog: threading.Timer | None = None
+#: records "interrupted" in summary.json on this rank alone (set while a run runs)
+_record_interrupt: Callable[[], None] | None = None
+#: /dev/null, open for the deadline's stack dump (faulthandler writes to a descriptor), once
+#: the deadline is set
+_null = None
+_deadline = False
+
+
+def on_interrupt(record: Callable[[], None] | None) -> None:
+    """What records an interruption of this rank alone (summary.json "failed", "interrupted"),
+    called the moment a signal arrives, before anything collective; None: nothing."""
+    global _record_interrupt
+    _record_interrupt = record
+
+
+def interrupted(name: str) -> None:
+    """A SIGINT or SIGTERM (``name``) reached this rank; on more than one rank: record it now,
+    say so, and set a deadline that ends this process with exit status 1 INTERRUPT_LIMIT
+    seconds on, unless the ranks agree first (``disarm``).
+
+    Why a deadline outside Python: the interrupted rank unwinds (its ``finally`` blocks destroy
+    PETSc objects; a factored MUMPS matrix ends collectively) while the others may wait in a
+    collective the interrupted rank left. petsc4py holds the GIL in its collectives, so neither
+    the agreement's watchdog thread nor a signal handler runs on either rank: without the
+    deadline (faulthandler's C thread, which needs no GIL) both would wait for ever. When one
+    rank ends, mpirun ends the others."""
+    global _null, _deadline
+    comm = MPI.COMM_WORLD
+    if comm.size == 1:
+        return
+    if _record_interrupt is not None:
+        try:
+            _record_interrupt()
+        except Exception:  # noqa: BLE001 - the deadline must be set
+            pass
+    _print(f"pmm: interrupted by {name} on rank {comm.rank}: every rank ends within "
+           f"{INTERRUPT_LIMIT:g} s")
+    if _null is None:
+        _null = open(os.devnull, "w")
+    faulthandler.dump_traceback_later(INTERRUPT_LIMIT, exit=True, file=_null)
+    _deadline = True
 
 
 def arm(status: int, message: str, on_abort: Callable[[], None] | None = None) -> None:
@@ -51,10 +97,14 @@ def arm(status: int, message: str, on_abort: Callable[[], None] | None = None) -
 
 
 def disarm() -> None:
-    global _watchdog
+    """The ranks agreed: no watchdog, no deadline."""
+    global _watchdog, _deadline
     if _watchdog is not None:
         _watchdog.cancel()
         _watchdog = None
+    if _deadline:
+        faulthandler.cancel_dump_traceback_later()
+        _deadline = False
 
 
 class Agreement:

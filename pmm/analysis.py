@@ -16,7 +16,7 @@ from mpi4py import MPI
 
 from .discretize import Discretization, discretize
 from .geometry.covers import count_parts
-from .agree import arm
+from .agree import arm, on_interrupt
 from .refuse import refuse_unsound
 from .io import SeriesWriter, Summary
 from .io.vtk import remove_stale_steps, write_atomic
@@ -155,6 +155,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         continued_summary(resume, summary, timings, comm.size)
         t_start -= timings["total"]
     summary.write()
+    # a signal records itself at once: the rank may not get through its tidying up (pmm.agree)
+    on_interrupt(lambda: _record_alone(summary, f"interrupted (on rank {comm.rank} alone)"))
     if scene.water is not None and not any(c.water for c in scene.cracks):
         message = ("[water]: no crack takes the water (no [[cracks]], or every crack has "
                    "water = false): it loads nothing")
@@ -175,6 +177,7 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         _warn_unused_options(summary, command_line, scene.solver)
         summary.complete()
         logger.info("done: %s (%.2f s)", out_dir / f"{scene.name}.pvd", timings["total"])
+        on_interrupt(None)
         return summary
     except (Exception, KeyboardInterrupt) as err:  # noqa: BLE001 - every failure must reach summary.json
         message = str(err) if isinstance(err, (SolverError, RunFailed, SceneError)) else \
@@ -187,7 +190,11 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         if os.environ.get("PMM_DEBUG"):
             raise
         timings["total"] = time.perf_counter() - t_start
-        summary.set_timings(timings)
+        if isinstance(err, KeyboardInterrupt) and comm.size > 1:
+            # this rank's: a collective could meet one of the run's on a rank still running
+            summary.data["timings"].update(timings)
+        else:
+            summary.set_timings(timings)
         _warn_unused_options(summary, command_line, scene.solver)
         summary.update(static={"outcome": "failed", "reason": message})
         summary.fail(message)
@@ -213,6 +220,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
     of events) or found no static equilibrium (from rest then), or when there is no static stage.
     With ``resume`` (a checkpoint): the dynamic stage only, from the checkpoint's state on the
     discretization rebuilt from it."""
+    from petsc4py import PETSc
+
     from .dynamic_stage import DynamicStage
     if resume is not None:
         from .checkpoint import rebuild
@@ -220,7 +229,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
         problem, disc = rebuild(scene, resume.state["geometry"])
         timings["geometry"] += time.perf_counter() - t0
         DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
-                     offset=resume.state["dynamic"]["offset"], resume=resume).run()
+                     offset=resume.state["dynamic"]["offset"], resume=resume,
+                     world=PETSc.Comm(comm)).run()
         return
     problem = problem_from_scene(scene)
     mode = scene.analysis.dynamic
@@ -260,7 +270,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
         summary.update(mesh=mesh_counts(disc), bodies=count_parts(disc.covers))
     try:
         dynamic = DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
-                               offset=len(outputs.pieces.steps), start=start)
+                               offset=len(outputs.pieces.steps), start=start,
+                               world=PETSc.Comm(comm))   # the run's ranks, not the world's
     except SolverError as err:
         if why is None:
             raise

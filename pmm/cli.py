@@ -288,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     from mpi4py import MPI
 
-    from .agree import Agreement
+    from .agree import Agreement, on_interrupt
     from .log import setup_logging
     from .memory import return_freed_memory
 
@@ -318,6 +318,7 @@ def main(argv: list[str] | None = None) -> int:
             status, message = _failure(err)
         return agreement.settle(status, message)
     finally:
+        on_interrupt(None)
         agreement.free()
         sys.stdout.flush()
         sys.stdout = stdout
@@ -366,6 +367,8 @@ def _interrupted(signum, frame) -> None:
     the agreement's watchdog still ends a rank whose partners are gone."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    from .agree import interrupted
+    interrupted(signal.Signals(signum).name)     # on more than one rank: a deadline
     raise KeyboardInterrupt
 
 

@@ -389,7 +389,7 @@ class StaticStage:
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:
         """Assemble (or patch) the bulk system and solve, with the open-close iteration when
         something can touch."""
-        problem, disc, world = self.problem, self.disc, PETSc.COMM_WORLD
+        problem, disc, world = self.problem, self.disc, PETSc.Comm(self.comm)  # the run's ranks
         t0 = time.perf_counter()
         points = phase("contact")(contact_points)(problem, disc) if self.law is not None else None
         pairs = couplings(points, disc) if points is not None else None

@@ -14,11 +14,16 @@ import numpy as np
 
 
 def petsc():
-    """PETSc, initialised without command-line options, with pmm's default solver options."""
+    """PETSc, initialised without command-line options, with pmm's default solver options.
+    Started here, PETSc runs on this process alone (its world is MPI's COMM_SELF): starting it
+    is collective over its world, so a serial case inside mpirun, on one rank only, would wait
+    there for ranks that never come."""
     import petsc4py
 
     if "petsc4py.PETSc" not in sys.modules:
-        petsc4py.init([])
+        from mpi4py import MPI
+
+        petsc4py.init([], comm=MPI.COMM_SELF)
     from petsc4py import PETSc
 
     from ..solvers.options import apply_solver_options

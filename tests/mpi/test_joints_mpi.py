@@ -110,8 +110,8 @@ def test_two_cracks_with_their_own_laws_give_the_one_rank_answer():
 
 #: the lower and the upper block's slide at 0.2 s on one rank (python -c "from pmm.verify
 #: import builders as B, solve; h = solve.run_dynamic(B.train_scene(25.0, 15.0, duration=0.2,
-#: every=10**6)).history; print(B.train_slides(h)[-1])"); a serial run cannot be made inside
-#: mpirun (the dynamic stage's solver takes the world's communicator)
+#: every=10**6)).history; print(B.train_slides(h)[-1])"); made on one rank inside mpirun by
+#: tests/mpi/test_hygiene_serial_mpi.py
 TRAIN_ONE_RANK = (0.035622391316806425, 0.03565970736697465)
 
 
