@@ -60,6 +60,8 @@ exit status:
       option) and what is wrong; nothing is solved
 
 Every rank ends with the same status; a failure on one rank ends the others within seconds.
+SIGINT or SIGTERM (to one rank or to all): exit 1, summary.json "failed" with "interrupted";
+on several ranks every rank ends within 6 s.
 PMM_DEBUG=1 shows the traceback of an unexpected failure.
 """
 
