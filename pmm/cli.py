@@ -61,7 +61,7 @@ exit status:
 
 Every rank ends with the same status; a failure on one rank ends the others within seconds.
 SIGINT or SIGTERM (to one rank or to all): exit 1, summary.json "failed" with "interrupted";
-on several ranks every rank ends within 6 s.
+on several ranks every rank ends within about 10 s.
 PMM_DEBUG=1 shows the traceback of an unexpected failure.
 """
 
