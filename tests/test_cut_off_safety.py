@@ -7,50 +7,15 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
 import pytest
 
-from pmm.verify import exact
+from pmm.verify import builders as B, exact
 from runner import run_cli
 
 pytest.importorskip("petsc4py")
 
 
-def planar_scene(H: float, face: float, plane: float, z: float, zw: float, c: float,
-                 phi: float, gamma: float, h: float = 1.0) -> str:
-    """A slope of height H and face angle ``face`` on 10 m of ground, the tension crack of
-    depth z behind the crest and the plane at ``plane`` to the toe as one crack, water zw deep
-    in it, c and phi on it."""
-    toe = 0.0
-    crest = -H / np.tan(np.radians(face))
-    xb = toe - (H - z) / np.tan(np.radians(plane))
-    return f"""[scene]
-name = "planar"
-[mesh]
-size = {h!r}
-origin = [0.137, 0.291]
-[material]
-young = 1.0e9
-poisson = 0.25
-unit_weight = {gamma!r}
-[domain]
-boundary = [[{xb - 3 * H!r}, -10], [20, -10], [20, 0], [0, 0], [{crest!r}, {H!r}],
-            [{xb - 3 * H!r}, {H!r}]]
-[[cracks]]
-points = [[{xb!r}, {H!r}], [{xb!r}, {H - z!r}], [0.0, 0.0]]
-[water]
-level = {H - z + zw!r}
-[[supports]]
-side = "bottom"
-[[supports]]
-side = "left"
-fix = "x"
-[joints]
-friction_angle = {phi!r}
-cohesion = {c!r}
-[analysis]
-dynamic = "off"
-"""
+planar_scene = B.planar_slope_scene
 
 
 def hoek_bray(H, face, plane, z, zw, c, phi, gamma):

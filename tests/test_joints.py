@@ -13,44 +13,6 @@ from pmm.verify import builders as B
 
 from runner import run_cli
 
-#: a 4 m block, two closed horizontal cracks under a uniform sigma_yy = -100 kPa and
-#: tau_xy = 50 kPa (tau / sigma = tan 26.6 deg): crack 0 has its own law, crack 1 [joints]'s
-TWO_CRACKS = """
-[scene]
-name = "two_cracks"
-gravity = 0.0
-[mesh]
-size = 0.25
-origin = [0.013, 0.021]
-[material]
-young = 1.0e9
-poisson = 0.25
-[domain]
-boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
-[[cracks]]
-points = [[0.9, 1.2], [3.1, 1.2]]
-grow = false
-joints = {{ friction_angle = {phi0} }}
-[[cracks]]
-points = [[0.9, 2.8], [3.1, 2.8]]
-grow = false
-[joints]
-friction_angle = {phi1}
-[[supports]]
-side = "bottom"
-[[loads]]
-side = "top"
-traction = [5.0e4, -1.0e5]
-[[loads]]
-side = "left"
-traction = [0.0, -5.0e4]
-[[loads]]
-side = "right"
-traction = [0.0, 5.0e4]
-[analysis]
-dynamic = "off"
-"""
-
 
 def scene(text: str, path: str = "joints.toml"):
     return parse_scene(tomllib.loads(text), path)
@@ -65,7 +27,7 @@ def test_a_crack_and_an_interface_take_their_own_law_the_rest_the_default():
     assert upper.bodies == ("base", "block1") and upper.joints == Joints(15.0, 0.0, 0.0)
     assert between.bodies == ("block0", "block1") and between.joints.friction_angle == 0.0
     assert s.interfaces[2].joints == Joints(25.0, 7.0, 0.0)     # unset keys: [joints]'s
-    c = scene(TWO_CRACKS.format(phi0=10.0, phi1=40.0))
+    c = scene(B.two_cracks_scene(10.0, 40.0))
     assert c.cracks[0].joints == Joints(10.0, 0.0, 0.0) and c.cracks[1].joints is None
     assert crack_joints(c, 0) == Joints(10.0, 0.0, 0.0)
     assert crack_joints(c, 1) == c.joints == Joints(40.0, 0.0, 0.0)
@@ -79,13 +41,13 @@ cohesion = 7.0
 
 
 def test_the_resolved_scene_reads_back_equal_and_old_scenes_unchanged():
-    for text in (B.train_scene(25.0, 15.0), TWO_CRACKS.format(phi0=10.0, phi1=40.0)):
+    for text in (B.train_scene(25.0, 15.0), B.two_cracks_scene(10.0, 40.0)):
         s = scene(text)
         assert parse_scene(tomllib.loads(scene_to_toml(s)), "again.toml") == s
     plain = scene(B.incline_scene(20.0))
     assert plain.interfaces == () and "interfaces" not in scene_to_toml(plain)
     assert "[cracks.joints]" not in scene_to_toml(
-        scene(TWO_CRACKS.format(phi0=10.0, phi1=40.0).replace(
+        scene(B.two_cracks_scene(10.0, 40.0).replace(
             "joints = { friction_angle = 10.0 }\n", "")))
 
 
@@ -120,7 +82,7 @@ def test_bad_interfaces_are_refused(extra, key, what):
     ("10.0", "cracks[0].joints", "must be a table"),
 ])
 def test_bad_crack_laws_are_refused(law, key, what):
-    text = TWO_CRACKS.format(phi0=10.0, phi1=40.0).replace(
+    text = B.two_cracks_scene(10.0, 40.0).replace(
         "{ friction_angle = 10.0 }", law)
     with pytest.raises(SceneError) as err:
         scene(text)
@@ -141,7 +103,7 @@ def test_an_interface_in_a_scene_of_one_body_is_refused_on_the_command_line(tmp_
 # -------------------------------------------------------------------------- the static contact
 
 def crack_slips(phi0: float, phi1: float):
-    """(largest slip on crack 0, on crack 1, the result) of TWO_CRACKS' static contact solve."""
+    """(largest slip on crack 0, on crack 1, the result) of B.two_cracks_scene's static contact solve."""
     import petsc4py
     petsc4py.init([])
     from petsc4py import PETSc
@@ -152,7 +114,7 @@ def crack_slips(phi0: float, phi1: float):
     from pmm.solvers.options import apply_solver_options
 
     apply_solver_options({})
-    s = scene(TWO_CRACKS.format(phi0=phi0, phi1=phi1))
+    s = scene(B.two_cracks_scene(phi0, phi1))
     problem = problem_from_scene(s)
     r = solve_with_contact(problem, discretize(problem), PETSc.COMM_SELF, scene_law(s, problem),
                            30)
@@ -225,29 +187,6 @@ def test_the_pair_law_takes_the_lesser_of_its_two_faces():
 
 # ------------------------------------------------------------------------- the factor of safety
 
-SEAT = """
-[scene]
-name = "seat"
-[mesh]
-size = 0.4
-[material]
-young = 71.82e6
-poisson = 0.3
-unit_weight = 23.6e3
-[domain]
-boundary = [[0, 0], [10, 0], [10, 1], [6, 1], [6, 5], [0, 5]]
-[[cracks]]
-points = [[4.0, 5.0], [4.0, 2.4], [6.05, 1.02]]
-grow = false
-{own}
-[joints]
-friction_angle = {phi}
-cohesion = 3.59e3
-[[supports]]
-side = "bottom"
-"""
-
-
 def factor(text: str) -> float:
     from pmm.discretize import discretize
     from pmm.problem import problem_from_scene
@@ -260,8 +199,9 @@ def factor(text: str) -> float:
 def test_the_factor_of_safety_takes_the_law_of_the_crack_it_follows():
     """A column on a plane dipping 34 degrees out of the face: FS 0.644 at phi = 20; the
     crack's own phi = 45 gives the factor of a scene whose [joints] is 45 (1.588)."""
-    low = factor(SEAT.format(own="", phi=20.0))
-    own = factor(SEAT.format(own="joints = { friction_angle = 45.0 }", phi=20.0))
-    default = factor(SEAT.format(own="", phi=45.0))
+    low = factor(B.seat_scene(B.SEAT_ON_PLANE, 20.0))
+    own = factor(B.seat_scene(B.SEAT_ON_PLANE, 20.0,
+                              crack_law="joints = { friction_angle = 45.0 }"))
+    default = factor(B.seat_scene(B.SEAT_ON_PLANE, 45.0))
     assert 0.0 < low < 1.0 < own
     assert own == pytest.approx(default, rel=1e-12)

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pmm.verify import builders as B
 from runner import run_cli
 
 pytest.importorskip("petsc4py")
@@ -596,35 +597,7 @@ def planar_slope_scene(c: float) -> str:
     """Hoek & Bray's planar failure (BENCHMARKS 14) with H = 20, face 70, plane 35 degrees,
     tension crack z = 8 with z_w = 4 of water, phi = 32, gamma = 26 kN/m^3: the tension crack
     and the plane to the toe cut through from the start (no growth), cohesion ``c``."""
-    H, z, zw = 20.0, 8.0, 4.0
-    crest = -H / np.tan(np.radians(70.0))
-    xb = -(H - z) / np.tan(np.radians(35.0))
-    return f"""[scene]
-name = "planar"
-[mesh]
-size = 1.0
-origin = [0.137, 0.291]
-[material]
-young = 1.0e9
-poisson = 0.25
-unit_weight = 26.0e3
-[domain]
-boundary = [[-60, -10], [20, -10], [20, 0], [0, 0], [{crest!r}, {H!r}], [-60, {H!r}]]
-[[cracks]]
-points = [[{xb!r}, {H!r}], [{xb!r}, {H - z!r}], [0.0, 0.0]]
-[water]
-level = {H - z + zw!r}
-[[supports]]
-side = "bottom"
-[[supports]]
-side = "left"
-fix = "x"
-[joints]
-friction_angle = 32.0
-cohesion = {c!r}
-[analysis]
-dynamic = "off"
-"""
+    return B.planar_slope_scene(20.0, 70.0, 35.0, 8.0, 4.0, c, 32.0, 26.0e3, left=-60)
 
 
 def hoek_bray_fs(c: float) -> float:

@@ -11,6 +11,7 @@ import json
 import numpy as np
 import pytest
 
+from pmm.verify import builders as B
 from runner import run_cli
 
 pytest.importorskip("petsc4py")
@@ -123,34 +124,8 @@ def hoek_bray(c: float) -> float:
 
 
 def planar(c: float) -> str:
-    crest = -H_ / np.tan(np.radians(FACE))
-    xb = -(H_ - Z) / np.tan(np.radians(PLANE))
-    return f"""[scene]
-name = "planar"
-[mesh]
-size = 1.0
-origin = [0.0137, 0.0291]
-[material]
-young = 1.0e9
-poisson = 0.25
-unit_weight = {GAMMA!r}
-[domain]
-boundary = [[-50, -8], [15, -8], [15, 0], [0, 0], [{crest!r}, {H_!r}], [-50, {H_!r}]]
-[[cracks]]
-points = [[{xb!r}, {H_!r}], [{xb!r}, {H_ - Z!r}], [0.0, 0.0]]
-[water]
-level = {H_ - Z + ZW!r}
-[joints]
-friction_angle = {PHI!r}
-cohesion = {c!r}
-[[supports]]
-side = "bottom"
-[[supports]]
-side = "left"
-fix = "x"
-[analysis]
-dynamic = "off"
-"""
+    return B.planar_slope_scene(H_, FACE, PLANE, Z, ZW, c, PHI, GAMMA, left=-50, depth=8,
+                                right=15, origin=(0.0137, 0.0291))
 
 
 def test_planar_failure_on_another_geometry_holds_and_slides_at_hoek_and_bray_s_one(

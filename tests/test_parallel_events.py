@@ -56,6 +56,15 @@ PLATE_PATH = [(1.0, 0.3), (1.6, 0.2), (2.3, 0.45)]
 BLOCK_PATH = [(2.95, 2.45), (3.3, 2.8)]
 
 
+def on_ranks_boundary(problem: Problem, disc) -> tuple[Problem, list]:
+    """The problem with its crack moved up or down onto the ranks' boundary of ``disc`` (0.4 h
+    below the lowest node row of rank 1), and PLATE_PATH moved with it."""
+    y = disc.grid.node_xy(disc.covers.node[disc.split.bounds[1]])[1] - 0.4 * problem.h
+    dy = y - problem.cracks[0].points[:, 1].mean()
+    crack = replace(problem.cracks[0], points=problem.cracks[0].points + [0.0, dy])
+    return replace(problem, cracks=[crack]), [(x, yy + dy) for x, yy in PLATE_PATH]
+
+
 def grown(problem: Problem, to) -> tuple[Problem, np.ndarray]:
     """The problem with its crack's last tip grown to ``to``, and the new segment."""
     pts = problem.cracks[0].points

@@ -19,6 +19,7 @@ import shapely
 from pmm.fem.tractions import crack_water
 from pmm.problem import CrackData, MaterialData, Problem
 from pmm.stability import factor_of_safety, split_at_level
+from pmm.verify import builders as B
 
 PETSc = pytest.importorskip("petsc4py.PETSc")
 
@@ -118,27 +119,8 @@ def test_the_model_and_the_rigid_block_take_the_same_drained_water():
     assert M == pytest.approx(M_lp, rel=2e-3)
 
 
-SEAT = """
-[scene]
-name = "seat"
-gravity = 9.81
-[mesh]
-size = 0.4
-[material]
-young = 71.82e6
-poisson = 0.3
-unit_weight = 23.6e3
-[domain]
-boundary = [[0, 0], [10, 0], [10, 1], [6, 1], [6, 5], [0, 5]]
-[[cracks]]
-points = {path}
-grow = false
-[water]
-level = 5.0
-[joints]
-friction_angle = {phi}
-cohesion = 3.59e3
-[[supports]]
+#: the supports, the probe and the dynamic stage of the seat scenes here
+SEAT_REST = """[[supports]]
 side = "left"
 fix = "x"
 [[supports]]
@@ -155,15 +137,22 @@ time_step = 0.01
 beta = 0.3025
 gamma = 0.6
 """
+
+
+def seat_text(path: str, phi: float) -> str:
+    """B.seat_scene with water to the crest, on a roller on the left, moving for 0.2 s."""
+    return B.seat_scene(path, phi, water_level=5.0, gravity=9.81, rest=SEAT_REST)
+
+
 #: a column in a seat: down 3.8 m, dipping to 0.6 below the toe (1.0), up to the face at 1.45
-IN_SEAT = "[[4.0, 5.0], [4.2, 1.2], [5.2, 0.6], [6.05, 1.5]]"
+IN_SEAT = B.SEAT_IN_SEAT
 #: a column on a plane dipping 34 degrees out of the face
-ON_PLANE = "[[4.0, 5.0], [4.0, 2.4], [6.05, 1.02]]"
+ON_PLANE = B.SEAT_ON_PLANE
 
 
 def seat_scene(path: str, phi: float = 28.0):
     from pmm.scene import parse_scene
-    return parse_scene(tomllib.loads(SEAT.format(path=path, phi=phi)))
+    return parse_scene(tomllib.loads(seat_text(path, phi)))
 
 
 def safety(scene):
@@ -178,7 +167,7 @@ def mass_motion(tmp_path, path: str, phi: float = 28.0) -> tuple[float, float]:
     """(how far the probe on the mass moves in the dynamic stage, factor of safety)."""
     import json
     from runner import run_cli
-    (tmp_path / "seat.toml").write_text(SEAT.format(path=path, phi=phi))
+    (tmp_path / "seat.toml").write_text(seat_text(path, phi))
     res = run_cli(["seat.toml", "--out", "out", "--quiet"], tmp_path)
     assert res.returncode == 0, res.stderr[-2000:]
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
@@ -250,6 +239,6 @@ def test_exit_standing_keeps_the_water_at_the_level_down_to_the_exit():
     scene = seat_scene(IN_SEAT)
     assert scene.water.exit == "drained"
     from pmm.scene import parse_scene
-    text = SEAT.format(path=IN_SEAT, phi=28.0).replace("level = 5.0", "level = 5.0\nexit = \"open\"")
+    text = seat_text(IN_SEAT, 28.0).replace("level = 5.0", "level = 5.0\nexit = \"open\"")
     with pytest.raises(SceneError, match="water.exit"):
         parse_scene(tomllib.loads(text))

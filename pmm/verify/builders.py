@@ -604,3 +604,124 @@ max_iterations = 150
 [analysis]
 dynamic = "off"
 """
+
+
+def two_cracks_scene(phi0: float, phi1: float, probe: bool = False) -> str:
+    """A 4 m block (E = 1e9, no gravity) on a fixed base with two closed horizontal cracks under
+    a uniform sigma_yy = -100 kPa and tau_xy = 50 kPa (tau / sigma = tan 26.6 deg): crack 0 with
+    its own law (friction angle phi0), crack 1 with [joints]'s (phi1); statics only. With
+    ``probe``, a probe "top" at the middle of the top."""
+    probes = '[[probes]]\nname = "top"\npoint = [2.0, 4.0]\n' if probe else ""
+    return f"""
+[scene]
+name = "two_cracks"
+gravity = 0.0
+[mesh]
+size = 0.25
+origin = [0.013, 0.021]
+[material]
+young = 1.0e9
+poisson = 0.25
+[domain]
+boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
+[[cracks]]
+points = [[0.9, 1.2], [3.1, 1.2]]
+grow = false
+joints = {{ friction_angle = {phi0!r} }}
+[[cracks]]
+points = [[0.9, 2.8], [3.1, 2.8]]
+grow = false
+[joints]
+friction_angle = {phi1!r}
+[[supports]]
+side = "bottom"
+[[loads]]
+side = "top"
+traction = [5.0e4, -1.0e5]
+[[loads]]
+side = "left"
+traction = [0.0, -5.0e4]
+[[loads]]
+side = "right"
+traction = [0.0, 5.0e4]
+[analysis]
+dynamic = "off"
+{probes}"""
+
+
+def planar_slope_scene(H: float, face: float, plane: float, z: float, zw: float, c: float,
+                       phi: float, gamma: float, h: float = 1.0, left: float | None = None,
+                       depth: float = 10.0, right: float = 20.0,
+                       origin: tuple[float, float] = (0.137, 0.291)) -> str:
+    """Hoek & Bray's planar failure (BENCHMARKS 14) as a scene: a slope of height H and face
+    angle ``face`` (degrees) with its toe at the origin, on ``depth`` m of ground reaching from
+    ``left`` (default 3 H behind the tension crack) to ``right``; the tension crack of depth z
+    behind the crest and the plane at ``plane`` to the toe as one pre-existing crack, water zw
+    deep in it, c and phi on it ([joints]), unit weight gamma, E = 1e9; a fixed base and a
+    roller on the left; statics only."""
+    crest = -H / np.tan(np.radians(face))
+    xb = -(H - z) / np.tan(np.radians(plane))
+    left = xb - 3 * H if left is None else left
+    return f"""[scene]
+name = "planar"
+[mesh]
+size = {h!r}
+origin = [{origin[0]!r}, {origin[1]!r}]
+[material]
+young = 1.0e9
+poisson = 0.25
+unit_weight = {gamma!r}
+[domain]
+boundary = [[{left!r}, {-depth!r}], [{right!r}, {-depth!r}], [{right!r}, 0], [0, 0],
+            [{crest!r}, {H!r}], [{left!r}, {H!r}]]
+[[cracks]]
+points = [[{xb!r}, {H!r}], [{xb!r}, {H - z!r}], [0.0, 0.0]]
+[water]
+level = {H - z + zw!r}
+[[supports]]
+side = "bottom"
+[[supports]]
+side = "left"
+fix = "x"
+[joints]
+friction_angle = {phi!r}
+cohesion = {c!r}
+[analysis]
+dynamic = "off"
+"""
+
+
+#: seat_scene's crack paths: a column in a seat (down 3.8 m, dipping to 0.6 below the toe at
+#: 1.0, up to the face at 1.45), and a column on a plane dipping 34 degrees out of the face
+SEAT_IN_SEAT = "[[4.0, 5.0], [4.2, 1.2], [5.2, 0.6], [6.05, 1.5]]"
+SEAT_ON_PLANE = "[[4.0, 5.0], [4.0, 2.4], [6.05, 1.02]]"
+
+
+def seat_scene(path: str, phi: float, crack_law: str = "", water_level: float | None = None,
+               gravity: float | None = None, rest: str = '[[supports]]\nside = "bottom"\n') -> str:
+    """A step 5 m high (6 m of crest, a 1 m toe 4 m wide) with one crack that does not grow
+    along ``path`` (TOML points, e.g. SEAT_IN_SEAT) from the crest to the face, cutting off a
+    column; [joints] phi with c = 3.59 kPa, ``crack_law`` a key of the crack's own (``joints =
+    {...}``), water to ``water_level``, ``gravity`` written when given; ``rest`` (supports,
+    probes, analysis) follows (default: a fixed base)."""
+    scene = f"gravity = {gravity!r}\n" if gravity is not None else ""
+    law = f"{crack_law}\n" if crack_law else ""
+    water = f"[water]\nlevel = {water_level!r}\n" if water_level is not None else ""
+    return f"""
+[scene]
+name = "seat"
+{scene}[mesh]
+size = 0.4
+[material]
+young = 71.82e6
+poisson = 0.3
+unit_weight = 23.6e3
+[domain]
+boundary = [[0, 0], [10, 0], [10, 1], [6, 1], [6, 5], [0, 5]]
+[[cracks]]
+points = {path}
+grow = false
+{law}{water}[joints]
+friction_angle = {phi!r}
+cohesion = 3.59e3
+{rest}"""

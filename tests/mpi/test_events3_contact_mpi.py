@@ -59,12 +59,7 @@ def held_from_afar(disc) -> int:
 @two_ranks
 def test_contact_recut_equals_the_rebuilt_windows_on_the_ranks_boundary():
     problem = tpe.pulled_plate()
-    disc = discretize(problem, MPI, contact=True)
-    y = disc.grid.node_xy(disc.covers.node[disc.split.bounds[1]])[1] - 0.4 * problem.h
-    dy = y - problem.cracks[0].points[:, 1].mean()
-    crack = replace(problem.cracks[0], points=problem.cracks[0].points + [0.0, dy])
-    discs = grow_both(replace(problem, cracks=[crack]),
-                      [(x, yy + dy) for x, yy in tpe.PLATE_PATH])
+    discs = grow_both(*tpe.on_ranks_boundary(problem, discretize(problem, MPI, contact=True)))
     assert all(held_from_afar(d) > 0 for d in discs)
 
 

@@ -79,12 +79,7 @@ def grow_in_place(problem, path, with_system: bool = False):
 @two_ranks
 def test_in_place_recut_equals_the_recut_into_new_arrays_on_the_ranks_boundary():
     problem = tpe.pulled_plate()
-    disc = discretize(problem, MPI)
-    y = disc.grid.node_xy(disc.covers.node[disc.split.bounds[1]])[1] - 0.4 * problem.h
-    dy = y - problem.cracks[0].points[:, 1].mean()
-    crack = replace(problem.cracks[0], points=problem.cracks[0].points + [0.0, dy])
-    problem = replace(problem, cracks=[crack])
-    path = [(x, y + dy) for x, y in tpe.PLATE_PATH]
+    problem, path = tpe.on_ranks_boundary(problem, discretize(problem, MPI))
     # the first event makes the arrays with room, the others write into them
     assert grow_in_place(problem, path, with_system=True) == len(path) - 1
 

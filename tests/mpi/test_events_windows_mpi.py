@@ -72,12 +72,8 @@ def grow_both(problem, path):
 def test_windowed_recut_equals_the_rebuilt_windows_on_the_ranks_boundary():
     problem = tpe.pulled_plate()
     # the crack and its path moved onto the ranks' boundary (the lowest node row of rank 1)
-    disc = discretize(problem, MPI)
-    y = disc.grid.node_xy(disc.covers.node[disc.split.bounds[1]])[1] - 0.4 * problem.h
-    dy = y - problem.cracks[0].points[:, 1].mean()
-    crack = replace(problem.cracks[0], points=problem.cracks[0].points + [0.0, dy])
-    problem = replace(problem, cracks=[crack])
-    discs = grow_both(problem, [(x, y + dy) for x, y in tpe.PLATE_PATH])
+    problem, path = tpe.on_ranks_boundary(problem, discretize(problem, MPI))
+    discs = grow_both(problem, path)
     assert discs[-1].n_parts() == 1
 
     def on_both(disc) -> bool:       # both ranks own covers the event found again

@@ -19,44 +19,7 @@ from pmm.verify import builders as B  # noqa: E402
 
 #: tests/test_joints.py's two cracks: crack 0 (phi 10, its own law) slips, crack 1 (phi 40,
 #: [joints]) sticks
-TWO_CRACKS = """
-[scene]
-name = "two_cracks"
-gravity = 0.0
-[mesh]
-size = 0.25
-origin = [0.013, 0.021]
-[material]
-young = 1.0e9
-poisson = 0.25
-[domain]
-boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
-[[cracks]]
-points = [[0.9, 1.2], [3.1, 1.2]]
-grow = false
-joints = { friction_angle = 10.0 }
-[[cracks]]
-points = [[0.9, 2.8], [3.1, 2.8]]
-grow = false
-[joints]
-friction_angle = 40.0
-[[supports]]
-side = "bottom"
-[[loads]]
-side = "top"
-traction = [5.0e4, -1.0e5]
-[[loads]]
-side = "left"
-traction = [0.0, -5.0e4]
-[[loads]]
-side = "right"
-traction = [0.0, 5.0e4]
-[analysis]
-dynamic = "off"
-[[probes]]
-name = "top"
-point = [2.0, 4.0]
-"""
+TWO_CRACKS = B.two_cracks_scene(10.0, 40.0, probe=True)
 
 
 def run_on_all_ranks(text: str, name: str):
