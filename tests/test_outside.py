@@ -512,38 +512,8 @@ def test_column_under_sudden_gravity_with_its_own_density(tmp_path):
     M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
     T1 = 4 * H / np.sqrt(M / rho)
     dt = T1 / 100
-    s = run_scene(tmp_path, f"""[scene]
-name = "column"
-[mesh]
-size = 0.5
-origin = [0.013, 0.017]
-[material]
-young = {E!r}
-poisson = {nu!r}
-unit_weight = {gamma!r}
-density = {rho!r}
-[domain]
-boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {H!r}], [0.0, {H!r}]]
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[supports]]
-side = "bottom"
-[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = {1.1 * T1!r}
-time_step = {dt!r}
-[output]
-every = 50
-[[probes]]
-name = "top"
-point = [0.5, {H!r}]
-""", "column")
+    s = run_scene(tmp_path, B.sudden_column_scene(E, nu, gamma, rho, H, 1.1 * T1, dt, 50),
+                  "column")
     rec = [r for r in s["probes"]["top"] if r["stage"] == "dynamic"]
     t = np.array([r["time"] for r in rec])
     uy = np.array([r["displacement"][1] for r in rec])
@@ -665,36 +635,8 @@ def test_newmark_period_elongation_at_a_tenth_of_the_period(tmp_path):
     M = E * (1 - nu) / ((1 + nu) * (1 - 2 * nu))
     T1 = 4 * H / np.sqrt(M / rho)
     dt = T1 / 10
-    s = run_scene(tmp_path, f"""[scene]
-name = "newmark"
-[mesh]
-size = 0.5
-origin = [0.013, 0.017]
-[material]
-young = {E!r}
-poisson = {nu!r}
-unit_weight = 2.2e4
-density = {rho!r}
-[domain]
-boundary = [[0.0, 0.0], [1.0, 0.0], [1.0, {H!r}], [0.0, {H!r}]]
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[supports]]
-side = "bottom"
-[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = {3.05 * T1!r}
-time_step = {dt!r}
-[[probes]]
-name = "top"
-point = [0.5, {H!r}]
-""", "newmark")
+    s = run_scene(tmp_path, B.sudden_column_scene(E, nu, 2.2e4, rho, H, 3.05 * T1, dt, None,
+                                                  name="newmark"), "newmark")
     rec = [r for r in s["probes"]["top"] if r["stage"] == "dynamic"]
     t = np.array([r["time"] for r in rec])
     u = np.array([r["displacement"][1] for r in rec])

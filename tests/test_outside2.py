@@ -13,6 +13,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from pmm.verify import builders as B
 from runner import run_cli, run_pmm
 
 pytest.importorskip("petsc4py")
@@ -154,42 +155,10 @@ T1 = 4 * H / np.sqrt(M / RHO)
 def column(dt: float, duration: float, checkpoint: int = 0) -> str:
     """17's column, 8 m high, 1.2 m wide, its base at y = -1, the grid shifted; gravity
     applied at t = 0 from rest."""
-    return f"""[scene]
-name = "col"
-[mesh]
-size = 0.5
-origin = [0.021, 0.043]
-[material]
-young = {E!r}
-poisson = {NU!r}
-unit_weight = {GAMMA!r}
-density = {RHO!r}
-[domain]
-boundary = [[0.3, -1.0], [1.5, -1.0], [1.5, {H - 1.0!r}], [0.3, {H - 1.0!r}]]
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[supports]]
-side = "bottom"
-[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = {duration!r}
-time_step = {dt!r}
-[output]
-every = 20
-checkpoint_every = {checkpoint}
-[[probes]]
-name = "top"
-point = [0.9, {H - 1.0!r}]
-[[probes]]
-name = "mid"
-point = [0.9, 3.0]
-"""
+    return B.sudden_column_scene(E, NU, GAMMA, RHO, H, duration, dt, 20, x=(0.3, 1.5),
+                                 base=-1.0, origin=(0.021, 0.043), name="col",
+                                 probes={"top": (0.9, H - 1.0), "mid": (0.9, 3.0)},
+                                 checkpoint_every=checkpoint)
 
 
 def test_column_under_sudden_gravity_then_restarted_on_two_ranks(tmp_path):

@@ -725,3 +725,51 @@ grow = false
 friction_angle = {phi!r}
 cohesion = 3.59e3
 {rest}"""
+
+
+def sudden_column_scene(E: float, nu: float, gamma: float, rho: float, H: float,
+                        duration: float, dt: float, every: int | None,
+                        x: tuple[float, float] = (0.0, 1.0),
+                        base: float = 0.0, origin: tuple[float, float] = (0.013, 0.017),
+                        name: str = "column", probes: dict | None = None,
+                        checkpoint_every: int | None = None) -> str:
+    """BENCHMARKS 17-18 as a scene file: a column H high between x[0] and x[1], its base at
+    y = ``base``, laterally confined on a fixed base, with its own density ``rho``, under gravity
+    applied at t = 0 from rest (no static stage), h = 0.5; ``probes`` {name: (x, y)} (default:
+    "top" at the middle of the top); ``every`` None: no [output] every."""
+    x0, x1 = x
+    top = base + H
+    if probes is None:
+        probes = {"top": ((x0 + x1) / 2, top)}
+    probe_text = "".join(f'[[probes]]\nname = "{k}"\npoint = [{p[0]!r}, {p[1]!r}]\n'
+                         for k, p in probes.items())
+    output = "" if every is None else f"every = {every}\n"
+    output += "" if checkpoint_every is None else f"checkpoint_every = {checkpoint_every}\n"
+    output = f"[output]\n{output}" if output else ""
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = 0.5
+origin = [{origin[0]!r}, {origin[1]!r}]
+[material]
+young = {E!r}
+poisson = {nu!r}
+unit_weight = {gamma!r}
+density = {rho!r}
+[domain]
+boundary = [[{x0!r}, {base!r}], [{x1!r}, {base!r}], [{x1!r}, {top!r}], [{x0!r}, {top!r}]]
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[supports]]
+side = "bottom"
+[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+{output}{probe_text}"""
