@@ -6,7 +6,8 @@ never matches a collective of the run. A rank that failed waits for the others a
 never enters) it aborts the whole job with its status, so nothing hangs. A rank that fails in
 the middle of the run arms a watchdog (``arm``) before it tidies up, since tidying up (the
 summary's timings) is itself collective; the agreement disarms it. The message of the first
-rank that failed is printed once, by rank 0.
+rank that failed is printed once, by rank 0. A signal (``interrupted``) also sets a deadline
+that needs no Python thread, since a rank can be held where none runs.
 """
 
 from __future__ import annotations
@@ -59,17 +60,16 @@ def interrupted(name: str) -> None:
     comm = MPI.COMM_WORLD
     if comm.size == 1:
         return
-    if _record_interrupt is not None:
-        try:
-            _record_interrupt()
-        except Exception:  # noqa: BLE001 - the deadline must be set
-            pass
-    _print(f"pmm: interrupted by {name} on rank {comm.rank}: every rank ends within "
-           f"{INTERRUPT_LIMIT:g} s")
     if _null is None:
         _null = open(os.devnull, "w")
     faulthandler.dump_traceback_later(INTERRUPT_LIMIT, exit=True, file=_null)
     _deadline = True
+    if _record_interrupt is not None:
+        try:
+            _record_interrupt()
+        except Exception:  # noqa: BLE001 - a record that fails must not stop the interruption
+            pass
+    _print(f"pmm: interrupted by {name} on rank {comm.rank}: ending every rank")
 
 
 def arm(status: int, message: str, on_abort: Callable[[], None] | None = None) -> None:
