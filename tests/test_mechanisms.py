@@ -99,10 +99,11 @@ MOTION = {
 }
 
 
-def run(tmp_path: Path, text: str, ranks: int = 1, name: str = "scene"):
+def run(tmp_path: Path, text: str, ranks: int = 1, name: str = "scene", quiet: bool = True):
     (tmp_path / f"{name}.toml").write_text(text)
     out = tmp_path / f"out-{name}-{ranks}"
-    res = run_cli([f"{name}.toml", "--out", str(out), "--quiet"], tmp_path, ranks=ranks)
+    res = run_cli([f"{name}.toml", "--out", str(out)] + ["--quiet"] * quiet, tmp_path,
+                  ranks=ranks)
     return res, json.loads((out / "summary.json").read_text())
 
 
@@ -261,7 +262,7 @@ def test_cantilever_too_slender_for_double_precision_fails_saying_so(tmp_path):
 def test_large_strain_is_flagged(tmp_path):
     text = HEAD.format(name="soft", h=0.5, young=1.0) + ROLLERS + \
         '[[supports]]\nside = "left"\nfix = "x"\n' + OFF
-    res, summary = run(tmp_path, text)
+    res, summary = run(tmp_path, text, quiet=False)     # --quiet prints no warning
     assert res.returncode == 0, res.stderr
     note = [w for w in summary["warnings"] if "small-strain" in w]
     assert len(note) == 1 and "largest strain" in note[0] and "body 'domain'" in note[0]
