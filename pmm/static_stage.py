@@ -593,7 +593,9 @@ def bounding_crack(problem: Problem, masses: list[np.ndarray]) -> int | None:
         return None
     near = shapely.union_all([shapely.buffer(shapely.polygons(m).exterior, 0.01 * problem.h)
                               for m in masses])
-    lines = shapely.linestrings([np.asarray(c.points, float) for c in problem.cracks])
+    points = [np.asarray(c.points, float) for c in problem.cracks]   # of any vertex counts
+    lines = shapely.linestrings(np.concatenate(points),
+                                indices=np.repeat(np.arange(len(points)), [len(p) for p in points]))
     along = shapely.length(shapely.intersection(lines, near))
     total = shapely.length(lines)
     best = int(np.argmax(along))

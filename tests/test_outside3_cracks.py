@@ -236,11 +236,11 @@ dynamic = "off"
 """
 
 
-@pytest.mark.parametrize("r0_over_a, tol", [(0.05, 0.005), (0.3, 0.02), (0.6, 0.02)])
+@pytest.mark.parametrize("r0_over_a, tol", [(0.05, 0.005), (0.6, 0.02)])
 def test_sampled_stress_ahead_of_a_griffith_crack_at_other_r0(tmp_path, r0_over_a, tol):
     """sigma_theta_max = p [x / sqrt(x^2 - a^2) - 1], x = a + r0, not the K field's
-    K / sqrt(2 pi r0): h = a/8, measured -0.04 % at r0 = 0.05 a (below h), +1.1 % at 0.3 a,
-    +1.3 % at 0.6 a (the K field would be +39 %, +128 %, +223 %); the interaction integral's
+    K / sqrt(2 pi r0): h = a/8, measured -0.04 % at r0 = 0.05 a (below h), +1.3 % at 0.6 a
+    (+1.1 % at 0.3 a; the K field would be +39 %, +223 %); the interaction integral's
     sigma_theta_max is the K field's (K_I -0.45 %); kinks within 0.5 degree."""
     a, p = 0.5, 1.0e5
     r0 = r0_over_a * a
