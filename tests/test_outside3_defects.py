@@ -31,3 +31,55 @@ def test_a_block_held_by_cohesion_stands_at_a_fine_mesh(tmp_path, phi, cohesion)
     assert done.returncode == 0, done.stderr[-600:]        # today: exit 1, the states cycle
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     assert s["status"] == "completed" and s["static"]["outcome"] == "stands"
+
+
+TWO_CRACKS = """[scene]
+name = "sl"
+[mesh]
+size = 0.6
+origin = [0.0173, 0.0291]
+[material]
+young = 5.0e7
+poisson = 0.3
+unit_weight = 2.5e4
+tensile_strength = 8.0e3
+[domain]
+boundary = [[0, 0], [37, 0], [37, 4], [22, 4], [20.2367, 14], [0, 14]]
+[[cracks]]
+points = [[18.2367, 14.0], [18.2367, 11.0]]
+[[cracks]]
+points = [[15.7367, 14.0], [15.7367, 12.0]]
+[water]
+level = 14.0
+[fracture]
+method = "interaction_integral"
+growth_length = 2.4
+max_events = 20
+[joints]
+friction_angle = 30.0
+cohesion = 3.0e3
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "bottom"
+[analysis]
+dynamic = "off"
+"""
+
+
+@pytest.mark.xfail(strict=True, reason="the open-close iteration cycles at the mouth of a "
+                   "second water-filled tension crack (contact iteration)")
+def test_a_slope_with_two_water_filled_tension_cracks_gets_an_answer(tmp_path):
+    """The 10 m, 80 degree slope of test_outside3_slope with a second tension crack (2 m
+    deep, 4.5 m behind the crest) and water to the crest: every h tried (0.8, 0.6, 0.4) ends
+    with exit 1, "the open-close iteration cycles ... 1 point(s) flip (crack 2, x 15.74 to
+    15.74, y 13.8 to 13.8) ... the least break of the joint law is 0.048 of the mean contact
+    compression" (at h = 0.6 in the first solve; at 0.8 and 0.4 after 2 events). The message
+    numbers that crack 2, where summary.json's tips and the reasons number it 1 (pmm/contact/
+    iteration.py counts from 1 there)."""
+    (tmp_path / "two.toml").write_text(TWO_CRACKS)
+    done = run_cli(["two.toml", "--out", "out", "--quiet"], tmp_path)
+    assert done.returncode == 0, done.stderr[-600:]        # today: exit 1, the states cycle
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["status"] == "completed"
