@@ -276,3 +276,49 @@ def test_a_run_failure_on_two_ranks_ends_both_with_status_1(tmp_path):
     s = run(tmp_path, shelf(0.95), "beyond2", status=1, ranks=2)
     assert s["status"] == "failed" and s["ranks"] == 2
     assert s["error"].startswith("no static equilibrium: body 'shelf' rotates clockwise about")
+
+
+# -- a body with no support at all, among supported ones --------------------------------------------
+
+FLOATING = """[scene]
+name = "float"
+[mesh]
+size = 0.2
+origin = [0.013, 0.007]
+[material]
+young = 1.0e8
+poisson = 0.25
+unit_weight = 2.0e4
+[[bodies]]
+name = "base"
+boundary = [[0.0, 0.0], [4.0, 0.0], [4.0, 1.0], [0.0, 1.0]]
+[[bodies]]
+name = "floater"
+boundary = [[1.0, 3.0], [2.0, 3.0], [2.0, 3.5], [1.0, 3.5]]
+[[supports]]
+body = "base"
+[analysis]
+dynamic = "DYNAMIC"
+[dynamic]
+duration = 0.3
+time_step = 0.01
+[[probes]]
+name = "f"
+point = [1.5, 3.25]
+"""
+
+
+def test_a_body_touching_nothing_has_no_static_answer_and_then_falls_freely(tmp_path):
+    """A block 2 m above a supported base: with dynamic = "off", exit 1, "free to move in y
+    (pushed towards -y)"; with "auto", the dynamic stage takes over and it falls by g t^2 / 2
+    to round-off (measured 7e-14 m), stress free."""
+    s = run(tmp_path, FLOATING.replace("DYNAMIC", "off"), "off", status=1)
+    assert s["error"].startswith("no static equilibrium: body 'floater' is free to move in y "
+                                 "(pushed towards -y)")
+    s = run(tmp_path, FLOATING.replace("DYNAMIC", "auto"), "auto")
+    assert s["static"]["equilibrium"] is False and s["dynamic"]["steps"] == 30
+    h = np.array([[r["time"], *r["displacement"], *r["stress"]] for r in s["probes"]["f"]
+                  if r["stage"] == "dynamic"])
+    t = h[:, 0] - h[0, 0]
+    assert np.abs(h[:, 2] + G * t**2 / 2).max() < 1e-9
+    assert np.abs(h[:, 1]).max() < 1e-9 and np.abs(h[:, 3:]).max() < 1e-3

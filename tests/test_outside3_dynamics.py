@@ -221,3 +221,66 @@ def test_a_block_slides_off_the_end_of_a_ramp_and_falls_freely(tmp_path):
     assert np.abs(acc[fall] - [0.0, -G]).max() < 0.01 * G
     total = np.array([e["total"] for e in s["dynamic"]["energy"]])
     assert total.max() <= total[0] + 1e-6
+
+
+# -- BENCHMARKS 17-18 in plane stress ------------------------------------------------------------
+
+def column(H: float, E: float, nu: float, gamma: float, dt: float, duration: float) -> str:
+    """A column H high, 0.5 m wide, in plane stress, on rollers at its sides and fixed at its
+    base, its own weight applied at t = 0 from rest; the probe at its top."""
+    return f"""[scene]
+name = "col"
+plane = "stress"
+[mesh]
+size = 0.25
+origin = [0.0117, 0.0093]
+[material]
+young = {E!r}
+poisson = {nu!r}
+unit_weight = {gamma!r}
+[domain]
+boundary = [[0.0, 0.0], [0.5, 0.0], [0.5, {H!r}], [0.0, {H!r}]]
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[supports]]
+side = "bottom"
+[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+[[probes]]
+name = "top"
+point = [0.25, {H!r}]
+"""
+
+
+def test_plane_stress_column_under_sudden_gravity(tmp_path):
+    """H = 5, E = 2e7, nu = 0.3, 19 kN/m^3, plane stress: M = E / (1 - nu^2) (the sides held in
+    x, no stress through the thickness), T1 = 4 H / sqrt(M / rho) = 0.1878 s; the top reaches
+    twice the static settlement gamma H^2 / (2 M) at T1 / 2 and is back near 0 at T1
+    (dt = T1 / 80); the energy total stays put (no friction, beta = 1/4). Measured: the peak
+    2 x static to +1.5e-4 at T1 / 2 exactly, 2.5e-4 of it left at T1, the total within
+    0.0066 J of the weight's 679 J of work."""
+    H, E, nu, gamma = 5.0, 2.0e7, 0.3, 1.9e4
+    M = E / (1 - nu**2)
+    rho = gamma / G
+    T1 = 4 * H / np.sqrt(M / rho)
+    assert T1 == pytest.approx(0.1878, abs=1e-4)
+    s = run(tmp_path, column(H, E, nu, gamma, T1 / 80, 1.05 * T1), "col")
+    h = history(s, "top")
+    t, uy = h[:, 0] - h[0, 0], h[:, 2]
+    static = -gamma * H**2 / (2 * M)
+    i = int(np.argmin(uy))
+    assert uy[i] == pytest.approx(2 * static, rel=2e-3)
+    assert t[i] == pytest.approx(T1 / 2, rel=0.013)        # one step of T1 / 80
+    back = np.abs(t - T1).argmin()
+    assert abs(uy[back]) < 0.01 * abs(2 * static)
+    total = np.array([e["total"] for e in s["dynamic"]["energy"]])
+    scale = abs(s["dynamic"]["energy"][len(total) // 2]["gravity"])
+    assert np.ptp(total) < 1e-4 * scale
