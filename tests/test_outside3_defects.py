@@ -106,3 +106,26 @@ def test_a_slipping_crack_under_overburden_stays_closed_at_a_finer_mesh(tmp_path
     for tip in s["tips"]:
         assert tip["closed"] is True and tip["K_I"] == 0.0
         assert tip["kink_deg"] == pytest.approx(70.53, abs=0.1)
+
+
+@pytest.mark.xfail(strict=True, reason="summary.json reports a factor of safety of 1.5 for a "
+                   "mass whose static solve finds no equilibrium (standing water on the plane)")
+def test_a_mass_without_static_equilibrium_has_a_factor_below_one(tmp_path):
+    """test_outside3_slope's planar slope with water.exit = "standing" (2.5 m in the tension
+    crack, standing on the plane to the toe), phi = 25, c = 63.8 kPa: Hoek & Bray's planar
+    form (and the rigid block, on a path kinked by 5 cm: 1.498) give 1.5, and summary.json
+    reports it, while the run fails with "no static equilibrium: part 2 ... slides along
+    (0.8829, -0.4695)" (the uplift, 103 kPa at the toe, opens the plane there and the open
+    points lose their cohesion; at c for 3.0 the open-close iteration cycles and no factor is
+    reported). docs/scene.md: for a mass without static equilibrium "the factor then says by
+    how much it falls short"; here the two answers contradict each other."""
+    from scipy.optimize import brentq
+    from test_outside3_slope import planar, standing_fs
+
+    c = brentq(lambda c: standing_fs(2.5, c, 25.0) - 1.5, 0.0, 1e7)
+    text = planar(2.5, c, 25.0).replace("[water]\n", '[water]\nexit = "standing"\n')
+    (tmp_path / "st.toml").write_text(text)
+    done = run_cli(["st.toml", "--out", "out", "--quiet"], tmp_path)
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    fs = s["static"]["factor_of_safety"]
+    assert (done.returncode == 0) == (fs is not None and fs >= 1.0), (done.returncode, fs)

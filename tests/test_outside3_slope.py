@@ -200,3 +200,31 @@ def test_critical_water_level_at_h_and_h_over_2(tmp_path):
         levels.append(s["static"]["critical_water_level"])
         assert s["static"]["separated"] and s["static"].get("held_parts") == 1
     assert levels == [12.5, 12.25]
+
+
+def standing_fs(zw: float, c: float, phi: float) -> float:
+    """Hoek & Bray's form with the water standing at its level on the whole plane down to
+    the toe (water.exit = "standing"): U = gamma_w A (level - mean height of the plane)."""
+    pp, pf = np.radians(PLANE), np.radians(FACE)
+    A = (H - Z) / np.sin(pp)
+    W = GAMMA * H**2 * ((1 - (Z / H)**2) / np.tan(pp) - 1 / np.tan(pf)) / 2
+    U = 9810.0 * A * (H - Z + zw - (H - Z) / 2)
+    V = 9810.0 * zw**2 / 2
+    return float((c * A + (W * np.cos(pp) - U - V * np.sin(pp)) * np.tan(np.radians(phi)))
+                 / (W * np.sin(pp) + V * np.cos(pp)))
+
+
+def test_standing_water_on_the_plane_enters_the_factor(tmp_path):
+    """water.exit = "standing": 2.5 m in the tension crack standing on the plane down to the
+    toe (6.5 m of head on average against 1.25 m drained), phi = 25 and c = 39.4 kPa, for
+    1.03 by that closed form (1.494 drained): summary.json's factor is it. The deformable
+    model finds no static equilibrium there (the plane opens under the uplift near the toe
+    and loses its cohesion; with joints.tensile_strength = 1 GPa it stands, at 0.97 too):
+    see test_outside3_defects for the factor then reported."""
+    from scipy.optimize import brentq
+    c = brentq(lambda c: standing_fs(2.5, c, 25.0) - 1.03, 0.0, 1e6)
+    text = planar(2.5, c, 25.0).replace("[water]\n", '[water]\nexit = "standing"\n')
+    s = run(tmp_path, text, "standing", status=1)
+    assert "no static equilibrium" in s["error"]
+    assert s["static"]["factor_of_safety"] == pytest.approx(1.03, rel=1e-6)
+    assert hoek_bray(2.5, c, 25.0) == pytest.approx(1.494, abs=1e-3)
