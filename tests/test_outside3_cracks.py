@@ -131,6 +131,23 @@ def test_water_part_way_up_an_edge_crack(tmp_path):
     assert -0.08 < tip["K_I"] / K - 1 < 0.0
 
 
+@pytest.mark.parametrize("nu, r0", [(0.35, 0.1), (0.4, 0.3)])
+def test_sampled_stress_ahead_of_a_shut_crack_is_the_lateral_earth_pressure(tmp_path, nu, r0):
+    """The shut crack (K_I = 0, K_II ~ 0) with sampled_stress: the largest sigma_theta_theta
+    at r0 is the horizontal stress just below the tip, -K0 gamma (a + r0), straight ahead
+    (the vertical stress off the axis is larger in compression); measured -22.63 kPa against
+    -22.62 (nu = 0.35, r0 = 0.1) and -32.05 against -32.0 (nu = 0.4, r0 = 0.3), kink 0."""
+    a, gamma = 2.0, 2.0e4
+    text = hydro(a, nu, gamma, a / 8).replace('method = "interaction_integral"',
+                                               f'method = "sampled_stress"\nr0 = {r0!r}')
+    s = run(tmp_path, text, "shut")
+    tip, = s["tips"]
+    assert tip["closed"] is True and not tip["grows"]
+    K0 = nu / (1 - nu)
+    assert tip["sigma_theta_max"] == pytest.approx(-K0 * gamma * (a + r0), rel=3e-3)
+    assert abs(tip["kink_deg"]) < 0.5
+
+
 # -- BENCHMARKS 12 on an inclined crack under overburden ----------------------------------------
 
 def slipping(a: float, beta: float, z0: float, phi: float, c: float, h: float,
