@@ -136,7 +136,7 @@ def test_sampled_stress_ahead_of_a_shut_crack_is_the_lateral_earth_pressure(tmp_
     """The shut crack (K_I = 0, K_II ~ 0) with sampled_stress: the largest sigma_theta_theta
     at r0 is the horizontal stress just below the tip, -K0 gamma (a + r0), straight ahead
     (the vertical stress off the axis is larger in compression); measured -22.63 kPa against
-    -22.62 (nu = 0.35, r0 = 0.1) and -32.05 against -32.0 (nu = 0.4, r0 = 0.3), kink 0."""
+    -22.62 (nu = 0.35, r0 = 0.1) and -30.69 against -30.67 (nu = 0.4, r0 = 0.3), kink 0."""
     a, gamma = 2.0, 2.0e4
     text = hydro(a, nu, gamma, a / 8).replace('method = "interaction_integral"',
                                                f'method = "sampled_stress"\nr0 = {r0!r}')
