@@ -129,3 +129,22 @@ def test_a_mass_without_static_equilibrium_has_a_factor_below_one(tmp_path):
     s = json.loads((tmp_path / "out" / "summary.json").read_text())
     fs = s["static"]["factor_of_safety"]
     assert (done.returncode == 0) == (fs is not None and fs >= 1.0), (done.returncode, fs)
+
+
+@pytest.mark.xfail(strict=True, reason="the dynamic start's settling stops at 9.8e-10 of the "
+                   "loads against its 1e-10 and starts from the unsettled static state")
+def test_a_block_at_rest_on_an_incline_starts_the_dynamic_stage_settled(tmp_path):
+    """test_outside3's block (E = 5e8 like the incline: no stiffness contrast) standing on
+    28 degrees with phi = 35, dynamic = "on": summary.json dynamic.start has settled false,
+    pseudo_steps 40, out_of_balance_static 0.293, and the warning "... out of balance by 0.293
+    of the loads ... (the out-of-balance force is still 9.81e-10 of the loads after 40
+    pseudo-steps): the stage starts from the static state": the settling reached the round-off
+    floor and was judged against 1e-10 (docs/scene.md, Settling the start). The block does
+    stay (3 to 6 um in 0.3 s), so here it costs only the start's balance."""
+    from test_outside3 import incline
+
+    (tmp_path / "rest.toml").write_text(incline(35.0, "on", h=0.1, thick=0.3, duration=0.02))
+    done = run_cli(["rest.toml", "--out", "out", "--quiet"], tmp_path)
+    assert done.returncode == 0, done.stderr[-600:]
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["dynamic"]["start"]["settled"] is True
