@@ -137,8 +137,9 @@ def test_a_block_at_rest_on_an_incline_starts_the_dynamic_stage_settled(tmp_path
     """test_outside3's block (E = 5e8 like the incline: no stiffness contrast) standing on
     28 degrees with phi = 35, dynamic = "on": summary.json dynamic.start has settled false,
     pseudo_steps 40, out_of_balance_static 0.293, and the warning "... out of balance by 0.293
-    of the loads ... (the out-of-balance force is still 9.81e-10 of the loads after 40
-    pseudo-steps): the stage starts from the static state": the settling reached the round-off
+    of the loads ... (the out-of-balance force is still 1.3e-09 of the loads after 40
+    pseudo-steps): the stage starts from the static state" (9.81e-10 over 0.3 s): the settling
+    reached the round-off
     floor and was judged against 1e-10 (docs/scene.md, Settling the start). The block does
     stay (3 to 6 um in 0.3 s), so here it costs only the start's balance."""
     from test_outside3 import incline
