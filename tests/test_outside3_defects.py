@@ -1,5 +1,6 @@
 """Outside checks, third pass: defects found, kept as strict expected failures so that the
-fix shows (the marker must then go).
+fix shows (the marker must then go). Each test's docstring has its reproduction and what was
+measured; the first is described here.
 
 A block held by cohesion on an incline (28 degrees, a 1 m x 0.3 m block of 20 kN/m^3, so
 W sin(alpha) = 2817 N/m against c x 1 m) at h = 0.05: c = 3000 stands, but c = 3300, 3600,
@@ -138,10 +139,10 @@ def test_a_block_at_rest_on_an_incline_starts_the_dynamic_stage_settled(tmp_path
     28 degrees with phi = 35, dynamic = "on": summary.json dynamic.start has settled false,
     pseudo_steps 40, out_of_balance_static 0.293, and the warning "... out of balance by 0.293
     of the loads ... (the out-of-balance force is still 1.3e-09 of the loads after 40
-    pseudo-steps): the stage starts from the static state" (9.81e-10 over 0.3 s): the settling
-    reached the round-off
-    floor and was judged against 1e-10 (docs/scene.md, Settling the start). The block does
-    stay (3 to 6 um in 0.3 s), so here it costs only the start's balance."""
+    pseudo-steps): the stage starts from the static state" (9.81e-10 in a 0.3 s run): the
+    settling reached the round-off floor and was judged against 1e-10 (docs/scene.md,
+    Settling the start). The block does stay (3 to 6 um in 0.3 s), so here it costs only the
+    start's balance."""
     from test_outside3 import incline
 
     (tmp_path / "rest.toml").write_text(incline(35.0, "on", h=0.1, thick=0.3, duration=0.02))
