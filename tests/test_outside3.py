@@ -322,3 +322,23 @@ def test_a_body_touching_nothing_has_no_static_answer_and_then_falls_freely(tmp_
     t = h[:, 0] - h[0, 0]
     assert np.abs(h[:, 2] + G * t**2 / 2).max() < 1e-9
     assert np.abs(h[:, 1]).max() < 1e-9 and np.abs(h[:, 3:]).max() < 1e-3
+
+
+def test_a_block_resting_on_one_corner_has_no_static_answer(tmp_path):
+    """A 0.8 m square turned by 30 degrees, one corner on a fixed base, friction 40: no edge
+    touches the base, so nothing is sampled for contact and the static solve says the block
+    is free to fall (exit 1, "free to move in y (pushed towards -y)"): no completed answer,
+    though the motion named is a fall through the base, not the topple about the corner a
+    real block makes."""
+    t = np.radians(30.0)
+    c0 = np.array([2.0, 1.0])
+    e1, e2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
+    square = [c0, c0 + 0.8 * e1, c0 + 0.8 * (e1 + e2), c0 + 0.8 * e2]
+    text = shelf(0.85).replace(
+        "boundary = [[0.85, 1.0], [3.0500000000000003, 1.0], [3.0500000000000003, 1.4], "
+        "[0.85, 1.4]]", f"boundary = {xy(square)}")
+    assert xy(square) in text
+    s = run(tmp_path, text, "corner", status=1)
+    assert s["status"] == "failed"
+    assert s["error"].startswith("no static equilibrium: body 'shelf' is free to move in y "
+                                 "(pushed towards -y)")
