@@ -23,8 +23,6 @@ from test_outside2 import history, incline, slid
 pytest.importorskip("petsc4py")
 
 
-@pytest.mark.xfail(strict=True, reason="the dynamic stage started from a static contact "
-                   "equilibrium under a large stiffness contrast kicks the block off it")
 def test_a_soft_block_in_static_equilibrium_on_a_stiff_incline_stays(tmp_path):
     text = incline(35.0, 40.0).replace("static = false\n", "")
     (tmp_path / "stay.toml").write_text(text)

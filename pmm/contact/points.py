@@ -3,14 +3,19 @@
 Each crack face and each body boundary edge of a piece is sampled at 2 Gauss points. The point
 opposite a Gauss point x of piece a is x + r n (n: a's outward normal; r: 3 times the half-width
 of the crack's strip, or a tiny offset for a body boundary); the piece b that holds it, if any,
-is a's partner there: a grid lookup, never an all-pairs search. Each pair is kept once: for a
-crack, from the face whose normal points along the crack's left normal; between bodies, from
-the body with the lower index.
+is a's partner there: a grid lookup, never an all-pairs search. Each pair is kept once for a
+crack, from the face whose normal points along the crack's left normal. Between bodies both
+faces are sampled, each point standing for half its length (as the dynamic stage's search,
+pmm.contact.motion, pairs them): a face sampled on one side only leaves the other's piece
+unheld where its edge reaches past the first's (a block's corner over a long edge of the body
+below), and that piece interpenetrates the static answer by what the dynamic stage's springs
+then push back at once. Every pair between bodies is oriented from the body with the lower
+index (a the lower body's piece, n its outward normal).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -105,7 +110,8 @@ def crack_contact_points(problem: Problem, disc: Discretization) -> ContactPoint
 
 
 def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints:
-    """Pairs between touching bodies, sampled from the lower-numbered body's boundary edges."""
+    """Pairs between touching bodies, sampled from both bodies' boundary edges (half weight
+    each), oriented from the lower-numbered body."""
     if len(problem.bodies) < 2:
         return _empty()
     edges = cut_edges(disc.pieces)
@@ -114,8 +120,15 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
     on_boundary = on_segments(edges, disc.pieces.body, segs, tol)
     e = edges.subset(on_boundary)
     pts = _pair(disc, e, TOUCH_OFFSET * problem.h, np.full(len(e.piece), -1))
-    keep = disc.pieces.body[pts.piece_b] > disc.pieces.body[pts.piece_a]
-    return _subset(pts, keep)
+    body = disc.pieces.body
+    pts = _subset(pts, body[pts.piece_b] != body[pts.piece_a])
+    up = body[pts.piece_a] > body[pts.piece_b]     # sampled on the higher body: turned round
+    up2 = up[:, None]
+    return replace(pts, piece_a=np.where(up, pts.piece_b, pts.piece_a),
+                   piece_b=np.where(up, pts.piece_a, pts.piece_b),
+                   phi_a=np.where(up2, pts.phi_b, pts.phi_a),
+                   phi_b=np.where(up2, pts.phi_a, pts.phi_b),
+                   normal=np.where(up2, -pts.normal, pts.normal), weight=0.5 * pts.weight)
 
 
 def _body_boundary_segments(problem: Problem) -> np.ndarray:
