@@ -301,7 +301,8 @@ def _symmetric_solver() -> str | None:
 
 
 def scene_law(scene, problem: Problem) -> JointLaw:
-    """The joint law of a scene's [joints] and [contact] (penalty from the stiffest material),
+    """The joint law of a scene's [joints] and [contact] (automatic penalty per pair of faces
+    from the softer body's material),
     with the cracks' own laws and the [[interfaces]] between bodies."""
     j, c = scene.joints, scene.contact
     names = [b.name for b in scene.bodies]
@@ -310,4 +311,5 @@ def scene_law(scene, problem: Problem) -> JointLaw:
     return joint_law(max(m.young for m in problem.materials), problem.h, c.penalty,
                      j.friction_angle, j.cohesion, j.tensile_strength,
                      cracks=[k.joints for k in scene.cracks], interfaces=pairs,
-                     bodies=len(names))
+                     bodies=len(names),
+                     body_young=[problem.materials[m].young for m in problem.body_material])

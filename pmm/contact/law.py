@@ -25,7 +25,8 @@ from .points import ContactPoints
 
 OPEN, STICK, SLIP = 0, 1, 2
 STATE_NAMES = ("open", "stick", "slip")
-#: automatic normal penalty: this many times the largest Young's modulus over h, Pa/m
+#: automatic normal penalty: this many times the Young's modulus over h, Pa/m, of the softer of
+#: the two bodies a contact point joins (of the body, across a crack)
 PENALTY_FACTOR = 100.0
 #: shear penalty relative to the normal one
 SHEAR_RATIO = 0.4
@@ -34,18 +35,31 @@ SHEAR_RATIO = 0.4
 @dataclass(frozen=True)
 class JointLaw:
     """Penalty springs and Mohr-Coulomb strength. ``tan_phi``, ``cohesion``, ``tensile`` are
-    the default law's (floats), or, once taken ``at`` contact points, per point ((m,) arrays).
+    the default law's (floats), or, once taken ``at`` contact points, per point ((m,) arrays);
+    so are ``k_n`` and ``k_s`` (the default law's: the stiffest body's automatic penalty).
     ``crack_strength`` (ncracks, 3) and ``pair_strength`` (nbodies, nbodies, 3) hold
     [tan phi, c, tensile strength] of each crack's faces and of each pair of bodies (the
-    default where the scene gives none); None: the default everywhere."""
+    default where the scene gives none); None: the default everywhere. ``body_k_n``
+    (nbodies,): each body's automatic normal penalty (PENALTY_FACTOR E / h), a pair of faces
+    taking the softer one's; None: ``k_n`` everywhere (a penalty the scene gives)."""
 
-    k_n: float                          # Pa/m
-    k_s: float                          # Pa/m
+    k_n: float | np.ndarray             # Pa/m
+    k_s: float | np.ndarray             # Pa/m
     tan_phi: float | np.ndarray
     cohesion: float | np.ndarray        # Pa
     tensile: float | np.ndarray         # Pa
     crack_strength: np.ndarray | None = field(default=None, compare=False, repr=False)
     pair_strength: np.ndarray | None = field(default=None, compare=False, repr=False)
+    body_k_n: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    def penalty(self, body_a: np.ndarray, body_b: np.ndarray) -> np.ndarray:
+        """k_n (m,) of pairs of faces of the bodies ``body_a``, ``body_b``: the softer body's
+        automatic penalty (a stiff body's would make the springs thousands of times stiffer
+        than the soft one they hold: states that flip on round-off of the geometry), or the
+        scene's one penalty."""
+        if self.body_k_n is None:
+            return np.full(len(body_a), float(self.k_n))
+        return np.minimum(self.body_k_n[np.asarray(body_a)], self.body_k_n[np.asarray(body_b)])
 
     def strength(self, crack_a: np.ndarray, crack_b: np.ndarray, body_a: np.ndarray,
                  body_b: np.ndarray) -> np.ndarray:
@@ -69,10 +83,12 @@ class JointLaw:
 
     def at(self, crack_a: np.ndarray, crack_b: np.ndarray, body_a: np.ndarray,
            body_b: np.ndarray) -> JointLaw:
-        """The law per pair of faces (see ``strength``): tan_phi, cohesion, tensile as (m,)."""
+        """The law per pair of faces (see ``strength`` and ``penalty``): k_n, k_s, tan_phi,
+        cohesion, tensile as (m,)."""
         s = self.strength(crack_a, crack_b, body_a, body_b)
-        return replace(self, tan_phi=s[:, 0].copy(), cohesion=s[:, 1].copy(),
-                       tensile=s[:, 2].copy())
+        k_n = self.penalty(body_a, body_b)
+        return replace(self, k_n=k_n, k_s=SHEAR_RATIO * k_n, tan_phi=s[:, 0].copy(),
+                       cohesion=s[:, 1].copy(), tensile=s[:, 2].copy())
 
     def at_points(self, points: ContactPoints, piece_body: np.ndarray) -> JointLaw:
         """The law at static contact points (both faces on the points' crack, or the two
@@ -87,13 +103,17 @@ def _strength_row(friction_angle: float, cohesion: float, tensile_strength: floa
 
 def joint_law(young_max: float, h: float, penalty: float, friction_angle: float,
               cohesion: float, tensile_strength: float, cracks: Sequence = (),
-              interfaces: Sequence = (), bodies: int = 0) -> JointLaw:
-    """The law of the scene; penalty 0 means automatic (PENALTY_FACTOR * E_max / h).
+              interfaces: Sequence = (), bodies: int = 0,
+              body_young: Sequence[float] | None = None) -> JointLaw:
+    """The law of the scene; penalty 0 means automatic: PENALTY_FACTOR * E / h with E the
+    softer body's of a pair of faces (``body_young``, each body's modulus), else E_max.
 
     ``cracks``: per crack, its own law (anything with friction_angle (degrees), cohesion and
     tensile_strength, e.g. a scene's Joints) or None for the default; ``interfaces``:
     (body a, body b, law) between ``bodies`` bodies."""
     k_n = penalty if penalty > 0 else PENALTY_FACTOR * young_max / h
+    body_k_n = (PENALTY_FACTOR * np.asarray(body_young, float) / h
+                if penalty <= 0 and body_young is not None else None)
     default = _strength_row(friction_angle, cohesion, tensile_strength)
     crack_table = None
     if any(c is not None for c in cracks):
@@ -108,7 +128,7 @@ def joint_law(young_max: float, h: float, penalty: float, friction_angle: float,
             pair_table[a, b] = pair_table[b, a] = _strength_row(j.friction_angle, j.cohesion,
                                                                 j.tensile_strength)
     return JointLaw(k_n, SHEAR_RATIO * k_n, default[0], float(cohesion), float(tensile_strength),
-                    crack_table, pair_table)
+                    crack_table, pair_table, body_k_n)
 
 
 def contact_terms(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,

@@ -31,7 +31,7 @@ from ..discretize import Discretization
 from ..problem import Problem
 from ..solvers.static import ExtraElements
 from .iteration import scene_law
-from .law import OPEN, SLIP, STATE_NAMES, STICK
+from .law import OPEN, SHEAR_RATIO, SLIP, STATE_NAMES, STICK
 from .points import ContactPoints
 from .search import Boundary, Pairs, boundary, find_pairs
 from ..geometry.grid import barycentric
@@ -56,6 +56,8 @@ class _Active:
     cohesion: np.ndarray        # (m,) per pair: the joint's, or 0 once broken
     tan_phi: np.ndarray         # (m,)
     tensile: np.ndarray
+    k_n: np.ndarray             # (m,) the pair's springs (pmm.contact.law.JointLaw.penalty)
+    k_s: np.ndarray
     state: np.ndarray
     sign: np.ndarray
     g_n: np.ndarray             # after the last solve
@@ -106,10 +108,12 @@ class MovingContact:
         covers = np.concatenate([self.pc[pa], self.pc[pb]], axis=1)
         tan, cohesion, tensile = self.law.strength(b.edge_crack[b.edge[s]], b.edge_crack[e],
                                                    self.body[pa], self.body[pb]).T
+        k_n = self.law.penalty(self.body[pa], self.body[pb])
+        k_s = SHEAR_RATIO * k_n
         if self.strong is None:       # the joints that touch at the start keep their strength
             self.strong = np.zeros(len(b), dtype=bool)
             self.strong[s[pairs.gap <= REACH_MIN * self.h]] = True
-            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan, cohesion)
+            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan, cohesion, k_n, k_s)
         same = self.partner[s] == b.edge_part[e]
         state = np.where(same, self.state[s], OPEN).astype(np.int8)
         state[(state == OPEN) & (pairs.gap <= 0)] = STICK
@@ -119,11 +123,11 @@ class MovingContact:
         ten = np.where(self.strong[s], tensile, 0.0)
         m = len(s)
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
-                              state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
+                              k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
                      Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,
-                     cohesion: np.ndarray) -> None:
+                     cohesion: np.ndarray, k_n: np.ndarray, k_s: np.ndarray) -> None:
         """The pairs that touch at the start (gap <= 0) stick, each shear spring stretched by
         the tangential jump of the start displacement u0 (Gt u0 = t . (X_point - X_foot):
         how far the faces slid on each other since the reference configuration), which is
@@ -133,13 +137,13 @@ class MovingContact:
         are 0."""
         touch = gap <= 0
         g_t = np.einsum("mk,mk->m", Gt, U[covers].reshape(-1, 12))
-        b, law = self.bnd, self.law
-        limit = cohesion + np.maximum(-law.k_n * gap, 0.0) * tan
-        slip = touch & (np.abs(law.k_s * g_t) > limit)      # beyond the limit: slipping at it
+        b = self.bnd
+        limit = cohesion + np.maximum(-k_n * gap, 0.0) * tan
+        slip = touch & (np.abs(k_s * g_t) > limit)      # beyond the limit: slipping at it
         self.state[s[touch]] = np.where(slip, SLIP, STICK)[touch]
         self.sign[s[slip]] = np.sign(g_t[slip])
         self.partner[s[touch]] = b.edge_part[e[touch]]
-        self.g_t[s[touch]] = np.where(slip, np.sign(g_t) * limit / law.k_s, g_t)[touch]
+        self.g_t[s[touch]] = np.where(slip, np.sign(g_t) * limit / k_s, g_t)[touch]
 
     def reset_step(self) -> None:
         """The step is taken again (smaller dt): the next search starts from the accepted states."""
@@ -147,15 +151,15 @@ class MovingContact:
 
     def terms(self) -> ExtraElements:
         """K (m, 12, 12) and f (m, 12) of the pairs for their trial states."""
-        A, law = self.active, self.law
+        A = self.active
         w = A.points.weight
         closed = A.state != OPEN
         stick = A.state == STICK
         slip = A.state == SLIP
-        kn, ks = law.k_n * w * closed, law.k_s * w * stick
+        kn, ks = A.k_n * w * closed, A.k_s * w * stick
         K = kn[:, None, None] * A.Gn[:, :, None] * A.Gn[:, None, :]
         K += ks[:, None, None] * A.Gt[:, :, None] * A.Gt[:, None, :]
-        fr = w * A.sign * A.tan_phi * law.k_n * slip
+        fr = w * A.sign * A.tan_phi * A.k_n * slip
         K -= fr[:, None, None] * A.Gt[:, :, None] * A.Gn[:, None, :]
         f = -(kn * A.g0n)[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
         f += (-(w * A.sign * A.cohesion * slip) + fr * A.g0n)[:, None] * A.Gt
@@ -163,23 +167,23 @@ class MovingContact:
 
     def update(self, du: np.ndarray) -> int:
         """New trial states from the increment of the last solve; the number that changed."""
-        A, law = self.active, self.law
+        A = self.active
         g_cov = du.reshape(-1, 2)[A.covers].reshape(-1, 12)
         dgn = np.einsum("mk,mk->m", A.Gn, g_cov)
         dgt = np.einsum("mk,mk->m", A.Gt, g_cov)
         g_n, g_t = A.g0n + dgn, A.g0t + dgt
-        sigma_n = -law.k_n * g_n
+        sigma_n = -A.k_n * g_n
         state, sign = A.state, A.sign
         new, new_sign = state.copy(), sign.copy()
         limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
         closing = (state == OPEN) & (g_n < 0)
-        closing_slip = closing & (np.abs(law.k_s * dgt) > limit)
+        closing_slip = closing & (np.abs(A.k_s * dgt) > limit)
         new[closing] = STICK
         new[closing_slip] = SLIP
         new_sign[closing_slip] = np.sign(dgt[closing_slip])
         torn = (state != OPEN) & (sigma_n < -A.tensile)
         new[torn] = OPEN
-        slips = (state == STICK) & ~torn & (np.abs(law.k_s * g_t) > limit)
+        slips = (state == STICK) & ~torn & (np.abs(A.k_s * g_t) > limit)
         new[slips] = SLIP
         new_sign[slips] = np.sign(g_t[slips])
         reverse = (state == SLIP) & ~torn & (sign * dgt < 0)
@@ -189,32 +193,32 @@ class MovingContact:
         changed = int(np.sum(new != state))
         # a point that re-sticks after slipping holds the limit it slipped at
         back = (state == SLIP) & (new == STICK)
-        A.g0t = np.where(back, sign * limit / law.k_s, A.g0t)
+        A.g0t = np.where(back, sign * limit / A.k_s, A.g0t)
         A.state, A.sign = new, new_sign
         A.g_n, A.g_t, A.dgt = g_n, g_t, dgt
         return changed
 
     def accept(self, du: np.ndarray) -> float:
         """Keep the step's states per sample point; returns the friction work of the step."""
-        A, law = self.active, self.law
+        A = self.active
         s = A.pairs.sample
         self.state[:] = OPEN
         self.partner[:] = -1
         self.g_t[:] = 0.0
         closed = A.state != OPEN
-        sigma_n = np.where(closed, -law.k_n * A.g_n, 0.0)
+        sigma_n = np.where(closed, -A.k_n * A.g_n, 0.0)
         limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
         slip = A.state == SLIP
         stick = A.state == STICK
         self.state[s] = A.state
         self.sign[s] = A.sign
         self.partner[s] = self.bnd.edge_part[A.pairs.edge]
-        self.g_t[s] = np.where(stick, A.g_t, np.where(slip, A.sign * limit / law.k_s, 0.0))
+        self.g_t[s] = np.where(stick, A.g_t, np.where(slip, A.sign * limit / A.k_s, 0.0))
         broken = slip | (A.state == OPEN)
         self.strong[s[broken]] = False
         w = A.points.weight
-        self._penalty = float(np.sum(0.5 * w * (law.k_n * A.g_n**2 * closed
-                                                + law.k_s * A.g_t**2 * stick)))
+        self._penalty = float(np.sum(0.5 * w * (A.k_n * A.g_n**2 * closed
+                                                + A.k_s * A.g_t**2 * stick)))
         self._last = A
         self.active = None
         return float(np.sum(w * limit * np.abs(A.dgt) * slip))
@@ -244,6 +248,7 @@ class MovingContact:
         tri = self.disc.grid.triangle_xy(self.disc.pieces.tri[p.piece_a])
         reference = replace(p, xy=np.einsum("mk,mkc->mc", p.phi_a, tri))
         jump = A.g_n[:, None] * p.normal + A.g_t[:, None] * p.tangent
-        law = replace(self.law, tan_phi=A.tan_phi, cohesion=A.cohesion, tensile=A.tensile)
+        law = replace(self.law, k_n=A.k_n, k_s=A.k_s, tan_phi=A.tan_phi, cohesion=A.cohesion,
+                      tensile=A.tensile)
         return SimpleNamespace(points=reference, jump=jump, state=A.state, slip_sign=A.sign,
                                law=self.law, point_law=law, solution=solution)
