@@ -17,7 +17,10 @@ in the place of the stage's turned stiffness),
     (K + K_g(u + du) + C) du_new = f - K u - g(u + du) + K_g(u + du) du + f_C,
 
 until the out-of-balance force f - K u - g(u) + f_C(u) is below ``RTOL`` of the loads
-(2-norms). A tiny mass term (``REGULARIZE`` of the first step's) keeps the operator regular
+(2-norms), or below ``ROUNDOFF`` and no longer halving from one pseudo-step to the next (the
+solves' round-off: bodies of Young's moduli 250 times apart, a soft block on a stiff incline,
+leave the rotation correction's change at 1.1e-10 of the loads, iteration after iteration);
+the rotation correction's fixed point inside a pseudo-step likewise. A tiny mass term (``REGULARIZE`` of the first step's) keeps the operator regular
 along a free motion that no load drives (a body on rollers); it vanishes with du. When the
 iteration does not settle within ``MAX_MOVE`` h of u0 (no equilibrium of the dynamic model
 near the static one: a body the linear stage holds is not held once its turn is counted), the
@@ -45,6 +48,8 @@ from .static import SolverError
 
 #: the start is settled when the out-of-balance force is below this fraction of the loads ...
 RTOL = 1e-10
+#: ... or below this fraction of the loads and no longer halving: round-off
+ROUNDOFF = 1e-8
 #: ... within this many pseudo-steps (each a search of the pairs at the current positions)
 MAX_STEPS = 40
 #: the mass term that keeps the operator regular, relative to the first time step's
@@ -105,6 +110,7 @@ def settle(stage) -> Settled:
     max_it = stage.scene.contact.max_iterations if contact is not None else 30
     u = u0.copy()
     zero = np.zeros_like(u)
+    last = np.inf
     for step in range(1, MAX_STEPS + 1):
         if contact is not None:
             contact.search(u, zero)
@@ -116,11 +122,13 @@ def settle(stage) -> Settled:
             r = r + solver.contact_vector(extra, len(r))
         res = float(np.linalg.norm(r)) / scale
         logger.debug("  settling the start %d: out of balance %.3g of the loads", step, res)
-        if res <= RTOL:
+        if res <= RTOL or _stalled(res, last):
             if contact is not None:
                 contact.reset_step()
             return _done(stage, u, True, step - 1, r0, res, "")
+        last = res
         du = zero
+        before = np.inf
         for it in range(1, max_it + 1):
             extra = contact.terms() if contact is not None else None
             solver.turn(rotation_tangent(rotation, u + du))     # Newton: the exact tangent
@@ -139,7 +147,9 @@ def settle(stage) -> Settled:
                          float(np.linalg.norm(g_new - g_used)) / scale)
             if stage.points.largest_move(u + du - u0) > limit:
                 break
-            steady = float(np.linalg.norm(g_new - g_used)) <= RTOL * scale
+            change = float(np.linalg.norm(g_new - g_used)) / scale
+            steady = change <= RTOL or _stalled(change, before)
+            before = change
             g_used = g_new
             if changed == 0 and steady:
                 break
@@ -155,6 +165,12 @@ def settle(stage) -> Settled:
         u = u + du
     return _undone(stage, u0, MAX_STEPS, r0, f"the out-of-balance force is still {res:.3g} of "
                    f"the loads after {MAX_STEPS} pseudo-steps")
+
+
+def _stalled(now: float, before: float) -> bool:
+    """A residual (or change) below ROUNDOFF that did not halve since the last one: the
+    iteration stands on the solves' round-off."""
+    return now <= ROUNDOFF and now > 0.5 * before
 
 
 def rotation_tangent(rotation, u: np.ndarray) -> np.ndarray:
