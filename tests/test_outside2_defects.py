@@ -1,13 +1,16 @@
-"""Outside checks, second pass: BENCHMARKS 10 cases that fail today, kept as strict expected
-failures so that the fix shows (and the marker must then go). The column at rest, whose time
-step was cut again and again (the rotation correction's settling judged against a right-hand
-side at round-off), steps on without cuts since the dynamic stage settles its start.
+"""Outside checks, second pass: BENCHMARKS 10 cases that failed, kept as tests of the fix.
+The column at rest, whose time step was cut again and again (the rotation correction's
+settling judged against a right-hand side at round-off), steps on without cuts since the
+dynamic stage settles its start.
 
 A soft block (E = 2e7) resting on a stiff incline (E = 5e9) at 35 degrees with phi = 40 must
-stay: its static contact solve (automatic penalty 100 x 5e9 / h, 25 000 x the block's E / h)
-settles with 8 of 15 points open and 6 slipping, and the dynamic stage started from that
-equilibrium sends the block down the slope (0.178 m in 0.5 s on 1 and 2 ranks; the energy
-total jumps from -2.2 J to +569 J in the first step).
+stay. It slid 0.178 m in 0.5 s on 1 and 2 ranks once the dynamic stage started (the energy
+total jumping from -2.2 J to +569 J in the first step): the static stage sampled the
+interface on the incline's edges only, leaving the block's lower corner unheld (it sank
+4e-6 m into the incline, which the dynamic stage's springs pushed back at once), under an
+automatic penalty of 100 x 5e9 / h, 25 000 x the block's E / h. Both faces are sampled now,
+the automatic penalty of a pair is the softer body's, and the block stays
+(tests/test_softblock.py).
 """
 
 from __future__ import annotations
@@ -32,9 +35,16 @@ def test_a_soft_block_in_static_equilibrium_on_a_stiff_incline_stays(tmp_path):
     assert s["static"]["outcome"] == "stands"
     h = history(s, "c")
     d = slid(h, 35.0)
-    assert np.abs(d - d[0]).max() < 1e-3                       # measured 0.178 m
-    energy = [e["total"] for e in s["dynamic"]["energy"]]
-    assert np.ptp(energy) < 10.0                               # J; measured 573
+    # it stays: the dynamic stage adds less than 1 % of the static stage's elastic offset
+    # (1.3e-4 m) to it; measured 9e-15 m (0.178 m before)
+    assert np.abs(d - d[0]).max() < 1e-6
+    # nothing moves and the energy does not grow: the total changes only by the penalty term
+    # as points at the friction limit swap stick and slip at rest, within 1 % of the gravity
+    # term (4.3 J); measured +4e-3 J (+569 J in the first step before)
+    e = s["dynamic"]["energy"]
+    assert max(x["kinetic"] for x in e) < 1e-9
+    total = [x["total"] for x in e]
+    assert max(total) - total[0] < 0.01 * abs(e[0]["gravity"])
 
 
 def test_a_column_in_static_equilibrium_steps_on_without_cuts(tmp_path):

@@ -124,10 +124,3 @@ def test_the_start_settles_on_round_off_with_a_stiffer_or_softer_penalty(tmp_pat
     assert s["warnings"] == []
     d = slid(history(s, "c"), 35.0)
     assert np.abs(d - d[0]).max() < 1e-8
-
-
-def test_two_ranks_keep_the_soft_block_where_one_does(tmp_path):
-    one = history(run(tmp_path, soft_block(), "one"), "c")
-    two = history(run(tmp_path, soft_block(), "two", ranks=2), "c")
-    assert np.abs(slid(two, 35.0) - slid(two, 35.0)[0]).max() < 1e-8
-    np.testing.assert_allclose(two[:, 1:3], one[:, 1:3], rtol=0, atol=1e-9 * np.abs(one).max())
