@@ -10,7 +10,8 @@ of pmm.contact.points. A closed pair carries sigma_n = -k_n g_n; a sticking one 
 tau = -k_s g_t; a slipping one tau = -s (c + tan(phi) sigma_n), s the slip direction.
 
 Each pair has the joint law of its two faces (pmm.contact.law.JointLaw.strength: a crack's
-own, the interface's between two bodies, else [joints]).
+own, the interface's between two bodies, else [joints]) and their springs
+(JointLaw.penalty: the softer body's automatic penalty, or the scene's).
 
 Strength once broken: cohesion and tensile strength belong only to the pairs that
 touch when the dynamic stage starts (a joint that has not moved yet). A pair that opens or

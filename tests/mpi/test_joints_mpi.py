@@ -112,7 +112,7 @@ def test_two_cracks_with_their_own_laws_give_the_one_rank_answer():
 #: import builders as B, solve; h = solve.run_dynamic(B.train_scene(25.0, 15.0, duration=0.2,
 #: every=10**6)).history; print(B.train_slides(h)[-1])"); a serial run cannot be made inside
 #: mpirun (the dynamic stage's solver takes the world's communicator)
-TRAIN_ONE_RANK = (0.035622391316806425, 0.03565970736697465)
+TRAIN_ONE_RANK = (0.03562167709280414, 0.03566172452905355)
 
 
 def test_the_train_moves_alike_on_two_ranks():
