@@ -132,11 +132,10 @@ def test_a_mass_without_static_equilibrium_has_a_factor_below_one(tmp_path):
     assert (done.returncode == 0) == (fs is not None and fs >= 1.0), (done.returncode, fs)
 
 
-@pytest.mark.xfail(strict=True, reason="the dynamic start's settling stops at 9.8e-10 of the "
-                   "loads against its 1e-10 and starts from the unsettled static state")
 def test_a_block_at_rest_on_an_incline_starts_the_dynamic_stage_settled(tmp_path):
     """test_outside3's block (E = 5e8 like the incline: no stiffness contrast) standing on
-    28 degrees with phi = 35, dynamic = "on": summary.json dynamic.start has settled false,
+    28 degrees with phi = 35, dynamic = "on": the settling must end settled. Found as a
+    defect (fixed by the settling's round-off stop): summary.json dynamic.start had settled false,
     pseudo_steps 40, out_of_balance_static 0.293, and the warning "... out of balance by 0.293
     of the loads ... (the out-of-balance force is still 1.3e-09 of the loads after 40
     pseudo-steps): the stage starts from the static state" (9.81e-10 in a 0.3 s run): the
