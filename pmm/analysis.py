@@ -247,7 +247,7 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
             elif stage.solved is not None:
                 start = _all_covers(stage.solved, comm)
         except NoStaticEquilibrium as err:
-            stage.safety_of_cut_off()           # a mass the scene's cracks cut off: its factor
+            stage.safety_of_cut_off(stands=False)   # a mass the scene's cracks cut off
             if mode == "off":
                 raise
             problem, why = stage.problem, str(err)

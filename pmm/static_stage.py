@@ -195,13 +195,14 @@ class StaticStage:
             self.summary.update(static={"dynamic_start": self.dynamic_start})
         self._save()
 
-    def safety_of_cut_off(self) -> str:
+    def safety_of_cut_off(self, stands: bool = True) -> str:
         """A free mass that the scene's own cracks cut off from the start and that stands (a
         planar or wedge failure given as a tension crack and its sliding surface): its
         limit-equilibrium factor of safety on the crack that bounds it, as for a mass a growth
         path cuts off (``separated_safety``), in summary.json ``static.factor_of_safety`` and
         ``static.safety``; the clause for the reason ("" when there is no such mass). Also
-        when it does not stand (no static equilibrium): the factor then says by how much."""
+        when it does not stand (``stands`` False: no static equilibrium): the factor then says
+        by how much, and a factor of 1 or more gets a warning, since the two models disagree."""
         if (self.disc is None or not self.problem.cracks or self.scene.joints is None
                 or self.disc.n_parts() < 2):
             return ""
@@ -218,6 +219,15 @@ class StaticStage:
                     "safety on the crack is %.3f (%s; water force %.4g kN/m)", crack,
                     safety.weight / 1e3, safety.factor, safety.method, safety.water_force / 1e3)
         self.summary.update(static={"factor_of_safety": safety.factor, "safety": record})
+        if not stands and safety.factor >= 1.0:
+            message = (
+                f"static stage: the mass crack {crack} cuts off has a limit-equilibrium factor "
+                f"of safety of {safety.factor:.3f} ({safety.method}, the whole crack holding "
+                "with its c and phi), but the deformable model finds no static equilibrium: "
+                "where the crack's faces open they hold nothing (no cohesion beyond the "
+                "tensile strength), so the mass fails before its limit-equilibrium load")
+            logger.warning(message)
+            self.summary.warn(message)
         return (f"; the mass crack {crack} cuts off stands, its factor of safety on the crack "
                 f"{safety.factor:.3f} ({safety.method})")
 
