@@ -32,8 +32,7 @@ from .contact.iteration import ContactResult, contact_points, couplings, scene_l
 from .contact.warm import carried_states
 from .discretize import Discretization, discretize, rediscretize
 from .fracture.growth import Event, apply_events, step_events, wrap_degrees
-from .fracture.tips import (SIF_MIN_RADIUS_H, SIF_SEGMENT, TipState, crack_length, evaluate_tips,
-                            last_segment_length)
+from .fracture.tips import TipState, crack_length, evaluate_tips, short_ring_message
 from .io import Summary
 from .log import logger
 from .static_assembly import Assembly, assemble_static, reassemble_static
@@ -459,20 +458,10 @@ class StaticStage:
                         *st.tip.point, " (closed: the faces touch)" if st.closed else "",
                         st.sigma_theta_max, st.strength, np.degrees(st.kink), st.K_I, st.K_II,
                         st.T, ": grows" if st.grows else "")
-            if st.radius < SIF_MIN_RADIUS_H * self.problem.h and not self.short_ring_warned:
+            ring = short_ring_message(self.problem, st.tip, st.radius)
+            if ring is not None and not self.short_ring_warned:
                 self.short_ring_warned = True
-                h = self.problem.h
-                crack = crack_length(self.problem.cracks[st.tip.crack].points)
-                if 0.8 * crack <= SIF_SEGMENT * last_segment_length(self.problem, st.tip):
-                    cure = (f"the crack is short for the mesh: a mesh.size of at most "
-                            f"{0.8 * crack / SIF_MIN_RADIUS_H:.3g} m avoids it")
-                else:
-                    cure = (f"a growth_length of at least {SIF_MIN_RADIUS_H / SIF_SEGMENT:.2f} "
-                            f"mesh.size ({SIF_MIN_RADIUS_H / SIF_SEGMENT * h:.3g} m) avoids it")
-                message = (f"static step {self.step}: tip of crack {st.tip.crack}: K from a ring of "
-                           f"radius {st.radius:.3g} m, below {SIF_MIN_RADIUS_H:g} mesh.size (the "
-                           f"ring stays within 0.8 of the crack and {SIF_SEGMENT:g} of its last "
-                           f"straight segment): K is less accurate there; {cure}")
+                message = f"static step {self.step}: tip of crack {st.tip.crack}: {ring}"
                 logger.warning("  %s", message)
                 self.summary.warn(message)
             if st.kink_at_edge:

@@ -3,11 +3,12 @@
 A growth step of length l is straight; after it the tip sits at the end of a kinked crack.
 Two things decide whether the next step is right:
 
-- The interaction integral's ring must stay on the tip's last straight segment (its auxiliary
-  fields take the faces as one straight line behind the tip). A 45-degree centre crack under
+- The interaction integral's ring may hold the kink when the auxiliary fields' cut follows the
+  crack and the kinked faces carry their terms (sif.py). A 45-degree centre crack under
   tension (T = 0), kinked at both tips by l = 3 h at the MTS angle: Cotterell & Rice's first
   order gives k_II = 0 at the new tips. Measured (h = a/10, plate 10 a wide): |K_II| 0.006-0.009
-  K0 on the ring of 0.9 l, 0.033-0.039 K0 on the old ring of 4 h (which holds the kink).
+  K0 on the ring of 0.9 l, 0.008-0.010 on the 4 h ring over the kink (the straight cut
+  without the kink's terms gave 0.033-0.039 there).
 - The kink of a finite step must see the T-stress: over l the stress along the crack loads the
   new segment (Cotterell & Rice: k_II gains -T sqrt(8 l / pi) sin(theta) cos(theta)). A 20-degree
   crack under s along y and -s along x (K_II / K_I = 0.84, T = -1.53 s), one step of 3 h at both
@@ -24,7 +25,7 @@ import pytest
 
 from pmm.fracture.criterion import kink_angle, kinked_k_ii, local_symmetry_kink
 from pmm.fracture.growth import apply_events, new_segment
-from pmm.fracture.tips import SIF_SEGMENT, crack_length, evaluate_tips
+from pmm.fracture.tips import SIF_RADIUS_H, crack_length, evaluate_tips
 from pmm.fracture.sif import interaction_integrals
 from pmm.verify import builders
 from pmm.verify.solve import solve
@@ -71,7 +72,10 @@ def _kinked(beta_deg: float, remote, l: float, theta: float):
     return replace(P, cracks=[replace(P.cracks[0], points=pts)])
 
 
-def test_the_ring_stays_on_the_last_segment():
+def test_the_ring_takes_the_kink():
+    """The 4 h ring holds the kink 3 h behind the tip: with the auxiliary fields' cut along the
+    crack and the kinked faces' terms it gives what the ring on the last segment gives (the
+    straight cut alone gave |K_II| 0.033-0.039 K0 there)."""
     l = 3 * H
     theta = float(kink_angle(1.0, 1.0))                 # beta = 45: K_I = K_II
     P = _kinked(45.0, (0.0, S, 0.0), l, theta)
@@ -80,12 +84,13 @@ def test_the_ring_stays_on_the_last_segment():
                            [crack_length(np.asarray(c.points)) for c in P.cracks])
     assert len(states) == 2
     for st in states:
-        assert st.radius == pytest.approx(SIF_SEGMENT * l)
-        assert abs(st.K_II) < 0.015 * K0                 # measured 0.006-0.009
+        assert st.radius == pytest.approx(SIF_RADIUS_H * H)
+        assert abs(st.K_II) < 0.015 * K0                 # measured 0.0077-0.0096
         assert st.K_I > 0.9 * K0
-        old = interaction_integrals(P, sol.disc, np.arange(len(sol.disc.pieces)), sol.piece_u,
-                                    st.tip.point, st.tip.direction, 4 * H)
-        assert abs(old.K_II) > 2 * abs(st.K_II)          # the ring over the kink: 0.033-0.039
+        seg = interaction_integrals(P, sol.disc, np.arange(len(sol.disc.pieces)), sol.piece_u,
+                                    st.tip.point, st.tip.direction, 0.9 * l)
+        assert abs(seg.K_II - st.K_II) < 0.005 * K0      # measured 0.0004-0.0040
+        assert st.K_I == pytest.approx(seg.K_I, rel=0.03)  # measured 0.9-2.1 %
 
 
 def test_a_local_symmetry_step_leaves_the_new_tip_in_mode_one():

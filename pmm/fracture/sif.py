@@ -129,6 +129,70 @@ def tip_frame(direction) -> np.ndarray:
     return np.array([[d[0], d[1]], [-d[1], d[0]]])
 
 
+class CrackBranch:
+    """The branch cut of the auxiliary fields along the crack behind the tip.
+
+    The Williams and point-force fields are analytic in z^(1/2) and log z; their cut must lie
+    on the crack, or they jump inside the material and the domain form picks up a line integral
+    that nobody adds. Behind a kink the crack leaves the ray theta = pi: here theta is the angle
+    continued from the ahead direction without crossing the crack polyline (tip coordinates,
+    ``local`` ordered from the tip, first point 0). This needs the crack to run away from the
+    tip (its distance from the tip growing along it) out to the ring: ``reach`` is how far it
+    does. No polyline: the straight cut theta in (-pi, pi]."""
+
+    def __init__(self, local: np.ndarray | None = None):
+        if local is None or len(local) < 2:
+            self.r, self.phi, self.points, self.reach = np.zeros(1), np.array([np.pi]), None, np.inf
+            return
+        local = np.asarray(local, float)
+        d = np.diff(local, axis=0)
+        L = np.linalg.norm(d, axis=1)
+        r = np.hypot(local[:, 0], local[:, 1])
+        # a segment along which the distance from the tip falls somewhere (it starts towards
+        # the tip) ends the part the cut can follow by radius
+        away = np.einsum("sk,sk->s", local[:-1], d) >= -1e-12 * L * np.maximum(r[:-1], L)
+        away &= L > 0
+        n = int(np.argmin(away)) if not away.all() else len(d)
+        self.points = local[:n + 1]
+        self.r = r[:n + 1]
+        ang = np.arctan2(local[:n + 1, 1], local[:n + 1, 0])
+        phi = np.full(n + 1, np.pi)
+        for k in range(1, n + 1):        # the vertices' angles, unwrapped along the crack
+            phi[k] = phi[k - 1] + _wrap(ang[k] - phi[k - 1])
+        self.phi = phi
+        self.reach = float(self.r[-1])
+
+    def crack_angle(self, r: np.ndarray) -> np.ndarray:
+        """The (continued) angle of the crack's point at distance r from the tip (m,)."""
+        r = np.asarray(r, float)
+        if self.points is None or len(self.r) < 2:
+            return np.full(r.shape, self.phi[-1])
+        k = np.clip(np.searchsorted(self.r, r, side="right") - 1, 0, len(self.r) - 2)
+        a, b = self.points[k], self.points[k + 1]
+        d = b - a
+        dd = np.einsum("mk,mk->m", d, d)
+        ad = np.einsum("mk,mk->m", a, d)
+        aa = np.einsum("mk,mk->m", a, a)
+        t = (-ad + np.sqrt(np.maximum(ad * ad - dd * (aa - r * r), 0.0))) / dd
+        p = a + np.clip(t, 0.0, 1.0)[:, None] * d
+        phi = self.phi[k] + _wrap(np.arctan2(p[:, 1], p[:, 0]) - self.phi[k])
+        return np.where(r >= self.r[-1], self.phi[-1], phi)
+
+    def theta(self, xl: np.ndarray) -> np.ndarray:
+        """The angle of local points xl (m, 2) in (phi - 2 pi, phi], phi the crack's angle at
+        their radius: continuous across theta = pi off the crack, jumping across the crack."""
+        a = np.arctan2(xl[:, 1], xl[:, 0])
+        if self.points is None:
+            return a
+        phi = self.crack_angle(np.hypot(xl[:, 0], xl[:, 1]))
+        return phi - np.mod(phi - a, 2.0 * np.pi)
+
+
+def _wrap(a):
+    """Angles brought into [-pi, pi)."""
+    return np.mod(np.asarray(a, float) + np.pi, 2.0 * np.pi) - np.pi
+
+
 def _weight(xl: np.ndarray, r_in: float, r_out: float):
     """q (m,) and its gradient (m, 2) at local points."""
     r = np.hypot(xl[:, 0], xl[:, 1])
@@ -208,6 +272,10 @@ def point_force_fields(xl: np.ndarray, mu: float, kappa: float, theta: np.ndarra
     return u, grad, stress
 
 
+def _theta(branch, xl):
+    return None if branch is None else branch.theta(xl)
+
+
 def _aux_fields(xl, mu, kappa, theta=None):
     """The three auxiliary fields (mode I, mode II, point force): list of (u, grad, stress)."""
     return [williams_fields(xl, 1, mu, kappa, theta), williams_fields(xl, 2, mu, kappa, theta),
@@ -252,17 +320,22 @@ def _face_quadrature(problem, ordered: np.ndarray, crack: int, tip, r_in, r_out)
 
 
 def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out, mu, kappa,
-                   springs=None) -> np.ndarray:
-    """-int_faces t . u^aux_,1 q ds over both faces for the three auxiliary fields (3,).
+                   springs=None, branch: CrackBranch | None = None, field=None) -> np.ndarray:
+    """-int_faces (t . u^aux_,1 + t^aux . u_,1 - W^int m_1) q ds over both faces for the three
+    auxiliary fields (3,), m the material's outward normal, W^int = sigma^aux : eps.
 
-    t: the traction on each face, -p m from the pressure (m the material's outward normal)
-    plus the contact springs (``springs``: a ContactTractions of this crack, or None). The
-    point-force field takes the normal tractions only: a shear traction on the faces adds a
-    log(r) term to sigma_11, and T is not defined there."""
+    t: the traction on each face, -p m from the pressure plus the contact springs
+    (``springs``: a ContactTractions of this crack, or None). The point-force field takes the
+    normal tractions only: a shear traction on the faces adds a log(r) term to sigma_11, and T
+    is not defined there. On the tip's last segment (along -x1) t^aux = 0 and m_1 = 0; behind
+    its last kink neither is, and the computed field enters: ``field`` (points (m, 2) ->
+    (grad u (m, 2, 2), strain (m, 2, 2)) in tip coordinates, NaN where no material is) gives
+    it on each side; ``branch`` puts the auxiliary fields' cut on the crack."""
     x, w, seg = _face_quadrature(problem, ordered, crack, tip, r_in, r_out)
     out = np.zeros(3)
     if len(x) == 0:
         return out
+    branch = branch if branch is not None else CrackBranch()
     d = ordered[seg + 1] - ordered[seg]
     d /= np.linalg.norm(d, axis=1)[:, None]
     nrm = np.stack([-d[:, 1], d[:, 0]], 1)
@@ -270,6 +343,7 @@ def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out
     q, _ = _weight(xl, r_in, r_out)
     p = face_pressure(problem, crack, x)
     r = np.hypot(xl[:, 0], xl[:, 1])
+    behind = seg > 0                          # behind the last kink
     if springs is not None:
         line = shapely.LineString(np.asarray(problem.cracks[crack].points, float))
         s = shapely.line_locate_point(line, shapely.points(x))
@@ -284,10 +358,23 @@ def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out
         t_l, m_l = t @ R.T, m @ R.T
         t_n = np.einsum("mk,mk->m", t_l, m_l)[:, None] * m_l
         off = xl + 1e-7 * r[:, None] * (-m_l)
-        theta = np.arctan2(off[:, 1], off[:, 0])
-        for k, (_, grad, _) in enumerate(_aux_fields(xl, mu, kappa, theta)):
+        theta = branch.theta(off)
+        aux = _aux_fields(xl, mu, kappa, theta)
+        for k, (_, grad, _) in enumerate(aux):
             tk = t_n if k == 2 else t_l
             out[k] -= np.sum(w * q * np.einsum("mi,mi->m", tk, grad[:, :, 0]))
+        if field is None or not np.any(behind):
+            continue
+        b = np.flatnonzero(behind)
+        h = problem.h
+        g, e = field(x[b] + side * 1e-6 * h * nrm[b])   # a hair into the material
+        ok = np.isfinite(g[:, 0, 0])
+        for k, (_, _, sa) in enumerate(aux):
+            sa = sa[b]
+            t_aux = np.einsum("mij,mj->mi", sa, m_l[b])
+            W = np.einsum("mij,mij->m", sa, e)
+            extra = np.einsum("mi,mi->m", t_aux, g[:, :, 0]) - W * m_l[b, 0]
+            out[k] -= np.sum(np.where(ok, w[b] * q[b] * extra, 0.0))
     return out
 
 
@@ -308,7 +395,8 @@ def _disc_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_out: float):
     return _triangle_quadrature(clipped.ravel(), owner)
 
 
-def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa) -> np.ndarray:
+def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa,
+               branch: CrackBranch | None = None) -> np.ndarray:
     """-int_A b . u^aux_,1 q dA for the three auxiliary fields (3,): the body force (unit
     weight along -y, and the problem's extra body force) enters the domain form because
     div sigma = -b does not vanish."""
@@ -324,7 +412,7 @@ def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa) -> np.ndar
     q, _ = _weight(xl, r_in, r_out)
     b_l = b @ R.T
     return np.array([-np.sum(w * q * np.einsum("mi,mi->m", b_l, grad[:, :, 0]))
-                     for _, grad, _ in _aux_fields(xl, mu, kappa)])
+                     for _, grad, _ in _aux_fields(xl, mu, kappa, _theta(branch, xl))])
 
 
 def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
@@ -367,31 +455,36 @@ def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
     Sl = np.einsum("ai,nij,bj->nab", R, S, R)
     El = 0.5 * (Gl + np.transpose(Gl, (0, 2, 1)))
 
+    # the crack that ends here: its faces' tractions, and the auxiliary fields' cut along it
+    found = _crack_of_tip(problem, tip, 1e-6 * max(h, r_out))
+    branch = (CrackBranch((found[1] - tip) @ R.T) if found is not None else None)
+
     # domain terms at the quadrature points of the annulus
     pts, w, owner = _ring_quadrature(disc, pieces, tip, r_in, r_out)
     xl = (pts - tip) @ R.T
     _, dq = _weight(xl, r_in, r_out)
     s, g, e = Sl[owner], Gl[owner], El[owner]
     I_dom = np.zeros(3)
-    for k, (_, ga, sa) in enumerate(_aux_fields(xl, mu, kappa)):
+    for k, (_, ga, sa) in enumerate(_aux_fields(xl, mu, kappa, _theta(branch, xl))):
         integrand = (np.einsum("pij,pi,pj->p", s, ga[:, :, 0], dq)
                      + np.einsum("pij,pi,pj->p", sa, g[:, :, 0], dq)
                      - np.einsum("pij,pij->p", sa, e) * dq[:, 0])
         I_dom[k] = np.sum(w * integrand)
     J_dom = np.sum(w * (np.einsum("pij,pi,pj->p", s, g[:, :, 0], dq)
                         - 0.5 * np.einsum("pij,pij->p", s, e) * dq[:, 0]))
-    I_body = _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa)
+    I_body = _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa, branch)
 
     # crack-face tractions
     I_face = np.zeros(3)
     J_face = 0.0
     face_normal = face_shear = 0.0
-    found = _crack_of_tip(problem, tip, 1e-6 * max(h, r_out))
     if found is not None:
         k, ordered = found
         springs = crack_contact_tractions(problem, contact, k) if contact is not None else None
-        I_face = _face_aux_term(problem, ordered, k, tip, R, r_in, r_out, mu, kappa, springs)
-        J_face = _face_fe_term(problem, disc, k, pieces, Gl, tip, R, r_in, r_out)
+        field = _side_field(disc, pieces, Gl, El)
+        I_face = _face_aux_term(problem, ordered, k, tip, R, r_in, r_out, mu, kappa, springs,
+                                branch, field)
+        J_face = _face_fe_term(problem, disc, k, pieces, Gl, El, Sl, tip, R, r_in, r_out)
         face_normal, face_shear = _tip_face_traction(problem, ordered, k, R, springs)
     I = I_dom + I_face + I_body
     K = 0.5 * E_prime * I[:2]
@@ -401,6 +494,21 @@ def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
     return TipIntegrals(float(K[0]), float(K[1]), float(J_dom + J_face), float(E_prime),
                         r_in, r_out, I_dom, I_face, float(T), I_body, float(face_normal),
                         float(face_shear))
+
+
+def _side_field(disc, pieces: np.ndarray, Gl: np.ndarray, El: np.ndarray):
+    """points (m, 2) -> (grad u, strain) (m, 2, 2) in tip coordinates of the piece (of
+    ``pieces``) holding each point; NaN where none does."""
+    tree = shapely.STRtree(_piece_polygons(disc, pieces))
+
+    def field(xy: np.ndarray):
+        g = np.full((len(xy), 2, 2), np.nan)
+        e = np.full((len(xy), 2, 2), np.nan)
+        if len(xy):
+            at, piece = tree.query(shapely.points(xy), predicate="within")
+            g[at], e[at] = Gl[piece], El[piece]
+        return g, e
+    return field
 
 
 def _tip_face_traction(problem, ordered: np.ndarray, crack: int, R, springs) -> tuple[float, float]:
@@ -420,8 +528,10 @@ def _tip_face_traction(problem, ordered: np.ndarray, crack: int, R, springs) -> 
     return sigma_22, sigma_12
 
 
-def _face_fe_term(problem, disc, crack, pieces, Gl, tip, R, r_in, r_out) -> float:
-    """int_faces p (m . u_,1) q ds of the computed field over the discretization's face edges."""
+def _face_fe_term(problem, disc, crack, pieces, Gl, El, Sl, tip, R, r_in, r_out) -> float:
+    """-int_faces (t . u_,1 - W m_1) q ds of the computed field (W = sigma : eps / 2, t = -p m)
+    over the discretization's face edges: int p (m . u_,1) q ds plus, off the line behind the
+    tip (m_1 != 0, behind a kink), int W m_1 q ds."""
     faces = disc.faces
     pos = np.full(len(disc.pieces), -1)
     pos[pieces] = np.arange(len(pieces))
@@ -431,14 +541,16 @@ def _face_fe_term(problem, disc, crack, pieces, Gl, tip, R, r_in, r_out) -> floa
     xy = faces.xy[sel]
     m_local = faces.normal[sel] @ R.T
     L = faces.length[sel]
-    g1 = Gl[pos[faces.piece[sel]]][:, :, 0]                          # (e, 2) u_i,1
+    at = pos[faces.piece[sel]]
+    g1 = Gl[at][:, :, 0]                                             # (e, 2) u_i,1
+    W = 0.5 * np.einsum("eij,eij->e", Sl[at], El[at])
     x_gl, w_gl = np.polynomial.legendre.leggauss(FACE_GAUSS)
     total = 0.0
     for t, wt in zip(0.5 * (x_gl + 1), 0.5 * w_gl):
         x = xy[:, 0] + t * (xy[:, 1] - xy[:, 0])
         q, _ = _weight((x - tip) @ R.T, r_in, r_out)
         p = face_pressure(problem, crack, x)
-        total += np.sum(wt * L * p * q * np.einsum("ei,ei->e", m_local, g1))
+        total += np.sum(wt * L * q * (p * np.einsum("ei,ei->e", m_local, g1) + W * m_local[:, 0]))
     return float(total)
 
 

@@ -40,7 +40,8 @@ from ..discretize import Discretization
 from ..fields import piece_stress
 from ..problem import Problem
 from .criterion import equivalent_sif, kink_angle, local_symmetry_kink
-from .sif import TRI_POINTS, TRI_WEIGHTS, TipIntegrals, tip_frame, interaction_integrals, williams_fields
+from .sif import (TRI_POINTS, TRI_WEIGHTS, CrackBranch, TipIntegrals, interaction_integrals,
+                  tip_frame, williams_fields)
 
 #: directions sampled around a tip by sampled_stress: ahead of the crack (the regular stress is
 #: fitted ahead of it, and MTS kinks of a tensile crack stay within +-70.5 deg anyway)
@@ -60,15 +61,19 @@ FIT_WILLIAMS = (3,)
 FIT_ERROR_TERM = -1
 #: fewer whole triangles than this in the fit region: the regular stress is its constant only
 MIN_FIT_TRIANGLES = 16
-#: interaction-integral radius in mesh sizes (kept below 0.8 of the crack length and
-#: SIF_SEGMENT of the tip's last straight segment)
+#: interaction-integral radius in mesh sizes, where nothing nearer limits it (``ring_limits``)
 SIF_RADIUS_H = 4.0
-#: the ring stays on the tip's last segment: the auxiliary fields take the faces as one straight
-#: line behind the tip, which a kink inside the ring is not
-SIF_SEGMENT = 0.9
+#: the ring keeps this fraction of the distance to the far end of its own crack (or to where
+#: the crack turns back towards the tip): the auxiliary fields' cut follows the crack out of
+#: the ring, and the other tip's singular field stays out of it
+SIF_OWN_CRACK = 0.8
 #: below this radius (in h) the integral loses accuracy (Griffith and 45-degree cracks, h = a/10
-#: to a/2.5: within 1-2 % of the 4 h value from 2.5 h up, 3-11 % low at 1.5-2 h)
+#: to a/2.5: within 1-2 % of the 4 h value from 2.5 h up, 3-11 % low at 1.5-2 h): a warning
 SIF_MIN_RADIUS_H = 2.5
+#: the ring is never smaller than this (in h): it holds the tip's triangle and its neighbours
+#: (whose vertices lie within sqrt(3) h of the tip); a ring inside one element measures the
+#: discretization, not the crack (K_I 7 times too low was seen at 0.063 h)
+SIF_FLOOR_H = 2.0
 #: contact points standing for less than this length (in h) do not say whether a tip is closed
 MIN_POINT_WEIGHT = 1e-6
 
@@ -175,17 +180,53 @@ def tip_r0(problem: Problem, tip: Tip, r0: float | None, initial_length: list[fl
     return float(r0) if r0 is not None else 0.05 * initial_length[tip.crack]
 
 
-def last_segment_length(problem: Problem, tip: Tip) -> float:
-    """Length of the crack's straight segment that ends at the tip."""
+def ring_limits(problem: Problem, tip: Tip) -> dict[str, float]:
+    """What bounds the interaction integral's ring at a tip (m): ``mesh`` SIF_RADIUS_H h;
+    ``crack`` SIF_OWN_CRACK of the distance to the far end of the tip's own crack, or to where
+    it first turns back towards the tip (its kinks inside the ring are taken exactly: the
+    auxiliary fields' cut follows the crack, and its faces carry the extra terms, sif.py);
+    ``boundary`` the distance to the body's boundary and ``other crack`` to the nearest other
+    crack: the domain form has no terms for them inside the ring."""
     pts = np.asarray(problem.cracks[tip.crack].points, float)
-    return float(np.hypot(*(pts[tip.end] - pts[1 if tip.end == 0 else -2])))
+    ordered = pts if tip.end == 0 else pts[::-1]
+    branch = CrackBranch((ordered - tip.point) @ tip_frame(tip.direction).T)
+    turn = len(branch.r) - 1                       # the last vertex the cut follows by radius
+    rest = ordered[turn:]
+    far = (float(branch.reach) if len(rest) < 2
+           else min(float(branch.reach), shapely.LineString(rest).distance(shapely.Point(tip.point))))
+    pt = shapely.Point(tip.point)
+    others = [shapely.LineString(np.asarray(c.points, float)).distance(pt)
+              for j, c in enumerate(problem.cracks) if j != tip.crack]
+    return {"mesh": SIF_RADIUS_H * problem.h, "crack": SIF_OWN_CRACK * far,
+            "boundary": float(problem.bodies[tip.body].boundary.distance(pt)),
+            "other crack": float(min(others, default=np.inf))}
 
 
 def sif_radius(problem: Problem, tip: Tip) -> float:
-    """Outer radius of the interaction integral's weight: SIF_RADIUS_H h, below 0.8 of the crack
-    and SIF_SEGMENT of its last segment (a grown crack's ring must not contain its kink)."""
-    return min(SIF_RADIUS_H * problem.h, 0.8 * crack_length(problem.cracks[tip.crack].points),
-               SIF_SEGMENT * last_segment_length(problem, tip))
+    """Outer radius of the interaction integral's weight: the smallest of ``ring_limits``, and
+    never below SIF_FLOOR_H h (the tip's triangle and its neighbours)."""
+    return max(min(ring_limits(problem, tip).values()), SIF_FLOOR_H * problem.h)
+
+
+def short_ring_message(problem: Problem, tip: Tip, radius: float) -> str | None:
+    """Why a tip's ring is below SIF_MIN_RADIUS_H h and what avoids it; None when it is not."""
+    h = problem.h
+    if radius >= SIF_MIN_RADIUS_H * h:
+        return None
+    limits = ring_limits(problem, tip)
+    name, value = min(((k, v) for k, v in limits.items() if k != "mesh"), key=lambda kv: kv[1])
+    size = value / SIF_MIN_RADIUS_H
+    if name == "crack":
+        cause = (f"the crack is short for the mesh: a mesh.size of at most {size:.3g} m "
+                 f"avoids it")
+    else:
+        what = "the body's boundary" if name == "boundary" else "another crack"
+        held = ", which the ring holds" if value < radius else ""
+        cause = f"the tip is {value:.3g} m from {what}{held}: a mesh.size of at most {size:.3g} m avoids it"
+    return (f"K from a ring of radius {radius:.3g} m, below {SIF_MIN_RADIUS_H:g} mesh.size (the "
+            f"ring stays within {SIF_OWN_CRACK:g} of the crack's reach, off the boundary and "
+            f"other cracks, and at least {SIF_FLOOR_H:g} mesh.size): K is less accurate there; "
+            f"{cause}")
 
 
 @dataclass(frozen=True)
