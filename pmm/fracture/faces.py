@@ -17,7 +17,7 @@ K_I > 0.) A crack's end on a body's boundary is no tip: its points are kept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -33,6 +33,10 @@ END_SKIP_MIN = 1.5
 #: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
 #: periods of their up/down alternation from edge to edge
 SMOOTH_H = 2.0
+#: a kink sharper than this (degrees) ends a straight run of the crack: the fit of the springs'
+#: tractions stays on one run (a plane at another angle carries other tractions of the same
+#: stress: the shear kinks of a closed tip turn the crack by 70 degrees)
+RUN_KINK_DEG = 15.0
 
 
 def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
@@ -61,8 +65,32 @@ class ContactTractions:
     #: and along the crack at each point, fitted so, and ``at`` turns them back at s (a fit
     #: of global components across a kink would carry one segment's direction onto the next)
     polyline: np.ndarray | None = None
+    #: arc lengths of the kinks that split the crack into straight runs (``straight_runs``):
+    #: the traction at s is fitted on the points of its own run only (on all of them where
+    #: its run has none)
+    runs: np.ndarray | None = None
 
     def at(self, s: np.ndarray) -> np.ndarray:
+        """Traction on the left face (m, 2) at arc lengths s, fitted on each run's own points
+        (``_fit``)."""
+        s = np.asarray(s, float)
+        if self.runs is None or len(self.runs) == 0 or len(self.s) == 0:
+            return self._fit(s)
+        point_run = np.searchsorted(self.runs, self.s, side="right")
+        query_run = np.searchsorted(self.runs, s, side="right")
+        out = np.zeros((len(s), 2))
+        for run in np.unique(query_run):
+            q = query_run == run
+            mine = point_run == run
+            if not mine.any():
+                out[q] = self._fit(s[q])
+                continue
+            part = replace(self, s=self.s[mine], left=self.left[mine], closed=self.closed[mine],
+                           weight=None if self.weight is None else self.weight[mine], runs=None)
+            out[q] = part._fit(s[q])
+        return out
+
+    def _fit(self, s: np.ndarray) -> np.ndarray:
         """Traction on the left face (m, 2) at arc lengths s: the straight line fitted to the
         points within ``window`` of s, weighted by their length and a hat falling from 1 at s
         to 0 at s +- window, taken at s; beyond the ends, the value of the last window's line
@@ -191,6 +219,14 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     first_tip, last_tip = crack_ends_inside(problem, crack)
     skip = max(min(END_SKIP * problem.h, END_SKIP_CRACK * line.length), END_SKIP_MIN * problem.h)
     inner = ((s > skip) | (not first_tip)) & ((s < line.length - skip) | (not last_tip))
+    runs = straight_runs(np.asarray(problem.cracks[crack].points, float))
+    run = np.searchsorted(runs, s, side="right")
+    for end in (run.min(initial=0), run.max(initial=0)):
+        # a tip's run shorter than the skip keeps its own points: better the springs next to
+        # the tip than a fit carried over from a plane at another angle
+        mine = run == end
+        if mine.any() and not np.any(inner & mine):
+            inner |= mine
     if np.any(inner):
         sel, s, on_b, n = sel[inner], s[inner], on_b[inner], n[inner]
     w = pts.weight[sel]
@@ -203,7 +239,19 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     order = np.argsort(s, kind="stable")
     return ContactTractions(s[order], local[order], (contact.state[sel] != OPEN)[order],
                             w[order], SMOOTH_H * problem.h,
-                            np.asarray(problem.cracks[crack].points, float))
+                            np.asarray(problem.cracks[crack].points, float), runs)
+
+
+def straight_runs(points: np.ndarray) -> np.ndarray:
+    """Arc lengths (k,) of a polyline's vertices where it kinks by more than RUN_KINK_DEG."""
+    d = np.diff(points, axis=0)
+    L = np.linalg.norm(d, axis=1)
+    if len(L) < 2:
+        return np.zeros(0)
+    u = d / np.maximum(L, np.finfo(float).tiny)[:, None]
+    turn = np.degrees(np.abs(np.arctan2(u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0],
+                                        np.einsum("sk,sk->s", u[:-1], u[1:]))))
+    return np.cumsum(L)[:-1][turn > RUN_KINK_DEG]
 
 
 def crack_ends_inside(problem, crack: int) -> np.ndarray:
