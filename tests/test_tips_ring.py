@@ -145,3 +145,21 @@ def test_the_ring_stays_off_the_boundary_and_other_cracks():
     msg = short_ring_message(near, tip, r)
     assert "0.3 m from the body's boundary, which the ring holds" in msg
     assert "a mesh.size of at most 0.12 m avoids it" in msg
+
+
+def test_a_step_shorter_than_h_does_not_run_back_onto_its_crack():
+    """Steps of 0.07 h: the new segment's end lies within h of the crack it grows from, which
+    used to count as an obstacle to run out to (the crack turned back onto itself at the
+    second event)."""
+    from pmm.fracture.growth import apply_events, new_segment
+    from pmm.fracture.tips import TipState
+
+    P = B.griffith(H, half_width=4.0)
+    l = 0.07 * H
+    for _ in range(3):
+        tip = next(t for t in find_tips(P) if t.end == -1)
+        st = TipState(tip, 1.0, 0.0, 1.0, 0.0, 0.5, True)
+        ev = new_segment(P, st, l)
+        assert not ev.clipped and not ev.extended
+        assert ev.end == pytest.approx(tip.point + [l, 0.0])
+        P = apply_events(P, [ev])

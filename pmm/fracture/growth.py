@@ -14,6 +14,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
+import shapely.ops
 
 from ..problem import Problem
 from .tips import TipState
@@ -52,7 +53,7 @@ def new_segment(problem: Problem, state: TipState, length: float) -> Event:
     start = tip.point
     d = np.array([np.cos(angle), np.sin(angle)])
     reach = max(0.5 * length, problem.h)
-    obstacles = _obstacles(problem, tip)
+    obstacles = _obstacles(problem, tip, length + reach)
     seg = shapely.LineString([start, start + (length + reach) * d])
     hits = [h for o in obstacles for h in _points(seg.intersection(o))]
     far = [h for h in hits if np.hypot(*(h - start)) > 1e-9 * length]
@@ -140,15 +141,21 @@ def _middle_of_overlap(a0, a1, b0, b1, tol: float) -> np.ndarray:
     return a0 + u * (0.5 * (lo + hi)) if hi >= lo - tol else 0.5 * (a1 + b1)
 
 
-def _obstacles(problem: Problem, tip) -> list:
-    """The body's boundary and the cracks, less the crack's own last segment at this tip."""
+def _obstacles(problem: Problem, tip, behind: float) -> list:
+    """The body's boundary and the cracks, less the tip's own crack within ``behind`` of the
+    tip along it (at least its last segment): a step shorter than h would otherwise end within
+    h of the crack it grows from and run out back onto it."""
     obstacles = [problem.bodies[tip.body].boundary]
     for j, c in enumerate(problem.cracks):
         pts = np.asarray(c.points, float)
         if j == tip.crack:
-            pts = pts[:-1] if tip.end == -1 else pts[1:]
-            if len(pts) < 2:
+            ordered = pts if tip.end == 0 else pts[::-1]
+            line = shapely.LineString(ordered)
+            cut = max(behind, float(np.hypot(*(ordered[1] - ordered[0]))))
+            if cut >= line.length:
                 continue
+            obstacles.append(shapely.ops.substring(line, cut, line.length))
+            continue
         obstacles.append(shapely.LineString(pts))
     return obstacles
 
