@@ -46,3 +46,33 @@ def test_the_tip_takes_its_own_runs_tractions():
     assert tip[1] == pytest.approx([0.0, -1.0e5], abs=1e-6 * 1e5)     # first run: its own
     mixed = _tractions(None).at(np.array([4.3]))[0]
     assert abs(mixed[0] + 3.0e4) > 5e3                                 # without runs
+
+
+def test_kinked_friction_crack_k_ii():
+    """BENCHMARKS 12's closed crack with friction, kinked: an arm 1.7 a long at 70 degrees
+    (it sticks: tau cos(140 deg) is below mu sigma) and a last segment of 0.3 a (3 h) along the
+    benchmark's angle, whose slip drives the tip. K_II / (tau - mu sigma) sqrt(pi a) at its tip:
+    0.293, 0.350, 0.374 at h = a/10, a/20, a/40 (the line fit across the kink and the slope of
+    a short run gave +5.78, -3.85, +0.374); over rings of 2-6 h at a/10 0.265-0.336."""
+    from dataclasses import replace
+
+    from pmm.contact.law import joint_law
+    from pmm.fracture.sif import interaction_integrals
+    from pmm.verify import builders as B
+    from pmm.verify.solve import solve_contact
+
+    F, h, Ls = B.FRICTION, 0.1, 0.3
+    P = B.sheared_crack(h)
+    p2 = np.asarray(F["centre"], float) + [Ls / 2 + 0.65, 0.0]
+    p1 = p2 - [Ls, 0.0]
+    p0 = p1 - 1.7 * np.array([np.cos(np.radians(70.0)), np.sin(np.radians(70.0))])
+    P = replace(P, cracks=[replace(P.cracks[0], points=np.array([p0, p1, p2]))])
+    s = solve_contact(P, joint_law(F["E"], h, 0.0, F["phi_deg"], F["cohesion"], 0.0))
+    ref = B.friction_driving_shear() * np.sqrt(np.pi * F["a"])
+    (st,) = [t for t in s.tips("interaction_integral") if t.tip.end == -1]
+    assert st.closed and st.K_I == 0.0
+    assert 0.2 < st.K_II / ref < 0.45
+    rings = [interaction_integrals(P, s.disc, np.arange(len(s.disc.pieces)), s.piece_u,
+                                   st.tip.point, st.tip.direction, k * h, s.contact).K_II / ref
+             for k in (2, 3, 6)]
+    assert max(rings) - min(rings) < 0.1

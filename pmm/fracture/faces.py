@@ -69,6 +69,9 @@ class ContactTractions:
     #: the traction at s is fitted on the points of its own run only (on all of them where
     #: its run has none)
     runs: np.ndarray | None = None
+    #: (start, end) arc lengths of the stretch the points stand for (their run, or the whole
+    #: crack), out to which ``at`` may be asked: how far an end's slope is carried
+    span: tuple[float, float] | None = None
 
     def at(self, s: np.ndarray) -> np.ndarray:
         """Traction on the left face (m, 2) at arc lengths s, fitted on each run's own points
@@ -78,6 +81,8 @@ class ContactTractions:
             return self._fit(s)
         point_run = np.searchsorted(self.runs, self.s, side="right")
         query_run = np.searchsorted(self.runs, s, side="right")
+        bounds = np.concatenate([[self.span[0] if self.span else -np.inf], self.runs,
+                                 [self.span[1] if self.span else np.inf]])
         out = np.zeros((len(s), 2))
         for run in np.unique(query_run):
             q = query_run == run
@@ -85,8 +90,12 @@ class ContactTractions:
             if not mine.any():
                 out[q] = self._fit(s[q])
                 continue
-            part = replace(self, s=self.s[mine], left=self.left[mine], closed=self.closed[mine],
-                           weight=None if self.weight is None else self.weight[mine], runs=None)
+            sm = self.s[mine]
+            lo = bounds[run] if np.isfinite(bounds[run]) else sm[0]
+            hi = bounds[run + 1] if np.isfinite(bounds[run + 1]) else sm[-1]
+            part = replace(self, s=sm, left=self.left[mine], closed=self.closed[mine],
+                           weight=None if self.weight is None else self.weight[mine], runs=None,
+                           span=(float(lo), float(hi)))
             out[q] = part._fit(s[q])
         return out
 
@@ -126,8 +135,12 @@ class ContactTractions:
         low = order < (shut[0] if len(shut) else len(self.s))
         high = order > (shut[-1] if len(shut) else -1)
         ends = np.array([self.s[0] + W2, self.s[-1] - W2])
-        _, slope_low = self._line(ends[:1], W2, low, W)
-        _, slope_high = self._line(ends[1:], W2, high, W)
+        # a slope carried beyond the points must come from twice the span it is carried over:
+        # the up/down alternation of a few points makes the slope of a short run's end
+        # (a kink's 3 h step with 1.5-3 h of it skipped) anything
+        lo_end, hi_end = self.span if self.span is not None else (self.s[0], self.s[-1])
+        _, slope_low = self._line(ends[:1], W2, low, max(W, 2.0 * (self.s[0] - lo_end)))
+        _, slope_high = self._line(ends[1:], W2, high, max(W, 2.0 * (hi_end - self.s[-1])))
         for run, centre, side in ((low, self.s[0] + W, s < c), (high, self.s[-1] - W, s > c)):
             if len(shut) and np.any(run & (np.abs(self.s - centre) < W)):
                 run_level, _ = self._line(np.array([centre]), W, run)
@@ -239,7 +252,8 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     order = np.argsort(s, kind="stable")
     return ContactTractions(s[order], local[order], (contact.state[sel] != OPEN)[order],
                             w[order], SMOOTH_H * problem.h,
-                            np.asarray(problem.cracks[crack].points, float), runs)
+                            np.asarray(problem.cracks[crack].points, float), runs,
+                            (0.0, float(line.length)))
 
 
 def straight_runs(points: np.ndarray) -> np.ndarray:

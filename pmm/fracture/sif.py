@@ -18,7 +18,16 @@ tip, which gives the T-stress (sigma_22 there is the faces' normal stress).
 
 Weight q (the "plateau"): q = 1 for r < r_in = radius / 2, falling linearly to 0 at
 r_out = radius. q,j vanishes outside the annulus, so only pieces in the annulus contribute and the
-tip triangle (whose field is not singular) should lie inside r_in: take radius >= about 3 h.
+tip triangle (whose field is not singular) should lie inside r_in: take radius >= about 3 h
+(``tips.sif_radius`` chooses it).
+
+A kinked crack (a grown path): the auxiliary fields' branch cut follows the crack behind the
+tip (``CrackBranch``), so they are smooth in the material, and the faces behind the last kink,
+which are not along x1, carry the whole face term -int (t . u^aux_,1 + t^aux . u_,1 -
+W^int m_1) q ds (t^aux = sigma^aux m, W^int = sigma^aux : eps, m the material's outward
+normal), with the computed field of the piece on each side. On the last segment t^aux and m_1
+vanish. The domain form has no terms for a body boundary or another crack inside the ring:
+keep the ring off them.
 
 Quadrature: every piece (whole triangle or cut polygon) is clipped by the annulus (a polygon
 that contains the exact annulus, q,j set to zero outside it), so the integrand is smooth on each
