@@ -6,8 +6,8 @@ A crack grown in steps of l ends in a last segment l long. The ring used to stay
 inside the tip's triangle and K_I came out 60-80 % low (Griffith crack, h = a/10: -79 and -61 %
 at the two tips, 0.045 h ring). Now the auxiliary fields' cut follows the crack
 (``CrackBranch``) and the faces behind the last kink carry their terms, so the ring is 4 h
-whatever the step: K_I -0.9 % at every l from 0.05 h to 5 h on the straight path, -1.0 to -1.1 %
-on a path zigzagging +-3 degrees from step to step.
+whatever the step: K_I -0.9 % at every l from 0.05 h to 5 h on the straight path, -0.7 to
+-1.3 % on a path zigzagging +-3 degrees from step to step.
 """
 
 from __future__ import annotations
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from pmm.fracture.sif import CrackBranch, interaction_integrals
-from pmm.fracture.tips import (SIF_FLOOR_H, SIF_RADIUS_H, find_tips, ring_limits, short_ring_message,
-                               sif_radius)
+from pmm.fracture.tips import (SIF_FLOOR_H, SIF_RADIUS_H, find_tips, ring_limits,
+                               short_ring_message, sif_radius)
 from pmm.problem import CrackData
 from pmm.verify import builders as B, exact
 from pmm.verify.solve import solve
@@ -79,8 +79,8 @@ def test_tiny_steps_keep_the_ring_and_k(straight):
 
 def test_zigzag_steps_cross_the_kinks(straight):
     """Steps of 0.5 h turning +-3 degrees: twenty kinks in the ring. K_I stays within 1 % of
-    the straight crack's (measured 0.2-0.3 %), K_II is the last kink's (Cotterell & Rice:
-    about K_I sin(3 deg) / 2 ... 3/4 of it; measured 0.028-0.034 K0 at h = a/10)."""
+    the straight crack's, K_II is that of the last step's turn (0.012-0.036 K0 at h = a/10
+    over steps of 0.05-5 h)."""
     P = _grown(0.5 * H, jitter_deg=3.0)
     sol = solve(P)
     for ii, ref in zip(_K(P, sol), straight):
@@ -134,7 +134,8 @@ def test_the_ring_stays_off_the_boundary_and_other_cracks():
     tip = next(t for t in find_tips(P1) if t.point[0] > 3)
     assert sif_radius(P1, tip) == pytest.approx(0.6)
     assert short_ring_message(P1, tip, 0.6) is None       # 3 h >= 2.5 h
-    P2 = replace(P, cracks=[CrackData(a), CrackData(np.array([[3.2, 0.5], [3.2, 1.5]]), grow=False)])
+    other = CrackData(np.array([[3.2, 0.5], [3.2, 1.5]]), grow=False)
+    P2 = replace(P, cracks=[CrackData(a), other])
     tip = next(t for t in find_tips(P2) if t.point[0] > 3)
     assert ring_limits(P2, tip)["other crack"] == pytest.approx(np.hypot(0.2, 0.5))
     assert sif_radius(P2, tip) == pytest.approx(np.hypot(0.2, 0.5))

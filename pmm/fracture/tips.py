@@ -192,9 +192,9 @@ def ring_limits(problem: Problem, tip: Tip) -> dict[str, float]:
     branch = CrackBranch((ordered - tip.point) @ tip_frame(tip.direction).T)
     turn = len(branch.r) - 1                       # the last vertex the cut follows by radius
     rest = ordered[turn:]
-    far = (float(branch.reach) if len(rest) < 2
-           else min(float(branch.reach), shapely.LineString(rest).distance(shapely.Point(tip.point))))
     pt = shapely.Point(tip.point)
+    far = (float(branch.reach) if len(rest) < 2
+           else min(float(branch.reach), shapely.LineString(rest).distance(pt)))
     others = [shapely.LineString(np.asarray(c.points, float)).distance(pt)
               for j, c in enumerate(problem.cracks) if j != tip.crack]
     return {"mesh": SIF_RADIUS_H * problem.h, "crack": SIF_OWN_CRACK * far,
@@ -222,7 +222,8 @@ def short_ring_message(problem: Problem, tip: Tip, radius: float) -> str | None:
     else:
         what = "the body's boundary" if name == "boundary" else "another crack"
         held = ", which the ring holds" if value < radius else ""
-        cause = f"the tip is {value:.3g} m from {what}{held}: a mesh.size of at most {size:.3g} m avoids it"
+        cause = (f"the tip is {value:.3g} m from {what}{held}: a mesh.size of at most "
+                 f"{size:.3g} m avoids it")
     return (f"K from a ring of radius {radius:.3g} m, below {SIF_MIN_RADIUS_H:g} mesh.size (the "
             f"ring stays within {SIF_OWN_CRACK:g} of the crack's reach, off the boundary and "
             f"other cracks, and at least {SIF_FLOOR_H:g} mesh.size): K is less accurate there; "
