@@ -37,6 +37,12 @@ SMOOTH_H = 2.0
 #: tractions stays on one run (a plane at another angle carries other tractions of the same
 #: stress: the shear kinks of a closed tip turn the crack by 70 degrees)
 RUN_KINK_DEG = 15.0
+#: an end's slope is carried beyond the last point only when the points it is fitted on (with
+#: weight) span this many times the distance it is carried: BENCHMARKS 12 kinked (a 0.3 a last
+#: segment, h = a/20: 3 h of springs, 3 h to the tip) read K_II 0.77 and 1.49 of the reference
+#: with the slope (70 and 30 degree kinks), 0.35 and 0.30 without; examples/slope_dry.toml's
+#: closed run (1.3-1.5 m of weighted points, 0.7 m to the tip) keeps its trend with depth
+SLOPE_SPAN = 1.5
 
 
 def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
@@ -135,12 +141,13 @@ class ContactTractions:
         low = order < (shut[0] if len(shut) else len(self.s))
         high = order > (shut[-1] if len(shut) else -1)
         ends = np.array([self.s[0] + W2, self.s[-1] - W2])
-        # a slope carried beyond the points must come from twice the span it is carried over:
-        # the up/down alternation of a few points makes the slope of a short run's end
-        # (a kink's 3 h step with 1.5-3 h of it skipped) anything
+        # a slope carried beyond the points must come from SLOPE_SPAN times the span it is
+        # carried over: the up/down alternation of a few points makes the slope of a short
+        # run's end (a kink's 3 h step with 1.5-3 h of it skipped) anything
         lo_end, hi_end = self.span if self.span is not None else (self.s[0], self.s[-1])
-        _, slope_low = self._line(ends[:1], W2, low, max(W, 2.0 * (self.s[0] - lo_end)))
-        _, slope_high = self._line(ends[1:], W2, high, max(W, 2.0 * (hi_end - self.s[-1])))
+        _, slope_low = self._line(ends[:1], W2, low, max(W, SLOPE_SPAN * (self.s[0] - lo_end)))
+        _, slope_high = self._line(ends[1:], W2, high,
+                                   max(W, SLOPE_SPAN * (hi_end - self.s[-1])))
         for run, centre, side in ((low, self.s[0] + W, s < c), (high, self.s[-1] - W, s > c)):
             if len(shut) and np.any(run & (np.abs(self.s - centre) < W)):
                 run_level, _ = self._line(np.array([centre]), W, run)
