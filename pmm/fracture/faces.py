@@ -17,7 +17,7 @@ K_I > 0.) A crack's end on a body's boundary is no tip: its points are kept.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
@@ -33,6 +33,16 @@ END_SKIP_MIN = 1.5
 #: half-width of the hat-weighted mean of the spring tractions along the crack (in h): two
 #: periods of their up/down alternation from edge to edge
 SMOOTH_H = 2.0
+#: a kink sharper than this (degrees) ends a straight run of the crack: the fit of the springs'
+#: tractions stays on one run (a plane at another angle carries other tractions of the same
+#: stress: the shear kinks of a closed tip turn the crack by 70 degrees)
+RUN_KINK_DEG = 15.0
+#: an end's slope is carried beyond the last point only when the points it is fitted on (with
+#: weight) span this many times the distance it is carried: BENCHMARKS 12 kinked (a 0.3 a last
+#: segment, h = a/20: 3 h of springs, 3 h to the tip) read K_II 0.77 and 1.49 of the reference
+#: with the slope (70 and 30 degree kinks), 0.35 and 0.30 without; examples/slope_dry.toml's
+#: closed run (1.3-1.5 m of weighted points, 0.7 m to the tip) keeps its trend with depth
+SLOPE_SPAN = 1.5
 
 
 def face_pressure(problem, crack: int, xy: np.ndarray) -> np.ndarray:
@@ -61,8 +71,41 @@ class ContactTractions:
     #: and along the crack at each point, fitted so, and ``at`` turns them back at s (a fit
     #: of global components across a kink would carry one segment's direction onto the next)
     polyline: np.ndarray | None = None
+    #: arc lengths of the kinks that split the crack into straight runs (``straight_runs``):
+    #: the traction at s is fitted on the points of its own run only (on all of them where
+    #: its run has none)
+    runs: np.ndarray | None = None
+    #: (start, end) arc lengths of the stretch the points stand for (their run, or the whole
+    #: crack), out to which ``at`` may be asked: how far an end's slope is carried
+    span: tuple[float, float] | None = None
 
     def at(self, s: np.ndarray) -> np.ndarray:
+        """Traction on the left face (m, 2) at arc lengths s, fitted on each run's own points
+        (``_fit``)."""
+        s = np.asarray(s, float)
+        if self.runs is None or len(self.runs) == 0 or len(self.s) == 0:
+            return self._fit(s)
+        point_run = np.searchsorted(self.runs, self.s, side="right")
+        query_run = np.searchsorted(self.runs, s, side="right")
+        bounds = np.concatenate([[self.span[0] if self.span else -np.inf], self.runs,
+                                 [self.span[1] if self.span else np.inf]])
+        out = np.zeros((len(s), 2))
+        for run in np.unique(query_run):
+            q = query_run == run
+            mine = point_run == run
+            if not mine.any():
+                out[q] = self._fit(s[q])
+                continue
+            sm = self.s[mine]
+            lo = bounds[run] if np.isfinite(bounds[run]) else sm[0]
+            hi = bounds[run + 1] if np.isfinite(bounds[run + 1]) else sm[-1]
+            part = replace(self, s=sm, left=self.left[mine], closed=self.closed[mine],
+                           weight=None if self.weight is None else self.weight[mine], runs=None,
+                           span=(float(lo), float(hi)))
+            out[q] = part._fit(s[q])
+        return out
+
+    def _fit(self, s: np.ndarray) -> np.ndarray:
         """Traction on the left face (m, 2) at arc lengths s: the straight line fitted to the
         points within ``window`` of s, weighted by their length and a hat falling from 1 at s
         to 0 at s +- window, taken at s; beyond the ends, the value of the last window's line
@@ -98,8 +141,13 @@ class ContactTractions:
         low = order < (shut[0] if len(shut) else len(self.s))
         high = order > (shut[-1] if len(shut) else -1)
         ends = np.array([self.s[0] + W2, self.s[-1] - W2])
-        _, slope_low = self._line(ends[:1], W2, low, W)
-        _, slope_high = self._line(ends[1:], W2, high, W)
+        # a slope carried beyond the points must come from SLOPE_SPAN times the span it is
+        # carried over: the up/down alternation of a few points makes the slope of a short
+        # run's end (a kink's 3 h step with 1.5-3 h of it skipped) anything
+        lo_end, hi_end = self.span if self.span is not None else (self.s[0], self.s[-1])
+        _, slope_low = self._line(ends[:1], W2, low, max(W, SLOPE_SPAN * (self.s[0] - lo_end)))
+        _, slope_high = self._line(ends[1:], W2, high,
+                                   max(W, SLOPE_SPAN * (hi_end - self.s[-1])))
         for run, centre, side in ((low, self.s[0] + W, s < c), (high, self.s[-1] - W, s > c)):
             if len(shut) and np.any(run & (np.abs(self.s - centre) < W)):
                 run_level, _ = self._line(np.array([centre]), W, run)
@@ -191,6 +239,14 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     first_tip, last_tip = crack_ends_inside(problem, crack)
     skip = max(min(END_SKIP * problem.h, END_SKIP_CRACK * line.length), END_SKIP_MIN * problem.h)
     inner = ((s > skip) | (not first_tip)) & ((s < line.length - skip) | (not last_tip))
+    runs = straight_runs(np.asarray(problem.cracks[crack].points, float))
+    run = np.searchsorted(runs, s, side="right")
+    for end in (run.min(initial=0), run.max(initial=0)):
+        # a tip's run shorter than the skip keeps its own points: better the springs next to
+        # the tip than a fit carried over from a plane at another angle
+        mine = run == end
+        if mine.any() and not np.any(inner & mine):
+            inner |= mine
     if np.any(inner):
         sel, s, on_b, n = sel[inner], s[inner], on_b[inner], n[inner]
     w = pts.weight[sel]
@@ -203,7 +259,20 @@ def crack_contact_tractions(problem, contact, crack: int) -> ContactTractions:
     order = np.argsort(s, kind="stable")
     return ContactTractions(s[order], local[order], (contact.state[sel] != OPEN)[order],
                             w[order], SMOOTH_H * problem.h,
-                            np.asarray(problem.cracks[crack].points, float))
+                            np.asarray(problem.cracks[crack].points, float), runs,
+                            (0.0, float(line.length)))
+
+
+def straight_runs(points: np.ndarray) -> np.ndarray:
+    """Arc lengths (k,) of a polyline's vertices where it kinks by more than RUN_KINK_DEG."""
+    d = np.diff(points, axis=0)
+    L = np.linalg.norm(d, axis=1)
+    if len(L) < 2:
+        return np.zeros(0)
+    u = d / np.maximum(L, np.finfo(float).tiny)[:, None]
+    turn = np.degrees(np.abs(np.arctan2(u[:-1, 0] * u[1:, 1] - u[:-1, 1] * u[1:, 0],
+                                        np.einsum("sk,sk->s", u[:-1], u[1:]))))
+    return np.cumsum(L)[:-1][turn > RUN_KINK_DEG]
 
 
 def crack_ends_inside(problem, crack: int) -> np.ndarray:
