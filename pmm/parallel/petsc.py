@@ -150,13 +150,19 @@ class Distributed:
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
         (GAMG) builds its coarse spaces from; a direct solver ignores it."""
         self.owned_xy = owned_xy      # carried over by the next growth event
-        coords = A.createVecLeft()
-        coords.setBlockSize(BS)
-        coords.setArray(np.ascontiguousarray(owned_xy, dtype=PETSc.ScalarType).ravel())
-        modes = PETSc.NullSpace().createRigidBody(coords)
-        A.setNearNullSpace(modes)
-        modes.destroy()
-        coords.destroy()
+        mpi = self.comm.tompi4py()
+        xy = np.ascontiguousarray(owned_xy, dtype=PETSc.ScalarType)
+        local = rigid_moments(xy)
+        modes = rigid_modes(xy, combined_moments(mpi.allgather(local) if mpi.size > 1
+                                                 else [local]))
+        vecs = [A.createVecLeft() for _ in range(modes.shape[1])]
+        for v, m in zip(vecs, modes.T):
+            v.setArray(m)
+        space = PETSc.NullSpace().create(constant=False, vectors=vecs, comm=self.comm)
+        A.setNearNullSpace(space)
+        space.destroy()
+        for v in vecs:
+            v.destroy()
 
     def destroy(self) -> None:
         self.lgmap.destroy()
@@ -164,3 +170,39 @@ class Distributed:
             self._owned.destroy()
         if self._local_is is not None:
             self._local_is.destroy()
+
+
+def rigid_moments(xy: np.ndarray) -> np.ndarray:
+    """(count, centroid x, y, sum of |xy - centroid|^2) of positions (n, 2): what the
+    rigid-body motions' inner products are made of (gathered over the ranks, one collective;
+    about the centroid, so that positions far from the origin lose no digits)."""
+    if not len(xy):
+        return np.zeros(4)
+    c = xy.mean(axis=0)
+    d = xy - c
+    return np.array([len(xy), c[0], c[1], np.einsum("ij,ij->", d, d)])
+
+
+def combined_moments(parts: list[np.ndarray]) -> np.ndarray:
+    """The rigid_moments of the union of the ranks' positions from each rank's."""
+    p = np.array(parts, dtype=float).reshape(-1, 4)
+    n = p[:, 0].sum()
+    if n == 0:
+        return np.zeros(4)
+    c = (p[:, 0, None] * p[:, 1:3]).sum(axis=0) / n
+    spin = p[:, 3].sum() + (p[:, 0] * ((p[:, 1:3] - c) ** 2).sum(axis=1)).sum()
+    return np.array([n, c[0], c[1], spin])
+
+
+def rigid_modes(xy: np.ndarray, moments: np.ndarray) -> np.ndarray:
+    """The plane rigid-body motions at positions xy (n, 2) as (2 n, 3) columns, orthonormal
+    over the ranks whose positions' moments are ``moments`` (combined_moments), as PETSc's
+    MatNullSpaceCreateRigidBody makes them: the translations normalized, the rotation about
+    the centroid, normalized; no collective of its own."""
+    count, cx, cy, spin = (float(m) for m in moments)
+    out = np.zeros((len(xy), BS, 3))
+    out[:, 0, 0] = out[:, 1, 1] = 1.0 / np.sqrt(count) if count else 0.0
+    s = 1.0 / np.sqrt(spin) if spin > 0 else 0.0
+    out[:, 0, 2] = -(xy[:, 1] - cy) * s
+    out[:, 1, 2] = (xy[:, 0] - cx) * s
+    return out.reshape(BS * len(xy), 3)
