@@ -286,23 +286,30 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     touched = np.zeros(m, dtype=bool)
     t = change.touched
     touched[t[(t >= lo) & (t < hi)] - lo] = True
-    touched[:band if lo > 0 else 0] = True         # near the ends of the new range
-    touched[max(m - band, 0) if hi < N else m:] = True
-
-    def touch_old(a: int, b: int) -> None:         # old global covers a..b of the own rows
-        k = o2n[max(a, old.lo + s0):max(min(b, old.lo + s1), old.lo + s0)]
-        k = k[(k >= lo) & (k < hi)]
-        touched[k - lo] = True
-
-    if old.lo > 0:                                  # near the ends of the old range
-        touch_old(old.lo, old.lo + band)
+    # the rows that may not be moved as they are: near the ends of the new range and of the
+    # old one, and near the covers found again; of those, the ones that cannot are built again
+    gone = np.flatnonzero(o2n < 0)
+    own_a, own_b = old.lo + s0, old.lo + s1        # the own old rows, old global ids
+    near = []                                       # old global ids
+    if lo > 0:
+        near.append(_old_of_new(np.arange(lo, min(lo + band, hi)), kept_new, kept_old, old.lo))
+    if hi < N:
+        near.append(_old_of_new(np.arange(max(hi - band, lo), hi), kept_new, kept_old, old.lo))
+    if old.lo > 0:
+        near.append(np.arange(old.lo, old.lo + band))
     if old.hi < N_old:
-        touch_old(old.hi - band, old.hi)
-    gone = np.flatnonzero(o2n < 0)                  # near the covers found again
+        near.append(np.arange(old.hi - band, old.hi))
     if len(gone):
         cut = np.flatnonzero(np.diff(gone) > 1) + 1
         for g0, g1 in zip(gone[np.concatenate([[0], cut])], gone[np.concatenate([cut - 1, [-1]])]):
-            touch_old(int(g0) - band, int(g1) + band + 1)
+            near.append(np.arange(int(g0) - band, int(g1) + band + 1))
+    near = np.unique(np.concatenate(near)) if near else np.zeros(0, np.int64)
+    near = near[(near >= own_a) & (near < own_b)]
+    near = near[o2n[near] >= 0]
+    movable, uniform = _movable(old, near - old.lo, o2n, gone, lo, hi)
+    touched[o2n[near[~movable]] - lo] = True
+    remap = np.zeros(m, dtype=bool)                 # moved with their columns renumbered
+    remap[o2n[near[movable & ~uniform]] - lo] = True
     for r_ids, *_ in received:
         touched[r_ids - lo] = True
     own = np.zeros(m, dtype=bool)
@@ -333,16 +340,23 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     sd = (s_col >= BS * lo) & (s_col < BS * hi)
     d_rows, o_rows = s_row[sd], s_row[~sd]          # sorted
 
-    # the moved rows: runs of consecutive covers, consecutive in the old rows too
-    edge = np.flatnonzero(np.diff(np.concatenate([[False], copy, [False]]).astype(np.int8)))
-    runs = []
-    for c_a, c_b in zip(edge[::2], edge[1::2]):
+    # the moved rows: runs of consecutive covers, consecutive in the old rows too, each
+    # shifted by one offset or (``remap``) renumbered
+    state = copy.astype(np.int8)
+    state[copy & remap] = 2
+    edge = np.flatnonzero(np.diff(np.concatenate([[0], state, [0]]).astype(np.int8)))
+    runs, renumber = [], []
+    for c_a, c_b in zip(edge[:-1], edge[1:]):
+        if not state[c_a]:
+            continue
         p_a = int(kept_old[np.searchsorted(kept_new, c_a + lo)])
         p_b = p_a + int(c_b - c_a)
-        if (kept_new[np.searchsorted(kept_new, c_b - 1 + lo)] != c_b - 1 + lo
+        last = np.searchsorted(kept_new, c_b - 1 + lo)
+        if (kept_new[last] != c_b - 1 + lo or kept_old[last] != p_b - 1
                 or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
             raise PatchError("a copied run is not whole or has off-diagonal entries")
         runs.append((int(c_a), int(c_b), p_a, p_b))
+        renumber.append(state[c_a] == 2)
     # the row pointers stretch by stretch: a run's are its old ones shifted (no off-diagonal
     # entries), the rows between runs are all built again (few: their entries are counted)
     d_ptr = np.empty(BS * m + 1, dtype=PETSc.IntType)
@@ -370,21 +384,30 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
         raise PatchError("an entry built again is in a moved row")
     nnz = int(d_ptr[-1])
     moves = [(int(old.d_ptr[BS * p_a]), int(old.d_ptr[BS * p_b]), int(d_ptr[BS * c_a]),
-              BS * (c_a - p_a)) for c_a, c_b, p_a, p_b in runs]   # old from, to; new from; shift
+              None if again else BS * (c_a - p_a))        # old from, to; new from; shift
+             for (c_a, c_b, p_a, p_b), again in zip(runs, renumber)]
+
+    def renumbered_local(cols: np.ndarray) -> np.ndarray:   # old local columns -> new local
+        c = cols.astype(np.int64)
+        return (BS * (o2n[c // BS + old.lo] - lo) + c % BS).astype(PETSc.IntType)
+
     room_idx, room_val = old.buffers()
     if in_place and len(room_idx) >= nnz:
         # the new rows start where the longest run stays put (if they fit there)
         o0, o1, d0, _ = max(moves, key=lambda mv: mv[1] - mv[0], default=(0, 0, 0, 0))
         start = min(max(old.room_at + o0 - d0, 0), len(room_idx) - nnz)
         _move_in_place(room_idx, room_val, [(old.room_at + o0, old.room_at + o1, start + d0, k)
-                                            for o0, o1, d0, k in moves])
+                                            for o0, o1, d0, k in moves], renumbered_local)
     else:       # new arrays, with room before and after for the next events
         spare = nnz // 128 + 1024
         start = spare
         room_idx = np.empty(nnz + 2 * spare, dtype=PETSc.IntType)
         room_val = np.empty(len(room_idx), dtype=PETSc.ScalarType)
         for o0, o1, d0, k in moves:
-            np.add(old.d_idx[o0:o1], k, out=room_idx[start + d0:start + d0 + o1 - o0])
+            if k is None:
+                room_idx[start + d0:start + d0 + o1 - o0] = renumbered_local(old.d_idx[o0:o1])
+            else:
+                np.add(old.d_idx[o0:o1], k, out=room_idx[start + d0:start + d0 + o1 - o0])
             room_val[start + d0:start + d0 + o1 - o0] = old.d_val[o0:o1]
     d_idx, d_val = room_idx[start:start + nnz], room_val[start:start + nnz]
     dst = d_ptr[d_rows] + np.arange(len(d_rows)) - np.searchsorted(d_rows, d_rows)
@@ -395,6 +418,41 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     np.add.at(rhs, fd[fm], change.f_vals[fm])
     return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
                      s_val[~sd], rhs, band, room_idx, room_val, start, tuple(runs))
+
+
+def _old_of_new(new_ids: np.ndarray, kept_new: np.ndarray, kept_old: np.ndarray,
+                old_lo: int) -> np.ndarray:
+    """The old global ids of those of ``new_ids`` that are own kept covers."""
+    at = np.minimum(np.searchsorted(kept_new, new_ids), max(len(kept_new) - 1, 0))
+    hit = kept_new[at] == new_ids if len(kept_new) else np.zeros(len(new_ids), bool)
+    return kept_old[at[hit]] + old_lo
+
+
+def _movable(old: OwnedRows, pos: np.ndarray, o2n: np.ndarray, gone: np.ndarray, lo: int,
+             hi: int) -> tuple[np.ndarray, np.ndarray]:
+    """Whether the old rows of the own kept covers at positions ``pos`` can be moved as they
+    are, their columns renumbered: no off-diagonal entries, no column on a cover found again
+    and the new columns within the new range [lo, hi); and of those, which shift with one
+    offset (no cover found again between the row's lowest and highest cover and itself)."""
+    d = BS * pos
+    ptr = old.d_ptr
+    ok = (old.o_ptr[d + BS] == old.o_ptr[d]) & (ptr[d + 1] > ptr[d]) & (ptr[d + 2] > ptr[d + 1])
+    ok &= ptr[d + BS] - ptr[d + 1] == ptr[d + 1] - ptr[d]     # the cover's rows alike
+    first = np.where(ok, ptr[d], 0)
+    last = np.where(ok, ptr[d + BS] - 1, 0)
+    c0 = old.d_idx[first].astype(np.int64) // BS + old.lo
+    c1 = old.d_idx[last].astype(np.int64) // BS + old.lo
+    r = pos + old.lo
+    a, b = np.minimum(c0, r), np.maximum(c1, r)
+    uniform = np.searchsorted(gone, a) == np.searchsorted(gone, b, side="right")
+    ok &= (o2n[c0] >= lo) & (o2n[c1] < hi)
+    check = np.flatnonzero(ok & ~uniform)          # every column kept (o2n monotone there)
+    if len(check):
+        n = ptr[d[check] + BS] - ptr[d[check]]
+        cols = old.d_idx[np.repeat(ptr[d[check]], n) + _ramp(n)].astype(np.int64)
+        kept = np.minimum.reduceat(o2n[cols // BS + old.lo], np.cumsum(n) - n) >= 0
+        ok[check] = kept
+    return ok, uniform & ok
 
 
 def carried(old_values: np.ndarray, rows: OwnedRows,
@@ -427,10 +485,12 @@ def _summed(rows: np.ndarray, cols: np.ndarray, vals: np.ndarray,
     return key // n_cols, key % n_cols, summed
 
 
-def _move_in_place(idx: np.ndarray, val: np.ndarray, moves: list[tuple]) -> None:
-    """Move runs of entries within the arrays (old [o0, o1) to new [d0, ...), columns + k).
-    The runs keep their order, so moving those that go down first, from the lowest, and then
-    those that go up, from the highest, never overwrites a run not yet moved."""
+def _move_in_place(idx: np.ndarray, val: np.ndarray, moves: list[tuple],
+                   renumber: Callable[[np.ndarray], np.ndarray]) -> None:
+    """Move runs of entries within the arrays (old [o0, o1) to new [d0, ...), columns + k, or
+    ``renumber``ed when k is None). The runs keep their order, so moving those that go down
+    first, from the lowest, and then those that go up, from the highest, never overwrites a
+    run not yet moved."""
     down = [mv for mv in moves if mv[2] < mv[0]]
     up = [mv for mv in moves if mv[2] > mv[0]][::-1]
     for o0, o1, d0, _ in down + up:
@@ -438,8 +498,10 @@ def _move_in_place(idx: np.ndarray, val: np.ndarray, moves: list[tuple]) -> None
             ctypes.memmove(a.ctypes.data + d0 * a.itemsize, a.ctypes.data + o0 * a.itemsize,
                            (o1 - o0) * a.itemsize)
     for o0, o1, d0, k in moves:
-        if k:
-            view = idx[d0:d0 + o1 - o0]
+        view = idx[d0:d0 + o1 - o0]
+        if k is None:
+            view[:] = renumber(view)
+        elif k:
             np.add(view, k, out=view)
 
 
