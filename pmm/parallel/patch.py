@@ -57,6 +57,7 @@ class OwnedRows:
     room_val: np.ndarray | None = None
     room_at: int = 0
     moved: tuple = ()      # the event's runs (new from, to; old from, to) of owned covers
+    bounds: np.ndarray | None = None    # every rank's cover range (size + 1,), when known
 
     def buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """The arrays the diagonal block's columns and values sit at the start of."""
@@ -69,7 +70,7 @@ class OwnedRows:
         a, b = self.room_at, self.room_at + len(self.d_idx)
         return OwnedRows(self.lo, self.hi, self.d_ptr.copy(), idx[a:b], val[a:b],
                          self.o_ptr.copy(), self.o_idx.copy(), self.o_val.copy(),
-                         self.rhs.copy(), self.band, idx, val, a, self.moved)
+                         self.rhs.copy(), self.band, idx, val, a, self.moved, self.bounds)
 
     def csr(self, n_covers: int) -> csr_matrix:
         """The rows with global columns (to compare systems)."""
@@ -109,7 +110,9 @@ def owned_rows(A: PETSc.Mat, b: PETSc.Vec, band: int) -> OwnedRows:
     """The owned rows of an assembled matrix and vector (copies; one pass over the entries)."""
     lo, hi = (r // BS for r in A.getOwnershipRange())
     indptr, indices, data = A.getValuesCSR()
-    return split_rows(lo, hi, indptr, indices, data, b.getArray(readonly=True).copy(), band)
+    rows = split_rows(lo, hi, indptr, indices, data, b.getArray(readonly=True).copy(), band)
+    rows.bounds = np.asarray(A.getOwnershipRanges(), dtype=np.int64) // BS
+    return rows
 
 
 def serial_rows(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, rhs: np.ndarray,
@@ -124,7 +127,8 @@ def serial_rows(indptr: np.ndarray, indices: np.ndarray, data: np.ndarray, rhs: 
     if room is not None and idx is indices and room[0].dtype == idx.dtype:
         extra = dict(room_idx=room[0], room_val=room[1], room_at=int(room[2]))
     return OwnedRows(0, n, indptr.astype(PETSc.IntType, copy=False), idx, data, empty,
-                     np.zeros(0, PETSc.IntType), np.zeros(0), rhs, band, **extra)
+                     np.zeros(0, PETSc.IntType), np.zeros(0), rhs, band, **extra,
+                     bounds=np.array([0, n], dtype=np.int64))
 
 
 def cover_band(*elements: np.ndarray) -> int:
@@ -250,24 +254,60 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     mpi = comm.tompi4py()
     bounds = (cover_ranges(change.n_covers, mpi.size) if bounds is None
               else np.asarray(bounds))
+    # whether any rank's rows go to another: the same answer on every rank (from the
+    # replicated map and ranges); if none does, the rows need no exchange
+    exchange = mpi.size > 1 and (old.bounds is None or _rows_change_rank(
+        change.old_to_new, old.bounds, bounds))
     failed = None
     try:
         own, out = _departures(old, change.old_to_new, bounds, mpi.rank, mpi.size)
+        if not exchange and any(rows is not None for rows in out):
+            raise PatchError("rows change rank where the ranges say none does")
     except Exception as exc:  # noqa: BLE001 - agreed on below, raised on every rank
         own, out, failed = (0, 0), [None] * mpi.size, exc
     received = []
-    if mpi.size > 1:    # the rows that change rank, with each rank's failure if any
+    if exchange:        # the rows that change rank, with each rank's failure if any
         got = mpi.alltoall([(_message(failed), rows) for rows in out])
         _raise_first([p for p, _ in got], failed)
         received = [rows for _, rows in got if rows is not None]
-    _raise_first([_message(failed)], failed)
     rows = None
-    try:
-        rows = _patched(old, change, in_place, bounds, mpi.rank, own, received)
-    except Exception as exc:  # noqa: BLE001
-        failed = exc
+    if failed is None:
+        try:
+            rows = _patched(old, change, in_place, bounds, mpi.rank, own, received)
+        except Exception as exc:  # noqa: BLE001
+            failed = exc
     _raise_first(mpi.allgather(_message(failed)) if mpi.size > 1 else [_message(failed)], failed)
     return rows
+
+
+def _rows_change_rank(old_to_new: np.ndarray, old_bounds: np.ndarray,
+                      bounds: np.ndarray) -> bool:
+    """Whether a kept cover's new owner differs from its old one, with the ranks' old and new
+    cover ranges: the map is monotone on the kept covers, so each old range's first and last
+    kept covers tell."""
+    for r in range(len(bounds) - 1):
+        a, b = int(old_bounds[r]), int(old_bounds[r + 1])
+        kept = _first_kept(old_to_new, a, b), _first_kept(old_to_new[::-1], len(old_to_new) - b,
+                                                          len(old_to_new) - a)
+        if kept[0] is None:
+            continue
+        if kept[0] < bounds[r] or kept[1] >= bounds[r + 1]:
+            return True
+    return False
+
+
+def _first_kept(old_to_new: np.ndarray, a: int, b: int) -> int | None:
+    """The new id of the first kept cover among old_to_new[a:b] (None: all gone or empty);
+    the gone covers come in short runs, so the slices looked at stay short."""
+    step = 64
+    while a < b:
+        part = old_to_new[a:min(a + step, b)]
+        hit = np.flatnonzero(part >= 0)
+        if len(hit):
+            return int(part[hit[0]])
+        a += step
+        step *= 4
+    return None
 
 
 def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.ndarray,
@@ -417,7 +457,8 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     fm = (fd >= 0) & (fd < BS * m)
     np.add.at(rhs, fd[fm], change.f_vals[fm])
     return OwnedRows(lo, hi, d_ptr, d_idx, d_val, o_ptr, s_col[~sd].astype(PETSc.IntType),
-                     s_val[~sd], rhs, band, room_idx, room_val, start, tuple(runs))
+                     s_val[~sd], rhs, band, room_idx, room_val, start, tuple(runs),
+                     np.asarray(bounds, dtype=np.int64))
 
 
 def _old_of_new(new_ids: np.ndarray, kept_new: np.ndarray, kept_old: np.ndarray,
@@ -644,4 +685,4 @@ def assembled_rows(local: csr_matrix, local_covers: np.ndarray, n_owned: int,
     d_val[dst] = s_val[sd]
     return OwnedRows(lo, lo + n_owned, d_ptr, d_idx, d_val, o_ptr,
                      s_col[~sd].astype(PETSc.IntType), s_val[~sd], np.zeros(n), band,
-                     room_idx, room_val, spare)
+                     room_idx, room_val, spare, bounds=np.asarray(bounds, dtype=np.int64))
