@@ -211,10 +211,17 @@ def _recut_run(problem, old, segments: list[np.ndarray], in_place: bool = False)
                               & (change.refound < wc.first + wc.n_owned)]
     star = change.star
     support = refound_support(wp, wcov, mine_new, star)
+    # whether one part stays one round the re-found nodes, said by a rank whose window holds
+    # their stars whole: its own re-found nodes are then all of them, which it gives too
+    rows = node_rows(grid, redo)
+    whole_star = bool(len(redo) == 0 or (rows.min() - 1 >= win.c0 and rows.max() + 1 < win.c1))
+    joined = (_star_joined(grid, wp, wcov.piece_covers, redo)
+              if whole_star and split.n_parts == 1 else False)
     everyone = comm.allgather((mine, counts, on_owned(strip_of(grid, affected)),
                                on_owned(strip_of(grid, wp.tri[splice.added()])), wc.n_owned,
                                o1 - o0, bool(kept), mine_new - wc.first,
-                               support < WEAK_COVER * grid.triangle_area))
+                               support < WEAK_COVER * grid.triangle_area,
+                               (whole_star, joined, redo)))
     nodes = np.concatenate([e[0] for e in everyone]).astype(np.int64)
     node_counts = np.concatenate([e[1] for e in everyone]).astype(np.int64)
     node, old_to_new, refound, _ = renumbered(old.covers.node, nodes, node_counts)
@@ -241,10 +248,7 @@ def _recut_run(problem, old, segments: list[np.ndarray], in_place: bool = False)
         weak[bounds[r] + e[7]] = e[8]
 
     # the parts: kept when one part stays joined round the re-found nodes, else found again
-    rows = node_rows(grid, nodes)
-    whole_star = bool(len(nodes) == 0 or (rows.min() - 1 >= win.c0 and rows.max() + 1 < win.c1))
-    joined = _star_joined(grid, wp, wcov.piece_covers, nodes) if whole_star else False
-    said = [j for w, j in comm.allgather((whole_star, joined)) if w]
+    said = [j for w, j, r in (e[9] for e in everyone) if w and np.array_equal(r, nodes)]
     if split.n_parts == 1 and said and said[0]:
         cover_part = np.zeros(len(node), dtype=np.int32)
         part_body = split.part_body
