@@ -42,7 +42,7 @@ def petsc_rigid_modes(xy: np.ndarray) -> np.ndarray:
 
 def test_rigid_modes_equal_petscs_far_from_the_origin():
     xy = np.random.default_rng(3).random((500, 2)) * [40.0, 25.0] + [3e3, -1e3]
-    ours = rigid_modes(xy, combined_moments([rigid_moments(xy)]))
+    ours = rigid_modes(xy)
     assert np.abs(ours - petsc_rigid_modes(xy)).max() < 1e-12
     assert np.abs(ours.T @ ours - np.eye(3)).max() < 1e-11
 
@@ -53,9 +53,10 @@ def test_the_ranks_moments_combine_to_the_whole_ones():
     whole = rigid_moments(xy)
     assert np.allclose(combined_moments(parts), whole, rtol=1e-12, atol=0)
     # each rank's rows of the modes from the combined moments are the whole's rows
-    full = rigid_modes(xy, whole)
-    assert np.array_equal(rigid_modes(xy[120:], combined_moments(parts)).shape, (2 * 181, 3))
-    assert np.abs(rigid_modes(xy[120:], combined_moments(parts)) - full[240:]).max() < 1e-14
+    full = rigid_modes(xy)
+    part = rigid_modes(xy[120:], parts)
+    assert part.shape == (2 * 181, 3)
+    assert np.abs(part - full[240:]).max() < 1e-14
 
 
 def test_rows_change_rank_only_when_a_kept_cover_leaves_its_range():

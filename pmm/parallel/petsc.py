@@ -7,6 +7,8 @@ event the system is patched instead of assembled again (pmm.parallel.patch).
 
 from __future__ import annotations
 
+from typing import Callable
+
 import numpy as np
 from petsc4py import PETSc
 from scipy.sparse import csr_matrix
@@ -148,16 +150,14 @@ class Distributed:
     def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray) -> None:
         """Give A the plane rigid-body motions (2 translations, 1 rotation) at the owned covers'
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
-        (GAMG) builds its coarse spaces from; a direct solver ignores it."""
+        (GAMG) builds its coarse spaces from; a direct solver ignores it. Orthonormal over the
+        ranks as PETSc's MatNullSpaceCreateRigidBody makes them, written into the vectors in
+        place, with one gather of four numbers per rank (PETSc's takes five collectives)."""
         self.owned_xy = owned_xy      # carried over by the next growth event
         mpi = self.comm.tompi4py()
-        xy = np.ascontiguousarray(owned_xy, dtype=PETSc.ScalarType)
-        local = rigid_moments(xy)
-        modes = rigid_modes(xy, combined_moments(mpi.allgather(local) if mpi.size > 1
-                                                 else [local]))
-        vecs = [A.createVecLeft() for _ in range(modes.shape[1])]
-        for v, m in zip(vecs, modes.T):
-            v.setArray(m)
+        vecs = [A.createVecLeft() for _ in range(3)]
+        rigid_modes_into(owned_xy, [v.getArray() for v in vecs],
+                         mpi.allgather if mpi.size > 1 else lambda local: [local])
         space = PETSc.NullSpace().create(constant=False, vectors=vecs, comm=self.comm)
         A.setNearNullSpace(space)
         space.destroy()
@@ -172,19 +172,27 @@ class Distributed:
             self._local_is.destroy()
 
 
-def rigid_moments(xy: np.ndarray) -> np.ndarray:
-    """(count, centroid x, y, sum of |xy - centroid|^2) of positions (n, 2): what the
-    rigid-body motions' inner products are made of (gathered over the ranks, one collective;
-    about the centroid, so that positions far from the origin lose no digits)."""
+def centred_rotation(xy: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """Write the rotation about the positions' centroid, (-(y - cy), x - cx) per position, into
+    ``out`` (2 n,); return the positions' moments (count, cx, cy, |out|^2): what the rigid-body
+    motions' inner products over the ranks are made of (about the centroid, so that positions
+    far from the origin lose no digits)."""
     if not len(xy):
         return np.zeros(4)
-    c = xy.mean(axis=0)
-    d = xy - c
-    return np.array([len(xy), c[0], c[1], np.einsum("ij,ij->", d, d)])
+    x, y = xy[:, 0], xy[:, 1]
+    cx, cy = float(x.mean()), float(y.mean())
+    np.subtract(cy, y, out=out[0::BS])
+    np.subtract(x, cx, out=out[1::BS])
+    return np.array([len(xy), cx, cy, float(np.dot(out, out))])
+
+
+def rigid_moments(xy: np.ndarray) -> np.ndarray:
+    """The moments of positions (n, 2), as ``centred_rotation`` gives them."""
+    return centred_rotation(xy, np.empty(BS * len(xy)))
 
 
 def combined_moments(parts: list[np.ndarray]) -> np.ndarray:
-    """The rigid_moments of the union of the ranks' positions from each rank's."""
+    """The moments of the union of the ranks' positions from each rank's."""
     p = np.array(parts, dtype=float).reshape(-1, 4)
     n = p[:, 0].sum()
     if n == 0:
@@ -194,15 +202,29 @@ def combined_moments(parts: list[np.ndarray]) -> np.ndarray:
     return np.array([n, c[0], c[1], spin])
 
 
-def rigid_modes(xy: np.ndarray, moments: np.ndarray) -> np.ndarray:
-    """The plane rigid-body motions at positions xy (n, 2) as (2 n, 3) columns, orthonormal
-    over the ranks whose positions' moments are ``moments`` (combined_moments), as PETSc's
-    MatNullSpaceCreateRigidBody makes them: the translations normalized, the rotation about
-    the centroid, normalized; no collective of its own."""
-    count, cx, cy, spin = (float(m) for m in moments)
-    out = np.zeros((len(xy), BS, 3))
-    out[:, 0, 0] = out[:, 1, 1] = 1.0 / np.sqrt(count) if count else 0.0
+def rigid_modes_into(xy: np.ndarray, out: list[np.ndarray],
+                     gather: Callable[[np.ndarray], list]) -> None:
+    """Write the plane rigid-body motions at this rank's positions xy (n, 2) into the three
+    arrays ``out`` (2 n,), zeros on entry (a new PETSc vector's): orthonormal over the ranks
+    (``gather``: every rank's moments from this one's), the translations normalized, the
+    rotation about the centroid of all positions, normalized; no collective but the gather."""
+    count, gx, gy, spin = combined_moments(gather(centred_rotation(xy, out[2])))
+    if not len(xy):
+        return
+    t = 1.0 / np.sqrt(count)
+    out[0][0::BS] = t
+    out[1][1::BS] = t
+    cx, cy = float(xy[:, 0].mean()), float(xy[:, 1].mean())
     s = 1.0 / np.sqrt(spin) if spin > 0 else 0.0
-    out[:, 0, 2] = -(xy[:, 1] - cy) * s
-    out[:, 1, 2] = (xy[:, 0] - cx) * s
-    return out.reshape(BS * len(xy), 3)
+    rot = out[2]
+    rot[0::BS] += gy - cy
+    rot[1::BS] += cx - gx
+    rot *= s
+
+
+def rigid_modes(xy: np.ndarray, parts: list[np.ndarray] | None = None) -> np.ndarray:
+    """The rigid-body motions (2 n, 3) at positions xy, one rank's part of them when ``parts``
+    (every rank's moments) is given (rigid_modes_into on numpy arrays)."""
+    out = [np.zeros(BS * len(xy)) for _ in range(3)]
+    rigid_modes_into(xy, out, lambda local: [local] if parts is None else parts)
+    return np.stack(out, axis=1)
