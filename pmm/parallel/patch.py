@@ -6,12 +6,18 @@ with local columns, the off-diagonal block with global ones) and its part of the
 again) and moves the ownership ranges with the new count. The rows further than the band (the
 widest element, in cover ids) from the ranges' ends and from the covers found again have only
 diagonal-block entries, all shifted with their row: they are copied in a few long runs, one
-offset added to each run's columns. The other rows (the event's, those near the ends, and the
-few that changed rank, sent by their old owner) are built again: blocks between two unchanged
-covers keep their values (the same elements gave them), blocks on a cover the event changed are
-the sums of the elements given, and room is made (zeros) for new couplings. The matrix is made
-on these arrays as they are (no preallocation pass, no insertion). The element contributions
-come from the caller (numpy only).
+offset added to each run's columns. Of the rows within the band, those with only diagonal-block
+entries, none on a cover found again and all within the new range are moved too, in runs whose
+columns are renumbered through the map where they shift unevenly (a row whose columns straddle
+the covers found again). The others (the rows coupled to the event's covers, those with
+off-diagonal entries near the ends, and the few that changed rank, sent by their old owner)
+are built again: blocks between two unchanged covers keep their values (the same elements gave
+them), blocks on a cover the event changed are the sums of the elements given, and room is made
+(zeros) for new couplings. The ranks exchange rows only when one changes rank, which every rank
+decides alike from the replicated map and the ranks' ranges (never on a geometry shared over
+the ranks, whose ranges follow the ranks' strips): then one collective per patch, the failure
+agreement. The matrix is made on these arrays as they are (no preallocation pass, no
+insertion). The element contributions come from the caller (numpy only).
 
 When the previous system is not used again (the static stage drops it), the event writes the
 new rows into its arrays (``in_place``): the longest run stays where it is, the others are
@@ -244,8 +250,10 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
 
     Rows further than the band from the ranges' ends and from the covers found again hold only
     diagonal-block entries whose columns all shift with their row: they are moved in a few
-    long runs, each with one offset added to its columns. All other rows (the event's, the
-    ends', those that changed rank) are built again through a small sparse sum.
+    long runs, each with one offset added to its columns; rows within the band that can be
+    moved too are, their columns renumbered where they shift unevenly. The others (the
+    event's, those with off-diagonal entries, those that changed rank) are built again through
+    a small sparse sum. Rows are exchanged only when some change rank.
 
     ``in_place``: ``old`` is not used again (nor a matrix made on its arrays), so its arrays
     take the new rows when they have room: the runs that keep their place and their columns
