@@ -152,7 +152,7 @@ class Distributed:
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
         (GAMG) builds its coarse spaces from; a direct solver ignores it. Orthonormal over the
         ranks as PETSc's MatNullSpaceCreateRigidBody makes them, written into the vectors in
-        place, with one gather of four numbers per rank (PETSc's takes five collectives)."""
+        place, with one gather of four numbers per rank (PETSc's takes three collectives)."""
         self.owned_xy = owned_xy      # carried over by the next growth event
         mpi = self.comm.tompi4py()
         vecs = [A.createVecLeft() for _ in range(3)]
