@@ -106,6 +106,8 @@ class StaticStage:
                             self._stop_separated(parts)
                             return self.problem
                         parts0 = parts
+                    sol = contact = None        # the last solve's: let go (_release_solution)
+                    self._release_solution()
                     sol, contact = self._solve()
                     states = self._judge_tips(sol, contact)
                     if first:
@@ -433,6 +435,19 @@ class StaticStage:
             self.summary.warn(note)
         self._check_small_strain(sol)
         return sol, contact
+
+    def _release_solution(self) -> None:
+        """Let the last solve's solution go before the next assembly and solves: this solve
+        replaces it, and after an event it is on the old discretization. Its arrays (the rank's
+        cover values, the whole solution gathered on every rank, its layout's tables) would
+        otherwise be alive beside GAMG's set-up. With contact its points' states stay (the
+        next iteration starts from them)."""
+        self.solved = None
+        if self.last is not None:
+            _, contact, states = self.last
+            if contact is not None:
+                contact = dataclasses.replace(contact, solution=None)
+            self.last = (None, contact, states)
 
     def _check_small_strain(self, sol: StaticSolution) -> None:
         """Warn (once per stage, pmm.small_strain) when the largest strain or rotation away
