@@ -2,8 +2,8 @@
 converge by, on coarse meshes.
 
 The faces carry the whole pressure, the covers on the two faces are apart wherever the crack
-cuts a node's star through, and the opening's error is the tips' (constant covers carry no jump
-in a tip's triangle): first order in h with the tips at one place in their triangles. The edge
+cuts a node's star through, and a node sits on each tip (pmm.geometry.tipnodes): the opening's
+error is first order in h, as body-fitted P1's with the tip at a node. The edge
 crack's reference (Brown-Srawley) holds for the suite's strip: its own K_I by body-fitted P1.
 """
 

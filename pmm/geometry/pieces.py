@@ -3,8 +3,9 @@
 Triangles far from every boundary and crack are classified in bulk (a point-in-polygon test of
 their centroids) and stay whole; shapely cuts only the triangles that a body boundary or a crack
 touches. A crack is cut out as a strip of half-width ``crack_gap`` (a tiny fraction of h), so a
-triangle the crack crosses falls into two polygons while a triangle that holds a tip stays one
-piece with a notch: exactly the manifold method's rule that the jump stops at the tip triangle.
+triangle the crack crosses falls into two polygons. A tip sits on a node (the nearest one is
+moved onto it, pmm.geometry.tipnodes), so the crack ends at a vertex: the jump reaches the tip.
+The triangles round a moved node have their own shape and are always cut.
 """
 
 from __future__ import annotations
