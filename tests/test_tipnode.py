@@ -105,3 +105,15 @@ def test_growth_moves_the_tip_node_and_equals_a_fresh_build():
         assert np.array_equal(disc.covers.piece_covers, fresh.covers.piece_covers)
         assert np.array_equal(disc.covers.node, fresh.covers.node)
         assert np.array_equal(disc.weak_cover, fresh.weak_cover)
+
+
+def test_two_tips_next_to_each_other_move_one_node():
+    """Tips whose nearest nodes are one edge apart (or the same): only the first moves its
+    node (two moved nodes on one triangle could flatten it); the other tip is as before."""
+    body = shapely.Polygon([(0, 0), (1, 0), (1, 1), (0, 1)])
+    cracks = [np.array([[0.2, 0.5], [0.5, 0.5]]), np.array([[0.8, 0.52], [0.54, 0.52]])]
+    grid = with_tip_nodes(grid_covering((0, 0, 1, 1), 0.05, (0.003, 0.007)), [body], cracks)
+    at = grid.node_xy(grid.moved_nodes)
+    assert len(at) == 3
+    assert np.isclose(at, [0.5, 0.5]).all(axis=1).any()
+    assert not np.isclose(at, [0.54, 0.52]).all(axis=1).any()
