@@ -12,6 +12,7 @@ from .geometry.covers import (CoverChange, Covers, build_covers, count_parts, pa
                               update_covers)
 from .geometry.grid import Grid, grid_covering
 from .geometry.pieces import Pieces, Splice, build_pieces, recut, triangles_near
+from .geometry.tipnodes import with_tip_nodes
 from .problem import Problem
 
 
@@ -91,7 +92,8 @@ def discretize(problem: Problem, comm=None, contact: bool = False) -> Discretiza
     the numbering one rank gives. What needs pieces anywhere gathers them: the tips'
     surroundings (pmm.fracture.tips) and, with ``contact``, the pieces along the cracks and
     between bodies (pmm.parallel.geometry.with_contact_pieces), which every rank then holds."""
-    grid = grid_covering(problem.bounds, problem.h, problem.origin)
+    grid = with_tip_nodes(grid_covering(problem.bounds, problem.h, problem.origin),
+                          problem.bodies, [c.points for c in problem.cracks])
     if comm is not None and comm.size > 1:
         return _distributed(problem, grid, comm, contact)
     pieces = build_pieces(grid, problem.bodies, [c.points for c in problem.cracks])
@@ -128,7 +130,7 @@ def _distributed_again_full(problem: Problem, old: Discretization, segments: lis
     from .parallel.geometry import recut_window, table_ids
     pieces, covers, split, stats = recut_window(
         old.grid, old.split, problem.bodies, [c.points for c in problem.cracks], segments)
-    disc = _window_edges(problem, old.grid, pieces, covers, split)
+    disc = _window_edges(problem, pieces.grid, pieces, covers, split)
     change = split.change
     star = table_ids(disc.pieces, split.window_pieces, change.star)
     # the re-cut triangles are among those near the segments
@@ -196,7 +198,7 @@ def rediscretize(problem: Problem, old: Discretization, new_segments: list[np.nd
         return _distributed_again(problem, old, new_segments, in_place)
     pieces, affected, splice = recut(old.grid, old.pieces, problem.bodies,
                                      [c.points for c in problem.cracks], new_segments)
-    covers, change = update_covers(old.grid, pieces, old.covers, splice, affected)
+    covers, change = update_covers(pieces.grid, pieces, old.covers, splice, affected)
     stats = {"triangles_recut": len(affected), "pieces_recut": int(splice.count.sum()),
              "covers_refound": len(change.refound)}
     return _with_new_edges(problem, old, pieces, covers, splice, new_segments, change), stats
@@ -235,7 +237,7 @@ def _with_new_edges(problem: Problem, old: Discretization, pieces: Pieces, cover
     weak flags found again for the re-found covers, the ghost-penalty pairs."""
     supports, loads, faces, face_crack, kept_same = spliced_edges(problem, old, pieces, splice,
                                                                   new_segments)
-    grid = old.grid
+    grid = pieces.grid
     weak = updated_weak_covers(grid, pieces, covers, old.weak_cover, change.old_to_new,
                                change.refound, change.star)
     return Discretization(grid, pieces, covers, problem.body_material[pieces.body], supports,

@@ -113,7 +113,9 @@ def carried_covers(old: Discretization, old_piece_u: np.ndarray,
     displacement of every new cover (ncovers_new, 2). Each slot of a new piece takes its source piece's value at the same
     vertex (source_pieces): a kept cover keeps its value (as old_to_new maps it), a re-found
     one takes the value of the piece it was cut from, and every new piece shows its source
-    piece's displacement field exactly (same triangle, same shape functions)."""
+    piece's displacement field exactly (same triangle, same shape functions), but in the
+    triangles round a crack tip's node, which change shape as the node moves with the tip
+    (pmm.geometry.tipnodes): there it shows the old cover values on the new shape."""
     src = source_pieces(old, new)
     out = np.zeros((new.covers.n, 2))
     out[new.covers.piece_covers.ravel()] = old_piece_u[src].reshape(-1, 2)

@@ -2,8 +2,8 @@
 converge by, on coarse meshes.
 
 The faces carry the whole pressure, the covers on the two faces are apart wherever the crack
-cuts a node's star through, and the opening's error is the tips' (constant covers carry no jump
-in a tip's triangle): first order in h with the tips at one place in their triangles. The edge
+cuts a node's star through, and a node sits on each tip (pmm.geometry.tipnodes): the opening's
+error is first order in h, as body-fitted P1's with the tip at a node. The edge
 crack's reference (Brown-Srawley) holds for the suite's strip: its own K_I by body-fitted P1.
 """
 
@@ -65,8 +65,9 @@ def test_covers_on_the_two_faces_are_apart_behind_the_tips():
 
 def test_griffith_opening_converges_first_order_from_the_tips():
     """With the tips at one place in their triangles the centre opening's error halves with h
-    (-33.1 %, -16.4 % at h = 0.4, 0.2; -8.0, -4.0 % at 0.1, 0.05), about -0.8 h/a: the jump
-    ends about 0.8 h before each tip. K_I of the same solves is within 5 %, 2.5 %."""
+    (-14.6 %, -6.9 % at h = 0.4, 0.2; -3.3 % at 0.1), about -0.35 h/a, as body-fitted P1 with
+    the tip at a node (-0.36 h/a): a node sits on each tip (pmm.geometry.tipnodes), so the jump
+    reaches it. K_I of the same solves is within 2.0 %, 0.7 %."""
     from pmm.verify.solve import solve
 
     closed = exact.griffith_opening(0.0, G["p"], G["a"], G["E"], G["nu"])
@@ -75,13 +76,14 @@ def test_griffith_opening_converges_first_order_from_the_tips():
         s = solve(placed_griffith(h))
         err.append(s.jump(CENTRE, (0.0, 1.0))[1] / closed - 1)
         K.append(np.mean([t.K_I for t in s.tips("interaction_integral")]))
-        assert -0.9 * h < err[-1] < -0.7 * h
-        # no opening in the tip's triangle: the jump is the covers' only where they split
+        assert -0.4 * h < err[-1] < -0.3 * h
+        # the jump goes on to the tip, falling linearly to zero there
         tip = CENTRE + [G["a"] - 0.02 * h, 0.0]
-        assert abs(s.jump(tip, (0.0, 1.0))[1]) < 1e-6 * closed
+        half = CENTRE + [G["a"] - 0.5 * h, 0.0]
+        assert 0.02 < s.jump(tip, (0.0, 1.0))[1] / s.jump(half, (0.0, 1.0))[1] < 0.06
     assert err[1] / err[0] == pytest.approx(0.5, abs=0.05)
     assert np.abs(np.array(K) / exact.griffith_K(G["p"], G["a"]) - 1) == pytest.approx(
-        [0.044, 0.021], abs=0.006)
+        [0.020, 0.007], abs=0.004)
 
 
 def test_p1_griffith_opening_is_first_order_too():

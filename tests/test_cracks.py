@@ -101,29 +101,29 @@ def test_griffith_opening_profile(griffith_openings):
     assert abs(fine[0.5] - fine[-0.5]) < 0.03 * exact
 
 
-def test_tip_triangles_stay_single_pieces():
-    """A triangle that holds a tip is one piece, a triangle the crack crosses is two."""
+def test_tip_sits_on_a_node_and_the_crack_splits_every_triangle_it_enters():
+    """The node nearest each tip is moved onto it (pmm.geometry.tipnodes): every triangle the
+    crack enters is two pieces, up to the tip; the rest of the tip node's star is one each."""
     problem = plate(0.1, 2.0, GRIFFITH)
     disc = discretize(problem)
     no_crack = discretize(replace(problem, cracks=[]))
     grid = disc.grid
+    assert np.allclose(grid.node_xy(grid.moved_nodes), GRIFFITH)
     count = np.bincount(disc.pieces.tri, minlength=grid.n_triangles)
-    tips = grid.locate(GRIFFITH)
-    assert np.all(tips >= 0)
-    assert np.all(count[tips] == 1)
     line = shapely.LineString(GRIFFITH)
     tri = np.arange(grid.n_triangles)
     polys = shapely.polygons(grid.triangle_xy(tri))
     crossed = tri[shapely.length(shapely.intersection(polys, line)) > 1e-9]
-    crossed = np.setdiff1d(crossed, tips)
     assert len(crossed) > 30
     assert np.all(count[crossed] == 2)
+    star = np.setdiff1d(grid.moved_triangles, crossed)
+    assert len(star) == 10 and np.all(count[star] == 1)
     assert len(disc.pieces) == len(no_crack.pieces) + len(crossed)
-    # the faces: both sides of the crack over its whole length, and the tips' notches
+    # the faces: both sides of the crack over its whole length
     assert np.isclose(disc.faces.length.sum(), 4 * A, rtol=1e-6)
-    # the tip triangle's piece is notched, not split, and keeps (almost) the whole area
-    assert np.allclose(disc.pieces.area[np.isin(disc.pieces.tri, tips)], grid.triangle_area,
-                       rtol=1e-6)
+    # the moved stars' pieces fill their hexagons
+    assert np.isclose(disc.pieces.area[np.isin(disc.pieces.tri, grid.moved_triangles)].sum(),
+                      12 * grid.triangle_area, rtol=1e-6)
 
 
 def star_parts(grid, body, crack, nodes) -> np.ndarray:

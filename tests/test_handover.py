@@ -40,6 +40,11 @@ def test_one_carry_equals_the_chain_of_carries_through_every_recut():
     old_k = np.array([piece_at(d0, q) for q in pts])
     ok = (new_k >= 0) & (old_k >= 0)
     assert ok.sum() > 150
+    # but in the triangles round a tip's node, which change shape as the node moves with the
+    # tip (pmm.geometry.tipnodes): there the carried field is the old cover values' on them
+    reshaped = np.unique(np.concatenate([d.grid.moved_triangles for d in discs]))
+    ok &= ~np.isin(final.grid.locate(pts), reshaped)
+    assert ok.sum() > 150
     carried_u = displacement_at(final, new_k[ok],
                                 direct[final.covers.piece_covers[new_k[ok]]].reshape(-1, 6),
                                 pts[ok])

@@ -112,6 +112,10 @@ def clip_to_segments(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: 
     return Edges(edges.piece[e[k]], np.stack([x0[k], x1[k]], axis=1))
 
 
+#: face edges whose middle is closer than this (relative to h) to a crack's end are left out
+END_ZONE = 1e-6
+
+
 def crack_faces(edges: Edges, cracks: list[np.ndarray], h: float) -> tuple[Edges, np.ndarray]:
     """The edges that are crack faces (both ends within reach of the crack's polyline), and
     the index of the crack each lies on (the first, where several qualify). Only the (edge,
@@ -138,5 +142,25 @@ def crack_faces(edges: Edges, cracks: list[np.ndarray], h: float) -> tuple[Edges
         ok = keys[(m0 < reach) & (m1 < reach)]      # sorted: by edge, then by crack
         edge_of, first = np.unique(ok // len(cracks), return_index=True)
         best[edge_of] = ok[first] % len(cracks)
+        best[_at_an_end(edges, best, cracks, END_ZONE * h)] = -1
     on = best >= 0
     return edges.subset(on), best[on]
+
+
+def _at_an_end(edges: Edges, crack_of: np.ndarray, cracks: list[np.ndarray],
+               zone: float) -> np.ndarray:
+    """(e,) bool: edges whose middle lies within ``zone`` of an end of their crack: the strip's
+    cap and the slivers of face where the strip meets the triangles round a tip on a node
+    (pmm.geometry.tipnodes), some 1e-8 h long. They carry no load worth the name, and a
+    contact point there would pair the pieces on either side of the tip."""
+    out = np.zeros(len(crack_of), dtype=bool)
+    sel = np.flatnonzero(crack_of >= 0)
+    if not len(sel):
+        return out
+    mid = 0.5 * (edges.xy[sel, 0] + edges.xy[sel, 1])
+    k = crack_of[sel]
+    for end in (0, -1):
+        p = np.array([np.asarray(c, float)[end] for c in cracks])
+        d = mid - p[k]
+        out[sel] |= np.einsum("ij,ij->i", d, d) < zone * zone
+    return out

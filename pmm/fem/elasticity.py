@@ -2,7 +2,8 @@
 
 All pieces of "up" triangles share one strain matrix B, all of "down" triangles another
 (the grid is regular), so a piece's stiffness is its area times one of 2 x (materials)
-reference matrices: assembly costs one multiply per entry.
+reference matrices: assembly costs one multiply per entry. The few triangles around a node
+moved onto a crack tip (Grid.moved_triangles) take their own B.
 """
 
 from __future__ import annotations
@@ -38,13 +39,19 @@ def strain_matrix(tri_xy: np.ndarray) -> np.ndarray:
 
 
 def reference_strain(grid: Grid) -> np.ndarray:
-    """B (2, 3, 6) of the grid's up (0) and down (1) triangles."""
-    return strain_matrix(grid.triangle_xy(np.array([0, 1])))
+    """B (2, 3, 6) of the grid's regular up (0) and down (1) triangles."""
+    return strain_matrix(grid.regular_xy(grid.triangle_nodes(np.array([0, 1]))))
 
 
 def piece_strain(grid: Grid, tri: np.ndarray) -> np.ndarray:
     """B (n, 3, 6) of the triangles of the given pieces."""
-    return reference_strain(grid)[np.asarray(tri) % 2]
+    tri = np.asarray(tri)
+    B = reference_strain(grid)[tri % 2]
+    if grid.moved:
+        odd = grid.is_moved_triangle(tri)
+        if odd.any():
+            B[odd] = strain_matrix(grid.triangle_xy(tri[odd]).reshape(-1, 3, 2))
+    return B
 
 
 def piece_stiffness(grid: Grid, tri: np.ndarray, area: np.ndarray, mat: np.ndarray,
@@ -58,6 +65,11 @@ def piece_stiffness(grid: Grid, tri: np.ndarray, area: np.ndarray, mat: np.ndarr
     if out is None:
         out = np.empty((len(kind), 6, 6))
     np.take(kref.reshape(-1, 6, 6), kind, axis=0, out=out)
+    if grid.moved:
+        odd = np.flatnonzero(grid.is_moved_triangle(tri))
+        if len(odd):
+            Bo = piece_strain(grid, np.asarray(tri)[odd])
+            out[odd] = np.einsum("nji,njk,nkl->nil", Bo, D[np.asarray(mat)[odd]], Bo)
     out *= (thickness * np.asarray(area))[:, None, None]
     return out
 

@@ -18,7 +18,7 @@ import numpy as np
 from ..geometry.covers import Covers
 from ..geometry.grid import Grid
 from ..geometry.pieces import Pieces
-from .elasticity import reference_strain
+from .elasticity import piece_strain
 
 #: a cover whose pieces add up to less than this fraction of a triangle is weak
 WEAK_COVER = 1e-3
@@ -109,6 +109,6 @@ def ghost_pairs(grid: Grid, pieces: Pieces, covers: Covers, weak_cover: np.ndarr
 
 def ghost_matrices(grid: Grid, tri: np.ndarray, pairs: np.ndarray, D: np.ndarray) -> np.ndarray:
     """K (k, 12, 12) on the covers [P's three, Q's three] of each pair; D (k, 3, 3)."""
-    B = reference_strain(grid)
-    M = np.concatenate([B[tri[pairs[:, 0]] % 2], -B[tri[pairs[:, 1]] % 2]], axis=2)
+    M = np.concatenate([piece_strain(grid, tri[pairs[:, 0]]),
+                        -piece_strain(grid, tri[pairs[:, 1]])], axis=2)
     return GAMMA * grid.triangle_area * np.einsum("mai,mab,mbj->mij", M, D, M)

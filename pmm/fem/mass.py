@@ -18,7 +18,7 @@ import numpy as np
 
 from ..geometry.grid import Grid, barycentric
 from ..geometry.pieces import Pieces
-from .elasticity import reference_strain
+from .elasticity import piece_strain
 
 
 def central_second_moments(pieces: Pieces) -> np.ndarray:
@@ -39,8 +39,8 @@ def shape_products(grid: Grid, pieces: Pieces, of: np.ndarray, J: np.ndarray) ->
     """integral phi_i phi_j (m, 3, 3) over the pieces ``of`` (J: their second moments)."""
     tri = pieces.tri[of]
     phi_c = barycentric(grid.triangle_xy(tri), pieces.centroid[of])         # (m, 3)
-    B = reference_strain(grid)                                               # (2, 3, 6)
-    grad = np.stack([B[:, 0, 0::2], B[:, 1, 1::2]], axis=-1)[tri % 2]        # (m, 3, 2)
+    B = piece_strain(grid, tri)                                              # (m, 3, 6)
+    grad = np.stack([B[:, 0, 0::2], B[:, 1, 1::2]], axis=-1)                 # (m, 3, 2)
     return (pieces.area[of][:, None, None] * phi_c[:, :, None] * phi_c[:, None, :]
             + np.einsum("mia,mab,mjb->mij", grad, J, grad))
 

@@ -20,12 +20,12 @@ from __future__ import annotations
 import numpy as np
 
 from ..geometry.grid import Grid
-from .elasticity import reference_strain
+from .elasticity import piece_strain
 
 
 def gradients(grid: Grid, tri: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(d phi_k / dx, d phi_k / dy), each (m, 3), of the pieces' triangles."""
-    B = reference_strain(grid)[np.asarray(tri) % 2]           # (m, 3, 6)
+    B = piece_strain(grid, tri)           # (m, 3, 6)
     return B[:, 0, 0::2], B[:, 1, 1::2]
 
 
@@ -80,7 +80,7 @@ def corotated_stress(grid: Grid, tri: np.ndarray, nodes: np.ndarray, piece_u: np
                      D: np.ndarray) -> np.ndarray:
     """Stress (m, 3) (xx, yy, xy) in the global frame; D (m, 3, 3) per piece."""
     theta, up = corotated(grid, tri, node_positions(grid, nodes), piece_u)
-    B = reference_strain(grid)[np.asarray(tri) % 2]
+    B = piece_strain(grid, tri)
     sl = np.einsum("mij,mjk,mk->mi", D, B, up)
     c, s = np.cos(theta), np.sin(theta)
     sxx, syy, sxy = sl[:, 0], sl[:, 1], sl[:, 2]

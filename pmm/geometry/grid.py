@@ -4,11 +4,18 @@ Rows of nodes lie at y = oy + j * h * sqrt(3)/2; odd rows are shifted by h/2. In
 are absolute (node (0, 0) is the grid origin), so a grid built for a larger box has the same
 nodes where the two overlap. Each strip between rows j and j+1 holds an "up" and a "down"
 triangle per column i, both listed counter-clockwise.
+
+``moved`` relocates a few nodes (pmm.geometry.tipnodes: the node nearest each crack tip sits on
+the tip, so the jump reaches it as in body-fitted P1). The topology, the ids and the numbering
+stay the grid's; only the triangles around a moved node change shape, and ``moved_triangles``
+names them so that what assumes the regular shape (whole pieces, the up/down strain matrices)
+treats them on their own.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -25,6 +32,7 @@ class Grid:
     j0: int
     nx: int  # nodes per row
     ny: int  # rows
+    moved: tuple = ()  # ((node id, x, y), ...) ascending by node: nodes off their grid place
 
     @property
     def dy(self) -> float:
@@ -38,14 +46,65 @@ class Grid:
     def n_triangles(self) -> int:
         return 2 * (self.nx - 1) * (self.ny - 1)
 
-    def node_xy(self, nodes: np.ndarray) -> np.ndarray:
-        """Coordinates (n, 2) of node ids."""
+    def regular_xy(self, nodes: np.ndarray) -> np.ndarray:
+        """Coordinates (n, 2) of node ids at their places in the regular grid."""
         nodes = np.asarray(nodes)
         jj = nodes // self.nx + self.j0
         ii = nodes % self.nx + self.i0
         x = self.origin[0] + (ii + 0.5 * (jj % 2)) * self.h
         y = self.origin[1] + jj * self.dy
         return np.stack([x, y], axis=-1)
+
+    def node_xy(self, nodes: np.ndarray) -> np.ndarray:
+        """Coordinates (n, 2) of node ids (moved nodes where they were moved to)."""
+        xy = self.regular_xy(nodes)
+        if self.moved:
+            ids = self.moved_nodes
+            nodes = np.asarray(nodes)
+            k = np.minimum(np.searchsorted(ids, nodes), len(ids) - 1)
+            hit = ids[k] == nodes
+            if hit.any():
+                xy[hit] = self.moved_xy[k[hit]]
+        return xy
+
+    @cached_property
+    def moved_nodes(self) -> np.ndarray:
+        """Ids (ascending) of the moved nodes."""
+        return np.array([m[0] for m in self.moved], dtype=np.int64)
+
+    @cached_property
+    def moved_xy(self) -> np.ndarray:
+        """Where the moved nodes are (k, 2)."""
+        return np.array([m[1:] for m in self.moved], dtype=float).reshape(-1, 2)
+
+    @cached_property
+    def moved_triangles(self) -> np.ndarray:
+        """Ids (ascending) of the triangles that have a moved node: their shape is not the
+        regular one."""
+        return self.star_triangles(self.moved_nodes)
+
+    def star_triangles(self, nodes: np.ndarray) -> np.ndarray:
+        """Ids (ascending) of the triangles of the window that have one of ``nodes``."""
+        nodes = np.asarray(nodes, dtype=np.int64)
+        if len(nodes) == 0:
+            return np.zeros(0, np.int64)
+        jr, ir = nodes // self.nx, nodes % self.nx
+        di, dj = np.meshgrid(np.arange(-2, 2), np.arange(-1, 1))
+        ii = (ir[:, None] + di.ravel()).ravel()
+        jj = (jr[:, None] + dj.ravel()).ravel()
+        ok = (ii >= 0) & (ii < self.nx - 1) & (jj >= 0) & (jj < self.ny - 1)
+        cells = np.unique(jj[ok] * (self.nx - 1) + ii[ok])
+        tris = np.stack([2 * cells, 2 * cells + 1], axis=1).ravel()
+        return tris[np.isin(self.triangle_nodes(tris), nodes).any(axis=1)]
+
+    def is_moved_triangle(self, tris: np.ndarray) -> np.ndarray:
+        """(n,) bool: the triangles ``tris`` have a moved node."""
+        tris = np.asarray(tris)
+        moved = self.moved_triangles
+        if len(moved) == 0:
+            return np.zeros(tris.shape, dtype=bool)
+        k = np.minimum(np.searchsorted(moved, tris), len(moved) - 1)
+        return moved[k] == tris
 
     def triangle_nodes(self, tris: np.ndarray) -> np.ndarray:
         """Node ids (n, 3), counter-clockwise, of triangle ids."""
@@ -91,9 +150,19 @@ class Grid:
                 jr = j - self.j0
                 ok = (ir >= 0) & (ir < self.nx - 1) & (jr >= 0) & (jr < self.ny - 1)
                 tri = np.where(ok, 2 * (jr * (self.nx - 1) + ir) + down, 0)
-                lam = barycentric(self.triangle_xy(tri), xy)
+                lam = barycentric(self.regular_xy(self.triangle_nodes(tri)), xy)
                 inside = ok & (lam.min(axis=1) >= -1e-12) & (best < 0)
                 best[inside] = tri[inside]
+        if self.moved:
+            # a moved node's star covers the same hexagon: find the point among its triangles
+            redo = np.flatnonzero(self.is_moved_triangle(best) & (best >= 0))
+            if len(redo):
+                tris = self.moved_triangles
+                lam = barycentric(np.repeat(self.triangle_xy(tris)[None], len(redo), 0)
+                                  .reshape(-1, 3, 2), np.repeat(xy[redo], len(tris), 0))
+                inside = (lam.min(axis=1) >= -1e-12).reshape(len(redo), len(tris))
+                best[redo] = np.where(inside.any(axis=1), tris[np.argmax(inside, axis=1)],
+                                      best[redo])
         return best
 
 

@@ -3,8 +3,9 @@
 Triangles far from every boundary and crack are classified in bulk (a point-in-polygon test of
 their centroids) and stay whole; shapely cuts only the triangles that a body boundary or a crack
 touches. A crack is cut out as a strip of half-width ``crack_gap`` (a tiny fraction of h), so a
-triangle the crack crosses falls into two polygons while a triangle that holds a tip stays one
-piece with a notch: exactly the manifold method's rule that the jump stops at the tip triangle.
+triangle the crack crosses falls into two polygons. A tip sits on a node (the nearest one is
+moved onto it, pmm.geometry.tipnodes), so the crack ends at a vertex: the jump reaches the tip.
+The triangles round a moved node have their own shape and are always cut.
 """
 
 from __future__ import annotations
@@ -15,6 +16,7 @@ import numpy as np
 import shapely
 
 from .grid import Grid
+from .tipnodes import changed_triangles, with_tip_nodes
 
 #: half-width of the strip cut out along a crack, relative to h
 CRACK_GAP = 1e-8
@@ -282,6 +284,9 @@ def build_pieces(grid: Grid, bodies: list[shapely.Polygon], cracks: list[np.ndar
     s1 = max(s0, s1)
     touched = np.union1d(touched_triangles(grid, _body_lines(bodies), strips=(s0, s1)),
                          crack_touched_triangles(grid, cracks, strips=(s0, s1)))
+    # the triangles around a moved node (a crack tip's) have their own shape: cut them
+    moved = grid.moved_triangles
+    touched = np.union1d(touched, moved[_in_strips(grid, moved, (s0, s1))])
     first = 2 * s0 * (grid.nx - 1)          # the strips' triangles are first .. first + n - 1
     is_touched = np.zeros(2 * (s1 - s0) * (grid.nx - 1), dtype=bool)
     is_touched[touched - first] = True
@@ -474,21 +479,40 @@ def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: lis
     strips=)``), and only their triangles are cut again. ``in_place``: ``pieces`` are not used
     again, so the per-piece arrays take the new table (Splice.apply), no fresh memory.
     """
+    old_grid, grid = pieces.grid, with_tip_nodes(grid, bodies, cracks)
     affected = crack_touched_triangles(grid, list(new_segments), strips)
-    cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected, bodies, cracks)
-    order = np.argsort(cut_tri, kind="stable")
-    cut_geoms, cut_tri, cut_body = cut_geoms[order], cut_tri[order], cut_body[order]
+    # the stars of the tip nodes that moved change shape (pmm.geometry.tipnodes)
+    reshaped = changed_triangles(old_grid, grid)
+    if strips is not None:
+        reshaped = reshaped[_in_strips(grid, reshaped, strips)]
+    affected = np.union1d(affected, reshaped)
+    # what a build from scratch cuts is cut, the rest of them are whole triangles
+    cut = _touched_among(grid, affected, bodies, cracks)
+    cut_geoms, cut_tri, cut_body = cut_triangles(grid, affected[cut], bodies, cracks)
+    w_tri, w_body, w_nodes, w_cen = _whole_triangles(grid, affected[~cut], bodies)
+    nw = len(w_tri)
+    order = np.argsort(np.concatenate([w_tri, cut_tri]), kind="stable")
+    new_tri = np.concatenate([w_tri, cut_tri])[order]
+    new_body = np.concatenate([w_body, cut_body]).astype(np.int64)[order]
+    new_cut = (order >= nw)
+    cut_order = order[new_cut] - nw                         # the cut rows, in the new order
+    cut_geoms, cut_tri, cut_body = cut_geoms[cut_order], cut_tri[cut_order], cut_body[cut_order]
     lo = np.searchsorted(pieces.tri, affected, side="left")
     hi = np.searchsorted(pieces.tri, affected, side="right")
-    count = (np.searchsorted(cut_tri, affected, side="right")
-             - np.searchsorted(cut_tri, affected, side="left"))
+    count = (np.searchsorted(new_tri, affected, side="right")
+             - np.searchsorted(new_tri, affected, side="left"))
     start = lo + np.concatenate([[0], np.cumsum(count - (hi - lo))[:-1]])
     splice = Splice(affected, lo, hi, count, start, len(pieces),
                     len(pieces) + int(count.sum() - (hi - lo).sum()))
     nc = len(cut_tri)
     cen = shapely.centroid(cut_geoms)
     cen = np.stack([shapely.get_x(cen), shapely.get_y(cen)], -1).reshape(-1, 2)
-    new_ids = splice.added()
+    new_cen = np.empty((len(new_tri), 2))
+    new_cen[new_cut] = cen
+    new_cen[~new_cut] = w_cen[order[~new_cut]]
+    new_area = np.full(len(new_tri), grid.triangle_area)
+    new_area[new_cut] = shapely.area(cut_geoms)
+    new_ids = splice.added()[new_cut]
 
     # rings: the carried-over cut pieces' rings (renumbered) merged with the new ones
     rp = pieces.ring_piece
@@ -505,20 +529,53 @@ def recut(grid: Grid, pieces: Pieces, bodies: list[shapely.Polygon], cracks: lis
           pieces.ring_outer[kept]),
          (new_xy, new_start, new_ids[new_ring_of], new_outer)])
 
-    geoms_new = np.empty(nc, dtype=object)
-    geoms_new[:] = list(cut_geoms)
+    geoms_new = np.empty(len(new_tri), dtype=object)
+    geoms_new[np.flatnonzero(new_cut)] = list(cut_geoms)
     apply = lambda old, rows: splice.apply(old, rows, in_place)  # noqa: E731
     new = Pieces(
-        tri=apply(pieces.tri, cut_tri),
-        body=apply(pieces.body, cut_body.astype(np.int64)),
-        area=apply(pieces.area, shapely.area(cut_geoms)),
-        centroid=apply(pieces.centroid, cen),
-        cut=apply(pieces.cut, np.ones(nc, dtype=bool)),
+        tri=apply(pieces.tri, new_tri),
+        body=apply(pieces.body, new_body),
+        area=apply(pieces.area, new_area),
+        centroid=apply(pieces.centroid, new_cen),
+        cut=apply(pieces.cut, new_cut),
         ring_xy=ring_xy, ring_start=ring_start, ring_piece=ring_piece, ring_outer=ring_outer,
         geoms=apply(pieces.geoms, geoms_new),
-        nodes=apply(pieces.nodes, grid.triangle_nodes(cut_tri).reshape(-1, 3)),
+        nodes=apply(pieces.nodes, grid.triangle_nodes(new_tri).reshape(-1, 3)),
         grid=grid)
     return new, affected, splice
+
+
+def _touched_among(grid: Grid, tris: np.ndarray, bodies: list[shapely.Polygon],
+                   cracks: list[np.ndarray]) -> np.ndarray:
+    """(n,) bool: which of the triangles ``tris`` a build from scratch cuts (a body's boundary
+    or a crack touches it, or it has a moved node)."""
+    hit = grid.is_moved_triangle(tris)
+    if len(tris) == 0:
+        return hit
+    polys = shapely.polygons(grid.triangle_xy(tris))
+    for lines, tol in ((_body_lines(bodies), TOUCH_TOL), (list(cracks), CRACK_TOUCH)):
+        if lines:
+            geom = shapely.multilinestrings([shapely.linestrings(p) for p in lines])
+            hit |= shapely.dwithin(geom, polys, tol * grid.h)
+    return hit
+
+
+def _whole_triangles(grid: Grid, tris: np.ndarray, bodies: list[shapely.Polygon]):
+    """(tri, body, nodes, centroid) of the untouched triangles ``tris`` whose centroid lies in
+    a body, body by body (as ``build_pieces`` finds them)."""
+    out_tri, out_body, out_nodes, out_cen = [], [], [], []
+    nodes = grid.triangle_nodes(tris).reshape(-1, 3)
+    c = grid.node_xy(nodes).mean(axis=1).reshape(-1, 2)
+    for k, b in enumerate(bodies):
+        inside = shapely.contains_xy(b, c[:, 0], c[:, 1])
+        out_tri.append(tris[inside])
+        out_body.append(np.full(int(inside.sum()), k))
+        out_nodes.append(nodes[inside])
+        out_cen.append(c[inside])
+    return (np.concatenate(out_tri + [np.zeros(0, np.int64)]).astype(np.int64),
+            np.concatenate(out_body + [np.zeros(0, np.int64)]).astype(np.int64),
+            np.concatenate(out_nodes + [np.zeros((0, 3), np.int64)]).astype(np.int64),
+            np.concatenate(out_cen + [np.zeros((0, 2))]))
 
 
 def _triangles_in_box(grid: Grid, box: tuple[float, float, float, float],

@@ -194,6 +194,7 @@ def recut_window(grid: Grid, split: Split, bodies: list[shapely.Polygon],
     window_pieces, window_local = split.window_table()
     pieces, affected, splice = recut(grid, window_pieces, bodies, cracks, new_segments,
                                      strips=(win.s0, win.s1))
+    grid = pieces.grid                      # the tips' nodes placed anew
     del window_pieces
     covers, change = update_covers(grid, pieces, window_local, splice, affected)
     # a triangle's pieces are owned where its strip (its lowest node's row) is

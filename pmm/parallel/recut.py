@@ -182,6 +182,7 @@ def _recut_run(problem, old, segments: list[np.ndarray], in_place: bool = False)
     q0_old = int(np.searchsorted(split.window_pieces.tri, _strip_start(grid, win.c0)))
     wp, affected, splice = recut(grid, split.window_pieces, problem.bodies, cracks, segments,
                                  strips=(win.s0, win.s1), in_place=in_place)
+    grid = wp.grid                          # the tips' nodes placed anew
     wcov, change = update_covers(grid, wp, split.window_covers, splice, affected, in_place)
 
     # what each rank gives the others, in one collective: the owned nodes whose covers were

@@ -352,14 +352,11 @@ BENCHMARKS: list[Benchmark] = [
               measure=griffith_opening, reuse=True, a=1.0,
               fem=_fem("griffith_opening"), fem_full=(0.2, 0.1, 0.05, 0.025),
               fem_quick=(0.2, 0.1, 0.05),
-              note="first order in h, its constant set by where each tip falls in its "
-                   "triangle: constant covers carry no jump in the tip's triangle, and that "
-                   "triangle's covers span both faces of the one or two cut triangles behind "
-                   "it, so the crack opens as one about 0.8 h shorter at each end (-0.8 h/a; "
-                   "-0.44 h/a when the tip lies next to a grid node, as at h = 0.1 here, hence "
-                   "the flat last step). With the tips at one place in their triangles at every "
-                   "h: -33.1, -16.4, -8.0, -4.0 %. P1 elements with the tip at a node: "
-                   "-0.36 h/a (below)"),
+              note="first order in h: the grid node nearest each tip is moved onto it "
+                   "(pmm.geometry.tipnodes), so the jump reaches the tip and the error is that "
+                   "of P1 elements with the tip at a node, -0.36 h/a (below): -0.35 h/a, "
+                   "whichever place the tip has in its triangle (with the tips at one place at "
+                   "every h: -14.6, -6.9, -3.3 % at h = 0.4, 0.2, 0.1)"),
     Benchmark("Griffith crack, sampled stress", f"sigma_theta_max at r0 = {GRIFFITH_R0:g} a, mean "
               "of the two tips (Pa)", _griffith_stress_reference(),
               "BENCHMARKS 20: the exact stress ahead of the tip, p [x / sqrt(x^2 - a^2) - 1], "
@@ -378,12 +375,11 @@ BENCHMARKS: list[Benchmark] = [
               "pmm.verify.fem_p1.edge_crack_K) is 0.25 % below it",
               full=(0.04, 0.02, 0.01, 0.005, 0.0035), quick=(0.04, 0.02, 0.01),
               measure=edge_crack_K, a=B.EDGE["ratio"] * B.EDGE["W"],
-              note="first order in h, its constant set by where the tip falls in its triangle "
-                   "(the Griffith opening's cause, 4.3 times as strong here: dK/K = 4.3 da/W "
-                   "at a/W = 0.5): at h = 0.005 ten places of the tip give -1.4 to -3.2 %, "
-                   "and with the tip at one place at every h -6.15, -3.01, -1.41, -0.93 % "
-                   "(h = 0.02 to 0.0035); the ring of the interaction integral (2.5 to 32 h) "
-                   "moves it by 0.5 % at most"),
+              note="first order in h; a node on the tip (pmm.geometry.tipnodes) makes it "
+                   "smooth in where the tip falls in its triangle: at h = 0.02 seven depths "
+                   "across one triangle (a = 0.500 to 0.518) give -3.1 to -3.8 %, rising with "
+                   "a as the exact value does, and at a grid node, an edge's middle or a "
+                   "triangle's centre -3.5, -3.1, -3.3 %"),
     Benchmark("inclined crack, kink", "MTS kink angle at beta = 45 deg (deg)",
               _inclined_reference(),
               "BENCHMARKS 8: Erdogan & Sih MTS with the exact K_I, K_II (K_II/K_I = 1: -53.13 deg)",
@@ -419,8 +415,8 @@ BENCHMARKS: list[Benchmark] = [
               full=(0.2, 0.1, 0.05, 0.025), quick=(0.2, 0.1, 0.05),
               measure=friction_slip, a=1.0,
               note="the base segment held at the remote field's displacement; the traction-free "
-                   "crack under tau - mu sigma alone (no contact) has the same error within "
-                   "0.4 % at h = a/10 and a/20: the jump ends at the tip's triangle"),
+                   "crack under tau - mu sigma alone (no contact) has the same slip within 1 % "
+                   "at h = a/10; a node on each tip, so the jump reaches it"),
     Benchmark("closed crack with friction, K_II", "K_II, mean of the two tips (Pa m^0.5)",
               B.friction_driving_shear() * np.sqrt(np.pi * F["a"]),
               "BENCHMARKS 12: K_II = (tau - c - mu sigma_n) sqrt(pi a)",
