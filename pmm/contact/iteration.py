@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -12,7 +12,7 @@ from ..problem import Problem
 from ..static_assembly import assemble_static
 from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
                               solve_static)
-from .law import (SLIP, STATE_NAMES, STICK, JointLaw, against_motion, contact_terms,
+from .law import (OPEN, SLIP, STATE_NAMES, STICK, JointLaw, against_motion, contact_terms,
                   friction_resists, holding_stiffness, joint_law, law_excess, update_states)
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
@@ -42,8 +42,20 @@ class ContactResult:
         return {name: int(np.sum(self.state == k)) for k, name in enumerate(STATE_NAMES)}
 
 
+#: contact points standing for less face than this (relative to h) are left out
+SLIVER = 1e-6
+
+
 def contact_points(problem: Problem, disc: Discretization) -> ContactPoints:
-    return concat([crack_contact_points(problem, disc), body_contact_points(problem, disc)])
+    """The static contact points, without those of face slivers (shorter than SLIVER h, some
+    1e-8 h where a crack's strip passes a grid node): they carry nothing, but their gaps, set
+    by the covers of the slivers of piece round them, swing by 1e-4 m between states, and
+    their states flip the iteration round in cycles."""
+    points = concat([crack_contact_points(problem, disc), body_contact_points(problem, disc)])
+    keep = points.weight >= SLIVER * problem.h
+    if keep.all():
+        return points
+    return ContactPoints(*(getattr(points, f.name)[keep] for f in fields(ContactPoints)))
 
 
 def face_pressure(problem: Problem, points: ContactPoints) -> np.ndarray:
@@ -94,7 +106,7 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
     try:
         result = _iterate(problem, disc, comm, point_law, max_iterations, log, assembly, points,
                           start)
-        result.law, result.point_law = law, point_law
+        result.law = law
         return result
     finally:
         if own:
@@ -109,9 +121,11 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
         state, sign = np.array(start[0], dtype=np.int8), np.array(start[1], float)
     pressure = face_pressure(problem, points)
     history = []
-    solved: dict[bytes, int] = {}      # the contact states solved, and the iteration
+    solved: dict[bytes, int] = {}      # the contact states solved, and their place in tried
     tried: list[Tried] = []            # what each iteration's solve says about its states
     timings = {"assemble": 0.0, "solve": 0.0}
+    careful = False                    # after a cycle: only the worst point changes
+    weakened = np.zeros(len(points), dtype=bool)    # points whose bond broke in a cycle
     for it in range(1, max_iterations + 1):
         sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it)
         for key in timings:
@@ -132,6 +146,9 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
         else:
             new_state, new_sign = update_states(points, state, sign, g, law)
             changed = int(np.sum(new_state != state))
+        judged.proposal = (new_state, new_sign)
+        if changed and careful and not judged.driven:
+            new_state, new_sign = _worst_change(judged)
         counts = {name: int(np.sum(new_state == k)) for k, name in enumerate(STATE_NAMES)}
         history.append({"iteration": it, "changed": changed, **counts})
         if log is not None:
@@ -145,13 +162,38 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
                     f"{int(np.sum(state == STICK))} sticking) and nothing holds this motion "
                     "against the load and the friction: a dynamic analysis is needed",
                     sol.driven)
-            return ContactResult(sol, points, state, sign, g, it, history, timings, law)
-        solved[_key(state, sign)] = it
+            if careful:
+                lost = (f"; {int(weakened.sum())} point(s) that opened and closed in turn lost "
+                        f"their cohesion and tensile strength ({_where(problem, disc, points, weakened)})"
+                        if weakened.any() else "")
+                sol.warnings.append(
+                    f"contact: the open-close iteration cycled (iteration {careful}); changing "
+                    f"one point at a time from there it settled in iteration {it}{lost}")
+            result = ContactResult(sol, points, state, sign, g, it, history, timings, law)
+            result.point_law = law
+            return result
+        solved[_key(state, sign)] = len(tried)
         tried.append(judged)
         back = solved.get(_key(new_state, new_sign))
+        if back is not None and not judged.driven:
+            cycle = tried[back:]
+            best = min(cycle, key=lambda t: t.excess)
+            parted = _parted(cycle, new_state) & (law.cohesion + law.tensile > 0)
+            if best.excess > ADMISSIBLE_TOL and not careful:
+                # a cycle: from here on only the point that breaks the law most changes (an
+                # active-set step), from the cycle's state that breaks it least
+                careful = it
+                new_state, new_sign = _worst_change(best)
+                solved, tried, back = {}, [], None
+            elif best.excess > ADMISSIBLE_TOL and parted.any():
+                # points that open and close in turn: their bond has broken (as in the dynamic
+                # stage, a pair that opens loses cohesion and tensile strength): friction only
+                law = _bond_broken(law, parted)
+                weakened |= parted
+                solved, tried, back = {}, [], None
         if back is not None:
             return _settle_cycle(problem, disc, comm, law, assembly, points, pressure,
-                                 tried[back - 1:], back, it, history, timings, log)
+                                 tried[back:], tried[back].iteration, it, history, timings, log)
         state, sign = new_state, new_sign
     slipping = int(np.sum(state == SLIP))
     cause = (f"; {slipping} point(s) slip: the friction may not hold the bodies (no static "
@@ -176,6 +218,35 @@ class Tried:
     resisted: bool          # ... against the full friction of the points it slides
     excess: float           # the largest break of the joint law / the traction scale
     motion_jump: np.ndarray | None = None   # (m, 2) the jumps of the driven motion
+    point_excess: np.ndarray | None = None  # (m,) each point's break of the law (Pa)
+    proposal: tuple | None = None           # the (state, sign) its solve's gaps ask for
+
+
+def _worst_change(t: Tried) -> tuple[np.ndarray, np.ndarray]:
+    """Iteration ``t``'s states with only the point that breaks the joint law most changed as
+    its solve asks (ties: all of them). Where flipping every point at once cycles (faces at a
+    near-zero gap, slipping and sticking in turn), one flip at a time finds the settled state
+    if the cycle hides one."""
+    new_state, new_sign = t.proposal
+    change = (new_state != t.state) | (np.sign(new_sign) != np.sign(t.sign))
+    e = np.where(change, t.point_excess, -1.0)
+    keep = change & (e >= e.max(initial=0.0))
+    if not keep.any():
+        return new_state, new_sign
+    return np.where(keep, new_state, t.state).astype(np.int8), np.where(keep, new_sign, t.sign)
+
+
+def _parted(cycle: list[Tried], next_state: np.ndarray) -> np.ndarray:
+    """(m,) the points open in some state of a cycle and closed in another."""
+    states = np.stack([t.state for t in cycle] + [next_state])
+    return np.any(states == OPEN, axis=0) & np.any(states != OPEN, axis=0)
+
+
+def _bond_broken(law: JointLaw, mask: np.ndarray) -> JointLaw:
+    """The per-point law with no cohesion nor tensile strength at the points ``mask``."""
+    cohesion = np.where(mask, 0.0, law.cohesion)
+    tensile = np.where(mask, 0.0, law.tensile)
+    return replace(law, cohesion=cohesion, tensile=tensile)
 
 
 def _key(state: np.ndarray, sign: np.ndarray) -> bytes:
@@ -216,7 +287,8 @@ def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
                      np.inf, gv)
     excess, scale = law_excess(points, state, sign, g, law)
     with np.errstate(over="ignore"):    # every point open, no strength: scale is the tiny floor
-        return Tried(it, state, sign, [], False, float(excess.max(initial=0.0)) / scale)
+        return Tried(it, state, sign, [], False, float(excess.max(initial=0.0)) / scale,
+                     point_excess=excess)
 
 
 def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: list[Tried],
