@@ -163,9 +163,9 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
                     "against the load and the friction: a dynamic analysis is needed",
                     sol.driven)
             if careful:
+                where = _where(problem, disc, points, weakened) if weakened.any() else ""
                 lost = (f"; {int(weakened.sum())} point(s) that opened and closed in turn lost "
-                        f"their cohesion and tensile strength ({_where(problem, disc, points, weakened)})"
-                        if weakened.any() else "")
+                        f"their cohesion and tensile strength ({where})" if where else "")
                 sol.warnings.append(
                     f"contact: the open-close iteration cycled (iteration {careful}); changing "
                     f"one point at a time from there it settled in iteration {it}{lost}")
@@ -179,7 +179,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
             cycle = tried[back:]
             best = min(cycle, key=lambda t: t.excess)
             parted = _parted(cycle, new_state) & (law.cohesion + law.tensile > 0)
-            if best.excess > ADMISSIBLE_TOL and not careful:
+            if best.excess > ADMISSIBLE_TOL and not careful and best.point_excess is not None:
                 # a cycle: from here on only the point that breaks the law most changes (an
                 # active-set step), from the cycle's state that breaks it least
                 careful = it
