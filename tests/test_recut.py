@@ -83,10 +83,11 @@ def test_two_events_in_a_row_and_a_kinked_path():
 
 def test_event_next_to_a_loaded_boundary_and_through_cut_pieces():
     # the new segment ends just below the loaded top edge: it re-cuts pieces that the boundary
-    # cuts too, so their loaded edges and crack faces are found again
+    # cuts too, so their loaded edges and crack faces are found again (0.02 below it: with the
+    # node moved onto the tip, a tip 0.1 below leaves the faces in the node's lower triangles)
     p = plate(0.3, np.array([[-0.5, 0.1], [0.5, 0.2]]))
     d = discretize(p)
-    for to in (np.array([1.1, 4.0]), np.array([1.2, 7.9])):
+    for to in (np.array([1.1, 4.0]), np.array([1.2, 7.98])):
         p, seg = grow(p, to)
         d, _ = rediscretize(p, d, [seg])
     fresh = discretize(p)
