@@ -222,10 +222,11 @@ def test_inclined_crack_under_overburden_slips_with_K_II_growing_with_depth(tmp_
 
 # -- BENCHMARKS 20 at other r0 --------------------------------------------------------------------
 
-def griffith(a: float, p: float, h: float, r0: float, method: str, origin=(0.0131, 0.0173)) -> str:
+def griffith(a: float, p: float, h: float, r0: float, method: str, origin=(0.0131, 0.0173),
+             half_width: float = 10.0) -> str:
     """The half of a pressurised Griffith crack (rollers on its bisector x = 0) in a plate
-    20 a square: the tip at (a, 0)."""
-    w = 10 * a
+    2 half_width a square (20 a by default): the tip at (a, 0)."""
+    w = half_width * a
     return f"""[scene]
 name = "g"
 gravity = 0
@@ -258,18 +259,23 @@ def test_sampled_stress_ahead_of_a_griffith_crack_at_other_r0(tmp_path, r0_over_
     """sigma_theta_max = p [x / sqrt(x^2 - a^2) - 1], x = a + r0, not the K field's
     K / sqrt(2 pi r0): h = a/8, measured -0.04 % at r0 = 0.05 a (below h), +1.3 % at 0.6 a
     (+1.1 % at 0.3 a; the K field would be +39 %, +223 %); the interaction integral's
-    sigma_theta_max is the K field's (K_I -0.45 %); kinks within 0.5 degree."""
+    sigma_theta_max is the K field's (K_I -0.45 %); kinks within 0.5 degree. Those were
+    measured in a 20 a plate before the tip nodes; with a node on the tip the 20 a plate's own
+    finite size shows (K_I +0.9 %, sigma_theta_max +1.8 / +4.2 / +5.8 % at r0 = 0.05 / 0.3 /
+    0.6 a, not shrinking with h), so the plate is 40 a: K_I -0.03 %, sigma_theta_max within
+    0.5 % at 0.05 a and +1.5 % at 0.3 a and 0.6 a (80 a: K_I -0.27 %, +0.8 % and +0.4 %)."""
     a, p = 0.5, 1.0e5
     r0 = r0_over_a * a
     x = a + r0
     full = p * (x / np.sqrt(x * x - a * a) - 1)
-    s = run(tmp_path, griffith(a, p, a / 8, r0, "sampled_stress"), "sampled")
+    s = run(tmp_path, griffith(a, p, a / 8, r0, "sampled_stress", half_width=20.0), "sampled")
     tip, = s["tips"]
     assert tip["sigma_theta_max"] == pytest.approx(full, rel=tol)
     assert abs(tip["kink_deg"]) < 0.6
     K = tip["K_I"]
     assert K == pytest.approx(p * np.sqrt(np.pi * a), rel=0.01)
-    s = run(tmp_path, griffith(a, p, a / 8, r0, "interaction_integral"), "integral")
+    s = run(tmp_path, griffith(a, p, a / 8, r0, "interaction_integral", half_width=20.0),
+            "integral")
     assert s["tips"][0]["sigma_theta_max"] == pytest.approx(K / np.sqrt(2 * np.pi * r0),
                                                             rel=1e-4)   # K_eq: K_II ~ 0
 
@@ -358,14 +364,15 @@ def brown_srawley(r: float) -> float:
 
 def test_edge_crack_K_at_a_fourth_of_the_tip_positions(tmp_path):
     """BENCHMARKS 7 at a/W = 0.4, h = a/10, one grid shift of the 16 of the slow sweep below
-    (measured there: K_I -17.2 % to -7.4 %, mean -11.9 %)."""
+    (measured there before the tip nodes: K_I -17.2 % to -7.4 %, mean -11.9 %; with a node on
+    the tip these four read -4.7 % to -3.9 %)."""
     W, a, s_ = 1.0, 0.4, 1.0e5
     K = s_ * np.sqrt(np.pi * a) * brown_srawley(a / W)
     errors = []
     for k, origin in enumerate(origins(a / 10, 4)[::5]):
         s = run(tmp_path, edge_strip(W, a, s_, a / 10, origin), f"e{k}")
         errors.append(s["tips"][0]["K_I"] / K - 1)
-    assert all(-0.19 < e < -0.05 for e in errors), errors
+    assert all(-0.06 < e < -0.03 for e in errors), errors
 
 
 @slow
@@ -384,7 +391,7 @@ def test_K_error_distribution_over_tip_positions(tmp_path):
     K = s_ * np.sqrt(np.pi * a) * brown_srawley(a / W)
     e = [run(tmp_path, edge_strip(W, a, s_, a / 10, o), f"e{k}")["tips"][0]["K_I"] / K - 1
          for k, o in enumerate(origins(a / 10, 4))]
-    assert -0.19 < min(e) and max(e) < -0.05
+    assert -0.07 < min(e) and max(e) < -0.02            # -17.2 to -7.4 % before the tip nodes
     a, beta = 0.5, np.radians(30.0)
     K0 = s_ * np.sqrt(np.pi * a)
     KI, KII = K0 * np.cos(beta)**2, K0 * np.sin(beta) * np.cos(beta)

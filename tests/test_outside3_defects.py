@@ -23,8 +23,6 @@ from test_outside3 import incline
 pytest.importorskip("petsc4py")
 
 
-@pytest.mark.xfail(strict=True, reason="the open-close iteration cycles on a block held by "
-                   "cohesion at h = 0.05 (contact iteration)")
 @pytest.mark.parametrize("phi, cohesion", [(0.0, 5.0e3), (20.0, 3.0e3)])
 def test_a_block_held_by_cohesion_stands_at_a_fine_mesh(tmp_path, phi, cohesion):
     text = incline(phi, h=0.05, thick=0.3, cohesion=cohesion)
@@ -70,8 +68,6 @@ dynamic = "off"
 """
 
 
-@pytest.mark.xfail(strict=True, reason="the open-close iteration cycles at the mouth of a "
-                   "second water-filled tension crack (contact iteration)")
 def test_a_slope_with_two_water_filled_tension_cracks_gets_an_answer(tmp_path):
     """The 10 m, 80 degree slope of test_outside3_slope with a second tension crack (2 m
     deep, 4.5 m behind the crest) and water to the crest: every h tried (0.8, 0.6, 0.4) ends
