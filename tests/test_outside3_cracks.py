@@ -377,13 +377,14 @@ def test_edge_crack_K_at_a_fourth_of_the_tip_positions(tmp_path):
 
 @slow
 def test_K_error_distribution_over_tip_positions(tmp_path):
-    """16 grid shifts each (the tip all over its triangle); measured:
-    Griffith (a = 0.5, h = a/10, interaction integral): K_I -0.42 % to +0.61 %, mean +0.20 %;
+    """16 grid shifts each (the tip all over its triangle); measured (before the tip nodes):
+    Griffith (a = 0.5, h = a/10, interaction integral): K_I -0.42 % to +0.61 %, mean +0.20 %
+    (with them, in the 20 a plate: +0.5 to +1.2 %, its own finite size; now in a 40 a plate);
     edge crack a/W = 0.4, h = a/10: K_I -17.2 % to -7.4 %, mean -11.9 %;
     inclined 30 degrees, h = a/5, both tips (32): K_I -3.5 % to +1.0 % (mean -1.3 %),
     K_II -4.1 % to +0.7 % (mean -1.8 %), T -0.7 % to +2.3 %."""
     a, p = 0.5, 1.0e5
-    e = [run(tmp_path, griffith(a, p, a / 10, 0.1 * a, "interaction_integral", o),
+    e = [run(tmp_path, griffith(a, p, a / 10, 0.1 * a, "interaction_integral", o, 20.0),
              f"g{k}")["tips"][0]["K_I"] / (p * np.sqrt(np.pi * a)) - 1
          for k, o in enumerate(origins(a / 10, 4))]
     assert -0.009 < min(e) and max(e) < 0.009            # docs/scene.md: -0.9 to +0.9 %

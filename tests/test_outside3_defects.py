@@ -85,15 +85,14 @@ def test_a_slope_with_two_water_filled_tension_cracks_gets_an_answer(tmp_path):
 
 @pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE3_SLOW"),
                     reason="over 10 s: set PMM_OUTSIDE3_SLOW=1")
-@pytest.mark.xfail(strict=True, reason="a point next to the lower tip of a slipping crack "
-                   "under 80 kPa of compression opens at h = a/12, so the tip counts as open")
 def test_a_slipping_crack_under_overburden_stays_closed_at_a_finer_mesh(tmp_path):
     """test_outside3_cracks' slipping crack (a = 1, 45 degrees, phi = 20, c = 2 kPa) 6 m deep
     in a 12 m body at h = a/12: 3 of 106 face points open, the lower tip's nearest one among
     them, so it is reported open with K_I = 179 (1.1 % of |K_II| = 16310) and kinks by the
     open tip's local-symmetry step with T = -90 kPa, 12.9 degrees, instead of the closed
     tip's 70.5 (at h = a/8 both tips are closed and kink 70.5; so they are on the 8 m body at
-    a/12, 0 to 2 points open)."""
+    a/12, 0 to 2 points open). Found as a defect; with a node on each tip both tips are
+    closed at h = a/12 too."""
     from test_outside3_cracks import slipping
 
     (tmp_path / "slip.toml").write_text(slipping(1.0, 45.0, 6.0, 20.0, 2.0e3, 1 / 12, 12.0))

@@ -190,16 +190,17 @@ def test_dry_slope_stands_and_the_wet_one_fails_into_the_dynamic_stage(tmp_path)
 
 @slow
 def test_critical_water_level_at_h_and_h_over_2(tmp_path):
-    """The water rising from 11 m to 14 m in 12 steps of 0.25 m: growth starts at 12.5 m at
-    h = 0.8 and at 12.25 m at h = 0.4 (K is first order low in h: the coarser mesh needs more
-    water); in both the path runs down to the fixed base (the part cut off held there)."""
+    """The water rising from 11 m to 14 m in 12 steps of 0.25 m: growth starts at 12.25 m at
+    h = 0.8 and at h = 0.4 (before the tip nodes K was first order low in h and the coarser
+    mesh needed 12.5 m); in both the path runs down to the fixed base (the part cut off held
+    there)."""
     rain = "[water]\nlevel = 14.0\nstart_level = 11.0\nincrements = 12\n"
     levels = []
     for h in (0.8, 0.4):
         s = run(tmp_path, slope(80.0, rain, h=h, dynamic="off"), f"rain{h}")
         levels.append(s["static"]["critical_water_level"])
         assert s["static"]["separated"] and s["static"].get("held_parts") == 1
-    assert levels == [12.5, 12.25]
+    assert levels == [12.25, 12.25]
 
 
 def standing_fs(zw: float, c: float, phi: float) -> float:
