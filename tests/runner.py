@@ -15,6 +15,7 @@ import contextlib
 import ctypes
 import io
 import logging
+import json
 import os
 import signal
 import subprocess
@@ -166,3 +167,18 @@ def _captured_fds():
             files[fd].seek(0)
             got[fd] = files[fd].read().decode(errors="replace")
             files[fd].close()
+
+
+def toml_points(points) -> str:
+    """A TOML array of [x, y] pairs, every float exact (repr)."""
+    return "[" + ", ".join(f"[{float(x)!r}, {float(y)!r}]" for x, y in points) + "]"
+
+
+def run_scene(tmp_path: Path, text: str, name: str, status: int = 0, ranks: int = 1) -> dict:
+    """Run scene ``text`` (written to ``name``.toml) into out_``name`` quietly, on ``ranks``
+    ranks: the exit status must be ``status``, with no traceback; its summary.json."""
+    (tmp_path / f"{name}.toml").write_text(text)
+    done = run_cli([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path, ranks=ranks)
+    assert done.returncode == status, done.stderr[-2000:]
+    assert "Traceback" not in done.stderr + done.stdout
+    return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())

@@ -12,31 +12,15 @@ before (one line, exit 2, no traceback, on 1 and 2 ranks).
 
 from __future__ import annotations
 
-import json
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from runner import run_cli, run_pmm
+from runner import run_cli, run_scene as run, toml_points as xy
 
 pytest.importorskip("petsc4py")
 
 G = 9.81
-
-
-def xy(points) -> str:
-    return "[" + ", ".join(f"[{float(x)!r}, {float(y)!r}]" for x, y in points) + "]"
-
-
-def run(tmp_path: Path, text: str, name: str, status: int = 0, ranks: int = 1) -> dict:
-    """Run scene ``text`` into out_``name``: the exit status must be ``status``; summary.json."""
-    (tmp_path / f"{name}.toml").write_text(text)
-    args = [f"{name}.toml", "--out", f"out_{name}", "--quiet"]
-    done = run_pmm(args, tmp_path, ranks=ranks) if ranks > 1 else run_cli(args, tmp_path)
-    assert done.returncode == status, done.stderr[-2000:]
-    assert "Traceback" not in done.stderr + done.stdout
-    return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())
 
 
 # -- a block on an incline, just either side of its friction angle ----------------------------------

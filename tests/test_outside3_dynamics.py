@@ -11,32 +11,18 @@ The tests marked ``slow`` (each over 10 s) run only with PMM_OUTSIDE3_SLOW=1.
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from runner import run_cli
+from runner import run_scene as run, toml_points as xy
 
 pytest.importorskip("petsc4py")
 
 slow = pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE3_SLOW"),
                           reason="over 10 s: set PMM_OUTSIDE3_SLOW=1")
 G = 9.81
-
-
-def xy(points) -> str:
-    return "[" + ", ".join(f"[{float(x)!r}, {float(y)!r}]" for x, y in points) + "]"
-
-
-def run(tmp_path: Path, text: str, name: str) -> dict:
-    (tmp_path / f"{name}.toml").write_text(text)
-    done = run_cli([f"{name}.toml", "--out", f"out_{name}", "--quiet"], tmp_path)
-    assert done.returncode == 0, done.stderr[-2000:]
-    assert "Traceback" not in done.stderr
-    return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())
 
 
 def history(s: dict, probe: str) -> np.ndarray:

@@ -14,28 +14,17 @@ The tests marked ``slow`` (each over 10 s) run only with PMM_OUTSIDE3_SLOW=1.
 
 from __future__ import annotations
 
-import json
 import os
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from runner import run_cli, run_pmm
+from runner import run_scene as run
 
 pytest.importorskip("petsc4py")
 
 slow = pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE3_SLOW"),
                           reason="over 10 s: set PMM_OUTSIDE3_SLOW=1")
-
-
-def run(tmp_path: Path, text: str, name: str, status: int = 0, ranks: int = 1) -> dict:
-    (tmp_path / f"{name}.toml").write_text(text)
-    args = [f"{name}.toml", "--out", f"out_{name}", "--quiet"]
-    done = run_pmm(args, tmp_path, ranks=ranks) if ranks > 1 else run_cli(args, tmp_path)
-    assert done.returncode == status, done.stderr[-2000:]
-    assert "Traceback" not in done.stderr + done.stdout
-    return json.loads((tmp_path / f"out_{name}" / "summary.json").read_text())
 
 
 # -- Hoek & Bray's planar failure -----------------------------------------------------------------
