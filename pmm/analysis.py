@@ -180,6 +180,7 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         on_interrupt(None)
         return summary
     except (Exception, KeyboardInterrupt) as err:  # noqa: BLE001 - every failure must reach summary.json
+        err = _interruption(err)
         message = str(err) if isinstance(err, (SolverError, RunFailed, SceneError)) else \
             "interrupted" if isinstance(err, KeyboardInterrupt) else \
             f"{type(err).__name__}: {err} (set PMM_DEBUG=1 for a traceback)"
@@ -201,6 +202,19 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         if isinstance(err, SceneError):     # found while building the geometry: bad input
             raise
         raise RunFailed(message) from err
+
+
+def _interruption(err: BaseException) -> BaseException:
+    """The KeyboardInterrupt (a signal) behind ``err``, else ``err``: a signal that lands in
+    the middle of an assembly leaves PETSc's matrix half set, and the clean-up on the way out
+    (putting the bulk matrix's entries back) then fails with an error of its own, whose
+    context is the interruption."""
+    seen: BaseException | None = err
+    while seen is not None:
+        if isinstance(seen, KeyboardInterrupt):
+            return seen
+        seen = seen.__context__
+    return err
 
 
 def expected_unknowns(scene: Scene) -> int:
