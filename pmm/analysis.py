@@ -128,6 +128,29 @@ def _warn_unused_options(summary: Summary, command_line: frozenset[str] | set[st
         summary.warn(message)
 
 
+#: plane-strain Poisson's ratios from here on get the locking warning: the linear covers' error
+#: in bending grows as 1 / (1 - 2 nu) (a cantilever at h = D/12, pmm.verify.stability's case:
+#: tip deflection -1.1 % at nu = 0.3, -4.0 % at 0.48, -7.1 % at 0.49, -12 % at 0.495, -36 % at
+#: 0.499; at h = D/24: -0.3, -1.0, -1.9, -3.7, -15 %)
+LOCKING_POISSON = 0.49
+
+
+def _warn_locking(scene: Scene, summary: Summary) -> None:
+    """Name the plane-strain materials near incompressibility: linear covers lock there (too
+    stiff in bending), and nothing else in the run says so."""
+    if scene.plane != "strain":
+        return
+    for name, m in scene.materials.items():
+        if m.poisson >= LOCKING_POISSON:
+            message = (f"material '{name}': poisson = {m.poisson:g} in plane strain: the linear "
+                       "covers lock near incompressibility and come out too stiff in bending "
+                       "(a cantilever at 12 elements through its depth: tip deflection -7 % at "
+                       "nu = 0.49, -12 % at 0.495, -36 % at 0.499, against -1 % at 0.3); refine "
+                       "the mesh where the ground bends, or use a smaller nu")
+            logger.warning("warning: %s", message)
+            summary.warn(message)
+
+
 def _record_alone(summary: Summary, message: str) -> None:
     """summary.json says "failed", written by this rank whatever its number (the job aborts)."""
     summary.data.update(status="failed", error=message)
@@ -162,6 +185,7 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
                    "water = false): it loads nothing")
         logger.warning(message)
         summary.warn(message)
+    _warn_locking(scene, summary)
     try:
         options = apply_solver_options(scene.solver)
         logger.info("scene %s: %d bod%s, %d crack(s), h = %g m, %s, solver %s", scene.name,
