@@ -177,6 +177,8 @@ def run(scene: Scene, out_dir: Path, comm: MPI.Comm,
         from .checkpoint import continued_summary
         continued_summary(resume, summary, timings, comm.size)
         t_start -= timings["total"]
+    for probe in scene.probes:      # every probe is listed, with no records if the run fails first
+        summary.data["probes"].setdefault(probe.name, [])
     summary.write()
     # a signal records itself at once: the rank may not get through its tidying up (pmm.agree)
     on_interrupt(lambda: _record_alone(summary, f"interrupted (on rank {comm.rank} alone)"))
