@@ -540,6 +540,10 @@ class StaticStage:
             logger.info("static stage: growth starts at water level %g m (critical)",
                         self.critical_level)
             self.summary.update(static={"critical_water_level": self.critical_level})
+            message = first_level_critical(self.levels, self.critical_level)
+            if message is not None:
+                logger.warning("static stage: %s", message)
+                self.summary.warn(message)
         for ev in new:
             self.events.append(ev.record(self.step))
             logger.info("event %d: crack %d grows from (%.3f, %.3f) to (%.3f, %.3f) at %.1f deg%s",
@@ -554,6 +558,15 @@ class StaticStage:
         self.timings["total"] = time.perf_counter() - self.t_start
         self.summary.set_timings(self.timings)
         self.summary.write()
+
+
+def first_level_critical(levels: tuple, critical: float | None) -> str | None:
+    """The warning when growth starts at the first level of a rain: the level reported as
+    critical is then only an upper bound of it (the crack may grow at lower water too)."""
+    if len(levels) < 2 or critical is None or critical != levels[0]:
+        return None
+    return (f"growth started at the first water level ({critical:g} m, water.start_level): "
+            f"the critical water level is at or below it; a lower start_level finds it")
 
 
 def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
