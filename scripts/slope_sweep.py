@@ -176,6 +176,78 @@ def run(name: str, scratch: Path, duration: float | None, max_iterations: int | 
     return row(name, summary, wall, done.returncode)
 
 
+def exit_lip(run_dir: Path, angles=(-15, 0, 10, 20, 30, 37, 45),
+             insets_h=(0.0, 0.25, 0.5, 1.0)) -> list[str]:
+    """How the factor of safety of a finished run's cut-off mass depends on the path's exit:
+    the same rigid block (pmm.stability, the model's drained crack water at the run's level)
+    with the contact points at other insets from the segment ends, and with the path's last
+    segment replaced by a straight one from its start at other angles (degrees above the
+    horizontal, towards the face) to where it meets the boundary. Also the direction of the
+    resultant of weight and water."""
+    import dataclasses
+
+    import numpy as np
+    import shapely
+    import shapely.ops
+
+    from pmm.fem.tractions import crack_water
+    from pmm.problem import problem_from_scene
+    from pmm.scene import parse_scene
+    from pmm.stability import CONTACT_INSET_H, factor_of_safety, split_at_level
+
+    summary = json.loads((run_dir / "summary.json").read_text())
+    data = tomllib.loads((run_dir / "scene.toml").read_text())
+    scene = parse_scene(data, str(run_dir / "scene.toml"))
+    problem = problem_from_scene(scene)
+    level = summary["static"]["water_level"]
+    k = max(range(len(summary["cracks"])), key=lambda i: len(summary["cracks"][i]["points"]))
+    path = np.asarray(summary["cracks"][k]["points"], float)
+    law = scene.joints
+    c, tp = law.cohesion, np.tan(np.radians(law.friction_angle))
+    gamma = problem.materials[0].unit_weight
+    body = problem.bodies[0]
+    lines = [f"{run_dir.name}: water {level:g} m, reported factor "
+             f"{summary['static'].get('factor_of_safety')}"]
+
+    def fs(line: np.ndarray, inset: float):
+        prob = dataclasses.replace(problem, water_level=level, cracks=[
+            dataclasses.replace(problem.cracks[k], points=line)])
+        water_in = crack_water(prob, 0)
+        # the path a hair longer at both ends, so that it crosses the boundary it ends on
+        ends = [line[1] - line[0], line[-1] - line[-2]]
+        ends = [e / np.linalg.norm(e) * 1e-6 * problem.h for e in ends]
+        cut = np.vstack([line[0] - ends[0], line[1:-1], line[-1] + ends[1]])
+        parts = shapely.ops.split(body, shapely.LineString(cut)).geoms
+        ring = min(parts, key=lambda g: g.area)          # the cut-off part: the smaller
+        ring = np.asarray(ring.exterior.coords)[:-1]
+        surface, cs, ts = split_at_level(line, level, c, tp)
+        water = water_in.pressure(surface) if water_in is not None else np.zeros(len(surface))
+        return factor_of_safety(ring, surface, cs, ts, water, gamma, inset=inset)
+
+    r = fs(path, CONTACT_INSET_H * problem.h)
+    d = path[-1] - path[-2]
+    lines.append(f"  as run: last segment {np.degrees(np.arctan2(d[1], d[0])):.1f} deg, factor "
+                 f"{r.factor:.3f}, overturning {r.overturning:.3f}, weight {r.weight / 1e3:.0f} "
+                 f"kN/m, water {r.water_force / 1e3:.0f} kN/m")
+    lines.append("  inset (mesh sizes) -> factor: " + ", ".join(
+        f"{f:g}: {fs(path, f * problem.h).factor:.3f}" for f in insets_h))
+    boundary = body.boundary
+    for a in angles:
+        u = np.array([np.cos(np.radians(a)), np.sin(np.radians(a))])
+        if path[-1, 0] < path[0, 0]:
+            u[0] = -u[0]
+        ray = shapely.LineString([path[-2], path[-2] + 20.0 * problem.h * u])
+        hit = shapely.get_coordinates(ray.intersection(boundary))
+        if len(hit) == 0:
+            lines.append(f"  last segment {a:5.1f} deg: misses the boundary")
+            continue
+        q = hit[np.argmin(np.linalg.norm(hit - path[-2], axis=1))]
+        r = fs(np.vstack([path[:-1], q]), CONTACT_INSET_H * problem.h)
+        lines.append(f"  last segment {a:5.1f} deg to ({q[0]:.2f}, {q[1]:.2f}): factor "
+                     f"{r.factor:.3f}, overturning {r.overturning:.3f}")
+    return lines
+
+
 COLUMNS = ("variant", "status", "critical_water", "events", "path_end", "fs", "method",
            "overturning", "outcome", "dyn_steps", "mass_dyn_m", "wall_s")
 
@@ -205,7 +277,14 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--list", action="store_true", help="list the variants and exit")
     parser.add_argument("--table", action="store_true",
                         help="print the table of the results already in the scratch dir")
+    parser.add_argument("--exit-lip", nargs="+", metavar="RUN_DIR", default=None,
+                        help="for finished runs: the factor of safety against the inset of the "
+                             "contact points and the angle of the path's last segment")
     args = parser.parse_args(argv)
+    if args.exit_lip:
+        for run_dir in args.exit_lip:
+            print("\n".join(exit_lip(Path(run_dir))))
+        return 0
     if args.list:
         for name, (change, _, ranks) in VARIANTS.items():
             print(f"{name:10s} {change} ({ranks} rank{'s' if ranks > 1 else ''})")
