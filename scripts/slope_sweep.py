@@ -131,6 +131,18 @@ def path_end(summary: dict) -> list[float] | None:
     return [round(points[-1][0], 2), round(points[-1][1], 2)]
 
 
+def exit_angle(summary: dict) -> float | None:
+    """The angle of the path's last segment above the horizontal, in the direction the path
+    runs out (degrees; > 0: it climbs to its exit, the lip the rigid block leans on)."""
+    cracks = summary.get("cracks") or []
+    if not cracks:
+        return None
+    points = max(cracks, key=lambda c: len(c["points"]))["points"]
+    (x0, y0), (x1, y1) = points[-2], points[-1]
+    way = 1.0 if points[-1][0] >= points[0][0] else -1.0
+    return round(math.degrees(math.atan2(y1 - y0, way * (x1 - x0))), 1)
+
+
 def row(name: str, summary: dict | None, wall: float, rc: int) -> dict:
     """What the table shows of one run."""
     if summary is None:
@@ -144,7 +156,7 @@ def row(name: str, summary: dict | None, wall: float, rc: int) -> dict:
         "variant": name, "rc": rc, "status": summary.get("status"),
         "error": (summary.get("error") or "")[:160],
         "critical_water": static.get("critical_water_level"),
-        "events": static.get("events"), "path_end": path_end(summary),
+        "events": static.get("events"), "path_end": path_end(summary), "exit_deg": exit_angle(summary),
         "fs": None if fs is None else round(fs, 3), "method": safety.get("method"),
         "overturning": None if safety.get("overturning") is None
         else round(safety["overturning"], 3),
@@ -248,7 +260,7 @@ def exit_lip(run_dir: Path, angles=(-15, 0, 10, 20, 30, 37, 45),
     return lines
 
 
-COLUMNS = ("variant", "status", "critical_water", "events", "path_end", "fs", "method",
+COLUMNS = ("variant", "status", "critical_water", "events", "path_end", "exit_deg", "fs", "method",
            "overturning", "outcome", "dyn_steps", "mass_dyn_m", "wall_s")
 
 
@@ -302,6 +314,10 @@ def main(argv: list[str] | None = None) -> int:
             print(json.dumps(r), flush=True)
     rows = [json.loads(line) for line in results.read_text().splitlines()] if results.exists() \
         else []
+    for i, r in enumerate(rows):       # from the summaries, so that new columns fill in
+        summary_file = scratch / r["variant"] / "summary.json"
+        if summary_file.exists():
+            rows[i] = row(r["variant"], json.loads(summary_file.read_text()), r["wall_s"], r["rc"])
     text = table(rows)
     print(text)
     if args.out:
