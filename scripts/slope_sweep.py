@@ -57,6 +57,10 @@ def crack(data: dict, behind: float, depth: float) -> None:
     x = CREST - behind
     data["cracks"][0]["points"] = [[x, TOP], [x, TOP - depth]]
     data["water"]["start_level"] = TOP - depth
+    if behind < 3.0:        # the example's mass probe (29, 15) would sit on the crack or behind it
+        for probe in data.get("probes", []):
+            if probe["name"] == "mass":
+                probe["point"] = [CREST - 0.5 * behind, TOP - depth - 1.0]
 
 
 def setter(*path: str):
