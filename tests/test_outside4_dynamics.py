@@ -1,0 +1,324 @@
+"""Outside checks, fourth pass: the dynamic stage over longer times.
+
+A block sliding 2.5 s down a 30 degree slab (BENCHMARKS 10 over 5.7 m), a block that stops on a
+rougher lower slab of the same incline, a block dropped onto the ground (rest after impact, no
+energy gain, penetration within the penalty's scale), a column on an incline that topples or
+stands by Goodman & Bray's b/h against tan(alpha), free fall with Newmark off the average
+acceleration and a time step as long as the run, and a restart on one rank of a two-rank run
+checkpointed in the middle of an impact.
+
+The tests marked ``slow`` (each over 10 s) run only with PMM_OUTSIDE4_SLOW=1.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from runner import run_cli, run_pmm, run_scene as run, toml_points as xy
+
+pytest.importorskip("petsc4py")
+
+slow = pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE4_SLOW"),
+                          reason="over 10 s: set PMM_OUTSIDE4_SLOW=1")
+G = 9.81
+BLOCK_WEIGHT = 0.8 * 0.5 * 1.8e4         # N per m: the 0.8 x 0.5 m block of 18 kN/m^3
+
+
+def history(s: dict, probe: str) -> np.ndarray:
+    """(n, 6) time, ux, uy, sxx, syy, sxy of a probe's dynamic records."""
+    return np.array([[r["time"], *r["displacement"], *r["stress"]] for r in s["probes"][probe]
+                     if r["stage"] == "dynamic"])
+
+
+def down_slope(h: np.ndarray, alpha: float) -> np.ndarray:
+    a = np.radians(alpha)
+    return -(h[:, 1:3] @ [np.cos(a), np.sin(a)])
+
+
+def series(out, name: str) -> list[tuple[float, str]]:
+    """(time, file) of every step of the series ``name``.pvd in ``out``."""
+    root = ET.parse(out / f"{name}.pvd").getroot()
+    return [(float(d.get("timestep")), d.get("file")) for d in root.iter("DataSet")]
+
+
+DYN = """[analysis]
+static = {static}
+dynamic = "{dynamic}"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+beta = {beta!r}
+gamma = {gamma!r}
+[output]
+every = {every}
+{extra}
+"""
+
+
+def F(p):
+    return f"[{float(p[0])!r}, {float(p[1])!r}]"
+
+DYN = """[analysis]
+static = {static}
+dynamic = "{dynamic}"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+beta = {beta!r}
+gamma = {gamma!r}
+[output]
+every = {every}
+{extra}
+"""
+
+
+def mats():
+    return """[materials.base]
+young = 5.0e9
+poisson = 0.25
+unit_weight = 2.5e4
+[materials.blk]
+young = 2.0e7
+poisson = 0.2
+unit_weight = 1.8e4
+"""
+
+
+def slab_incline(alpha, phi, duration, length=7.5, start=0.2, h=0.25, dt=0.01, beta=0.3025,
+                 gamma=0.6, every=25, extra="", name="slide"):
+    """A 0.4 m slab along an incline, the block 0.8 x 0.5 starting `start` m from its top end."""
+    a = np.radians(alpha)
+    S, N = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    o = np.array([0.031, -0.047])
+    slab = [o, o + length * S, o + length * S + 0.4 * N, o + 0.4 * N]
+    P = o + 0.4 * N + (length - start - 0.8) * S
+    block = [P, P + 0.8 * S, P + 0.8 * S + 0.5 * N, P + 0.5 * N]
+    c = P + 0.4 * S + 0.125 * N
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = {h!r}
+origin = [0.0071, 0.0133]
+{mats()}
+[[bodies]]
+name = "base"
+material = "base"
+boundary = {xy(slab)}
+[[bodies]]
+name = "block"
+material = "blk"
+boundary = {xy(block)}
+[[supports]]
+body = "base"
+[joints]
+friction_angle = {phi!r}
+""" + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
+                 every=every, extra=extra) + f"""
+[[probes]]
+name = "c"
+point = {F(c)}
+"""
+
+
+def two_slab(alpha, phi_up, phi_low, s0, duration, h=0.25, dt=0.01, beta=0.3025, gamma=0.6,
+             every=25, extra="", name="stop"):
+    """An incline of two collinear slabs touching at J: the upper (phi_up, [joints]) and the
+    lower (phi_low, [[interfaces]]); the block's front s0 up the slope from J."""
+    a = np.radians(alpha)
+    S, N = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    o = np.array([0.031, -0.047])
+    Lo, Lu = 4.0, s0 + 1.2
+    J = o + Lo * S
+    low = [o, J, J + 0.4 * N, o + 0.4 * N]
+    up = [J, J + Lu * S, J + Lu * S + 0.4 * N, J + 0.4 * N]
+    P = J + 0.4 * N + s0 * S
+    block = [P, P + 0.8 * S, P + 0.8 * S + 0.5 * N, P + 0.5 * N]
+    c = P + 0.4 * S + 0.125 * N
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = {h!r}
+origin = [0.0071, 0.0133]
+{mats()}
+[[bodies]]
+name = "low"
+material = "base"
+boundary = {xy(low)}
+[[bodies]]
+name = "up"
+material = "base"
+boundary = {xy(up)}
+[[bodies]]
+name = "block"
+material = "blk"
+boundary = {xy(block)}
+[[supports]]
+body = "low"
+[[supports]]
+body = "up"
+[joints]
+friction_angle = {phi_up!r}
+[[interfaces]]
+bodies = ["low", "block"]
+friction_angle = {phi_low!r}
+""" + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
+                 every=every, extra=extra) + f"""
+[[probes]]
+name = "c"
+point = {F(c)}
+"""
+
+
+def drop(h0, duration, h=0.2, dt=0.005, beta=0.3025, gamma=0.6, every=10, extra="", name="drop",
+         phi=30.0):
+    """A 0.6 x 0.4 block h0 above a fixed 3 x 0.5 ground; probes at the block's bottom centre
+    and centre."""
+    ground = [(0, 0), (3, 0), (3, 0.5), (0, 0.5)]
+    y0 = 0.5 + h0
+    block = [(1.2, y0), (1.8, y0), (1.8, y0 + 0.4), (1.2, y0 + 0.4)]
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = {h!r}
+origin = [0.0071, 0.0133]
+{mats()}
+[[bodies]]
+name = "ground"
+material = "base"
+boundary = {xy(ground)}
+[[bodies]]
+name = "block"
+material = "blk"
+boundary = {xy(block)}
+[[supports]]
+body = "ground"
+[joints]
+friction_angle = {phi!r}
+""" + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
+                 every=every, extra=extra) + f"""
+[[probes]]
+name = "c"
+point = [1.5, {y0 + 0.2!r}]
+[[probes]]
+name = "bottom"
+point = [1.5, {y0!r}]
+"""
+
+
+def column_on_incline(alpha, phi, b, hc, duration, h=0.1, dt=0.005, beta=0.3025, gamma=0.6,
+                      every=20, static="false", dynamic="on", extra="", name="topple"):
+    """A b x hc column standing on a fixed 0.4 m slab inclined at alpha; probe at its top's
+    downhill corner and its base centre."""
+    a = np.radians(alpha)
+    S, N = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    o = np.array([0.013, 0.021])
+    length = 4.0
+    slab = [o, o + length * S, o + length * S + 0.4 * N, o + 0.4 * N]
+    P = o + 0.4 * N + 2.0 * S
+    col = [P, P + b * S, P + b * S + hc * N, P + hc * N]
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = {h!r}
+origin = [0.0071, 0.0133]
+{mats()}
+[[bodies]]
+name = "base"
+material = "base"
+boundary = {xy(slab)}
+[[bodies]]
+name = "column"
+material = "blk"
+boundary = {xy(col)}
+[[supports]]
+body = "base"
+[joints]
+friction_angle = {phi!r}
+""" + DYN.format(static=static, dynamic=dynamic, duration=duration, dt=dt, beta=beta, gamma=gamma,
+                 every=every, extra=extra) + f"""
+[[probes]]
+name = "top"
+point = {F(P + hc * N)}
+[[probes]]
+name = "base"
+point = {F(P + 0.5 * b * S + 0.02 * N)}
+"""
+
+
+# -- BENCHMARKS 10 over 2.5 s -------------------------------------------------------------------
+
+def test_block_slides_for_two_and_a_half_seconds_as_the_closed_form(tmp_path):
+    """alpha = 30, phi = 20 on a 7.5 m slab: d(t) = g (sin a - cos a tan phi) t^2 / 2, 5.665 m
+    at 2.5 s (measured 5.66513, +1.5e-5; every step within 1e-4 m); the friction work
+    W cos a tan phi d (measured 12856.0 J of 12856.1); the energy total stays within a few J of
+    0 (-0.8 to -1.3 J) against 20 kJ of gravity's work; 250 steps, a probe record at each with
+    physical time; the series holds the 11 written steps (every 25) at those times, and the
+    last one reads with meshio."""
+    meshio = pytest.importorskip("meshio")
+    alpha, phi, T = 30.0, 20.0, 2.5
+    s = run(tmp_path, slab_incline(alpha, phi, T), "slide")
+    assert s["status"] == "completed" and s["dynamic"]["steps"] == 250
+    assert s["dynamic"]["time"] == pytest.approx(T) and s["dynamic"]["offset"] == 0.0
+    h = history(s, "c")
+    assert len(h) == 251 and np.all(np.diff(h[:, 0]) > 0)
+    a, mu = np.radians(alpha), np.tan(np.radians(phi))
+    exact = G * (np.sin(a) - np.cos(a) * mu) * h[:, 0] ** 2 / 2
+    d = down_slope(h, alpha)
+    assert exact[-1] == pytest.approx(5.665, abs=1e-3)
+    assert d[-1] == pytest.approx(exact[-1], rel=1e-4)
+    assert np.abs(d - exact).max() < 1e-4 * exact[-1] + 1e-4
+    energy = s["dynamic"]["energy"]
+    assert len(energy) == 11
+    last = energy[-1]
+    assert last["friction"] == pytest.approx(BLOCK_WEIGHT * np.cos(a) * mu * d[-1], rel=1e-3)
+    assert last["kinetic"] == pytest.approx(0.5 * BLOCK_WEIGHT / G
+                                            * (G * (np.sin(a) - np.cos(a) * mu) * T) ** 2,
+                                            rel=2e-3)
+    for e in energy:
+        parts = e["kinetic"] + e["strain"] + e["gravity"] + e["penalty"] + e["friction"]
+        assert e["total"] == pytest.approx(parts, abs=1e-6 * abs(e["gravity"]) + 1e-9)
+        assert abs(e["total"]) < 1e-3 * abs(last["gravity"])
+    steps = series(tmp_path / "out_slide", "slide")
+    assert [t for t, _ in steps] == pytest.approx([e["time"] for e in energy])
+    assert [t for t, _ in steps] == pytest.approx(np.linspace(0, T, 11))
+    mesh = meshio.read(tmp_path / "out_slide" / steps[-1][1])
+    assert mesh.point_data["displacement"].shape[1] == 3
+    u = mesh.point_data["displacement"]
+    block = [c.data[np.asarray(b).ravel() == 1].ravel() for c, b in zip(mesh.cells,
+                                                                 mesh.cell_data["body"])]
+    moved = np.linalg.norm(u[np.unique(np.concatenate(block)), :2], axis=1)
+    assert moved.mean() == pytest.approx(d[-1], rel=2e-3)
+
+
+@slow
+def test_block_stops_on_a_rougher_lower_slab(tmp_path):
+    """The same incline in two collinear slabs: phi 20 above the joint J, 40 below (tan 40 >
+    tan 30: it decelerates at 2.23 m/s^2), the block's front s0 = 1 m above J. It comes to rest
+    fully on the lower slab and stays: the stop D is between the bounds that the friction work
+    while it crosses J gives (all of its 0.8 m at phi 40 or at phi 20: 1.81 to 3.26 m; 2.54 m
+    with an even pressure); at rest the friction work equals gravity's (the kinetic energy 0).
+    Measured: D = 2.264 m, at rest from 2.2 s, friction 8179.1 J against gravity's 8150.8 J
+    (the total +28.8 J, 0.35 %: see test_outside4_defects). About 20 s."""
+    alpha, up, low, s0 = 30.0, 20.0, 40.0, 1.0
+    s = run(tmp_path, two_slab(alpha, up, low, s0, 2.4, every=30), "stop")
+    h = history(s, "c")
+    a = np.radians(alpha)
+    t1, t2 = np.tan(np.radians([up, low]))
+    # D (sin a - cos a t2) = cos a [t1 s0 + T - t2 (s0 + 0.8)], T the crossing's work / N
+    bounds = [np.cos(a) * (t1 * s0 + 0.8 * T - t2 * (s0 + 0.8)) / (np.sin(a) - np.cos(a) * t2)
+              for T in (t2, t1)]
+    d = down_slope(h, alpha)
+    assert bounds[0] < d[-1] < bounds[1]
+    assert d[-1] > s0 + 0.8                                    # wholly on the rough slab
+    rest = h[:, 0] > 2.25
+    assert np.ptp(d[rest]) < 1e-5
+    e = s["dynamic"]["energy"][-1]
+    assert e["kinetic"] < 1e-6 * e["friction"]
+    assert e["friction"] == pytest.approx(-e["gravity"], rel=5e-3)
+    assert -e["gravity"] == pytest.approx(BLOCK_WEIGHT * np.sin(a) * d[-1], rel=2e-3)
