@@ -248,6 +248,28 @@ point = {F(P + hc * N)}
 [[probes]]
 name = "base"
 point = {F(P + 0.5 * b * S + 0.02 * N)}
+[[probes]]
+name = "heel"
+point = {F(P + (b - 0.01) * S + 0.01 * N)}
+"""
+
+
+def falling(duration, dt, beta, gamma, every=1, name="fall"):
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = 0.2
+origin = [0.0071, 0.0133]
+{mats()}
+[[bodies]]
+name = "block"
+material = "blk"
+boundary = [[0.0, 0.0], [0.6, 0.0], [0.6, 0.4], [0.0, 0.4]]
+""" + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
+                 every=every, extra="") + """
+[[probes]]
+name = "c"
+point = [0.3, 0.2]
 """
 
 
@@ -322,3 +344,170 @@ def test_block_stops_on_a_rougher_lower_slab(tmp_path):
     assert e["kinetic"] < 1e-6 * e["friction"]
     assert e["friction"] == pytest.approx(-e["gravity"], rel=5e-3)
     assert -e["gravity"] == pytest.approx(BLOCK_WEIGHT * np.sin(a) * d[-1], rel=2e-3)
+
+
+# -- a block dropped onto the ground ------------------------------------------------------------
+
+def face_steps(out, name: str) -> list[tuple[float, dict]]:
+    """(time, cell data) of every step of the crack-face series that holds contact points
+    (a step without any is an empty piece, which meshio cannot read: test_outside4_defects)."""
+    meshio = pytest.importorskip("meshio")
+    got = []
+    for t, f in series(out, f"{name}_cracks"):
+        if 'NumberOfCells="0"' in (out / f).read_text(errors="replace")[:2000]:
+            continue
+        m = meshio.read(out / f)
+        got.append((t, {k: np.concatenate([np.ravel(a) for a in v])
+                        for k, v in m.cell_data.items()}))
+    return got
+
+
+DROP_H0, DROP_WEIGHT, DROP_LENGTH = 0.5, 0.6 * 0.4 * 1.8e4, 0.6
+KN = 100 * 2.0e7 / 0.2                   # the automatic penalty: 100 E_block / h
+
+
+def test_a_dropped_block_comes_to_rest_on_the_ground(tmp_path):
+    """A 0.6 x 0.4 block 0.5 m above the ground, Newmark beta 1/2, gamma 1 (damped): free fall
+    to 1e-12 m before it lands (t = 0.319 s), a small rebound (measured to 0.409 m below the
+    start, restitution 0.42), at rest from 0.65 s (to 6e-6 m) on the ground; the energy total
+    never rises (0, then -1754 J at impact, -2158 J at the end); the penetration never beyond
+    what the impact's energy could press into the penalty springs, sqrt(2 W h0 / (k_n L))
+    (0.85 mm; measured 25 um at the impact, 1.1 um at rest)."""
+    s = run(tmp_path, drop(DROP_H0, 1.0, beta=0.5, gamma=1.0), "drop")
+    h = history(s, "c")
+    t = h[:, 0]
+    flying = t < np.sqrt(2 * DROP_H0 / G) - 0.005
+    assert flying.sum() > 50
+    assert np.abs(h[flying, 2] + G * t[flying] ** 2 / 2).max() < 1e-9
+    assert np.abs(h[flying, 1]).max() < 1e-9
+    landed = t > np.sqrt(2 * DROP_H0 / G)
+    assert h[landed, 2].max() < -0.3                           # no rebound to the start
+    rest = t > 0.75
+    assert np.ptp(h[rest, 2]) < 2e-5
+    assert h[-1, 2] == pytest.approx(-DROP_H0, abs=2e-4)
+    assert abs(h[-1, 1]) < 2e-3
+    energy = s["dynamic"]["energy"]
+    impact = 0.5 * DROP_WEIGHT / G * 2 * G * DROP_H0
+    totals = np.array([e["total"] for e in energy])
+    assert totals.max() < 1e-6 * impact
+    assert np.all(np.diff(totals) < 1e-6 * impact)
+    assert energy[-1]["kinetic"] < 1e-3 * impact
+    faces = face_steps(tmp_path / "out_drop", "drop")
+    assert faces and faces[-1][0] == pytest.approx(1.0)
+    bound = np.sqrt(2 * DROP_WEIGHT * DROP_H0 / (KN * DROP_LENGTH))
+    for _, cells in faces:
+        assert cells["gap_normal"].min() > -bound
+    assert faces[-1][1]["gap_normal"].min() > -3 * DROP_WEIGHT / DROP_LENGTH / KN
+
+
+# -- Goodman & Bray: a column on an incline ------------------------------------------------------
+
+def test_a_slender_column_on_an_incline_topples_about_its_downhill_corner(tmp_path):
+    """alpha = 20, phi = 35 (no sliding), b/h = 0.3/1.2 = 0.25 < tan 20 = 0.364: the static
+    stage finds no equilibrium (the column rotates), the dynamic stage takes over from rest at
+    offset 0 and the column turns about its downhill corner: the top's and the heel's moves
+    are both 2 sin(theta/2) of their distances from it (measured 0.642 and 0.610 at 0.7 s,
+    theta 35-37 degrees), the heel lifts."""
+    s = run(tmp_path, column_on_incline(20.0, 35.0, 0.3, 1.2, 0.7, static="true",
+                                        dynamic="auto"), "topple")
+    assert s["static"]["equilibrium"] is False
+    assert any("rotates" in w and "column" in w for w in s["warnings"])
+    assert s["dynamic"]["offset"] == 0.0 and s["dynamic"]["time"] == pytest.approx(0.7)
+    top, heel = history(s, "top"), history(s, "heel")
+    assert top[0, 0] == 0.0 and top[-1, 0] == pytest.approx(0.7)
+    chord_top = np.linalg.norm(top[-1, 1:3]) / 1.2
+    chord_heel = np.linalg.norm(heel[-1, 1:3]) / 0.29
+    theta = 2 * np.degrees(np.arcsin(chord_heel / 2))
+    assert theta > 20.0
+    assert chord_top == pytest.approx(chord_heel, rel=0.1)
+    a = np.radians(20.0)
+    normal = np.array([-np.sin(a), np.cos(a)])
+    assert heel[-1, 1:3] @ normal > 0.1                        # lifted off the slab
+
+
+def test_a_stocky_column_on_the_same_incline_stands_and_stays_at_rest(tmp_path):
+    """b/h = 0.54/1.2 = 0.45 > tan 20: the static stage stands; with dynamic = "on" the stage
+    starts settled and the column does not move (measured: the top constant to 1e-9 m over
+    0.5 s, its static lean 6.7 mm)."""
+    s = run(tmp_path, column_on_incline(20.0, 35.0, 0.54, 1.2, 0.5, static="true",
+                                        dynamic="on"), "stand")
+    assert s["static"]["outcome"] == "stands"
+    assert s["dynamic"]["start"]["settled"] is True
+    assert s["dynamic"]["offset"] == 1.0
+    top = history(s, "top")
+    assert top[0, 0] == pytest.approx(1.0) and top[-1, 0] == pytest.approx(1.5)
+    assert np.linalg.norm(top[0, 1:3]) < 0.02
+    assert np.ptp(top[:, 1:3], axis=0).max() < 1e-6
+
+
+# -- [dynamic] at its limits ---------------------------------------------------------------------
+
+@pytest.mark.parametrize("beta, gamma", [(0.5, 1.0), (0.35, 0.7)])
+def test_free_fall_with_a_time_step_as_long_as_the_run_is_exact(tmp_path, beta, gamma):
+    """time_step = duration = 1 s: the step control cuts it (a point would move 4.9 m, 20
+    mesh sizes) and grows it back; Newmark with any beta and gamma is exact for a constant
+    acceleration: y = -g t^2 / 2 at every step (measured 1.3e-11 and 1.7e-11 m), the stress
+    nil."""
+    s = run(tmp_path, falling(1.0, 1.0, beta, gamma), "fall")
+    h = history(s, "c")
+    assert h[-1, 0] == pytest.approx(1.0)
+    assert s["dynamic"]["steps"] > 20
+    assert np.abs(h[:, 2] + G * h[:, 0] ** 2 / 2).max() < 1e-9
+    assert np.abs(h[:, 1]).max() < 1e-9
+    assert np.abs(h[:, 3:]).max() < 1e-3
+
+
+DYNAMIC_BAD = {
+    "time_step = 1.0e-9\nduration = 1.0\n": ("dynamic.time_step", "1e+08"),
+    "beta = 0.2\ngamma = 0.6\n": ("dynamic.beta", "gamma"),
+    "gamma = 0.45\n": ("dynamic.gamma", "below 1/2"),
+    "duration = 0.0\n": ("dynamic.duration", "> 0"),
+    "time_step = -0.01\n": ("dynamic.time_step", "> 0"),
+}
+
+
+@pytest.mark.parametrize("table", list(DYNAMIC_BAD))
+def test_dynamic_keys_beyond_their_limits_are_one_line_naming_the_key(tmp_path, table):
+    key, what = DYNAMIC_BAD[table]
+    scene = falling(1.0, 0.01, 0.25, 0.5)
+    i = scene.index("[dynamic]\n") + len("[dynamic]\n")
+    j = scene.index("[output]")
+    (tmp_path / "bad.toml").write_text(scene[:i] + table + scene[j:])
+    done = run_cli(["bad.toml", "--check", "--quiet"], tmp_path)
+    assert done.returncode == 2
+    lines = done.stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in done.stderr
+    assert f"bad.toml: {key}: " in lines[0] and what in lines[0], lines[0]
+
+
+# -- checkpoint and restart ----------------------------------------------------------------------
+
+@slow
+def test_a_two_rank_run_stopped_in_an_impact_restarts_on_one_rank(tmp_path):
+    """The dropped block with checkpoints every 13 steps, run on 2 ranks to 0.35 s (the block
+    landed at 0.319 s: its last checkpoint, step 65 at 0.325 s, is in the impact), then
+    continued on 1 rank with --restart to 0.8 s: every probe value is the uninterrupted 1-rank
+    run's to 1e-8 of its range (measured 1e-10), and so are the energy records. About 30 s."""
+    full = drop(DROP_H0, 0.8, beta=0.5, gamma=1.0, extra="checkpoint_every = 13", name="ck")
+    ref = run(tmp_path, full, "ref")
+    (tmp_path / "ck.toml").write_text(full)
+    short = full.replace("duration = 0.8", "duration = 0.35")
+    run(tmp_path, short, "short", ranks=2)
+    out = tmp_path / "out_short"
+    assert sorted(p.name for p in (out / "checkpoints").iterdir()) == ["step_000052",
+                                                                        "step_000065"]
+    done = run_pmm(["ck.toml", "--restart", str(out), "--quiet"], tmp_path)
+    assert done.returncode == 0 and "Traceback" not in done.stderr, done.stderr[-2000:]
+    r = json.loads((out / "summary.json").read_text())
+    assert r["status"] == "completed"
+    assert r["restarts"] == [{"step": 65, "time": pytest.approx(0.325),
+                              "checkpoint": "step_000065", "ranks_before": 2, "ranks": 1}]
+    for probe in ("c", "bottom"):
+        a, b = history(ref, probe), history(r, probe)
+        assert a.shape == b.shape == (161, 6)
+        assert np.all(np.abs(a - b) <= 1e-8 * np.ptp(a, axis=0) + 1e-12)
+    for ea, eb in zip(ref["dynamic"]["energy"], r["dynamic"]["energy"]):
+        assert eb["total"] == pytest.approx(ea["total"], rel=1e-8, abs=1e-6)
+    steps = series(out, "ck")
+    assert [t for t, _ in steps] == pytest.approx([t for t, _ in series(tmp_path / "out_ref",
+                                                                        "ck")])
