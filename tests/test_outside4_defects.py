@@ -1,0 +1,90 @@
+"""Outside checks, fourth pass: what the dynamic stage gets wrong on a dropped block, each a
+strict expected failure with its reproduction, in files this pass does not own (the dynamic
+solver and the contact in motion, pmm/solvers/dynamic.py and pmm/contact/motion.py; the VTK
+writer, pmm/io/vtk.py).
+
+The scene is test_outside4_dynamics' ``drop``: a 0.6 x 0.4 m block (E = 2e7, 18 kN/m^3) h0
+above a fixed 3 x 0.5 m ground (E = 5e9), h = 0.2, friction 30, from rest at t = 0.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from runner import run_scene as run
+from test_outside4_dynamics import (DROP_H0, DROP_WEIGHT, DROP_LENGTH, G, drop, face_steps,
+                                    history, series)
+
+pytest.importorskip("petsc4py")
+
+IMPACT = DROP_WEIGHT * DROP_H0           # J per m: the kinetic energy at the impact
+
+
+@pytest.mark.xfail(strict=True, reason="average acceleration (the default Newmark) gains most "
+                   "of the impact's energy at the open-close of a landing: +1584 J of 2160 J, "
+                   "and the block rebounds 0.26 m above where it was let go")
+def test_with_the_default_newmark_a_dropped_block_does_not_rebound_above_its_start(tmp_path):
+    """beta = 1/4, gamma = 1/2 (the defaults), dt = 0.005: measured total energy 0 before the
+    impact and +1584 J after it; the block's centre 0.263 m above its start at 0.7 s. An
+    elastic block may bounce, but never higher than it fell from."""
+    s = run(tmp_path, drop(DROP_H0, 0.7, beta=0.25, gamma=0.5), "drop")
+    h = history(s, "c")
+    assert h[:, 2].max() <= 1e-6
+    assert max(e["total"] for e in s["dynamic"]["energy"]) < 1e-3 * IMPACT
+
+
+@pytest.mark.xfail(strict=True, reason="beta = 0.3025, gamma = 0.6 (docs/scene.md: 'keeps the "
+                   "total energy', for bodies in contact) gains 24 J at the landing with dt = "
+                   "0.005 and the block rebounds 5 mm above its start (dt = 0.001: no gain)")
+def test_with_the_damped_newmark_a_landing_gains_no_energy(tmp_path):
+    """beta = 0.3025, gamma = 0.6, dt = 0.005: measured total up to +355 J during the impact
+    (written every 6 steps), +24.2 J after it; the centre 5.2 mm above its start at 0.64 s.
+    At dt = 0.001 the total never rises (0 to -762 J) and the block rebounds to 0.18 m below
+    its start."""
+    s = run(tmp_path, drop(DROP_H0, 0.66, every=6), "drop")
+    h = history(s, "c")
+    assert max(e["total"] for e in s["dynamic"]["energy"]) < 1e-3 * IMPACT
+    assert h[:, 2].max() <= 1e-6
+
+
+@pytest.mark.xfail(strict=True, reason="after a landing the contact stresses in the crack-face "
+                   "series no longer carry the block at rest: their resultant is 93 % of its "
+                   "weight after a 0.1 m drop and 48 % after 0.5 m, 100.0 % when it is placed on "
+                   "the ground (the penetration p/(2 k_n) instead of p/k_n after 0.5 m)")
+def test_the_contact_of_a_landed_block_at_rest_carries_its_weight(tmp_path):
+    """Beta 1/2, gamma 1 (damped), dropped from 0.1 m: at rest at 0.5 s (to 3e-8 m), yet the
+    sum over the crack-face segments of sigma_n x length is 4030 N/m of its 4320 (placed on
+    the ground, h0 = 0: 4320.2; the static solve: 4320.0). Dropped from 0.5 m and at rest at
+    1 s: 2089 N/m, sigma_n 3270 and 4611 Pa on the ground's and the block's points against
+    W / L = 7200 Pa, the penetration 3.5e-7 m against p / k_n = 7.2e-7 m; so the block is
+    held by springs the series does not show (a pair counted twice?)."""
+    meshio = pytest.importorskip("meshio")
+    s = run(tmp_path, drop(0.1, 0.5, beta=0.5, gamma=1.0, every=100), "drop")
+    h = history(s, "c")
+    assert np.ptp(h[h[:, 0] > 0.4, 2]) < 1e-6                 # at rest
+    out = tmp_path / "out_drop"
+    t, f = series(out, "drop_cracks")[-1]
+    assert t == pytest.approx(0.5)
+    m = meshio.read(out / f)
+    seg = np.concatenate([c.data for c in m.cells])
+    length = np.linalg.norm(m.points[seg[:, 1]] - m.points[seg[:, 0]], axis=1)
+    sigma_n = np.concatenate([np.ravel(a) for a in m.cell_data["sigma_n"]])
+    assert length.sum() == pytest.approx(DROP_LENGTH)
+    assert (sigma_n * length).sum() == pytest.approx(DROP_WEIGHT, rel=0.02)
+
+
+@pytest.mark.xfail(strict=True, reason="a crack-face step without contact points is written as "
+                   "a VTU piece of 0 points and 0 cells, which meshio cannot read (IndexError in "
+                   "vtk_cells_from_data); docs/scene.md: 'ParaView, VTK and meshio read them'")
+def test_every_crack_face_step_reads_with_meshio(tmp_path):
+    """The block in the air: the crack-face steps of its flight (here t = 0, 0.05, 0.1 s)
+    hold no contact point. One VTK_EMPTY_CELL (type 0), or the polydata of no lines, would
+    read; the steps with contact read."""
+    meshio = pytest.importorskip("meshio")
+    run(tmp_path, drop(DROP_H0, 0.1, every=10), "drop")
+    out = tmp_path / "out_drop"
+    steps = series(out, "drop_cracks")
+    assert len(steps) == 3
+    for _, f in steps:
+        meshio.read(out / f)
