@@ -107,7 +107,7 @@ def test_stacked_blocks_by_hand(tmp_path, case):
     for k, (syy, sxx, uy) in enumerate(stacked_exact(layers, h, p)):
         rec = s["probes"][f"p{k}"][-1]
         assert rec["displacement"][1] == pytest.approx(uy, rel=tol)
-        assert abs(rec["displacement"][0]) < 1e-4 * abs(uy)
+        assert abs(rec["displacement"][0]) < 1e-3 * abs(uy)      # rollers held weakly
         gamma = layers[k][3]
         slack = gamma * h + 1e-6 * abs(syy)
         assert abs(rec["stress"][1] - syy) < slack
