@@ -1,7 +1,8 @@
-"""Outside checks, fourth pass: what the dynamic stage gets wrong on a dropped block, each a
-strict expected failure with its reproduction, in files this pass does not own (the dynamic
-solver and the contact in motion, pmm/solvers/dynamic.py and pmm/contact/motion.py; the VTK
-writer, pmm/io/vtk.py).
+"""Outside checks, fourth pass: what the dynamic stage gets wrong on a dropped block, and a
+factor of safety, each a strict expected failure with its reproduction, in files this pass does
+not own (the dynamic solver and the contact in motion, pmm/solvers/dynamic.py and
+pmm/contact/motion.py; the dynamic stage's records, pmm/dynamic_stage.py; the VTK writer,
+pmm/io/vtk.py; the factor of safety, pmm/stability.py).
 
 The scene is test_outside4_dynamics' ``drop``: a 0.6 x 0.4 m block (E = 2e7, 18 kN/m^3) h0
 above a fixed 3 x 0.5 m ground (E = 5e9), h = 0.2, friction 30, from rest at t = 0.
@@ -12,7 +13,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runner import run_scene as run
+from runner import run_cli, run_scene as run
+from test_outside4_static import halves
 from test_outside4_dynamics import (DROP_H0, DROP_WEIGHT, DROP_LENGTH, G, drop, face_steps,
                                     history, series)
 
@@ -88,3 +90,42 @@ def test_every_crack_face_step_reads_with_meshio(tmp_path):
     assert len(steps) == 3
     for _, f in steps:
         meshio.read(out / f)
+
+
+@pytest.mark.xfail(strict=True, reason="a dynamic stage that fails leaves summary.json's "
+                   "dynamic.steps and time at the last written step (0 and 0.0 when that is the "
+                   "start) and probes.csv without the rows of the steps it took, while the "
+                   "summary's probes hold them (59 records to step 58, t = 0.1428 s)")
+def test_a_failed_dynamic_stage_records_the_steps_it_took(tmp_path):
+    """The block dropped from 0.1 m with contact.max_iterations = 1 and output.every = 100:
+    at the landing the open-close iteration cannot settle, the step is cut below 1e-6
+    time_step and the run fails (exit 1, status "failed", the error names step 58 at
+    t = 0.1428 s; on 2 ranks the same). docs/scene.md: dynamic.steps is the steps taken,
+    probes.csv one row per dynamic step."""
+    text = drop(0.1, 0.4, beta=0.5, gamma=1.0, every=100).replace(
+        "[joints]", "[contact]\nmax_iterations = 1\n[joints]")
+    s = run(tmp_path, text, "drop", status=1)
+    assert s["status"] == "failed" and "time step fell below" in s["error"]
+    h = history(s, "c")
+    assert len(h) > 50 and h[-1, 0] > 0.14
+    rows = (tmp_path / "out_drop" / "probes.csv").read_text().strip().splitlines()
+    assert len(rows) - 1 == len(h)
+    assert s["dynamic"]["steps"] == len(h) - 1
+    assert s["dynamic"]["time"] == pytest.approx(h[-1, 0])
+
+
+@pytest.mark.xfail(strict=True, reason="the factor of safety of a mass the scene's crack cuts "
+                   "off is taken on that crack alone: the halves of a block cut by a vertical "
+                   "water-filled crack down to the body below stand on that body, yet get factor "
+                   "0.000 (a tension-crack wall holds water only) with outcome 'stands'")
+def test_halves_standing_on_another_body_do_not_get_a_factor_of_zero(tmp_path):
+    """test_outside4_static's halves at phi = 20: the static solve stands (each half pushed
+    by 4905 N/m of water and held by friction on the base, W tan phi = 7279 N/m: by hand a
+    factor 1.484 against sliding there), and the summary says `factor_of_safety` 0.0,
+    `safety.method` "rigid block", `seat` [], reason "... the mass crack 0 cuts off stands, its
+    factor of safety on the crack 0.000". Either null (the mass does not rest on the crack) or
+    the factor on what holds it."""
+    s = run(tmp_path, halves(20.0), "hold")
+    assert s["static"]["outcome"] == "stands"
+    fs = s["static"]["factor_of_safety"]
+    assert fs is None or fs >= 1.0

@@ -511,3 +511,21 @@ def test_a_two_rank_run_stopped_in_an_impact_restarts_on_one_rank(tmp_path):
     steps = series(out, "ck")
     assert [t for t, _ in steps] == pytest.approx([t for t, _ in series(tmp_path / "out_ref",
                                                                         "ck")])
+
+
+def test_a_dynamic_stage_failing_on_two_ranks_ends_both_with_status_1(tmp_path):
+    """The block dropped from 0.1 m with contact.max_iterations = 1: at the landing the
+    open-close iteration cannot settle and the step is cut below 1e-6 time_step. Under
+    mpirun -n 2: exit 1 (every rank), no traceback, the error once, summary.json "failed"
+    with the step and the time (measured: step 58 at t = 0.1428 s, as on 1 rank)."""
+    text = drop(0.1, 0.4, beta=0.5, gamma=1.0, every=100).replace(
+        "[joints]", "[contact]\nmax_iterations = 1\n[joints]")
+    (tmp_path / "mi.toml").write_text(text)
+    done = run_pmm(["mi.toml", "--out", "out", "--quiet"], tmp_path, ranks=2, timeout=120)
+    assert done.returncode == 1
+    assert "Traceback" not in done.stderr + done.stdout
+    errors = [ln for ln in done.stderr.splitlines() if ln.startswith("pmm: error:")]
+    assert len(errors) == 1 and "time step fell below 1e-06 x time_step" in errors[0]
+    s = json.loads((tmp_path / "out" / "summary.json").read_text())
+    assert s["status"] == "failed" and s["ranks"] == 2
+    assert "dynamic step 58 at t = 0.1428 s" in s["error"]
