@@ -513,11 +513,13 @@ def test_a_two_rank_run_stopped_in_an_impact_restarts_on_one_rank(tmp_path):
                                                                         "ck")])
 
 
+@slow
 def test_a_dynamic_stage_failing_on_two_ranks_ends_both_with_status_1(tmp_path):
     """The block dropped from 0.1 m with contact.max_iterations = 1: at the landing the
     open-close iteration cannot settle and the step is cut below 1e-6 time_step. Under
     mpirun -n 2: exit 1 (every rank), no traceback, the error once, summary.json "failed"
-    with the step and the time (measured: step 58 at t = 0.1428 s, as on 1 rank)."""
+    with the step and the time (measured: step 58 at t = 0.1428 s, as on 1 rank). About
+    15 s."""
     text = drop(0.1, 0.4, beta=0.5, gamma=1.0, every=100).replace(
         "[joints]", "[contact]\nmax_iterations = 1\n[joints]")
     (tmp_path / "mi.toml").write_text(text)
