@@ -7,7 +7,7 @@ a crack along a grid line from one boundary vertex to another (the block above h
 phi > 60 degrees, not below); a pressurised crack lying on a grid row with its tip on a node;
 a water-filled crack through a block that ends on the body below it (the halves hold by the
 friction on that body); water in a crack that does not reach the surface (K at both tips
-from the linear pressure); two cracks crossing; supports on a slanted side and a body thinner
+from the linear pressure); two cracks crossing, and one ending on another; supports on a slanted side and a body thinner
 than a hundredth of the mesh size (patch tests).
 """
 
@@ -286,13 +286,10 @@ dynamic = "off"
 
 # -- two cracks crossing -------------------------------------------------------------------------
 
-def test_two_pressurised_cracks_crossing_load_their_four_tips_alike(tmp_path):
-    """A cross of two cracks of half length a = 1 (p = 100 kPa on all faces) in a 12 a
-    square plate, gravity off: the four tips have the same K_I (measured 0.876, 0.878, 0.886,
-    0.885 p sqrt(pi a), the two cracks' boundaries differ: the base is held), K_II within
-    0.2 % of it; the crossing is no tip."""
-    a, w, p = 1.0, 6.0, 1.0e5
-    text = f"""[scene]
+def cross_scene(stem_from: float, a: float = 1.0, w: float = 6.0, p: float = 1.0e5) -> str:
+    """Two pressurised cracks in a 12 a square plate (gravity off, the base held): one along
+    x from -a to a, the other along y from ``stem_from`` to a."""
+    return f"""[scene]
 name = "cross"
 gravity = 0.0
 [mesh]
@@ -308,7 +305,7 @@ boundary = [[{-w!r}, {-w!r}], [{w!r}, {-w!r}], [{w!r}, {w!r}], [{-w!r}, {w!r}]]
 points = [[{-a!r}, 0.0], [{a!r}, 0.0]]
 pressure = {p!r}
 [[cracks]]
-points = [[0.0, {-a!r}], [0.0, {a!r}]]
+points = [[0.0, {stem_from!r}], [0.0, {a!r}]]
 pressure = {p!r}
 [[supports]]
 side = "bottom"
@@ -318,14 +315,37 @@ max_events = 0
 [analysis]
 dynamic = "off"
 """
-    s = run(tmp_path, text, "cross")
+
+
+def test_two_pressurised_cracks_crossing_load_their_four_tips_alike(tmp_path):
+    """A cross of two cracks of half length a = 1 (p = 100 kPa on all faces): the four tips
+    have the same K_I (measured 0.876, 0.878, 0.886, 0.885 p sqrt(pi a); the two cracks'
+    boundaries differ, the base is held), K_II within 0.2 % of it; the crossing is no tip."""
+    p = 1.0e5
+    s = run(tmp_path, cross_scene(-1.0), "cross")
     assert len(s["tips"]) == 4
-    K0 = p * np.sqrt(np.pi * a)
+    K0 = p * np.sqrt(np.pi)
     k = np.array([t["K_I"] for t in s["tips"]]) / K0
     assert np.ptp(k) < 0.02 * k.mean()
     assert 0.8 < k.mean() < 1.0
     assert max(abs(t["K_II"]) for t in s["tips"]) < 2e-3 * K0
 
+
+def test_a_crack_ending_on_another_is_a_tee_with_three_tips(tmp_path):
+    """The stem from the middle of the first crack up to (0, a): its foot on the first crack
+    is no tip; the first crack's tips are each other's mirror image (K_I 0.963 and 0.965,
+    K_II -0.148 and +0.147 p sqrt(pi a)), the stem's K_I 0.740, its K_II 0."""
+    p = 1.0e5
+    s = run(tmp_path, cross_scene(0.0), "tee")
+    K0 = p * np.sqrt(np.pi)
+    tips = {(t["crack"], round(t["point"][0]), round(t["point"][1])): t for t in s["tips"]}
+    assert sorted(tips) == [(0, -1, 0), (0, 1, 0), (1, 0, 1)]
+    left, right, stem = tips[(0, -1, 0)], tips[(0, 1, 0)], tips[(1, 0, 1)]
+    assert left["K_I"] == pytest.approx(right["K_I"], rel=0.01)
+    assert left["K_II"] == pytest.approx(-right["K_II"], rel=0.03)
+    assert abs(left["K_II"]) > 0.1 * K0                     # the stem's faces shear them
+    assert stem["K_I"] == pytest.approx(0.74 * K0, rel=0.05)
+    assert abs(stem["K_II"]) < 5e-3 * K0
 
 # -- patch tests: a slanted support, a body thinner than the mesh --------------------------------
 
