@@ -212,6 +212,12 @@ class StaticStage:
         crack = bounding_crack(self.problem, masses)
         if crack is None:
             return ""
+        seat = other_body_seat(self.problem, masses)
+        if seat is not None:
+            logger.info("static stage: the mass crack %d cuts off rests on body '%s' too: no "
+                        "factor of safety on the crack alone", crack, seat)
+            return (f"; the mass crack {crack} cuts off rests on body '{seat}' too, so it has "
+                    "no factor of safety on the crack alone")
         found = separated_safety(self.scene, self.problem, disc, crack)
         if found is None:
             return ""
@@ -627,6 +633,24 @@ def bounding_crack(problem: Problem, masses: list[np.ndarray]) -> int | None:
     total = shapely.length(lines)
     best = int(np.argmax(along))
     return best if along[best] > 0.5 * total[best] else None
+
+
+def other_body_seat(problem: Problem, masses: list[np.ndarray]) -> str | None:
+    """The name of a body other than its own that a mass (ring) rests on along more than a
+    mesh size of its outline (within a hundredth of h), or None: the limit equilibrium on the
+    crack alone does not hold such a mass (the interface between the bodies is not in it), so
+    it gets no factor rather than a wrong one."""
+    names = problem.body_names or tuple(f"body {k}" for k in range(len(problem.bodies)))
+    for ring in masses:
+        mass = shapely.polygons(ring)
+        own = shapely.contains(problem.bodies, shapely.point_on_surface(mass))
+        near = shapely.buffer(mass.exterior, 0.01 * problem.h)
+        along = shapely.length(shapely.intersection(
+            [b.exterior for b in problem.bodies], near))
+        along[own] = 0.0
+        if along.max(initial=0.0) > problem.h:
+            return names[int(np.argmax(along))]
+    return None
 
 
 def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,

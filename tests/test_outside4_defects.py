@@ -119,18 +119,13 @@ def test_a_failed_dynamic_stage_records_the_steps_it_took(tmp_path):
     assert s["dynamic"]["time"] == pytest.approx(h[-1, 0])
 
 
-@pytest.mark.xfail(strict=True, reason="the factor of safety of a mass the scene's crack cuts "
-                   "off is taken on that crack alone: the halves of a block cut by a vertical "
-                   "water-filled crack down to the body below stand on that body, yet get factor "
-                   "0.000 (a tension-crack wall holds water only) with outcome 'stands'")
 def test_halves_standing_on_another_body_do_not_get_a_factor_of_zero(tmp_path):
     """test_outside4_static's halves at phi = 20: the static solve stands (each half pushed
     by 4905 N/m of water and held by friction on the base, W tan phi = 7279 N/m: by hand a
-    factor 1.484 against sliding there), and the summary says `factor_of_safety` 0.0,
-    `safety.method` "rigid block", `seat` [], reason "... the mass crack 0 cuts off stands, its
-    factor of safety on the crack 0.000". Either null (the mass does not rest on the crack) or
-    the factor on what holds it."""
+    factor 1.484 against sliding there). The summary said `factor_of_safety` 0.0 ("rigid
+    block", `seat` [], the factor on the crack 0.000, a tension-crack wall holding water only);
+    now null, the reason saying that the mass rests on body 'base' too."""
     s = run(tmp_path, halves(20.0), "hold")
     assert s["static"]["outcome"] == "stands"
-    fs = s["static"]["factor_of_safety"]
-    assert fs is None or fs >= 1.0
+    assert s["static"]["factor_of_safety"] is None
+    assert "rests on body 'base' too" in s["static"]["reason"]

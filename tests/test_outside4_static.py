@@ -230,7 +230,7 @@ def test_water_in_a_crack_ending_on_the_body_below_pushes_the_halves_apart(tmp_p
     x, pushed outwards. The crack has no tip (its ends on the block's top and on the base)."""
     s = run(tmp_path, halves(20.0), "hold")
     assert s["tips"] == [] and s["bodies"] == 3
-    assert s["static"]["safety"]["water_force"] == pytest.approx(GW / 2)
+    assert s["static"]["factor_of_safety"] is None       # they rest on the base (no factor)
     left, right = (s["probes"][k][-1]["displacement"] for k in ("left", "right"))
     assert left[0] < 0 < right[0]
     assert left[0] == pytest.approx(-right[0], rel=0.02)
