@@ -125,7 +125,8 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
     tried: list[Tried] = []            # what each iteration's solve says about its states
     timings = {"assemble": 0.0, "solve": 0.0}
     careful = False                    # after a cycle: only the worst point changes
-    weakened = np.zeros(len(points), dtype=bool)    # points whose bond broke in a cycle
+    weakened = np.zeros(len(points), dtype=bool)    # points whose bond parted
+    turns = np.zeros(len(points), dtype=np.int64)   # times each point opened or closed
     for it in range(1, max_iterations + 1):
         sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it)
         for key in timings:
@@ -147,6 +148,13 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
             new_state, new_sign = update_states(points, state, sign, g, law)
             changed = int(np.sum(new_state != state))
         judged.proposal = (new_state, new_sign)
+        if not judged.driven:
+            turns += (new_state == OPEN) != (state == OPEN)
+            parting = _parting(law, turns, weakened)
+            if parting.any():
+                law = _bond_broken(law, parting)
+                weakened |= parting
+                solved, tried = {}, []      # a new law: the states solved say nothing of it
         if changed and careful and not judged.driven:
             new_state, new_sign = _worst_change(judged)
         counts = {name: int(np.sum(new_state == k)) for k, name in enumerate(STATE_NAMES)}
@@ -162,13 +170,17 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
                     f"{int(np.sum(state == STICK))} sticking) and nothing holds this motion "
                     "against the load and the friction: a dynamic analysis is needed",
                     sol.driven)
+            if weakened.any():
+                sol.warnings.append(
+                    f"contact: {int(weakened.sum())} point(s) opened and closed again in the "
+                    f"open-close iteration ({_where(problem, disc, points, weakened)}): their bond "
+                    "parted, and they settled without cohesion or tensile strength (at zero "
+                    "normal traction a bonded point's shear strength drops from c to 0 as it "
+                    f"opens, so its states flip for ever); settled in iteration {it}")
             if careful:
-                where = _where(problem, disc, points, weakened) if weakened.any() else ""
-                lost = (f"; {int(weakened.sum())} point(s) that opened and closed in turn lost "
-                        f"their cohesion and tensile strength ({where})" if where else "")
                 sol.warnings.append(
                     f"contact: the open-close iteration cycled (iteration {careful}); changing "
-                    f"one point at a time from there it settled in iteration {it}{lost}")
+                    f"one point at a time from there it settled in iteration {it}")
             result = ContactResult(sol, points, state, sign, g, it, history, timings, law)
             result.point_law = law
             return result
@@ -196,11 +208,13 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
                                  tried[back:], tried[back].iteration, it, history, timings, log)
         state, sign = new_state, new_sign
     slipping = int(np.sum(state == SLIP))
-    cause = (f"; {slipping} point(s) slip: the friction may not hold the bodies (no static "
-             "equilibrium: a dynamic analysis is needed)" if slipping else "")
+    cause = (f", {slipping} slipping (slipping points alone prove no mechanism: a motion that "
+             "the load drives against the full friction is reported as no static equilibrium)"
+             if slipping else "")
     raise ContactError(f"the open-close iteration did not settle in {max_iterations} iterations "
-                       f"({changed} contact point(s) still changing state){cause}; else raise "
-                       "[contact] max_iterations, or check the penalty and the supports")
+                       f"({changed} contact point(s) still changing state{cause}); raise "
+                       "[contact] max_iterations, or check the penalty and the supports; "
+                       "a dynamic analysis (analysis.dynamic = \"on\") decides")
 
 
 #: a cycling open-close iteration's state is taken as an equilibrium when no point breaks the
@@ -234,6 +248,22 @@ def _worst_change(t: Tried) -> tuple[np.ndarray, np.ndarray]:
     if not keep.any():
         return new_state, new_sign
     return np.where(keep, new_state, t.state).astype(np.int8), np.where(keep, new_sign, t.sign)
+
+
+#: a point with cohesion or tensile strength that has opened and closed this many times in
+#: one open-close iteration has its bond parted (twice open and closed again: four; two or
+#: three change the answers of iterations that settle anyway)
+PARTING_TURNS = 4
+
+
+def _parting(law: JointLaw, turns: np.ndarray, weakened: np.ndarray) -> np.ndarray:
+    """(m,) the points whose bond parts now: opened and closed PARTING_TURNS times, with a bond
+    to lose. A bonded point at zero normal traction has shear strength c closed and none open:
+    where the shear it carries closed makes it open and the shear it sheds open makes it
+    close, no state keeps the law; parted (as in the dynamic stage, a pair that opens loses
+    its cohesion and tensile strength) it keeps friction only, and the states settle."""
+    bond = (np.asarray(law.cohesion) + np.asarray(law.tensile)) > 0
+    return (turns >= PARTING_TURNS) & ~weakened & bond
 
 
 def _parted(cycle: list[Tried], next_state: np.ndarray) -> np.ndarray:
