@@ -52,6 +52,7 @@ fix = "xy"
 
 
 def crack_near_surface(tmp_path, h: float = 0.35, left: float = 14.0):
+    tmp_path.mkdir(parents=True, exist_ok=True)
     path = tmp_path / "scene.toml"
     path.write_text(CRACK_NEAR_SURFACE.format(h=h, left=left))
     scene = load_scene(path)
