@@ -35,6 +35,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import os
 import sys
 import time
 from dataclasses import replace
@@ -156,7 +157,9 @@ def run(target: int, comm, repeat: int) -> dict:
         if t_regeom + t_patch < best["event"]:
             best["event"] = t_regeom + t_patch
             split["event"] = {"geometry": t_regeom, **patched.timings}
-        best["event_cpu"] = min(best["event_cpu"], c_regeom + c_patch)
+        if c_regeom + c_patch < best["event_cpu"]:
+            best["event_cpu"] = c_regeom + c_patch
+            split["event_cpu"] = {"geometry": c_regeom, "assembly": c_patch}
         dm, df = difference(patched, full, d1.covers.n)
         full.destroy()
         patched.destroy()
@@ -169,7 +172,7 @@ def run(target: int, comm, repeat: int) -> dict:
             "cpu_ratio": best["event_cpu"] / best["rebuild_cpu"],
             "event_new_arrays_s": best["new_arrays"],
             "first_event_assembly_s": t_first, "first_event_assembly_cpu_s": c_first,
-            "split": split,
+            "split": split, "load": os.getloadavg()[0],
             "matrix_difference": dm, "rhs_difference": df}
 
 
@@ -187,10 +190,18 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--allocator-as-loaded", action="store_true",
                     help="leave glibc's allocator as PETSc's libraries set it (the command line "
                          "restores glibc's own behaviour, pmm.memory.return_freed_memory)")
+    ap.add_argument("--keep-freed", action="store_true",
+                    help="diagnostic: the phases do not give freed pages back (no malloc_trim "
+                         "as each phase ends), so that an event reuses the heap's pages instead "
+                         "of faulting in fresh ones; not how pmm runs")
     args, _ = ap.parse_known_args(argv)
     comm = PETSc.COMM_WORLD
     if not args.allocator_as_loaded:
         return_freed_memory()       # as the command line does (pmm.cli)
+    if args.keep_freed:
+        import pmm.profiling
+        import pmm.static_assembly
+        pmm.profiling.trim = pmm.static_assembly.trim = lambda: None
     root = comm.rank == 0
     results = []
     for s in [x for x in args.sizes.split(",") if x.strip()]:
@@ -207,7 +218,10 @@ def main(argv: list[str]) -> int:
             print(f"  event   {r['event_s']:.4f} s ({fmt(sp['event'])}; "
                   f"{'patched' if sp['event']['reused'] else 'ASSEMBLED IN FULL'})")
             print(f"  event/rebuild {r['ratio']:.3f} (goal <= 0.05 at 500k); CPU time "
-                  f"{r['event_cpu_s']:.4f} / {r['rebuild_cpu_s']:.4f} s = {r['cpu_ratio']:.3f}")
+                  f"{r['event_cpu_s']:.4f} / {r['rebuild_cpu_s']:.4f} s = {r['cpu_ratio']:.3f} "
+                  f"(re-cut {sp['event_cpu']['geometry']:.4f}, reassembly "
+                  f"{sp['event_cpu']['assembly']:.4f}); load {r['load']:.1f}"
+                  f"{'; --keep-freed' if args.keep_freed else ''}")
             print(f"  the event into new arrays (not in place) {r['event_new_arrays_s']:.4f} s = "
                   f"{r['event_new_arrays_s'] / r['rebuild_s']:.3f} of the rebuild")
             print(f"  the first event after a full assembly: its assembly "

@@ -623,8 +623,11 @@ def matrix_of_rows(rows: OwnedRows, n_covers: int, lgmap: PETSc.LGMap,
 
 
 def vector_of_rows(A: PETSc.Mat, rows: OwnedRows, lgmap: PETSc.LGMap) -> PETSc.Vec:
-    """The right-hand side of a rank's owned rows, laid out like A's rows."""
-    b = A.createVecLeft()
+    """The right-hand side of a rank's owned rows, laid out like A's rows: a duplicate of A's
+    near-null space's first vector when it has one (no collective), else A's own."""
+    space = A.getNearNullSpace()
+    like = space.getVecs() if space.handle else []
+    b = like[0].duplicate() if like else A.createVecLeft()
     b.setArray(rows.rhs)
     b.setLGMap(lgmap)
     return b

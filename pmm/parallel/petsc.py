@@ -155,7 +155,7 @@ class Distributed:
         place, with one gather of four numbers per rank (PETSc's takes three collectives)."""
         self.owned_xy = owned_xy      # carried over by the next growth event
         mpi = self.comm.tompi4py()
-        vecs = [A.createVecLeft() for _ in range(3)]
+        vecs = vectors_like_rows(A, 3)
         rigid_modes_into(owned_xy, [v.getArray() for v in vecs],
                          mpi.allgather if mpi.size > 1 else lambda local: [local])
         space = PETSc.NullSpace().create(constant=False, vectors=vecs, comm=self.comm)
@@ -170,6 +170,14 @@ class Distributed:
             self._owned.destroy()
         if self._local_is is not None:
             self._local_is.destroy()
+
+
+def vectors_like_rows(A: PETSc.Mat, count: int) -> list[PETSc.Vec]:
+    """``count`` new vectors (zeros) laid out like A's rows, with one collective: the first is
+    A's (MatCreateVecs sets up a layout, an allgather over the ranks), the others duplicates of
+    it (no collective)."""
+    first = A.createVecLeft()
+    return [first] + [first.duplicate() for _ in range(count - 1)]
 
 
 def centred_rotation(xy: np.ndarray, out: np.ndarray) -> np.ndarray:
@@ -208,15 +216,16 @@ def rigid_modes_into(xy: np.ndarray, out: list[np.ndarray],
     arrays ``out`` (2 n,), zeros on entry (a new PETSc vector's): orthonormal over the ranks
     (``gather``: every rank's moments from this one's), the translations normalized, the
     rotation about the centroid of all positions, normalized; no collective but the gather."""
-    count, gx, gy, spin = combined_moments(gather(centred_rotation(xy, out[2])))
+    mine = centred_rotation(xy, out[2])
+    count, gx, gy, spin = combined_moments(gather(mine))
     if not len(xy):
         return
     t = 1.0 / np.sqrt(count)
     out[0][0::BS] = t
     out[1][1::BS] = t
-    cx, cy = float(xy[:, 0].mean()), float(xy[:, 1].mean())
+    cx, cy = float(mine[1]), float(mine[2])
     s = 1.0 / np.sqrt(spin) if spin > 0 else 0.0
-    rot = out[2]
+    rot = out[2]        # about the local centroid: moved to the global one, normalized
     rot[0::BS] += gy - cy
     rot[1::BS] += cx - gx
     rot *= s
