@@ -195,9 +195,14 @@ ITERATIVE = {"ksp_type": "cg", "pc_type": "gamg", "ksp_norm_type": "unpreconditi
              "ksp_rtol": "1e-10"}
 #: GAMG for plane elasticity, used whenever pc_type is gamg (the near-null space of rigid-body
 #: motions is attached to the matrix): Chebyshev/Jacobi smoothing, 3 sweeps, with CG for the
-#: eigenvalue estimate (the matrix is symmetric positive definite)
+#: eigenvalue estimate (the matrix is symmetric positive definite); CG also for the estimate
+#: of the smoothed aggregation's prolongator smoother (PETSc's default there is 10 GMRES steps,
+#: which hold a dozen fine-level vectors at once, unless the matrix is flagged SPD): the same
+#: iterations, 10 MiB less per rank at the peak of a 2-rank set-up at 800k unknowns
+#: (docs/scaling.md, "GAMG's set-up on two ranks")
 GAMG_DEFAULTS = {"mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi",
-                 "mg_levels_ksp_max_it": "3", "mg_levels_esteig_ksp_type": "cg"}
+                 "mg_levels_ksp_max_it": "3", "mg_levels_esteig_ksp_type": "cg",
+                 "pc_gamg_esteig_ksp_type": "cg"}
 #: ... and GAMG's coarse operators P^T A P freed of the intermediate products (A P and the
 #: rows of P from other ranks) that PETSc keeps on every level so that the product can be
 #: formed again for new values of A: a static solve never does (each builds its own KSP, and
