@@ -207,9 +207,37 @@ class PhasePeaks:
         profiling.phase.__enter__, profiling.phase.__exit__ = __enter__, __exit__
 
 
-def run(pieces: int, petsc_args: list[str], crack: bool = False) -> dict:
+def dump_solve(call: int, path: Path) -> None:
+    """Write the system of the ``call``-th solve with contact terms (0-based) to ``path``
+    (PETSc binary: the matrix with the terms in, the right-hand side, the three near-null
+    vectors), for scripts/gamg_setup_memory.py."""
+    from petsc4py import PETSc
+
+    from pmm.solvers import static
+
+    add, count = static._add_extra, [0]
+
+    def add_and_dump(A, b, extra, assembly):
+        add(A, b, extra, assembly)
+        count[0] += 1
+        if count[0] - 1 != call:
+            return
+        viewer = PETSc.Viewer().createBinary(str(path), "w", comm=A.getComm())
+        A.view(viewer)
+        b.view(viewer)
+        for v in A.getNearNullSpace().getVecs():
+            v.view(viewer)
+        viewer.destroy()
+
+    static._add_extra = add_and_dump
+
+
+def run(pieces: int, petsc_args: list[str], crack: bool = False,
+        dump: tuple[int, Path] | None = None) -> dict:
     import petsc4py
     petsc4py.init([sys.argv[0]] + petsc_args)   # before pmm imports PETSc: the options hold
+    if dump is not None:
+        dump_solve(*dump)
     from mpi4py import MPI
 
     comm = MPI.COMM_WORLD
@@ -288,11 +316,15 @@ def main(argv: list[str]) -> int:
                     help="print the ratio of two --json results and stop")
     ap.add_argument("--crack", action="store_true",
                     help="the column with a crack that grows once (contact, tips, a re-cut)")
+    ap.add_argument("--dump", nargs=2, metavar=("K", "FILE"),
+                    help="write the system of the K-th contact solve (0-based; with --crack, "
+                         "2 is the first after the event) to FILE, PETSc binary")
     args, petsc_args = ap.parse_known_args(argv)
     if args.compare:
         compare(*args.compare)
         return 0
-    r = run(parse_count(args.pieces), petsc_args, args.crack)
+    dump = (int(args.dump[0]), Path(args.dump[1])) if args.dump else None
+    r = run(parse_count(args.pieces), petsc_args, args.crack, dump)
     from mpi4py import MPI
     if MPI.COMM_WORLD.rank == 0:
         report(r)
