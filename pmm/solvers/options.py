@@ -197,9 +197,10 @@ ITERATIVE = {"ksp_type": "cg", "pc_type": "gamg", "ksp_norm_type": "unpreconditi
 #: motions is attached to the matrix): Chebyshev/Jacobi smoothing, 3 sweeps, with CG for the
 #: eigenvalue estimate (the matrix is symmetric positive definite); CG also for the estimate
 #: of the smoothed aggregation's prolongator smoother (PETSc's default there is 10 GMRES steps,
-#: which hold a dozen fine-level vectors at once, unless the matrix is flagged SPD): the same
-#: iterations, 10 MiB less per rank at the peak of a 2-rank set-up at 800k unknowns
-#: (docs/scaling.md, "GAMG's set-up on two ranks")
+#: which hold a dozen fine-level vectors at once, unless the matrix is flagged SPD): 10 MiB
+#: less per rank at the peak of a 2-rank set-up at 800k unknowns (41 iterations either way),
+#: and at 59k unknowns 20 iterations instead of 46 on 1 and 2 ranks: the Lanczos estimate of
+#: the largest eigenvalue is the sharper (docs/scaling.md, "GAMG's set-up on two ranks")
 GAMG_DEFAULTS = {"mg_levels_ksp_type": "chebyshev", "mg_levels_pc_type": "jacobi",
                  "mg_levels_ksp_max_it": "3", "mg_levels_esteig_ksp_type": "cg",
                  "pc_gamg_esteig_ksp_type": "cg"}
