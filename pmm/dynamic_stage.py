@@ -413,11 +413,11 @@ class Rotation:
                                   problem.D())
         self.dofs = element_dofs(self.pc)
         self.n = disc.n_dofs
-        from .fem.rotation import node_positions
+        from .fem.rotation import gradients, local_positions, node_positions
         self.X = node_positions(disc.grid, p.nodes[owned])
+        self.local = local_positions(self.X)        # the same at every call: made once
         self.owned_tri = p.tri[owned]
-        from .fem.rotation import gradients
-        self.grad = gradients(disc.grid, self.owned_tri)
+        self.grad = tuple(np.ascontiguousarray(g) for g in gradients(disc.grid, self.owned_tri))
 
     def _sum(self, local: np.ndarray) -> np.ndarray:
         if self.comm.size == 1:
@@ -431,10 +431,19 @@ class Rotation:
         from .fem.rotation import internal_correction, rotations
         pu = u.reshape(-1, 2)[self.pc].reshape(-1, 6)
         tri = self.owned_tri
-        sel = np.flatnonzero(np.abs(rotations(self.grid, tri, pu, self.grad)) > THETA_MIN)
-        f, e = internal_correction(self.grid, tri[sel], self.X[sel], pu[sel], self.Ke[sel],
-                                   (self.grad[0][sel], self.grad[1][sel]))
-        local = np.append(np.bincount(self.dofs[sel].ravel(), f.ravel(), self.n), e.sum())
+        theta = rotations(self.grid, tri, pu, self.grad)
+        keep = np.abs(theta) > THETA_MIN
+        if keep.all():          # no copies of the pieces' arrays when every piece takes it
+            f, e = internal_correction(self.grid, tri, self.X, pu, self.Ke, self.grad, theta,
+                                       self.local)
+            dofs = self.dofs
+        else:
+            sel = np.flatnonzero(keep)
+            f, e = internal_correction(self.grid, tri[sel], self.X[sel], pu[sel], self.Ke[sel],
+                                       (self.grad[0][sel], self.grad[1][sel]), theta[sel],
+                                       self.local[sel])
+            dofs = self.dofs[sel]
+        local = np.append(np.bincount(dofs.ravel(), f.ravel(), self.n), e.sum())
         total = self._sum(local)
         return total[:-1], float(total[-1])
 

@@ -34,12 +34,18 @@ def rotations(grid: Grid, tri: np.ndarray, piece_u: np.ndarray,
     """Rotation angle (m,) of each piece from its cover values (m, 6) (``grad``: the
     pieces' gradients, when the caller keeps them)."""
     dx, dy = gradients(grid, tri) if grad is None else grad
-    ux, uy = piece_u[:, 0::2], piece_u[:, 1::2]
-    f11 = 1.0 + (ux * dx).sum(1)
-    f12 = (ux * dy).sum(1)
-    f21 = (uy * dx).sum(1)
-    f22 = 1.0 + (uy * dy).sum(1)
+    f11 = 1.0 + _dot3(piece_u, 0, dx)
+    f12 = _dot3(piece_u, 0, dy)
+    f21 = _dot3(piece_u, 1, dx)
+    f22 = 1.0 + _dot3(piece_u, 1, dy)
     return np.arctan2(f21 - f12, f11 + f22)
+
+
+def _dot3(piece_u: np.ndarray, c: int, g: np.ndarray) -> np.ndarray:
+    """sum_k piece_u[:, 2 k + c] g[:, k] (m,): the sum over a piece's three nodes term by
+    term, in the order of ``(piece_u[:, c::2] * g).sum(1)`` (the same numbers) without its
+    slow reduction along a short axis."""
+    return piece_u[:, c] * g[:, 0] + piece_u[:, c + 2] * g[:, 1] + piece_u[:, c + 4] * g[:, 2]
 
 
 def _turn(c: np.ndarray, s: np.ndarray, v: np.ndarray, inverse: bool = False) -> np.ndarray:
@@ -54,16 +60,19 @@ def _turn(c: np.ndarray, s: np.ndarray, v: np.ndarray, inverse: bool = False) ->
 
 
 def corotated(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
-              grad: tuple[np.ndarray, np.ndarray] | None = None):
+              grad: tuple[np.ndarray, np.ndarray] | None = None,
+              theta: np.ndarray | None = None, local: np.ndarray | None = None):
     """(angle (m,), u' (m, 6)): each piece's rotation and its co-rotated cover values; X
-    (m, 6) the positions of its triangle's nodes (x0, y0, x1, ...)."""
-    theta = rotations(grid, tri, piece_u, grad)
+    (m, 6) the positions of its triangle's nodes (x0, y0, x1, ...). ``theta`` (the pieces'
+    ``rotations``) and ``local`` (``local_positions(X)``), when the caller has them."""
+    if theta is None:
+        theta = rotations(grid, tri, piece_u, grad)
     c, s = np.cos(theta), np.sin(theta)
-    X = _local(X)
+    X = local_positions(X) if local is None else local
     return theta, _turn(c, s, X + piece_u, inverse=True) - X
 
 
-def _local(X: np.ndarray) -> np.ndarray:
+def local_positions(X: np.ndarray) -> np.ndarray:
     """Node positions (m, 6) relative to each piece's first node: R^T X0 - X0 is a translation,
     which K_P does not see, so u' is the same, its round-off that of the piece's size and not
     of its distance from the origin (a 10 m cantilever settles to 2e-11 of its weight instead
@@ -90,11 +99,12 @@ def corotated_stress(grid: Grid, tri: np.ndarray, nodes: np.ndarray, piece_u: np
 
 
 def internal_correction(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.ndarray,
-                        Ke: np.ndarray, grad: tuple[np.ndarray, np.ndarray] | None = None
+                        Ke: np.ndarray, grad: tuple[np.ndarray, np.ndarray] | None = None,
+                        theta: np.ndarray | None = None, local: np.ndarray | None = None
                         ) -> tuple[np.ndarray, np.ndarray]:
     """(R K_P u' - K_P u (m, 6), 1/2 u'K_P u' - 1/2 u K_P u (m,)) per piece, Ke (m, 6, 6),
-    X (m, 6) the node positions (node_positions)."""
-    theta, up = corotated(grid, tri, X, piece_u, grad)
+    X (m, 6) the node positions (node_positions); ``theta``, ``local`` as in ``corotated``."""
+    theta, up = corotated(grid, tri, X, piece_u, grad, theta, local)
     ku = np.matmul(Ke, piece_u[:, :, None])[:, :, 0]
     kup = np.matmul(Ke, up[:, :, None])[:, :, 0]
     f = _turn(np.cos(theta), np.sin(theta), kup) - ku
@@ -119,7 +129,7 @@ def correction_tangent(grid: Grid, tri: np.ndarray, X: np.ndarray, piece_u: np.n
     num, den = f21 - f12, f11 + f22
     theta = np.arctan2(num, den)
     c, s = np.cos(theta), np.sin(theta)
-    X = _local(X)
+    X = local_positions(X)
     up = _turn(c, s, X + piece_u, inverse=True) - X
     m = len(theta)
     T = np.zeros((m, 6, 6))

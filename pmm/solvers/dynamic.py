@@ -10,8 +10,13 @@ change, ``solve`` is a back-substitution with the factors PETSc keeps (the matri
 touched, so its state does not change and the PC is not set up again). When only the contact
 springs changed (pairs slid, states changed: a low-rank change), GMRES on the current
 operator preconditioned by the factored one takes a few back-substitutions; the operator is
-factored again for a new dt, when pieces have turned (pmm.dynamic_stage), or when that GMRES
-does not converge.
+factored again for a new dt, when pieces have turned (pmm.dynamic_stage), when that GMRES
+does not converge, or when it took more than ``REFACTOR_AFTER`` iterations: then the factored
+springs are too far from the current ones (a new search, points that closed since), and the
+current operator is factored for the solves that follow (the open-close iteration's next
+solve differs from it only by the points that changed). A factorization costs about twenty
+back-substitutions, and the operator with springs is kept: while its pattern holds the
+springs' couplings (the pairs seen so far), the factorization's symbolic part is reused.
 
 The KSP has the options prefix ``dyn_``; every ``ksp_``, ``pc_`` and ``mat_`` option of the
 static solve (pmm's defaults, the scene's [solver] table, the command line) is copied to the
@@ -37,6 +42,9 @@ PREFIX = "dyn_"
 REFINE_MAX = 20
 #: ... to this relative residual
 REFINE_RTOL = 1e-10
+#: a refinement that took more than this many iterations factors the current operator for
+#: the solves that follow
+REFACTOR_AFTER = 4
 _COPIED = ("ksp_", "pc_", "mat_")
 
 
@@ -72,7 +80,9 @@ class DynamicSolver:
             dist.csr = csr          # the stiffness's CSR stays the one kept for patching
         self.lo, self.hi = self.K.getOwnershipRange()
         self.base: PETSc.Mat | None = None      # K + c0 M for the current dt
-        self.A: PETSc.Mat | None = None          # base + contact springs
+        self.A: PETSc.Mat | None = None          # base, or _springs
+        self._springs: PETSc.Mat | None = None   # base + contact springs (kept: its pattern)
+        self._springs_c0: PETSc.Mat | None = None   # the base it was made from
         self.c0 = None
         self.factored_contact: ExtraElements | None = None
         self.K_turn: PETSc.Mat | None = None     # the turned pieces' tangent minus K
@@ -138,13 +148,20 @@ class DynamicSolver:
                 self.base.axpy(1.0, self.K_turn,
                                structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
             self.c0 = c0
-        if self.A is not None and self.A is not self.base:
-            self.A.destroy()
         if contact is None or len(contact.covers) == 0:
             self.A = self.base
         else:
-            self.A = self.base.duplicate(copy=True)
-            self._add(self.A, contact)
+            if self._springs is None or self._springs_c0 is not self.base:
+                if self._springs is not None:
+                    self._springs.destroy()
+                self._springs = self.base.duplicate(copy=True)
+                self._springs_c0 = self.base
+            else:       # the same pattern (and the pairs' couplings seen before): values anew
+                self._springs.zeroEntries()
+                self._springs.axpy(1.0, self.base,
+                                   structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+            self._add(self._springs, contact)
+            self.A = self._springs
         self.factored_contact = contact
         self.ksp.setOperators(self.A)
         self.ksp.setUp()
@@ -215,10 +232,12 @@ class DynamicSolver:
         x = self._back(rhs)
         if contact is not self.factored_contact:
             op = lambda v: self.mult_base(v) + self._contact_mult(contact, v)  # noqa: E731
-            x, ok = _gmres(op, self._back, rhs, x, REFINE_RTOL, REFINE_MAX)
-            if not ok:
+            x, its = _gmres(op, self._back, rhs, x, REFINE_RTOL, REFINE_MAX)
+            if its is None:
                 self.refactor(self.c0, contact)
                 x = self._back(rhs)
+            elif its > REFACTOR_AFTER:
+                self.refactor(self.c0, contact)     # for the solves that follow
         self.timings["solve"] += time.perf_counter() - t0
         if not np.all(np.isfinite(x)):
             raise SolverError("the dynamic step's linear solve gave non-finite values")
@@ -245,8 +264,8 @@ class DynamicSolver:
         if self._scatter is not None:
             self._scatter.destroy()
             self._full.destroy()
-        if self.A is not None and self.A is not self.base:
-            self.A.destroy()
+        if self._springs is not None:
+            self._springs.destroy()
         if self.base is not None:
             self.base.destroy()
         self.static.destroy()
@@ -254,12 +273,13 @@ class DynamicSolver:
 
 def _gmres(op, prec, b: np.ndarray, x0: np.ndarray, rtol: float, maxit: int):
     """Right-preconditioned GMRES on global arrays (the same numbers on every rank): x with
-    op(x) = b from x0, prec an approximate inverse; returns (x, converged)."""
+    op(x) = b from x0, prec an approximate inverse; returns (x, the number of iterations),
+    (x0, None) when it did not converge in maxit."""
     bnorm = float(np.linalg.norm(b)) or 1.0
     r = b - op(x0)
     beta = float(np.linalg.norm(r))
     if beta <= rtol * bnorm:
-        return x0, True
+        return x0, 0
     V = [r / beta]
     Z = []
     H = np.zeros((maxit + 1, maxit))
@@ -276,6 +296,6 @@ def _gmres(op, prec, b: np.ndarray, x0: np.ndarray, rtol: float, maxit: int):
         y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1, rcond=None)
         res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1))
         if res <= rtol * bnorm or H[k + 1, k] == 0.0:
-            return x0 + np.stack(Z, axis=1) @ y, True
+            return x0 + np.stack(Z, axis=1) @ y, k + 1
         V.append(w / H[k + 1, k])
-    return x0, False
+    return x0, None
