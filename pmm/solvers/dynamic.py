@@ -8,15 +8,15 @@ from the current positions. A TS owns its step and its Jacobian; here the stage 
 step, whether the operator is the one already factored. While dt and the contact terms do not
 change, ``solve`` is a back-substitution with the factors PETSc keeps (the matrix is not
 touched, so its state does not change and the PC is not set up again). When only the contact
-springs changed (pairs slid, states changed: a low-rank change), GMRES on the current
-operator preconditioned by the factored one takes a few back-substitutions; the operator is
-factored again for a new dt, when pieces have turned (pmm.dynamic_stage), when that GMRES
-does not converge, or when it took more than ``REFACTOR_AFTER`` iterations: then the factored
-springs are too far from the current ones (a new search, points that closed since), and the
-current operator is factored for the solves that follow (the open-close iteration's next
-solve differs from it only by the points that changed). A factorization costs about twenty
-back-substitutions, and the operator with springs is kept: while its pattern holds the
-springs' couplings (the pairs seen so far), the factorization's symbolic part is reused.
+springs changed (pairs slid, states changed: a low-rank change), GCR on the current operator
+preconditioned by the factored one, keeping its directions from one solve to the next
+(pmm.solvers.recycled), takes a few back-substitutions, most solves one; the operator is
+factored again for a new dt, when pieces have turned (pmm.dynamic_stage), when that GCR does
+not converge, or when it needed more than ``REFACTOR_AFTER`` new directions: then the factored
+springs are too far from the current ones, and the current operator is factored for the
+solves that follow. A factorization costs about ten to twenty back-substitutions; the
+operator with springs is kept, so that while its pattern holds the springs' couplings (the
+pairs seen so far) the factorization's symbolic part is reused.
 
 The KSP has the options prefix ``dyn_``; every ``ksp_``, ``pc_`` and ``mat_`` option of the
 static solve (pmm's defaults, the scene's [solver] table, the command line) is copied to the
@@ -31,6 +31,7 @@ import numpy as np
 from petsc4py import PETSc
 
 from ..discretize import Discretization
+from .recycled import RecycledGCR
 from ..fem.mass import central_second_moments, piece_mass
 from ..parallel.petsc import element_dofs
 from ..static_assembly import Assembly, assemble_static
@@ -42,9 +43,13 @@ PREFIX = "dyn_"
 REFINE_MAX = 20
 #: ... to this relative residual
 REFINE_RTOL = 1e-10
-#: a refinement that took more than this many iterations factors the current operator for
+#: a refinement that added more than this many directions factors the current operator for
 #: the solves that follow
-REFACTOR_AFTER = 4
+REFACTOR_AFTER = 8
+#: directions kept from one refinement to the next (pmm.solvers.recycled): at most this many,
+#: and at most KEPT_NUMBERS numbers in all (a large model keeps fewer)
+KEPT_MAX = 40
+KEPT_NUMBERS = 4_000_000
 _COPIED = ("ksp_", "pc_", "mat_")
 
 
@@ -96,6 +101,9 @@ class DynamicSolver:
         self._w = self.K.createVecRight()
         self._scatter: PETSc.Scatter | None = None
         self._full: PETSc.Vec | None = None
+        self.n = n = disc.n_dofs
+        self._gcr = RecycledGCR(n, int(np.clip(KEPT_NUMBERS // max(n, 1), 8, KEPT_MAX)))
+        self._last: tuple[ExtraElements, object] | None = None   # springs, their operator
         self.timings = {"assemble": time.perf_counter() - t0, "solve": 0.0, "factor": 0.0}
 
     # -- vectors ---------------------------------------------------------------------------
@@ -148,6 +156,7 @@ class DynamicSolver:
                 self.base.axpy(1.0, self.K_turn,
                                structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
             self.c0 = c0
+            self._gcr.reset()           # its directions' products are of the old base
         if contact is None or len(contact.covers) == 0:
             self.A = self.base
         else:
@@ -162,7 +171,7 @@ class DynamicSolver:
                                    structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
             self._add(self._springs, contact)
             self.A = self._springs
-        self.factored_contact = contact
+        self.factored_contact = self._canonical(contact)
         self.ksp.setOperators(self.A)
         self.ksp.setUp()
         self.factorizations += 1
@@ -204,14 +213,6 @@ class DynamicSolver:
             return np.zeros(n)
         return np.bincount(element_dofs(extra.covers).ravel(), extra.f.ravel(), n)
 
-    @staticmethod
-    def _contact_mult(extra: ExtraElements | None, x: np.ndarray) -> np.ndarray:
-        if extra is None or len(extra.covers) == 0:
-            return np.zeros_like(x)
-        dofs = element_dofs(extra.covers)
-        return np.bincount(dofs.ravel(), np.einsum("mij,mj->mi", extra.K, x[dofs]).ravel(),
-                           len(x))
-
     def _back(self, rhs: np.ndarray) -> np.ndarray:
         b = self._set(self._b, rhs)
         self.ksp.solve(b, self._x)
@@ -222,21 +223,43 @@ class DynamicSolver:
         self.back_substitutions += 1
         return self.gather(self._x)
 
+    def _canonical(self, contact: ExtraElements | None) -> ExtraElements | None:
+        """The springs as the object first seen with their values: the open-close iteration
+        makes new terms at every iteration, most of them equal to the last ones."""
+        if contact is None or len(contact.covers) == 0:
+            return None
+        last = self._last
+        if last is not None and _same_springs(last[0], contact):
+            return last[0]
+        self._last = (contact, _spring_matrix(contact, self.n))
+        return contact
+
+    def _springs_of(self, key: ExtraElements | None):
+        """x -> C x for the springs ``key`` (x one global array or rows of them)."""
+        if key is None:
+            return lambda x: np.zeros_like(x)
+        S = self._last[1]
+        return lambda x: S @ x if x.ndim == 1 else (S @ x.T).T
+
     def solve(self, rhs: np.ndarray, contact: ExtraElements | None = None) -> np.ndarray:
         """x with (K + c0 M + contact) x = rhs (global arrays): a back-substitution with the
         factored operator; when the contact springs differ from the factored ones (pairs that
-        slid, states that changed: a low-rank change), GMRES on the current operator with the
-        factored one as its preconditioner, each iteration one back-substitution and one
-        product; factored again only when that does not converge in ``REFINE_MAX``."""
+        slid, states that changed: a low-rank change), GCR on the current operator with the
+        factored one as its preconditioner and the directions of the earlier solves kept
+        (pmm.solvers.recycled: most solves need none or few new ones, each one
+        back-substitution and one product); factored again when that does not converge in
+        ``REFINE_MAX`` new directions, or for the solves that follow when it needed more than
+        ``REFACTOR_AFTER``."""
         t0 = time.perf_counter()
         x = self._back(rhs)
-        if contact is not self.factored_contact:
-            op = lambda v: self.mult_base(v) + self._contact_mult(contact, v)  # noqa: E731
-            x, its = _gmres(op, self._back, rhs, x, REFINE_RTOL, REFINE_MAX)
-            if its is None:
+        key = self._canonical(contact)
+        if key is not self.factored_contact:
+            x, added = self._gcr.solve(self.mult_base, self._springs_of(key), key, self._back,
+                                       rhs, x, REFINE_RTOL, REFINE_MAX)
+            if added is None:
                 self.refactor(self.c0, contact)
                 x = self._back(rhs)
-            elif its > REFACTOR_AFTER:
+            elif added > REFACTOR_AFTER:
                 self.refactor(self.c0, contact)     # for the solves that follow
         self.timings["solve"] += time.perf_counter() - t0
         if not np.all(np.isfinite(x)):
@@ -271,31 +294,18 @@ class DynamicSolver:
         self.static.destroy()
 
 
-def _gmres(op, prec, b: np.ndarray, x0: np.ndarray, rtol: float, maxit: int):
-    """Right-preconditioned GMRES on global arrays (the same numbers on every rank): x with
-    op(x) = b from x0, prec an approximate inverse; returns (x, the number of iterations),
-    (x0, None) when it did not converge in maxit."""
-    bnorm = float(np.linalg.norm(b)) or 1.0
-    r = b - op(x0)
-    beta = float(np.linalg.norm(r))
-    if beta <= rtol * bnorm:
-        return x0, 0
-    V = [r / beta]
-    Z = []
-    H = np.zeros((maxit + 1, maxit))
-    for k in range(maxit):
-        z = prec(V[k])
-        Z.append(z)
-        w = op(z)
-        for i in range(k + 1):          # modified Gram-Schmidt
-            H[i, k] = float(w @ V[i])
-            w = w - H[i, k] * V[i]
-        H[k + 1, k] = float(np.linalg.norm(w))
-        e1 = np.zeros(k + 2)
-        e1[0] = beta
-        y, *_ = np.linalg.lstsq(H[:k + 2, :k + 1], e1, rcond=None)
-        res = float(np.linalg.norm(H[:k + 2, :k + 1] @ y - e1))
-        if res <= rtol * bnorm or H[k + 1, k] == 0.0:
-            return x0 + np.stack(Z, axis=1) @ y, k + 1
-        V.append(w / H[k + 1, k])
-    return x0, None
+
+def _same_springs(a: ExtraElements, b: ExtraElements) -> bool:
+    """Whether two sets of contact terms have the same operator (covers and K)."""
+    return (a is b or (a.covers.shape == b.covers.shape and np.array_equal(a.covers, b.covers)
+                       and np.array_equal(a.K, b.K)))
+
+
+def _spring_matrix(extra: ExtraElements, n: int):
+    """The contact springs as a sparse (n, n) matrix on global dofs (every pair's block)."""
+    from scipy.sparse import csr_matrix
+    dofs = element_dofs(extra.covers)
+    k = dofs.shape[1]
+    rows = np.broadcast_to(dofs[:, :, None], (len(dofs), k, k)).ravel()
+    cols = np.broadcast_to(dofs[:, None, :], (len(dofs), k, k)).ravel()
+    return csr_matrix((extra.K.ravel(), (rows, cols)), shape=(n, n))
