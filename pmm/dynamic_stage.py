@@ -245,6 +245,7 @@ class DynamicStage:
         c0 = 1.0 / (self.beta * dt * dt)
         pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
         t0 = time.perf_counter()
+        self.solver.new_step()
         rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
         # the rotation correction of the internal force, at the latest guess of the step's
         # end (a fixed point with the step's operator, together with the open-close iteration)

@@ -14,9 +14,9 @@ preconditioned by the factored one, keeping its directions from one solve to the
 factored again for a new dt, when pieces have turned (pmm.dynamic_stage), when that GCR does
 not converge, or when it needed more than ``REFACTOR_AFTER`` new directions: then the factored
 springs are too far from the current ones, and the current operator is factored for the
-solves that follow. A factorization costs about ten to twenty back-substitutions; the
-operator with springs is kept, so that while its pattern holds the springs' couplings (the
-pairs seen so far) the factorization's symbolic part is reused.
+solves that follow. A factorization costs about ten to twenty back-substitutions. The kept
+directions are dropped when a time step begins (``new_step``), so that a restart from a
+checkpoint (which keeps the factored springs) takes the same iterations.
 
 The KSP has the options prefix ``dyn_``; every ``ksp_``, ``pc_`` and ``mat_`` option of the
 static solve (pmm's defaults, the scene's [solver] table, the command line) is copied to the
@@ -86,8 +86,7 @@ class DynamicSolver:
         self.lo, self.hi = self.K.getOwnershipRange()
         self.base: PETSc.Mat | None = None      # K + c0 M for the current dt
         self.A: PETSc.Mat | None = None          # base, or _springs
-        self._springs: PETSc.Mat | None = None   # base + contact springs (kept: its pattern)
-        self._springs_c0: PETSc.Mat | None = None   # the base it was made from
+        self._springs: PETSc.Mat | None = None   # base + contact springs
         self.c0 = None
         self.factored_contact: ExtraElements | None = None
         self.K_turn: PETSc.Mat | None = None     # the turned pieces' tangent minus K
@@ -157,18 +156,13 @@ class DynamicSolver:
                                structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
             self.c0 = c0
             self._gcr.reset()           # its directions' products are of the old base
+        if self._springs is not None:
+            self._springs.destroy()
+            self._springs = None
         if contact is None or len(contact.covers) == 0:
             self.A = self.base
-        else:
-            if self._springs is None or self._springs_c0 is not self.base:
-                if self._springs is not None:
-                    self._springs.destroy()
-                self._springs = self.base.duplicate(copy=True)
-                self._springs_c0 = self.base
-            else:       # the same pattern (and the pairs' couplings seen before): values anew
-                self._springs.zeroEntries()
-                self._springs.axpy(1.0, self.base,
-                                   structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
+        else:   # made anew (the pattern of these springs): a restart factors the same matrix
+            self._springs = self.base.duplicate(copy=True)
             self._add(self._springs, contact)
             self.A = self._springs
         self.factored_contact = self._canonical(contact)
@@ -223,6 +217,12 @@ class DynamicSolver:
         self.back_substitutions += 1
         return self.gather(self._x)
 
+    def new_step(self) -> None:
+        """A time step begins: the kept directions are dropped, so that a step's solves depend
+        only on the factored operator and the step itself (a restart from a checkpoint, which
+        keeps the factored springs, repeats the run bit for bit)."""
+        self._gcr.reset()
+
     def _canonical(self, contact: ExtraElements | None) -> ExtraElements | None:
         """The springs as the object first seen with their values: the open-close iteration
         makes new terms at every iteration, most of them equal to the last ones."""
@@ -253,7 +253,8 @@ class DynamicSolver:
         t0 = time.perf_counter()
         x = self._back(rhs)
         key = self._canonical(contact)
-        if key is not self.factored_contact:
+        f = self.factored_contact
+        if not (key is f or (key is not None and f is not None and _same_springs(key, f))):
             x, added = self._gcr.solve(self.mult_base, self._springs_of(key), key, self._back,
                                        rhs, x, REFINE_RTOL, REFINE_MAX)
             if added is None:
