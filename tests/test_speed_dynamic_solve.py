@@ -6,7 +6,6 @@ the cached spring matrix is the pairs' blocks."""
 from __future__ import annotations
 
 import numpy as np
-import pytest
 from petsc4py import PETSc
 
 from pmm.solvers.recycled import RecycledGCR
