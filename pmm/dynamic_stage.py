@@ -208,8 +208,18 @@ class DynamicStage:
                     self._progress(now - wall0)
                     last = now
             self._progress(time.perf_counter() - wall0)
+        except Exception:
+            self._keep_records()
+            raise
         finally:
             self.solver.destroy()
+
+    def _keep_records(self) -> None:
+        """A failing stage keeps what it did: summary.json's steps and time reach the last
+        accepted step, and probes.csv has its rows (both else stop at the last written step).
+        Local work only: the ranks may fail apart."""
+        self.summary.update(dynamic={"steps": self.step, "time": self.t, "offset": self.offset})
+        self._write_probe_csv()
 
     # -- the steps ------------------------------------------------------------------------------
 

@@ -97,10 +97,6 @@ def test_every_crack_face_step_reads(tmp_path):
         assert len(meshio.read(out / f).cells[0].data) > 0
 
 
-@pytest.mark.xfail(strict=True, reason="a dynamic stage that fails leaves summary.json's "
-                   "dynamic.steps and time at the last written step (0 and 0.0 when that is the "
-                   "start) and probes.csv without the rows of the steps it took, while the "
-                   "summary's probes hold them (59 records to step 58, t = 0.1428 s)")
 def test_a_failed_dynamic_stage_records_the_steps_it_took(tmp_path):
     """The block dropped from 0.1 m with contact.max_iterations = 1 and output.every = 100:
     at the landing the open-close iteration cannot settle, the step is cut below 1e-6
