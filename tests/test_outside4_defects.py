@@ -59,8 +59,12 @@ def test_the_contact_of_a_landed_block_at_rest_carries_its_weight(tmp_path):
     sum over the crack-face segments of sigma_n x length is 4030 N/m of its 4320 (placed on
     the ground, h0 = 0: 4320.2; the static solve: 4320.0). Dropped from 0.5 m and at rest at
     1 s: 2089 N/m, sigma_n 3270 and 4611 Pa on the ground's and the block's points against
-    W / L = 7200 Pa, the penetration 3.5e-7 m against p / k_n = 7.2e-7 m; so the block is
-    held by springs the series does not show (a pair counted twice?)."""
+    W / L = 7200 Pa, the penetration 3.5e-7 m against p / k_n = 7.2e-7 m. Not a pair counted
+    twice (26 pairs, each sample point once, their weights summing to L): the contact force
+    alternates step to step, 0.933 and 1.067 W at 0.5 s (0.48 and 1.52 W after the 0.5 m drop),
+    its mean W to 1e-3, inertia carrying the rest: a vertical mode on the penalty springs
+    (omega dt = 18.6) that this Newmark damps by about 2 % a step, kept going by corner points
+    flipping between stick and slip."""
     meshio = pytest.importorskip("meshio")
     s = run(tmp_path, drop(0.1, 0.5, beta=0.5, gamma=1.0, every=100), "drop")
     h = history(s, "c")
