@@ -618,14 +618,19 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
     return safety, {**record, "interlocked": turns_back(path * mirror)}
 
 
+def outline_band(problem: Problem, mass: shapely.Polygon) -> shapely.Polygon:
+    """The band within a hundredth of h of a mass's outline: what lies on the outline, to the
+    round-off of the cut."""
+    return shapely.buffer(mass.exterior, 0.01 * problem.h)
+
+
 def bounding_crack(problem: Problem, masses: list[np.ndarray]) -> int | None:
     """The crack that bounds the masses (rings) over the greatest length (within a hundredth
     of h of their outlines), or None when no crack bounds any: a body apart from the start (a
     block on an incline) has no crack path to judge."""
     if not masses:
         return None
-    near = shapely.union_all([shapely.buffer(shapely.polygons(m).exterior, 0.01 * problem.h)
-                              for m in masses])
+    near = shapely.union_all([outline_band(problem, shapely.polygons(m)) for m in masses])
     points = [np.asarray(c.points, float) for c in problem.cracks]   # of any vertex counts
     lines = shapely.linestrings(np.concatenate(points),
                                 indices=np.repeat(np.arange(len(points)), [len(p) for p in points]))
@@ -644,7 +649,7 @@ def other_body_seat(problem: Problem, masses: list[np.ndarray]) -> str | None:
     for ring in masses:
         mass = shapely.polygons(ring)
         own = shapely.contains(problem.bodies, shapely.point_on_surface(mass))
-        near = shapely.buffer(mass.exterior, 0.01 * problem.h)
+        near = outline_band(problem, mass)
         along = shapely.length(shapely.intersection(
             [b.exterior for b in problem.bodies], near))
         along[own] = 0.0

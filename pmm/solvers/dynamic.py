@@ -295,7 +295,6 @@ class DynamicSolver:
         self.static.destroy()
 
 
-
 def _same_springs(a: ExtraElements, b: ExtraElements) -> bool:
     """Whether two sets of contact terms have the same operator (covers and K)."""
     return (a is b or (a.covers.shape == b.covers.shape and np.array_equal(a.covers, b.covers)
