@@ -185,15 +185,12 @@ def crack_faces(problem: Problem, contact, rank: int, disc: Discretization | Non
         xy = np.stack([p.xy[on] - half, p.xy[on] + half], axis=1).reshape(-1, 2)
         offsets = np.arange(0, 2 * on.sum() + 1, 2)
         crack = p.crack[on].astype(np.int32)
+        from .fracture.faces import spring_tractions
         g_n = np.einsum("mk,mk->m", contact.jump[on], p.normal[on])
-        g_t = np.einsum("mk,mk->m", contact.jump[on], p.tangent[on])
         state = contact.state[on]
-        law = contact.point_law
-        closed = state != 0
-        sigma_n = np.where(closed, -law.k_n * g_n, 0.0)
-        # the shear stress carried, signed like the tangential gap g_t
-        tau = np.where(state == 1, law.k_s * g_t, np.where(
-            state == 2, contact.slip_sign[on] * (law.cohesion + np.maximum(sigma_n, 0) * law.tan_phi), 0.0))
+        sigma_n, tau_b = spring_tractions(contact)
+        sigma_n = sigma_n[on]
+        tau = -tau_b[on]        # the shear stress carried, signed like the tangential gap g_t
         fields = {"state": state.astype(np.int32), "water_pressure": face_pressure(problem, p)[on],
                   "gap_normal": g_n, "sigma_n": sigma_n, "tau": tau}
         u = np.zeros((len(xy), 2))

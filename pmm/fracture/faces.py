@@ -210,7 +210,9 @@ class ContactTractions:
 def spring_tractions(contact) -> tuple[np.ndarray, np.ndarray]:
     """(sigma_n (m,), tau_b (m,)) carried by the springs of a ContactResult: the compression
     -k_n g_n and the shear traction on face b along t (stick: -k_s g_t; slip: against the slip,
-    c + tan(phi) sigma_n); zero at open points."""
+    c + tan(phi) sigma_n with the signed sigma_n, as the system's friction has it
+    (pmm.contact.law.contact_terms): a tension within the tensile strength lowers it); zero at
+    open points. The crack-face output (pmm.snapshot) reports these."""
     from ..contact.law import OPEN, SLIP, STICK     # contact needs fracture's point lookup
 
     law, state, p = contact.point_law, contact.state, contact.points
@@ -219,7 +221,7 @@ def spring_tractions(contact) -> tuple[np.ndarray, np.ndarray]:
     sigma = np.where(state != OPEN, -law.k_n * g_n, 0.0)
     tau = np.where(state == STICK, -law.k_s * g_t,
                    np.where(state == SLIP, -contact.slip_sign
-                            * (law.cohesion + law.tan_phi * np.maximum(sigma, 0.0)), 0.0))
+                            * (law.cohesion + law.tan_phi * sigma), 0.0))
     return sigma, tau
 
 
