@@ -10,8 +10,8 @@ from ..discretize import Discretization
 from ..fem.tractions import crack_water
 from ..problem import Problem
 from ..static_assembly import assemble_static
-from ..solvers.static import (ExtraElements, NoStaticEquilibrium, SolverError, StaticSolution,
-                              solve_static)
+from ..solvers.static import (ExtraElements, KeptSolver, NoStaticEquilibrium, SolverError,
+                              StaticSolution, solve_static)
 from .law import (OPEN, SLIP, STATE_NAMES, STICK, JointLaw, against_motion, contact_terms,
                   friction_resists, holding_stiffness, joint_law, law_excess, update_states)
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
@@ -103,17 +103,19 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
         assembly = assemble_static(problem, disc, comm, face_loads=False,
                                    couplings=couplings(points, disc))
     point_law = law.at_points(points, disc.pieces.body)     # each point's crack or bodies
+    kept = KeptSolver()     # one pattern over the iterations: only numeric factorizations
     try:
         result = _iterate(problem, disc, comm, point_law, max_iterations, log, assembly, points,
-                          start)
+                          kept, start)
         result.law = law
         return result
     finally:
+        kept.destroy()
         if own:
             assembly.destroy()
 
 
-def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
+def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, kept,
              start=None) -> ContactResult:
     state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
     sign = np.zeros(len(points))
@@ -128,7 +130,8 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
     weakened = np.zeros(len(points), dtype=bool)    # points whose bond parted
     turns = np.zeros(len(points), dtype=np.int64)   # times each point opened or closed
     for it in range(1, max_iterations + 1):
-        sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it)
+        sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it,
+                            kept)
         for key in timings:
             timings[key] += sol.timings[key]
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
@@ -205,7 +208,8 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points,
                 solved, tried, back = {}, [], None
         if back is not None:
             return _settle_cycle(problem, disc, comm, law, assembly, points, pressure,
-                                 tried[back:], tried[back].iteration, it, history, timings, log)
+                                 tried[back:], tried[back].iteration, it, history, timings, log,
+                                 kept)
         state, sign = new_state, new_sign
     slipping = int(np.sum(state == SLIP))
     cause = (f", {slipping} slipping (slipping points alone prove no mechanism: a motion that "
@@ -283,7 +287,8 @@ def _key(state: np.ndarray, sign: np.ndarray) -> bytes:
     return state.tobytes() + np.sign(sign).astype(np.int8).tobytes()
 
 
-def _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it):
+def _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it,
+                  kept: KeptSolver | None = None):
     """The static solve with the contact points in fixed states (the driven free motions left
     for the caller to judge)."""
     _, covers = couplings(points, disc)
@@ -291,7 +296,7 @@ def _solve_states(problem, disc, comm, law, assembly, points, state, sign, press
     extra = ExtraElements(points.piece_a, covers, K, f, holding_stiffness(points, state, law))
     try:
         return solve_static(problem, disc, comm, gather_all=True, extra=extra,
-                            assembly=assembly, judge=False)
+                            assembly=assembly, judge=False, kept=kept)
     except SolverError as err:
         symmetric = _symmetric_solver()
         if np.any(state == SLIP) and not isinstance(err, NoStaticEquilibrium) and symmetric:
@@ -322,7 +327,8 @@ def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
 
 
 def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: list[Tried],
-                  back: int, it: int, history, timings, log) -> ContactResult:
+                  back: int, it: int, history, timings, log,
+                  kept: KeptSolver | None = None) -> ContactResult:
     """The open-close iteration returns to the states solved in iteration ``back``: the states
     of iterations back..it repeat, and none drove a motion against the full friction (that is
     no static equilibrium, raised where found). By mechanics: the state that breaks the joint
@@ -335,7 +341,7 @@ def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: l
                    + [np.sign(t.sign) != np.sign(cycle[0].sign) for t in cycle], axis=0)
     if best.excess <= ADMISSIBLE_TOL:
         sol = _solve_states(problem, disc, comm, law, assembly, points, best.state, best.sign,
-                            pressure, it + 1)
+                            pressure, it + 1, kept)
         for key in timings:
             timings[key] += sol.timings[key]
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)

@@ -143,6 +143,38 @@ def _add_extra(A: PETSc.Mat, b: PETSc.Vec, extra: ExtraElements, assembly: Assem
     b.assemble()
 
 
+class KeptSolver:
+    """A KSP kept over the solves of one matrix whose values change but whose nonzero pattern
+    does not (the open-close iteration adds its contact springs into the room the bulk
+    pattern holds for every candidate pair, zero at open points, and sets the entries back
+    after): PETSc then redoes only the numeric factorization, not the symbolic one (ordering,
+    MUMPS's analysis), at each iteration. ``destroy`` when the solves are done."""
+
+    def __init__(self) -> None:
+        self.ksp: PETSc.KSP | None = None
+        self.A: PETSc.Mat | None = None
+
+    def ksp_for(self, comm: PETSc.Comm, A: PETSc.Mat) -> PETSc.KSP:
+        """The kept KSP on ``A`` (a new one, options set, for another matrix)."""
+        if self.ksp is None or self.A is not A:
+            self.destroy()
+            self.ksp = _new_ksp(comm, A)
+            self.A = A
+        return self.ksp
+
+    def destroy(self) -> None:
+        if self.ksp is not None:
+            self.ksp.destroy()
+        self.ksp, self.A = None, None
+
+
+def _new_ksp(comm: PETSc.Comm, A: PETSc.Mat) -> PETSc.KSP:
+    ksp = PETSc.KSP().create(comm=comm)
+    ksp.setOperators(A)
+    ksp.setFromOptions()
+    return ksp
+
+
 @dataclass
 class StaticSolution:
     layout: Layout
@@ -181,7 +213,7 @@ REFINE_ITERATIONS = 20
 def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                  gather_all: bool = False, extra: ExtraElements | None = None,
                  face_loads: bool = True, assembly: Assembly | None = None,
-                 judge: bool = True) -> StaticSolution:
+                 judge: bool = True, kept: KeptSolver | None = None) -> StaticSolution:
     """Assemble and solve K u = f on ``comm``; raise SolverError when the solve is not trusted.
 
     ``gather_all`` also gives every rank the whole solution (crack tips need their surroundings).
@@ -197,6 +229,11 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     it (``judge`` False: listed in ``driven`` for the caller, the open-close iteration, to
     judge when it has settled); an undriven one is removed from the answer (zero mean motion
     along it, the same on any number of ranks) with a warning.
+
+    ``kept``: the solver kept over the caller's solves of this system (KeptSolver), used when
+    the extra elements go into the bulk matrix's own room and nothing is pinned (the matrix
+    solved is then the same object with the same pattern); a solve that refined its answer
+    leaves it (its KSP was turned to GMRES).
     """
     t0 = time.perf_counter()
     own = assembly is None
@@ -223,6 +260,7 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
     warnings: list[str] = []
     driven: list[str] = []
     driven_u = None
+    keep = False            # the KSP is the caller's kept one: not destroyed here
     try:
         if extra is not None:
             _add_extra(A, b, extra, assembly)
@@ -231,9 +269,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
             A_s = _pinned(A, modes, V, scale, layout)
         else:
             modes = None    # only free motions need it after the solve: not alive beside GAMG
-        ksp = PETSc.KSP().create(comm=comm)
-        ksp.setOperators(A_s)
-        ksp.setFromOptions()
+        keep = kept is not None and saved is not None and A_s is A
+        ksp = kept.ksp_for(comm, A) if keep else _new_ksp(comm, A_s)
         x = A.createVecRight()
         with distributed_products(ksp):
             ksp.solve(b, x)
@@ -252,6 +289,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                             "accepted (a tolerance below the round-off floor, e.g. -ksp_rtol "
                             "1e-30, ends a Krylov method so)")
         if not (residual <= tol) and ksp.getType() == PETSc.KSP.Type.PREONLY:
+            if keep:
+                kept.ksp, kept.A, keep = None, None, False      # destroyed below
             residual, iterations = _refine(ksp, b, x, r, bnorm, tol, residual, iterations)
         if not (residual <= tol):
             eta, growth = _backward_error(A_s, x, b, r)
@@ -276,8 +315,12 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
                 residual = _residual(A, x, b, r, bnorm)
         cover_u = dist.local_values(x)
         all_u = gather_everywhere(x) if gather_all else None
+    except BaseException:
+        if keep:            # a failed solve's KSP is not kept for the next
+            kept.ksp, kept.A, keep = None, None, False
+        raise
     finally:
-        for obj in (ksp, x, r):
+        for obj in (x, r) if keep else (ksp, x, r):
             if obj is not None:
                 obj.destroy()
         if A_s is not A:
