@@ -29,7 +29,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .contact.iteration import ContactResult, contact_points, couplings, scene_law, solve_with_contact
-from .contact.warm import carried_states
+from .contact.warm import carried_parted, carried_states
 from .discretize import Discretization, discretize, rediscretize
 from .fracture.growth import Event, apply_events, step_events, wrap_degrees
 from .fracture.tips import TipState, crack_length, evaluate_tips, short_ring_message
@@ -429,12 +429,14 @@ class StaticStage:
             before = self.last[1] if self.last is not None else None
             start = (carried_states(before.points, before.state, before.slip_sign, points,
                                     problem.h) if before is not None else None)
+            parted = (carried_parted(before.points, before.parted, points, problem.h)
+                      if before is not None and before.parted is not None else None)
             contact = phase("contact")(solve_with_contact)(
                 problem, disc, world, self.law, self.scene.contact.max_iterations,
                 log=lambda it, changed, n: logger.info(
                     "  open-close %d: %d open, %d stick, %d slip, %d changed", it, n["open"],
                     n["stick"], n["slip"], changed), assembly=self.bulk, points=points,
-                start=start)
+                start=start, parted=parted)
             sol, times = contact.solution, contact.timings
         else:
             sol = solve_static(problem, disc, world, gather_all=self.fracture is not None,
@@ -516,7 +518,8 @@ class StaticStage:
                                     "separated": self.held_cut is not None},
                             tips=[st.record() for st in states])
         if contact is not None:
-            self.summary.update(contact={"iterations": contact.iterations, **contact.counts()})
+            self.summary.update(contact={"iterations": contact.iterations, **contact.counts(),
+                                         "parted": int(np.sum(contact.parted))})
         self._save()
 
     def _growth(self, states: list[TipState]) -> list[Event]:

@@ -37,6 +37,7 @@ class ContactResult:
     timings: dict[str, float]   # summed over the iterations
     law: JointLaw               # the scene's (the default strength)
     point_law: JointLaw | None = None   # the strength of each point (its crack's, or bodies')
+    parted: np.ndarray | None = None    # (m,) points whose bond has parted (this solve or before)
 
     def counts(self) -> dict[str, int]:
         return {name: int(np.sum(self.state == k)) for k, name in enumerate(STATE_NAMES)}
@@ -91,12 +92,15 @@ def couplings(points: ContactPoints, disc: Discretization) -> tuple[np.ndarray, 
 
 def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointLaw,
                        max_iterations: int, log=None, assembly=None,
-                       points: ContactPoints | None = None, start=None) -> ContactResult:
+                       points: ContactPoints | None = None, start=None,
+                       parted: np.ndarray | None = None) -> ContactResult:
     """Static solve with contact on the crack faces and body interfaces, to a settled state.
 
     ``assembly``: the bulk system without face loads (built with the points' couplings), kept
     by the caller; else built here. ``points``: the contact points, if already found.
-    ``start``: the (state, slip sign) to start from (pmm.contact.warm), else all closed."""
+    ``start``: the (state, slip sign) to start from (pmm.contact.warm), else all closed.
+    ``parted``: (m,) the points whose bond parted in an earlier solve (pmm.contact.warm's
+    carried_parted): friction only from the start."""
     points = contact_points(problem, disc) if points is None else points
     own = assembly is None
     if own:
@@ -106,7 +110,7 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
     kept = KeptSolver()     # one pattern over the iterations: only numeric factorizations
     try:
         result = _iterate(problem, disc, comm, point_law, max_iterations, log, assembly, points,
-                          kept, start)
+                          kept, start, parted)
         result.law = law
         return result
     finally:
@@ -116,7 +120,7 @@ def solve_with_contact(problem: Problem, disc: Discretization, comm, law: JointL
 
 
 def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, kept,
-             start=None) -> ContactResult:
+             start=None, parted=None) -> ContactResult:
     state = np.full(len(points), STICK, dtype=np.int8)      # the faces touch at the start
     sign = np.zeros(len(points))
     if start is not None:
@@ -128,6 +132,10 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
     timings = {"assemble": 0.0, "solve": 0.0}
     careful = False                    # after a cycle: only the worst point changes
     weakened = np.zeros(len(points), dtype=bool)    # points whose bond parted
+    if parted is not None and np.any(parted):       # in an earlier solve: it does not heal
+        weakened = np.asarray(parted, dtype=bool) & _bonded(law)
+        law = _bond_broken(law, weakened)
+    carried = weakened.copy()
     turns = np.zeros(len(points), dtype=np.int64)   # times each point opened or closed
     for it in range(1, max_iterations + 1):
         sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it,
@@ -173,20 +181,23 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
                     f"{int(np.sum(state == STICK))} sticking) and nothing holds this motion "
                     "against the load and the friction: a dynamic analysis is needed",
                     sol.driven)
-            if weakened.any():
+            new_parted = weakened & ~carried
+            if new_parted.any():
+                before = (f"; {int(carried.sum())} parted in earlier solves" if carried.any()
+                          else "")
                 sol.warnings.append(
-                    f"contact: {int(weakened.sum())} point(s) opened and closed again in the "
-                    f"open-close iteration ({_where(problem, disc, points, weakened)}): their bond "
-                    "parted, and they settled without cohesion or tensile strength (at zero "
+                    f"contact: {int(new_parted.sum())} point(s) opened and closed again in the "
+                    f"open-close iteration ({_where(problem, disc, points, new_parted)}): their "
+                    "bond parted, and they settled without cohesion or tensile strength (at zero "
                     "normal traction a bonded point's shear strength drops from c to 0 as it "
-                    f"opens, so its states flip for ever); settled in iteration {it}")
+                    f"opens, so its states flip for ever); settled in iteration {it}; they stay "
+                    f"parted in the later solves of the static stage{before}")
             if careful:
                 sol.warnings.append(
                     f"contact: the open-close iteration cycled (iteration {careful}); changing "
                     f"one point at a time from there it settled in iteration {it}")
-            result = ContactResult(sol, points, state, sign, g, it, history, timings, law)
-            result.point_law = law
-            return result
+            return ContactResult(sol, points, state, sign, g, it, history, timings, law, law,
+                                 weakened)
         solved[_key(state, sign)] = len(tried)
         tried.append(judged)
         back = solved.get(_key(new_state, new_sign))
@@ -209,7 +220,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
         if back is not None:
             return _settle_cycle(problem, disc, comm, law, assembly, points, pressure,
                                  tried[back:], tried[back].iteration, it, history, timings, log,
-                                 kept)
+                                 weakened, kept)
         state, sign = new_state, new_sign
     slipping = int(np.sum(state == SLIP))
     cause = (f", {slipping} slipping (slipping points alone prove no mechanism: a motion that "
@@ -266,8 +277,12 @@ def _parting(law: JointLaw, turns: np.ndarray, weakened: np.ndarray) -> np.ndarr
     where the shear it carries closed makes it open and the shear it sheds open makes it
     close, no state keeps the law; parted (as in the dynamic stage, a pair that opens loses
     its cohesion and tensile strength) it keeps friction only, and the states settle."""
-    bond = (np.asarray(law.cohesion) + np.asarray(law.tensile)) > 0
-    return (turns >= PARTING_TURNS) & ~weakened & bond
+    return (turns >= PARTING_TURNS) & ~weakened & _bonded(law)
+
+
+def _bonded(law: JointLaw) -> np.ndarray:
+    """(m,) the points with a bond to lose (cohesion or tensile strength)."""
+    return (np.asarray(law.cohesion) + np.asarray(law.tensile)) > 0
 
 
 def _parted(cycle: list[Tried], next_state: np.ndarray) -> np.ndarray:
@@ -328,6 +343,7 @@ def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
 
 def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: list[Tried],
                   back: int, it: int, history, timings, log,
+                  parted: np.ndarray | None = None,
                   kept: KeptSolver | None = None) -> ContactResult:
     """The open-close iteration returns to the states solved in iteration ``back``: the states
     of iterations back..it repeat, and none drove a motion against the full friction (that is
@@ -355,7 +371,8 @@ def _settle_cycle(problem, disc, comm, law, assembly, points, pressure, cycle: l
             f"the states of iteration {best.iteration} are taken: they break the joint law by at "
             f"most {best.excess:.2g} of the mean contact compression (a static equilibrium within "
             f"{ADMISSIBLE_TOL:g})")
-        return ContactResult(sol, points, best.state, best.sign, g, it + 1, history, timings, law)
+        return ContactResult(sol, points, best.state, best.sign, g, it + 1, history, timings, law,
+                             law, np.zeros(len(points), bool) if parted is None else parted)
     driven = [t for t in cycle if t.driven]
     why = (f"; in iteration {driven[0].iteration} the load drives {driven[0].driven[0]}, but "
            "not against the full friction (some points slip the other way), so this proves "

@@ -9,6 +9,11 @@ solve), and a plate cut through to its holes, hanging on its ligaments, took 60,
 default 30. Carried over, the faces that stood open stay open; a new segment starting
 closed behind an open crack instead took 5-18 iterations a step where all closed took 3 (the
 plate on its symmetric grid): it starts as its crack's faces next to it.
+
+A point whose bond parted (pmm.contact.iteration: it opened and closed PARTING_TURNS times)
+stays parted for the rest of the static stage (``carried_parted``): a bond that has broken does
+not heal when the water rises or the crack grows, and parting it again at every level cost the
+slope 19-22 iterations a level.
 """
 
 from __future__ import annotations
@@ -28,26 +33,62 @@ def carried_states(old: ContactPoints, old_state: np.ndarray, old_sign: np.ndarr
     nearest old point's on the same crack, else closed (STICK, no slip direction)."""
     state = np.full(len(new), STICK, dtype=np.int8)
     sign = np.zeros(len(new))
+    source, _ = _sources(old, new, h)
+    found = source >= 0
+    state[found] = old_state[source[found]]
+    sign[found] = old_sign[source[found]]
+    return state, sign
+
+
+def carried_parted(old: ContactPoints, old_parted: np.ndarray, new: ContactPoints,
+                   h: float) -> np.ndarray:
+    """(m,) bool: the ``new`` points whose bond parted in an earlier solve (a broken bond does
+    not heal): the old point at the same place was parted, or, where a re-cut moved the
+    point, the nearest old point of its crack was and the new point lies on that point's own
+    piece of face (along its line, within half the length it stood for). A point on a new
+    segment is new face: bonded."""
+    parted = np.zeros(len(new), dtype=bool)
+    source, same = _sources(old, new, h)
+    found = source >= 0
+    parted[same] = old_parted[source[same]]
+    moved = np.flatnonzero(found & ~same)
+    if len(moved):
+        k = source[moved]
+        d = new.xy[moved] - old.xy[k]
+        along = np.abs(np.einsum("mk,mk->m", d, old.tangent[k]))
+        across = np.abs(np.einsum("mk,mk->m", d, old.normal[k]))
+        on_face = (along <= 0.5 * old.weight[k]) & (across <= ON_FACE * h)
+        parted[moved] = old_parted[k] & on_face
+    return parted
+
+
+#: a moved point within this fraction of h of an old point's face line lies on that face
+ON_FACE = 1e-6
+
+
+def _sources(old: ContactPoints, new: ContactPoints, h: float) -> tuple[np.ndarray, np.ndarray]:
+    """(source (m,), same (m,)): the old point each new one takes its state from (-1: none),
+    and whether it is the same point (same place, normal and crack) rather than the nearest
+    old point of its crack."""
+    source = np.full(len(new), -1, dtype=np.int64)
     if len(old) == 0 or len(new) == 0:
-        return state, sign
+        return source, source >= 0
     keys = np.concatenate([_keys(old, h), _keys(new, h)])
     _, first, inverse = np.unique(keys, axis=0, return_index=True, return_inverse=True)
     inverse = inverse.reshape(-1)
-    source = first[inverse[len(old):]]          # the first row with the new point's key
-    found = source < len(old)
-    for c in np.unique(new.crack[~found & (new.crack >= 0)]):
+    first_row = first[inverse[len(old):]]       # the first row with the new point's key
+    same = first_row < len(old)
+    source[same] = first_row[same]
+    for c in np.unique(new.crack[~same & (new.crack >= 0)]):   # a few cracks
         mine = np.flatnonzero(old.crack == c)
         if len(mine) == 0:
             continue
-        want = np.flatnonzero(~found & (new.crack == c))
+        want = np.flatnonzero(~same & (new.crack == c))
         from scipy.spatial import cKDTree   # here: a run without contact never loads it
 
         _, k = cKDTree(old.xy[mine]).query(new.xy[want])
         source[want] = mine[k]
-        found[want] = True
-    state[found] = old_state[source[found]]
-    sign[found] = old_sign[source[found]]
-    return state, sign
+    return source, same
 
 
 def _keys(points: ContactPoints, h: float) -> np.ndarray:
