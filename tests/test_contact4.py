@@ -35,18 +35,21 @@ def points(xy, normal, crack, weight=None) -> ContactPoints:
 
 def test_parted_bonds_are_carried_by_the_points_identity():
     """Same point (place, normal, crack): carried; a point a re-cut moved along its old
-    point's face (within half its length): carried; a point beyond that span, or off the old
-    face's line (a new, kinked segment), or between bodies with no same point: bonded."""
+    point's face (within half its length, facing the same way): carried; a point beyond that
+    span, off the old face's line (a new, kinked segment), facing the other way, or between
+    bodies with no same point: bonded."""
     h = 0.1
     old = points([[0.0, 0.0], [0.0, 1.0], [5.0, 5.0]], [[1, 0], [1, 0], [0, 1]], [0, 0, -1],
                  weight=[0.2, 0.2, 0.2])
     parted = np.array([True, False, True])
     new = points([[0.0, 0.0], [0.0, 1.0], [0.0, 0.05], [0.0, -0.15], [0.02, -0.09],
-                  [5.0, 5.0], [5.0, 5.05]],
-                 [[1, 0], [1, 0], [1, 0], [1, 0], [0.98, 0.2], [0, 1], [0, 1]],
-                 [0, 0, 0, 0, 0, -1, -1])
+                  [0.0, -0.05], [5.0, 5.0], [5.0, 5.05]],
+                 [[1, 0], [1, 0], [1, 0], [1, 0], [0.98, 0.2], [-1, 0], [0, 1], [0, 1]],
+                 [0, 0, 0, 0, 0, 0, -1, -1])
     got = carried_parted(old, parted, new, h)
-    assert got.tolist() == [True, False, True, False, False, True, False]
+    # the same point; the same, not parted; moved on its face; beyond its span; on a kinked
+    # segment; the other face; the same between bodies; a new point between bodies
+    assert got.tolist() == [True, False, True, False, False, False, True, False]
     assert not carried_parted(old, parted, points([], np.zeros((0, 2)), []), h).any()
 
 

@@ -45,7 +45,8 @@ def carried_parted(old: ContactPoints, old_parted: np.ndarray, new: ContactPoint
     """(m,) bool: the ``new`` points whose bond parted in an earlier solve (a broken bond does
     not heal): the old point at the same place was parted, or, where a re-cut moved the
     point, the nearest old point of its crack was and the new point lies on that point's own
-    piece of face (along its line, within half the length it stood for). A point on a new
+    piece of face (along its line, facing the same way, within half the length it stood
+    for). A point on a new
     segment is new face: bonded."""
     parted = np.zeros(len(new), dtype=bool)
     source, same = _sources(old, new, h)
@@ -57,12 +58,14 @@ def carried_parted(old: ContactPoints, old_parted: np.ndarray, new: ContactPoint
         d = new.xy[moved] - old.xy[k]
         along = np.abs(np.einsum("mk,mk->m", d, old.tangent[k]))
         across = np.abs(np.einsum("mk,mk->m", d, old.normal[k]))
-        on_face = (along <= 0.5 * old.weight[k]) & (across <= ON_FACE * h)
+        facing = np.einsum("mk,mk->m", new.normal[moved], old.normal[k]) > 1.0 - ON_FACE
+        on_face = (along <= 0.5 * old.weight[k]) & (across <= ON_FACE * h) & facing
         parted[moved] = old_parted[k] & on_face
     return parted
 
 
-#: a moved point within this fraction of h of an old point's face line lies on that face
+#: a moved point within this fraction of h of an old point's face line (and its normal within
+#: this of the old one's) lies on that face
 ON_FACE = 1e-6
 
 
