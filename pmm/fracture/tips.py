@@ -75,7 +75,9 @@ SIF_MIN_RADIUS_H = 2.5
 #: discretization, not the crack (K_I 7 times too low was seen at 0.063 h)
 SIF_FLOOR_H = 2.0
 #: contact points standing for less than this length (in h) do not say whether a tip is closed
-MIN_POINT_WEIGHT = 1e-6
+#: (at 1e-6 a point of 1.17e-6 h at the tip itself, open, read the mirrored slope of
+#: tests/test_outside5_mirror.py open: K_I 3818 against 0 facing the other way)
+MIN_POINT_WEIGHT = 1e-4
 
 
 @dataclass(frozen=True)

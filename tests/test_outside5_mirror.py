@@ -1,0 +1,146 @@
+"""Outside checks, fifth pass: the slope end to end, mirrored and in other units.
+
+A scene and its mirror image (x -> -x, the grid's origin mirrored too, so that the triangular
+grid maps onto itself) are the same problem: the rain must start the crack at the same water
+level, grow it along the mirrored path (event angles 180 - a, K_I equal, K_II and the kink of
+opposite sign), cut the same mass off and give it the same factor of safety. The same slope
+written in N, mm, MPa (gravity 9810 mm/s^2, water 9.81e-6 N/mm^3) and scaled to kilometres
+(E, strengths and cohesion scaled with the length, so that the strains are the same) must give
+the same events, with K in the units of the scene (MPa mm^0.5: x 1e-6 sqrt(1000); scaled by
+1000: x 1000^1.5).
+
+Measured before the fix of pmm.fracture.tips.MIN_POINT_WEIGHT (1e-6 h, now 1e-4 h): the
+mirrored slope's crack face held two contact points of 9.3e-7 m (1.17e-6 h) at the tip itself,
+open (the jump vanishes at a tip), and the tip read open: at 13 m of water K_I 3818 Pa m^0.5
+against 0 (closed) in the slope facing +x, at 14 m 14012 against 0; the mirrored crack grew
+at 14.0 m, the other at 14.5 m, and down to the fixed base instead of out at the toe.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from runner import run_scene, toml_points
+
+pytest.importorskip("petsc4py")
+
+H_FACE = 12.0 / np.tan(np.radians(82.0))
+XC = 25.0 - H_FACE                       # the crest edge
+
+
+def slope(sign: float = 1.0, scale: float = 1.0, units: str = "si", water: bool = True,
+          levels: tuple[float, float, int] = (13.0, 15.0, 4), max_events: int = 50,
+          dynamic: str = "off") -> str:
+    """test_outside2_slope's 12 m slope (face 82 degrees, 3 m tension crack 2.5 m behind the
+    crest edge, E = 5e7, nu = 0.28, 22 kN/m^3, strength 10 kPa, c = 3 kPa, phi = 30, h = 0.8),
+    facing +x (sign 1) or -x (sign -1), lengths times ``scale``; ``units`` "mm" writes it in
+    N, mm, MPa."""
+    s = scale
+    pts = lambda p: toml_points([(sign * x * s, y * s) for x, y in p])  # noqa: E731
+    young, gamma, strength, cohesion, gw, g = 5.0e7, 2.2e4, 1.0e4, 3.0e3, 9810.0, 9.81
+    if units == "mm":
+        young, gamma, strength, cohesion, gw, g = 50.0, 2.2e-5, 0.01, 0.003, 9.81e-6, 9810.0
+    else:                                    # scaled: stresses grow with the length
+        young, strength, cohesion = young * s, strength * s, cohesion * s
+    low, high, n = levels
+    rain = (f"[water]\nlevel = {high * s!r}\nstart_level = {low * s!r}\nincrements = {n}\n"
+            f"unit_weight = {gw!r}\n") if water else ""
+    return f"""[scene]
+name = "sl"
+gravity = {g!r}
+[mesh]
+size = {0.8 * s!r}
+origin = [{sign * 0.0173 * s!r}, {0.0291 * s!r}]
+[material]
+young = {young!r}
+poisson = 0.28
+unit_weight = {gamma!r}
+tensile_strength = {strength!r}
+[domain]
+boundary = {pts([(0, 0), (45, 0), (45, 4), (25, 4), (XC, 16), (0, 16)])}
+[[cracks]]
+points = {pts([(XC - 2.5, 16.0), (XC - 2.5, 13.0)])}
+{rain}[fracture]
+method = "interaction_integral"
+growth_length = {2.4 * s!r}
+max_events = {max_events}
+[joints]
+friction_angle = 30.0
+cohesion = {cohesion!r}
+[[supports]]
+side = "{'left' if sign > 0 else 'right'}"
+fix = "x"
+[[supports]]
+side = "bottom"
+[analysis]
+dynamic = "{dynamic}"
+"""
+
+
+def mirrored_angle(a: float) -> float:
+    """The direction of a segment mirrored in x, in (-180, 180]."""
+    m = 180.0 - a
+    return m - 360.0 if m > 180.0 else m
+
+
+@pytest.mark.parametrize("level", [13.0, 14.0])
+def test_a_shut_tension_crack_reads_the_same_facing_either_way(tmp_path, level):
+    """One water level, no growth: the tip is closed (K_I = 0) both ways, sigma_theta_max and
+    T equal, K_II and the kink (the MTS shear angle) of opposite sign."""
+    tips = []
+    for sign in (1.0, -1.0):
+        s = run_scene(tmp_path, slope(sign, levels=(level, level, 1), max_events=0)
+                      .replace("start_level", "# start_level").replace("increments", "# n"),
+                      f"lv{sign:+.0f}")
+        tips.append(s["tips"][0])
+    right, left = tips
+    assert right["closed"] and left["closed"]
+    assert right["K_I"] == left["K_I"] == 0.0
+    assert left["K_II"] == pytest.approx(-right["K_II"], rel=1e-5)
+    assert left["T"] == pytest.approx(right["T"], rel=1e-5)
+    assert left["sigma_theta_max"] == pytest.approx(right["sigma_theta_max"], rel=1e-5)
+    assert left["kink_deg"] == pytest.approx(-right["kink_deg"], abs=1e-6)
+    assert abs(right["kink_deg"]) == pytest.approx(70.5288, abs=1e-3)
+
+
+def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path):
+    """Water rising 13 -> 15 m in 0.5 m steps: measured growth from 14.5 m, 6 unstable events
+    out at the toe, factor of safety 12.05 (rigid block) facing either way."""
+    runs = [run_scene(tmp_path, slope(sign), f"rain{sign:+.0f}") for sign in (1.0, -1.0)]
+    right, left = runs
+    for s in runs:
+        assert s["static"]["separated"] and s["static"]["outcome"] == "separated"
+        assert s["static"]["critical_water_level"] == 14.5
+    assert len(left["events"]) == len(right["events"]) == 6
+    for a, b in zip(right["events"], left["events"]):
+        assert b["step"] == a["step"]
+        assert b["to"][0] == pytest.approx(-a["to"][0], abs=1e-4)
+        assert b["to"][1] == pytest.approx(a["to"][1], abs=1e-4)
+        assert b["angle_deg"] == pytest.approx(mirrored_angle(a["angle_deg"]), abs=1e-3)
+        assert b["K_I"] == pytest.approx(a["K_I"], rel=1e-4)
+        assert b["K_II"] == pytest.approx(-a["K_II"], rel=1e-4, abs=1.0)
+    assert right["events"][-1]["to"][1] == pytest.approx(4.0)          # out at the toe
+    assert left["static"]["factor_of_safety"] == pytest.approx(
+        right["static"]["factor_of_safety"], rel=1e-4)
+
+
+@pytest.mark.parametrize("units,scale,k_factor", [("mm", 1000.0, 1e-6 * np.sqrt(1000.0)),
+                                                   ("si", 1000.0, 1000.0 ** 1.5)])
+def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, units, scale, k_factor):
+    """The same slope in N, mm, MPa, and as a 12 km slope: the same critical level (x 1000),
+    the same path (angles to 1e-3 degrees), K_I and K_II times the unit factor, the same
+    factor of safety."""
+    base = run_scene(tmp_path, slope(), "si")
+    other = run_scene(tmp_path, slope(scale=scale, units=units), f"{units}{scale:g}")
+    assert other["static"]["critical_water_level"] == pytest.approx(
+        base["static"]["critical_water_level"] * scale)
+    assert other["static"]["separated"]
+    assert len(other["events"]) == len(base["events"]) == 6
+    for a, b in zip(base["events"], other["events"]):
+        assert b["angle_deg"] == pytest.approx(a["angle_deg"], abs=1e-3)
+        assert np.allclose(b["to"], np.array(a["to"]) * scale, atol=1e-4 * scale)
+        assert b["K_I"] == pytest.approx(a["K_I"] * k_factor, rel=1e-4)
+        assert b["K_II"] == pytest.approx(a["K_II"] * k_factor, rel=1e-4)
+    assert other["static"]["factor_of_safety"] == pytest.approx(
+        base["static"]["factor_of_safety"], rel=1e-4)
