@@ -275,8 +275,13 @@ def _rigid_block(surface, W, centroid, water, at, slide, normal, length, cohesio
         A_ub = np.vstack([np.hstack([-np.diag(tp) / F, eye]), np.hstack([-np.diag(tp) / F, -eye])])
         b_ub = np.concatenate([c, c]) / F
         cost = np.concatenate([np.ones(m), np.zeros(m)]) if least else np.zeros(2 * m)
-        return linprog(cost, A_ub=A_ub / ref, b_ub=b_ub / ref, A_eq=A_eq / scale,
-                       b_eq=b_eq / scale[:, 0], bounds=bounds, method="highs")
+        # the unknowns in units of ref too (x = ref y): HiGHS drops matrix entries below 1e-9,
+        # and A / ref alone was 1e-12 for a 12 km slope (its factor came out 0)
+        r = linprog(cost, A_ub=A_ub, b_ub=b_ub / ref, A_eq=A_eq * (ref / scale),
+                    b_eq=b_eq / scale[:, 0], bounds=bounds, method="highs")
+        if r.status == 0:
+            r.x = r.x * ref
+        return r
 
     def holds(F: float) -> bool:
         return solve(F).status == 0
