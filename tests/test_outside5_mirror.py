@@ -18,10 +18,13 @@ at 14.0 m, the other at 14.5 m, and down to the fixed base instead of out at the
 
 from __future__ import annotations
 
+import json
+import os
+
 import numpy as np
 import pytest
 
-from runner import run_scene, toml_points
+from runner import run_cli, run_pmm, run_scene, toml_points
 
 pytest.importorskip("petsc4py")
 
@@ -144,3 +147,23 @@ def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, units, scale, 
         assert b["K_II"] == pytest.approx(a["K_II"] * k_factor, rel=1e-4)
     assert other["static"]["factor_of_safety"] == pytest.approx(
         base["static"]["factor_of_safety"], rel=1e-4)
+
+
+@pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE5_SLOW"),
+                    reason="over 10 s: set PMM_OUTSIDE5_SLOW=1")
+def test_the_rain_on_two_ranks(tmp_path):
+    """mpirun -n 2 (11 s): the same critical level, path (to 1e-5 m) and factor (measured
+    12.04855 against 12.04829 on one rank)."""
+    (tmp_path / "sl.toml").write_text(slope())
+    one = run_cli(["sl.toml", "--out", "one", "--quiet"], tmp_path)
+    two = run_pmm(["sl.toml", "--out", "two", "--quiet"], tmp_path, ranks=2)
+    assert one.returncode == 0 and two.returncode == 0, two.stderr[-2000:]
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    assert s2["ranks"] == 2
+    assert s2["static"]["critical_water_level"] == s1["static"]["critical_water_level"]
+    assert len(s2["events"]) == len(s1["events"]) == 6
+    for a, b in zip(s1["events"], s2["events"]):
+        assert np.allclose(a["to"], b["to"], atol=1e-5)
+        assert b["K_I"] == pytest.approx(a["K_I"], rel=1e-5)
+    assert s2["static"]["factor_of_safety"] == pytest.approx(s1["static"]["factor_of_safety"],
+                                                             rel=1e-4)
