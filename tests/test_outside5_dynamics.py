@@ -104,6 +104,12 @@ def test_a_free_square_turned_by_a_couple(tmp_path):
     assert last["time"] == pytest.approx(0.8)
     assert last["kinetic"] == pytest.approx(Q * L * L * np.sin(exact[-1]), rel=2e-3)
     assert max(abs(e["total"]) for e in energy) < 1e-3 * last["kinetic"]
+    rows = np.loadtxt(tmp_path / "out_spin" / "probes.csv", delimiter=",", skiprows=1)
+    head = (tmp_path / "out_spin" / "probes.csv").read_text().splitlines()[0].split(",")
+    assert head[0] == "time" and rows.shape == (len(r), 11)     # one row a step, t = 0 too
+    for k, name in enumerate(("r_ux", "r_uy", "r_sxx", "r_syy", "r_sxy")):
+        assert np.allclose(rows[:, head.index(name)], r[:, 1 + k], rtol=1e-9, atol=1e-12)
+    assert np.allclose(rows[:, 0], r[:, 0])
 
 
 def test_a_restart_in_mid_turn_repeats_the_run(tmp_path):
@@ -180,3 +186,22 @@ def test_newmark_damping_of_the_column_s_first_mode(tmp_path, beta, gamma, decay
     total = np.array([e["total"] for e in s["dynamic"]["energy"]])
     assert np.all(np.diff(total) <= 1e-9 * np.abs(total).max())   # dissipative, never gains
     assert total[-1] < -0.1 * max(e["strain"] for e in s["dynamic"]["energy"])  # 0.17, 0.31
+
+
+def test_a_block_pushed_sideways_in_free_fall(tmp_path):
+    """Gravity on, q = 1000 Pa pushing the left side: the centre moves as
+    (q / (rho L) t^2 / 2, -g t^2 / 2) (x to within the elastic wave's q L / E), no turn (the
+    force through the centroid), energy 0."""
+    text = spin(0.5).replace('gravity = 0.0', 'gravity = 9.81').replace(
+        'density =', f'unit_weight = {RHO * 9.81!r}\ndensity =').replace(
+        f'traction = [0.0, {-Q!r}]', 'pressure = 1000.0').replace(
+        f'[[loads]]\nside = "right"\ntraction = [0.0, {Q!r}]\n', '')
+    s = run_scene(tmp_path, text, "push")
+    c, r = history(s, "c"), history(s, "r")
+    t = c[:, 0]
+    elastic = Q * L / 1.0e8                                     # the wave's strain scale
+    assert np.abs(c[:, 1] - Q / (RHO * L) * t ** 2 / 2).max() < elastic
+    assert np.allclose(c[:, 2], -9.81 * t ** 2 / 2, rtol=1e-4, atol=1e-6)
+    assert np.allclose(r[:, 1:3], c[:, 1:3], atol=1e-5)           # no turn
+    energy = s["dynamic"]["energy"]
+    assert max(abs(e["total"]) for e in energy) < 1e-3 * energy[-1]["kinetic"]
