@@ -12,10 +12,13 @@ a = (W sin a - (W cos a - U) tan phi) / m = 0.1052 m/s^2.
 
 from __future__ import annotations
 
+import json
+import os
+
 import numpy as np
 import pytest
 
-from runner import run_scene, toml_points
+from runner import run_cli, run_scene, toml_points
 
 pytest.importorskip("petsc4py")
 
@@ -141,3 +144,22 @@ def test_a_block_that_loses_its_equilibrium_starts_to_slide_from_rest(slid):
                           d[late], rcond=None)[0]
     assert abs(fit[1]) < 1e-3
     assert d[-1] == pytest.approx(0.10524 * 0.3 ** 2 / 2, rel=0.1)
+
+
+@pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE5_SLOW"),
+                    reason="over 10 s: set PMM_OUTSIDE5_SLOW=1")
+def test_a_restart_of_the_sliding_block_keeps_the_water_it_failed_at(tmp_path):
+    """Checkpoints every 10 steps; the finished 0.3 s run restarted to 0.4 s goes on from
+    step 20 at the water level the static stage stopped at (0.60 m, not the scene's 0.70)
+    and ends as an uninterrupted 0.4 s run, bit for bit."""
+    text = wet(0.70, 5).replace("[[probes]]", "[output]\ncheckpoint_every = 10\n[[probes]]")
+    (tmp_path / "a.toml").write_text(text)
+    (tmp_path / "b.toml").write_text(text.replace("duration = 0.3", "duration = 0.4"))
+    assert run_cli(["a.toml", "--out", "lost", "--quiet"], tmp_path).returncode == 0
+    assert run_cli(["b.toml", "--restart", "lost", "--quiet"], tmp_path).returncode == 0
+    assert run_cli(["b.toml", "--out", "whole", "--quiet"], tmp_path).returncode == 0
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("lost", "whole"))
+    assert [r["step"] for r in s1["restarts"]] == [20]
+    assert s1["static"]["water_level"] == pytest.approx(0.60)
+    assert s1["probes"] == s2["probes"]
+    assert s1["dynamic"]["energy"] == s2["dynamic"]["energy"]
