@@ -212,3 +212,55 @@ def test_the_glued_block_on_two_ranks_is_the_same_equilibrium(tmp_path):
     assert np.allclose(m1[o1], m2[o2]) and np.allclose(l1[o1], l2[o2])
     for k in ("sigma_n", "tau"):
         assert np.allclose(d1[k][o1], d2[k][o2], rtol=1e-7, atol=1e-6 * WALL_W)
+
+
+def pushed(q: float) -> str:
+    """A 2 m x 0.5 m block (W = 20 kN/m) on a fixed base, phi = 30, its left side pushed by
+    the pressure q (F = 0.5 q), low enough on the wide block not to topple it."""
+    return f"""[scene]
+name = "push"
+[mesh]
+size = 0.1
+origin = [0.013, 0.021]
+[material]
+young = 5.0e7
+poisson = 0.25
+unit_weight = {GAMMA!r}
+[[bodies]]
+name = "base"
+boundary = [[-1, -0.4], [3, -0.4], [3, 0], [-1, 0]]
+[[bodies]]
+name = "block"
+boundary = [[0, 0], [2, 0], [2, 0.5], [0, 0.5]]
+[joints]
+friction_angle = 30.0
+[[supports]]
+body = "base"
+[[loads]]
+segment = [[0, 0], [0, 0.5]]
+pressure = {q!r}
+[analysis]
+dynamic = "off"
+"""
+
+
+PUSH_W = GAMMA * 2.0 * 0.5
+
+
+def test_a_block_pushed_below_its_friction_stands_and_above_has_no_static_answer(tmp_path):
+    """F = 0.95 W tan 30: completed, the base carries N = W and T = F, the normal
+    resultant's line of action where the moment of F (at 0.25 m) and W balance; F = 1.05 W
+    tan 30: exit 1, no static equilibrium, the block pushed towards +x."""
+    F = 0.95 * PUSH_W * np.tan(np.radians(30.0))
+    s = run_scene(tmp_path, pushed(F / 0.5), "holds")
+    assert s["status"] == "completed"
+    mid, _, length, data = faces(tmp_path / "out_holds", "push")
+    assert (data["sigma_n"] * length).sum() == pytest.approx(PUSH_W, rel=1e-6)
+    assert abs((data["tau"] * length).sum()) == pytest.approx(F, rel=1e-6)
+    # about the base's middle (1, 0): W has no arm, F at height 0.25 pushing +x turns it
+    # clockwise, so the normal force sits downstream by F 0.25 / W
+    centre = float(((mid[:, 0] - 1.0) * data["sigma_n"] * length).sum()) / PUSH_W
+    assert centre == pytest.approx(F * 0.25 / PUSH_W, rel=1e-4)
+    F = 1.05 * PUSH_W * np.tan(np.radians(30.0))
+    s = run_scene(tmp_path, pushed(F / 0.5), "slides", status=1)
+    assert "no static equilibrium" in s["error"] and "'block'" in s["error"]
