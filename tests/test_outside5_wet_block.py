@@ -98,6 +98,14 @@ def test_the_block_stands_below_its_critical_water_level(tmp_path):
     assert st["safety"]["water_force"] == pytest.approx(by_hand(0.55)[0], rel=1e-6)
     assert st["factor_of_safety"] == pytest.approx(by_hand(0.55)[1], rel=1e-4)
     assert "dynamic" not in s or not s["dynamic"].get("steps")
+    from test_outside5_equilibrium import faces
+
+    _, direction, length, data = faces(tmp_path / "out_stands", "wet")
+    assert np.allclose(np.abs(direction @ E_UP), 1.0)
+    U = by_hand(0.55)[0]
+    assert (data["water_pressure"] * length).sum() == pytest.approx(U, rel=1e-3)
+    assert (data["sigma_n"] * length).sum() == pytest.approx(W * np.cos(A) - U, rel=1e-3)
+    assert abs((data["tau"] * length).sum()) == pytest.approx(W * np.sin(A), rel=1e-3)
 
 
 @pytest.fixture(scope="module")
