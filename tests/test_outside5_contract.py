@@ -227,3 +227,27 @@ def test_interfaces_with_a_body_named_twice_or_unknown_are_refused(tmp_path):
     assert "interfaces[0].bodies" in line
     line = refused(tmp_path, MANY.replace('bodies = ["base", "block"]', 'bodies = ["base", "blok"]'))
     assert "interfaces[0].bodies" in line and "blok" in line
+
+
+def test_the_resolved_scene_runs_to_the_same_answer_and_resolves_to_itself(tmp_path):
+    """test_outside5_materials' two plates with a crack's own joint law and an interface
+    entry: OUT/scene.toml run again gives the same tips and events, and resolves to the
+    same text but for [run] out."""
+    import json
+
+    from test_outside5_materials import SCENE
+
+    text = SCENE.replace("pressure = 1.0e5\n", "pressure = 1.0e5\njoints = { friction_angle = 15.0 }\n",
+                         1).replace("[[supports]]", '[[interfaces]]\nbodies = ["a", "b"]\n'
+                                    "cohesion = 1.0e3\n[[supports]]", 1)
+    (tmp_path / "m.toml").write_text(text)
+    assert run_cli(["m.toml", "--out", "one", "--quiet"], tmp_path).returncode == 0
+    (tmp_path / "again.toml").write_text((tmp_path / "one" / "scene.toml").read_text())
+    assert run_cli(["again.toml", "--out", "two", "--quiet"], tmp_path).returncode == 0
+    first, second = ((tmp_path / d / "scene.toml").read_text() for d in ("one", "two"))
+    assert "[cracks.joints]" in first and "[[interfaces]]" in first
+    assert "friction_angle = 15.0" in first and "cohesion = 1000.0" in first
+    strip = lambda t: re.sub(r'\nout = "[^"]*"', "", t)  # noqa: E731
+    assert strip(first) == strip(second)
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    assert s1["tips"] == s2["tips"] and s1["events"] == s2["events"]
