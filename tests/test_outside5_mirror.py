@@ -128,6 +128,26 @@ def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path):
         right["static"]["factor_of_safety"], rel=1e-4)
 
 
+def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_path):
+    """The paper's criterion, water 13 -> 17 m in 0.5 m steps: measured growth from 15.5 m,
+    4 events, factor 0.3071, mirrored."""
+    runs = [run_scene(tmp_path, slope(sign, levels=(13.0, 17.0, 8)).replace(
+        '"interaction_integral"', '"sampled_stress"'), f"ss{sign:+.0f}") for sign in (1.0, -1.0)]
+    right, left = runs
+    for s in runs:
+        assert s["static"]["outcome"] == "separated"
+        assert s["static"]["critical_water_level"] == 15.5
+        assert len(s["events"]) == 4
+    for a, b in zip(right["events"], left["events"]):
+        assert b["to"][0] == pytest.approx(-a["to"][0], abs=1e-4)
+        assert b["to"][1] == pytest.approx(a["to"][1], abs=1e-4)
+        assert b["angle_deg"] == pytest.approx(mirrored_angle(a["angle_deg"]), abs=1e-3)
+        assert b["sigma_theta_max"] == pytest.approx(a["sigma_theta_max"], rel=1e-5)
+    assert left["static"]["factor_of_safety"] == pytest.approx(
+        right["static"]["factor_of_safety"], rel=1e-5)
+    assert right["static"]["factor_of_safety"] == pytest.approx(0.3071, abs=1e-4)
+
+
 @pytest.mark.parametrize("units,scale,k_factor", [("mm", 1000.0, 1e-6 * np.sqrt(1000.0)),
                                                    ("si", 1000.0, 1000.0 ** 1.5)])
 def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, units, scale, k_factor):
