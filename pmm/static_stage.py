@@ -318,14 +318,24 @@ class StaticStage:
             self._whole_geometry()
         self.outputs.write(float(self.step), self.problem, self.disc, None, carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
-        found = separated_safety(self.scene, self.problem, self.disc,
-                                 self.events[-1]["crack"] if self.events else 0)
+        crack = self.events[-1]["crack"] if self.events else 0
+        # a mass the path cuts off onto another body rests on it too: no factor on the path
+        # alone (as for the scene's own cracks, safety_of_cut_off)
+        seat = other_body_seat(self.problem, detached_outlines(
+            self.disc, [d.fix for d in self.problem.dirichlet]))
+        found = (separated_safety(self.scene, self.problem, self.disc, crack)
+                 if seat is None else None)
         safety, record = found if found is not None else (None, None)
         at = (f" at water level {self.problem.water_level:g} m"
               if self.problem.water_level is not None else "")
         reason = (f"separated: a crack path cut the body into {parts} parts after "
                   f"{len(self.events)} event(s){at}")
-        if safety is None:
+        if seat is not None:
+            logger.info("static stage: the mass crack %d cuts off rests on body '%s' too: no "
+                        "factor of safety on the crack path alone", crack, seat)
+            reason += (f"; the mass crack {crack} cuts off rests on body '{seat}' too, so it "
+                       "has no factor of safety on the crack path alone")
+        elif safety is None:
             reason += "; no limit-equilibrium factor of safety on this path (see the log)"
         else:
             reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
