@@ -323,8 +323,10 @@ class StaticStage:
         # alone (as for the scene's own cracks, safety_of_cut_off)
         seat = other_body_seat(self.problem, detached_outlines(
             self.disc, [d.fix for d in self.problem.dirichlet]))
+        masses = detached_outlines(self.disc, [d.fix for d in self.problem.dirichlet])
+        other = None if seat is not None else other_bounding_crack(self.problem, masses, crack)
         found = (separated_safety(self.scene, self.problem, self.disc, crack)
-                 if seat is None else None)
+                 if seat is None and other is None else None)
         safety, record = found if found is not None else (None, None)
         at = (f" at water level {self.problem.water_level:g} m"
               if self.problem.water_level is not None else "")
@@ -335,6 +337,12 @@ class StaticStage:
                         "factor of safety on the crack path alone", crack, seat)
             reason += (f"; the mass crack {crack} cuts off rests on body '{seat}' too, so it "
                        "has no factor of safety on the crack path alone")
+        elif other is not None:
+            logger.info("static stage: the mass crack %d cuts off is bounded by crack %d too: "
+                        "no factor of safety on the path of crack %d alone", crack, other, crack)
+            reason += (f"; the mass crack {crack} cuts off is bounded by crack {other} too "
+                       f"(more than a mesh size of its outline), so it has no factor of safety "
+                       f"on the path of crack {crack} alone")
         elif safety is None:
             reason += "; no limit-equilibrium factor of safety on this path (see the log)"
         else:
@@ -665,6 +673,21 @@ def other_body_seat(problem: Problem, masses: list[np.ndarray]) -> str | None:
         along[own] = 0.0
         if along.max(initial=0.0) > problem.h:
             return names[int(np.argmax(along))]
+    return None
+
+
+def other_bounding_crack(problem: Problem, masses: list[np.ndarray], crack: int) -> int | None:
+    """A crack other than ``crack`` that bounds a mass (ring) along more than a mesh size of
+    its outline (within a hundredth of h), or None: the limit equilibrium on the path of
+    ``crack`` alone leaves out that crack's faces, which hold the mass or push it (a column
+    cut off between two tension cracks: 0.708 on one of them while the other confines it)."""
+    for ring in masses:
+        near = outline_band(problem, shapely.polygons(ring))
+        for k, c in enumerate(problem.cracks):
+            along = shapely.length(shapely.intersection(
+                shapely.linestrings(np.asarray(c.points, float)), near))
+            if k != crack and along > problem.h:
+                return k
     return None
 
 

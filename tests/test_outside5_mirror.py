@@ -148,6 +148,33 @@ def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_p
     assert right["static"]["factor_of_safety"] == pytest.approx(0.3071, abs=1e-4)
 
 
+def test_a_column_cut_off_between_two_tension_cracks_gets_no_factor_on_one(tmp_path):
+    """A second, 2 m tension crack 6 m behind the crest edge, water 13 -> 16 m: measured
+    growth from 14.5 m, crack 1 kinking in shear (-19.47 degrees, closed tips) down to meet
+    crack 0 at (20.84, 10.35) after 8 events, cutting off the column between the two cracks,
+    mirrored exactly. That column stands on crack 1's path and against crack 0's faces (the
+    ground beyond crack 0 still holds at the toe): before the fix in pmm.static_stage it got
+    0.708 (planar Hoek & Bray) on crack 1's path alone, crack 0's faces and water left out;
+    now no factor, the reason naming crack 0."""
+    runs = []
+    for sign in (1.0, -1.0):
+        second = toml_points([(sign * (XC - 6.0), 16.0), (sign * (XC - 6.0), 14.0)])
+        text = slope(sign, levels=(13.0, 16.0, 6)).replace(
+            "[water]", f"[[cracks]]\npoints = {second}\n[water]")
+        runs.append(run_scene(tmp_path, text, f"two{sign:+.0f}"))
+    right, left = runs
+    for s in runs:
+        st = s["static"]
+        assert st["outcome"] == "separated" and st["critical_water_level"] == 14.5
+        assert len(s["events"]) == 8 and s["events"][-1]["crack"] == 1
+        assert st["factor_of_safety"] is None
+        assert "bounded by crack 0 too" in st["reason"]
+    for a, b in zip(right["events"], left["events"]):
+        assert (b["step"], b["crack"]) == (a["step"], a["crack"])
+        assert b["angle_deg"] == pytest.approx(mirrored_angle(a["angle_deg"]), abs=1e-3)
+    assert right["events"][-1]["to"] == pytest.approx([20.8422, 10.3524], abs=1e-3)
+
+
 @pytest.mark.parametrize("units,scale,k_factor", [("mm", 1000.0, 1e-6 * np.sqrt(1000.0)),
                                                    ("si", 1000.0, 1000.0 ** 1.5)])
 def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, units, scale, k_factor):
@@ -187,3 +214,33 @@ def test_the_rain_on_two_ranks(tmp_path):
         assert b["K_I"] == pytest.approx(a["K_I"], rel=1e-5)
     assert s2["static"]["factor_of_safety"] == pytest.approx(s1["static"]["factor_of_safety"],
                                                              rel=1e-4)
+
+
+def test_the_dynamic_stage_after_the_cut_in_millimetres(tmp_path):
+    """The rain slope handed over to 0.05 s of dynamics (dt 0.01, 0.3025 / 0.6), in SI and
+    in N, mm, MPa: the crest's displacement x 1000 and stress x 1e-6 at every step (measured
+    to 6e-12 m and 2.5e-6 Pa of 0.04 m and 2.1 kPa), the same kinetic energy (J/m = N/mm
+    x mm/mm: 1909.05 both)."""
+    runs = {}
+    for units, scale in (("si", 1.0), ("mm", 1000.0)):
+        text = slope(scale=scale, units=units, dynamic="auto") + f"""[dynamic]
+duration = 0.05
+time_step = 0.01
+beta = 0.3025
+gamma = 0.6
+[[probes]]
+name = "crest"
+point = [{XC * scale!r}, {16.0 * scale!r}]
+"""
+        s = run_scene(tmp_path, text, f"dyn{units}")
+        assert s["dynamic"]["steps"] == 5
+        rec = [r for r in s["probes"]["crest"] if r["stage"] == "dynamic"]
+        runs[units] = (np.array([[r["time"], *r["displacement"], *r["stress"]] for r in rec]),
+                       s["dynamic"]["energy"][-1]["kinetic"])
+    (si, k_si), (mm, k_mm) = runs["si"], runs["mm"]
+    assert si.shape == mm.shape == (6, 6)
+    assert np.allclose(mm[:, 0], si[:, 0])
+    assert np.allclose(mm[:, 1:3] / 1000.0, si[:, 1:3], rtol=1e-7, atol=1e-9)
+    assert np.allclose(mm[:, 3:] * 1e6, si[:, 3:], rtol=1e-7, atol=1e-3)
+    assert np.abs(si[:, 1:3]).max() > 0.03                     # it moved
+    assert k_mm == pytest.approx(k_si, rel=1e-7)
