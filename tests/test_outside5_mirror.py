@@ -81,6 +81,12 @@ dynamic = "{dynamic}"
 """
 
 
+@pytest.fixture(scope="module")
+def rain(tmp_path_factory) -> dict:
+    """The slope facing +x under the rain 13 -> 15 m (one run for the tests below)."""
+    return run_scene(tmp_path_factory.mktemp("rain"), slope(), "rain")
+
+
 def mirrored_angle(a: float) -> float:
     """The direction of a segment mirrored in x, in (-180, 180]."""
     m = 180.0 - a
@@ -107,10 +113,10 @@ def test_a_shut_tension_crack_reads_the_same_facing_either_way(tmp_path, level):
     assert abs(right["kink_deg"]) == pytest.approx(70.5288, abs=1e-3)
 
 
-def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path):
+def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path, rain):
     """Water rising 13 -> 15 m in 0.5 m steps: measured growth from 14.5 m, 6 unstable events
     out at the toe, factor of safety 12.05 (rigid block) facing either way."""
-    runs = [run_scene(tmp_path, slope(sign), f"rain{sign:+.0f}") for sign in (1.0, -1.0)]
+    runs = [rain, run_scene(tmp_path, slope(-1.0), "rain-1")]
     right, left = runs
     for s in runs:
         assert s["static"]["separated"] and s["static"]["outcome"] == "separated"
@@ -177,11 +183,11 @@ def test_a_column_cut_off_between_two_tension_cracks_gets_no_factor_on_one(tmp_p
 
 @pytest.mark.parametrize("units,scale,k_factor", [("mm", 1000.0, 1e-6 * np.sqrt(1000.0)),
                                                    ("si", 1000.0, 1000.0 ** 1.5)])
-def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, units, scale, k_factor):
+def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, rain, units, scale, k_factor):
     """The same slope in N, mm, MPa, and as a 12 km slope: the same critical level (x 1000),
     the same path (angles to 1e-3 degrees), K_I and K_II times the unit factor, the same
     factor of safety."""
-    base = run_scene(tmp_path, slope(), "si")
+    base = rain
     other = run_scene(tmp_path, slope(scale=scale, units=units), f"{units}{scale:g}")
     assert other["static"]["critical_water_level"] == pytest.approx(
         base["static"]["critical_water_level"] * scale)
