@@ -96,7 +96,8 @@ def test_closed_tips_grow_wings_towards_the_overburden(grown):
                    "lower wing tip has K_II -14291 against 13955 Pa m^0.5 (2.4 %), "
                    "sigma_theta_max 20818 against 20329, with the contact solution the same "
                    "to 1e-7 and the upper wing tips the same to 1e-6: the interaction "
-                   "integral at a kinked tip depends on the way the crack faces")
+                   "integral at a kinked tip depends on the way the crack faces (the springs' "
+                   "face term: test_a_kinked_crack_reads_the_same_mirrored)")
 def test_the_mirrored_wing_tips_read_the_same(grown):
     right, left = (sorted(grown[s]["tips"], key=lambda t: t["point"][1]) for s in (1.0, -1.0))
     for a, b in zip(right, left):
@@ -123,3 +124,36 @@ def test_with_sampled_stress_the_compression_at_r0_holds_the_closed_tips(tmp_pat
     for ta, tb in zip(a, b):
         assert tb["kink_deg"] == pytest.approx(-ta["kink_deg"], abs=1e-3)
         assert tb["sigma_theta_max"] == pytest.approx(ta["sigma_theta_max"], rel=1e-4, abs=1.0)
+
+
+def kinked(sign: float, gravity: float, pressure: float) -> str:
+    """test_closed_tips_grow_wings' crack with its lower wing already grown (0.375 m at
+    -64.47 degrees) as the scene's crack, no growth (max_events = 0)."""
+    lower, upper = np.array([3.293, 3.293]), np.array([4.707, 4.707])
+    w = lower + 0.375 * np.array([np.cos(np.radians(-64.47)), np.sin(np.radians(-64.47))])
+    pts = lambda p: toml_points([(sign * x, y) for x, y in p])  # noqa: E731
+    text = wing(sign, "interaction_integral").replace("max_events = 2", "max_events = 0")
+    text = text.replace('name = "wing"\n', f'name = "wing"\ngravity = {gravity!r}\n')
+    b = np.radians(45.0)
+    e = np.array([np.cos(b), np.sin(b)])
+    old = f"points = {pts([np.array([4.0, 4.0]) - e, np.array([4.0, 4.0]) + e])}\n"
+    assert old in text
+    return text.replace(old, f"points = {pts([w, lower, upper])}\npressure = {pressure!r}\n")
+
+
+@pytest.mark.parametrize("case", [
+    pytest.param("open", id="open: pressure, no gravity"),
+    pytest.param("closed", id="closed by the weight", marks=pytest.mark.xfail(
+        strict=True, reason="measured: the kinked tip's K_II 14471 against -14225 Pa m^0.5 "
+        "mirrored (1.7 %), the straight tip's 27672.7 both, every face point slipping or open "
+        "alike (72 / 8); open under pressure the two read 63211.38 both"))])
+def test_a_kinked_crack_reads_the_same_mirrored(tmp_path, case):
+    gravity, pressure = (0.0, 1.0e5) if case == "open" else (9.81, 0.0)
+    runs = [run_scene(tmp_path, kinked(sign, gravity, pressure), f"k{sign:+.0f}")
+            for sign in (1.0, -1.0)]
+    assert runs[0]["contact"] == runs[1]["contact"]
+    right, left = (sorted(s["tips"], key=lambda t: t["point"][1]) for s in runs)
+    for a, b in zip(right, left):
+        assert b["point"][0] == pytest.approx(-a["point"][0], abs=1e-9)
+        assert b["K_I"] == pytest.approx(a["K_I"], rel=1e-5, abs=1.0)
+        assert b["K_II"] == pytest.approx(-a["K_II"], rel=1e-3)
