@@ -16,13 +16,14 @@
 from __future__ import annotations
 
 import json
+import os
 import shutil
 
 import numpy as np
 import pytest
 
 from pmm.verify import builders as B
-from runner import run_cli, run_scene
+from runner import run_cli, run_pmm, run_scene
 
 pytest.importorskip("petsc4py")
 
@@ -205,3 +206,20 @@ def test_a_block_pushed_sideways_in_free_fall(tmp_path):
     assert np.allclose(r[:, 1:3], c[:, 1:3], atol=1e-5)           # no turn
     energy = s["dynamic"]["energy"]
     assert max(abs(e["total"]) for e in energy) < 1e-3 * energy[-1]["kinetic"]
+
+
+@pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE5_SLOW"),
+                    reason="over 10 s: set PMM_OUTSIDE5_SLOW=1")
+def test_the_turn_on_two_ranks(tmp_path):
+    """mpirun -n 2: the turned square's probes as on one rank (to the solver's round-off)."""
+    (tmp_path / "s.toml").write_text(spin())
+    assert run_cli(["s.toml", "--out", "one", "--quiet"], tmp_path).returncode == 0
+    two = run_pmm(["s.toml", "--out", "two", "--quiet"], tmp_path, ranks=2)
+    assert two.returncode == 0, two.stderr[-2000:]
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("one", "two"))
+    assert s2["ranks"] == 2
+    for name in ("c", "r"):
+        a, b = history(s1, name), history(s2, name)
+        assert a.shape == b.shape
+        assert np.allclose(a[:, 1:3], b[:, 1:3], rtol=1e-8, atol=1e-12)
+        assert np.allclose(a[:, 3:], b[:, 3:], rtol=1e-6, atol=1e-6 * Q)
