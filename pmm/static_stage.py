@@ -318,14 +318,32 @@ class StaticStage:
             self._whole_geometry()
         self.outputs.write(float(self.step), self.problem, self.disc, None, carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
-        found = separated_safety(self.scene, self.problem, self.disc,
-                                 self.events[-1]["crack"] if self.events else 0)
+        crack = self.events[-1]["crack"] if self.events else 0
+        # a mass the path cuts off onto another body rests on it too: no factor on the path
+        # alone (as for the scene's own cracks, safety_of_cut_off)
+        seat = other_body_seat(self.problem, detached_outlines(
+            self.disc, [d.fix for d in self.problem.dirichlet]))
+        masses = detached_outlines(self.disc, [d.fix for d in self.problem.dirichlet])
+        other = None if seat is not None else other_bounding_crack(self.problem, masses, crack)
+        found = (separated_safety(self.scene, self.problem, self.disc, crack)
+                 if seat is None and other is None else None)
         safety, record = found if found is not None else (None, None)
         at = (f" at water level {self.problem.water_level:g} m"
               if self.problem.water_level is not None else "")
         reason = (f"separated: a crack path cut the body into {parts} parts after "
                   f"{len(self.events)} event(s){at}")
-        if safety is None:
+        if seat is not None:
+            logger.info("static stage: the mass crack %d cuts off rests on body '%s' too: no "
+                        "factor of safety on the crack path alone", crack, seat)
+            reason += (f"; the mass crack {crack} cuts off rests on body '{seat}' too, so it "
+                       "has no factor of safety on the crack path alone")
+        elif other is not None:
+            logger.info("static stage: the mass crack %d cuts off is bounded by crack %d too: "
+                        "no factor of safety on the path of crack %d alone", crack, other, crack)
+            reason += (f"; the mass crack {crack} cuts off is bounded by crack {other} too "
+                       f"(more than a mesh size of its outline), so it has no factor of safety "
+                       f"on the path of crack {crack} alone")
+        elif safety is None:
             reason += "; no limit-equilibrium factor of safety on this path (see the log)"
         else:
             reason += f"; factor of safety {safety.factor:.3f} ({safety.method})"
@@ -658,6 +676,21 @@ def other_body_seat(problem: Problem, masses: list[np.ndarray]) -> str | None:
         along[own] = 0.0
         if along.max(initial=0.0) > problem.h:
             return names[int(np.argmax(along))]
+    return None
+
+
+def other_bounding_crack(problem: Problem, masses: list[np.ndarray], crack: int) -> int | None:
+    """A crack other than ``crack`` that bounds a mass (ring) along more than a mesh size of
+    its outline (within a hundredth of h), or None: the limit equilibrium on the path of
+    ``crack`` alone leaves out that crack's faces, which hold the mass or push it (a column
+    cut off between two tension cracks: 0.708 on one of them while the other confines it)."""
+    for ring in masses:
+        near = outline_band(problem, shapely.polygons(ring))
+        for k, c in enumerate(problem.cracks):
+            along = shapely.length(shapely.intersection(
+                shapely.linestrings(np.asarray(c.points, float)), near))
+            if k != crack and along > problem.h:
+                return k
     return None
 
 
