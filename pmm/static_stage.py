@@ -321,9 +321,8 @@ class StaticStage:
         crack = self.events[-1]["crack"] if self.events else 0
         # a mass the path cuts off onto another body rests on it too: no factor on the path
         # alone (as for the scene's own cracks, safety_of_cut_off)
-        seat = other_body_seat(self.problem, detached_outlines(
-            self.disc, [d.fix for d in self.problem.dirichlet]))
         masses = detached_outlines(self.disc, [d.fix for d in self.problem.dirichlet])
+        seat = other_body_seat(self.problem, masses)
         other = None if seat is not None else other_bounding_crack(self.problem, masses, crack)
         found = (separated_safety(self.scene, self.problem, self.disc, crack)
                  if seat is None and other is None else None)
