@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import ctypes
 import ctypes.util
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import lru_cache
 
 #: mallopt parameters (glibc's malloc.h)
@@ -30,6 +32,13 @@ MMAP_THRESHOLD = 32 << 20
 TRIM_THRESHOLD = 64 << 20
 #: at most this many mapped blocks at once (glibc's default)
 MMAP_MAX = 65536
+#: while a solver is set up (``mapped_blocks``), blocks from this size up get their own mapping:
+#: GAMG's set-up frees its intermediate products (the graph, the coarsening's matrices, the
+#: first level's A P) while it allocates the next, and within the heap the next seldom fits in
+#: the holes, so the holes stay resident beside it; mapped, each is given back when freed. On 2
+#: ranks at 400k unknowns the set-up's peak above what it keeps falls from 25 to 13 MiB per rank
+#: (1 rank: 10 -> 3), at 5-10 % more set-up CPU (docs/scaling.md)
+SETUP_MMAP_THRESHOLD = 256 << 10
 
 
 @lru_cache(maxsize=1)
@@ -50,6 +59,24 @@ def return_freed_memory() -> bool:
         return False
     return bool(libc.mallopt(M_MMAP_MAX, MMAP_MAX) and libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)
                 and libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+
+
+@contextmanager
+def mapped_blocks(threshold: int = SETUP_MMAP_THRESHOLD) -> Iterator[None]:
+    """Within: the heap's free pages given back first, then blocks from ``threshold`` bytes up
+    mapped on their own (so returned to the system as soon as they are freed); then pmm's policy
+    (``return_freed_memory``) again. For a phase that allocates and frees many mid-sized blocks,
+    such as a solver's set-up. Does nothing where the C library is not glibc."""
+    libc = _glibc()
+    if libc is None:
+        yield
+        return
+    libc.malloc_trim(0)
+    libc.mallopt(M_MMAP_THRESHOLD, threshold)
+    try:
+        yield
+    finally:
+        return_freed_memory()
 
 
 def trim() -> None:

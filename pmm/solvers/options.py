@@ -9,10 +9,12 @@ are named, as -options_left does.
 from __future__ import annotations
 
 import ctypes
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 
 import numpy as np
 from petsc4py import PETSc
+
+from .. import memory
 
 DEFAULTS = {"ksp_type": "preonly", "pc_type": "lu", "pc_factor_mat_solver_type": "mumps"}
 #: the options that choose the solver (checked by name; the others by leaving them out)
@@ -223,18 +225,22 @@ GAMG_DISTRIBUTED_PRODUCTS = {"matptap_via": "allatonce"}
 
 @contextmanager
 def distributed_products(ksp: PETSc.KSP):
-    """Within (the KSP's set-up): GAMG_DISTRIBUTED_PRODUCTS in the options database where
-    nothing set them, when ``ksp`` (options set) runs GAMG on more than one rank; then the
-    database as before."""
+    """Within (the KSP's set-up), when ``ksp`` (options set) runs GAMG: GAMG_DISTRIBUTED_PRODUCTS
+    in the options database where nothing set them, on more than one rank, and on any rank
+    count the set-up's blocks mapped on their own (``memory.mapped_blocks``: what the set-up
+    frees goes back to the system at once instead of staying in the heap beside what it
+    allocates next); then the database and the heap's policy as before."""
     opts = PETSc.Options()
     added = []
-    if ksp.getComm().getSize() > 1 and ksp.getPC().getType() == PETSc.PC.Type.GAMG:
+    gamg = ksp.getPC().getType() == PETSc.PC.Type.GAMG
+    if gamg and ksp.getComm().getSize() > 1:
         for key, value in GAMG_DISTRIBUTED_PRODUCTS.items():
             if not opts.hasName(key):
                 opts.setValue(key, value)
                 added.append(key)
     try:
-        yield
+        with memory.mapped_blocks() if gamg else nullcontext():
+            yield
     finally:
         for key in added:
             opts.delValue(key)
