@@ -32,7 +32,6 @@ from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from xml.sax.saxutils import quoteattr
 
 import numpy as np
 
@@ -51,6 +50,18 @@ _VTK_TYPE_NAMES = {
 _HEADER = ' version="1.0" byte_order="LittleEndian" header_type="UInt64"'
 _COMPRESSED = _HEADER + ' compressor="vtkZLibDataCompressor"'
 DEFAULT_COMPONENT_NAMES: dict[str, tuple[str, ...]] = {"stress": ("xx", "yy", "xy")}
+
+
+def quoteattr(text: str) -> str:
+    """An XML attribute value, quoted: xml.sax.saxutils.quoteattr's result, without loading
+    xml.sax (it pulls urllib, http, email and ssl in: 2.6 MiB of every process)."""
+    text = text.replace("&", "&amp;").replace(">", "&gt;").replace("<", "&lt;")
+    text = text.replace("\n", "&#10;").replace("\r", "&#13;").replace("\t", "&#9;")
+    if '"' not in text:
+        return f'"{text}"'
+    if "'" not in text:
+        return f"'{text}'"
+    return '"' + text.replace('"', "&quot;") + '"'
 
 
 # ----------------------------------------------------------------------------------- data
