@@ -9,7 +9,9 @@ solve may reuse it, or not), and the peak per rank is the sum of the phases' tra
 largest of them. ``return_freed_memory`` restores glibc's own behaviour (blocks from
 ``MMAP_THRESHOLD`` up are mapped and unmapped on their own, a free top of the heap beyond
 ``TRIM_THRESHOLD`` is trimmed); ``trim`` gives back the free pages inside the heap too, at a
-point where much has just been freed. Both do nothing where the C library is not glibc.
+point where much has just been freed; ``mapped_blocks`` maps far smaller blocks on their own
+for a while (a solver's set-up, which frees and allocates many mid-sized blocks). All do
+nothing where the C library is not glibc.
 """
 
 from __future__ import annotations
