@@ -54,7 +54,8 @@ class MallInfo2(ctypes.Structure):
 
 
 def _mapped_after_malloc(size: int) -> bool:
-    """Whether a block of ``size`` bytes gets a mapping of its own (glibc's count of them)."""
+    """Whether a block of ``size`` bytes (more than the heap's free bytes: its free chunks and
+    its top cannot hold it, so glibc must grow the heap or map it) gets a mapping of its own."""
     libc = memory._glibc()
     libc.mallinfo2.restype = MallInfo2
     libc.malloc.restype = ctypes.c_void_p
@@ -64,6 +65,16 @@ def _mapped_after_malloc(size: int) -> bool:
         return libc.mallinfo2().hblks == before + 1
     finally:
         libc.free(ctypes.c_void_p(p))
+
+
+def _beyond_the_free_heap() -> int:
+    """A block size larger than the heap's free bytes and below pmm's MMAP_THRESHOLD."""
+    libc = memory._glibc()
+    libc.mallinfo2.restype = MallInfo2
+    size = max(4 * memory.SETUP_MMAP_THRESHOLD, libc.mallinfo2().fordblks + (1 << 20))
+    if size >= memory.MMAP_THRESHOLD:
+        pytest.skip("the heap holds too much free memory to tell the policies apart")
+    return size
 
 
 def _ksp(pc_type: str) -> PETSc.KSP:
@@ -76,15 +87,14 @@ def _ksp(pc_type: str) -> PETSc.KSP:
                     reason="glibc 2.33 or later only")
 def test_gamg_set_up_maps_mid_sized_blocks_and_nothing_else_does():
     assert memory.return_freed_memory()
-    size = 4 * memory.SETUP_MMAP_THRESHOLD            # far below pmm's MMAP_THRESHOLD
-    assert not _mapped_after_malloc(size)
+    assert not _mapped_after_malloc(_beyond_the_free_heap())
     gamg, lu = _ksp("gamg"), _ksp("lu")
     try:
         with distributed_products(gamg):
-            assert _mapped_after_malloc(size)
-        assert not _mapped_after_malloc(size)
+            assert _mapped_after_malloc(_beyond_the_free_heap())
+        assert not _mapped_after_malloc(_beyond_the_free_heap())
         with distributed_products(lu):
-            assert not _mapped_after_malloc(size)
+            assert not _mapped_after_malloc(_beyond_the_free_heap())
     finally:
         gamg.destroy()
         lu.destroy()

@@ -1,6 +1,6 @@
 """GAMG's set-up with its blocks mapped on their own (pmm.memory.mapped_blocks) on every rank:
-every solve's set-up runs within it, a mid-sized block is mapped within it and not after, and the answer is one rank's. Run with mpirun -n 2 (also passes on
-one rank)."""
+every solve's set-up runs within it, a mid-sized block is mapped within it and not after,
+and the answer is one rank's. Run with mpirun -n 2 (also passes on one rank)."""
 
 from __future__ import annotations
 
@@ -29,6 +29,8 @@ class MallInfo2(ctypes.Structure):
 
 
 def _mapped_after_malloc(size: int) -> bool:
+    """Whether a block of ``size`` bytes (more than the heap's free bytes: its free chunks and
+    its top cannot hold it, so glibc must grow the heap or map it) gets a mapping of its own."""
     libc = memory._glibc()
     libc.mallinfo2.restype = MallInfo2
     libc.malloc.restype = ctypes.c_void_p
@@ -40,10 +42,18 @@ def _mapped_after_malloc(size: int) -> bool:
         libc.free(ctypes.c_void_p(p))
 
 
+def _beyond_the_free_heap() -> int:
+    """A block size larger than the heap's free bytes and below pmm's MMAP_THRESHOLD."""
+    libc = memory._glibc()
+    libc.mallinfo2.restype = MallInfo2
+    size = max(4 * memory.SETUP_MMAP_THRESHOLD, libc.mallinfo2().fordblks + (1 << 20))
+    assert size < memory.MMAP_THRESHOLD     # a fresh process's heap; no skip on one rank only
+    return size
+
+
 def test_every_rank_sets_up_gamg_with_mapped_blocks(monkeypatch):
     assert memory._glibc() is not None and hasattr(memory._glibc(), "mallinfo2")
     assert memory.return_freed_memory()
-    size = 4 * memory.SETUP_MMAP_THRESHOLD
     entered, seen = [], []
     inner = memory.mapped_blocks
 
@@ -51,7 +61,7 @@ def test_every_rank_sets_up_gamg_with_mapped_blocks(monkeypatch):
     def counted(*args):
         entered.append(True)
         with inner(*args):
-            seen.append(_mapped_after_malloc(size))
+            seen.append(_mapped_after_malloc(_beyond_the_free_heap()))
             yield
 
     monkeypatch.setattr(memory, "mapped_blocks", counted)
@@ -65,7 +75,7 @@ def test_every_rank_sets_up_gamg_with_mapped_blocks(monkeypatch):
     finally:
         forget_solver()
     assert entered == [True, True] and seen == [True, True]
-    assert not _mapped_after_malloc(size)
+    assert not _mapped_after_malloc(_beyond_the_free_heap())
     assert all(MPI.COMM_WORLD.allgather(seen == [True, True]))
     scale = np.abs(ser.all_cover_u).max()
     assert np.abs(par.all_cover_u - ser.all_cover_u).max() <= 1e-7 * scale
