@@ -34,7 +34,8 @@ MMAP_THRESHOLD = 32 << 20
 TRIM_THRESHOLD = 64 << 20
 #: at most this many mapped blocks at once (glibc's default)
 MMAP_MAX = 65536
-#: while a solver is set up (``mapped_blocks``), blocks from this size up get their own mapping:
+#: while a solver is set up (``mapped_blocks``), a block from this size up that the heap's free
+#: chunks cannot hold gets its own mapping instead of growing the heap:
 #: GAMG's set-up frees its intermediate products (the graph, the coarsening's matrices, the
 #: first level's A P) while it allocates the next, and within the heap the next seldom fits in
 #: the holes, so the holes stay resident beside it; mapped, each is given back when freed. On 2
@@ -65,8 +66,9 @@ def return_freed_memory() -> bool:
 
 @contextmanager
 def mapped_blocks(threshold: int = SETUP_MMAP_THRESHOLD) -> Iterator[None]:
-    """Within: the heap's free pages given back first, then blocks from ``threshold`` bytes up
-    mapped on their own (so returned to the system as soon as they are freed); then pmm's policy
+    """Within: the heap's free pages given back first, then a block from ``threshold`` bytes up
+    that the heap's free chunks cannot hold mapped on its own (returned to the system as soon
+    as it is freed) instead of growing the heap; then pmm's policy
     (``return_freed_memory``) again. For a phase that allocates and frees many mid-sized blocks,
     such as a solver's set-up. Does nothing where the C library is not glibc."""
     libc = _glibc()
