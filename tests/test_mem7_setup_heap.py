@@ -1,17 +1,17 @@
 """The solver set-up's heap policy (pmm.memory.mapped_blocks, used by
 pmm.solvers.options.distributed_products whenever the preconditioner is GAMG): the heap is
-trimmed first, blocks from SETUP_MMAP_THRESHOLD up get their own mapping within (so what the
-set-up frees goes back to the system at once), and pmm's policy holds again afterwards."""
+trimmed first, within it a block from SETUP_MMAP_THRESHOLD up that the heap's free chunks cannot
+hold gets its own mapping (so what the set-up frees goes back to the system at once), and pmm's
+policy holds again afterwards (also after an error)."""
 
 from __future__ import annotations
 
-import ctypes
+import subprocess
+import sys
 
 import pytest
-from petsc4py import PETSc
 
 from pmm import memory
-from pmm.solvers.options import distributed_products
 
 
 class FakeLibc:
@@ -47,18 +47,26 @@ def test_the_policy_comes_back_after_an_error(monkeypatch):
                                ("mallopt", memory.M_TRIM_THRESHOLD, memory.TRIM_THRESHOLD)]
 
 
+#: run in a fresh process, whose heap holds little free memory: glibc serves a block from the
+#: heap's free chunks first, whatever its size, so only a block larger than them shows the policy
+CHECK = """
+import ctypes
+from petsc4py import PETSc
+from pmm import memory
+from pmm.solvers.options import distributed_products
+
 class MallInfo2(ctypes.Structure):
     _fields_ = [(n, ctypes.c_size_t) for n in ("arena", "ordblks", "smblks", "hblks", "hblkhd",
                                                "usmblks", "fsmblks", "uordblks", "fordblks",
                                                "keepcost")]
 
+libc = memory._glibc()
+libc.mallinfo2.restype = MallInfo2
+libc.malloc.restype = ctypes.c_void_p
 
-def _mapped_after_malloc(size: int) -> bool:
-    """Whether a block of ``size`` bytes (more than the heap's free bytes: its free chunks and
-    its top cannot hold it, so glibc must grow the heap or map it) gets a mapping of its own."""
-    libc = memory._glibc()
-    libc.mallinfo2.restype = MallInfo2
-    libc.malloc.restype = ctypes.c_void_p
+def mapped() -> bool:
+    size = max(4 * memory.SETUP_MMAP_THRESHOLD, libc.mallinfo2().fordblks + (1 << 20))
+    assert size < memory.MMAP_THRESHOLD, size
     before = libc.mallinfo2().hblks
     p = libc.malloc(ctypes.c_size_t(size))
     try:
@@ -66,35 +74,26 @@ def _mapped_after_malloc(size: int) -> bool:
     finally:
         libc.free(ctypes.c_void_p(p))
 
+def ksp(pc_type):
+    k = PETSc.KSP().create(comm=PETSc.COMM_SELF)
+    k.getPC().setType(pc_type)
+    return k
 
-def _beyond_the_free_heap() -> int:
-    """A block size larger than the heap's free bytes and below pmm's MMAP_THRESHOLD."""
-    libc = memory._glibc()
-    libc.mallinfo2.restype = MallInfo2
-    size = max(4 * memory.SETUP_MMAP_THRESHOLD, libc.mallinfo2().fordblks + (1 << 20))
-    if size >= memory.MMAP_THRESHOLD:
-        pytest.skip("the heap holds too much free memory to tell the policies apart")
-    return size
-
-
-def _ksp(pc_type: str) -> PETSc.KSP:
-    ksp = PETSc.KSP().create(comm=PETSc.COMM_SELF)
-    ksp.getPC().setType(pc_type)
-    return ksp
+assert memory.return_freed_memory()
+gamg, lu = ksp("gamg"), ksp("lu")
+seen = [mapped()]
+with distributed_products(gamg):
+    seen.append(mapped())
+seen.append(mapped())
+with distributed_products(lu):
+    seen.append(mapped())
+print(seen)
+"""
 
 
 @pytest.mark.skipif(memory._glibc() is None or not hasattr(memory._glibc(), "mallinfo2"),
                     reason="glibc 2.33 or later only")
 def test_gamg_set_up_maps_mid_sized_blocks_and_nothing_else_does():
-    assert memory.return_freed_memory()
-    assert not _mapped_after_malloc(_beyond_the_free_heap())
-    gamg, lu = _ksp("gamg"), _ksp("lu")
-    try:
-        with distributed_products(gamg):
-            assert _mapped_after_malloc(_beyond_the_free_heap())
-        assert not _mapped_after_malloc(_beyond_the_free_heap())
-        with distributed_products(lu):
-            assert not _mapped_after_malloc(_beyond_the_free_heap())
-    finally:
-        gamg.destroy()
-        lu.destroy()
+    out = subprocess.run([sys.executable, "-c", CHECK], check=True, capture_output=True,
+                         text=True).stdout
+    assert out.split() == ["[False,", "True,", "False,", "False]"]
