@@ -9,13 +9,17 @@ solve may reuse it, or not), and the peak per rank is the sum of the phases' tra
 largest of them. ``return_freed_memory`` restores glibc's own behaviour (blocks from
 ``MMAP_THRESHOLD`` up are mapped and unmapped on their own, a free top of the heap beyond
 ``TRIM_THRESHOLD`` is trimmed); ``trim`` gives back the free pages inside the heap too, at a
-point where much has just been freed. Both do nothing where the C library is not glibc.
+point where much has just been freed; ``mapped_blocks`` maps far smaller blocks on their own
+for a while (a solver's set-up, which frees and allocates many mid-sized blocks). All do
+nothing where the C library is not glibc.
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+from collections.abc import Iterator
+from contextlib import contextmanager
 from functools import lru_cache
 
 #: mallopt parameters (glibc's malloc.h)
@@ -30,6 +34,14 @@ MMAP_THRESHOLD = 32 << 20
 TRIM_THRESHOLD = 64 << 20
 #: at most this many mapped blocks at once (glibc's default)
 MMAP_MAX = 65536
+#: while a solver is set up (``mapped_blocks``), a block from this size up that the heap's free
+#: chunks cannot hold gets its own mapping instead of growing the heap:
+#: GAMG's set-up frees its intermediate products (the graph, the coarsening's matrices, the
+#: first level's A P) while it allocates the next, and within the heap the next seldom fits in
+#: the holes, so the holes stay resident beside it; mapped, each is given back when freed. On 2
+#: ranks at 400k unknowns the set-up's peak above what it keeps falls from 25 to 13 MiB per rank
+#: (1 rank: 10 -> 3), at 5-10 % more set-up CPU (docs/scaling.md)
+SETUP_MMAP_THRESHOLD = 256 << 10
 
 
 @lru_cache(maxsize=1)
@@ -50,6 +62,25 @@ def return_freed_memory() -> bool:
         return False
     return bool(libc.mallopt(M_MMAP_MAX, MMAP_MAX) and libc.mallopt(M_MMAP_THRESHOLD, MMAP_THRESHOLD)
                 and libc.mallopt(M_TRIM_THRESHOLD, TRIM_THRESHOLD))
+
+
+@contextmanager
+def mapped_blocks(threshold: int = SETUP_MMAP_THRESHOLD) -> Iterator[None]:
+    """Within: the heap's free pages given back first, then a block from ``threshold`` bytes up
+    that the heap's free chunks cannot hold mapped on its own (returned to the system as soon
+    as it is freed) instead of growing the heap; then pmm's policy
+    (``return_freed_memory``) again. For a phase that allocates and frees many mid-sized blocks,
+    such as a solver's set-up. Does nothing where the C library is not glibc."""
+    libc = _glibc()
+    if libc is None:
+        yield
+        return
+    libc.malloc_trim(0)
+    libc.mallopt(M_MMAP_THRESHOLD, threshold)
+    try:
+        yield
+    finally:
+        return_freed_memory()
 
 
 def trim() -> None:
