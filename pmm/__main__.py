@@ -9,6 +9,10 @@ import sys
 # dynamic stage takes thousands a second). Before numpy is first imported.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+from .parallel.waiting import yield_when_idle  # noqa: E402 - before MPI starts
+
+yield_when_idle()
+
 from .cli import main  # noqa: E402
 
 sys.exit(main())

@@ -20,7 +20,9 @@ the best of ``--repeat``, as the slowest rank:
 On more than one rank the geometry is shared over the ranks as the static stage shares it
 (each rank cuts its window: ``discretize(problem, comm)``, summary ``geometry``: windows), and
 the re-cut is the windowed one; the allocator is set as the command line sets it
-(pmm.memory.return_freed_memory).
+(pmm.memory.return_freed_memory), and Open MPI's waiting ranks yield their core as the command
+line makes them (pmm.parallel.waiting; ``OMPI_MCA_mpi_yield_when_idle=0`` in the environment
+keeps busy waiting).
 
 It checks that the patched system equals the rebuilt one (matrix and right-hand side, owned
 rows, to 1e-13 of the largest entry). The goal: the event under 5% of the rebuild at 500k pieces
@@ -42,6 +44,9 @@ from dataclasses import replace
 
 import petsc4py
 
+from pmm.parallel.waiting import OPEN_MPI_YIELD, yield_when_idle
+
+yield_when_idle()       # as the command line does, before MPI starts
 petsc4py.init(sys.argv)
 
 import numpy as np  # noqa: E402
@@ -173,6 +178,7 @@ def run(target: int, comm, repeat: int) -> dict:
             "event_new_arrays_s": best["new_arrays"],
             "first_event_assembly_s": t_first, "first_event_assembly_cpu_s": c_first,
             "split": split, "load": os.getloadavg()[0],
+            "yield_when_idle": os.environ.get(OPEN_MPI_YIELD),
             "matrix_difference": dm, "rhs_difference": df}
 
 
@@ -220,7 +226,8 @@ def main(argv: list[str]) -> int:
             print(f"  event/rebuild {r['ratio']:.3f} (goal <= 0.05 at 500k); CPU time "
                   f"{r['event_cpu_s']:.4f} / {r['rebuild_cpu_s']:.4f} s = {r['cpu_ratio']:.3f} "
                   f"(re-cut {sp['event_cpu']['geometry']:.4f}, reassembly "
-                  f"{sp['event_cpu']['assembly']:.4f}); load {r['load']:.1f}"
+                  f"{sp['event_cpu']['assembly']:.4f}); load {r['load']:.1f}; Open MPI "
+                  f"yields when idle: {r['yield_when_idle']}"
                   f"{'; --keep-freed' if args.keep_freed else ''}")
             print(f"  the event into new arrays (not in place) {r['event_new_arrays_s']:.4f} s = "
                   f"{r['event_new_arrays_s'] / r['rebuild_s']:.3f} of the rebuild")
