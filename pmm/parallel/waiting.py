@@ -5,10 +5,12 @@ which it tells from the ranks it starts, not from what else runs on the cores. W
 shares the cores, a rank waiting in a collective then keeps a core from the rank it waits for,
 and the wait grows by the time slices it takes. A growth event on two ranks has about ten
 collectives in 50 ms of work (the re-cut's gather, the patch's agreement, PETSc's matrix
-creation and the vectors' layout), with the rank at the tip doing most of the work: on a
-2-core machine at load 6 the 500k-piece event cost 0.086-0.108 of a rebuild with busy waiting
-and 0.059-0.064 with the waiting ranks yielding (``sched_yield`` in the polling loop; on idle
-cores it returns at once). Must be set before MPI starts (``petsc4py.init``). No PETSc here.
+creation and the vectors' layout), with the rank at the tip doing most of the work, and the
+dynamic stage many small ones. On a 2-core machine at load 6-13 the 500k-piece event cost
+0.053-0.066 of a rebuild with the waiting ranks yielding (``sched_yield`` in the polling loop;
+on idle cores it returns at once) against 0.060-0.108 busy waiting, and the slope example on 2
+ranks took 98 s instead of 262 (docs/scaling.md, "Waiting ranks that yield their core"). Must be
+set before MPI starts (``petsc4py.init``). No PETSc here.
 """
 
 from __future__ import annotations
