@@ -9,8 +9,8 @@ creation and the vectors' layout), with the rank at the tip doing most of the wo
 dynamic stage many small ones. On a 2-core machine at load 6-13 the 500k-piece event cost
 0.053-0.066 of a rebuild with the waiting ranks yielding (``sched_yield`` in the polling loop;
 on idle cores it returns at once) against 0.060-0.108 busy waiting, and the slope example on 2
-ranks took 98 s instead of 262 (docs/scaling.md, "Waiting ranks that yield their core"). Must be
-set before MPI starts (``petsc4py.init``). No PETSc here.
+ranks took 98-159 s instead of 262-323 (docs/scaling.md, "Waiting ranks that yield their
+core"). Must be set before MPI starts (``petsc4py.init``). No PETSc here.
 """
 
 from __future__ import annotations
