@@ -292,9 +292,12 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
                 raise
             problem, why = stage.problem, str(err)
             summary.warn(f"static stage: {err}; the dynamic stage takes over")
+            start = stage.last_equilibrium("no static equilibrium")
             summary.update(static={"steps": len(outputs.pieces.steps), "events": len(stage.events),
                                    "separated": stage.held_cut is not None,
                                    "equilibrium": False})
+            if stage.dynamic_start is not None:
+                summary.update(static={"dynamic_start": stage.dynamic_start})
         # the dynamic stage needs the whole geometry on every rank: a shared one is rebuilt
         disc = stage.disc if stage.disc is None or stage.disc.split is None else None
     if mode == "off" or (mode == "auto" and why is None and scene.analysis.static):
@@ -302,8 +305,9 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
     if why is not None:
         logger.info("static stage ends: %s; the dynamic stage starts from %s", why,
                     "rest" if start is None else
-                    f"static step {stage.dynamic_start['static_step']} (the last equilibrium) "
-                    "carried onto the cut geometry" if stage.dynamic_start else
+                    f"static step {stage.dynamic_start['static_step']} (the last equilibrium)"
+                    + ("" if stage.dynamic_start["cause"] == "no_equilibrium" else
+                       " carried onto the cut geometry") if stage.dynamic_start else
                     "the last static state")
     if disc is None:
         disc = discretize(problem)

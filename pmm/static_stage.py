@@ -85,6 +85,8 @@ class StaticStage:
         # this level does not arrest
         self.stable: tuple | None = None
         self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
+        # (events before it, step, water level, the rank's owned cover values) of the last solve
+        self.equilibrium: tuple | None = None
         self.small_strain = SmallStrainCheck(summary, problem.body_names)
         # a crack path cut a body apart, every part cut off held by supports: what was said
         self.held_cut: str | None = None
@@ -394,11 +396,7 @@ class StaticStage:
                           f"at rest from static step {step}, that equilibrium"}
             logger.info("static stage: %s", self.dynamic_start["reason"])
             return
-        if self.disc.split is not None:     # each rank carries onto its window, then gathered
-            from .parallel.geometry import carried_covers_shared
-            self.carried = carried_covers_shared(disc, piece_u, self.disc)
-        else:
-            self.carried = carried_covers(disc, piece_u, self.disc)
+        self.carried = self._carried(disc, piece_u)
         unstable = [before + k + 1 for k, e in enumerate(run) if e.get("unstable")]
         at = f" at water level {level:g} m" if level is not None else ""
         if len(unstable) == len(run):
@@ -418,6 +416,40 @@ class StaticStage:
             "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
                       f"equilibrium solved before event {before + 1}, carried onto {onto}"}
         logger.info("static stage: %s", self.dynamic_start["reason"])
+
+    def _carried(self, disc: Discretization, piece_u: np.ndarray) -> np.ndarray:
+        """A solution on ``disc`` (its pieces' cover values) carried onto the current geometry,
+        every cover on every rank."""
+        if self.disc.split is not None:     # each rank carries onto its window, then gathered
+            from .parallel.geometry import carried_covers_shared
+            return carried_covers_shared(disc, piece_u, self.disc)
+        return carried_covers(disc, piece_u, self.disc)
+
+    def last_equilibrium(self, why: str) -> np.ndarray | None:
+        """After a solve found no static equilibrium (``why``): the state the dynamic stage
+        starts from at rest, every cover on every rank (collective). The last solve when it is
+        on this geometry (the level before stood: the water rose past what the ground holds);
+        else the first solve at this level carried onto the geometry its events made
+        (``stable``); else None (the first solve failed: rest at u = 0). Starting from rest at
+        u = 0 instead would apply the weight anew and kick the bodies (a block on an incline
+        7.5 mm/s at once). Records ``static.dynamic_start``, cause ``"no_equilibrium"``."""
+        onto = ""
+        if self.equilibrium is not None and self.equilibrium[0] == len(self.events):
+            before, step, level, owned = self.equilibrium
+            start = np.concatenate(self.comm.allgather(owned))
+        elif self.stable is not None:
+            disc, piece_u, step, level, before = self.stable
+            start, onto = self._carried(disc, piece_u), ", carried onto the grown geometry"
+        else:
+            return None
+        at = f" at water level {level:g} m" if level is not None else ""
+        self.dynamic_start = {
+            "static_step": step, "water_level": level, "events_before": before,
+            "unstable_events": [], "cause": "no_equilibrium",
+            "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
+                      f"last equilibrium{at}{onto}"}
+        logger.info("static stage: %s", self.dynamic_start["reason"])
+        return start
 
     @phase("solve")
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:
@@ -527,6 +559,8 @@ class StaticStage:
                states: list[TipState]) -> None:
         t0 = time.perf_counter()
         self.solved = sol
+        self.equilibrium = (len(self.events), self.step, self.problem.water_level,
+                            sol.cover_u[:sol.layout.n_owned].copy())
         self.outputs.write(float(self.step), self.problem, self.disc, sol, contact)
         record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
                       stage="static", step=self.step, time=float(self.step))

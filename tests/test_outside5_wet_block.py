@@ -138,10 +138,24 @@ def test_the_rising_water_hands_the_block_to_the_dynamic_stage_at_0_6_m(slid):
     assert np.all(np.diff(d) > 0)                               # it slides down all along
 
 
-@pytest.mark.xfail(strict=True, reason="measured: after no static equilibrium the dynamic "
-                   "stage starts from rest at u = 0 (docs/scene.md), not from the equilibrium "
-                   "of the level before: the weight applied anew kicks the block to 7.5 mm/s "
-                   "(d(0.3 s) 6.99 mm against a t^2/2 = 4.74 mm)")
+def test_the_dynamic_stage_starts_from_the_equilibrium_of_the_level_before(slid):
+    """No equilibrium at 0.60 m: the stage starts at rest from the 0.55 m solve (static step
+    2), not from u = 0, where the weight applied anew kicked the block to 7.5 mm/s (fitted
+    over t > 0.1 s; now 1.3 mm/s)."""
+    start = slid["static"]["dynamic_start"]
+    assert start["cause"] == "no_equilibrium" and start["static_step"] == 2
+    assert start["water_level"] == pytest.approx(0.55)
+    t, d = slide(slid)
+    assert d[0] > 5e-5                          # the 0.55 m equilibrium's settlement, not 0
+    late = t > 0.1
+    fit = np.linalg.lstsq(np.vstack([np.ones(late.sum()), t[late], t[late] ** 2 / 2]).T,
+                          d[late], rcond=None)[0]
+    assert abs(fit[1]) < 2.5e-3
+
+
+@pytest.mark.xfail(strict=True, reason="measured: from the equilibrium at 0.55 m the block "
+                   "still starts at 1.3 mm/s (fit over t > 0.1 s; 7.5 from u = 0 before) and "
+                   "d(0.3 s) is 5.22 mm against a t^2/2 = 4.74 mm + 0.09 mm settled")
 def test_a_block_that_loses_its_equilibrium_starts_to_slide_from_rest(slid):
     """The block stood at 0.55 m; at 0.60 m it should start from rest and slide as
     a t^2 / 2 from where it stood: the fitted initial velocity below 1 mm/s, d(0.3 s) within
