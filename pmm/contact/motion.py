@@ -57,22 +57,23 @@ def _start_ratio(state, sign, g0t, g0n, cohesion, tan_phi, k_n, k_s) -> np.ndarr
     return np.where(normal > 0, shear / np.where(normal > 0, normal, 1.0), 0.0)
 
 
-def consistent_normal(k: np.ndarray, g0: np.ndarray,
-                      g: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def consistent_normal(k: np.ndarray, g0: np.ndarray, g: np.ndarray,
+                      gamma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The normal force F (pushing the faces apart) at the end of a time step from the gap g0
     to g of a pair with the penalty spring k (k_n times its weight) and no tensile strength,
     its tangent -dF/dg, and whether it opens or closes in the step (else F = -k min(g, 0)).
 
-    The spring's energy is V(g) = 1/2 k min(g, 0)^2. Newmark's step takes a pair's force as
-    the mean of its start force F0 = -V'(g0) (in a_n) and its end force (exactly so for
-    average acceleration); this F = 2 mean - F0 makes that mean the discrete gradient
-    -(V(g) - V(g0)) / (g - g0) (Gonzalez 1996; for penalty contact Laursen & Chawla 1997,
-    Armero & Petocz 1998), so that the step's work on the pair is the spring's energy change.
-    For a pair closed (or open) at both ends that is the spring's own force. For one that
-    opens or closes in the step it is not: the trapezoid of the true forces releases
+    The spring's energy is V(g) = 1/2 k min(g, 0)^2. Newmark's velocity update takes a
+    pair's force over a step as (1 - gamma) F0 + gamma F, F0 = -V'(g0) its start force (in
+    a_n); for a pair that opens or closes in the step this F makes that mean the discrete
+    gradient -(V(g) - V(g0)) / (g - g0) (Gonzalez 1996; for penalty contact Laursen & Chawla
+    1997, Armero & Petocz 1998): under average acceleration the step's work on the pair is then
+    exactly the spring's energy change. The trapezoid of the true forces instead releases
     1/2 k g0^2 but pays out 1/2 k (-g0) (g - g0) (a landing under average acceleration gains
     most of the impact's energy back), and stores 1/2 k g^2 for 1/2 k (-g) (g0 - g) closing.
-    F is continuous in g (once differentiable for g0 <= 0)."""
+    A pair closed (or open) at both ends keeps the spring's own force, which is that discrete
+    gradient already for gamma = 1/2: sliding in steady contact is unchanged.
+    F is continuous in g where it crosses 0 for gamma = 1/2."""
     F0 = -k * np.minimum(g0, 0.0)
     V0 = 0.5 * k * np.minimum(g0, 0.0) ** 2
     V = 0.5 * k * np.minimum(g, 0.0) ** 2
@@ -82,8 +83,8 @@ def consistent_normal(k: np.ndarray, g0: np.ndarray,
     d = np.where(d == 0.0, 1.0, d)
     mean = -(V - V0) / d
     dmean = -(k * np.minimum(g, 0.0) * d - (V - V0)) / (d * d)
-    F = np.where(cross, 2.0 * mean - F0, -k * np.minimum(g, 0.0))
-    kt = np.where(cross, -2.0 * dmean, k * closed)
+    F = np.where(cross, (mean - (1.0 - gamma) * F0) / gamma, -k * np.minimum(g, 0.0))
+    kt = np.where(cross, -dmean / gamma, k * closed)
     return F, kt, cross
 
 
@@ -113,6 +114,7 @@ class _Active:
     f_alg: np.ndarray           # that force as the last solve took it, where ``cross``
     cross: np.ndarray           # (m,) opening or closing in the step (consistent_normal)
     ratio: np.ndarray           # (m,) shear over normal force at the step's start (0: none)
+    gamma: float                # Newmark's
 
     def shear_ratio(self) -> np.ndarray:
         """Per pair, the shear force of the step's end as a multiple of the normal force
@@ -147,10 +149,10 @@ class MovingContact:
 
     # -- a step ---------------------------------------------------------------------------------
 
-    def search(self, u: np.ndarray, pred: np.ndarray, step: bool = False) -> None:
+    def search(self, u: np.ndarray, pred: np.ndarray, gamma: float | None = None) -> None:
         """The pairs at the positions u (global array), reaching past the step's predicted
-        move ``pred``; their states start from the last accepted ones. ``step``: for a time
-        step, whose pairs without tensile strength take the energy-consistent normal force
+        move ``pred``; their states start from the last accepted ones. ``gamma``: Newmark's,
+        for a time step, whose pairs without tensile strength take the energy-consistent normal force
         (``consistent_normal``); else (a static solve) the springs of their states."""
         U = u.reshape(-1, 2)
         b = self.bnd
@@ -191,9 +193,10 @@ class MovingContact:
         m = len(s)
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
                               k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m),
-                              (ten <= 0) & step, pairs.gap.copy(), np.zeros(m),
+                              (ten <= 0) & (gamma == 0.5), pairs.gap.copy(), np.zeros(m),
                               np.zeros(m, dtype=bool),
-                              _start_ratio(state, sign, g0t, pairs.gap, coh, tan, k_n, k_s))
+                              _start_ratio(state, sign, g0t, pairs.gap, coh, tan, k_n, k_s),
+                              0.5 if gamma is None else gamma)
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
                      Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,
@@ -229,7 +232,7 @@ class MovingContact:
         stick = A.state == STICK
         dg = A.consistent
         kn, ks = A.k_n * w * (closed & ~dg), A.k_s * w * stick
-        F, kt, cross = consistent_normal(A.k_n * w, A.g0n, A.lin)
+        F, kt, cross = consistent_normal(A.k_n * w, A.g0n, A.lin, A.gamma)
         kt = np.where(dg, kt, 0.0)
         cross &= dg
         slip = (A.state == SLIP) & ~cross
@@ -258,7 +261,7 @@ class MovingContact:
         g_n, g_t = A.g0n + dgn, A.g0t + dgt
         # the energy-consistent force as the solve took it; its Newton iteration has settled
         # when the gap it was linearized at is the solve's (to NEWTON_RTOL of the step's change)
-        F, kt, cross = consistent_normal(A.k_n * A.points.weight, A.g0n, A.lin)
+        F, kt, cross = consistent_normal(A.k_n * A.points.weight, A.g0n, A.lin, A.gamma)
         A.cross = cross & A.consistent
         A.f_alg = np.where(A.cross, F - kt * (g_n - A.lin), 0.0)
         newton = int(np.sum(A.cross & (np.abs(g_n - A.lin)
