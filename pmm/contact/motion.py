@@ -305,10 +305,12 @@ class MovingContact:
         limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
         slip = A.state == SLIP
         w = A.points.weight
-        # the work of the shear of the pairs that opened or closed, as taken (a slipping
-        # one's friction; one that opened releases its shear with its normal force)
-        shear = A.shear_ratio() * A.f_alg - w * A.sign * A.cohesion * (slip & A.cross)
-        work = np.where(A.cross, -shear * A.dgt, w * limit * np.abs(A.dgt) * slip)
+        # the work of the shear of the pairs that opened or closed, the mean of its start and
+        # end as the step takes them (a slipping one's friction; one that opened releases its
+        # shear with its normal force)
+        start = A.ratio * A.k_n * w * np.maximum(-A.g0n, 0.0)
+        end = A.shear_ratio() * A.f_alg - w * A.sign * A.cohesion * (slip & A.cross)
+        work = np.where(A.cross, -0.5 * (start + end) * A.dgt, w * limit * np.abs(A.dgt) * slip)
         stick = A.state == STICK
         self.state[s] = A.state
         self.sign[s] = A.sign
