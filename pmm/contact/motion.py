@@ -152,13 +152,14 @@ class MovingContact:
     def search(self, u: np.ndarray, pred: np.ndarray, gamma: float | None = None) -> None:
         """The pairs at the positions u (global array), reaching past the step's predicted
         move ``pred``; their states start from the last accepted ones. ``gamma``: Newmark's,
-        for a time step, whose pairs without tensile strength take the energy-consistent normal force
-        (``consistent_normal``); else (a static solve) the springs of their states."""
+        for a time step; under average acceleration (1/2) its pairs without tensile strength
+        take the energy-consistent normal force (``consistent_normal``), else (and in a
+        static solve, None) the springs of their states."""
         U = u.reshape(-1, 2)
         b = self.bnd
         # the boundary points' predicted move (a cover's value is no point's: after a step in
-        # which pairs opened or closed, a_n holds the faces' whole force, and M^-1 of it is
-        # large on the covers along the faces while the points move little)
+        # which pairs opened or closed, a_n holds the faces' whole force again, large on the
+        # covers along the faces, and the predictor moves those covers far)
         P = np.einsum("sk,skc->sc", b.phi, pred.reshape(-1, 2)[self.pc[b.piece]])
         move = float(np.sqrt(np.max(np.einsum("sc,sc->s", P, P), initial=0.0)))
         reach = min(max(REACH_MOVES * move, REACH_MIN * self.h), REACH_MAX * self.h)
