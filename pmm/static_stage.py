@@ -389,12 +389,9 @@ class StaticStage:
         run = self.events[before:]
         onto = "the cut geometry" if cause is None else "the grown geometry"
         if cause is not None and not run:       # the last solve is the level's first
-            self.dynamic_start = {
-                "static_step": step, "water_level": level, "events_before": before,
-                "unstable_events": [], "cause": "max_events",
-                "reason": f"{cause}, at the first solve of its level; the dynamic stage starts "
-                          f"at rest from static step {step}, that equilibrium"}
-            logger.info("static stage: %s", self.dynamic_start["reason"])
+            self._record_start(step, level, before, [], "max_events",
+                               f"{cause}, at the first solve of its level; the dynamic stage "
+                               f"starts at rest from static step {step}, that equilibrium")
             return
         self.carried = self._carried(disc, piece_u)
         unstable = [before + k + 1 for k, e in enumerate(run) if e.get("unstable")]
@@ -410,12 +407,11 @@ class StaticStage:
                    else f"the first solve{at}, before the events since")
         if cause is not None:
             why = f"{cause}: {why}"
-        self.dynamic_start = {
-            "static_step": step, "water_level": level, "events_before": before,
-            "unstable_events": unstable, "cause": "separated" if cause is None else "max_events",
-            "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
-                      f"equilibrium solved before event {before + 1}, carried onto {onto}"}
-        logger.info("static stage: %s", self.dynamic_start["reason"])
+        self._record_start(step, level, before, unstable,
+                           "separated" if cause is None else "max_events",
+                           f"{why}; the dynamic stage starts at rest from static step {step}, "
+                           f"the equilibrium solved before event {before + 1}, carried onto "
+                           f"{onto}")
 
     def _carried(self, disc: Discretization, piece_u: np.ndarray) -> np.ndarray:
         """A solution on ``disc`` (its pieces' cover values) carried onto the current geometry,
@@ -443,13 +439,17 @@ class StaticStage:
         else:
             return None
         at = f" at water level {level:g} m" if level is not None else ""
-        self.dynamic_start = {
-            "static_step": step, "water_level": level, "events_before": before,
-            "unstable_events": [], "cause": "no_equilibrium",
-            "reason": f"{why}; the dynamic stage starts at rest from static step {step}, the "
-                      f"last equilibrium{at}{onto}"}
-        logger.info("static stage: %s", self.dynamic_start["reason"])
+        self._record_start(step, level, before, [], "no_equilibrium",
+                           f"{why}; the dynamic stage starts at rest from static step {step}, "
+                           f"the last equilibrium{at}{onto}")
         return start
+
+    def _record_start(self, step: int, level: float | None, before: int, unstable: list[int],
+                      cause: str, reason: str) -> None:
+        """``static.dynamic_start``: the static step the dynamic stage starts from, and why."""
+        self.dynamic_start = {"static_step": step, "water_level": level, "events_before": before,
+                              "unstable_events": unstable, "cause": cause, "reason": reason}
+        logger.info("static stage: %s", reason)
 
     @phase("solve")
     def _solve(self) -> tuple[StaticSolution, ContactResult | None]:
