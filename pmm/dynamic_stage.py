@@ -241,8 +241,6 @@ class DynamicStage:
         self.u = self.u + du
         if self.contact is not None:
             self.friction_work += self.contact.accept(du)
-            if self.contact.correction is not None:     # pairs that opened or closed
-                self.a = self.a + self.solver.solve(c0 * self.contact.correction)
         self.t += dt
         self.step += 1
         self.quiet += 1
@@ -265,7 +263,7 @@ class DynamicStage:
         g_used = self.rotation.force(self.u + guess)[0]
         scale = float(np.linalg.norm(rhs)) or 1.0
         if self.contact is not None:
-            self.contact.search(self.u, pred, self.gamma)
+            self.contact.search(self.u, pred)
         max_it = self.scene.contact.max_iterations if self.contact is not None else ROTATION_IT
         self._turn_tangent()
         self.solver.set_step(c0, None)

@@ -41,51 +41,6 @@ from ..geometry.grid import barycentric
 REACH_MOVES = 3.0
 #: ... and at least this fraction of h
 REACH_MIN = 0.02
-#: ... and at most this fraction of h: three times the furthest a step may move a point
-#: (pmm.dynamic_stage.MAX_MOVE; a step predicted further is cut)
-REACH_MAX = 0.75
-#: the energy-consistent force of a step is settled when the gap it was linearized at is
-#: this close to the solve's, relative to the gap's change in the step
-NEWTON_RTOL = 1e-8
-
-
-def _start_ratio(state, sign, g0t, g0n, cohesion, tan_phi, k_n, k_s) -> np.ndarray:
-    """Shear over normal force of each pair at a step's start (0 where it carries none)."""
-    normal = k_n * np.maximum(-g0n, 0.0)
-    shear = np.where(state == STICK, -k_s * g0t,
-                     np.where(state == SLIP, -sign * (cohesion + tan_phi * normal), 0.0))
-    return np.where(normal > 0, shear / np.where(normal > 0, normal, 1.0), 0.0)
-
-
-def consistent_normal(k: np.ndarray, g0: np.ndarray, g: np.ndarray,
-                      gamma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The normal force F (pushing the faces apart) at the end of a time step from the gap g0
-    to g of a pair with the penalty spring k (k_n times its weight) and no tensile strength,
-    its tangent -dF/dg, and whether it opens or closes in the step (else F = -k min(g, 0)).
-
-    The spring's energy is V(g) = 1/2 k min(g, 0)^2. Newmark's velocity update takes a
-    pair's force over a step as (1 - gamma) F0 + gamma F, F0 = -V'(g0) its start force (in
-    a_n); for a pair that opens or closes in the step this F makes that mean the discrete
-    gradient -(V(g) - V(g0)) / (g - g0) (Gonzalez 1996; for penalty contact Laursen & Chawla
-    1997, Armero & Petocz 1998): under average acceleration the step's work on the pair is then
-    exactly the spring's energy change. The trapezoid of the true forces instead releases
-    1/2 k g0^2 but pays out 1/2 k (-g0) (g - g0) (a landing under average acceleration gains
-    most of the impact's energy back), and stores 1/2 k g^2 for 1/2 k (-g) (g0 - g) closing.
-    A pair closed (or open) at both ends keeps the spring's own force, which is that discrete
-    gradient already for gamma = 1/2: sliding in steady contact is unchanged.
-    F is continuous in g where it crosses 0 for gamma = 1/2."""
-    F0 = -k * np.minimum(g0, 0.0)
-    V0 = 0.5 * k * np.minimum(g0, 0.0) ** 2
-    V = 0.5 * k * np.minimum(g, 0.0) ** 2
-    closed = g <= 0
-    cross = (g0 > 0) != (g > 0)
-    d = np.where(cross, g - g0, 1.0)            # |g - g0| >= |g0| + |g| when it crosses
-    d = np.where(d == 0.0, 1.0, d)
-    mean = -(V - V0) / d
-    dmean = -(k * np.minimum(g, 0.0) * d - (V - V0)) / (d * d)
-    F = np.where(cross, (mean - (1.0 - gamma) * F0) / gamma, -k * np.minimum(g, 0.0))
-    kt = np.where(cross, -dmean / gamma, k * closed)
-    return F, kt, cross
 
 
 @dataclass
@@ -109,22 +64,6 @@ class _Active:
     g_n: np.ndarray             # after the last solve
     g_t: np.ndarray
     dgt: np.ndarray             # tangential increment of the last solve
-    consistent: np.ndarray      # (m,) the normal force is energy-consistent (consistent_normal)
-    lin: np.ndarray             # the gaps that force was linearized at (the last solve's)
-    f_alg: np.ndarray           # that force as the last solve took it, where ``cross``
-    cross: np.ndarray           # (m,) opening or closing in the step (consistent_normal)
-    ratio: np.ndarray           # (m,) shear over normal force at the step's start (0: none)
-    gamma: float                # Newmark's
-
-    def shear_ratio(self) -> np.ndarray:
-        """Per pair, the shear force of the step's end as a multiple of the normal force
-        taken, for the pairs that open or close in it (0 for the others): a slipping pair's
-        -s tan(phi); one that opens keeps the ratio it started the step with, so that its shear
-        is released with its normal force (the shear's mean over the step is that ratio times
-        the normal force's, as the trapezoid of the true forces has it)."""
-        slip = self.cross & (self.state == SLIP)
-        opens = self.cross & (self.state == OPEN)
-        return np.where(slip, -self.sign * self.tan_phi, np.where(opens, self.ratio, 0.0))
 
 
 class MovingContact:
@@ -144,25 +83,17 @@ class MovingContact:
         self.strong = None                                # set by the first search
         self.active: _Active | None = None
         self._penalty = 0.0
-        self.correction: np.ndarray | None = None     # of the last accepted step (_correction)
         self.body = disc.pieces.body
 
     # -- a step ---------------------------------------------------------------------------------
 
-    def search(self, u: np.ndarray, pred: np.ndarray, gamma: float | None = None) -> None:
+    def search(self, u: np.ndarray, pred: np.ndarray) -> None:
         """The pairs at the positions u (global array), reaching past the step's predicted
-        move ``pred``; their states start from the last accepted ones. ``gamma``: Newmark's,
-        for a time step; under average acceleration (1/2) its pairs without tensile strength
-        take the energy-consistent normal force (``consistent_normal``), else (and in a
-        static solve, None) the springs of their states."""
+        move ``pred``; their states start from the last accepted ones."""
         U = u.reshape(-1, 2)
+        move = float(np.max(np.linalg.norm(pred.reshape(-1, 2), axis=1), initial=0.0))
+        reach = max(REACH_MOVES * move, REACH_MIN * self.h)
         b = self.bnd
-        # the boundary points' predicted move (a cover's value is no point's: after a step in
-        # which pairs opened or closed, a_n holds the faces' whole force again, large on the
-        # covers along the faces, and the predictor moves those covers far)
-        P = np.einsum("sk,skc->sc", b.phi, pred.reshape(-1, 2)[self.pc[b.piece]])
-        move = float(np.sqrt(np.max(np.einsum("sc,sc->s", P, P), initial=0.0)))
-        reach = min(max(REACH_MOVES * move, REACH_MIN * self.h), REACH_MAX * self.h)
         pairs = find_pairs(b, U, self.pc, reach)
         s, e = pairs.sample, pairs.edge
         pa, pb = b.piece[s], b.edge_piece[e]
@@ -193,11 +124,7 @@ class MovingContact:
         ten = np.where(self.strong[s], tensile, 0.0)
         m = len(s)
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
-                              k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m),
-                              (ten <= 0) & (gamma == 0.5), pairs.gap.copy(), np.zeros(m),
-                              np.zeros(m, dtype=bool),
-                              _start_ratio(state, sign, g0t, pairs.gap, coh, tan, k_n, k_s),
-                              0.5 if gamma is None else gamma)
+                              k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
                      Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,
@@ -224,34 +151,20 @@ class MovingContact:
         self.active = None
 
     def terms(self) -> ExtraElements:
-        """K (m, 12, 12) and f (m, 12) of the pairs for their trial states: the springs, and
-        for the pairs of a time step without tensile strength the energy-consistent normal
-        force (``consistent_normal``) linearized at the last solve's gap."""
+        """K (m, 12, 12) and f (m, 12) of the pairs for their trial states."""
         A = self.active
         w = A.points.weight
         closed = A.state != OPEN
         stick = A.state == STICK
-        dg = A.consistent
-        kn, ks = A.k_n * w * (closed & ~dg), A.k_s * w * stick
-        F, kt, cross = consistent_normal(A.k_n * w, A.g0n, A.lin, A.gamma)
-        kt = np.where(dg, kt, 0.0)
-        cross &= dg
-        slip = (A.state == SLIP) & ~cross
-        A.cross = cross
-        r = A.shear_ratio()     # opening or closing: the shear in proportion to the normal force
-        K = (kn + kt)[:, None, None] * A.Gn[:, :, None] * A.Gn[:, None, :]
+        slip = A.state == SLIP
+        kn, ks = A.k_n * w * closed, A.k_s * w * stick
+        K = kn[:, None, None] * A.Gn[:, :, None] * A.Gn[:, None, :]
         K += ks[:, None, None] * A.Gt[:, :, None] * A.Gt[:, None, :]
-        fr = w * A.sign * A.tan_phi * A.k_n * slip - r * kt
+        fr = w * A.sign * A.tan_phi * A.k_n * slip
         K -= fr[:, None, None] * A.Gt[:, :, None] * A.Gn[:, None, :]
-        # not opening or closing: the spring's own force (the same numbers as the springs')
-        fc = F - kt * (A.g0n - A.lin)
-        fn = np.where(cross, fc, -(kn + kt) * A.g0n)
-        f = fn[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
-        coh = w * A.sign * A.cohesion * (A.state == SLIP)
-        ft = np.where(cross, r * fc, fr * A.g0n)
-        f += (-coh + ft)[:, None] * A.Gt
-        keep = closed | (dg & (kt > 0))
-        return ExtraElements(A.points.piece_a[keep], A.covers[keep], K[keep], f[keep])
+        f = -(kn * A.g0n)[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
+        f += (-(w * A.sign * A.cohesion * slip) + fr * A.g0n)[:, None] * A.Gt
+        return ExtraElements(A.points.piece_a[closed], A.covers[closed], K[closed], f[closed])
 
     def update(self, du: np.ndarray) -> int:
         """New trial states from the increment of the last solve; the number that changed."""
@@ -260,15 +173,7 @@ class MovingContact:
         dgn = np.einsum("mk,mk->m", A.Gn, g_cov)
         dgt = np.einsum("mk,mk->m", A.Gt, g_cov)
         g_n, g_t = A.g0n + dgn, A.g0t + dgt
-        # the energy-consistent force as the solve took it; its Newton iteration has settled
-        # when the gap it was linearized at is the solve's (to NEWTON_RTOL of the step's change)
-        F, kt, cross = consistent_normal(A.k_n * A.points.weight, A.g0n, A.lin, A.gamma)
-        A.cross = cross & A.consistent
-        A.f_alg = np.where(A.cross, F - kt * (g_n - A.lin), 0.0)
-        newton = int(np.sum(A.cross & (np.abs(g_n - A.lin)
-                                       > NEWTON_RTOL * np.abs(g_n - A.g0n))))
-        A.lin = g_n
-        sigma_n = np.where(A.cross, A.f_alg / A.points.weight, -A.k_n * g_n)
+        sigma_n = -A.k_n * g_n
         state, sign = A.state, A.sign
         new, new_sign = state.copy(), sign.copy()
         limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
@@ -286,7 +191,7 @@ class MovingContact:
         new[reverse & (limit > 0)] = STICK
         free = reverse & (limit <= 0)
         new_sign[free] = np.sign(dgt[free])
-        changed = int(np.sum(new != state)) + newton
+        changed = int(np.sum(new != state))
         # a point that re-sticks after slipping holds the limit it slipped at
         back = (state == SLIP) & (new == STICK)
         A.g0t = np.where(back, sign * limit / A.k_s, A.g0t)
@@ -305,13 +210,6 @@ class MovingContact:
         sigma_n = np.where(closed, -A.k_n * A.g_n, 0.0)
         limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
         slip = A.state == SLIP
-        w = A.points.weight
-        # the work of the shear of the pairs that opened or closed, the mean of its start and
-        # end as the step takes them (a slipping one's friction; one that opened releases its
-        # shear with its normal force)
-        start = A.ratio * A.k_n * w * np.maximum(-A.g0n, 0.0)
-        end = A.shear_ratio() * A.f_alg - w * A.sign * A.cohesion * (slip & A.cross)
-        work = np.where(A.cross, -0.5 * (start + end) * A.dgt, w * limit * np.abs(A.dgt) * slip)
         stick = A.state == STICK
         self.state[s] = A.state
         self.sign[s] = A.sign
@@ -324,24 +222,7 @@ class MovingContact:
                                                 + A.k_s * A.g_t**2 * stick)))
         self._last = A
         self.active = None
-        self.correction = self._correction(A)
-        return float(np.sum(work))
-
-    def _correction(self, A: _Active) -> np.ndarray | None:
-        """The force (global array) that turns the accepted step's end acceleration, which
-        holds the energy-consistent force of the pairs that opened or closed in it, into the
-        true one at the step's end (the spring's; none for a pair that opened), so that the
-        next step starts from the force the faces carry; None when no pair changed."""
-        changed = A.cross
-        if not changed.any():
-            return None
-        true = -A.k_n * A.points.weight * np.minimum(A.g_n, 0.0)
-        jump = (true - A.f_alg)[changed]
-        jump_t = A.shear_ratio()[changed] * jump
-        cov = A.covers[changed]
-        dofs = (2 * cov[:, :, None] + np.arange(2)).reshape(len(cov), 12)
-        force = jump[:, None] * A.Gn[changed] + jump_t[:, None] * A.Gt[changed]
-        return np.bincount(dofs.ravel(), force.ravel(), self.disc.n_dofs)
+        return float(np.sum(w * limit * np.abs(A.dgt) * slip))
 
     # -- what is recorded -----------------------------------------------------------------------
 
