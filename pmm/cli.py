@@ -280,7 +280,13 @@ def main(argv: list[str] | None = None) -> int:
         _say(scene_reference())
         return 0
 
-    import petsc4py
+    try:
+        import petsc4py
+    except ImportError as err:
+        _say(f"pmm: error: petsc4py cannot be imported ({err}): pmm needs PETSc's Python "
+             "bindings (README.md: Two commands, Installing with your own PETSc; with Debian's "
+             "python3-petsc4py, PETSC_DIR must be set)\n", sys.stderr)
+        return 2
     try:
         petsc4py.init([sys.argv[0] if sys.argv else "pmm"] + petsc_args)
         from petsc4py import PETSc  # noqa: F401 - PETSc starts here and reads its options
