@@ -46,8 +46,7 @@ def carried_parted(old: ContactPoints, old_parted: np.ndarray, new: ContactPoint
     not heal): the old point at the same place was parted, or, where a re-cut moved the
     point, the nearest old point of its crack was and the new point lies on that point's own
     piece of face (along its line, facing the same way, within half the length it stood
-    for). A point on a new
-    segment is new face: bonded."""
+    for). A point on a new segment is new face: bonded."""
     parted = np.zeros(len(new), dtype=bool)
     source, same = _sources(old, new, h)
     found = source >= 0
