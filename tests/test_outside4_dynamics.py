@@ -64,18 +64,6 @@ every = {every}
 def F(p):
     return f"[{float(p[0])!r}, {float(p[1])!r}]"
 
-DYN = """[analysis]
-static = {static}
-dynamic = "{dynamic}"
-[dynamic]
-duration = {duration!r}
-time_step = {dt!r}
-beta = {beta!r}
-gamma = {gamma!r}
-[output]
-every = {every}
-{extra}
-"""
 
 
 def mats():
@@ -87,6 +75,30 @@ unit_weight = 2.5e4
 young = 2.0e7
 poisson = 0.2
 unit_weight = 1.8e4
+"""
+
+
+def on_base(name, h, origin, base_name, base, block_name, block, phi, materials=None) -> str:
+    """The scene up to [joints]: a body ``block`` (material blk) on a fixed body ``base``
+    (material base), friction angle phi between them; the materials mats() unless given."""
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = {h!r}
+origin = [{origin[0]!r}, {origin[1]!r}]
+{mats() if materials is None else materials}
+[[bodies]]
+name = "{base_name}"
+material = "base"
+boundary = {xy(base)}
+[[bodies]]
+name = "{block_name}"
+material = "blk"
+boundary = {xy(block)}
+[[supports]]
+body = "{base_name}"
+[joints]
+friction_angle = {phi!r}
 """
 
 
@@ -102,25 +114,10 @@ def slab_incline(alpha, phi, duration, length=7.5, start=0.2, h=0.25, dt=0.01, b
     P = o + 0.4 * k * N + (length - start - 0.8 * k) * S
     block = [P, P + 0.8 * k * S, P + 0.8 * k * S + 0.5 * k * N, P + 0.5 * k * N]
     c = P + 0.4 * k * S + 0.125 * k * N
-    return f"""[scene]
-name = "{name}"
-[mesh]
-size = {h!r}
-origin = [{0.0071 * k!r}, {0.0133 * k!r}]
-{mats().replace("young = 5.0e9", f"young = {moduli[0]!r}").replace("young = 2.0e7", f"young = {moduli[1]!r}")}
-[[bodies]]
-name = "base"
-material = "base"
-boundary = {xy(slab)}
-[[bodies]]
-name = "block"
-material = "blk"
-boundary = {xy(block)}
-[[supports]]
-body = "base"
-[joints]
-friction_angle = {phi!r}
-""" + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
+    materials = (mats().replace("young = 5.0e9", f"young = {moduli[0]!r}")
+                 .replace("young = 2.0e7", f"young = {moduli[1]!r}"))
+    return on_base(name, h, (0.0071 * k, 0.0133 * k), "base", slab, "block", block, phi,
+                   materials) + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
                  every=every, extra=extra) + f"""
 [[probes]]
 name = "c"
@@ -184,25 +181,7 @@ def drop(h0, duration, h=0.2, dt=0.005, beta=0.3025, gamma=0.6, every=10, extra=
     ground = [(0, 0), (3, 0), (3, 0.5), (0, 0.5)]
     y0 = 0.5 + h0
     block = [(1.2, y0), (1.8, y0), (1.8, y0 + 0.4), (1.2, y0 + 0.4)]
-    return f"""[scene]
-name = "{name}"
-[mesh]
-size = {h!r}
-origin = [0.0071, 0.0133]
-{mats()}
-[[bodies]]
-name = "ground"
-material = "base"
-boundary = {xy(ground)}
-[[bodies]]
-name = "block"
-material = "blk"
-boundary = {xy(block)}
-[[supports]]
-body = "ground"
-[joints]
-friction_angle = {phi!r}
-""" + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
+    return on_base(name, h, (0.0071, 0.0133), "ground", ground, "block", block, phi) + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
                  every=every, extra=extra) + f"""
 [[probes]]
 name = "c"
@@ -224,25 +203,7 @@ def column_on_incline(alpha, phi, b, hc, duration, h=0.1, dt=0.005, beta=0.3025,
     slab = [o, o + length * S, o + length * S + 0.4 * N, o + 0.4 * N]
     P = o + 0.4 * N + 2.0 * S
     col = [P, P + b * S, P + b * S + hc * N, P + hc * N]
-    return f"""[scene]
-name = "{name}"
-[mesh]
-size = {h!r}
-origin = [0.0071, 0.0133]
-{mats()}
-[[bodies]]
-name = "base"
-material = "base"
-boundary = {xy(slab)}
-[[bodies]]
-name = "column"
-material = "blk"
-boundary = {xy(col)}
-[[supports]]
-body = "base"
-[joints]
-friction_angle = {phi!r}
-""" + DYN.format(static=static, dynamic=dynamic, duration=duration, dt=dt, beta=beta, gamma=gamma,
+    return on_base(name, h, (0.0071, 0.0133), "base", slab, "column", col, phi) + DYN.format(static=static, dynamic=dynamic, duration=duration, dt=dt, beta=beta, gamma=gamma,
                  every=every, extra=extra) + f"""
 [[probes]]
 name = "top"
