@@ -53,6 +53,27 @@ def faces(out: Path, name: str):
             {k: np.concatenate(v) for k, v in data.items()})
 
 
+def two_bodies(name: str, origin: str, fixed: str, fixed_ring: str, block_ring: str) -> str:
+    """The scene's head: one elastic material (E 5e7, nu 0.25, GAMMA), the body ``fixed`` and a
+    body "block" (their boundaries as TOML), h = 0.1."""
+    return f"""[scene]
+name = "{name}"
+[mesh]
+size = 0.1
+origin = {origin}
+[material]
+young = 5.0e7
+poisson = 0.25
+unit_weight = {GAMMA!r}
+[[bodies]]
+name = "{fixed}"
+boundary = {fixed_ring}
+[[bodies]]
+name = "block"
+boundary = {block_ring}
+"""
+
+
 def incline(alpha: float = 25.0, phi: float = 35.0, b: float = 0.8, d: float = 0.4,
             s0: float = 0.6) -> str:
     """A fixed slab 2.4 m along the incline, 0.4 m thick; on it the block b x d from s0."""
@@ -60,22 +81,8 @@ def incline(alpha: float = 25.0, phi: float = 35.0, b: float = 0.8, d: float = 0
     e, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
     slab = [(0, 0), 2.4 * e, 2.4 * e - 0.4 * n, -0.4 * n]
     block = [s0 * e, (s0 + b) * e, (s0 + b) * e + d * n, s0 * e + d * n]
-    return f"""[scene]
-name = "inc"
-[mesh]
-size = 0.1
-origin = [0.0131, 0.0217]
-[material]
-young = 5.0e7
-poisson = 0.25
-unit_weight = {GAMMA!r}
-[[bodies]]
-name = "slab"
-boundary = {toml_points(slab)}
-[[bodies]]
-name = "block"
-boundary = {toml_points(block)}
-[joints]
+    head = two_bodies("inc", "[0.0131, 0.0217]", "slab", toml_points(slab), toml_points(block))
+    return head + f"""[joints]
 friction_angle = {phi!r}
 [[supports]]
 body = "slab"
@@ -105,22 +112,10 @@ def test_a_block_on_an_incline_is_held_by_forces_that_balance_its_weight(tmp_pat
 
 def wall(cohesion: float, tensile: float = 1.0e5) -> str:
     """A 0.4 m x 1 m block against the right side of a fixed wall, phi = 0."""
-    return f"""[scene]
-name = "wall"
-[mesh]
-size = 0.1
-origin = [0.013, 0.021]
-[material]
-young = 5.0e7
-poisson = 0.25
-unit_weight = {GAMMA!r}
-[[bodies]]
-name = "wall"
-boundary = [[-0.3, -0.5], [0, -0.5], [0, 1.5], [-0.3, 1.5]]
-[[bodies]]
-name = "block"
-boundary = [[0, 0], [0.4, 0], [0.4, 1], [0, 1]]
-[joints]
+    head = two_bodies("wall", "[0.013, 0.021]", "wall",
+                      "[[-0.3, -0.5], [0, -0.5], [0, 1.5], [-0.3, 1.5]]",
+                      "[[0, 0], [0.4, 0], [0.4, 1], [0, 1]]")
+    return head + f"""[joints]
 tensile_strength = {tensile!r}
 cohesion = {cohesion!r}
 [[supports]]
@@ -157,22 +152,10 @@ def test_a_block_glued_by_too_little_cohesion_has_no_static_answer(tmp_path):
 
 def hanging(tensile: float) -> str:
     """A 1 m x 0.5 m block under a fixed slab 2 m wide, held by tension only (c = phi = 0)."""
-    return f"""[scene]
-name = "hang"
-[mesh]
-size = 0.1
-origin = [0.013, 0.021]
-[material]
-young = 5.0e7
-poisson = 0.25
-unit_weight = {GAMMA!r}
-[[bodies]]
-name = "ceiling"
-boundary = [[-0.5, 0.5], [1.5, 0.5], [1.5, 0.8], [-0.5, 0.8]]
-[[bodies]]
-name = "block"
-boundary = [[0, 0], [1, 0], [1, 0.5], [0, 0.5]]
-[joints]
+    head = two_bodies("hang", "[0.013, 0.021]", "ceiling",
+                      "[[-0.5, 0.5], [1.5, 0.5], [1.5, 0.8], [-0.5, 0.8]]",
+                      "[[0, 0], [1, 0], [1, 0.5], [0, 0.5]]")
+    return head + f"""[joints]
 tensile_strength = {tensile!r}
 [[supports]]
 body = "ceiling"
@@ -217,22 +200,9 @@ def test_the_glued_block_on_two_ranks_is_the_same_equilibrium(tmp_path):
 def pushed(q: float) -> str:
     """A 2 m x 0.5 m block (W = 20 kN/m) on a fixed base, phi = 30, its left side pushed by
     the pressure q (F = 0.5 q), low enough on the wide block not to topple it."""
-    return f"""[scene]
-name = "push"
-[mesh]
-size = 0.1
-origin = [0.013, 0.021]
-[material]
-young = 5.0e7
-poisson = 0.25
-unit_weight = {GAMMA!r}
-[[bodies]]
-name = "base"
-boundary = [[-1, -0.4], [3, -0.4], [3, 0], [-1, 0]]
-[[bodies]]
-name = "block"
-boundary = [[0, 0], [2, 0], [2, 0.5], [0, 0.5]]
-[joints]
+    head = two_bodies("push", "[0.013, 0.021]", "base", "[[-1, -0.4], [3, -0.4], [3, 0], [-1, 0]]",
+                      "[[0, 0], [2, 0], [2, 0.5], [0, 0.5]]")
+    return head + f"""[joints]
 friction_angle = 30.0
 [[supports]]
 body = "base"
