@@ -220,7 +220,7 @@ class StaticStage:
                         "factor of safety on the crack alone", crack, seat)
             return (f"; the mass crack {crack} cuts off rests on body '{seat}' too, so it has "
                     "no factor of safety on the crack alone")
-        found = separated_safety(self.scene, self.problem, disc, crack)
+        found = separated_safety(self.scene, self.problem, disc, crack, masses)
         if found is None:
             return ""
         safety, record = found
@@ -326,7 +326,7 @@ class StaticStage:
         masses = detached_outlines(self.disc, [d.fix for d in self.problem.dirichlet])
         seat = other_body_seat(self.problem, masses)
         other = None if seat is not None else other_bounding_crack(self.problem, masses, crack)
-        found = (separated_safety(self.scene, self.problem, self.disc, crack)
+        found = (separated_safety(self.scene, self.problem, self.disc, crack, masses)
                  if seat is None and other is None else None)
         safety, record = found if found is not None else (None, None)
         at = (f" at water level {self.problem.water_level:g} m"
@@ -629,14 +629,16 @@ def first_level_critical(levels: tuple, critical: float | None) -> str | None:
             f"the critical water level is at or below it; a lower start_level finds it")
 
 
-def separated_safety(scene: Scene, problem: Problem, disc: Discretization,
-                     crack: int) -> tuple[Safety, dict] | None:
+def separated_safety(scene: Scene, problem: Problem, disc: Discretization, crack: int,
+                     masses: list[np.ndarray] | None = None) -> tuple[Safety, dict] | None:
     """Limit-equilibrium factor of safety of the detached mass on the crack path that cut it
     off: the crack's joint law (its own, else [joints]) c and phi on every segment, the
-    model's crack water (pmm.fem.tractions crack_water: it drains at the cut's exit). The lowest over the detached masses, with its
-    summary record (``interlocked``: the path steps back against its run-out, see
-    ``turns_back``); None when it cannot be formed."""
-    masses = detached_outlines(disc, [d.fix for d in problem.dirichlet])
+    model's crack water (pmm.fem.tractions crack_water: it drains at the cut's exit). The
+    lowest over the detached masses (``masses``: their outlines, detached_outlines, when the
+    caller has them), with its summary record (``interlocked``: the path steps back against
+    its run-out, see ``turns_back``); None when it cannot be formed."""
+    if masses is None:
+        masses = detached_outlines(disc, [d.fix for d in problem.dirichlet])
     if not masses:
         logger.info("static stage: the parts the cracks cut off are held by supports: no free "
                     "mass, no factor of safety")
