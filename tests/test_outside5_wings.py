@@ -92,12 +92,6 @@ def test_closed_tips_grow_wings_towards_the_overburden(grown):
         assert eb["K_II"] == pytest.approx(-ea["K_II"], rel=1e-5)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: after the wings grew, the mirror image's "
-                   "lower wing tip has K_II -14291 against 13955 Pa m^0.5 (2.4 %), "
-                   "sigma_theta_max 20818 against 20329, with the contact solution the same "
-                   "to 1e-7 and the upper wing tips the same to 1e-6: the interaction "
-                   "integral at a kinked tip depends on the way the crack faces (the springs' "
-                   "face term: test_a_kinked_crack_reads_the_same_mirrored)")
 def test_the_mirrored_wing_tips_read_the_same(grown):
     right, left = (sorted(grown[s]["tips"], key=lambda t: t["point"][1]) for s in (1.0, -1.0))
     for a, b in zip(right, left):
@@ -143,10 +137,7 @@ def kinked(sign: float, gravity: float, pressure: float) -> str:
 
 @pytest.mark.parametrize("case", [
     pytest.param("open", id="open: pressure, no gravity"),
-    pytest.param("closed", id="closed by the weight", marks=pytest.mark.xfail(
-        strict=True, reason="measured: the kinked tip's K_II 14471 against -14225 Pa m^0.5 "
-        "mirrored (1.7 %), the straight tip's 27672.7 both, every face point slipping or open "
-        "alike (72 / 8); open under pressure the two read 63211.38 both"))])
+    pytest.param("closed", id="closed by the weight")])
 def test_a_kinked_crack_reads_the_same_mirrored(tmp_path, case):
     gravity, pressure = (0.0, 1.0e5) if case == "open" else (9.81, 0.0)
     runs = [run_scene(tmp_path, kinked(sign, gravity, pressure), f"k{sign:+.0f}")

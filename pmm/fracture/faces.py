@@ -126,7 +126,16 @@ class ContactTractions:
         through the faces' open-to-closed turn is no trend (the dry slope's crack,
         examples/slope_dry.toml at h = 0.5, is open from 0.2 to 1.7 m of its 4 m: a line
         through both sides of that gap took K_II to -15 kPa m^0.5 and grew the crack; from
-        the closed side alone K_I, K_II are -0.8, -3.0 kPa m^0.5: it stays shut)."""
+        the closed side alone K_I, K_II are -0.8, -3.0 kPa m^0.5: it stays shut). The end's
+        level moves from the window's line to its closed run's in the measure of the hat weight
+        that run holds (1 where no open point falls in the window, 0 for a run of the end point
+        alone, which lies on the hat's edge): the end point had switched the whole level by
+        lying, by round-off, just inside or on the window's edge (the mirrored closed kinked
+        crack of the wing test read K_II 14471 and -14225 Pa m^0.5 on the same contact
+        solution). A lone closed point next to the tip's skipped stretch is a spring at the
+        faces' open-to-closed turn or one of the alternation's closed edges, not the stretch's
+        trend: its value, carried flat over 1-1.5 m to the tip, had moved the two-layer slope's
+        K_II (tests/test_outside5_layers.py, 13 m of water) from -2164 to -9898 Pa m^0.5."""
         s = np.asarray(s, float)
         if len(self.s) == 0:
             return np.zeros((len(s), 2))
@@ -148,10 +157,19 @@ class ContactTractions:
         _, slope_low = self._line(ends[:1], W2, low, max(W, SLOPE_SPAN * (self.s[0] - lo_end)))
         _, slope_high = self._line(ends[1:], W2, high,
                                    max(W, SLOPE_SPAN * (hi_end - self.s[-1])))
-        for run, centre, side in ((low, self.s[0] + W, s < c), (high, self.s[-1] - W, s > c)):
-            if len(shut) and np.any(run & (np.abs(self.s - centre) < W)):
+        w = np.ones(len(self.s)) if self.weight is None else self.weight
+        for run, centre, side, u in ((low, self.s[0] + W, s < c, self.s - self.s[0]),
+                                     (high, self.s[-1] - W, s > c, self.s[-1] - self.s)):
+            if not (len(shut) and run.any() and np.any(side)):
+                continue
+            # the end's window is the hat about centre; its weights measured from the end point
+            # itself (u = 0 exactly there: no round-off decides whether the end point counts)
+            hat = w * np.clip(np.minimum(u, 2 * W - u) / W, 0.0, None)
+            total = hat.sum()
+            held = hat[run].sum() / total if total > 0 else 0.0
+            if held > 0:
                 run_level, _ = self._line(np.array([centre]), W, run)
-                level = np.where(side[:, None], run_level, level)
+                level = np.where(side[:, None], level + held * (run_level - level), level)
         slope = np.where((s < c)[:, None], slope_low, np.where((s > c)[:, None], slope_high, 0.0))
         value = level + slope * (s - c)[:, None]
         if self.polyline is None:
