@@ -262,3 +262,16 @@ def cut_off_parts(disc, fixes: list[str]) -> tuple[np.ndarray, np.ndarray]:
         area, has = split.sum(area), split.sum(has)
     cut_off = np.arange(n_parts) != np.argmax(area) if n_parts else np.zeros(0, bool)
     return cut_off, (has > 0).all(axis=1)
+
+
+def body_parts(disc, n_bodies: int) -> np.ndarray:
+    """(n_bodies,) how many parts each body is in: a cut's own count, where the parts of the
+    material (``disc.n_parts()``) count the bodies left whole too. Over every rank when the
+    geometry is shared (``disc.split``)."""
+    split = getattr(disc, "split", None)
+    if split is not None:
+        part_body = split.part_body
+    else:
+        part_body = np.zeros(disc.n_parts(), dtype=np.int64)
+        part_body[disc.piece_parts()] = disc.pieces.body
+    return np.bincount(part_body, minlength=n_bodies)

@@ -29,6 +29,7 @@ from mpi4py import MPI
 from petsc4py import PETSc
 
 from .contact.iteration import ContactResult, contact_points, couplings, scene_law, solve_with_contact
+from .contact.law import OPEN
 from .contact.warm import carried_parted, carried_states
 from .discretize import Discretization, discretize, rediscretize
 from .fracture.growth import Event, apply_events, step_events, wrap_degrees
@@ -44,10 +45,10 @@ from .small_strain import (SINGULAR_NEAR_H, SmallStrainCheck, largest, near_sing
                            singular_points)
 from .snapshot import carried_covers, detached_outlines, probe_values
 from .fem.tractions import crack_water
-from .mechanisms import cut_off_parts
+from .mechanisms import body_parts, cut_off_parts
 from .stability import (CONTACT_INSET_H, FS_CAP, Safety, factor_of_safety, split_at_level,
                         turns_back)
-from .solvers.static import StaticSolution, solve_static
+from .solvers.static import NoStaticEquilibrium, SolverError, StaticSolution, solve_static
 
 
 def mesh_counts(disc: Discretization) -> dict[str, int]:
@@ -209,6 +210,8 @@ class StaticStage:
         if (self.disc is None or not self.problem.cracks or self.scene.joints is None
                 or self.disc.n_parts() < 2):
             return ""
+        if self.separated:      # a growth path cut the mass off: _stop_separated gave its factor
+            return ""
         disc = self.disc if self.disc.split is None else discretize(self.problem)
         masses = detached_outlines(disc, [d.fix for d in self.problem.dirichlet])
         crack = bounding_crack(self.problem, masses)
@@ -296,7 +299,7 @@ class StaticStage:
         at = (f" at water level {self.problem.water_level:g} m"
               if self.problem.water_level is not None else "")
         n = int(cut_off.sum())
-        self.held_cut = (f"a crack path cut the body into {parts} parts after {len(self.events)} "
+        self.held_cut = (f"a crack path cut {self._cut_into(parts)} after {len(self.events)} "
                          f"event(s){at}, the part{'s' if n > 1 else ''} cut off held by "
                          f"supports (fixed in x and y): no free mass, nothing to slide")
         logger.info("static step %d: %s; the static stage goes on on the cut geometry",
@@ -308,17 +311,24 @@ class StaticStage:
     def _stop_separated(self, parts: int) -> None:
         """A crack path cut a body apart: write the cut geometry (unsolved: the detached part
         has no static equilibrium) and end the stage."""
-        logger.info("static step %d: a crack path cut the body into %d parts: the static stage "
-                    "ends", self.step, parts)
+        logger.info("static step %d: a crack path cut %s: the static stage ends", self.step,
+                    self._cut_into(parts))
         t0 = time.perf_counter()
         for e in self.events:
             if e["step"] == self.step:          # it cut through: nothing arrested it
                 e["unstable"] = True
         self.summary.update(events=self.events)
-        self._hand_over()
+        cut = None
+        if self.scene.analysis.dynamic == "off":    # no dynamic stage: the cut is solved
+            cut = self._solve_cut()
+            t0 = time.perf_counter()                # the solve and its step timed themselves
+        else:
+            self._hand_over()
         if self.disc.split is not None:
             self._whole_geometry()
-        self.outputs.write(float(self.step), self.problem, self.disc, None, carried=self.carried)
+        if cut is None or cut[1] is not None:       # not solved, or no equilibrium found
+            self.outputs.write(float(self.step), self.problem, self.disc, None,
+                               carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
         crack = self.events[-1]["crack"] if self.events else 0
         # a mass the path cuts off onto another body rests on it too: no factor on the path
@@ -331,7 +341,7 @@ class StaticStage:
         safety, record = found if found is not None else (None, None)
         at = (f" at water level {self.problem.water_level:g} m"
               if self.problem.water_level is not None else "")
-        reason = (f"separated: a crack path cut the body into {parts} parts after "
+        reason = (f"separated: a crack path cut {self._cut_into(parts)} after "
                   f"{len(self.events)} event(s){at}")
         if seat is not None:
             logger.info("static stage: the mass crack %d cuts off rests on body '%s' too: no "
@@ -371,9 +381,88 @@ class StaticStage:
                                     "factor_of_safety": None if safety is None else safety.factor,
                                     "safety": record},
                             tips=[])
+        failed = self._judge_cut(cut, reason, safety) if cut is not None else None
         self._save()
         self.separated = True
         self.solved = None
+        if failed is not None:
+            raise failed
+
+    def _cut_into(self, parts: int) -> str:
+        """What a cut made, in words: "the body into 2 parts" in a scene of one body, else
+        "body 'top' into 2 parts", the parts of the body the last event's segment lies in (the
+        parts of the material, summary.json ``bodies``, count the bodies left whole too)."""
+        problem = self.problem
+        if len(problem.bodies) < 2 or not self.events:
+            return f"the body into {parts} parts"
+        e = self.events[-1]
+        middle = shapely.points(0.5 * (np.asarray(e["from"]) + np.asarray(e["to"])))
+        b = int(np.argmin(shapely.distance(problem.bodies, middle)))
+        n = int(body_parts(self.disc, len(problem.bodies))[b])
+        name = problem.body_names[b] if b < len(problem.body_names) else f"body{b}"
+        return f"body '{name}' into {n} parts"
+
+    def _solve_cut(self) -> tuple[ContactResult | None, SolverError | None]:
+        """With ``analysis.dynamic = "off"`` no dynamic stage takes over a mass cut off: solve
+        the cut geometry statically, the path's new faces in contact with the crack's joint
+        law, the water as the problem loads it, the contact states carried from the last solve
+        (``_solve``). In equilibrium, that state is the cut's static step (written, probes
+        recorded): (its contact, None). Else (None, the error: NoStaticEquilibrium naming the
+        motion, or another SolverError), and the last equilibrium carried onto the cut geometry
+        (``carried``) fills the unsolved step, as when the dynamic stage takes over."""
+        logger.info("static step %d: analysis.dynamic = \"off\": the static stage solves the "
+                    "cut geometry", self.step)
+        self._release_solution()
+        try:
+            sol, contact = self._solve()
+        except SolverError as err:
+            if self.stable is not None:
+                disc, piece_u = self.stable[:2]
+                self.carried = self._carried(disc, piece_u)
+            return None, err
+        self._write(sol, contact, [])
+        return contact, None
+
+    def _judge_cut(self, cut: tuple[ContactResult | None, SolverError | None], reason: str,
+                   safety: Safety | None) -> SolverError | None:
+        """The static solve of the cut (``_solve_cut``) in summary.json: in equilibrium, the
+        reason (``reason``, the cut's) says the mass cut off is held on the path (by how many
+        of the path's contact points): None. Else the run's error: the solve's (the motion),
+        then the cut and its factor of safety. A limit-equilibrium factor that disagrees with
+        the solve (1 or more without equilibrium, below 1 with it) gets a warning."""
+        contact, err = cut
+        crack = self.events[-1]["crack"] if self.events else 0
+        if err is None:
+            where, points = held_where(contact, crack)
+            clause = (f"the cut-off mass is held in equilibrium{where} (analysis.dynamic = "
+                      "\"off\": the static solve of the cut geometry, its new faces in contact "
+                      f"with the crack's joints and the water as loaded, converged{points})")
+            logger.info("static stage: %s", clause)
+            reason += f"; {clause}"
+            self.summary.update(static={"reason": reason})
+            if safety is not None and safety.factor < 1.0:
+                self._disagree(f"the static solve of the cut geometry holds the mass crack "
+                               f"{crack} cut off, but its limit-equilibrium factor of safety "
+                               f"on the path is {safety.factor:.3f} ({safety.method})")
+            return None
+        message = (f"{err}; on the cut geometry: {reason.removeprefix('separated: ')}; with "
+                   "analysis.dynamic = \"off\" no dynamic stage takes over")
+        failed = (NoStaticEquilibrium(message, err.motions)
+                  if isinstance(err, NoStaticEquilibrium) else SolverError(message))
+        failed.__cause__ = err
+        if isinstance(err, NoStaticEquilibrium) and safety is not None and safety.factor >= 1.0:
+            self._disagree(f"the mass crack {crack} cut off has a limit-equilibrium factor of "
+                           f"safety of {safety.factor:.3f} ({safety.method}, the whole path "
+                           "holding with its c and phi), but the static solve of the cut "
+                           "geometry finds no static equilibrium: where the path's faces open "
+                           "they hold nothing (no cohesion beyond the tensile strength)")
+        return failed
+
+    def _disagree(self, message: str) -> None:
+        """A warning (log and summary.json) that the limit equilibrium and the solve differ."""
+        message = f"static stage: {message}"
+        logger.warning(message)
+        self.summary.warn(message)
 
     def _hand_over(self, cause: str | None = None) -> None:
         """The state the dynamic stage starts from once a path cut a body apart (``carried``,
@@ -672,6 +761,24 @@ def separated_safety(scene: Scene, problem: Problem, disc: Discretization, crack
     for part in record.get("seat", []):         # back from the mirrored frame
         part["from"], part["to"] = ((np.asarray(part[k]) * mirror).tolist() for k in ("from", "to"))
     return safety, {**record, "interlocked": turns_back(path * mirror)}
+
+
+def held_where(contact: ContactResult | None, crack: int) -> tuple[str, str]:
+    """Where a solved cut holds its mass, for the reason: (" on the path", ": 5 of 112 contact
+    points of crack 0 closed"); other cracks' and the bodies' interfaces' points too when
+    there are any (a column on another body: " on another body", ": 0 of 38 contact points of
+    crack 0, 12 of 40 between bodies closed")."""
+    if contact is None:
+        return "", ""
+    closed = contact.state != OPEN
+    on_crack = contact.points.crack
+    groups = [("on the path", on_crack == crack, f"contact points of crack {crack}"),
+              ("on other cracks", (on_crack >= 0) & (on_crack != crack), "on other cracks"),
+              ("on another body", on_crack < 0, "between bodies")]
+    where = [w for w, on, _ in groups if closed[on].any()]
+    counts = [f"{int(closed[on].sum())} of {int(on.sum())} {what}"
+              for k, (_, on, what) in enumerate(groups) if k == 0 or on.any()]
+    return (" " + " and ".join(where) if where else ""), ": " + ", ".join(counts) + " closed"
 
 
 def outline_band(problem: Problem, mass: shapely.Polygon) -> shapely.Polygon:
