@@ -310,7 +310,9 @@ class StaticStage:
     @phase("output")
     def _stop_separated(self, parts: int) -> None:
         """A crack path cut a body apart: write the cut geometry (unsolved: the detached part
-        has no static equilibrium) and end the stage."""
+        has no static equilibrium) and end the stage. With ``analysis.dynamic = "off"`` the
+        cut is solved instead (``_solve_cut``): written solved when it holds, else the run
+        fails (``_judge_cut``) after the unsolved step and the summary are written."""
         logger.info("static step %d: a crack path cut %s: the static stage ends", self.step,
                     self._cut_into(parts))
         t0 = time.perf_counter()

@@ -62,13 +62,15 @@ def _solve_all(problem: Problem):
     return disc, sol.all_piece_u(disc.covers.piece_covers)
 
 
-def run_scene(tmp_path: Path, text: str, name: str, ranks: int = 1) -> tuple[dict, Path, str]:
-    """Write and run a scene; (summary, output directory, stdout + stderr). Asserts exit 0."""
+def run_scene(tmp_path: Path, text: str, name: str, ranks: int = 1,
+              status: int = 0) -> tuple[dict, Path, str]:
+    """Write and run a scene; (summary, output directory, stdout + stderr). Asserts the exit
+    status (0 unless told)."""
     scene = tmp_path / f"{name}.toml"
     scene.write_text(text)
     out = tmp_path / f"out_{name}"
     r = run_cli([str(scene), "--out", str(out)], tmp_path, ranks=ranks)
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == status, r.stderr
     return json.loads((out / "summary.json").read_text()), out, r.stdout + r.stderr
 
 
@@ -412,8 +414,10 @@ dynamic = "off"
 @pytest.mark.parametrize("fracture", ['method = "interaction_integral"',
                                       'method = "sampled_stress"\nr0 = 0.2'])
 def test_crack_through_the_strip_separates_it(tmp_path, fracture):
-    summary, out, _ = run_scene(tmp_path, STRIP.replace("FRACTURE", fracture), "strip")
-    assert summary["status"] == "completed" and summary["error"] is None
+    # the part cut off is pulled away, and with dynamic "off" no dynamic stage takes it over:
+    # the static solve of the cut geometry finds no static equilibrium (exit 1)
+    summary, out, _ = run_scene(tmp_path, STRIP.replace("FRACTURE", fracture), "strip", status=1)
+    assert summary["status"] == "failed" and "no static equilibrium" in summary["error"]
     assert summary["static"]["separated"] is True
     assert summary["bodies"] == 2
     events = summary["events"]
@@ -426,7 +430,7 @@ def test_crack_through_the_strip_separates_it(tmp_path, fracture):
     pts = np.array(summary["cracks"][0]["points"])
     assert np.abs(pts[:, 1] - 2.03).max() < 0.15             # straight across (mode I)
     assert summary["tips"] == []                             # no tip is left
-    # the separated state is written but not solved: three states in the series
+    # the separated state is written but not solved (it has none): three states in the series
     assert summary["static"]["steps"] == 3
     assert pvd_steps(out / "strip.pvd") == [0.0, 1.0, 2.0]
 
@@ -544,7 +548,7 @@ def test_crack_runs_out_across_the_strip(tmp_path, method):
     edge, so it is extended to meet it and the strip separates (it once stopped 1.2e-4 m short
     with sampled stress). Two ranks give the same events."""
     text = RUN_OUT.replace("FRACTURE", f'method = "{method}"')
-    summary, _, log = run_scene(tmp_path, text, "one")
+    summary, _, log = run_scene(tmp_path, text, "one", status=1)   # pulled away: no equilibrium
     assert summary["static"]["separated"] is True and summary["bodies"] == 2
     events = summary["events"]
     assert len(events) == 4
@@ -556,7 +560,7 @@ def test_crack_runs_out_across_the_strip(tmp_path, method):
     for e in events:
         assert set(e) >= {"K_I", "K_II", "T", "closed"}
     if method == "sampled_stress":
-        s2, _, _ = run_scene(tmp_path, text, "two", ranks=2)
+        s2, _, _ = run_scene(tmp_path, text, "two", ranks=2, status=1)
         assert len(s2["events"]) == len(events)
         for a, b in zip(events, s2["events"]):
             np.testing.assert_allclose(a["to"], b["to"], atol=1e-9)

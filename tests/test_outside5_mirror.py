@@ -138,10 +138,12 @@ def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_p
     """The paper's criterion, water 13 -> 17 m in 0.5 m steps: measured growth from 15.5 m,
     4 events, factor 0.3071, mirrored."""
     runs = [run_scene(tmp_path, slope(sign, levels=(13.0, 17.0, 8)).replace(
-        '"interaction_integral"', '"sampled_stress"'), f"ss{sign:+.0f}") for sign in (1.0, -1.0)]
+        '"interaction_integral"', '"sampled_stress"'), f"ss{sign:+.0f}", status=1)
+        for sign in (1.0, -1.0)]        # the mass slides: with dynamic "off", exit 1
     right, left = runs
     for s in runs:
-        assert s["static"]["outcome"] == "separated"
+        assert s["static"]["separated"] and s["static"]["outcome"] == "failed"
+        assert "no static equilibrium" in s["error"]
         assert s["static"]["critical_water_level"] == 15.5
         assert len(s["events"]) == 4
     for a, b in zip(right["events"], left["events"]):
