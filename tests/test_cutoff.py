@@ -155,3 +155,23 @@ time_step = 0.01
     assert st["outcome"] == "separated" and "held in equilibrium" not in st["reason"]
     assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=1e-9)
     assert st["dynamic_start"]["cause"] == "separated" and s["dynamic"]["steps"] == 2
+
+
+def test_on_two_bodies_the_reason_counts_the_cut_body_s_parts(tmp_path):
+    """tests/test_outside5_layers.py's slope of soil on rock with dynamic "off": the path cuts
+    body 'top' into 2 parts (3 parts of the material, ``bodies``; the reason said "cut the
+    body into 3 parts"), and the column cut off stands on the rock: the cut's static solve
+    holds it there (none of the path's 38 contact points closed, 244 of the 248 between the
+    bodies), so the run completes."""
+    from test_outside5_layers import SCENE
+
+    status, s, printed = run(tmp_path, SCENE.replace('dynamic = "auto"', 'dynamic = "off"'),
+                             "lay")
+    st = s["static"]
+    assert status == 0 and s["status"] == "completed", printed[-2000:]
+    assert s["bodies"] == 3 and st["separated"] and st["factor_of_safety"] is None
+    assert st["reason"].startswith("separated: a crack path cut body 'top' into 2 parts after "
+                                   "1 event(s) at water level 15 m; the mass crack 0 cuts off "
+                                   "rests on body 'base' too")
+    assert "the cut-off mass is held in equilibrium on another body (" in st["reason"]
+    assert ": 0 of 38 contact points of crack 0, 244 of 248 between bodies closed)" in st["reason"]
