@@ -588,7 +588,7 @@ class StaticStage:
             logger.warning("static stage: max_events = %d reached with tips still growing",
                            self.fracture.max_events)
             return []
-        return step_events(self.problem, growing[:room], self.fracture.growth_length)
+        return step_events(self.problem, most_critical(growing, room), self.fracture.growth_length)
 
     @phase("events")
     def _grow(self, new: list[Event]) -> list[np.ndarray]:
@@ -618,6 +618,17 @@ class StaticStage:
         self.timings["total"] = time.perf_counter() - self.t_start
         self.summary.set_timings(self.timings)
         self.summary.write()
+
+
+def most_critical(growing: list[TipState], room: int) -> list[TipState]:
+    """The ``room`` growing tips that grow when max_events leaves room for fewer than all:
+    the furthest above their strength (sigma_theta_max / strength), in their own order, so
+    that the order of the cracks in the scene file does not choose them."""
+    if room >= len(growing):
+        return growing
+    ratio = [st.sigma_theta_max / st.strength if st.strength > 0 else np.inf for st in growing]
+    keep = sorted(sorted(range(len(growing)), key=lambda i: -ratio[i])[:room])
+    return [growing[i] for i in keep]
 
 
 def first_level_critical(levels: tuple, critical: float | None) -> str | None:
