@@ -216,3 +216,29 @@ def test_bodies_in_another_order_and_a_far_stiff_body_change_nothing(tmp_path):
             x = np.array(a["probes"][k][-1][field])
             y = np.array(b["probes"][k][-1][field])
             assert np.abs(x - y).max() < 1e-12 * np.abs(x).max(), (k, field)
+
+
+@slow
+def test_a_sliding_block_with_bodies_reversed_and_a_far_stiff_body(tmp_path):
+    """The same incline at phi = 15 (below 25: no static equilibrium, the dynamic stage takes
+    over; 0.3 s, dt 0.01, beta 0.3025, gamma 0.6): the slide d(t) = g (sin a - cos a tan phi)
+    t^2 / 2 (BENCHMARKS 10), 79.367 mm at 0.3 s against 79.361 (1.4e-5 m at worst over the
+    steps), and the reversed scene with the far body slides the same to 2.3e-15 m. About 35 s."""
+    def scene(**kw) -> str:
+        return incline(**kw).replace("friction_angle = 35.0", "friction_angle = 15.0").replace(
+            'dynamic = "off"', 'dynamic = "auto"\n[dynamic]\nduration = 0.3\ntime_step = 0.01\n'
+            'beta = 0.3025\ngamma = 0.6')
+    a = run_scene(tmp_path, scene(), "a")
+    b = run_scene(tmp_path, scene(reverse=True, far=True), "b")
+    assert a["dynamic"]["steps"] == b["dynamic"]["steps"] == 30
+    phi = np.radians(15.0)
+    for k in ("mid", "corner"):
+        ra = [r for r in a["probes"][k] if r["stage"] == "dynamic"]
+        rb = [r for r in b["probes"][k] if r["stage"] == "dynamic"]
+        ua = np.array([r["displacement"] for r in ra])
+        ub = np.array([r["displacement"] for r in rb])
+        assert np.abs(ua - ub).max() < 1e-12
+        t = np.array([r["time"] for r in ra])
+        d = np.hypot(*(ua - ua[0]).T)
+        exact = 9.81 * (np.sin(ALPHA) - np.cos(ALPHA) * np.tan(phi)) * t**2 / 2
+        assert np.abs(d - exact).max() < 1e-3 * exact[-1]
