@@ -283,3 +283,44 @@ def test_the_crack_face_series_of_a_water_filled_joint(tmp_path):
     assert m.point_data["displacement"][:, 1] == pytest.approx(exact, rel=2e-3)
     top = s["probes"]["top"][-1]["displacement"][1]
     assert top == pytest.approx(-SETTLE - gap, rel=1e-3)
+
+
+def wave_force(t: float, y: float) -> float:
+    """The compression carried across the height y of the column under gravity applied at
+    t = 0, over gamma (H - y): the modal series of the fixed-free bar,
+    sum 2 / (H k_n^2) cos(k_n y) (1 - cos(c k_n t)) / (H - y), k_n = (2n - 1) pi / (2 H)."""
+    k = (2 * np.arange(1, 20001) - 1) * np.pi / (2 * H)
+    c = 4 * H / T1
+    return float(np.sum(2 / (H * k**2) * np.cos(k * y) * (1 - np.cos(c * k * t))) / (H - y))
+
+
+def test_a_dry_joint_carries_the_column_s_wave(tmp_path):
+    """The joint of the test above, dry, in the column under sudden gravity (no static stage,
+    1.05 T1): the crack-face series has a frame for every frame of the main series, and the
+    faces carry sum sigma_n L = B sigma_yy(1.5 m, t) of the continuous column (BENCHMARKS 18's
+    wave, its modal series): measured within 0.066 gamma (H - 1.5) B at every frame (the
+    exact curve is piecewise linear in t, the mesh rounds its corners), 2.017 at T1 / 2
+    against 2; the faces stuck while they carry, open at t = 0 and from 0.95 T1 on (nothing
+    to carry: an interface takes no tension). About 8 s."""
+    joint = "[[cracks]]\npoints = [[0.1, 1.5], [0.7, 1.5]]\n[joints]\nfriction_angle = 30.0\n" \
+            "[contact]\npenalty = 1.0e10\n"
+    text = column(duration=1.05 * T1, joint=joint).replace(
+        '[analysis]\ndynamic = "off"\n', '[analysis]\nstatic = false\ndynamic = "on"\n')
+    s = run_scene(tmp_path, text, "col")
+    assert s["dynamic"]["steps"] == 42
+    faces = frames(tmp_path / "out_col" / "col_cracks.pvd")
+    bulk = frames(tmp_path / "out_col" / "col.pvd")
+    assert [f[0] for f in faces] == [f[0] for f in bulk]
+    for t, m in faces:
+        exact = wave_force(t, 1.5)
+        if m.n_cells == 0:
+            force, states = 0.0, {0}
+        else:
+            force = (m.cell_data["sigma_n"] * m.compute_cell_sizes()["Length"]).sum()
+            force /= GAMMA * (H - 1.5) * B
+            states = set(np.unique(m.cell_data["state"]))
+        assert abs(force - exact) < 0.1, (t / T1, force, exact)
+        if 0.1 < t / T1 < 0.9:
+            assert 0 not in states, t / T1
+        if abs(t - T1 / 2) < 1e-9:
+            assert force == pytest.approx(2.0, abs=0.03)
