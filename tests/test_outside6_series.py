@@ -22,6 +22,7 @@ a .pvd, .vtu and .pvtu alike), not meshio, and judged against closed forms:
 from __future__ import annotations
 
 import json
+import os
 import re
 
 import numpy as np
@@ -324,3 +325,49 @@ def test_a_dry_joint_carries_the_column_s_wave(tmp_path):
             assert 0 not in states, t / T1
         if abs(t - T1 / 2) < 1e-9:
             assert force == pytest.approx(2.0, abs=0.03)
+
+
+@pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE6_SLOW"),
+                    reason="over 10 s: set PMM_OUTSIDE6_SLOW=1 (about 20 s)")
+def test_the_series_of_a_rain_that_cuts_a_mass_off(tmp_path):
+    """test_outside2_slope's 12 m slope, water 14 -> 15 m in two steps, 0.05 s of dynamics:
+    growth at 14.5 m runs through in 6 unstable events. The series as VTK reads it: static
+    frames at 0, 1, ..., 7 (7: the cut, not solved), the dynamic ones at 8 + t (offset 8, the
+    static steps written); `part` 0 before the cut, 0 and 1 from it on; the cut frame carries
+    the state the dynamic stage starts from (static step 1, solved at 14.5 m before event 1):
+    at the probe `mass` the same displacement as frame 1 and the first dynamic frame, the
+    probe records too; the crack faces of the cut frame have zero fields; the pieces tile the
+    body at every frame (by their polygons: VTK's own cell-size filter counts the one
+    non-convex piece at the toe's corner 0.095 m^2 too large)."""
+    import shapely
+
+    from test_outside2_slope import slope
+
+    s = run_scene(tmp_path, slope("[water]\nlevel = 15.0\nstart_level = 14.0\n"
+                                  "increments = 2\n", duration=0.05), "sl")
+    st = s["static"]
+    assert st["separated"] and st["steps"] == 8 and s["dynamic"]["offset"] == 8.0
+    assert st["dynamic_start"]["static_step"] == 1
+    out = tmp_path / "out_sl"
+    fr, faces = frames(out / "sl.pvd"), frames(out / "sl_cracks.pvd")
+    times = [f[0] for f in fr]
+    assert times == [f[0] for f in faces]
+    assert times[:9] == [float(k) for k in range(9)]
+    assert times[8:] == pytest.approx([8.0 + 0.01 * k for k in range(6)], abs=1e-12)
+    xc = 25.0 - 12.0 / np.tan(np.radians(82.0))
+    body = shapely.Polygon([[0, 0], [45, 0], [45, 4], [25, 4], [xc, 16], [0, 16]])
+    mass = (xc - 1.0, 12.0)
+    for k, (t, m) in enumerate(fr):
+        assert set(np.unique(m.cell_data["part"])) == ({0} if k < 7 else {0, 1}), t
+        off, conn = m.cell_offsets, m.cell_connectivity
+        area = sum(shapely.Polygon(m.points[conn[off[i]:off[i + 1]], :2]).area
+                   for i in range(m.n_cells))
+        assert area == pytest.approx(body.area, rel=1e-9), t
+    start = at(fr[1][1], mass)
+    assert at(fr[7][1], mass) == pytest.approx(start, rel=1e-12)
+    assert at(fr[8][1], mass) == pytest.approx(start, rel=1e-9)
+    first = [r for r in s["probes"]["mass"] if r["stage"] == "dynamic"][0]
+    assert first["time"] == 8.0 and first["displacement"] == pytest.approx(start, rel=1e-9)
+    cut = faces[7][1]
+    for name in ("state", "sigma_n", "tau", "water_pressure", "gap_normal"):
+        assert np.all(cut.cell_data[name] == 0), name
