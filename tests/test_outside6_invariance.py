@@ -242,3 +242,35 @@ def test_a_sliding_block_with_bodies_reversed_and_a_far_stiff_body(tmp_path):
         d = np.hypot(*(ua - ua[0]).T)
         exact = 9.81 * (np.sin(ALPHA) - np.cos(ALPHA) * np.tan(phi)) * t**2 / 2
         assert np.abs(d - exact).max() < 1e-3 * exact[-1]
+
+
+@pytest.mark.xfail(strict=True, reason="pmm/geometry/tipnodes.py with_tip_nodes: at a tie of "
+                   "the two nodes nearest a tip, round-off picks the node moved onto it")
+def test_a_nanometre_move_of_a_tip_changes_nothing_to_speak_of(tmp_path):
+    """The plate of this file with its cracks at round coordinates, no growth: the tip
+    (-0.6, -0.6) lies on the perpendicular bisector of the nodes (-0.65, -0.6062) and
+    (-0.55, -0.6062) (any tip whose x is a multiple of h/2 from the origin lies on such a
+    bisector of a row's two nodes: examples/slope.toml's (27, 16) and the paper's dry (27, 18)
+    at h = 0.4 from the origin do), so which of them tipnodes moves onto the tip is decided by
+    round-off, and the answer jumps with it. Moving the crack's end by 1e-9 m (to
+    x = -0.600000001): 3921 pieces against 3923, the probe `b` u_y 4.4056 against 4.4727 mm
+    (-1.5 %), that crack's K_I 116188 / 117934 against 116667 / 117792 Pa m^0.5 (-0.41 %),
+    K_II 2361 against 2740 (-14 %); x = -0.599999999 gives the unmoved scene's answer. The
+    paper's dry slope at origin (0, 0): the tip at x = 27.000000001 instead of 27 gives K_II
+    241.7 against 496.5 and sigma_theta_max -21677 against -21737 Pa. A nanometre is no
+    change of the problem; the bound asserted is 0.1 %. Reproduce: the two scenes below,
+    `python -m pmm`, compare summary.json."""
+    def scene(dx: float) -> str:
+        cracks = ([[-0.5, 0.3], [0.5, 0.3]], [[-1.2, -1.0], [-0.6 + dx, -0.6]])
+        text = "".join(f"[[cracks]]\npoints = {pts(c)}\npressure = 1.0e5\n" for c in cracks)
+        base = plate().replace("max_events = 1", "max_events = 0")
+        start = base.index("[[cracks]]")
+        return base[:start] + text + base[base.index("[[supports]]"):]
+
+    a = run_scene(tmp_path, scene(0.0), "a")
+    b = run_scene(tmp_path, scene(-1e-9), "b")
+    ua = np.array(a["probes"]["b"][0]["displacement"])
+    ub = np.array(b["probes"]["b"][0]["displacement"])
+    assert np.abs(ub - ua).max() < 1e-3 * np.abs(ua).max()
+    for ta, tb in zip(a["tips"], b["tips"]):
+        assert tb["K_I"] == pytest.approx(ta["K_I"], rel=1e-3)
