@@ -257,7 +257,10 @@ def test_a_nanometre_move_of_a_tip_changes_nothing_to_speak_of(tmp_path):
     (-1.5 %), that crack's K_I 116188 / 117934 against 116667 / 117792 Pa m^0.5 (-0.41 %),
     K_II 2361 against 2740 (-14 %); x = -0.599999999 gives the unmoved scene's answer. The
     paper's dry slope at origin (0, 0): the tip at x = 27.000000001 instead of 27 gives K_II
-    241.7 against 496.5 and sigma_theta_max -21677 against -21737 Pa. A nanometre is no
+    241.7 against 496.5 and sigma_theta_max -21677 against -21737 Pa; examples/slope.toml
+    with its crack at x = 27.000000001: the same critical level (17.5 m) and 11 events, the
+    path within 1.1 mm, the first event at -92.776 against -92.816 degrees, the factor of
+    safety 0.87280 against 0.87580 (-0.34 %; quoted to 4e-8 between ranks). A nanometre is no
     change of the problem; the bound asserted is 0.1 %. Reproduce: the two scenes below,
     `python -m pmm`, compare summary.json."""
     def scene(dx: float) -> str:
