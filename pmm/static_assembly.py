@@ -19,7 +19,7 @@ from .parallel.layout import Layout, build_layout
 from .parallel.patch import (carried, cover_band, event_change, matrix_of_rows, owned_rows,
                              patch_rows, serial_rows, vector_of_rows, wide_covers)
 from .parallel.pattern import BS, add_blocks, block_pattern, scalar_csr, shared_csr
-from .parallel.petsc import Distributed, element_dofs
+from .parallel.petsc import Distributed, element_dofs, rigid_moments
 from .profiling import phase
 from .system import static_contributions
 
@@ -196,15 +196,21 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
         else:
             rows = owned_rows(previous.A, previous.b, old_band)
     dist = Distributed(layout, comm)
+    old_xy = getattr(previous.dist, "owned_xy", None)
+    xy = []     # the owned covers' positions, whose moments the patch's agreement gathers
+
+    def moments(patched) -> np.ndarray:
+        xy.append(owned_cover_xy(disc, layout) if old_xy is None else carried(
+            old_xy, patched, lambda c: disc.grid.node_xy(disc.covers.node[layout.lo + c])))
+        return rigid_moments(xy[0])
+
     dist.rows = patch_rows(rows, event_change(
         change.old_to_new, n, change.refound, redo,
         [(pc[contrib.k_piece], contrib.K), (g_cov[on_redo], ghost_K)],
         pc[contrib.f_piece], contrib.f, band, c_cov,
-        np.concatenate([old_room[old_room >= 0], wide])), comm, in_place, bounds)
+        np.concatenate([old_room[old_room >= 0], wide])), comm, in_place, bounds, moments)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
-    old_xy = getattr(previous.dist, "owned_xy", None)
-    dist.attach_rigid_body_modes(A, owned_cover_xy(disc, layout) if old_xy is None else carried(
-        old_xy, dist.rows, lambda c: disc.grid.node_xy(disc.covers.node[layout.lo + c])))
+    dist.attach_rigid_body_modes(A, xy[0], dist.rows.shared)
     t3 = time.perf_counter()
     b = vector_of_rows(A, dist.rows, dist.lgmap)
     if comm.size == 1:      # the one-rank CSR and sums, as a full assembly keeps them

@@ -229,18 +229,18 @@ def renumbered(old_node: np.ndarray, nodes: np.ndarray,
     covers, the shift of the covers after the last of them). Covers are numbered by node, so
     each node's old covers are one range, which its new ones replace; every other cover shifts
     by the net count inserted before it: a few long runs, copied and shifted in place."""
-    nodes = np.asarray(nodes, np.int64)
+    nodes = np.asarray(nodes, old_node.dtype)     # a mixed search would convert old_node
     counts = np.asarray(counts, np.int64)
     a = np.searchsorted(old_node, nodes, side="left")
     b = np.searchsorted(old_node, nodes, side="right")
     delta = np.concatenate([[0], np.cumsum(counts - (b - a))])
     start = a + delta[:-1]                              # new id of each node's first cover
-    old_to_new = np.empty(len(old_node), dtype=np.int64)
+    old_to_new = np.arange(len(old_node), dtype=np.int64)
     node = np.empty(len(old_node) + int(delta[-1]), dtype=old_node.dtype)
     ends = np.concatenate([[0], b])
     for k, (e0, e1) in enumerate(zip(ends, np.concatenate([a, [len(old_node)]]))):
-        out = old_to_new[e0:e1]                         # the run between re-found nodes
-        out[:] = np.arange(e0 + delta[k], e1 + delta[k])
+        if delta[k]:                                    # the run between re-found nodes
+            old_to_new[e0:e1] += delta[k]
         node[e0 + delta[k]:e1 + delta[k]] = old_node[e0:e1]
     for k in range(len(nodes)):
         old_to_new[a[k]:b[k]] = -1

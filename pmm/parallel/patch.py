@@ -64,6 +64,7 @@ class OwnedRows:
     room_at: int = 0
     moved: tuple = ()      # the event's runs (new from, to; old from, to) of owned covers
     bounds: np.ndarray | None = None    # every rank's cover range (size + 1,), when known
+    shared: list | None = None      # every rank's ``share(rows)`` (patch_rows), rank order
 
     def buffers(self) -> tuple[np.ndarray, np.ndarray]:
         """The arrays the diagonal block's columns and values sit at the start of."""
@@ -244,7 +245,8 @@ def _raise_first(problems: list, failed: Exception | None) -> None:
 
 
 def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
-               in_place: bool = False, bounds: np.ndarray | None = None) -> OwnedRows:
+               in_place: bool = False, bounds: np.ndarray | None = None,
+               share: Callable[[OwnedRows], object] | None = None) -> OwnedRows:
     """This rank's owned rows after the event (new numbering, new ranges: ``bounds``, the
     ranks' cover ranges of a geometry shared over them, else equal ranges).
 
@@ -258,7 +260,11 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
     ``in_place``: ``old`` is not used again (nor a matrix made on its arrays), so its arrays
     take the new rows when they have room: the runs that keep their place and their columns
     (all rows before the event on one rank) cost nothing, the others are moved in memory.
-    Otherwise new arrays are made, with spare room for the next events."""
+    Otherwise new arrays are made, with spare room for the next events.
+
+    ``share(rows)``: a small value of the patched rows that every rank needs from every other
+    (the rigid-body moments of the owned covers), gathered with the failure agreement, so that
+    it takes no collective of its own: ``rows.shared``, in rank order."""
     mpi = comm.tompi4py()
     bounds = (cover_ranges(change.n_covers, mpi.size) if bounds is None
               else np.asarray(bounds))
@@ -278,13 +284,18 @@ def patch_rows(old: OwnedRows, change: EventChange, comm: PETSc.Comm,
         got = mpi.alltoall([(_message(failed), rows) for rows in out])
         _raise_first([p for p, _ in got], failed)
         received = [rows for _, rows in got if rows is not None]
-    rows = None
+    rows, mine = None, None
     if failed is None:
         try:
             rows = _patched(old, change, in_place, bounds, mpi.rank, own, received)
+            mine = share(rows) if share is not None else None
         except Exception as exc:  # noqa: BLE001
             failed = exc
-    _raise_first(mpi.allgather(_message(failed)) if mpi.size > 1 else [_message(failed)], failed)
+    got = (mpi.allgather((_message(failed), mine)) if mpi.size > 1
+           else [(_message(failed), mine)])
+    _raise_first([message for message, _ in got], failed)
+    if share is not None:
+        rows.shared = [value for _, value in got]
     return rows
 
 

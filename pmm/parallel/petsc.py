@@ -147,17 +147,21 @@ class Distributed:
         out.destroy()
         return vals
 
-    def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray) -> None:
+    def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray,
+                                moments: list[np.ndarray] | None = None) -> None:
         """Give A the plane rigid-body motions (2 translations, 1 rotation) at the owned covers'
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
         (GAMG) builds its coarse spaces from; a direct solver ignores it. Orthonormal over the
         ranks as PETSc's MatNullSpaceCreateRigidBody makes them, written into the vectors in
-        place, with one gather of four numbers per rank (PETSc's takes three collectives)."""
+        place, with one gather of four numbers per rank (PETSc's takes three collectives), or
+        none when every rank's ``rigid_moments`` of its positions are given (``moments``, in
+        rank order: a growth event gathers them with the patch's failure agreement)."""
         self.owned_xy = owned_xy      # carried over by the next growth event
         mpi = self.comm.tompi4py()
         vecs = vectors_like_rows(A, 3)
-        rigid_modes_into(owned_xy, [v.getArray() for v in vecs],
-                         mpi.allgather if mpi.size > 1 else lambda local: [local])
+        gather = ((lambda local: moments) if moments is not None
+                  else mpi.allgather if mpi.size > 1 else lambda local: [local])
+        rigid_modes_into(owned_xy, [v.getArray() for v in vecs], gather)
         space = PETSc.NullSpace().create(constant=False, vectors=vecs, comm=self.comm)
         A.setNearNullSpace(space)
         space.destroy()
