@@ -168,6 +168,7 @@ class EventChange:
     f_vals: np.ndarray
     room: np.ndarray                # (m, k) cover groups whose blocks must be in the pattern
     band: int                       # the largest cover span of the new system's elements
+    refound: np.ndarray             # new ids of the covers found again
 
 
 def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray, redo: np.ndarray,
@@ -201,7 +202,7 @@ def event_change(old_to_new: np.ndarray, n_covers: int, refound: np.ndarray, red
     touched = np.unique(np.concatenate(covers + [room.ravel(), also]))
     return EventChange(old_to_new, n_covers, is_redo, touched, np.concatenate(rows),
                        np.concatenate(cols), np.concatenate(vals), fd[fsel],
-                       fe.reshape(-1)[fsel], room, band)
+                       fe.reshape(-1)[fsel], room, band, np.asarray(refound, np.int64))
 
 
 class PatchError(RuntimeError):
@@ -217,16 +218,50 @@ def _departures(old: OwnedRows, old_to_new: np.ndarray, bounds: np.ndarray, rank
     if size == 1:
         return (0, old.hi - old.lo), [None]
     new = old_to_new[old.lo:old.hi]
-    dest = np.where(new >= 0, np.searchsorted(bounds, new, side="right") - 1, -1)
-    stay = np.flatnonzero(dest == rank)
-    own = (int(stay[0]), int(stay[-1]) + 1) if len(stay) else (0, 0)
-    leaving = (dest >= 0) & (dest != rank)
+    kept = _Kept(new, 0)
+    # the kept rows that go to rank r are those at positions edges[r] .. edges[r + 1] - 1
+    edges = np.searchsorted(kept.top, bounds, side="left")
+    a, b = int(edges[rank]), int(edges[rank + 1])
+    own = (a, kept.last_at(b) + 1) if a < b else (0, 0)
     out = [None] * size
-    for r in np.unique(dest[leaving]):
-        c = np.flatnonzero(dest == r)
-        ln, cols, vals = _rows_at(old, c)
-        out[r] = (new[c], ln, cols, vals, old.rhs[_dofs(c)])
+    for r in range(size):
+        if r != rank and edges[r] < edges[r + 1]:
+            c = np.flatnonzero(new[edges[r]:edges[r + 1]] >= 0) + edges[r]
+            ln, cols, vals = _rows_at(old, c)
+            out[r] = (new[c], ln, cols, vals, old.rhs[_dofs(c)])
     return own, out
+
+
+class _Kept:
+    """The new ids ``ids`` of a run of old rows (from position ``s0``): increasing where the
+    cover is kept, -1 where it is gone (old_to_new is monotone). Searched through their
+    running maximum (one pass) instead of compacted arrays of the kept ones."""
+
+    def __init__(self, ids: np.ndarray, s0: int):
+        self.ids, self.s0 = ids, s0
+        self.top = np.maximum.accumulate(ids) if len(ids) else ids
+
+    def position(self, new_ids):
+        """Old positions (from s0) where the new ids are kept, if they are (``kept``)."""
+        at = np.minimum(np.searchsorted(self.top, new_ids), max(len(self.ids) - 1, 0))
+        return at + self.s0
+
+    def kept(self, new_ids, at) -> np.ndarray:
+        """Whether the new ids are kept at the positions ``position`` gave."""
+        if not len(self.ids):
+            return np.zeros(np.shape(new_ids), dtype=bool)
+        return self.ids[np.asarray(at) - self.s0] == new_ids
+
+    def last_at(self, b: int) -> int:
+        """The position (from 0) of the last kept row before position ``b``, which must
+        have one: where the running maximum took its value."""
+        return int(np.searchsorted(self.top, self.top[b - 1], side="left"))
+
+    def span(self) -> tuple[int, int] | None:
+        """The lowest and highest kept new id, None when none is kept."""
+        if not len(self.ids) or self.top[-1] < 0:
+            return None
+        return int(self.top[np.searchsorted(self.top, 0)]), int(self.top[-1])
 
 
 def _message(failed: Exception | None) -> str | None:
@@ -340,8 +375,7 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     band = max(change.band, old.band + abs(N - N_old))
 
     ids = o2n[old.lo + s0:old.lo + s1]             # the own old rows' new ids (-1: gone)
-    kept_old = np.flatnonzero(ids >= 0) + s0       # their positions in the old range
-    kept_new = ids[kept_old - s0]                  # and their new ids (increasing)
+    kept = _Kept(ids, s0)
     touched = np.zeros(m, dtype=bool)
     t = change.touched
     touched[t[(t >= lo) & (t < hi)] - lo] = True
@@ -351,9 +385,9 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     own_a, own_b = old.lo + s0, old.lo + s1        # the own old rows, old global ids
     near = []                                       # old global ids
     if lo > 0:
-        near.append(_old_of_new(np.arange(lo, min(lo + band, hi)), kept_new, kept_old, old.lo))
+        near.append(_old_of_new(np.arange(lo, min(lo + band, hi)), kept, old.lo))
     if hi < N:
-        near.append(_old_of_new(np.arange(max(hi - band, lo), hi), kept_new, kept_old, old.lo))
+        near.append(_old_of_new(np.arange(max(hi - band, lo), hi), kept, old.lo))
     if old.lo > 0:
         near.append(np.arange(old.lo, old.lo + band))
     if old.hi < N_old:
@@ -371,8 +405,14 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     remap[o2n[near[movable & ~uniform]] - lo] = True
     for r_ids, *_ in received:
         touched[r_ids - lo] = True
+    # the new ids of the own kept rows: those between the lowest and the highest of them but
+    # the re-found ones (the map is monotone and takes every other new id)
     own = np.zeros(m, dtype=bool)
-    own[kept_new - lo] = True
+    span = kept.span()
+    if span is not None:
+        own[span[0] - lo:span[1] + 1 - lo] = True
+        r = change.refound
+        own[r[(r >= span[0]) & (r <= span[1])] - lo] = False
     copy = own & ~touched
 
     # rows built again: kept entries of touched rows, the rows that came, the star, the room
@@ -383,7 +423,7 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     parts_v = [change.vals[mine], np.zeros(len(room_r))]
     rhs = np.zeros(BS * m)
     t_own = np.flatnonzero(own & touched)           # touched rows with old rows here
-    t_pos = kept_old[np.searchsorted(kept_new, t_own + lo)]
+    t_pos = kept.position(t_own + lo)
     came = [(t_own + lo, *_rows_at(old, t_pos), old.rhs[_dofs(t_pos)])] + received
     for r_ids, ln, cols, vals, r_rhs in came:
         c_new = _renumbered(cols, o2n)
@@ -408,10 +448,10 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
     for c_a, c_b in zip(edge[:-1], edge[1:]):
         if not state[c_a]:
             continue
-        p_a = int(kept_old[np.searchsorted(kept_new, c_a + lo)])
+        p_a = int(kept.position(c_a + lo))
         p_b = p_a + int(c_b - c_a)
-        last = np.searchsorted(kept_new, c_b - 1 + lo)
-        if (kept_new[last] != c_b - 1 + lo or kept_old[last] != p_b - 1
+        last = int(kept.position(c_b - 1 + lo))
+        if (not kept.kept(c_b - 1 + lo, last) or last != p_b - 1
                 or old.o_ptr[BS * p_a] != old.o_ptr[BS * p_b]):
             raise PatchError("a copied run is not whole or has off-diagonal entries")
         runs.append((int(c_a), int(c_b), p_a, p_b))
@@ -480,12 +520,10 @@ def _patched(old: OwnedRows, change: EventChange, in_place: bool, bounds: np.nda
                      np.asarray(bounds, dtype=np.int64))
 
 
-def _old_of_new(new_ids: np.ndarray, kept_new: np.ndarray, kept_old: np.ndarray,
-                old_lo: int) -> np.ndarray:
+def _old_of_new(new_ids: np.ndarray, kept: _Kept, old_lo: int) -> np.ndarray:
     """The old global ids of those of ``new_ids`` that are own kept covers."""
-    at = np.minimum(np.searchsorted(kept_new, new_ids), max(len(kept_new) - 1, 0))
-    hit = kept_new[at] == new_ids if len(kept_new) else np.zeros(len(new_ids), bool)
-    return kept_old[at[hit]] + old_lo
+    at = kept.position(new_ids)
+    return at[kept.kept(new_ids, at)] + old_lo
 
 
 def _movable(old: OwnedRows, pos: np.ndarray, o2n: np.ndarray, gone: np.ndarray, lo: int,
