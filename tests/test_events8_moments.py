@@ -20,7 +20,7 @@ import test_parallel_events as tpe  # noqa: E402
 
 import pmm.parallel.petsc as petsc_layer  # noqa: E402
 from pmm.discretize import discretize, rediscretize  # noqa: E402
-from pmm.geometry.covers import renumbered  # noqa: E402
+from pmm.geometry.covers import carried_by_node, renumbered  # noqa: E402
 from pmm.parallel.petsc import rigid_moments  # noqa: E402
 from pmm.static_assembly import assemble_static, owned_cover_xy, reassemble_static  # noqa: E402
 
@@ -99,3 +99,22 @@ def test_renumbered_keeps_the_node_dtype_and_the_map():
     assert np.array_equal(node[o2n[kept]], old[kept])
     assert np.all(np.diff(o2n[kept]) > 0)
     assert np.array_equal(np.sort(refound), np.flatnonzero(np.isin(node, nodes)))
+
+
+def test_carried_by_node_equals_the_masked_copy():
+    rng = np.random.default_rng(8)
+    old = np.repeat(np.arange(60, dtype=np.int32), rng.integers(1, 4, 60))
+    for nodes, counts in (([0, 9, 59], [3, 0, 2]), ([12], [1]), ([], [])):
+        nodes, counts = np.array(nodes, np.int64), np.array(counts, np.int64)
+        values = rng.random(len(old)) < 0.3
+        node, o2n, refound, _ = renumbered(old, nodes, counts)
+        expect = np.zeros(len(node), bool)
+        kept = np.ones(len(node), bool)
+        kept[refound] = False
+        expect[kept] = values[o2n >= 0]
+        got = carried_by_node(values, old, nodes, counts, False)
+        assert got.dtype == bool and np.array_equal(got, expect)
+        xy = rng.random((len(old), 2))
+        both = carried_by_node(xy, old, nodes, counts, np.nan)
+        assert np.array_equal(both[o2n[o2n >= 0]], xy[o2n >= 0])
+        assert np.isnan(both[refound]).all() and not np.isnan(both[kept]).any()

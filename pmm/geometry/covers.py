@@ -231,14 +231,12 @@ def renumbered(old_node: np.ndarray, nodes: np.ndarray,
     by the net count inserted before it: a few long runs, copied and shifted in place."""
     nodes = np.asarray(nodes, old_node.dtype)     # a mixed search would convert old_node
     counts = np.asarray(counts, np.int64)
-    a = np.searchsorted(old_node, nodes, side="left")
-    b = np.searchsorted(old_node, nodes, side="right")
-    delta = np.concatenate([[0], np.cumsum(counts - (b - a))])
+    a, b, delta = _node_runs(old_node, nodes, counts)
     start = a + delta[:-1]                              # new id of each node's first cover
     old_to_new = np.arange(len(old_node), dtype=np.int64)
     node = np.empty(len(old_node) + int(delta[-1]), dtype=old_node.dtype)
-    ends = np.concatenate([[0], b])
-    for k, (e0, e1) in enumerate(zip(ends, np.concatenate([a, [len(old_node)]]))):
+    for k, (e0, e1) in enumerate(zip(np.concatenate([[0], b]),
+                                     np.concatenate([a, [len(old_node)]]))):
         if delta[k]:                                    # the run between re-found nodes
             old_to_new[e0:e1] += delta[k]
         node[e0 + delta[k]:e1 + delta[k]] = old_node[e0:e1]
@@ -248,6 +246,32 @@ def renumbered(old_node: np.ndarray, nodes: np.ndarray,
     refound = np.repeat(start, counts) + (np.arange(counts.sum())
                                           - np.repeat(np.cumsum(counts) - counts, counts))
     return node, old_to_new, refound, int(delta[-1])
+
+
+def carried_by_node(old_values: np.ndarray, old_node: np.ndarray, nodes: np.ndarray,
+                    counts: np.ndarray, fill=0) -> np.ndarray:
+    """Per-cover values in the numbering ``renumbered(old_node, nodes, counts)`` gives: the
+    kept covers' from ``old_values``, copied run by run (no mask over the covers), the
+    re-found ones ``fill``."""
+    nodes = np.asarray(nodes, old_node.dtype)
+    a, b, delta = _node_runs(old_node, nodes, np.asarray(counts, np.int64))
+    out = np.empty((len(old_node) + int(delta[-1]),) + old_values.shape[1:], old_values.dtype)
+    at = 0
+    for k, (e0, e1) in enumerate(zip(np.concatenate([[0], b]),
+                                     np.concatenate([a, [len(old_node)]]))):
+        out[at:e0 + delta[k]] = fill                    # the re-found covers before the run
+        out[e0 + delta[k]:e1 + delta[k]] = old_values[e0:e1]
+        at = e1 + delta[k]
+    return out
+
+
+def _node_runs(old_node: np.ndarray, nodes: np.ndarray,
+               counts: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(a, b, delta): the old covers of re-found node k are old_node[a[k]:b[k]]; the kept run
+    before it (from b[k - 1], or 0) shifts by delta[k], the last one by delta[-1]."""
+    a = np.searchsorted(old_node, nodes, side="left")
+    b = np.searchsorted(old_node, nodes, side="right")
+    return a, b, np.concatenate([[0], np.cumsum(counts - (b - a))])
 
 
 def _shift_piece_covers(grid: Grid, pieces: Pieces, pc: np.ndarray, redo_nodes: np.ndarray,

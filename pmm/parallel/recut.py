@@ -29,7 +29,8 @@ import numpy as np
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
-from ..geometry.covers import CoverChange, Covers, renumbered, star_pieces, update_covers
+from ..geometry.covers import (CoverChange, Covers, carried_by_node, renumbered, star_pieces,
+                               update_covers)
 from ..geometry.grid import Grid
 from ..geometry.pieces import (Splice, copy_pieces, copy_with_room, piece_range, recut,
                                rows_for, strip_of)
@@ -241,10 +242,7 @@ def _recut_run(problem, old, segments: list[np.ndarray], in_place: bool = False)
     covers = Covers(piece_covers=table_covers, node=node)
     # weak flags: carried over, the re-found covers' from their owners
     # (the carried covers keep their order: they take every new id but the re-found ones)
-    weak = np.zeros(len(node), dtype=bool)
-    kept_ids = np.ones(len(node), dtype=bool)
-    kept_ids[refound] = False
-    weak[kept_ids] = old.weak_cover[old_to_new >= 0]
+    weak = carried_by_node(old.weak_cover, old.covers.node, nodes, node_counts, False)
     for r, e in enumerate(everyone):
         weak[bounds[r] + e[7]] = e[8]
 
