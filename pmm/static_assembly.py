@@ -197,12 +197,14 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
             rows = owned_rows(previous.A, previous.b, old_band)
     dist = Distributed(layout, comm)
     old_xy = getattr(previous.dist, "owned_xy", None)
-    xy = []     # the owned covers' positions, whose moments the patch's agreement gathers
+    xy = []     # the owned covers' positions and their centred rotation, whose moments
+    #             the patch's agreement gathers
 
     def moments(patched) -> np.ndarray:
         xy.append(owned_cover_xy(disc, layout) if old_xy is None else carried(
             old_xy, patched, lambda c: disc.grid.node_xy(disc.covers.node[layout.lo + c])))
-        return rigid_moments(xy[0])
+        xy.append(np.empty(2 * len(xy[0])))
+        return rigid_moments(xy[0], xy[1])
 
     dist.rows = patch_rows(rows, event_change(
         change.old_to_new, n, change.refound, redo,
@@ -210,7 +212,7 @@ def reassemble_static(problem, disc, previous: Assembly, comm: PETSc.Comm,
         pc[contrib.f_piece], contrib.f, band, c_cov,
         np.concatenate([old_room[old_room >= 0], wide])), comm, in_place, bounds, moments)
     A = matrix_of_rows(dist.rows, n, dist.lgmap, comm)
-    dist.attach_rigid_body_modes(A, xy[0], dist.rows.shared)
+    dist.attach_rigid_body_modes(A, xy[0], dist.rows.shared, xy[1])
     t3 = time.perf_counter()
     b = vector_of_rows(A, dist.rows, dist.lgmap)
     if comm.size == 1:      # the one-rank CSR and sums, as a full assembly keeps them

@@ -32,10 +32,10 @@ def check_event_moments(comm, mpi, monkeypatch) -> int:
     gathers = []
     real = petsc_layer.rigid_modes_into
 
-    def spy(xy, out, gather):
+    def spy(xy, out, gather, mine=None):
         given = gather(rigid_moments(xy))
         gathers.append(given)
-        return real(xy, out, lambda local: given)
+        return real(xy, out, lambda local: given, mine)
 
     monkeypatch.setattr(petsc_layer, "rigid_modes_into", spy)
     problem = tpe.pulled_plate()

@@ -148,20 +148,27 @@ class Distributed:
         return vals
 
     def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray,
-                                moments: list[np.ndarray] | None = None) -> None:
+                                moments: list[np.ndarray] | None = None,
+                                rotation: np.ndarray | None = None) -> None:
         """Give A the plane rigid-body motions (2 translations, 1 rotation) at the owned covers'
         positions ``owned_xy`` (n_owned, 2) as its near-null space, which algebraic multigrid
         (GAMG) builds its coarse spaces from; a direct solver ignores it. Orthonormal over the
         ranks as PETSc's MatNullSpaceCreateRigidBody makes them, written into the vectors in
         place, with one gather of four numbers per rank (PETSc's takes three collectives), or
         none when every rank's ``rigid_moments`` of its positions are given (``moments``, in
-        rank order: a growth event gathers them with the patch's failure agreement)."""
+        rank order: a growth event gathers them with the patch's failure agreement), with the
+        centred rotation they were computed with (``rotation``, rigid_moments) when given."""
         self.owned_xy = owned_xy      # carried over by the next growth event
         mpi = self.comm.tompi4py()
         vecs = vectors_like_rows(A, 3)
+        out = [v.getArray() for v in vecs]
         gather = ((lambda local: moments) if moments is not None
                   else mpi.allgather if mpi.size > 1 else lambda local: [local])
-        rigid_modes_into(owned_xy, [v.getArray() for v in vecs], gather)
+        mine = None
+        if moments is not None and rotation is not None:
+            out[2][:] = rotation
+            mine = moments[self.comm.rank]
+        rigid_modes_into(owned_xy, out, gather, mine)
         space = PETSc.NullSpace().create(constant=False, vectors=vecs, comm=self.comm)
         A.setNearNullSpace(space)
         space.destroy()
@@ -198,9 +205,10 @@ def centred_rotation(xy: np.ndarray, out: np.ndarray) -> np.ndarray:
     return np.array([len(xy), cx, cy, float(np.dot(out, out))])
 
 
-def rigid_moments(xy: np.ndarray) -> np.ndarray:
-    """The moments of positions (n, 2), as ``centred_rotation`` gives them."""
-    return centred_rotation(xy, np.empty(BS * len(xy)))
+def rigid_moments(xy: np.ndarray, rotation: np.ndarray | None = None) -> np.ndarray:
+    """The moments of positions (n, 2), as ``centred_rotation`` gives them (the rotation
+    written into ``rotation`` (2 n,) when given, to be used again)."""
+    return centred_rotation(xy, np.empty(BS * len(xy)) if rotation is None else rotation)
 
 
 def combined_moments(parts: list[np.ndarray]) -> np.ndarray:
@@ -215,12 +223,14 @@ def combined_moments(parts: list[np.ndarray]) -> np.ndarray:
 
 
 def rigid_modes_into(xy: np.ndarray, out: list[np.ndarray],
-                     gather: Callable[[np.ndarray], list]) -> None:
+                     gather: Callable[[np.ndarray], list], mine: np.ndarray | None = None) -> None:
     """Write the plane rigid-body motions at this rank's positions xy (n, 2) into the three
     arrays ``out`` (2 n,), zeros on entry (a new PETSc vector's): orthonormal over the ranks
     (``gather``: every rank's moments from this one's), the translations normalized, the
-    rotation about the centroid of all positions, normalized; no collective but the gather."""
-    mine = centred_rotation(xy, out[2])
+    rotation about the centroid of all positions, normalized; no collective but the gather.
+    ``mine``: this rank's moments when ``out[2]`` already holds its ``centred_rotation``."""
+    if mine is None:
+        mine = centred_rotation(xy, out[2])
     count, gx, gy, spin = combined_moments(gather(mine))
     if not len(xy):
         return

@@ -35,10 +35,10 @@ def test_event_modes_come_from_the_patchs_moments_on_two_ranks(monkeypatch):
 def test_moments_failing_on_one_rank_fail_on_both(monkeypatch):
     real = static_assembly.rigid_moments
 
-    def failing(xy):
+    def failing(xy, rotation=None):
         if COMM.rank == COMM.size - 1:
             raise ValueError("no positions")
-        return real(xy)
+        return real(xy, rotation)
 
     monkeypatch.setattr(static_assembly, "rigid_moments", failing)
     problem = tpe.pulled_plate()
