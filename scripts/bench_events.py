@@ -24,6 +24,10 @@ the re-cut is the windowed one; the allocator is set as the command line sets it
 line makes them (pmm.parallel.waiting; ``OMPI_MCA_mpi_yield_when_idle=0`` in the environment
 keeps busy waiting).
 
+``--phases N``: after the repeats, N more events back to back (no rebuild between them), each
+function of the event wrapped with process-time checkpoints: every rank's CPU ms per phase,
+median and minimum (a collective's wait counts as CPU: Open MPI polls).
+
 It checks that the patched system equals the rebuilt one (matrix and right-hand side, owned
 rows, to 1e-13 of the largest entry). The goal: the event under 5% of the rebuild at 500k pieces
 on 1 and 2 ranks.
@@ -124,7 +128,69 @@ def consumable(assembly):
     return prev
 
 
-def run(target: int, comm, repeat: int) -> dict:
+#: the event's phases timed by ``--phases``: (module, attribute, label); nested ones inside the
+#: re-cut (pmm.parallel.recut) and the reassembly (pmm.static_assembly)
+PHASES = [("pmm.parallel.recut", "recut", "re-cut: recut (pieces)"),
+          ("pmm.parallel.recut", "update_covers", "re-cut: update_covers"),
+          ("pmm.parallel.recut", "renumbered", "re-cut: renumbered (replicated covers)"),
+          ("pmm.discretize", "spliced_edges", "re-cut: spliced_edges"),
+          ("pmm.parallel.recut", "window_covers", "re-cut: window_covers"),
+          ("pmm.fem.ghost", "ghost_pairs", "re-cut: ghost_pairs"),
+          ("pmm.static_assembly", "build_layout", "reassembly: layout"),
+          ("pmm.static_assembly", "static_contributions", "reassembly: contributions"),
+          ("pmm.static_assembly", "patch_rows", "reassembly: patch_rows (with its agreement)"),
+          ("pmm.static_assembly", "matrix_of_rows", "reassembly: PETSc's matrix creation"),
+          ("pmm.parallel.petsc:Distributed", "attach_rigid_body_modes",
+           "reassembly: rigid-body modes"),
+          ("pmm.static_assembly", "vector_of_rows", "reassembly: right-hand side")]
+
+
+def phase_times(comm, problem, disc, system, segment, n_events: int) -> dict:
+    """Every rank's CPU ms per phase of ``n_events`` events back to back on copies of ``disc``
+    and ``system``: {label: [[median, minimum] per rank]}."""
+    import importlib
+    times: dict[str, list[float]] = {}
+    saved = []
+
+    def timed_fn(fn, label):
+        def wrapper(*args, **kwargs):
+            c0 = time.process_time()
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                times.setdefault(label, []).append(1e3 * (time.process_time() - c0))
+        return wrapper
+
+    for where, name, label in PHASES:
+        mod, _, cls = where.partition(":")
+        owner = importlib.import_module(mod)
+        owner = getattr(owner, cls) if cls else owner
+        saved.append((owner, name, getattr(owner, name)))
+        setattr(owner, name, timed_fn(getattr(owner, name), label))
+    mpi = comm.tompi4py()
+    try:
+        for _ in range(n_events):
+            old = copied(disc) if disc.split is not None else disc
+            prev = consumable(system)
+            comm.barrier()
+            c0 = time.process_time()
+            d1, _ = rediscretize(problem, old, [segment], in_place=True)
+            c1 = time.process_time()
+            patched = reassemble_static(problem, d1, prev, comm, in_place=True)
+            c2 = time.process_time()
+            for label, t in (("event", c2 - c0), ("re-cut", c1 - c0), ("reassembly", c2 - c1)):
+                times.setdefault(label, []).append(1e3 * t)
+            patched.destroy()
+            del old
+    finally:
+        for owner, name, fn in saved:
+            setattr(owner, name, fn)
+    mine = {k: [float(np.median(v)), float(np.min(v))] for k, v in times.items()}
+    every = mpi.allgather(mine) if mpi.size > 1 else [mine]
+    return {k: [e.get(k, [0.0, 0.0]) for e in every] for k in mine}
+
+
+def run(target: int, comm, repeat: int, n_phase_events: int = 0) -> dict:
     mpi = comm.tompi4py() if comm.size > 1 else None     # windows on more than one rank
     p0 = plate(target)
     d0 = discretize(p0, mpi)
@@ -168,6 +234,7 @@ def run(target: int, comm, repeat: int) -> dict:
         dm, df = difference(patched, full, d1.covers.n)
         full.destroy()
         patched.destroy()
+    phases = phase_times(comm, p1, da, first, seg, n_phase_events) if n_phase_events else {}
     first.destroy()
     return {"target": target, "ranks": comm.size, "h": p0.h, "pieces": d1.n_pieces,
             "geometry": "whole" if d1.split is None else "windows",
@@ -179,7 +246,7 @@ def run(target: int, comm, repeat: int) -> dict:
             "first_event_assembly_s": t_first, "first_event_assembly_cpu_s": c_first,
             "split": split, "load": os.getloadavg()[0],
             "yield_when_idle": os.environ.get(OPEN_MPI_YIELD),
-            "matrix_difference": dm, "rhs_difference": df}
+            "matrix_difference": dm, "rhs_difference": df, "phases": phases}
 
 
 def parse_size(text: str) -> int:
@@ -200,6 +267,9 @@ def main(argv: list[str]) -> int:
                     help="diagnostic: the phases do not give freed pages back (no malloc_trim "
                          "as each phase ends), so that an event reuses the heap's pages instead "
                          "of faulting in fresh ones; not how pmm runs")
+    ap.add_argument("--phases", type=int, default=0, metavar="N",
+                    help="after the repeats, N events back to back with every rank's CPU ms "
+                         "per phase (median / minimum)")
     args, _ = ap.parse_known_args(argv)
     comm = PETSc.COMM_WORLD
     if not args.allocator_as_loaded:
@@ -211,7 +281,7 @@ def main(argv: list[str]) -> int:
     root = comm.rank == 0
     results = []
     for s in [x for x in args.sizes.split(",") if x.strip()]:
-        r = run(parse_size(s), comm, args.repeat)
+        r = run(parse_size(s), comm, args.repeat, args.phases)
         results.append(r)
         if root:
             st, sp = r["event_stats"], r["split"]
@@ -236,6 +306,13 @@ def main(argv: list[str]) -> int:
                   f" s (in place, on the rows the assembly kept)")
             print(f"  patched - rebuilt: matrix {r['matrix_difference']:.1e}, right-hand side "
                   f"{r['rhs_difference']:.1e} (of the largest entry)")
+            if r["phases"]:
+                print(f"  CPU ms per phase, {args.phases} events back to back (median / minimum "
+                      f"per rank):")
+                for label, per_rank in r["phases"].items():
+                    cells = "  ".join(f"rank {k}: {a:5.1f} / {b:5.1f}"
+                                      for k, (a, b) in enumerate(per_rank))
+                    print(f"    {label:46s} {cells}")
     if root:
         print("\nsize | ranks | pieces | rebuild s | event s | event/rebuild | CPU ratio")
         for r in results:
