@@ -471,6 +471,7 @@ class StaticStage:
                 self.bulk.dist.csr = None   # serves to patch a one-rank system after an event
             if previous is not None:
                 previous.destroy()
+            del previous    # else this frame keeps its layout and tables through the solves
             self.bulk_current = self.law is not None or not problem.cracks
         self.timings["assemble"] += time.perf_counter() - t0
         contact = None

@@ -138,6 +138,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
     carried = weakened.copy()
     turns = np.zeros(len(points), dtype=np.int64)   # times each point opened or closed
     for it in range(1, max_iterations + 1):
+        sol = None          # the last iteration's (its gathered solution) not beside this solve
         sol = _solve_states(problem, disc, comm, law, assembly, points, state, sign, pressure, it,
                             kept)
         for key in timings:
