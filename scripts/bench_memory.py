@@ -19,6 +19,7 @@ segments); the kernel keeps a high-water mark of the RSS only, so the peaks are 
     mpirun -n 2 python scripts/bench_memory.py --pieces 1.6m --json /tmp/mem-2.json
     python scripts/bench_memory.py --compare /tmp/mem-1.json /tmp/mem-2.json   # the ratio
     python scripts/bench_memory.py --pieces 400k --crack
+    python scripts/bench_memory.py --pieces 400k --crack --timeline   # where the peak is
 
 ``--crack``: the column pulled on top with an inclined crack in its middle, judged by the
 interaction integral, that grows once (one event, then the tips are judged again): the
@@ -179,13 +180,15 @@ class PhasePeaks:
         except OSError:     # not Linux, or not allowed: phases then show the running peak
             pass
 
-    def boundary(self) -> None:
+    def boundary(self) -> float:
+        """Credit the high-water mark since the last boundary (returned) and reset it."""
         hwm = _status_kib("VmHWM") / 1024.0
         name = self.stack[-1] if self.stack else "setup"
         self.peak[name] = max(self.peak.get(name, 0.0), hwm)
         self.overall = max(self.overall, hwm,
                            resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0)
         self._reset()
+        return hwm
 
     def install(self) -> None:
         """Wrap pmm.profiling.phase so that entering and leaving a phase is a boundary."""
@@ -205,6 +208,58 @@ class PhasePeaks:
             return leave(ph, *exc)
 
         profiling.phase.__enter__, profiling.phase.__exit__ = __enter__, __exit__
+
+
+#: the functions of a static step the timeline marks (module, name)
+TIMELINE = [("pmm.solvers.static", "rigid_modes"), ("pmm.solvers.static", "gather_everywhere"),
+            ("pmm.contact.iteration", "solve_static"), ("pmm.contact.iteration", "couplings")]
+STAGE_STEPS = ["_discretize", "_solve", "_judge_tips", "_keep_stable", "_write", "_grow"]
+
+
+def install_timeline(peaks: PhasePeaks, points: list) -> None:
+    """Mark the entry and exit of the static step's functions (TIMELINE, the stage's
+    STAGE_STEPS) and of each GAMG set-up and solve (split by a ``ksp.setUp`` inside
+    ``distributed_products``): each point appends (name, resident MiB, peak MiB since the point
+    before) to ``points``. A point is a phase boundary too, so the phases' peaks stay right."""
+    import contextlib
+    import functools
+    import importlib
+
+    from pmm import static_stage
+    from pmm.solvers import static
+
+    def mark(name: str) -> None:
+        peak = peaks.boundary()
+        points.append((name, _status_kib("VmRSS") / 1024.0, peak))
+
+    def marked(f, name):
+        @functools.wraps(f)
+        def g(*args, **kwargs):
+            mark("> " + name)
+            try:
+                return f(*args, **kwargs)
+            finally:
+                mark("< " + name)
+        return g
+
+    for module, name in TIMELINE:
+        mod = importlib.import_module(module)
+        setattr(mod, name, marked(getattr(mod, name), name))
+    for name in STAGE_STEPS:
+        f = getattr(static_stage.StaticStage, name)
+        setattr(static_stage.StaticStage, name, marked(f, "stage." + name))
+    products = static.distributed_products
+
+    @contextlib.contextmanager
+    def split(ksp):
+        with products(ksp):
+            mark("> KSP set-up")
+            ksp.setUp()
+            mark("< KSP set-up, > solve")
+            yield
+            mark("< solve")
+
+    static.distributed_products = split
 
 
 def dump_solve(call: int, path: Path) -> None:
@@ -233,7 +288,7 @@ def dump_solve(call: int, path: Path) -> None:
 
 
 def run(pieces: int, petsc_args: list[str], crack: bool = False,
-        dump: tuple[int, Path] | None = None) -> dict:
+        dump: tuple[int, Path] | None = None, timeline: bool = False) -> dict:
     import petsc4py
     petsc4py.init([sys.argv[0]] + petsc_args)   # before pmm imports PETSc: the options hold
     if dump is not None:
@@ -252,6 +307,9 @@ def run(pieces: int, petsc_args: list[str], crack: bool = False,
 
         start = resident_breakdown()
         peaks.install()
+        points: list = []
+        if timeline:
+            install_timeline(peaks, points)
         status = cli.main([str(scene), "--out", str(tmp / "out"), *petsc_args])
         peaks.boundary()
         summary = json.loads((tmp / "out" / "summary.json").read_text())
@@ -262,7 +320,7 @@ def run(pieces: int, petsc_args: list[str], crack: bool = False,
     use = resource.getrusage(resource.RUSAGE_SELF)
     mine = {"peak": peaks.overall, "phases": peaks.peak, "start": peaks.start,
             "imports": start, "end": resident_breakdown(),
-            "cpu_user": use.ru_utime, "cpu_system": use.ru_stime}
+            "cpu_user": use.ru_utime, "cpu_system": use.ru_stime, "timeline": points}
     ranks = comm.allgather(mine)
     return {"pieces_target": pieces, "ranks": comm.size, "status": status, "crack": crack,
             "geometry": summary.get("geometry"), "events": len(summary.get("events", [])),
@@ -294,6 +352,12 @@ def report(r: dict) -> None:
     print("seconds: " + ", ".join(f"{k} {v:.2f}" for k, v in t.items()))
     print("CPU seconds per rank (user + system): " + ", ".join(
         f"{pr['cpu_user']:.1f} + {pr['cpu_system']:.1f}" for pr in r["per_rank"]))
+    lines = [pr.get("timeline") or [] for pr in r["per_rank"]]
+    if any(lines):
+        print("timeline (MiB: resident at the point, peak since the point before; each rank):")
+        for k, point in enumerate(lines[0]):
+            cols = "  ".join(f"{tl[k][1]:7.1f} {tl[k][2]:7.1f}" for tl in lines if k < len(tl))
+            print(f"  {point[0]:<28} {cols}")
 
 
 def compare(one: Path, two: Path) -> None:
@@ -319,12 +383,15 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--dump", nargs=2, metavar=("K", "FILE"),
                     help="write the system of the K-th contact solve (0-based; with --crack, "
                          "2 is the first after the event) to FILE, PETSc binary")
+    ap.add_argument("--timeline", action="store_true",
+                    help="also print resident size and peak at the entry and exit of the "
+                         "static step's functions and of each GAMG set-up and solve")
     args, petsc_args = ap.parse_known_args(argv)
     if args.compare:
         compare(*args.compare)
         return 0
     dump = (int(args.dump[0]), Path(args.dump[1])) if args.dump else None
-    r = run(parse_count(args.pieces), petsc_args, args.crack, dump)
+    r = run(parse_count(args.pieces), petsc_args, args.crack, dump, args.timeline)
     from mpi4py import MPI
     if MPI.COMM_WORLD.rank == 0:
         report(r)
