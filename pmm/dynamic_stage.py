@@ -263,7 +263,7 @@ class DynamicStage:
         g_used = self.rotation.force(self.u + guess)[0]
         scale = float(np.linalg.norm(rhs)) or 1.0
         if self.contact is not None:
-            self.contact.search(self.u, pred)
+            self.contact.search(self.u, pred, dt)
         max_it = self.scene.contact.max_iterations if self.contact is not None else ROTATION_IT
         self._turn_tangent()
         self.solver.set_step(c0, None)

@@ -155,12 +155,18 @@ class Analysis:
     dynamic: str  # "off" | "auto" | "on"
 
 
+#: s: the default [dynamic] friction_lag (pmm.contact.motion: friction follows the normal
+#: stress with this time constant)
+FRICTION_LAG = 0.01
+
+
 @dataclass(frozen=True)
 class Dynamic:
     duration: float
     time_step: float
     beta: float
     gamma: float
+    friction_lag: float = FRICTION_LAG
 
 
 @dataclass(frozen=True)
@@ -234,7 +240,7 @@ _KEYS = {
     "interfaces": ("bodies", "friction_angle", "cohesion", "tensile_strength"),
     "contact": ("penalty", "max_iterations"),
     "analysis": ("static", "dynamic"),
-    "dynamic": ("duration", "time_step", "beta", "gamma"),
+    "dynamic": ("duration", "time_step", "beta", "gamma", "friction_lag"),
     "output": ("dir", "every", "checkpoint_every"),
     "probes": ("name", "point"),
     "run": ("out", "petsc_options", "r0", "penalty", "ranks", "pmm", "petsc", "numpy"),
@@ -881,6 +887,7 @@ def _read_dynamic(doc: _Table) -> Dynamic:
         time_step=t.number("time_step", 1.0e-3, gt=0.0),
         beta=t.number("beta", 0.25, gt=0.0),
         gamma=t.number("gamma", 0.5, gt=0.0),
+        friction_lag=t.number("friction_lag", FRICTION_LAG, ge=0.0),
     )
     steps = dynamic.duration / dynamic.time_step
     if steps > MAX_DYNAMIC_STEPS:
@@ -1128,7 +1135,8 @@ def scene_document(scene: Scene) -> dict[str, Any]:
     doc["analysis"] = {"static": scene.analysis.static, "dynamic": scene.analysis.dynamic}
     if scene.dynamic is not None:
         d = scene.dynamic
-        doc["dynamic"] = {"duration": d.duration, "time_step": d.time_step, "beta": d.beta, "gamma": d.gamma}
+        doc["dynamic"] = {"duration": d.duration, "time_step": d.time_step, "beta": d.beta, "gamma": d.gamma,
+                         "friction_lag": d.friction_lag}
     doc["output"] = {"dir": scene.output.dir, "every": scene.output.every,
                      "checkpoint_every": scene.output.checkpoint_every}
     if scene.solver:

@@ -64,6 +64,8 @@ class _Active:
     g_n: np.ndarray             # after the last solve
     g_t: np.ndarray
     dgt: np.ndarray             # tangential increment of the last solve
+    lam: float                  # the friction's normal stress: fc0 + lam sigma_n (lag)
+    fc0: np.ndarray             # (m,) its part carried from the step before
 
 
 class MovingContact:
@@ -84,10 +86,12 @@ class MovingContact:
         self.active: _Active | None = None
         self._penalty = 0.0
         self.body = disc.pieces.body
+        self.sigma = np.zeros(s)        # the normal stress friction takes, carried per point
+        self.lag = scene.dynamic.friction_lag if scene.dynamic is not None else 0.0
 
     # -- a step ---------------------------------------------------------------------------------
 
-    def search(self, u: np.ndarray, pred: np.ndarray) -> None:
+    def search(self, u: np.ndarray, pred: np.ndarray, dt: float | None = None) -> None:
         """The pairs at the positions u (global array), reaching past the step's predicted
         move ``pred``; their states start from the last accepted ones."""
         U = u.reshape(-1, 2)
@@ -123,8 +127,11 @@ class MovingContact:
         coh = np.where(self.strong[s], cohesion, 0.0)
         ten = np.where(self.strong[s], tensile, 0.0)
         m = len(s)
+        lam = 1.0 if dt is None or self.lag <= 0 else dt / (self.lag + dt)
+        fc0 = (1.0 - lam) * np.where(same, self.sigma[s], 0.0)
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
-                              k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m))
+                              k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m),
+                              lam, fc0)
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
                      Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,
@@ -145,6 +152,7 @@ class MovingContact:
         self.sign[s[slip]] = np.sign(g_t[slip])
         self.partner[s[touch]] = b.edge_part[e[touch]]
         self.g_t[s[touch]] = np.where(slip, np.sign(g_t) * limit / k_s, g_t)[touch]
+        self.sigma[s[touch]] = np.maximum(-k_n * gap, 0.0)[touch]
 
     def reset_step(self) -> None:
         """The step is taken again (smaller dt): the next search starts from the accepted states."""
@@ -160,10 +168,11 @@ class MovingContact:
         kn, ks = A.k_n * w * closed, A.k_s * w * stick
         K = kn[:, None, None] * A.Gn[:, :, None] * A.Gn[:, None, :]
         K += ks[:, None, None] * A.Gt[:, :, None] * A.Gt[:, None, :]
-        fr = w * A.sign * A.tan_phi * A.k_n * slip
+        fr = w * A.sign * A.tan_phi * A.lam * A.k_n * slip
         K -= fr[:, None, None] * A.Gt[:, :, None] * A.Gn[:, None, :]
         f = -(kn * A.g0n)[:, None] * A.Gn - (ks * A.g0t)[:, None] * A.Gt
-        f += (-(w * A.sign * A.cohesion * slip) + fr * A.g0n)[:, None] * A.Gt
+        f += (-(w * A.sign * (A.cohesion + A.tan_phi * A.fc0) * slip)
+              + fr * A.g0n)[:, None] * A.Gt
         return ExtraElements(A.points.piece_a[closed], A.covers[closed], K[closed], f[closed])
 
     def update(self, du: np.ndarray) -> int:
@@ -176,7 +185,7 @@ class MovingContact:
         sigma_n = -A.k_n * g_n
         state, sign = A.state, A.sign
         new, new_sign = state.copy(), sign.copy()
-        limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
+        limit = A.cohesion + np.maximum(A.fc0 + A.lam * sigma_n, 0.0) * A.tan_phi
         closing = (state == OPEN) & (g_n < 0)
         closing_slip = closing & (np.abs(A.k_s * dgt) > limit)
         new[closing] = STICK
@@ -206,14 +215,17 @@ class MovingContact:
         self.state[:] = OPEN
         self.partner[:] = -1
         self.g_t[:] = 0.0
+        self.sigma[:] = 0.0
         closed = A.state != OPEN
         sigma_n = np.where(closed, -A.k_n * A.g_n, 0.0)
-        limit = A.cohesion + np.maximum(sigma_n, 0.0) * A.tan_phi
+        sigma_f = A.fc0 + A.lam * sigma_n
+        limit = A.cohesion + np.maximum(sigma_f, 0.0) * A.tan_phi
         slip = A.state == SLIP
         stick = A.state == STICK
         self.state[s] = A.state
         self.sign[s] = A.sign
         self.partner[s] = self.bnd.edge_part[A.pairs.edge]
+        self.sigma[s] = sigma_f
         self.g_t[s] = np.where(stick, A.g_t, np.where(slip, A.sign * limit / A.k_s, 0.0))
         broken = slip | (A.state == OPEN)
         self.strong[s[broken]] = False
