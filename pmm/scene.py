@@ -157,7 +157,7 @@ class Analysis:
 
 #: s: the default [dynamic] friction_lag (pmm.contact.motion: friction follows the normal
 #: stress with this time constant)
-FRICTION_LAG = 0.01
+FRICTION_LAG = 0.0
 
 
 @dataclass(frozen=True)

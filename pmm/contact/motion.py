@@ -41,6 +41,9 @@ from ..geometry.grid import barycentric
 REACH_MOVES = 3.0
 #: ... and at least this fraction of h
 REACH_MIN = 0.02
+#: changes between open and closed in one step's open-close iteration after which a point
+#: stays closed for the rest of it
+CYCLE_FLIPS = 4
 
 
 @dataclass
@@ -66,6 +69,8 @@ class _Active:
     dgt: np.ndarray             # tangential increment of the last solve
     lam: float                  # the friction's normal stress: fc0 + lam sigma_n (lag)
     fc0: np.ndarray             # (m,) its part carried from the step before
+    flips: np.ndarray           # (m,) changes between open and closed in this step
+    sig0: np.ndarray            # (m,) the friction's normal stress carried (held while open)
 
 
 class MovingContact:
@@ -128,10 +133,11 @@ class MovingContact:
         ten = np.where(self.strong[s], tensile, 0.0)
         m = len(s)
         lam = 1.0 if dt is None or self.lag <= 0 else dt / (self.lag + dt)
-        fc0 = (1.0 - lam) * np.where(same, self.sigma[s], 0.0)
+        sig0 = np.where(same, self.sigma[s], 0.0)
+        fc0 = (1.0 - lam) * sig0
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
                               k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m),
-                              lam, fc0)
+                              lam, fc0, np.zeros(m, dtype=np.int64), sig0)
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
                      Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,
@@ -191,7 +197,12 @@ class MovingContact:
         new[closing] = STICK
         new[closing_slip] = SLIP
         new_sign[closing_slip] = np.sign(dgt[closing_slip])
+        # with a friction lag, a point that went open and closed again twice in this step's
+        # iteration stays closed: its gap cycles about zero (1e-10 m on the wet incline) as
+        # the friction it carries from its history comes and goes with its state
         torn = (state != OPEN) & (sigma_n < -A.tensile)
+        if self.lag > 0:
+            torn &= A.flips < CYCLE_FLIPS
         new[torn] = OPEN
         slips = (state == STICK) & ~torn & (np.abs(A.k_s * g_t) > limit)
         new[slips] = SLIP
@@ -201,6 +212,7 @@ class MovingContact:
         free = reverse & (limit <= 0)
         new_sign[free] = np.sign(dgt[free])
         changed = int(np.sum(new != state))
+        A.flips += (new == OPEN) != (state == OPEN)
         # a point that re-sticks after slipping holds the limit it slipped at
         back = (state == SLIP) & (new == STICK)
         A.g0t = np.where(back, sign * limit / A.k_s, A.g0t)
@@ -225,7 +237,7 @@ class MovingContact:
         self.state[s] = A.state
         self.sign[s] = A.sign
         self.partner[s] = self.bnd.edge_part[A.pairs.edge]
-        self.sigma[s] = sigma_f
+        self.sigma[s] = np.where(closed, sigma_f, A.sig0)
         self.g_t[s] = np.where(stick, A.g_t, np.where(slip, A.sign * limit / A.k_s, 0.0))
         broken = slip | (A.state == OPEN)
         self.strong[s[broken]] = False
