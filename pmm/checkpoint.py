@@ -368,7 +368,7 @@ def state_arrays(st) -> dict[str, np.ndarray]:
     c = st.contact
     if c is not None:
         out.update(contact_state=c.state, contact_sign=c.sign, contact_g_t=c.g_t,
-                   contact_partner=c.partner,
+                   contact_partner=c.partner, contact_sigma=c.sigma,
                    contact_strong=(np.zeros(0, bool) if c.strong is None else c.strong))
     f = st.solver.factored_contact
     if f is not None:
@@ -451,6 +451,8 @@ def restore(st, found: Found) -> None:
         c.sign[:] = arrays["contact_sign"]
         c.g_t[:] = arrays["contact_g_t"]
         c.partner[:] = arrays["contact_partner"]
+        if "contact_sigma" in arrays:       # the friction lag's stress (pmm.contact.motion)
+            c.sigma[:] = arrays["contact_sigma"]
         c.strong = arrays["contact_strong"].astype(bool) if rec["strong"] else None
         c._penalty = float(rec["penalty"])
         c.active = None

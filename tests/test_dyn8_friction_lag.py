@@ -49,7 +49,8 @@ def test_with_a_friction_lag_the_wet_incline_follows_the_hand_calculation(tmp_pa
     friction_lag = 0.01 s: measured 4.28 mm (dt 0.0025: 4.30; 4.74 by hand, 9.5 % more: the
     friction follows the water's drop of the normal stress at the start over t*; 7.72 / 12.1 at
     dt 0.005 / 0.0025 without the lag), its kinetic energy at 0.3 s 0.28 J, the rigid slide's
-    0.31 J (1.36 J without the lag), the total energy at most 3.3e-3 J (of 8.8 J of the weight's work) above its start."""
+    0.31 J (1.36 J without the lag), the total energy at most 3.3e-3 J above its start (of
+    8.8 J of the weight's work)."""
     import numpy as np
 
     from runner import run_scene
