@@ -78,7 +78,7 @@ QUIET_STEPS = 10
 MIN_STEP = 1e-6
 #: the rotation correction's fixed point: at most this many iterations (without contact) ...
 ROTATION_IT = 30
-#: ... to this change of the correction relative to the step's right-hand side
+#: ... to this change of the correction relative to the step's right-hand side (or the loads)
 ROTATION_RTOL = 1e-8
 #: the operator is built again with the pieces' rotation when one turned this much (rad)
 TURN = 0.05
@@ -138,6 +138,7 @@ class DynamicStage:
         self.u = np.zeros(n) if start is None else np.asarray(start, float).ravel().copy()
         self.v = np.zeros(n)
         self.f = self.solver.external()
+        self.load_norm = float(np.linalg.norm(self.f))    # the rotation fixed point's floor
         self.rotation = Rotation(problem, disc, self.solver.layout.pieces, comm)
         self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
@@ -261,7 +262,10 @@ class DynamicStage:
         # end (a fixed point with the step's operator, together with the open-close iteration)
         guess = pred
         g_used = self.rotation.force(self.u + guess)[0]
-        scale = float(np.linalg.norm(rhs)) or 1.0
+        # settled against the step's right-hand side or the loads, whichever is larger: at
+        # rest the right-hand side is a round-off out of balance while the correction's own
+        # round-off is that of the pieces' internal forces, of the order of the loads
+        scale = max(float(np.linalg.norm(rhs)), self.load_norm) or 1.0
         if self.contact is not None:
             self.contact.search(self.u, pred, dt)
         max_it = self.scene.contact.max_iterations if self.contact is not None else ROTATION_IT

@@ -222,20 +222,14 @@ def test_a_static_stage_then_the_dynamic_one_continue_one_time_axis(after_static
     assert stages[0] == "static" and set(stages[1:]) == {"dynamic"}
 
 
-@pytest.mark.xfail(strict=True, reason="dynamic_stage._try: rotation-correction settling "
-                   "judged against a round-off right-hand side (dyn8's file)")
 def test_a_column_at_rest_after_its_static_stage_steps_on_without_cuts(after_static):
     """The column of this file after its static stage (dynamic = "on", dt = T1 / 40, an eighth
-    of a period): it stays at the static settlement, but the step is cut again and again ("the
-    rotation correction did not settle in 30 iterations"): measured 98 steps where 5 do; over
-    half a period 330 steps and 56 factorizations where 20 steps do (h = 0.5: 20 steps; 0.3:
-    380; 0.25: 311; 0.15: 1119; dt = T1 / 20, / 80, / 160 at h = 0.2: 348, 372, 295).
-    tests/test_outside2_defects.py's column (h = 0.5) passes. Cause (pmm/dynamic_stage.py
-    `_try`): the fixed point stops when ||g_new - g_used|| <= ROTATION_RTOL ||rhs||; at rest
-    rhs is the static state's small out-of-balance in the dynamic model (0.17 N here) while g
-    itself is of that size and its round-off, from the per-piece polar decompositions of a
-    state with |K u| ~ |f|, is 3e-9 N, above 1e-8 x 0.17 (a floor of 1e-6 |f| on the scale
-    does not cure it). Reproduce: this scene, `python -m pmm col.toml`, the log."""
+    of a period) stays at the static settlement in 5 steps. It used to cut its step again and
+    again ("the rotation correction did not settle in 30 iterations": 98 steps where 5 do; over
+    half a period 330 steps and 56 factorizations where 20 do): the fixed point was judged
+    against the step's right-hand side, at rest the static state's round-off out of balance,
+    while the correction's own round-off (1e-10 N of 0.17 N) is that of the pieces' internal
+    forces, of the order of the loads; now the larger of the two is the scale."""
     _, s = after_static
     top = [r["displacement"][1] for r in s["probes"]["top"]]
     assert np.abs(np.array(top) - top[0]).max() < 1e-6 * SETTLE
