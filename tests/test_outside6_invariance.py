@@ -244,8 +244,6 @@ def test_a_sliding_block_with_bodies_reversed_and_a_far_stiff_body(tmp_path):
         assert np.abs(d - exact).max() < 1e-3 * exact[-1]
 
 
-@pytest.mark.xfail(strict=True, reason="pmm/geometry/tipnodes.py with_tip_nodes: at a tie of "
-                   "the two nodes nearest a tip, round-off picks the node moved onto it")
 def test_a_nanometre_move_of_a_tip_changes_nothing_to_speak_of(tmp_path):
     """The plate of this file with its cracks at round coordinates, no growth: the tip
     (-0.6, -0.6) lies on the perpendicular bisector of the nodes (-0.65, -0.6062) and

@@ -24,6 +24,10 @@ from .grid import Grid
 
 #: a crack end closer than this (relative to h) to a body's boundary or another crack is no tip
 TIP_TOL = 1e-6
+#: nodes this close (relative to h) to being the nearest to a tip tie, and the lowest id of
+#: them is moved: a tip on the bisector of two nodes (any x a multiple of h/2 from the grid's
+#: origin) would otherwise have its node picked by round-off, and the answer with it
+TIE = 1e-6
 
 
 def interior_tips(bodies: list[shapely.Polygon], cracks: list[np.ndarray], h: float) -> np.ndarray:
@@ -44,7 +48,7 @@ def interior_tips(bodies: list[shapely.Polygon], cracks: list[np.ndarray], h: fl
 
 def with_tip_nodes(grid: Grid, bodies: list[shapely.Polygon], cracks: list[np.ndarray]) -> Grid:
     """``grid`` with the node nearest each interior tip moved onto it (any earlier moves
-    undone)."""
+    undone; of nodes tied within TIE h, the lowest id)."""
     grid = replace(grid, moved=())
     tips = interior_tips(bodies, cracks, grid.h)
     if len(tips) == 0:
@@ -56,7 +60,8 @@ def with_tip_nodes(grid: Grid, bodies: list[shapely.Polygon], cracks: list[np.nd
             continue
         nodes = grid.triangle_nodes(np.array([t]))[0]
         xy = grid.regular_xy(nodes)
-        n = int(nodes[np.argmin(np.hypot(*(xy - p).T))])
+        d = np.hypot(*(xy - p).T)
+        n = int(nodes[d <= d.min() + TIE * grid.h].min())
         if any(_adjacent(grid, n, m) for m in moved):
             continue
         moved[n] = (float(p[0]), float(p[1]))
