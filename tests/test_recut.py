@@ -84,10 +84,12 @@ def test_two_events_in_a_row_and_a_kinked_path():
 def test_event_next_to_a_loaded_boundary_and_through_cut_pieces():
     # the new segment ends just below the loaded top edge: it re-cuts pieces that the boundary
     # cuts too, so their loaded edges and crack faces are found again (0.02 below it: with the
-    # node moved onto the tip, a tip 0.1 below leaves the faces in the node's lower triangles)
+    # node moved onto the tip, a tip 0.1 below leaves the faces in the node's lower triangles;
+    # x 1.201, not 1.2, which lies on the bisector of the two nodes nearest it and takes the
+    # other one, whose triangles keep the faces off the loaded pieces)
     p = plate(0.3, np.array([[-0.5, 0.1], [0.5, 0.2]]))
     d = discretize(p)
-    for to in (np.array([1.1, 4.0]), np.array([1.2, 7.98])):
+    for to in (np.array([1.1, 4.0]), np.array([1.201, 7.98])):
         p, seg = grow(p, to)
         d, _ = rediscretize(p, d, [seg])
     fresh = discretize(p)
