@@ -8,21 +8,9 @@ import tomllib
 import pytest
 
 from pmm.scene import FRICTION_LAG, SceneError, parse_scene, scene_document
+from runner import BOX_SCENE
 
-BOX = """
-[scene]
-name = "box"
-[mesh]
-size = 1.0
-[material]
-young = 1.0e7
-poisson = 0.3
-unit_weight = 2.0e4
-[domain]
-boundary = [[0, 0], [10, 0], [10, 5], [0, 5]]
-[[supports]]
-side = "bottom"
-[analysis]
+BOX = BOX_SCENE + """[analysis]
 static = false
 dynamic = "on"
 [dynamic]
