@@ -382,7 +382,8 @@ def stage_record(st) -> dict[str, Any]:
     return {"t": st.t, "dt": st.dt, "step": st.step, "quiet": st.quiet, "offset": st.offset,
             "friction_work": st.friction_work, "iterations": st.iterations,
             "energy": st.energy, "history": st.history,
-            "c0": st.solver.c0, "turned": st.solver.K_turn is not None,
+            "c0": st.solver.c0, "k_scale": st.solver.k_scale,
+            "damping_work": st.damping_work, "turned": st.solver.K_turn is not None,
             "factorizations": st.solver.factorizations,
             "back_substitutions": st.solver.back_substitutions,
             "penalty": st.contact.penalty_energy() if st.contact is not None else 0.0,
@@ -442,6 +443,7 @@ def restore(st, found: Found) -> None:
     st.t, st.dt, st.step, st.quiet = float(rec["t"]), float(rec["dt"]), int(rec["step"]), \
         int(rec["quiet"])
     st.friction_work, st.iterations = float(rec["friction_work"]), int(rec["iterations"])
+    st.damping_work = float(rec.get("damping_work", 0.0))     # written since stiffness_damping
     st.energy = list(rec["energy"])
     st.history = [list(map(float, row)) for row in rec["history"]]
     st.turned = arrays["turned"][st.solver.layout.pieces]
@@ -463,6 +465,7 @@ def restore(st, found: Found) -> None:
         if "factored_K" in arrays:
             factored = ExtraElements(arrays["factored_piece"], arrays["factored_covers"],
                                      arrays["factored_K"], arrays["factored_f"])
+        st.solver.k_scale = float(rec.get("k_scale", 1.0))
         st.solver.refactor(float(rec["c0"]), factored)
     st.solver.factorizations = int(rec["factorizations"])
     st.solver.back_substitutions = int(rec["back_substitutions"])

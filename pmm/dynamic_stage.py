@@ -56,6 +56,7 @@ from .log import logger
 from .problem import Problem
 from .profiling import phase
 from .scene import Scene
+from .solvers.dissipation import StiffnessDamping
 from .solvers.dynamic import DynamicSolver, dynamic_options
 from .solvers.dynamic_start import dynamic_start
 from .solvers.static import SolverError, StaticSolution
@@ -130,6 +131,8 @@ class DynamicStage:
         self.cfg = scene.dynamic
         self.every = scene.output.every
         self.beta, self.gamma = self.cfg.beta, self.cfg.gamma
+        self.damping = StiffnessDamping(self.cfg.stiffness_damping)
+        self.damping_work = 0.0
         dynamic_options()
         t0 = time.perf_counter()
         self.solver = DynamicSolver(problem, disc, world or PETSc.COMM_WORLD,
@@ -237,7 +240,11 @@ class DynamicStage:
         c0 = 1.0 / (self.beta * dt * dt)
         pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
         a_new = c0 * (du - pred)
-        self.v = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+        v_new = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+        if self.damping:
+            self.damping_work += dt * self.damping.dissipation_rate(
+                self._K_times, 0.5 * (self.v + v_new))
+        self.v = v_new
         self.a = a_new
         self.u = self.u + du
         if self.contact is not None:
@@ -258,6 +265,11 @@ class DynamicStage:
         t0 = time.perf_counter()
         self.solver.new_step()
         rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
+        k_scale = 1.0
+        if self.damping:
+            rhs += self.damping.force(self._K_times, self.damping.start_velocity(
+                self.v, self.a, pred, dt, self.beta, self.gamma))
+            k_scale = self.damping.stiffness_scale(dt, self.beta, self.gamma)
         # the rotation correction of the internal force, at the latest guess of the step's
         # end (a fixed point with the step's operator, together with the open-close iteration)
         guess = pred
@@ -270,7 +282,7 @@ class DynamicStage:
             self.contact.search(self.u, pred, dt)
         max_it = self.scene.contact.max_iterations if self.contact is not None else ROTATION_IT
         self._turn_tangent()
-        self.solver.set_step(c0, None)
+        self.solver.set_step(c0, None, k_scale)
         for it in range(1, max_it + 1):
             extra = self.contact.terms() if self.contact is not None else None
             b = rhs - g_used + self.solver.turn_mult(guess)     # the turned tangent's share
@@ -311,6 +323,9 @@ class DynamicStage:
             f"dynamic step {self.step} at t = {self.t:.4g} s: unstable: a point jumps "
             f"{m0:.3g} m in {dt0:.3g} s and still {m1:.3g} m in {dt1:.3g} s (a smaller step "
             "does not resolve it; last energies in summary.json dynamic.energy)")
+
+    def _K_times(self, x: np.ndarray) -> np.ndarray:
+        return self.solver.mult("K", x)
 
     def _turn_tangent(self) -> None:
         """When pieces have turned by more than TURN since the operator was built, build it
@@ -353,6 +368,9 @@ class DynamicStage:
              "penalty": self.contact.penalty_energy() if self.contact else 0.0,
              "friction": self.friction_work}
         e["total"] = e["kinetic"] + e["strain"] + e["gravity"] + e["penalty"] + e["friction"]
+        if self.damping:                    # the work the stiffness damping took out
+            e["damping"] = self.damping_work
+            e["total"] += self.damping_work
         return e
 
     def _record(self, written: bool) -> None:

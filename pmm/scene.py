@@ -158,6 +158,8 @@ class Analysis:
 #: s: the default [dynamic] friction_lag (pmm.contact.motion: friction follows the normal
 #: stress with this time constant)
 FRICTION_LAG = 0.0
+#: s: the default [dynamic] stiffness_damping (pmm.solvers.dissipation: C = b K)
+STIFFNESS_DAMPING = 0.0
 
 
 @dataclass(frozen=True)
@@ -167,6 +169,7 @@ class Dynamic:
     beta: float
     gamma: float
     friction_lag: float = FRICTION_LAG
+    stiffness_damping: float = STIFFNESS_DAMPING
 
 
 @dataclass(frozen=True)
@@ -240,7 +243,8 @@ _KEYS = {
     "interfaces": ("bodies", "friction_angle", "cohesion", "tensile_strength"),
     "contact": ("penalty", "max_iterations"),
     "analysis": ("static", "dynamic"),
-    "dynamic": ("duration", "time_step", "beta", "gamma", "friction_lag"),
+    "dynamic": ("duration", "time_step", "beta", "gamma", "friction_lag",
+                "stiffness_damping"),
     "output": ("dir", "every", "checkpoint_every"),
     "probes": ("name", "point"),
     "run": ("out", "petsc_options", "r0", "penalty", "ranks", "pmm", "petsc", "numpy"),
@@ -888,6 +892,7 @@ def _read_dynamic(doc: _Table) -> Dynamic:
         beta=t.number("beta", 0.25, gt=0.0),
         gamma=t.number("gamma", 0.5, gt=0.0),
         friction_lag=t.number("friction_lag", FRICTION_LAG, ge=0.0),
+        stiffness_damping=t.number("stiffness_damping", STIFFNESS_DAMPING, ge=0.0),
     )
     steps = dynamic.duration / dynamic.time_step
     if steps > MAX_DYNAMIC_STEPS:
@@ -1136,7 +1141,7 @@ def scene_document(scene: Scene) -> dict[str, Any]:
     if scene.dynamic is not None:
         d = scene.dynamic
         doc["dynamic"] = {"duration": d.duration, "time_step": d.time_step, "beta": d.beta, "gamma": d.gamma,
-                         "friction_lag": d.friction_lag}
+                         "friction_lag": d.friction_lag, "stiffness_damping": d.stiffness_damping}
     doc["output"] = {"dir": scene.output.dir, "every": scene.output.every,
                      "checkpoint_every": scene.output.checkpoint_every}
     if scene.solver:

@@ -88,6 +88,7 @@ class DynamicSolver:
         self.A: PETSc.Mat | None = None          # base, or _springs
         self._springs: PETSc.Mat | None = None   # base + contact springs
         self.c0 = None
+        self.k_scale = 1.0                       # K's factor in it (pmm.solvers.dissipation)
         self.factored_contact: ExtraElements | None = None
         self.K_turn: PETSc.Mat | None = None     # the turned pieces' tangent minus K
         self.factorizations = 0
@@ -131,16 +132,20 @@ class DynamicSolver:
 
     # -- operators -------------------------------------------------------------------------
 
-    def set_step(self, c0: float, contact: ExtraElements | None = None) -> bool:
-        """Factor K + c0 M + contact; returns whether it had to be factored again (a new dt).
+    def set_step(self, c0: float, contact: ExtraElements | None = None,
+                 k_scale: float = 1.0) -> bool:
+        """Factor k_scale K + c0 M + contact (k_scale: 1, or with stiffness damping
+        pmm.solvers.dissipation's); returns whether it had to be factored again (a new dt).
 
         The contact springs change from one step, or one open-close iteration, to the next
         (pairs slide along edges, states change): ``solve`` takes the current ones and uses
         the factored operator as the preconditioner of an iterative refinement, so the
         factorization is redone only for a new dt or when the refinement does not converge
         (``refactor``)."""
-        if c0 == self.c0 and self.A is not None:
+        if c0 == self.c0 and k_scale == self.k_scale and self.A is not None:
             return False
+        if k_scale != self.k_scale:
+            self.k_scale, self.c0 = k_scale, None       # the base is built again
         self.refactor(c0, contact)
         return True
 
@@ -150,6 +155,8 @@ class DynamicSolver:
             if self.base is not None:
                 self.base.destroy()
             self.base = self.K.duplicate(copy=True)
+            if self.k_scale != 1.0:
+                self.base.scale(self.k_scale)
             self.base.axpy(c0, self.M, structure=PETSc.Mat.Structure.SUBSET_NONZERO_PATTERN)
             if self.K_turn is not None:
                 self.base.axpy(1.0, self.K_turn,

@@ -26,12 +26,13 @@ from pmm.scene import load_scene  # noqa: E402
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 
 
-def history(comm: MPI.Comm, world, directory: Path) -> np.ndarray:
-    """Probe rows (time, ux, uy, sxx, syy, sxy per probe) of 0.2 s of sliding."""
+def history(comm: MPI.Comm, world, directory: Path, extra: str = "") -> np.ndarray:
+    """Probe rows (time, ux, uy, sxx, syy, sxy per probe) of 0.2 s of sliding (``extra``:
+    more [dynamic] keys)."""
     directory.mkdir(parents=True, exist_ok=True)
     path = directory / "incline.toml"
     if comm.rank == 0:
-        path.write_text(incline(10.0).replace("duration = 1.0", "duration = 0.2"))
+        path.write_text(incline(10.0).replace("duration = 1.0", "duration = 0.2" + extra))
     comm.Barrier()
     scene = load_scene(path)
     problem = problem_from_scene(scene)
@@ -55,3 +56,21 @@ def test_dynamic_two_ranks_equal_one_rank():
     scale = np.abs(ser[:, u]).max(axis=0)
     assert np.all(np.abs(par[:, u] - ser[:, u]) <= 1e-6 * scale + 1e-12)
     assert np.abs(ser[-1, 1]) > 0.01               # it slid
+
+
+def test_stiffness_damping_two_ranks_equal_one_rank():
+    """[dynamic] stiffness_damping (the damping force -b K v on the right-hand side, K scaled in
+    the operator) gives the one-rank probe histories on two ranks."""
+    apply_solver_options({})
+    world = MPI.COMM_WORLD
+    root = Path(world.bcast(tempfile.mkdtemp(prefix="pmm-dyn-") if world.rank == 0 else None))
+    extra = "\nstiffness_damping = 0.001"
+    par = history(world, PETSc.COMM_WORLD, root / "par", extra)
+    ser = history(MPI.COMM_SELF, PETSc.COMM_SELF, root / f"ser{world.rank}", extra)
+    plain = history(MPI.COMM_SELF, PETSc.COMM_SELF, root / f"plain{world.rank}")
+    assert par.shape == ser.shape and len(ser) == 11
+    u = slice(1, None)
+    scale = np.abs(ser[:, u]).max(axis=0)
+    assert np.all(np.abs(par[:, u] - ser[:, u]) <= 1e-6 * scale + 1e-12)
+    assert np.abs(ser[-1, 1]) > 0.01
+    assert np.abs(ser[:, u] - plain[:, u]).max() > 1e-9       # the key acts
