@@ -91,3 +91,37 @@ def test_the_damping_work_is_recorded_and_the_total_is_kept(damped):
 def test_without_damping_the_energy_rows_have_no_damping_entry(tmp_path):
     s = run_scene(tmp_path, BOX, "box")
     assert all("damping" not in r for r in s["dynamic"]["energy"])
+
+
+def test_a_mode_of_the_column_decays_by_its_damping_ratio():
+    """BENCHMARKS 17's column (T1 = 0.516 s) under gravity applied at once, dt = T1 / 40,
+    b = 2e-3 s: the swing about the static settlement shrinks from one period to the next by
+    exp(-zeta w T) = exp(-b w^2 T / 2) = 0.926 (measured 0.937, 0.934, 0.930 in the 2nd to
+    4th periods: the higher modes, damped b w / 2 each, die out first)."""
+    from pmm.verify import builders as B
+    from pmm.verify.cases import run_dynamic
+
+    b = 2e-3
+    _, T, settle = B.column_constants()
+    text = B.column_scene(4 * T, T / 40, 10**6).replace("gamma = 0.5",
+                                                        f"gamma = 0.5\nstiffness_damping = {b!r}")
+    assert "stiffness_damping" in text
+    h = run_dynamic(text).history
+    t, u = h[:, 0], h[:, 2]
+    swing = np.array([u[(t >= k * T) & (t < (k + 1) * T)].min() for k in range(4)]) + settle
+    w = 2 * np.pi / T
+    assert swing[3] / swing[2] == pytest.approx(np.exp(-b * w * w * T / 2), rel=0.01)
+
+
+def test_the_block_from_rest_on_the_incline_under_average_acceleration(tmp_path):
+    """BENCHMARKS 10 at phi = 25 deg (from u = 0) under average acceleration at dt = 0.01 s:
+    undamped the elastic block over-slides, d(1 s) +9.7 % (0.5174 m against 0.4717 m); with
+    b = 1e-3 s +1.6 % (at phi = 20 deg: -0.005 % against -0.36 %)."""
+    from pmm.verify import builders as B
+    from pmm.verify.cases import run_dynamic
+
+    text = (B.incline_scene(25.0, dt=0.01, every=10**6).replace("beta = 0.5", "beta = 0.25")
+            .replace("gamma = 1.0", "gamma = 0.5\nstiffness_damping = 0.001"))
+    assert "beta = 0.25" in text and "stiffness_damping" in text
+    d = float(B.incline_slide(run_dynamic(text).history)[-1])
+    assert d == pytest.approx(B.incline_sliding(25.0), rel=0.03)

@@ -42,8 +42,13 @@ def test_the_sliding_block_gains_no_energy(short_step):
 
 @pytest.mark.xfail(strict=True, reason="measured: average acceleration at dt 0.005 slides the "
                    "block 7.72 mm in 0.3 s against a t^2/2 = 4.74 mm (dt 0.01: 5.22; beta 1/2, "
-                   "gamma 1 at dt 0.0025: 4.94): the undamped vibration of the block on its "
-                   "penalty springs (kinetic energy 1.36 J against 0.31 J of the rigid slide)")
+                   "gamma 1 at dt 0.0025: 4.94): the undamped elastic slab and block under "
+                   "Coulomb friction are unstable (a 65 Hz pair of their modes, damping ratio "
+                   "-0.112, grows as exp(46 t)), and the shorter the step the better average "
+                   "acceleration resolves it (kinetic energy 1.36 J against 0.31 J of the rigid "
+                   "slide); the opt-in [dynamic] stiffness_damping = 1e-3 cures it "
+                   "(tests/test_slide3_stiffness_damping.py), off by default since it damps "
+                   "every vibration")
 def test_the_sliding_block_follows_the_hand_calculation(short_step):
     t, d = slide(short_step)
     assert d[-1] - d[0] == pytest.approx(A_HAND * 0.3 ** 2 / 2, rel=0.1)
