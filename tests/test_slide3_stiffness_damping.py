@@ -125,3 +125,29 @@ def test_the_block_from_rest_on_the_incline_under_average_acceleration(tmp_path)
     assert "beta = 0.25" in text and "stiffness_damping" in text
     d = float(B.incline_slide(run_dynamic(text).history)[-1])
     assert d == pytest.approx(B.incline_sliding(25.0), rel=0.03)
+
+
+def test_a_restart_of_a_damped_run_repeats_it_bit_for_bit(tmp_path):
+    """The column with b = 2e-3 s and checkpoints every 10 steps: the 0.15 s job (checkpoint at step 10) restarted to
+    0.2 s ends as the uninterrupted 0.2 s run (its energies, the damping work among them, and
+    its factorizations: the checkpoint keeps the damped operator's scale)."""
+    import json
+
+    from pmm.verify import builders as B
+
+    def column(duration: float) -> str:
+        return B.column_scene(duration, 0.01, 10).replace(
+            "every = 10", "every = 10\ncheckpoint_every = 10").replace(
+            "gamma = 0.5", "gamma = 0.5\nstiffness_damping = 0.002")
+
+    (tmp_path / "a.toml").write_text(column(0.15))
+    (tmp_path / "b.toml").write_text(column(0.2))
+    assert run_cli(["a.toml", "--out", "lost", "--quiet"], tmp_path).returncode == 0
+    assert run_cli(["b.toml", "--restart", "lost", "--quiet"], tmp_path).returncode == 0
+    assert run_cli(["b.toml", "--out", "whole", "--quiet"], tmp_path).returncode == 0
+    s1, s2 = (json.loads((tmp_path / d / "summary.json").read_text()) for d in ("lost", "whole"))
+    assert [r["step"] for r in s1["restarts"]] == [10]
+    assert s1["dynamic"]["energy"] == s2["dynamic"]["energy"]
+    assert s1["dynamic"]["energy"][-1]["damping"] > 0
+    assert s1["probes"] == s2["probes"]
+    assert s1["dynamic"]["factorizations"] == s2["dynamic"]["factorizations"]
