@@ -1,0 +1,200 @@
+"""Outside checks, seventh pass: BENCHMARKS 10 and 11 at angles and frictions no earlier pass
+ran, from SCENE.md alone (two bodies, `[joints]`, `[[interfaces]]`, a dynamic stage from rest
+at t = 0, the probes' dynamic records).
+
+A 0.7 m x 0.4 m block (E = 3e7, nu = 0.25, 21 kN/m^3) on a stiff incline (E = 4e9) held at its
+bottom, mesh h = 0.2, Newmark beta = 0.3025, gamma = 0.6 (the docs' choice for bodies in
+contact), dt = 0.01 s. The slide of a probe in the block relative to the incline, along the
+slope, against d(t) = g (sin a - cos a tan phi) t^2 / 2:
+
+- a frictionless 45 degree incline (the steepest the suite has run, d(0.5 s) = 0.867 m, four
+  block lengths over the mesh);
+- a gentle 10 degree incline with phi = 5 (d = 0.107 m);
+- phi 2 degrees below alpha = 30 (a slow slide, 0.1 of the frictionless acceleration) and
+  2 degrees above (the block must stay: elastic offset only, no slide);
+- the same frictionless slide under gravity = 3.71 (the slide scales with g);
+- two blocks one behind the other with the lower one on the LOWER friction (15 against 25
+  degrees on a 30 degree incline): no train, each slides at its own acceleration and the gap
+  between them opens as (a15 - a25) t^2 / 2.
+
+The tolerances are the measured errors (in each test's docstring) with a margin, far inside a
+defect: a lost sin or cos, a friction taken from the wrong body, friction that does not hold.
+"""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from runner import run_scene, toml_points
+
+pytest.importorskip("petsc4py")
+
+SLOW = pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE7_SLOW"),
+                          reason="over 10 s: set PMM_OUTSIDE7_SLOW=1")
+
+LB, DB = 0.7, 0.4          # block length along the slope, depth across it
+
+
+def frames(alpha: float):
+    a = np.radians(alpha)
+    return np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+
+
+def incline(alpha: float, phis=(0.0,), duration: float = 0.5, gravity: float = 9.81,
+            length: float = 5.0, at: float = 0.6, gap: float = 0.0, dt: float = 0.01,
+            newmark=(0.3025, 0.6), static: bool = False) -> str:
+    """The incline of ``length`` along x with one block per friction angle in ``phis``, the
+    first at ``at`` of the slope's length, each next one behind it up the slope (``gap``
+    between them), from rest at t = 0 (``static``: from the static stage's answer); block k has the joint law of ``phis[k]`` with the incline (an
+    `[[interfaces]]` entry each), the faces between blocks frictionless; a probe "b<k>" at the
+    centre of each block's lower third and one "base" just below the first block's centre."""
+    S, N = frames(alpha)
+    o = np.array([0.037, -0.029])
+    A, B = o + [0.0, 0.3], o + [length, 0.3 + length * np.tan(np.radians(alpha))]
+    P = A + at * (B - A)
+    bodies, probes, laws = [], [], []
+    for k, phi in enumerate(phis):
+        p = P + k * (LB + gap) * S
+        ring = [p, p + LB * S, p + LB * S + DB * N, p + DB * N]
+        bodies.append(f'[[bodies]]\nname = "b{k}"\nmaterial = "blk"\n'
+                      f"boundary = {toml_points(ring)}\n")
+        c = p + 0.5 * LB * S + 0.15 * N
+        probes.append(f'[[probes]]\nname = "b{k}"\npoint = [{c[0]!r}, {c[1]!r}]\n')
+        laws.append(f'[[interfaces]]\nbodies = ["base", "b{k}"]\nfriction_angle = {phi!r}\n')
+        for j in range(k):
+            laws.append(f'[[interfaces]]\nbodies = ["b{j}", "b{k}"]\nfriction_angle = 0.0\n')
+    c = P + 0.5 * LB * S - 0.05 * N
+    return f"""[scene]
+name = "inc7"
+gravity = {gravity!r}
+[mesh]
+size = 0.2
+origin = [0.0113, 0.0071]
+[materials.rock]
+young = 4.0e9
+poisson = 0.25
+unit_weight = 2.5e4
+[materials.blk]
+young = 3.0e7
+poisson = 0.25
+unit_weight = 2.1e4
+[[bodies]]
+name = "base"
+material = "rock"
+boundary = {toml_points([o, o + [length, 0.0], B, A])}
+{"".join(bodies)}
+[[supports]]
+side = "bottom"
+{"".join(laws)}
+[analysis]
+static = {"true" if static else "false"}
+dynamic = "on"
+[dynamic]
+duration = {duration!r}
+time_step = {dt!r}
+beta = {newmark[0]!r}
+gamma = {newmark[1]!r}
+[output]
+every = 10
+{"".join(probes)}
+[[probes]]
+name = "base"
+point = [{c[0]!r}, {c[1]!r}]
+"""
+
+
+def slide(summary: dict, alpha: float, probe: str = "b0") -> tuple[np.ndarray, np.ndarray]:
+    """(time, slide down the slope of ``probe`` relative to the probe "base") of the dynamic
+    records."""
+    S, _ = frames(alpha)
+    rec = [r for r in summary["probes"][probe] if r["stage"] == "dynamic"]
+    base = [r for r in summary["probes"]["base"] if r["stage"] == "dynamic"]
+    t = np.array([r["time"] for r in rec])
+    u = np.array([r["displacement"] for r in rec]) - np.array([r["displacement"] for r in base])
+    return t, -(u @ S)
+
+
+def closed_form(alpha: float, phi: float, t, g: float = 9.81):
+    a = np.radians(alpha)
+    return g * (np.sin(a) - np.cos(a) * np.tan(np.radians(phi))) * np.asarray(t) ** 2 / 2
+
+
+@pytest.mark.parametrize("alpha, phi, gravity", [pytest.param(45.0, 0.0, 9.81, marks=SLOW),
+                                                (10.0, 5.0, 9.81), (45.0, 0.0, 3.71)])
+def test_block_slides_as_the_closed_form(tmp_path, alpha, phi, gravity):
+    """d(t) = g (sin a - cos a tan phi) t^2 / 2 over 0.5 s, every 10th step: at the end
+    within 0.1 %, every record within 2e-4 of the end's slide; no friction work without
+    friction. Measured at 0.5 s: 45 degrees, phi 0: 0.867073 of 0.867090 m (-1.9e-5, every
+    record within 2.3e-5 m); 10 degrees, phi 5: 0.1072831 of 0.1072830 m (+1.4e-6, within
+    3.0e-6 m); 45 degrees, phi 0, g = 3.71: 0.327918 of 0.327921 m (-9.7e-6, within 4.3e-5 m).
+    """
+    s = run_scene(tmp_path, incline(alpha, (phi,), gravity=gravity), "inc7")
+    assert s["status"] == "completed" and s["dynamic"]["steps"] == 50
+    t, d = slide(s, alpha)
+    assert t[-1] == pytest.approx(0.5)
+    exact = closed_form(alpha, phi, t, gravity)
+    assert d[-1] == pytest.approx(exact[-1], rel=1e-3)
+    assert np.abs(d - exact).max() < 2e-4 * exact[-1]
+    energy = s["dynamic"]["energy"][-1]
+    if phi == 0.0:
+        assert abs(energy["friction"]) < 1e-3 * abs(energy["gravity"])
+    else:
+        assert energy["friction"] > 0
+
+
+def test_block_with_friction_above_the_incline_angle_stays(tmp_path):
+    """alpha = 30, phi = 32 (2 degrees above): no static answer is needed to know it must
+    stay. From the static stage's equilibrium (`static = true`, `dynamic = "on"`) the block
+    stays to its elastic offset: measured 5.2e-5 m along the slope after 0.5 s, at rest."""
+    held = run_scene(tmp_path, incline(30.0, (32.0,), static=True), "held")
+    assert held["static"]["steps"] >= 1 and held["dynamic"]["steps"] == 50
+    _, d = slide(held, 30.0)
+    assert np.abs(d).max() < 2e-4
+
+
+@SLOW
+def test_block_with_friction_above_the_incline_angle_stops_after_a_sudden_start(tmp_path):
+    """The block of the test above from rest at u = 0 (gravity applied at once, the block's
+    normal stress overshooting and dipping as it settles on its springs) slips a little in the
+    first steps and stops: measured 0.73 mm, kinetic energy 4e-7 J at 0.5 s, the same slide
+    at 0.25 and 0.5 s."""
+    kicked = run_scene(tmp_path, incline(30.0, (32.0,)), "kicked")
+    t, d = slide(kicked, 30.0)
+    assert np.abs(d).max() < 2e-3
+    late = t >= 0.25
+    assert np.ptp(d[late]) < 5e-5
+    assert kicked["dynamic"]["energy"][-1]["kinetic"] < 1e-3
+
+
+def test_lower_block_on_the_lower_friction_leaves_the_upper_behind(tmp_path):
+    """BENCHMARKS 11 the other way round: the lower block on phi = 15, the upper one (behind
+    it, touching, a frictionless face between them) on phi = 25, on a 30 degree incline. The
+    front block is the faster one, so there is no train: each slides at its own
+    g (sin a - cos a tan phi) and the gap opens as the difference. Measured at 0.5 s: the
+    lower block 0.328569 of 0.328573 m (-1.0e-5), the upper 0.117930 of 0.117923 m (+5.9e-5)
+    (a train would move both 0.2232 m)."""
+    s = run_scene(tmp_path, incline(30.0, (15.0, 25.0)), "two")
+    for k, phi in enumerate((15.0, 25.0)):
+        t, d = slide(s, 30.0, f"b{k}")
+        exact = closed_form(30.0, phi, t)
+        assert d[-1] == pytest.approx(exact[-1], rel=1e-3), k
+        assert np.abs(d - exact).max() < 1e-3 * exact[-1], k
+
+
+@SLOW
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: phi 2 degrees below alpha = 30 from rest at t = 0 slides 4.4 % too far at "
+    "dt = 0.01 (0.05061 of 0.04847 m at 0.5 s) and 7.4 % at dt = 0.005 (0.05205): a velocity "
+    "kick of 4-7 mm/s in the first steps that grows as dt shrinks; the known over-slide of a "
+    "sliding elastic block (friction instability, tests/test_wet_incline_newmark.py)"))
+def test_slow_slide_just_below_the_friction_angle_converges_in_dt(tmp_path):
+    """alpha = 30, phi = 28: a = 0.387 m/s^2, 0.08 of the frictionless one, so a velocity
+    error at the start shows. At dt = 0.005 the slide must be within 3 % of the closed form
+    (a rigid block's; the elastic block's start from u = 0 with Newmark 0.3025 / 0.6 damping
+    what the step cannot follow)."""
+    s = run_scene(tmp_path, incline(30.0, (28.0,), dt=0.005), "slow")
+    t, d = slide(s, 30.0)
+    assert d[-1] == pytest.approx(closed_form(30.0, 28.0, t[-1]), rel=0.03)
