@@ -103,7 +103,8 @@ def test_slipping_crack_with_cohesion_at_30_degrees(tmp_path):
     "40 of the 78 points stand open, and an open point carries no cohesion, so the faces hold "
     "about half of c; one tip then reads open (K_I -52 Pa m^0.5). With `contact.penalty` "
     "5e9 (10 E / h, not the automatic 100 E / h) 4 points stand open and phi 0, c 5 kPa "
-    "gives +0.3 / +0.9 %"))
+    "gives +0.3 / +0.9 %; at h = a/20 the default penalty still leaves 35 of 158 points "
+    "open, +4.3 / +5.0 %"))
 def test_slipping_crack_with_cohesion_at_60_degrees(tmp_path):
     """beta = 60, phi = 15, c = 5 kPa: sigma_n = 25, tau = 43.3 kPa, K_II = 31.6 kPa
     sqrt(pi a) = 56.01 kPa m^0.5; the faces are pressed shut, so both tips are closed."""
