@@ -198,3 +198,33 @@ def test_slow_slide_just_below_the_friction_angle_converges_in_dt(tmp_path):
     s = run_scene(tmp_path, incline(30.0, (28.0,), dt=0.005), "slow")
     t, d = slide(s, 30.0)
     assert d[-1] == pytest.approx(closed_form(30.0, 28.0, t[-1]), rel=0.03)
+
+
+def with_cohesion(text: str, cohesion: float) -> str:
+    """``text`` with ``cohesion`` on the first block's joint with the incline."""
+    head = '[[interfaces]]\nbodies = ["base", "b0"]\n'
+    assert head in text
+    return text.replace(head, head + f"cohesion = {cohesion!r}\n", 1)
+
+
+def test_cohesion_holds_a_block_that_friction_alone_does_not(tmp_path):
+    """alpha = 30, phi = 20 (alone it slides at 1.813 m/s^2), c = 3 kPa on the 0.7 m base:
+    (c L + W cos a tan phi) / (W sin a) = (2100 + 1854) / 2940 = 1.34. The static stage
+    stands and the dynamic stage started from it keeps the block there: measured 4.6e-5 m
+    along the slope after 0.5 s."""
+    s = run_scene(tmp_path, with_cohesion(incline(30.0, (20.0,), static=True), 3.0e3), "coh")
+    assert s["static"]["outcome"] == "stands" and s["dynamic"]["steps"] == 50
+    _, d = slide(s, 30.0)
+    assert np.abs(d).max() < 2e-4
+
+
+@SLOW
+def test_cohesion_too_weak_breaks_at_once_and_friction_alone_remains(tmp_path):
+    """c = 1 kPa: (700 + 1854) / 2940 = 0.87, no static equilibrium, the dynamic stage takes
+    over from rest at u = 0. A pair that slips loses its cohesion for good (docs/scene.md), so
+    once the base slips the block slides on friction alone: d(0.5 s) between the cohesive
+    law's 0.0805 m and friction's 0.2266 m, near the latter. Measured 0.22169 m (-2.2 %)."""
+    s = run_scene(tmp_path, with_cohesion(incline(30.0, (20.0,), static=True), 1.0e3), "weak")
+    assert any("no static equilibrium" in w for w in s["warnings"])
+    t, d = slide(s, 30.0)
+    assert d[-1] == pytest.approx(closed_form(30.0, 20.0, t[-1] - t[0]), rel=0.05)
