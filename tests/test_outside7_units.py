@@ -5,7 +5,7 @@ from SCENE.md alone.
   Moon's gravity 1.62 m/s^2 falls y = -g t^2 / 2; with `density` twice unit_weight / gravity
   (taken as given, with a warning) the weight stays unit_weight and the inertia doubles, so it
   falls at unit_weight / density = g / 2 (docs/scene.md, `density`).
-- BENCHMARKS 17-18 in N, mm, t (tonne), s: a laterally confined column 3000 mm high, 200 mm
+- BENCHMARKS 17-18 in N, mm, t (tonne), s, in plane strain and in plane stress: a laterally confined column 3000 mm high, 200 mm
   wide, E = 2e4 N/mm^2 (20 GPa), nu = 0.2, unit weight 2.5e-5 N/mm^3, gravity 9810 mm/s^2
   (so the density is 2.55e-9 t/mm^3), h = 50 mm, gravity applied at t = 0 from rest, dt =
   T1 / 40 (Newmark's period ratio (w dt/2) / atan(w dt/2) = 1.0021 at the first mode;
@@ -75,14 +75,18 @@ def test_free_fall_at_the_moon_s_gravity(tmp_path, gravity, density, fall_rate):
 
 
 H, B, E, NU, GAMMA, G = 3000.0, 200.0, 2.0e4, 0.2, 2.5e-5, 9810.0
-M = E * (1 - NU) / ((1 + NU) * (1 - 2 * NU))
+#: the column's constrained modulus: plane strain E (1 - nu) / ((1 + nu)(1 - 2 nu)), plane
+#: stress (sigma_zz = 0, eps_xx = 0) E / (1 - nu^2)
+MODULI = {"strain": E * (1 - NU) / ((1 + NU) * (1 - 2 * NU)), "stress": E / (1 - NU**2)}
+M = MODULI["strain"]
 T1 = 4 * H / np.sqrt(M / (GAMMA / G))
 SETTLEMENT = GAMMA * H**2 / (2 * M)
 
 
-def column_mm(dt: float, duration: float) -> str:
+def column_mm(dt: float, duration: float, plane: str = "strain") -> str:
     return f"""[scene]
 name = "col7"
+plane = "{plane}"
 gravity = {G!r}
 [mesh]
 size = 50.0
@@ -115,16 +119,21 @@ point = [{B / 2!r}, {H - 1e-6!r}]
 """
 
 
-def test_column_under_sudden_gravity_in_millimetres(tmp_path):
+@pytest.mark.parametrize("plane", ["strain", "stress"])
+def test_column_under_sudden_gravity_in_millimetres(tmp_path, plane):
     """The top's lowest point (the parabola through the lowest record and its neighbours)
     at T1 / 2 and -2 gamma H^2 / (2 M); the top back near 0 at T1' (the Newmark period).
     Measured (trough time / (T1 / 2), depth / (2 x settlement), the top at T1' / the
     depth): dt = T1 / 40: 0.99682, 0.99958, -0.0008; T1 / 80: 0.99879, 0.99999, 0.0004;
     T1 / 20: 0.99273, 0.99690, 0.0065 (the trough of the sampled sum of all modes, each
     lengthened by its own ratio, is no single mode's: at T1 / 20 it comes 1.5 % before the
-    first mode's T1' / 2)."""
+    first mode's T1' / 2). In plane stress M = E / (1 - nu^2) = 20 833 N/mm^2 (T1 3.3 %
+    longer, the settlement 6.7 % deeper): measured 0.99682, 0.99958, -0.0008."""
+    M = MODULI[plane]
+    T1 = 4 * H / np.sqrt(M / (GAMMA / G))
+    SETTLEMENT = GAMMA * H**2 / (2 * M)
     dt = T1 / 40
-    s = run_scene(tmp_path, column_mm(dt, 1.2 * T1), "col7")
+    s = run_scene(tmp_path, column_mm(dt, 1.2 * T1, plane), "col7")
     t, u = dynamic_records(s, "top")
     uy = u[:, 1]
     k = int(np.argmin(uy))
