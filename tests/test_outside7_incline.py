@@ -8,17 +8,24 @@ contact), dt = 0.01 s. The slide of a probe in the block relative to the incline
 slope, against d(t) = g (sin a - cos a tan phi) t^2 / 2:
 
 - a frictionless 45 degree incline (the steepest the suite has run, d(0.5 s) = 0.867 m, four
-  block lengths over the mesh);
+  block lengths over the mesh; slow), and the same under gravity = 3.71 (the slide scales
+  with g);
 - a gentle 10 degree incline with phi = 5 (d = 0.107 m);
-- phi 2 degrees below alpha = 30 (a slow slide, 0.1 of the frictionless acceleration) and
-  2 degrees above (the block must stay: elastic offset only, no slide);
-- the same frictionless slide under gravity = 3.71 (the slide scales with g);
+- phi 2 degrees above alpha = 30: the block must stay (elastic offset only), from the static
+  stage's answer and (slow) from a sudden start at u = 0;
+- phi 2 degrees below (a slow slide, 0.08 of the frictionless acceleration, slow): it slides
+  4.4 % too far at dt = 0.01 and 7.4 % at 0.005, the known over-slide of a sliding elastic
+  block that grows as dt shrinks (a strict xfail);
+- cohesion on the joint: 3 kPa holds a block that friction alone (phi 20) does not; 1 kPa
+  does not, and (slow) the bond breaks at the first slip, leaving friction alone;
 - two blocks one behind the other with the lower one on the LOWER friction (15 against 25
   degrees on a 30 degree incline): no train, each slides at its own acceleration and the gap
-  between them opens as (a15 - a25) t^2 / 2.
+  between them opens as (a15 - a25) t^2 / 2;
+- three blocks in a train (35 degrees, 30, 20 and 10 from the front back; slow).
 
 The tolerances are the measured errors (in each test's docstring) with a margin, far inside a
 defect: a lost sin or cos, a friction taken from the wrong body, friction that does not hold.
+The tests marked slow run only with PMM_OUTSIDE7_SLOW=1.
 """
 
 from __future__ import annotations
@@ -228,3 +235,24 @@ def test_cohesion_too_weak_breaks_at_once_and_friction_alone_remains(tmp_path):
     assert any("no static equilibrium" in w for w in s["warnings"])
     t, d = slide(s, 30.0)
     assert d[-1] == pytest.approx(closed_form(30.0, 20.0, t[-1] - t[0]), rel=0.05)
+
+
+@SLOW
+def test_three_blocks_in_a_train(tmp_path):
+    """BENCHMARKS 11 with three equal blocks on a 35 degree incline, the frictions 30, 20, 10
+    degrees from the front block back: alone each behind would be faster than the one in
+    front, so they move as one at g [sin a - cos a (tan 30 + tan 20 + tan 10) / 3] =
+    2.633 m/s^2, and the friction work is W cos a (sum of tan phi) d. Measured at 0.5 s:
+    0.329083 / 0.329126 / 0.329154 of 0.329128 m (-1.4e-4 to +8e-5), the friction work
+    1770.8 J/m of 1771.0."""
+    phis = (30.0, 20.0, 10.0)
+    s = run_scene(tmp_path, incline(35.0, phis, at=0.45), "three")
+    a, tans = np.radians(35.0), np.tan(np.radians(phis))
+    for k in range(3):
+        t, d = slide(s, 35.0, f"b{k}")
+        exact = 9.81 * (np.sin(a) - np.cos(a) * tans.mean()) * t**2 / 2
+        assert d[-1] == pytest.approx(exact[-1], rel=1e-3), k
+        assert np.abs(d - exact).max() < 1e-3 * exact[-1], k
+    W = 2.1e4 * LB * DB
+    work = W * np.cos(a) * tans.sum() * exact[-1]
+    assert s["dynamic"]["energy"][-1]["friction"] == pytest.approx(work, rel=5e-3)
