@@ -21,7 +21,10 @@ slope, against d(t) = g (sin a - cos a tan phi) t^2 / 2:
 - two blocks one behind the other with the lower one on the LOWER friction (15 against 25
   degrees on a 30 degree incline): no train, each slides at its own acceleration and the gap
   between them opens as (a15 - a25) t^2 / 2;
-- three blocks in a train (35 degrees, 30, 20 and 10 from the front back; slow).
+- three blocks in a train (35 degrees, 30, 20 and 10 from the front back; slow);
+- the phi = 20 block at the scale of kilometres (lengths and moduli x 1000, times x
+  sqrt(1000)) slides as the closed form, and (slow) at 1e-3, 1 and 1000 the same in lengths of
+  the scene.
 
 The tolerances are the measured errors (in each test's docstring) with a margin, far inside a
 defect: a lost sin or cos, a friction taken from the wrong body, friction that does not hold.
@@ -52,40 +55,43 @@ def frames(alpha: float):
 
 def incline(alpha: float, phis=(0.0,), duration: float = 0.5, gravity: float = 9.81,
             length: float = 5.0, at: float = 0.6, gap: float = 0.0, dt: float = 0.01,
-            newmark=(0.3025, 0.6), static: bool = False) -> str:
+            newmark=(0.3025, 0.6), static: bool = False, scale: float = 1.0) -> str:
     """The incline of ``length`` along x with one block per friction angle in ``phis``, the
     first at ``at`` of the slope's length, each next one behind it up the slope (``gap``
     between them), from rest at t = 0 (``static``: from the static stage's answer); block k has the joint law of ``phis[k]`` with the incline (an
     `[[interfaces]]` entry each), the faces between blocks frictionless; a probe "b<k>" at the
-    centre of each block's lower third and one "base" just below the first block's centre."""
+    centre of each block's lower third and one "base" just below the first block's centre.
+    ``scale`` multiplies every length and both moduli (the same strains under gravity) and
+    ``duration`` and ``dt`` by its square root (the same motion, in lengths of the scene)."""
+    k_s, k_t = scale, np.sqrt(scale)
     S, N = frames(alpha)
-    o = np.array([0.037, -0.029])
-    A, B = o + [0.0, 0.3], o + [length, 0.3 + length * np.tan(np.radians(alpha))]
+    o, length, lb, db = np.array([0.037, -0.029]) * k_s, length * k_s, LB * k_s, DB * k_s
+    A, B = o + [0.0, 0.3 * k_s], o + [length, 0.3 * k_s + length * np.tan(np.radians(alpha))]
     P = A + at * (B - A)
     bodies, probes, laws = [], [], []
     for k, phi in enumerate(phis):
-        p = P + k * (LB + gap) * S
-        ring = [p, p + LB * S, p + LB * S + DB * N, p + DB * N]
+        p = P + k * (lb + gap * k_s) * S
+        ring = [p, p + lb * S, p + lb * S + db * N, p + db * N]
         bodies.append(f'[[bodies]]\nname = "b{k}"\nmaterial = "blk"\n'
                       f"boundary = {toml_points(ring)}\n")
-        c = p + 0.5 * LB * S + 0.15 * N
+        c = p + 0.5 * lb * S + 0.15 * k_s * N
         probes.append(f'[[probes]]\nname = "b{k}"\npoint = [{c[0]!r}, {c[1]!r}]\n')
         laws.append(f'[[interfaces]]\nbodies = ["base", "b{k}"]\nfriction_angle = {phi!r}\n')
         for j in range(k):
             laws.append(f'[[interfaces]]\nbodies = ["b{j}", "b{k}"]\nfriction_angle = 0.0\n')
-    c = P + 0.5 * LB * S - 0.05 * N
+    c = P + 0.5 * lb * S - 0.05 * k_s * N
     return f"""[scene]
 name = "inc7"
 gravity = {gravity!r}
 [mesh]
-size = 0.2
-origin = [0.0113, 0.0071]
+size = {0.2 * k_s!r}
+origin = [{0.0113 * k_s!r}, {0.0071 * k_s!r}]
 [materials.rock]
-young = 4.0e9
+young = {4.0e9 * k_s!r}
 poisson = 0.25
 unit_weight = 2.5e4
 [materials.blk]
-young = 3.0e7
+young = {3.0e7 * k_s!r}
 poisson = 0.25
 unit_weight = 2.1e4
 [[bodies]]
@@ -100,8 +106,8 @@ side = "bottom"
 static = {"true" if static else "false"}
 dynamic = "on"
 [dynamic]
-duration = {duration!r}
-time_step = {dt!r}
+duration = {duration * k_t!r}
+time_step = {dt * k_t!r}
 beta = {newmark[0]!r}
 gamma = {newmark[1]!r}
 [output]
@@ -256,3 +262,27 @@ def test_three_blocks_in_a_train(tmp_path):
     W = 2.1e4 * LB * DB
     work = W * np.cos(a) * tans.sum() * exact[-1]
     assert s["dynamic"]["energy"][-1]["friction"] == pytest.approx(work, rel=5e-3)
+
+
+def test_a_kilometre_block_slides_as_the_closed_form(tmp_path):
+    """The phi = 20 block on the 30 degree incline scaled by 1000 (a 700 m x 400 m block,
+    h = 200 m, the moduli x 1000) over 0.5 sqrt(1000) = 15.8 s at dt = 0.316 s: the slide is
+    1000 times the metre block's, d = g (sin a - cos a tan phi) t^2 / 2 = 226.60 m. Measured
+    226.6034 m (+3.5e-6, as the metre block)."""
+    s = run_scene(tmp_path, incline(30.0, (20.0,), scale=1000.0), "km")
+    t, d = slide(s, 30.0)
+    assert t[-1] == pytest.approx(0.5 * np.sqrt(1000.0))
+    assert d[-1] == pytest.approx(closed_form(30.0, 20.0, t[-1]), rel=1e-3)
+
+
+@SLOW
+def test_the_slide_does_not_depend_on_the_scale(tmp_path):
+    """The same block at scales 1e-3 (mm), 1 and 1000 (km): every record of the slide, in
+    lengths of the scene over the scale, the same. Measured: to 3.0e-12 and 8.9e-13 of the
+    metre block's 0.2266 m."""
+    runs = {k: slide(run_scene(tmp_path, incline(30.0, (20.0,), scale=k), f"s{i}"), 30.0)
+            for i, k in enumerate((1e-3, 1.0, 1e3))}
+    t1, d1 = runs[1.0]
+    for k, (t, d) in runs.items():
+        np.testing.assert_allclose(t / np.sqrt(k), t1, rtol=1e-12)
+        assert np.abs(d / k - d1).max() < 1e-9 * d1[-1], k
