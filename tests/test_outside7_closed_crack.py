@@ -13,6 +13,7 @@ springs, 0.4 k_n, carry the shear across).
 
 h = 0.1 m = a/10 (docs/scene.md: a closed crack's K_II within -1 % there); the plate is 10 a
 wide, so the finite plate adds about 1 % more. Each test's docstring gives what was measured.
+With a face pressure the friction takes the effective normal stress sigma_n - p.
 A defect found: at 60 degrees the slipping faces hold about half of their cohesion (the
 strict xfail below). The tests marked slow run only with PMM_OUTSIDE7_SLOW=1.
 """
@@ -35,7 +36,7 @@ P, A = 1.0e5, 1.0
 CENTRE = np.array([5.013, 4.987])
 
 
-def plate(beta: float, phi: float, cohesion: float) -> str:
+def plate(beta: float, phi: float, cohesion: float, pressure: float = 0.0) -> str:
     b = np.radians(beta)
     d = A * np.array([np.cos(b), np.sin(b)])
     return f"""[scene]
@@ -53,6 +54,7 @@ boundary = [[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0]]
 [[cracks]]
 points = {toml_points([CENTRE - d, CENTRE + d])}
 joints = {{ friction_angle = {phi!r}, cohesion = {cohesion!r} }}
+pressure = {pressure!r}
 [[supports]]
 side = "left"
 fix = "x"
@@ -70,10 +72,10 @@ dynamic = "off"
 """
 
 
-def driving_shear(beta: float, phi: float, cohesion: float) -> float:
-    """tau - c - sigma_n tan phi on the crack (Pa), negative when it sticks."""
+def driving_shear(beta: float, phi: float, cohesion: float, pressure: float = 0.0) -> float:
+    """tau - c - (sigma_n - pressure) tan phi on the crack (Pa), negative when it sticks."""
     b = np.radians(beta)
-    sigma_n, tau = P * np.cos(b) ** 2, P * np.sin(b) * np.cos(b)
+    sigma_n, tau = P * np.cos(b) ** 2 - pressure, P * np.sin(b) * np.cos(b)
     return tau - cohesion - sigma_n * np.tan(np.radians(phi))
 
 
@@ -90,6 +92,20 @@ def test_slipping_crack_with_cohesion_at_30_degrees(tmp_path):
     same slip), K_I = 0, closed. Measured |K_II| 59.40 / 59.81 (+0.6 / +1.3 %); without the
     cohesion it would be 76.7."""
     s, K = sheared(tmp_path, 30.0, 0.0, 1.0e4)
+    for tip in s["tips"]:
+        assert tip["closed"] is True and tip["K_I"] == 0.0
+        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
+
+
+def test_face_pressure_lowers_the_friction_of_a_closed_crack(tmp_path):
+    """Effective stress: beta = 30, phi = 30, c = 0 and a face pressure of 30 kPa
+    (`cracks.pressure`): dry the faces would be at the limit (sigma_n tan phi = 43.3 kPa =
+    tau); with the pressure they carry (75 - 30) tan 30 = 26.0 kPa and slip under the rest,
+    K_II = 17.3 kPa sqrt(pi a) = 30.70 kPa m^0.5; still closed (the pressure is below the
+    75 kPa of compression). Measured |K_II| 30.58 / 31.25 (-0.4 / +1.8 %)."""
+    s = run_scene(tmp_path, plate(30.0, 30.0, 0.0, pressure=3.0e4), "wet7")
+    K = driving_shear(30.0, 30.0, 0.0, 3.0e4) * np.sqrt(np.pi * A)
+    assert K == pytest.approx(30.70e3, rel=1e-3)
     for tip in s["tips"]:
         assert tip["closed"] is True and tip["K_I"] == 0.0
         assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
