@@ -8,7 +8,9 @@ in the tension crack (`[water] level` = its foot + z_w; the drained exit takes t
 U = gamma_w z_w A / 2 along the plane). The factor of safety in summary.json against the
 formula of BENCHMARKS 14, written out here: dry it is tan(phi) / tan(psi_p) = 1.1983 whatever
 the weight; 3 m of water 1.0689; full (6 m) 0.9050, where the deformable model must find no
-static equilibrium (exit 1, the mass sliding along the plane, (cos 35, -sin 35)). h = 1 m.
+static equilibrium (exit 1, the mass sliding along the plane, (cos 35, -sin 35)). With
+`exit = "standing"` the water stands down to the toe: U = gamma_w A (z_w + (H - z) / 2),
+FS 0.4648 at z_w = 3 m. h = 1 m.
 """
 
 from __future__ import annotations
@@ -79,3 +81,22 @@ def test_planar_mass_with_a_full_tension_crack_slides(tmp_path):
     assert s["static"]["factor_of_safety"] == pytest.approx(hoek_bray(Z), rel=1e-6)
     a = np.radians(PLANE)
     assert f"slides along ({np.cos(a):.4f}, {-np.sin(a):.4f})" in s["error"]
+
+
+def test_standing_water_down_to_the_toe(tmp_path):
+    """`exit = "standing"`: the water keeps standing at its level on every face down to the
+    toe, so the uplift on the plane is the hydrostatic pressure integrated along it,
+    U = gamma_w A (z_w + (H - z) / 2), instead of the drained gamma_w z_w A / 2: at z_w = 3 m
+    FS = 0.4648 (drained 1.0689), no static equilibrium. Measured 0.46475374 of
+    0.46475374 (2e-9)."""
+    pp, ph = np.radians(PLANE), np.radians(PHI)
+    A = (H - Z) / np.sin(pp)
+    W = GAMMA * H**2 * ((1 - (Z / H) ** 2) / np.tan(pp) - 1 / np.tan(np.radians(FACE))) / 2
+    zw = 3.0
+    U, V = GAMMA_W * A * (zw + (H - Z) / 2), GAMMA_W * zw**2 / 2
+    fs = (W * np.cos(pp) - U - V * np.sin(pp)) * np.tan(ph) / (W * np.sin(pp) + V * np.cos(pp))
+    assert fs == pytest.approx(0.4648, abs=1e-4)
+    text = scene(zw).replace("[water]\n", '[water]\nexit = "standing"\n')
+    s = run_scene(tmp_path, text, "standing", status=1)
+    assert "no static equilibrium" in s["error"]
+    assert s["static"]["factor_of_safety"] == pytest.approx(fs, rel=1e-6)
