@@ -13,6 +13,8 @@ slope, against d(t) = g (sin a - cos a tan phi) t^2 / 2:
 - a gentle 10 degree incline with phi = 5 (d = 0.107 m);
 - phi 2 degrees above alpha = 30: the block must stay (elastic offset only), from the static
   stage's answer and (slow) from a sudden start at u = 0;
+- a flat block (b / h = 1.75) on a 58 degree incline with phi = 62: it neither slides nor
+  topples;
 - phi 2 degrees below (a slow slide, 0.08 of the frictionless acceleration, slow): it slides
   4.4 % too far at dt = 0.01 and 7.4 % at 0.005, the known over-slide of a sliding elastic
   block that grows as dt shrinks (a strict xfail);
@@ -286,3 +288,16 @@ def test_the_slide_does_not_depend_on_the_scale(tmp_path):
     for k, (t, d) in runs.items():
         np.testing.assert_allclose(t / np.sqrt(k), t1, rtol=1e-12)
         assert np.abs(d / k - d1).max() < 1e-9 * d1[-1], k
+
+
+def test_a_flat_block_on_a_steep_incline_stands(tmp_path):
+    """alpha = 58, phi = 62: no slide, and the block's b / h = 0.7 / 0.4 = 1.75 above
+    tan 58 = 1.600 keeps the weight's line inside the base (30 mm from the downhill corner):
+    no toppling either (Goodman & Bray). The static stage stands and the block stays in the
+    dynamic stage: measured 0.30 mm along the slope (the elastic offset) over 0.2 s. (At
+    60 degrees, 3.6 mm inside the corner, far below h = 0.2 m, pmm finds it rotating.)"""
+    s = run_scene(tmp_path, incline(58.0, (62.0,), static=True, duration=0.2, length=3.0),
+                  "steep")
+    assert s["static"]["outcome"] == "stands"
+    _, d = slide(s, 58.0)
+    assert np.abs(d).max() < 1e-3
