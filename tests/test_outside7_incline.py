@@ -14,7 +14,7 @@ slope, against d(t) = g (sin a - cos a tan phi) t^2 / 2:
 - phi 2 degrees above alpha = 30: the block must stay (elastic offset only), from the static
   stage's answer and (slow) from a sudden start at u = 0;
 - a flat block (b / h = 1.75) on a 58 degree incline with phi = 62: it neither slides nor
-  topples;
+  topples (slow);
 - phi 2 degrees below (a slow slide, 0.08 of the frictionless acceleration, slow): it slides
   4.4 % too far at dt = 0.01 and 7.4 % at 0.005, the known over-slide of a sliding elastic
   block that grows as dt shrinks (a strict xfail);
@@ -290,6 +290,7 @@ def test_the_slide_does_not_depend_on_the_scale(tmp_path):
         assert np.abs(d / k - d1).max() < 1e-9 * d1[-1], k
 
 
+@SLOW
 def test_a_flat_block_on_a_steep_incline_stands(tmp_path):
     """alpha = 58, phi = 62: no slide, and the block's b / h = 0.7 / 0.4 = 1.75 above
     tan 58 = 1.600 keeps the weight's line inside the base (30 mm from the downhill corner):
