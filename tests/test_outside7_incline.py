@@ -60,11 +60,12 @@ def incline(alpha: float, phis=(0.0,), duration: float = 0.5, gravity: float = 9
             newmark=(0.3025, 0.6), static: bool = False, scale: float = 1.0) -> str:
     """The incline of ``length`` along x with one block per friction angle in ``phis``, the
     first at ``at`` of the slope's length, each next one behind it up the slope (``gap``
-    between them), from rest at t = 0 (``static``: from the static stage's answer); block k has the joint law of ``phis[k]`` with the incline (an
-    `[[interfaces]]` entry each), the faces between blocks frictionless; a probe "b<k>" at the
-    centre of each block's lower third and one "base" just below the first block's centre.
-    ``scale`` multiplies every length and both moduli (the same strains under gravity) and
-    ``duration`` and ``dt`` by its square root (the same motion, in lengths of the scene)."""
+    between them), from rest at t = 0 (``static``: from the static stage's answer); block k
+    has the joint law of ``phis[k]`` with the incline (an `[[interfaces]]` entry each), the
+    faces between blocks frictionless; a probe "b<k>" at the centre of each block's lower
+    third and one "base" just below the first block's centre. ``scale`` multiplies every
+    length and both moduli (the same strains under gravity) and ``duration`` and ``dt`` by its
+    square root (the same motion, in lengths of the scene)."""
     k_s, k_t = scale, np.sqrt(scale)
     S, N = frames(alpha)
     o, length, lb, db = np.array([0.037, -0.029]) * k_s, length * k_s, LB * k_s, DB * k_s

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from runner import run_scene
+from runner import run_scene, toml_points
 
 pytest.importorskip("petsc4py")
 
@@ -28,6 +28,7 @@ XB = -(H - Z) / np.tan(np.radians(PLANE))          # the tension crack's x; the 
 
 def scene(zw: float) -> str:
     crest = -H / np.tan(np.radians(FACE))
+    ring = [(-2.5 * H, -H / 2), (H, -H / 2), (H, 0.0), (0.0, 0.0), (crest, H), (-2.5 * H, H)]
     water = f"[water]\nlevel = {H - Z + zw!r}\n" if zw > 0 else ""
     return f"""[scene]
 name = "hb7"
@@ -39,7 +40,7 @@ young = 2.0e9
 poisson = 0.25
 unit_weight = {GAMMA!r}
 [domain]
-boundary = [[{-2.5 * H!r}, {-H / 2!r}], [{H!r}, {-H / 2!r}], [{H!r}, 0.0], [0.0, 0.0], [{crest!r}, {H!r}], [{-2.5 * H!r}, {H!r}]]
+boundary = {toml_points(ring)}
 [[cracks]]
 points = [[{XB!r}, {H!r}], [{XB!r}, {H - Z!r}], [0.0, 0.0]]
 {water}[[supports]]

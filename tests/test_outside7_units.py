@@ -5,11 +5,12 @@ from SCENE.md alone.
   Moon's gravity 1.62 m/s^2 falls y = -g t^2 / 2; with `density` twice unit_weight / gravity
   (taken as given, with a warning) the weight stays unit_weight and the inertia doubles, so it
   falls at unit_weight / density = g / 2 (docs/scene.md, `density`).
-- BENCHMARKS 17-18 in N, mm, t (tonne), s, in plane strain and in plane stress: a laterally confined column 3000 mm high, 200 mm
-  wide, E = 2e4 N/mm^2 (20 GPa), nu = 0.2, unit weight 2.5e-5 N/mm^3, gravity 9810 mm/s^2
-  (so the density is 2.55e-9 t/mm^3), h = 50 mm, gravity applied at t = 0 from rest, dt =
-  T1 / 40 (Newmark's period ratio (w dt/2) / atan(w dt/2) = 1.0021 at the first mode;
-  BENCHMARKS 16's "1.0008 at dt/T = 0.05" is 1.0082 by its own formula). M = E (1 - nu) / ((1 + nu)(1 - 2 nu)) = 22 222 N/mm^2,
+- BENCHMARKS 17-18 in N, mm, t (tonne), s, in plane strain and in plane stress: a laterally
+  confined column 3000 mm high, 200 mm wide, E = 2e4 N/mm^2 (20 GPa), nu = 0.2, unit weight
+  2.5e-5 N/mm^3, gravity 9810 mm/s^2 (so the density is 2.55e-9 t/mm^3), h = 50 mm, gravity
+  applied at t = 0 from rest, dt = T1 / 40 (Newmark's period ratio (w dt/2) / atan(w dt/2) =
+  1.0021 at the first mode; BENCHMARKS 16's "1.0008 at dt/T = 0.05" is 1.0082 by its own
+  formula). In plane strain M = E (1 - nu) / ((1 + nu)(1 - 2 nu)) = 22 222 N/mm^2,
   c = sqrt(M / rho) = 2952 m/s, T1 = 4 H / c = 4.06 ms; the top reaches twice the static
   settlement gamma H^2 / (2 M) = 5.06e-3 mm at T1' / 2 and is back at 0 at T1'.
 """
