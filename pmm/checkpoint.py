@@ -364,7 +364,9 @@ def state_arrays(st) -> dict[str, np.ndarray]:
         [(lay.pieces, st.turned)]
     for pieces, theta in parts:
         turned[pieces] = theta
-    out = {"u": st.u, "v": st.v, "a": st.a, "turned": turned}
+    out = {"u": st.u, "v": st.v, "turned": turned}
+    if st.a is not None:        # gamma != 2 beta: the stored acceleration (pmm.dynamic_stage)
+        out["a"] = st.a
     c = st.contact
     if c is not None:
         out.update(contact_state=c.state, contact_sign=c.sign, contact_g_t=c.g_t,
@@ -438,7 +440,13 @@ def restore(st, found: Found) -> None:
     if len(arrays["u"]) != st.disc.n_dofs:
         raise CheckpointError(f"{found.path}: u has {len(arrays['u'])} values for "
                               f"{st.disc.n_dofs} unknowns")
-    st.u, st.v, st.a = arrays["u"], arrays["v"], arrays["a"]
+    st.u, st.v = arrays["u"], arrays["v"]
+    if not st.end_contact:
+        if "a" not in arrays:
+            raise CheckpointError(f"{found.path}: no acceleration, which this scene's Newmark "
+                                  f"(beta {st.beta:g}, gamma {st.gamma:g}) needs: the checkpoint "
+                                  "was written with gamma = 2 beta")
+        st.a = arrays["a"]
     st.t, st.dt, st.step, st.quiet = float(rec["t"]), float(rec["dt"]), int(rec["step"]), \
         int(rec["quiet"])
     st.friction_work, st.iterations = float(rec["friction_work"]), int(rec["iterations"])

@@ -145,10 +145,18 @@ class DynamicStage:
                         else None)
         self.points = MaterialPoints(disc, self.contact)
         self.jumps: list[tuple[float, float]] = []      # (dt, move) of the cuts in a row
+        #: gamma = 2 beta (the default 1/4, 1/2): the contact force of a step is taken at its
+        #: end (``_contact_weight``) and the state is (u, v) (``_hand_over``); beta 1/2,
+        #: gamma 1 takes it there already and keeps the stored-acceleration form
+        self.end_contact = abs(self.gamma - 2.0 * self.beta) <= 1e-12 and self.beta != 0.5
+        self.a: np.ndarray | None = None        # the stored acceleration (gamma != 2 beta)
+        self._smooth0: np.ndarray | None = None  # the rotation correction at u (end_contact)
         if resume is None:
             self.u = dynamic_start(self)        # a static equilibrium settled in this model
-            self.a = self.solver.initial_acceleration(self._start_force(),
-                                                      1.0 / (self.beta * self.cfg.time_step ** 2))
+            force = self._start_force()
+            if not self.end_contact:
+                self.a = self.solver.initial_acceleration(
+                    force, 1.0 / (self.beta * self.cfg.time_step ** 2))
         self.timings["assemble"] += time.perf_counter() - t0
         self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
         self.energy: list[dict] = []
@@ -234,11 +242,14 @@ class DynamicStage:
             if reason is None:
                 break
             self._cut(reason)
-        c0 = 1.0 / (self.beta * dt * dt)
-        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
-        a_new = c0 * (du - pred)
-        self.v = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
-        self.a = a_new
+        if self.end_contact:
+            self._hand_over(du, dt)
+        else:
+            c0 = 1.0 / (self.beta * dt * dt)
+            pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+            a_new = c0 * (du - pred)
+            self.v = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+            self.a = a_new
         self.u = self.u + du
         if self.contact is not None:
             self.friction_work += self.contact.accept(du)
@@ -254,10 +265,11 @@ class DynamicStage:
     def _try(self, dt: float) -> tuple[np.ndarray | None, str | None]:
         """The increment du of a step of size dt, or why the step must be cut."""
         c0 = 1.0 / (self.beta * dt * dt)
-        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
         t0 = time.perf_counter()
         self.solver.new_step()
-        rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
+        pred, inertia = self._predictor(dt, c0)
+        rhs = self.f - self.solver.mult("K", self.u) + inertia
+        weight = self._contact_weight()
         # the rotation correction of the internal force, at the latest guess of the step's
         # end (a fixed point with the step's operator, together with the open-close iteration)
         guess = pred
@@ -272,7 +284,8 @@ class DynamicStage:
         self._turn_tangent()
         self.solver.set_step(c0, None)
         for it in range(1, max_it + 1):
-            extra = self.contact.terms() if self.contact is not None else None
+            extra = (_scaled(self.contact.terms(), weight) if self.contact is not None
+                     else None)
             b = rhs - g_used + self.solver.turn_mult(guess)     # the turned tangent's share
             if extra is not None:
                 b = b + self.solver.contact_vector(extra, len(rhs))
@@ -295,7 +308,56 @@ class DynamicStage:
         if move > MAX_MOVE * self.problem.h:
             self._unresolved(dt, move)
             return None, f"a point moves {move:.3g} m > {MAX_MOVE} h in one step"
+        self._smooth_end = g_used           # the rotation correction at u + du
         return du, None
+
+    # -- the contact force at the step's end (gamma = 2 beta) ------------------------------------
+    #
+    # Newmark with the total force (penalty springs included) at both ends of a step creates
+    # energy where a pair opens or closes within it: the trapezoidal rule gives a pair that is
+    # compressed at the start and open at the end the work of its start force over the whole
+    # move, far more than its spring held when the penalty is stiff (omega dt >> 1). With
+    # gamma = 2 beta, the step keeps the smooth forces F_s = f - K u - the rotation correction
+    # at both ends with Newmark's weights and takes the contact force F_c (normal and
+    # friction) at the end only, as an impulse dt F_c:
+    #     u1 = u0 + dt v0 + dt^2 M^-1 ((1/2 - beta) F_s(u0) + beta F_s(u1) + F_c(u1) / 2),
+    #     v1 = v0 + dt M^-1 ((1 - gamma) F_s(u0) + gamma F_s(u1) + F_c(u1)),
+    # so the step's operator carries the springs times 1 / (2 beta), the right-hand side
+    # (1 / (2 beta) - 1) F_s(u0) in place of M a0, and v1 = 2 du / dt - v0: the state handed
+    # to the next step is (u, v), no acceleration. With beta 1/4 the smooth part is the
+    # trapezoidal rule (energy-conserving for K), the contact's work F_c(u1) . du is at most
+    # minus the change of the springs' energy (less by k dg^2 / 2 for a closed pair; an open
+    # end does no work) and the slip work is >= 0: a step gains no energy at the contact.
+    # With beta 1/2, gamma 1 it is the scheme as before.
+
+    def _predictor(self, dt: float, c0: float) -> tuple[np.ndarray, np.ndarray]:
+        """(the step's predicted move (search reach, the rotation's first guess), the inertia
+        side of its right-hand side): Newmark's p = dt v + dt^2 (1/2 - beta) a and c0 M p;
+        with the contact force at the end, p = dt v and c0 M dt v + (1/(2 beta) - 1) F_s(u),
+        F_s(u) = f - K u - the rotation correction at u (no contact)."""
+        if not self.end_contact:
+            pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+            return pred, self.solver.mult("M", c0 * pred)
+        pred = dt * self.v
+        inertia = self.solver.mult("M", c0 * pred)
+        share = 0.5 / self.beta - 1.0
+        if share != 0.0:
+            if self._smooth0 is None:
+                self._smooth0 = self.rotation.force(self.u)[0]
+            inertia = inertia + share * (self.f - self.solver.mult("K", self.u) - self._smooth0)
+        return pred, inertia
+
+    def _contact_weight(self) -> float:
+        """The factor of the contact springs and forces in the step's equation: 1 / (2 beta)
+        with the contact force at the end (gamma = 2 beta), else 1."""
+        return 0.5 / self.beta if self.end_contact else 1.0
+
+    def _hand_over(self, du: np.ndarray, dt: float) -> None:
+        """The end of an accepted step with the contact force at the end: v1 = 2 du / dt - v0
+        (u1 - u0 = dt (v0 + v1) / 2), and the rotation correction at u1 kept for the next
+        step's F_s(u1)."""
+        self.v = 2.0 / dt * du - self.v
+        self._smooth0 = self._smooth_end
 
     def _unresolved(self, dt: float, move: float) -> None:
         """Fail when cutting the step does not shrink the move: a point that jumps by the same
@@ -527,3 +589,12 @@ def _can_touch(scene: Scene, problem: Problem, disc: Discretization) -> bool:
     """Contact is searched when the material is in more than one part."""
     from .geometry.covers import count_parts
     return scene.contact is not None and count_parts(disc.covers) > 1
+
+
+def _scaled(extra, weight: float):
+    """Contact terms (pmm.solvers.static.ExtraElements) with K and f times ``weight``."""
+    if weight == 1.0 or extra is None:
+        return extra
+    from dataclasses import replace
+    hold = None if extra.K_hold is None else weight * extra.K_hold
+    return replace(extra, K=weight * extra.K, f=weight * extra.f, K_hold=hold)

@@ -23,13 +23,12 @@ pytest.importorskip("petsc4py")
 IMPACT = DROP_WEIGHT * DROP_H0           # J per m: the kinetic energy at the impact
 
 
-@pytest.mark.xfail(strict=True, reason="average acceleration (the default Newmark) gains most "
-                   "of the impact's energy at the open-close of a landing: +1584 J of 2160 J, "
-                   "and the block rebounds 0.26 m above where it was let go")
 def test_with_the_default_newmark_a_dropped_block_does_not_rebound_above_its_start(tmp_path):
-    """beta = 1/4, gamma = 1/2 (the defaults), dt = 0.005: measured total energy 0 before the
-    impact and +1584 J after it; the block's centre 0.263 m above its start at 0.7 s. An
-    elastic block may bounce, but never higher than it fell from."""
+    """beta = 1/4, gamma = 1/2 (the defaults), dt = 0.005. An elastic block may bounce, but
+    never higher than it fell from. It gained +1584 J of the 2160 J impact and rebounded 0.263 m
+    above its start when the contact force was taken at both ends of a step; with it at the
+    step's end (pmm.dynamic_stage, gamma = 2 beta) measured: the total at most 1e-9 J, -882 J
+    at 0.7 s, the centre never above its start (0.488 m below it at 0.7 s)."""
     s = run(tmp_path, drop(DROP_H0, 0.7, beta=0.25, gamma=0.5), "drop")
     h = history(s, "c")
     assert h[:, 2].max() <= 1e-6
