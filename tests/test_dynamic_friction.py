@@ -5,8 +5,9 @@ and with slightly damped Newmark (beta 0.3025, gamma 0.6) the total energy stays
 The "friction 0.0" of the contact-cycle slab's summary is right: in its 4 steps (20 ms) every
 point still sticks (184 stick, 0 slip) while the shear springs take the load up; friction work
 starts once points slip. With average acceleration (0.25, 0.5) the same slab chatters on its
-base (180 of 181 points open at 0.3 s) and its total energy grows by 72 J: penalty springs far
-stiffer than M / dt^2 gain energy at every open-close; docs/scene.md says so.
+base; with the contact force at both ends of a step its total energy grew by 64 J in 0.3 s
+(174 of 181 points open), with it at the step's end (pmm.dynamic_stage, gamma = 2 beta) the
+total never rises: -10.9 J at 0.3 s, friction 814 J (docs/scene.md [dynamic]).
 """
 
 from __future__ import annotations
