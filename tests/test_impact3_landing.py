@@ -36,9 +36,9 @@ def test_a_landing_at_a_long_step_gains_no_energy(tmp_path):
 
 
 def test_the_block_on_the_incline_gains_no_energy_and_slides_as_the_closed_form(tmp_path):
-    """BENCHMARKS 10 at phi = 20 under the default Newmark, dt 0.01: measured d(1 s) 0.905411
-    of 0.906407 m (-0.11 %; -0.36 % with the contact force at both ends), the total never
-    above its start (it was +179 J at 0.04 s) and -80 J at 1 s."""
+    """BENCHMARKS 10 at phi = 20 under the default Newmark, dt 0.01: measured d(1 s) 0.905569
+    of 0.906407 m (-0.09 %; -0.36 % with the contact force at both ends), the total never
+    above its start (it was +179 J at 0.04 s) and -64 J at 1 s."""
     text = (B.incline_scene(20.0, dt=0.01, every=1).replace("beta = 0.5", "beta = 0.25")
             .replace("gamma = 1.0", "gamma = 0.5"))
     assert "beta = 0.25" in text and "gamma = 0.5" in text

@@ -30,8 +30,8 @@ def short_step(tmp_path_factory) -> dict:
 
 
 def test_the_sliding_block_gains_no_energy(short_step):
-    """Measured: the total falls from -0.599 J to -1.23 J (never above its start by more than
-    2.5e-4 J of 16.5 J of the weight's work; dt 0.01 / 0.0025: 2.4e-4 / 3.3e-4 J); the block
+    """Measured: the total falls from -0.599 J to -1.34 J (never above its start by more than
+    4.5e-4 J of 17.8 J of the weight's work; dt 0.01: 5.3e-4 J); the block
     slides down all along."""
     e = short_step["dynamic"]["energy"]
     gravity_work = -e[-1]["gravity"] + e[0]["gravity"]
@@ -42,7 +42,7 @@ def test_the_sliding_block_gains_no_energy(short_step):
 
 
 @pytest.mark.xfail(strict=True, reason="measured: average acceleration at dt 0.005 slides the "
-                   "block 8.00 mm in 0.3 s against a t^2/2 = 4.74 mm (dt 0.01: 4.93, dt 0.0025: "
+                   "block 8.59 mm in 0.3 s against a t^2/2 = 4.74 mm (dt 0.01: 4.96, dt 0.0025: "
                    "11.95; beta 1/2, gamma 1 at dt 0.0025: 4.94): the vibration of the block on "
                    "its penalty springs, fed by its slide")
 def test_the_sliding_block_follows_the_hand_calculation(short_step):
