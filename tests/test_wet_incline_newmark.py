@@ -43,7 +43,7 @@ def test_the_sliding_block_gains_no_energy(short_step):
 
 @pytest.mark.xfail(strict=True, reason="measured: average acceleration at dt 0.005 slides the "
                    "block 8.59 mm in 0.3 s against a t^2/2 = 4.74 mm (dt 0.01: 4.96, dt 0.0025: "
-                   "11.95; beta 1/2, gamma 1 at dt 0.0025: 4.94): the vibration of the block on "
+                   "12.63; beta 1/2, gamma 1 at dt 0.0025: 4.94): the vibration of the block on "
                    "its penalty springs, fed by its slide")
 def test_the_sliding_block_follows_the_hand_calculation(short_step):
     t, d = slide(short_step)
