@@ -13,6 +13,11 @@ a_{n+1} = (du - p) / (beta dt^2), v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_
 u_{n+1} = u_n + du (sfepy's NewmarkTS has the same predictor / corrector on a cached
 effective matrix). Why a loop on one KSP and not a TS: pmm.solvers.dynamic.
 
+With gamma = 2 beta (the default 1/4, 1/2) the contact forces are taken at the step's end only
+(the springs and their forces times 1 / (2 beta), M a_n replaced by the smooth force
+f - K u_n - the rotation correction) and v_{n+1} = 2 du / dt - v_n: no acceleration is stored,
+and a step gains no energy at a contact that opens or closes (``_predictor``).
+
 Time: the stage's own time t runs from 0 to ``[dynamic] duration``; the series and the probes
 get the physical time ``offset + t``, with ``offset`` the number of static steps before it
 (0 without a static stage), so the time axis continues after the static steps (0, 1, 2, ...).
