@@ -7,7 +7,7 @@ point still sticks (184 stick, 0 slip) while the shear springs take the load up;
 starts once points slip. With average acceleration (0.25, 0.5) the same slab chatters on its
 base; with the contact force at both ends of a step its total energy grew by 64 J in 0.3 s
 (174 of 181 points open), with it at the step's end (pmm.dynamic_stage, gamma = 2 beta) the
-total never rises: -10.9 J at 0.3 s, friction 814 J (docs/scene.md [dynamic]).
+total never rises: -9.5 J at 0.3 s, friction 813 J (docs/scene.md [dynamic]).
 """
 
 from __future__ import annotations
