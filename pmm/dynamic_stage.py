@@ -13,6 +13,11 @@ a_{n+1} = (du - p) / (beta dt^2), v_{n+1} = v_n + dt ((1 - gamma) a_n + gamma a_
 u_{n+1} = u_n + du (sfepy's NewmarkTS has the same predictor / corrector on a cached
 effective matrix). Why a loop on one KSP and not a TS: pmm.solvers.dynamic.
 
+With gamma = 2 beta (the default 1/4, 1/2) the contact forces are taken at the step's end only
+(the springs and their forces times 1 / (2 beta), M a_n replaced by the smooth force
+f - K u_n - the rotation correction) and v_{n+1} = 2 du / dt - v_n: no acceleration is stored,
+and a step gains no energy at a contact that opens or closes (``_predictor``).
+
 Time: the stage's own time t runs from 0 to ``[dynamic] duration``; the series and the probes
 get the physical time ``offset + t``, with ``offset`` the number of static steps before it
 (0 without a static stage), so the time axis continues after the static steps (0, 1, 2, ...).
@@ -148,10 +153,23 @@ class DynamicStage:
                         else None)
         self.points = MaterialPoints(disc, self.contact)
         self.jumps: list[tuple[float, float]] = []      # (dt, move) of the cuts in a row
+        #: gamma = 2 beta (the default 1/4, 1/2): the contact force of a step is taken at its
+        #: end (``_contact_weight``) and the state is (u, v) (``_hand_over``); beta 1/2,
+        #: gamma 1 takes it there already and keeps the stored-acceleration form
+        self.end_contact = abs(self.gamma - 2.0 * self.beta) <= 1e-12 and self.beta != 0.5
+        self.a: np.ndarray | None = None        # the stored acceleration (gamma != 2 beta)
+        self._smooth0: np.ndarray | None = None  # the rotation correction at u (end_contact)
+        self._start_share: np.ndarray | None = None  # the first step's M a0 (end_contact)
         if resume is None:
             self.u = dynamic_start(self)        # a static equilibrium settled in this model
-            self.a = self.solver.initial_acceleration(self._start_force(),
-                                                      1.0 / (self.beta * self.cfg.time_step ** 2))
+            force, touching = self._start_force()
+            self.a = self.solver.initial_acceleration(
+                force, 1.0 / (self.beta * self.cfg.time_step ** 2))
+            if self.end_contact:
+                # the first step's smooth force: M a0 without the contact's share, so that a
+                # state in equilibrium (a0 = 0) stays, and a start without contact is as before
+                self._start_share = self.solver.mult("M", self.a) - touching
+                self.a = None
         self.timings["assemble"] += time.perf_counter() - t0
         self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
         self.energy: list[dict] = []
@@ -170,18 +188,20 @@ class DynamicStage:
             from .checkpoint import restore
             restore(self, resume)
 
-    def _start_force(self) -> np.ndarray:
-        """The force out of balance at the start, f - K u0 - the rotation correction + the
-        contact forces at u0 (the springs of the faces that touch there): a state in
-        equilibrium starts with a0 = 0, and what a cut released accelerates."""
+    def _start_force(self) -> tuple[np.ndarray, np.ndarray]:
+        """(the force out of balance at the start, f - K u0 - the rotation correction + the
+        contact forces at u0 (the springs of the faces that touch there), and those contact
+        forces): a state in equilibrium starts with a0 = 0, and what a cut released
+        accelerates."""
         if not self.u.any():
-            return self.f.copy()
+            return self.f.copy(), np.zeros_like(self.f)
         force = self.f - self.solver.mult("K", self.u) - self.rotation.force(self.u)[0]
+        touching = np.zeros_like(force)
         if self.contact is not None:
             self.contact.search(self.u, np.zeros_like(self.u))
-            force = force + self.solver.contact_vector(self.contact.terms(), len(force))
+            touching = self.solver.contact_vector(self.contact.terms(), len(force))
             self.contact.reset_step()
-        return force
+        return force + touching, touching
 
     def run(self) -> None:
         try:
@@ -237,15 +257,18 @@ class DynamicStage:
             if reason is None:
                 break
             self._cut(reason)
-        c0 = 1.0 / (self.beta * dt * dt)
-        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
-        a_new = c0 * (du - pred)
-        v_new = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+        v0 = self.v
+        if self.end_contact:
+            self._hand_over(du, dt)
+        else:
+            c0 = 1.0 / (self.beta * dt * dt)
+            pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+            a_new = c0 * (du - pred)
+            self.v = self.v + dt * ((1 - self.gamma) * self.a + self.gamma * a_new)
+            self.a = a_new
         if self.damping:
             self.damping_work += dt * self.damping.dissipation_rate(
-                self._K_times, 0.5 * (self.v + v_new))
-        self.v = v_new
-        self.a = a_new
+                self._K_times, 0.5 * (v0 + self.v))
         self.u = self.u + du
         if self.contact is not None:
             self.friction_work += self.contact.accept(du)
@@ -261,14 +284,14 @@ class DynamicStage:
     def _try(self, dt: float) -> tuple[np.ndarray | None, str | None]:
         """The increment du of a step of size dt, or why the step must be cut."""
         c0 = 1.0 / (self.beta * dt * dt)
-        pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
         t0 = time.perf_counter()
         self.solver.new_step()
-        rhs = self.f - self.solver.mult("K", self.u) + self.solver.mult("M", c0 * pred)
+        pred, inertia = self._predictor(dt, c0)
+        rhs = self.f - self.solver.mult("K", self.u) + inertia
+        weight = self._contact_weight()
         k_scale = 1.0
         if self.damping:
-            rhs += self.damping.force(self._K_times, self.damping.start_velocity(
-                self.v, self.a, pred, dt, self.beta, self.gamma))
+            rhs += self.damping.force(self._K_times, self._start_velocity(pred, dt))
             k_scale = self.damping.stiffness_scale(dt, self.beta, self.gamma)
         # the rotation correction of the internal force, at the latest guess of the step's
         # end (a fixed point with the step's operator, together with the open-close iteration)
@@ -284,7 +307,8 @@ class DynamicStage:
         self._turn_tangent()
         self.solver.set_step(c0, None, k_scale)
         for it in range(1, max_it + 1):
-            extra = self.contact.terms() if self.contact is not None else None
+            extra = (_scaled(self.contact.terms(), weight) if self.contact is not None
+                     else None)
             b = rhs - g_used + self.solver.turn_mult(guess)     # the turned tangent's share
             if extra is not None:
                 b = b + self.solver.contact_vector(extra, len(rhs))
@@ -307,7 +331,70 @@ class DynamicStage:
         if move > MAX_MOVE * self.problem.h:
             self._unresolved(dt, move)
             return None, f"a point moves {move:.3g} m > {MAX_MOVE} h in one step"
+        self._smooth_end = g_used           # the rotation correction at u + du
         return du, None
+
+    # -- the contact force at the step's end (gamma = 2 beta) ------------------------------------
+    #
+    # Newmark with the total force (penalty springs included) at both ends of a step creates
+    # energy where a pair opens or closes within it: the trapezoidal rule gives a pair that is
+    # compressed at the start and open at the end the work of its start force over the whole
+    # move, far more than its spring held when the penalty is stiff (omega dt >> 1). With
+    # gamma = 2 beta, the step keeps the smooth forces F_s = f - K u - the rotation correction
+    # at both ends with Newmark's weights and takes the contact force F_c (normal and
+    # friction) at the end only, as an impulse dt F_c:
+    #     u1 = u0 + dt v0 + dt^2 M^-1 ((1/2 - beta) F_s(u0) + beta F_s(u1) + F_c(u1) / 2),
+    #     v1 = v0 + dt M^-1 ((1 - gamma) F_s(u0) + gamma F_s(u1) + F_c(u1)),
+    # so the step's operator carries the springs times 1 / (2 beta), the right-hand side
+    # (1 / (2 beta) - 1) F_s(u0) in place of M a0, and v1 = 2 du / dt - v0: the state handed
+    # to the next step is (u, v), no acceleration. With beta 1/4 the smooth part is the
+    # trapezoidal rule (energy-conserving for K), the contact's work F_c(u1) . du is at most
+    # minus the change of the springs' energy (less by k dg^2 / 2 for a closed pair; an open
+    # end does no work) and the slip work is >= 0: a step gains no energy at the contact.
+    # With beta 1/2, gamma 1 it is the scheme as before.
+
+    def _predictor(self, dt: float, c0: float) -> tuple[np.ndarray, np.ndarray]:
+        """(the step's predicted move (search reach, the rotation's first guess), the inertia
+        side of its right-hand side): Newmark's p = dt v + dt^2 (1/2 - beta) a and c0 M p;
+        with the contact force at the end, p = dt v and c0 M dt v + (1/(2 beta) - 1) F_s(u),
+        F_s(u) = f - K u - the rotation correction at u (no contact); in the first step F_s(u0)
+        is M a0 less the contact forces at u0, a0 the start's acceleration (M + K / c0) a0 =
+        the force out of balance (pmm.solvers.dynamic.DynamicSolver.initial_acceleration),
+        as in the stored-acceleration form."""
+        if not self.end_contact:
+            pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
+            return pred, self.solver.mult("M", c0 * pred)
+        pred = dt * self.v
+        inertia = self.solver.mult("M", c0 * pred)
+        share = 0.5 / self.beta - 1.0
+        if self._start_share is not None:       # the first step: a0 as the stage found it
+            return pred, inertia + share * self._start_share
+        if self._smooth0 is None:
+            self._smooth0 = self.rotation.force(self.u)[0]
+        smooth = self.f - self.solver.mult("K", self.u) - self._smooth0
+        if self.damping:                        # F_s(u, v) has the damping force -b K v
+            smooth = smooth + self.damping.force(self._K_times, self.v)
+        return pred, inertia + share * smooth
+
+    def _start_velocity(self, pred: np.ndarray, dt: float) -> np.ndarray:
+        """v*, the step's end velocity without its increment's share gamma / (beta dt) du
+        (pmm.solvers.dissipation): -v with the contact force at the end (v1 = 2 du / dt - v)."""
+        if self.end_contact:
+            return -self.v
+        return self.damping.start_velocity(self.v, self.a, pred, dt, self.beta, self.gamma)
+
+    def _contact_weight(self) -> float:
+        """The factor of the contact springs and forces in the step's equation: 1 / (2 beta)
+        with the contact force at the end (gamma = 2 beta), else 1."""
+        return 0.5 / self.beta if self.end_contact else 1.0
+
+    def _hand_over(self, du: np.ndarray, dt: float) -> None:
+        """The end of an accepted step with the contact force at the end: v1 = 2 du / dt - v0
+        (u1 - u0 = dt (v0 + v1) / 2), and the rotation correction at u1 kept for the next
+        step's F_s(u1)."""
+        self.v = 2.0 / dt * du - self.v
+        self._smooth0 = self._smooth_end
+        self._start_share = None
 
     def _unresolved(self, dt: float, move: float) -> None:
         """Fail when cutting the step does not shrink the move: a point that jumps by the same
@@ -545,3 +632,12 @@ def _can_touch(scene: Scene, problem: Problem, disc: Discretization) -> bool:
     """Contact is searched when the material is in more than one part."""
     from .geometry.covers import count_parts
     return scene.contact is not None and count_parts(disc.covers) > 1
+
+
+def _scaled(extra, weight: float):
+    """Contact terms (pmm.solvers.static.ExtraElements) with K and f times ``weight``."""
+    if weight == 1.0 or extra is None:
+        return extra
+    from dataclasses import replace
+    hold = None if extra.K_hold is None else weight * extra.K_hold
+    return replace(extra, K=weight * extra.K, f=weight * extra.f, K_hold=hold)
