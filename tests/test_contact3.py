@@ -65,7 +65,7 @@ def test_crack_near_the_surface_settles_with_its_flipping_bonds_parted(tmp_path)
     r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
     assert r.iterations <= 30
     note = [w for w in r.solution.warnings if "their bond parted" in w]
-    assert len(note) == 1 and "crack 1, x 27 to 27" in note[0]
+    assert len(note) == 1 and "crack 0, x 27 to 27" in note[0]
     parted = np.asarray(r.point_law.cohesion) == 0.0
     assert 0 < parted.sum() < len(r.points)
     assert f"{int(parted.sum())} point(s) opened and closed again" in note[0]

@@ -73,9 +73,9 @@ def test_a_slope_with_two_water_filled_tension_cracks_gets_an_answer(tmp_path):
     deep, 4.5 m behind the crest) and water to the crest: every h tried (0.8, 0.6, 0.4) ends
     with exit 1, "the open-close iteration cycles ... 1 point(s) flip (crack 2, x 15.74 to
     15.74, y 13.8 to 13.8) ... the least break of the joint law is 0.048 of the mean contact
-    compression" (at h = 0.6 in the first solve; at 0.8 and 0.4 after 2 events). The message
-    numbers that crack 2, where summary.json's tips and the reasons number it 1 (pmm/contact/
-    iteration.py counts from 1 there)."""
+    compression" (at h = 0.6 in the first solve; at 0.8 and 0.4 after 2 events). (The message
+    then numbered that crack 2, where summary.json's tips and the reasons number it 1; every
+    message now numbers cracks from 0, as summary.json does.)"""
     (tmp_path / "two.toml").write_text(TWO_CRACKS)
     done = run_cli(["two.toml", "--out", "out", "--quiet"], tmp_path)
     # the states no longer cycle; the column the second crack's path cuts off topples about

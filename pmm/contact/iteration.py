@@ -393,7 +393,7 @@ def _where(problem: Problem, disc: Discretization, points: ContactPoints,
     body = disc.pieces.body
     parts = []
     for k in np.unique(points.crack[mask & (points.crack >= 0)]):
-        parts.append(f"crack {int(k) + 1}")
+        parts.append(f"crack {int(k)}")      # as summary.json indexes them, from 0
     between = mask & (points.crack < 0)
     if between.any():
         pairs = np.unique(np.stack([body[points.piece_a[between]],
