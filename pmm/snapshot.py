@@ -246,6 +246,29 @@ def probe_values(problem: Problem, disc: Discretization, sol: StaticSolution,
     return out
 
 
+def carried_probe_values(problem: Problem, disc: Discretization, cover_u: np.ndarray | None,
+                         points: list[np.ndarray]) -> list[dict | None]:
+    """Displacement and stress at each probe of a state that was not solved: the cover
+    displacements ``cover_u`` (ncovers, 2, every cover; carried_covers: the last solved state
+    carried onto ``disc``), as carried_fields shows them; None values without one (the
+    step is written with zero fields). The same on every rank."""
+    out: list[dict | None] = []
+    D = problem.D()
+    for p in points:
+        k = piece_at(disc, p)
+        if k < 0:
+            out.append(None)
+            continue
+        if cover_u is None:
+            out.append({"displacement": None, "stress": None})
+            continue
+        pu = cover_u[disc.covers.piece_covers[[k]]].reshape(-1, 6)
+        u = displacement_at(disc, np.array([k]), pu, np.asarray(p, float)[None])[0]
+        out.append({"displacement": u.tolist(),
+                    "stress": piece_stress(disc, D, np.array([k]), pu)[0].tolist()})
+    return out
+
+
 def _unsolved_fields(disc: Discretization, rank: int, size: int) -> PolyData:
     """The geometry of a step that has no solution: this rank's share of the pieces, zero fields."""
     n = len(disc.pieces)

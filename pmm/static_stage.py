@@ -43,7 +43,7 @@ from .profiling import phase
 from .scene import Scene, crack_joints
 from .small_strain import (SINGULAR_NEAR_H, SmallStrainCheck, largest, near_singular,
                            singular_points)
-from .snapshot import carried_covers, detached_outlines, probe_values
+from .snapshot import carried_covers, carried_probe_values, detached_outlines, probe_values
 from .fem.tractions import crack_water
 from .mechanisms import body_parts, cut_off_parts
 from .stability import (CONTACT_INSET_H, FS_CAP, Safety, factor_of_safety, split_at_level,
@@ -86,6 +86,11 @@ class StaticStage:
         # this level does not arrest
         self.stable: tuple | None = None
         self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
+        # the parted contact points (points, mask; parted_points) of the level's first solve,
+        # of the last written solve, and of the solve the dynamic stage starts from
+        self.stable_parted: tuple | None = None
+        self.written_parted: tuple | None = None
+        self.start_parted: tuple | None = None
         # (events before it, step, water level, the rank's owned cover values) of the last solve
         self.equilibrium: tuple | None = None
         self.small_strain = SmallStrainCheck(summary, problem.body_names)
@@ -113,7 +118,7 @@ class StaticStage:
                     sol, contact = self._solve()
                     states = self._judge_tips(sol, contact)
                     if first:
-                        self._keep_stable(sol)
+                        self._keep_stable(sol, contact)
                         first = False
                     else:
                         self._judge_stability(states)
@@ -147,11 +152,13 @@ class StaticStage:
             logger.info("static step %d: water level %g m (%d of %d)", self.step, level, i + 1,
                         len(self.levels))
 
-    def _keep_stable(self, sol: StaticSolution) -> None:
+    def _keep_stable(self, sol: StaticSolution, contact: ContactResult | None = None) -> None:
         """Keep the first solve at a level (a load change): the equilibrium the dynamic stage
-        starts from should the growth that follows at this level not arrest."""
+        starts from should the growth that follows at this level not arrest (and its parted
+        bonds, ``stable_parted``)."""
         if sol.all_cover_u is None:             # no growth to follow (no [fracture])
             return
+        self.stable_parted = parted_points(contact)
         self.stable = (self.disc, sol.all_piece_u(self.disc.covers.piece_covers), self.step,
                        self.problem.water_level, len(self.events))
 
@@ -331,6 +338,10 @@ class StaticStage:
         if cut is None or cut[1] is not None:       # not solved, or no equilibrium found
             self.outputs.write(float(self.step), self.problem, self.disc, None,
                                carried=self.carried)
+            # one probe record per written step: the state the frame shows
+            record_probes(self.scene, self.problem, self.disc, None, self.summary, self.comm,
+                          stage="static", step=self.step, time=float(self.step),
+                          carried=self.carried)
         self.timings["output"] += time.perf_counter() - t0
         crack = self.events[-1]["crack"] if self.events else 0
         # a mass the path cuts off onto another body rests on it too: no factor on the path
@@ -477,6 +488,7 @@ class StaticStage:
         if self.stable is None:
             return
         disc, piece_u, step, level, before = self.stable
+        self.start_parted = self.stable_parted      # that solve's parted bonds
         run = self.events[before:]
         onto = "the cut geometry" if cause is None else "the grown geometry"
         if cause is not None and not run:       # the last solve is the level's first
@@ -504,6 +516,14 @@ class StaticStage:
                            f"the equilibrium solved before event {before + 1}, carried onto "
                            f"{onto}")
 
+    def parted_start(self) -> tuple | None:
+        """(points, parted) of the static solve the dynamic stage starts from (the one
+        ``static.dynamic_start`` names; else the last solve): its bonds that parted stay
+        parted in the dynamic stage (pmm.contact.motion.MovingContact.inherit_parted). A
+        start carried from the level's first solve takes that solve's parted set, not the
+        later ones of the run of events the ground does not pass through."""
+        return self.start_parted if self.dynamic_start is not None else self.written_parted
+
     def _carried(self, disc: Discretization, piece_u: np.ndarray) -> np.ndarray:
         """A solution on ``disc`` (its pieces' cover values) carried onto the current geometry,
         every cover on every rank."""
@@ -524,9 +544,11 @@ class StaticStage:
         if self.equilibrium is not None and self.equilibrium[0] == len(self.events):
             before, step, level, owned = self.equilibrium
             start = np.concatenate(self.comm.allgather(owned))
+            self.start_parted = self.written_parted
         elif self.stable is not None:
             disc, piece_u, step, level, before = self.stable
             start, onto = self._carried(disc, piece_u), ", carried onto the grown geometry"
+            self.start_parted = self.stable_parted
         else:
             return None
         at = f" at water level {level:g} m" if level is not None else ""
@@ -653,6 +675,7 @@ class StaticStage:
         self.solved = sol
         self.equilibrium = (len(self.events), self.step, self.problem.water_level,
                             sol.cover_u[:sol.layout.n_owned].copy())
+        self.written_parted = parted_points(contact)
         self.outputs.write(float(self.step), self.problem, self.disc, sol, contact)
         record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
                       stage="static", step=self.step, time=float(self.step))
@@ -710,6 +733,18 @@ class StaticStage:
         self.timings["total"] = time.perf_counter() - self.t_start
         self.summary.set_timings(self.timings)
         self.summary.write()
+
+
+def parted_points(contact: ContactResult | None) -> tuple | None:
+    """(points, all True) of the contact points of ``contact`` whose bond parted, or None
+    when none did (the parted ones only: the dynamic stage needs no more)."""
+    if contact is None or contact.parted is None or not np.any(contact.parted):
+        return None
+    keep = np.asarray(contact.parted, dtype=bool)
+    p = contact.points
+    points = dataclasses.replace(p, **{f.name: getattr(p, f.name)[keep]
+                                       for f in dataclasses.fields(p)})
+    return points, np.ones(len(points), dtype=bool)
 
 
 def most_critical(growing: list[TipState], room: int) -> list[TipState]:
@@ -876,12 +911,18 @@ def why_it_stands(problem: Problem, judged: bool, contact: ContactResult | None,
 
 
 def record_probes(scene: Scene, problem: Problem, disc: Discretization, sol, summary: Summary,
-                  comm: MPI.Comm, stage: str, step: int, time: float) -> None:
-    """Gather each probe's values from the rank that holds it into the summary."""
+                  comm: MPI.Comm, stage: str, step: int, time: float,
+                  carried: np.ndarray | None = None) -> None:
+    """Gather each probe's values from the rank that holds it into the summary; ``sol`` None:
+    a step written unsolved, the probes take the state ``carried`` onto it (every cover, on
+    every rank; None: no values), as its frame shows it."""
     if not scene.probes:
         return
-    local = probe_values(problem, disc, sol, [np.asarray(p.point, float) for p in scene.probes])
-    gathered = comm.allgather(local)
+    points = [np.asarray(p.point, float) for p in scene.probes]
+    if sol is None:
+        gathered = [carried_probe_values(problem, disc, carried, points)]
+    else:
+        gathered = comm.allgather(probe_values(problem, disc, sol, points))
     for k, probe in enumerate(scene.probes):
         found = next((g[k] for g in gathered if g[k] is not None), None)
         record = {"stage": stage, "step": step, "time": time,

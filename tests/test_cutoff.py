@@ -137,9 +137,15 @@ def test_a_sliding_mass_fails_with_no_static_equilibrium(tmp_path):
     assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=1e-9)
     assert st["safety"]["method"] == "rigid block"
     assert st["dynamic_start"] is None
-    # the cut geometry is written (unsolved: no probe record there)
+    # the cut geometry is written unsolved, the last equilibrium (the first solve at 15.5 m,
+    # step 5) carried onto it: one probe record per written step, the cut's the state its
+    # frame shows (there was none before)
     assert len(steps_written(tmp_path, "cut")) == st["steps"] == 10
-    assert s["probes"]["mass"][-1]["step"] == 8
+    rec = s["probes"]["mass"]
+    assert [(r["stage"], r["step"]) for r in rec] == [("static", k) for k in range(10)]
+    assert rec[9]["displacement"] == pytest.approx(rec[5]["displacement"], rel=1e-9)
+    assert rec[9]["stress"] == pytest.approx(rec[5]["stress"], rel=1e-6)
+    assert rec[9]["displacement"] != pytest.approx(rec[8]["displacement"], rel=1e-3)
 
 
 def test_with_dynamic_auto_the_same_cut_goes_to_the_dynamic_stage(tmp_path):
