@@ -34,9 +34,9 @@ pytest.importorskip("petsc4py")
 XC = 25.0 - 12.0 / np.tan(np.radians(82.0))          # the crest edge
 
 #: the measured one-rank answers (see the module's docstring)
-HELD_FACTOR = 12.048289549949187
-HELD_MASS = (0.7606743378966652, 0.15876980570046673)
-SLIDES_FACTOR = 0.30710886248146446
+HELD_FACTOR = 12.048350249477094
+HELD_MASS = (0.7606744610627019, 0.158769856579243)
+SLIDES_FACTOR = 0.3071088744383581
 
 
 def slope(method: str = "interaction_integral", top: float = 15.0, increments: int = 4,

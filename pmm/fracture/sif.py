@@ -66,6 +66,9 @@ QUAD_SEGS = 32
 R_IN_FRACTION = 0.5
 #: wedges of the disc quadrature of the body-force term (the tip is a vertex of each part)
 WEDGES = 16
+#: the quadrature's polygons are snapped to a grid of this fraction of h before they are
+#: triangulated (_triangle_quadrature)
+SNAP = 1e-9
 
 
 @dataclass(frozen=True)
@@ -227,13 +230,18 @@ def _ring_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_in: float, r_o
     inner = shapely.Point(tip).buffer(r_in, quad_segs=QUAD_SEGS)
     annulus = shapely.difference(outer, inner)
     clipped = shapely.intersection(_piece_polygons(disc, pieces), annulus)
-    return _triangle_quadrature(clipped, np.arange(len(pieces)))
+    return _triangle_quadrature(clipped, np.arange(len(pieces)), SNAP * disc.grid.h)
 
 
-def _triangle_quadrature(clipped: np.ndarray, owner: np.ndarray):
+def _triangle_quadrature(clipped: np.ndarray, owner: np.ndarray, grid: float):
     """Degree-5 quadrature over polygons ``clipped`` (each owned by ``owner``, a position in the
-    pieces), triangulated (constrained Delaunay): points (k, 2), weights (k,), owners (k,)."""
-    tris = shapely.constrained_delaunay_triangles(clipped)
+    pieces), triangulated (constrained Delaunay) once snapped to ``grid`` (m): points (k, 2),
+    weights (k,), owners (k,). A convex part with co-circular vertices (an isosceles
+    trapezoid, common where a wedge's ray crosses the regular grid) has two Delaunay
+    triangulations, and the round-off of its coordinates picked one: paths 3e-13 m apart on 1
+    and 2 ranks took different diagonals, which moved K_II by 3e-7 of itself (the integrand is
+    near-singular). Snapped, the same part gives the same triangles."""
+    tris = shapely.constrained_delaunay_triangles(shapely.set_precision(clipped, grid))
     parts, idx = shapely.get_parts(tris, return_index=True)
     keep = shapely.get_type_id(parts) == 3
     parts, owner = parts[keep], owner[idx[keep]]
@@ -401,7 +409,7 @@ def _disc_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_out: float):
     polys = _piece_polygons(disc, pieces)
     clipped = shapely.intersection(polys[:, None], np.array(wedges, dtype=object)[None, :])
     owner = np.repeat(np.arange(len(pieces)), WEDGES)
-    return _triangle_quadrature(clipped.ravel(), owner)
+    return _triangle_quadrature(clipped.ravel(), owner, SNAP * disc.grid.h)
 
 
 def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa,

@@ -3,11 +3,13 @@
 them: the held mass completes with the same solved state, the sliding one fails on every rank
 with exit 1 and the same error.
 
-The held slope's path differs between one and two ranks from its 4th event on by up to
-9e-7 m (K_I 2.8e-7 apart there; the same on main, before this branch: not the cut's solve),
-so its factor of safety is 2.1e-5 apart (12.048290 and 12.048546: the rigid block's linear
-program on a path that changed) and the mass probe 8e-7 relatively; the sliding slope's is
-the same to round-off (factor 1.6e-14 apart).
+The held slope's path differed between one and two ranks from its 4th event on by up to
+2e-7 m, its factor of safety by 6e-6 (12.048622 and 12.048544) and the mass probe by 2.5e-7
+relatively: the interaction integral's quadrature triangulated a co-circular part (an
+isosceles trapezoid) by Delaunay, whose diagonal the paths' 3e-13 m round-off chose
+(tests/test_polish_quadrature). Its parts are snapped to a grid of 1e-9 h first: the factor
+agrees to 7e-12 (12.048350249477 and 12.048350249558), the probe to 1e-12. The sliding
+slope's is the same to round-off (factor 1.6e-14 apart).
 """
 
 from __future__ import annotations
@@ -63,10 +65,10 @@ def test_the_held_mass_completes_as_on_one_rank():
     assert st["outcome"] == "separated" and len(s["events"]) == 6
     assert "the cut-off mass is held in equilibrium on the path" in st["reason"]
     assert ": 5 of 112 contact points of crack 0 closed)" in st["reason"]
-    assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=5e-5)
+    assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=1e-10)
     last = s["probes"]["mass"][-1]
     assert (last["stage"], last["step"]) == ("static", 9) and len(steps) == 10
-    assert last["displacement"] == pytest.approx(HELD_MASS, rel=5e-6)
+    assert last["displacement"] == pytest.approx(HELD_MASS, rel=1e-10)
 
 
 def test_the_sliding_mass_fails_on_every_rank_as_on_one():
