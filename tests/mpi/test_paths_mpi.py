@@ -52,8 +52,10 @@ def test_dcb_veers_the_same_on_two_ranks():
                                                                  "max_events = 1")
     summary = run_here(scene)
     angles = [e["angle_deg"] for e in summary["events"]]
-    # one rank: 4.794422178287 deg (the largest sample is refined between the 1-degree
-    # samples, so the ranks agree to round-off, 1e-11 here, not to the sample)
-    assert angles == pytest.approx([4.794422178287], abs=1e-8)
+    # one rank: 4.794421856954 deg (the largest sample is refined between the 1-degree
+    # samples, so the ranks agree to round-off, 1e-11 here, not to the sample; it was
+    # 4.794422178287 before the interaction integral's quadrature parts were snapped to
+    # 1e-9 h, pmm.fracture.sif._triangle_quadrature)
+    assert angles == pytest.approx([4.794421856954], abs=1e-8)
     path = np.array(summary["cracks"][0]["points"])
     assert path[-1, 1] > path[-2, 1] == 1.05
