@@ -17,10 +17,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import csr_matrix
-from scipy.sparse.csgraph import connected_components
 
 from .geometry.covers import cover_part_labels, part_labels
+from .graphs import connected_components
 
 #: a generalized motion is free when its stiffness is below this fraction of its bulk scale
 FREE_TOL = 1e-10
@@ -157,7 +156,7 @@ def free_motions(M: np.ndarray, scale: np.ndarray) -> np.ndarray:
     Ms = M / s[:, None] / s[None, :]
     Ms = 0.5 * (Ms + Ms.T)
     coupled = np.abs(Ms.reshape(P, 3, P, 3)).max(axis=(1, 3)) > 0
-    _, cluster = connected_components(csr_matrix(coupled), directed=False)
+    _, cluster = connected_components(*np.nonzero(coupled), P)
     columns = []
     for c in np.unique(cluster):
         dofs = (3 * np.flatnonzero(cluster == c)[:, None] + np.arange(3)).ravel()

@@ -69,9 +69,18 @@ def near_singular(disc, pieces: np.ndarray, points: np.ndarray, radius: float) -
     """(m,) bool: the centroid of each of ``pieces`` lies within ``radius`` of one of ``points``."""
     if len(points) == 0 or len(pieces) == 0:
         return np.zeros(len(pieces), bool)
-    from scipy.spatial import cKDTree
-    d, _ = cKDTree(points).query(disc.pieces.centroid[pieces], distance_upper_bound=radius)
-    return np.isfinite(d)
+    c = disc.pieces.centroid[pieces]
+    order = np.argsort(c[:, 0], kind="stable")
+    cx = c[order, 0]
+    points = np.asarray(points, float)
+    lo = np.searchsorted(cx, points[:, 0] - radius, side="left")
+    hi = np.searchsorted(cx, points[:, 0] + radius, side="right")
+    near = np.zeros(len(pieces), bool)
+    r2 = radius * radius
+    for (x, y), a, b in zip(points, lo, hi):    # the singular points, each over its strip
+        k = order[a:b]
+        near[k] |= (c[k, 0] - x) ** 2 + (c[k, 1] - y) ** 2 < r2
+    return near
 
 
 def largest(disc, pieces: np.ndarray, piece_u: np.ndarray,

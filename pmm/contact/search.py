@@ -1,5 +1,5 @@
 """Contact search between moving parts: sample points of the boundaries against the edges of
-the other parts, at the current positions (numpy and a k-d tree, never all pairs).
+the other parts, at the current positions (numpy and a tree query, never all pairs).
 
 A part is a connected set of pieces (joined through shared covers): a body, or a piece of one
 that a crack cut off. Its boundary is the body-boundary edges and the crack faces of its
@@ -12,8 +12,8 @@ displacements (the affine image of the reference piece).
 A point and an edge are a pair when they face each other (their outward normals opposed), the
 point's projection falls on the edge, and the signed distance along the edge's outward normal
 lies within ``reach`` (a penetration counts, down to ``-reach``). Each point keeps its nearest
-edge. The candidates come from a k-d tree query of the points around the edges' midpoints
-within ``reach`` plus the longest half edge.
+edge. The candidates come from a tree query (shapely's STRtree) of the points around the edges'
+midpoints within ``reach`` plus the longest half edge.
 """
 
 from __future__ import annotations
@@ -21,14 +21,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
+import shapely
 
 from ..discretize import Discretization
 from ..fem.edges import Edges, cut_edges, on_segments
 from ..fem.supports import GAUSS_T, GAUSS_W
 from ..geometry.grid import barycentric
+from ..graphs import connected_components
 from ..problem import Problem
 from .points import _body_boundary_segments
 
@@ -42,10 +41,8 @@ def part_labels(disc: Discretization) -> np.ndarray:
     """Part of each piece (pieces joined through shared covers), 0..nparts-1."""
     pc = disc.covers.piece_covers
     n = len(pc)
-    graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (np.repeat(np.arange(n), 3),
-                                                         n + pc.ravel())),
-                       shape=(n + disc.covers.n,) * 2)
-    _, label = connected_components(graph, directed=False)
+    _, label = connected_components(np.repeat(np.arange(n), 3), n + pc.ravel(),
+                                    n + disc.covers.n)
     _, part = np.unique(label[:n], return_inverse=True)
     return part
 
@@ -131,8 +128,7 @@ def find_pairs(b: Boundary, cover_u: np.ndarray, piece_covers: np.ndarray,
     radius = reach + 0.5 * float(length.max(initial=0.0))
     if len(xs) == 0:
         return _none()
-    found = cKDTree(xs).sparse_distance_matrix(cKDTree(mid), radius, output_type="ndarray")
-    i, j = found["i"].astype(np.int64), found["j"].astype(np.int64)
+    i, j = within(xs, mid, radius)
     ok = b.part[i] != b.edge_part[j]
     ok &= np.einsum("mk,mk->m", n_point[i], n_edge[j]) < -FACING
     i, j = i[ok], j[ok]
@@ -146,6 +142,18 @@ def find_pairs(b: Boundary, cover_u: np.ndarray, piece_covers: np.ndarray,
     first[1:] = i[order][1:] != i[order][:-1]
     k = order[first]
     return Pairs(i[k], j[k], t[k], xs[i[k]], -n_edge[j[k]], gap[k])
+
+
+def within(a: np.ndarray, b: np.ndarray, radius: float) -> tuple[np.ndarray, np.ndarray]:
+    """The pairs (i, j) of points a[i], b[j] ((n, 2), (m, 2)) at most ``radius`` apart, ordered
+    by i then j (a tree query: shapely's STRtree, not scipy.spatial, which would load
+    scipy.linalg too, 17 MiB of every process)."""
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    tree = shapely.STRtree(shapely.points(b))
+    i, j = tree.query(shapely.points(a), predicate="dwithin", distance=radius)
+    order = np.lexsort((j, i))
+    return i[order].astype(np.int64), j[order].astype(np.int64)
 
 
 def _none() -> Pairs:

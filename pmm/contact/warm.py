@@ -19,6 +19,7 @@ slope 19-22 iterations a level.
 from __future__ import annotations
 
 import numpy as np
+import shapely
 
 from .law import STICK
 from .points import ContactPoints
@@ -86,11 +87,22 @@ def _sources(old: ContactPoints, new: ContactPoints, h: float) -> tuple[np.ndarr
         if len(mine) == 0:
             continue
         want = np.flatnonzero(~same & (new.crack == c))
-        from scipy.spatial import cKDTree   # here: a run without contact never loads it
-
-        _, k = cKDTree(old.xy[mine]).query(new.xy[want])
-        source[want] = mine[k]
+        source[want] = mine[nearest(old.xy[mine], new.xy[want])]
     return source, same
+
+
+def nearest(points: np.ndarray, queries: np.ndarray) -> np.ndarray:
+    """(q,) index of the nearest of ``points`` (n, 2) to each of ``queries`` (q, 2), the lowest
+    index among equally near ones (shapely's STRtree: scipy.spatial would load scipy.linalg)."""
+    tree = shapely.STRtree(shapely.points(points))
+    q, k = tree.query_nearest(shapely.points(queries), all_matches=True)
+    order = np.lexsort((k, q))
+    q, k = q[order], k[order]
+    first = np.ones(len(q), bool)
+    first[1:] = q[1:] != q[:-1]
+    out = np.empty(len(queries), np.int64)
+    out[q[first]] = k[first]
+    return out
 
 
 def _keys(points: ContactPoints, h: float) -> np.ndarray:

@@ -4,7 +4,7 @@ A cover is a set of (piece, vertex) slots with the same math node. Two slots of 
 their pieces lie in the two triangles on either side of a grid edge through i, belong to the same
 body, and touch along that edge over a positive length (their footprints on the edge overlap).
 Whole triangles cover their edges fully; cut pieces cover the parts of their rings that lie on
-the triangle's edges. The slots' connected components (scipy's union-find) are the covers.
+the triangle's edges. The slots' connected components (pmm.graphs) are the covers.
 """
 
 from __future__ import annotations
@@ -12,9 +12,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
+from ..graphs import connected_components
 from .grid import Grid
 from .pieces import Pieces
 
@@ -121,11 +120,6 @@ def _slot_joins(grid: Grid, pieces: Pieces,
     return np.concatenate(rows), np.concatenate(cols)
 
 
-def _components(rows: np.ndarray, cols: np.ndarray, n: int) -> tuple[int, np.ndarray]:
-    graph = coo_matrix((np.ones(len(rows), dtype=np.int8), (rows, cols)), shape=(n, n))
-    return connected_components(graph, directed=False)
-
-
 def _order(comp_node: np.ndarray, label: np.ndarray, slots: np.ndarray) -> np.ndarray:
     """Rank of each component in the order (node, first slot); ``slots`` ascending, one per
     labelled slot."""
@@ -143,7 +137,7 @@ def build_covers(grid: Grid, pieces: Pieces) -> Covers:
     slot)."""
     n = len(pieces)
     rows, cols = _slot_joins(grid, pieces, None)
-    ncomp, label = _components(rows, cols, 3 * n)
+    ncomp, label = connected_components(rows, cols, 3 * n)
     comp_node = np.empty(ncomp, dtype=np.int64)
     comp_node[label] = pieces.nodes.ravel()
     rank = _order(comp_node, label, np.arange(3 * n))
@@ -197,7 +191,7 @@ def update_covers(grid: Grid, pieces: Pieces, old: Covers, splice, affected: np.
     sub = np.flatnonzero(redo)
     local = np.full(len(slot_node), -1, dtype=np.int64)
     local[sub] = np.arange(len(sub))
-    ncomp, comp = _components(local[rows[keep]], local[cols[keep]], len(sub))
+    ncomp, comp = connected_components(local[rows[keep]], local[cols[keep]], len(sub))
     comp_node = np.empty(ncomp, dtype=np.int64)
     comp_node[comp] = slot_node[sub]
     global_slot = 3 * star[sub // 3] + sub % 3
@@ -300,9 +294,7 @@ def part_labels(covers: Covers) -> np.ndarray:
     if n == 0:
         return np.zeros(0, np.int64)
     pieces = np.repeat(np.arange(n), 3)
-    graph = coo_matrix((np.ones(3 * n, dtype=np.int8), (pieces, n + covers.piece_covers.ravel())),
-                       shape=(n + covers.n, n + covers.n))
-    _, label = connected_components(graph, directed=False)
+    _, label = connected_components(pieces, n + covers.piece_covers.ravel(), n + covers.n)
     _, first, part = np.unique(label[:n], return_index=True, return_inverse=True)
     rank = np.empty(len(first), dtype=np.int64)
     rank[np.argsort(first)] = np.arange(len(first))

@@ -26,12 +26,11 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 import shapely
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..geometry.covers import CoverChange, Covers, build_covers, update_covers
 from ..geometry.fragments import Fragment, fragments_of
 from ..geometry.grid import Grid
+from ..graphs import connected_components
 from ..geometry.pieces import (Pieces, build_pieces, concat_pieces, piece_range, piece_subset,
                                recut, strip_of)
 from ..geometry.window import HALO, Window, node_rows, row_split, window, window_covers
@@ -278,9 +277,7 @@ def _parts(comm, pieces: Pieces, piece_covers: np.ndarray, owned: np.ndarray, wi
     known = piece_covers >= 0
     cov, cidx = np.unique(piece_covers[known], return_inverse=True)
     p_rows = np.repeat(np.arange(n), 3)[known.ravel()]
-    graph = coo_matrix((np.ones(len(p_rows), np.int8), (p_rows, n + cidx)),
-                       shape=(n + len(cov),) * 2)
-    n_comp, label = connected_components(graph, directed=False)
+    n_comp, label = connected_components(p_rows, n + cidx, n + len(cov))
     comp_offset = _exscan(comm, n_comp)
     total = int(comm.allreduce(n_comp))
     # covers near the window's edges may be held by other ranks too
@@ -299,8 +296,7 @@ def _parts(comm, pieces: Pieces, piece_covers: np.ndarray, owned: np.ndarray, wi
     order = np.argsort(shared_c, kind="stable")
     sc, sk = shared_c[order], shared_k[order]
     same = np.flatnonzero(sc[1:] == sc[:-1])
-    g = coo_matrix((np.ones(len(same), np.int8), (sk[same], sk[same + 1])), shape=(total, total))
-    n_part, part_of_comp = connected_components(g, directed=False)
+    n_part, part_of_comp = connected_components(sk[same], sk[same + 1], total)
     low = np.full(n_part, np.iinfo(np.int64).max, dtype=np.int64)
     np.minimum.at(low, part_of_comp, first)
     rank = np.empty(n_part, dtype=np.int64)

@@ -26,12 +26,11 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..geometry.covers import (CoverChange, Covers, carried_by_node, renumbered, star_pieces,
                                update_covers)
 from ..geometry.grid import Grid
+from ..graphs import connected_components
 from ..geometry.pieces import (Splice, copy_pieces, copy_with_room, piece_range, recut,
                                rows_for, strip_of)
 from ..geometry.window import node_rows, window_covers
@@ -60,9 +59,7 @@ def _star_joined(grid: Grid, pieces, piece_covers: np.ndarray, nodes: np.ndarray
     cov, inv = np.unique(piece_covers[star].ravel(), return_inverse=True)
     n = len(star)
     rows = np.repeat(np.arange(n), 3)
-    graph = coo_matrix((np.ones(3 * n, np.int8), (rows, n + inv.ravel())),
-                       shape=(n + len(cov),) * 2)
-    return connected_components(graph, directed=False)[0] == 1
+    return connected_components(rows, n + inv.ravel(), n + len(cov))[0] == 1
 
 
 def recut_shared(problem, old, segments: list[np.ndarray], in_place: bool = False):

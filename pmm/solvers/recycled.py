@@ -21,7 +21,6 @@ from __future__ import annotations
 from typing import Callable
 
 import numpy as np
-from scipy.linalg import solve_triangular
 
 Apply = Callable[[np.ndarray], np.ndarray]
 
@@ -61,6 +60,8 @@ class RecycledGCR:
             self._keep(np.flatnonzero(keep))
             return self._basis(springs, key)
         self.W = Q.T.copy()
+        from scipy.linalg import solve_triangular   # here: 8 MiB of every process at import
+
         self.U = solve_triangular(R, Z, trans="T")
 
     def _keep(self, idx: np.ndarray) -> None:

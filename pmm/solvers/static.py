@@ -6,7 +6,6 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.linalg
 from petsc4py import PETSc
 
 from ..discretize import Discretization
@@ -432,6 +431,8 @@ def _pinned(A: PETSc.Mat, modes: RigidModes, V: np.ndarray, scale: np.ndarray,
             layout: Layout) -> PETSc.Mat:
     """A copy of A with one spring per free motion, at the unknowns that pin them best (QR
     with column pivoting of the motions' cover values), of the parts' mean diagonal stiffness."""
+    import scipy.linalg   # here: it costs 8 MiB of every process, and few solves pin a motion
+
     k = V.shape[1]
     B = modes.vectors(np.arange(len(modes.cover_part)), V).reshape(-1, k)
     dofs = scipy.linalg.qr(B.T, mode="r", pivoting=True)[1][:k]
