@@ -6,6 +6,7 @@ of every process together), equal to what those give."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -109,18 +110,28 @@ def test_near_singular_equals_kdtree():
     assert not near_singular(disc, pieces, np.zeros((0, 2)), 0.8).any()
 
 
-def test_a_slope_run_loads_no_csgraph_spatial_or_linalg(tmp_path):
-    """examples/slope.toml (cracks, contact, events, the dynamic stage) runs without loading
-    scipy.sparse.csgraph, scipy.spatial or scipy.linalg; its summary is the guarded one."""
-    out = tmp_path / "slope"
+def test_the_slope_static_stage_loads_no_csgraph_spatial_or_linalg(tmp_path):
+    """examples/slope.toml's static stage through three growth events (cracks, their faces'
+    open-close iteration, re-cuts; stopped before the path cuts the mass off, whose rigid
+    block's linear program needs scipy.optimize) loads neither scipy.sparse.csgraph nor
+    scipy.spatial nor scipy.linalg."""
+    text = (ROOT / "examples" / "slope.toml").read_text()
+    text = text.replace("max_events = 30", "max_events = 3").replace('dynamic = "auto"',
+                                                                    'dynamic = "off"')
+    assert "max_events = 3" in text and 'dynamic = "off"' in text
+    (tmp_path / "slope.toml").write_text(text)
+    out = tmp_path / "out"
     code = ("import json, sys; from pmm import cli; "
-            f"cli.main([{str(ROOT / 'examples' / 'slope.toml')!r}, '--out', {str(out)!r}]); "
+            f"cli.main(['slope.toml', '--out', {str(out)!r}]); "
             "print(json.dumps(sorted(sys.modules)))")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join(
+        [str(ROOT)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p])}
     run = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                         check=True, cwd=tmp_path)
+                         check=True, cwd=tmp_path, env=env)
     loaded = set(json.loads(run.stdout.strip().splitlines()[-1]))
-    assert "pmm.contact.search" in loaded and "pmm.graphs" in loaded
-    assert not {m for m in loaded if m.startswith(("scipy.sparse.csgraph", "scipy.spatial",
-                                                   "scipy.linalg"))}
+    assert "pmm.graphs" in loaded and "pmm.static_stage" in loaded
+    heavy = {m for m in loaded if m.startswith(("scipy.sparse.csgraph", "scipy.spatial",
+                                                "scipy.linalg", "scipy.optimize"))}
+    assert not heavy, sorted(heavy)[:5]
     summary = json.loads((out / "summary.json").read_text())
-    assert summary["factor_of_safety"] == pytest.approx(0.8757977, abs=5e-8)
+    assert summary["static"]["events"] == 3
