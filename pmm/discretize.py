@@ -295,12 +295,27 @@ def spliced_edges(problem: Problem, old: Discretization, pieces: Pieces, splice:
     kept_faces = Edges(splice.shift(old.faces.piece[fkeep]), old.faces.xy[fkeep])
     faces, order = merged(kept_faces, new_faces)
     face_crack = np.concatenate([old.face_crack[fkeep], new_crack])[order]
-    # carried pieces whose edges were found again must have kept them (round-off cases aside)
-    carried_redo = redo[~np.isin(redo, splice.added())]
-    old_redo = np.concatenate([np.arange(a, b) for a, b in ranges] + [np.zeros(0, np.int64)])
+    # carried pieces whose edges were found again must have kept them (round-off cases aside):
+    # membership by search in the sorted ids and disjoint ranges (no table over all pieces)
+    added = (splice.start, splice.start + splice.count)
+    carried_redo = redo[~_in_ranges(redo, *added)]
     kept_same = all(
-        np.count_nonzero(np.isin(new_e.piece, carried_redo))
-        == np.count_nonzero(np.isin(old_e.piece, old_redo)
-                            & ~np.isin(old_e.piece, splice.removed()))
+        np.count_nonzero(_in_sorted(new_e.piece, carried_redo))
+        == np.count_nonzero(_in_ranges(old_e.piece, ranges[:, 0], ranges[:, 1])
+                            & ~_in_ranges(old_e.piece, splice.lo, splice.hi))
         for new_e, old_e in zip(supports + loads + [faces], old.supports + old.loads + [old.faces]))
     return supports, loads, faces, face_crack, kept_same
+
+
+def _in_ranges(x: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """Whether each of ``x`` lies in one of the ranges [lo, hi) (sorted, disjoint)."""
+    k = np.searchsorted(lo, x, side="right") - 1
+    return (k >= 0) & (x < np.asarray(hi)[np.maximum(k, 0)]) if len(lo) else np.zeros(
+        np.shape(x), dtype=bool)
+
+
+def _in_sorted(x: np.ndarray, ids: np.ndarray) -> np.ndarray:
+    """Whether each of ``x`` is one of ``ids`` (sorted)."""
+    if not len(ids):
+        return np.zeros(np.shape(x), dtype=bool)
+    return ids[np.minimum(np.searchsorted(ids, x), len(ids) - 1)] == x

@@ -142,17 +142,19 @@ class Grid:
         # x in units of h, relative to node (i, j) of the lower row
         xl = (xy[:, 0] - ox) / h - 0.5 * odd
         i = np.floor(xl - 0.5 * t * (~odd) + 0.5 * t * odd).astype(np.int64)
-        # candidate cells: test up/down of columns i-1..i+1 by barycentric coordinates
-        best = np.full(len(xy), -1, dtype=np.int64)
-        for di in (-1, 0, 1):
-            for down in (0, 1):
-                ir = i + di - self.i0
-                jr = j - self.j0
-                ok = (ir >= 0) & (ir < self.nx - 1) & (jr >= 0) & (jr < self.ny - 1)
-                tri = np.where(ok, 2 * (jr * (self.nx - 1) + ir) + down, 0)
-                lam = barycentric(self.regular_xy(self.triangle_nodes(tri)), xy)
-                inside = ok & (lam.min(axis=1) >= -1e-12) & (best < 0)
-                best[inside] = tri[inside]
+        # candidate cells: test up/down of columns i-1..i+1 by barycentric coordinates, all
+        # six at once; the first candidate (in that order) that holds the point wins
+        di = np.repeat(np.arange(-1, 2), 2)
+        down = np.tile(np.arange(2), 3)
+        ir = i[:, None] + di - self.i0
+        jr = np.repeat((j - self.j0)[:, None], len(di), axis=1)
+        ok = (ir >= 0) & (ir < self.nx - 1) & (jr >= 0) & (jr < self.ny - 1)
+        tri = np.where(ok, 2 * (jr * (self.nx - 1) + ir) + down, 0).ravel()
+        lam = barycentric(self.regular_xy(self.triangle_nodes(tri)), np.repeat(xy, len(di), 0))
+        inside = ok & (lam.min(axis=1) >= -1e-12).reshape(ok.shape)
+        tri = tri.reshape(ok.shape)
+        first = np.argmax(inside, axis=1)
+        best = np.where(inside.any(axis=1), tri[np.arange(len(xy)), first], -1).astype(np.int64)
         if self.moved:
             # a moved node's star covers the same hexagon: find the point among its triangles
             redo = np.flatnonzero(self.is_moved_triangle(best) & (best >= 0))
