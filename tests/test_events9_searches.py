@@ -77,3 +77,26 @@ def test_membership_by_search_equals_isin():
         ids = np.unique(rng.integers(0, 400, rng.integers(0, 30)))
         assert np.array_equal(_in_sorted(x, ids), np.isin(x, ids))
     assert not _in_ranges(np.arange(3), np.zeros(0, int), np.zeros(0, int)).any()
+
+
+def test_one_component_equals_connected_components():
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from pmm.parallel.recut import one_component
+
+    rng = np.random.default_rng(11)
+    answers = set()
+    for _ in range(300):
+        n_p, n_c = int(rng.integers(1, 40)), int(rng.integers(1, 50))
+        a = np.repeat(np.arange(n_p), 3)
+        b = n_p + rng.integers(0, n_c, 3 * n_p)
+        n = n_p + n_c
+        graph = coo_matrix((np.ones(len(a), np.int8), (a, b)), shape=(n, n))
+        expected = connected_components(graph, directed=False)[0] == 1
+        assert one_component(a, b, n) == expected
+        answers.add(expected)
+    chain = np.arange(200)                                 # a path: many hooking rounds
+    assert one_component(chain[:-1], chain[1:], 200)
+    assert not one_component(chain[:-2], chain[1:-1], 200)  # the last vertex alone
+    assert answers == {True, False}

@@ -26,8 +26,6 @@ from __future__ import annotations
 from dataclasses import replace
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from ..geometry.covers import (CoverChange, Covers, carried_by_node, renumbered, star_pieces,
                                update_covers)
@@ -59,10 +57,28 @@ def _star_joined(grid: Grid, pieces, piece_covers: np.ndarray, nodes: np.ndarray
         return True
     cov, inv = np.unique(piece_covers[star].ravel(), return_inverse=True)
     n = len(star)
-    rows = np.repeat(np.arange(n), 3)
-    graph = coo_matrix((np.ones(3 * n, np.int8), (rows, n + inv.ravel())),
-                       shape=(n + len(cov),) * 2)
-    return connected_components(graph, directed=False)[0] == 1
+    return one_component(np.repeat(np.arange(n), 3), n + inv.ravel(), n + len(cov))
+
+
+def one_component(a: np.ndarray, b: np.ndarray, n: int) -> bool:
+    """Whether the graph on vertices 0 .. n - 1 with the edges (a[k], b[k]) is connected:
+    the edges hook each root onto the lower of the two, the roots' paths are halved until
+    every vertex points at its root, until no edge joins two roots (a few rounds on the small
+    graphs of an event; no sparse matrix built)."""
+    if n <= 1:
+        return True
+    root = np.arange(n)
+    while True:
+        ra, rb = root[a], root[b]
+        if np.array_equal(ra, rb):
+            break
+        np.minimum.at(root, np.maximum(ra, rb), np.minimum(ra, rb))
+        while True:
+            up = root[root]
+            if np.array_equal(up, root):
+                break
+            root = up
+    return bool((root == 0).all())
 
 
 def recut_shared(problem, old, segments: list[np.ndarray], in_place: bool = False):
