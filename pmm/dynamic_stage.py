@@ -163,17 +163,12 @@ class DynamicStage:
         self.end_contact = abs(self.gamma - 2.0 * self.beta) <= 1e-12 and self.beta != 0.5
         self.a: np.ndarray | None = None        # the stored acceleration (gamma != 2 beta)
         self._smooth0: np.ndarray | None = None  # the rotation correction at u (end_contact)
-        self._start_share: np.ndarray | None = None  # the first step's M a0 (end_contact)
         if resume is None:
             self.u = dynamic_start(self)        # a static equilibrium settled in this model
-            force, touching = self._start_force()
-            self.a = self.solver.initial_acceleration(
-                force, 1.0 / (self.beta * self.cfg.time_step ** 2))
-            if self.end_contact:
-                # the first step's smooth force: M a0 without the contact's share, so that a
-                # state in equilibrium (a0 = 0) stays, and a start without contact is as before
-                self._start_share = self.solver.mult("M", self.a) - touching
-                self.a = None
+            if not self.end_contact:            # with the contact force at the end the first
+                force = self._start_force()     # step takes F_s(u0) itself (``_predictor``)
+                self.a = self.solver.initial_acceleration(
+                    force, 1.0 / (self.beta * self.cfg.time_step ** 2))
         self.timings["assemble"] += time.perf_counter() - t0
         self.t, self.dt, self.step, self.quiet = 0.0, self.cfg.time_step, 0, 0
         self.energy: list[dict] = []
@@ -192,20 +187,18 @@ class DynamicStage:
             from .checkpoint import restore
             restore(self, resume)
 
-    def _start_force(self) -> tuple[np.ndarray, np.ndarray]:
-        """(the force out of balance at the start, f - K u0 - the rotation correction + the
-        contact forces at u0 (the springs of the faces that touch there), and those contact
-        forces): a state in equilibrium starts with a0 = 0, and what a cut released
-        accelerates."""
+    def _start_force(self) -> np.ndarray:
+        """The force out of balance at the start, f - K u0 - the rotation correction + the
+        contact forces at u0 (the springs of the faces that touch there): a state in
+        equilibrium starts with a0 = 0, and what a cut released accelerates."""
         if not self.u.any():
-            return self.f.copy(), np.zeros_like(self.f)
+            return self.f.copy()
         force = self.f - self.solver.mult("K", self.u) - self.rotation.force(self.u)[0]
-        touching = np.zeros_like(force)
         if self.contact is not None:
             self.contact.search(self.u, np.zeros_like(self.u))
-            touching = self.solver.contact_vector(self.contact.terms(), len(force))
+            force += self.solver.contact_vector(self.contact.terms(), len(force))
             self.contact.reset_step()
-        return force + touching, touching
+        return force
 
     def run(self) -> None:
         try:
@@ -361,18 +354,14 @@ class DynamicStage:
         """(the step's predicted move (search reach, the rotation's first guess), the inertia
         side of its right-hand side): Newmark's p = dt v + dt^2 (1/2 - beta) a and c0 M p;
         with the contact force at the end, p = dt v and c0 M dt v + (1/(2 beta) - 1) F_s(u),
-        F_s(u) = f - K u - the rotation correction at u (no contact); in the first step F_s(u0)
-        is M a0 less the contact forces at u0, a0 the start's acceleration (M + K / c0) a0 =
-        the force out of balance (pmm.solvers.dynamic.DynamicSolver.initial_acceleration),
-        as in the stored-acceleration form."""
+        F_s(u) = f - K u - the rotation correction at u (no contact), the first step's too: a
+        state in equilibrium (F_s = -F_c at both ends) stays at rest."""
         if not self.end_contact:
             pred = dt * self.v + dt * dt * (0.5 - self.beta) * self.a
             return pred, self.solver.mult("M", c0 * pred)
         pred = dt * self.v
         inertia = self.solver.mult("M", c0 * pred)
         share = 0.5 / self.beta - 1.0
-        if self._start_share is not None:       # the first step: a0 as the stage found it
-            return pred, inertia + share * self._start_share
         if self._smooth0 is None:
             self._smooth0 = self.rotation.force(self.u)[0]
         smooth = self.f - self.solver.mult("K", self.u) - self._smooth0
@@ -398,7 +387,6 @@ class DynamicStage:
         step's F_s(u1)."""
         self.v = 2.0 / dt * du - self.v
         self._smooth0 = self._smooth_end
-        self._start_share = None
 
     def _unresolved(self, dt: float, move: float) -> None:
         """Fail when cutting the step does not shrink the move: a point that jumps by the same

@@ -109,11 +109,11 @@ def test_column_under_sudden_gravity(tmp_path):
 
 @pytest.mark.parametrize("beta, gamma", [(0.25, 0.5), (0.5, 1.0)])
 def test_column_energy(tmp_path, beta, gamma):
-    """Kinetic + strain - work of gravity over 20 periods: constant to 1e-6 of the work of
-    gravity with average acceleration (measured 1e-9 from the first step on; the first step
-    itself changes it by 8e-5 at dt = T/40, the start's regularized a0, see
-    DynamicSolver.initial_acceleration), decaying with DDA's beta = 1/2, gamma = 1 (measured:
-    more than a tenth of it gone over 20 periods)."""
+    """Kinetic + strain - work of gravity over 20 periods: constant to 1e-7 of the work of
+    gravity with average acceleration, the first step included (measured 8e-9 at dt = T/40;
+    before the first step took the start's force itself, its regularized a0 changed it by
+    8e-5), decaying with DDA's beta = 1/2, gamma = 1 (measured: more than a tenth of it gone
+    over 20 periods)."""
     s = run(tmp_path, column(20 * COLUMN_T, COLUMN_T / 40, 20, beta, gamma))
     e = s["dynamic"]["energy"]
     assert len(e) == 41
@@ -121,8 +121,7 @@ def test_column_energy(tmp_path, beta, gamma):
     scale = np.max(np.abs([x["gravity"] for x in e]))
     if beta == 0.25:
         assert max(x["kinetic"] for x in e) > 1e-4 * scale      # it moves
-        assert np.max(np.abs(total[1:] - total[1])) < 1e-6 * scale
-        assert abs(total[1] - total[0]) < 2e-4 * scale
+        assert np.max(np.abs(total - total[0])) < 1e-7 * scale
     else:
         assert np.all(np.diff(total) <= 1e-9 * scale)          # never gains energy
         assert total[-1] - total[0] < -0.1 * scale

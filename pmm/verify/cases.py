@@ -465,8 +465,9 @@ BENCHMARKS: list[Benchmark] = [
               full=tuple(_COLUMN_T / n for n in (10, 20, 40, 80)),
               quick=tuple(_COLUMN_T / n for n in (10, 20, 40)), measure=column_energy_drift,
               resolution="dt", duration=ENERGY_PERIODS * _COLUMN_T,
-              note="error = the drift itself; it is the first step's (the start's regularized "
-                   "acceleration, see DynamicSolver.initial_acceleration), constant after it"),
+              note="error = the drift itself, from the first step on (with the contact force "
+                   "at the step's end the first step takes the start's force itself, no "
+                   "regularized acceleration)"),
     # -- crack paths
     Benchmark("plate with two holes, path symmetry", "Hausdorff distance between the left "
               f"crack's path and the point reflection of the right one's after "
