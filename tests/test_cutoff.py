@@ -37,6 +37,10 @@ XC = 25.0 - 12.0 / np.tan(np.radians(82.0))          # the crest edge
 HELD_FACTOR = 12.048350249477094
 HELD_MASS = (0.7606744610627019, 0.158769856579243)
 SLIDES_FACTOR = 0.3071088744383581
+#: how close a run comes to the stored answers: they were measured on one machine, and another
+#: machine's floating-point kernels (BLAS, MUMPS) move them by round-off (3e-10 seen on the
+#: sliding factor); 1 and 2 ranks of one run agree to 1e-11 (tests/mpi/test_cutoff_mpi.py)
+STORED_REL = 1e-8
 
 
 def slope(method: str = "interaction_integral", top: float = 15.0, increments: int = 4,
@@ -103,7 +107,7 @@ def test_a_mass_held_on_its_path_completes_with_the_solved_cut(tmp_path):
     assert status == 0 and s["status"] == "completed", printed[-2000:]
     assert st["outcome"] == "separated" and st["separated"]
     assert st["critical_water_level"] == 14.5 and len(s["events"]) == 6
-    assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=1e-9)
+    assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=STORED_REL)
     assert st["reason"].startswith("separated: a crack path cut the body into 2 parts after "
                                    "6 event(s) at water level 14.5 m; factor of safety 12.048")
     assert ("; the cut-off mass is held in equilibrium on the path (analysis.dynamic = \"off\""
@@ -113,7 +117,7 @@ def test_a_mass_held_on_its_path_completes_with_the_solved_cut(tmp_path):
     # the cut is a solved step: the probe's record there is the equilibrium's
     last = s["probes"]["mass"][-1]
     assert (last["stage"], last["step"]) == ("static", st["steps"] - 1) == ("static", 9)
-    assert last["displacement"] == pytest.approx(HELD_MASS, rel=1e-9)
+    assert last["displacement"] == pytest.approx(HELD_MASS, rel=STORED_REL)
     assert len(steps_written(tmp_path, "cut")) == st["steps"] == 10
     assert s["contact"]["open"] + s["contact"]["stick"] + s["contact"]["slip"] > 0
 
@@ -134,7 +138,7 @@ def test_a_sliding_mass_fails_with_no_static_equilibrium(tmp_path):
     # the summary still says what happened before
     assert st["separated"] and st["critical_water_level"] == 15.5 and len(s["events"]) == 4
     assert st["events"] == 4 and all(e["unstable"] for e in s["events"][-1:])
-    assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=1e-9)
+    assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=STORED_REL)
     assert st["safety"]["method"] == "rigid block"
     assert st["dynamic_start"] is None
     # the cut geometry is written unsolved, the last equilibrium (the first solve at 15.5 m,
@@ -159,7 +163,7 @@ time_step = 0.01
     st = s["static"]
     assert status == 0 and s["status"] == "completed", printed[-2000:]
     assert st["outcome"] == "separated" and "held in equilibrium" not in st["reason"]
-    assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=1e-9)
+    assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=STORED_REL)
     assert st["dynamic_start"]["cause"] == "separated" and s["dynamic"]["steps"] == 2
 
 

@@ -29,7 +29,7 @@ from mpi4py import MPI  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from test_cutoff import (HELD, HELD_FACTOR, HELD_MASS, SLIDES, SLIDES_FACTOR,  # noqa: E402
-                         steps_written)
+                         STORED_REL, steps_written)
 
 pytestmark = pytest.mark.skipif(MPI.COMM_WORLD.size < 2, reason="needs at least 2 MPI ranks")
 
@@ -65,10 +65,10 @@ def test_the_held_mass_completes_as_on_one_rank():
     assert st["outcome"] == "separated" and len(s["events"]) == 6
     assert "the cut-off mass is held in equilibrium on the path" in st["reason"]
     assert ": 5 of 112 contact points of crack 0 closed)" in st["reason"]
-    assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=1e-10)
+    assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=STORED_REL)
     last = s["probes"]["mass"][-1]
     assert (last["stage"], last["step"]) == ("static", 9) and len(steps) == 10
-    assert last["displacement"] == pytest.approx(HELD_MASS, rel=1e-10)
+    assert last["displacement"] == pytest.approx(HELD_MASS, rel=STORED_REL)
 
 
 def test_the_sliding_mass_fails_on_every_rank_as_on_one():
@@ -80,5 +80,5 @@ def test_the_sliding_mass_fails_on_every_rank_as_on_one():
     assert "factor of safety 0.307 (rigid block)" in s["error"]
     assert st["outcome"] == "failed" and st["separated"] and len(s["events"]) == 4
     assert st["critical_water_level"] == 15.5
-    assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=1e-12)
+    assert st["factor_of_safety"] == pytest.approx(SLIDES_FACTOR, rel=STORED_REL)
     assert len(steps) == st["steps"] == 10
