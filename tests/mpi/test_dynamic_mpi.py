@@ -26,13 +26,12 @@ from pmm.scene import load_scene  # noqa: E402
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 
 
-def history(comm: MPI.Comm, world, directory: Path, extra: str = "") -> np.ndarray:
-    """Probe rows (time, ux, uy, sxx, syy, sxy per probe) of 0.2 s of sliding (``extra``:
-    more [dynamic] keys)."""
+def run_stage(comm: MPI.Comm, world, directory: Path, text: str, name: str) -> DynamicStage:
+    """The dynamic stage of the scene ``text`` (written as ``name``.toml) on ``comm``, run."""
     directory.mkdir(parents=True, exist_ok=True)
-    path = directory / "incline.toml"
+    path = directory / f"{name}.toml"
     if comm.rank == 0:
-        path.write_text(incline(10.0).replace("duration = 1.0", "duration = 0.2" + extra))
+        path.write_text(text)
     comm.Barrier()
     scene = load_scene(path)
     problem = problem_from_scene(scene)
@@ -42,7 +41,14 @@ def history(comm: MPI.Comm, world, directory: Path, extra: str = "") -> np.ndarr
     timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
     stage = DynamicStage(scene, problem, disc, outputs, summary, comm, timings, 0.0, world=world)
     stage.run()
-    return np.array(stage.history)
+    return stage
+
+
+def history(comm: MPI.Comm, world, directory: Path, extra: str = "") -> np.ndarray:
+    """Probe rows (time, ux, uy, sxx, syy, sxy per probe) of 0.2 s of sliding (``extra``:
+    more [dynamic] keys)."""
+    text = incline(10.0).replace("duration = 1.0", "duration = 0.2" + extra)
+    return np.array(run_stage(comm, world, directory, text, "incline").history)
 
 
 def test_dynamic_two_ranks_equal_one_rank():

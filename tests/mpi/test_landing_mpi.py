@@ -18,30 +18,14 @@ from petsc4py import PETSc  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from test_outside4_dynamics import drop  # noqa: E402
 
-from pmm.analysis import Outputs  # noqa: E402
-from pmm.discretize import discretize  # noqa: E402
-from pmm.dynamic_stage import DynamicStage  # noqa: E402
-from pmm.io import Summary  # noqa: E402
-from pmm.problem import problem_from_scene  # noqa: E402
-from pmm.scene import load_scene  # noqa: E402
 from pmm.solvers.options import apply_solver_options  # noqa: E402
+from test_dynamic_mpi import run_stage  # noqa: E402
 
 
 def landing(comm: MPI.Comm, world, directory: Path) -> tuple[np.ndarray, np.ndarray]:
     """(probe rows, total energies) of a 0.1 m drop to 0.25 s (it lands at 0.143 s)."""
-    directory.mkdir(parents=True, exist_ok=True)
-    path = directory / "drop.toml"
-    if comm.rank == 0:
-        path.write_text(drop(0.1, 0.25, beta=0.25, gamma=0.5, every=1))
-    comm.Barrier()
-    scene = load_scene(path)
-    problem = problem_from_scene(scene)
-    disc = discretize(problem)
-    summary = Summary(directory / "summary.json", scene.name, comm.size, comm=comm)
-    outputs = Outputs(directory, scene.name, comm, with_cracks=True)
-    timings = {"total": 0.0, "geometry": 0.0, "assemble": 0.0, "solve": 0.0, "output": 0.0}
-    stage = DynamicStage(scene, problem, disc, outputs, summary, comm, timings, 0.0, world=world)
-    stage.run()
+    stage = run_stage(comm, world, directory, drop(0.1, 0.25, beta=0.25, gamma=0.5, every=1),
+                      "drop")
     return np.array(stage.history), np.array([e["total"] for e in stage.energy])
 
 
