@@ -251,4 +251,7 @@ point = [{XC * scale!r}, {16.0 * scale!r}]
     assert np.allclose(mm[:, 1:3] / 1000.0, si[:, 1:3], rtol=1e-7, atol=1e-9)
     assert np.allclose(mm[:, 3:] * 1e6, si[:, 3:], rtol=1e-7, atol=1e-3)
     assert np.abs(si[:, 1:3]).max() > 0.03                     # it moved
-    assert k_mm == pytest.approx(k_si, rel=1e-7)
+    # the interaction integral's parts are snapped to 1e-9 h (pmm.fracture.sif): the snap
+    # lands on other binary digits in mm than in m, so the path and the motion after the cut
+    # agree to round-off amplified by the run of events (measured 3.6e-7 in the kinetic energy)
+    assert k_mm == pytest.approx(k_si, rel=2e-6)

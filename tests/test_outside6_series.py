@@ -293,9 +293,12 @@ def test_a_dry_joint_carries_the_column_s_wave(tmp_path):
     """The joint of the test above, dry, in the column under sudden gravity (no static stage,
     1.05 T1): the crack-face series has a frame for every frame of the main series, and the
     faces carry sum sigma_n L = B sigma_yy(1.5 m, t) of the continuous column (BENCHMARKS 18's
-    wave, its modal series): measured within 0.066 gamma (H - 1.5) B at every frame (the
-    exact curve is piecewise linear in t, the mesh rounds its corners), 2.017 at T1 / 2
-    against 2; the faces stuck while they carry, open at t = 0 and from 0.95 T1 on (nothing
+    wave, its modal series) half a step before the frame's time: the default Newmark takes
+    the contact force at each step's end as the step's impulse, so the faces report the step's
+    mean force; within 0.1 gamma (H - 1.5) B at every frame (against the frame's own time 0.13;
+    0.066 when the contact force was taken at both ends of a step; the
+    exact curve is piecewise linear in t, the mesh rounds its corners), 2.033 at T1 / 2
+    against 2 (2.017 before); the faces stuck while they carry, open at t = 0 and from 0.95 T1 on (nothing
     to carry: an interface takes no tension). About 8 s."""
     joint = "[[cracks]]\npoints = [[0.1, 1.5], [0.7, 1.5]]\n[joints]\nfriction_angle = 30.0\n" \
             "[contact]\npenalty = 1.0e10\n"
@@ -307,7 +310,7 @@ def test_a_dry_joint_carries_the_column_s_wave(tmp_path):
     bulk = frames(tmp_path / "out_col" / "col.pvd")
     assert [f[0] for f in faces] == [f[0] for f in bulk]
     for t, m in faces:
-        exact = wave_force(t, 1.5)
+        exact = wave_force(max(t - T1 / 80, 0.0), 1.5)     # the step's mean: dt / 2 back
         if m.n_cells == 0:
             force, states = 0.0, {0}
         else:
@@ -318,7 +321,7 @@ def test_a_dry_joint_carries_the_column_s_wave(tmp_path):
         if 0.1 < t / T1 < 0.9:
             assert 0 not in states, t / T1
         if abs(t - T1 / 2) < 1e-9:
-            assert force == pytest.approx(2.0, abs=0.03)
+            assert force == pytest.approx(2.0, abs=0.04)
 
 
 @pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE6_SLOW"),

@@ -131,8 +131,10 @@ def test_unstable_run_hands_the_stable_state_to_the_dynamic_stage(slope):
     mass = summary["probes"]["mass"]
     static_u = {r["step"]: np.array(r["displacement"]) for r in mass if r["stage"] == "static"}
     first = np.array(next(r for r in mass if r["stage"] == "dynamic")["displacement"])
-    stable, last = static_u[start["static_step"]], static_u[max(static_u)]
+    written = sorted(static_u)      # the last record: the cut written unsolved, the stable
+    stable, last = static_u[start["static_step"]], static_u[written[-2]]    # state carried
     assert np.abs(first - stable).max() <= 1e-9 * np.abs(stable).max()
+    assert np.abs(static_u[written[-1]] - stable).max() <= 1e-9 * np.abs(stable).max()
     assert np.hypot(*(last - stable)) > 10 * np.hypot(*stable)   # the run's tilt is left out
 
 
