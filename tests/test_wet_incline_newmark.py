@@ -42,8 +42,8 @@ def test_the_sliding_block_gains_no_energy(short_step):
 
 
 @pytest.mark.xfail(strict=True, reason="measured: average acceleration at dt 0.005 slides the "
-                   "block 8.59 mm in 0.3 s against a t^2/2 = 4.74 mm (dt 0.01: 4.96, dt 0.0025: "
-                   "12.63; beta 1/2, gamma 1 at dt 0.0025: 4.94): the undamped elastic slab and "
+                   "block 8.00 mm in 0.3 s against a t^2/2 = 4.74 mm (dt 0.01: 4.93, dt 0.0025: "
+                   "11.95; beta 1/2, gamma 1 at dt 0.0025: 4.94): the undamped elastic slab and "
                    "block under Coulomb friction are unstable (a 65 Hz pair of their modes, "
                    "damping ratio -0.112, grows as exp(46 t)), and the shorter the step the "
                    "better average acceleration resolves it; the opt-in [dynamic] "
