@@ -42,6 +42,14 @@ boundary = [[0, 0], [10, 0], [10, 5], [0, 5]]
 side = "bottom"
 """
 
+#: BOX_SCENE's dynamic stage alone, 0.1 s from rest (a scene to try [dynamic] keys on)
+DYNAMIC_BOX_SCENE = BOX_SCENE + """[analysis]
+static = false
+dynamic = "on"
+[dynamic]
+duration = 0.1
+"""
+
 
 def run_pmm(args: list[str], cwd: Path, ranks: int = 1,
             timeout: float = 300) -> subprocess.CompletedProcess:

@@ -8,14 +8,8 @@ import tomllib
 import pytest
 
 from pmm.scene import FRICTION_LAG, SceneError, parse_scene, scene_document
-from runner import BOX_SCENE
+from runner import DYNAMIC_BOX_SCENE as BOX
 
-BOX = BOX_SCENE + """[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = 0.1
-"""
 
 
 def test_the_default_is_no_lag_and_the_resolved_scene_keeps_the_key():

@@ -10,14 +10,8 @@ import numpy as np
 import pytest
 
 from pmm.scene import STIFFNESS_DAMPING, SceneError, parse_scene, scene_document
-from runner import BOX_SCENE, run_cli, run_scene
+from runner import DYNAMIC_BOX_SCENE as BOX, run_cli, run_scene
 
-BOX = BOX_SCENE + """[analysis]
-static = false
-dynamic = "on"
-[dynamic]
-duration = 0.1
-"""
 
 
 def test_the_default_is_undamped_and_the_resolved_scene_keeps_the_key():
