@@ -51,6 +51,49 @@ duration = 0.1
 """
 
 
+#: a 4 m plate pressed by 100 kPa on its top, a 1 m crack at 30 degrees through its centre
+#: (h = a/5), one event: the closed-tip scene of the command line's tests
+_CLOSED_CRACK_SCENE = """
+[scene]
+name = "closed"
+gravity = 0.0
+[mesh]
+size = 0.1
+[material]
+young = 1.0e7
+poisson = 0.3
+tensile_strength = 9.0e3
+[domain]
+boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
+[[cracks]]
+points = [[1.5670, 1.7500], [2.4330, 2.2500]]
+[[supports]]
+side = "bottom"
+fix = "y"
+[[supports]]
+side = "left"
+fix = "x"
+[[supports]]
+side = "right"
+fix = "x"
+[[loads]]
+side = "top"
+pressure = 1.0e5
+[joints]
+friction_angle = {friction_angle}
+[fracture]
+method = "interaction_integral"
+r0 = 0.05
+max_events = 1
+growth_length = 0.2
+"""
+
+
+def closed_crack_scene(friction_angle: float) -> str:
+    """The closed-crack plate with the faces' friction angle (degrees)."""
+    return _CLOSED_CRACK_SCENE.format(friction_angle=friction_angle)
+
+
 def run_pmm(args: list[str], cwd: Path, ranks: int = 1,
             timeout: float = 300) -> subprocess.CompletedProcess:
     """The command line with ``args``, on ``ranks`` MPI ranks; its exit status and output

@@ -144,50 +144,14 @@ def test_open_cracks_without_contact_keep_the_integral_K(builder, h):
             assert st.K_I_integral == ii.K_I > 0
 
 
-CLOSED_SCENE = """
-[scene]
-name = "closedtip"
-gravity = 0.0
-[mesh]
-size = 0.1
-[material]
-young = 1.0e7
-poisson = 0.3
-tensile_strength = 9.0e3
-[domain]
-boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
-[[cracks]]
-points = [[1.5670, 1.7500], [2.4330, 2.2500]]
-[[supports]]
-side = "bottom"
-fix = "y"
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[loads]]
-side = "top"
-pressure = 1.0e5
-[joints]
-friction_angle = 10.0
-[fracture]
-method = "METHOD"
-r0 = 0.05
-max_events = 1
-growth_length = 0.2
-"""
-
-
 def test_summary_reports_K_I_zero_at_closed_tips(tmp_path):
     """A compressed inclined crack whose faces slip (h = a/5) through the command line: the
     events and the tips in summary.json give K_I = 0 where closed, and the integral's value
     as K_I_integral (the K_I of every open tip)."""
-    from runner import run_cli
+    from runner import closed_crack_scene, run_cli
 
     scene = tmp_path / "closedtip.toml"
-    scene.write_text(CLOSED_SCENE.replace("METHOD", "interaction_integral"))
+    scene.write_text(closed_crack_scene(10.0))
     r = run_cli([str(scene), "--out", str(tmp_path / "out")], tmp_path)
     assert r.returncode == 0, r.stderr
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())

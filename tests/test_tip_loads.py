@@ -196,42 +196,6 @@ def test_closed_inclined_crack_with_friction(compressed_block, phi):
         assert st.grows == slips
 
 
-CLOSED_SCENE = """
-[scene]
-name = "closed"
-gravity = 0.0
-[mesh]
-size = 0.1
-[material]
-young = 1.0e7
-poisson = 0.3
-tensile_strength = 9.0e3
-[domain]
-boundary = [[0, 0], [4, 0], [4, 4], [0, 4]]
-[[cracks]]
-points = [[1.5670, 1.7500], [2.4330, 2.2500]]
-[[supports]]
-side = "bottom"
-fix = "y"
-[[supports]]
-side = "left"
-fix = "x"
-[[supports]]
-side = "right"
-fix = "x"
-[[loads]]
-side = "top"
-pressure = 1.0e5
-[joints]
-friction_angle = FRICTION
-[fracture]
-method = "interaction_integral"
-r0 = 0.05
-max_events = 1
-growth_length = 0.2
-"""
-
-
 @pytest.mark.parametrize("friction, grows", [("40.0", False), ("10.0", True)])
 def test_cli_says_the_tip_is_closed_and_grows_in_shear(tmp_path, friction, grows):
     """The compressed inclined crack of the test above through the command line (h = a/5):
@@ -239,10 +203,10 @@ def test_cli_says_the_tip_is_closed_and_grows_in_shear(tmp_path, friction, grows
     faces let the tips kink in shear (about 70 degrees from the crack)."""
     import json
 
-    from runner import run_cli
+    from runner import closed_crack_scene, run_cli
 
     scene = tmp_path / "closed.toml"
-    scene.write_text(CLOSED_SCENE.replace("FRICTION", friction))
+    scene.write_text(closed_crack_scene(float(friction)))
     r = run_cli([str(scene), "--out", str(tmp_path / "out")], tmp_path)
     assert r.returncode == 0, r.stderr
     assert "(closed: the faces touch)" in r.stdout + r.stderr
