@@ -1,11 +1,12 @@
 """The crack-face output's segments stand for the contact points' weights (pmm.snapshot
 crack_faces: one segment per point, its length the point's weight), and those weights are the
 contact springs' own (pmm.contact.points: 2 Gauss points per face edge, each half the edge),
-so the force sums balance exactly; but a point counts only where its partner across is found,
-and an edge that reaches past the contact's end keeps or loses half its length at a time.
+so the force sums balance exactly. Between bodies an edge is sampled only on the part of it
+that lies on the other body's boundary, so the weights add up to the length in contact.
 
-Measured: the 0.8 m block on the incline of tests/test_outside5_equilibrium.py, 77 points
-summing to 0.79083 m (-1.15 %); its 1 m wall, 95 points summing to 1.00359 m (+0.36 %).
+Measured: the 0.8 m block on the incline of tests/test_outside5_equilibrium.py, 80 points
+summing to 0.8 m to 4e-16 (before: 77 points, 0.79083 m, a straddling edge's Gauss point
+keeping or losing half the edge); its 1 m wall, 96 points summing to 1 m (before 1.00359).
 """
 
 from __future__ import annotations
@@ -26,10 +27,13 @@ def test_the_segment_forces_balance_the_block(tmp_path):
     assert float((data["sigma_n"] * length).sum()) == pytest.approx(W * 0.906307787, rel=1e-6)
 
 
-@pytest.mark.xfail(strict=True, reason="measured: 0.79083 m of the 0.8 m base (the contact "
-                   "points' weights, pmm.contact.points: a straddling edge's Gauss point keeps "
-                   "or loses half the edge); a mean over the segments' length is 1.16 % high")
 def test_the_segments_cover_the_base_of_the_block(tmp_path):
     run_scene(tmp_path, eq.incline(25.0, 35.0, 0.8, 0.4, 0.6), "inc")
     _, _, length, _ = eq.faces(tmp_path / "out_inc", "inc")
-    assert length.sum() == pytest.approx(0.8, rel=1e-3)
+    assert length.sum() == pytest.approx(0.8, rel=1e-12)
+
+
+def test_the_segments_cover_the_side_of_the_wall(tmp_path):
+    run_scene(tmp_path, eq.wall(1.05 * eq.WALL_W), "wall")
+    _, _, length, _ = eq.faces(tmp_path / "out_wall", "wall")
+    assert length.sum() == pytest.approx(1.0, rel=1e-12)

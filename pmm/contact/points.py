@@ -9,8 +9,11 @@ faces are sampled, each point standing for half its length (as the dynamic stage
 pmm.contact.motion, pairs them): a face sampled on one side only leaves the other's piece
 unheld where its edge reaches past the first's (a block's corner over a long edge of the body
 below), and that piece interpenetrates the static answer by what the dynamic stage's springs
-then push back at once. Every pair between bodies is oriented from the body with the lower
-index (a the lower body's piece, n its outward normal).
+then push back at once. A body's edge is sampled on the part of it that lies on another
+body's boundary only, so that the weights add up to the length in contact (an edge that
+reaches past a block's corner would else keep or lose half its length at a time). Every pair
+between bodies is oriented from the body with the lower index (a the lower body's piece, n its
+outward normal).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..discretize import Discretization
-from ..fem.edges import Edges, cut_edges, on_segments
+from ..fem.edges import Edges, clip_to_segments, cut_edges, on_segments
 from ..fem.supports import GAUSS_T, GAUSS_W
 from ..geometry.grid import barycentric
 from ..geometry.pieces import CRACK_GAP
@@ -118,7 +121,7 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
     tol = 1e-9 * problem.h
     segs = _body_boundary_segments(problem)
     on_boundary = on_segments(edges, disc.pieces.body, segs, tol)
-    e = edges.subset(on_boundary)
+    e = _touching(edges.subset(on_boundary), disc.pieces.body, segs, tol)
     pts = _pair(disc, e, TOUCH_OFFSET * problem.h, np.full(len(e.piece), -1))
     body = disc.pieces.body
     pts = _subset(pts, body[pts.piece_b] != body[pts.piece_a])
@@ -129,6 +132,22 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
                    phi_a=np.where(up2, pts.phi_b, pts.phi_a),
                    phi_b=np.where(up2, pts.phi_a, pts.phi_b),
                    normal=np.where(up2, -pts.normal, pts.normal), weight=0.5 * pts.weight)
+
+
+def _touching(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: float) -> Edges:
+    """The parts of the boundary edges that lie on another body's boundary.
+
+    Only those parts can touch: an edge that reaches past the end of the contact (a long
+    body's edge under a block's corner) is sampled on the part under the block alone, so the
+    points' weights add up to the length in contact, not to whole Gauss halves of the edges.
+    A loop over the bodies (a handful), each a vectorized clip."""
+    eb = body[edges.piece]
+    parts = []
+    for k in np.unique(eb):
+        other = segments[segments[:, 0] != k].copy()
+        other[:, 0] = k                     # clip_to_segments pairs an edge with its body's
+        parts.append(clip_to_segments(edges.subset(eb == k), body, other, tol))
+    return Edges.concat(parts)
 
 
 def _body_boundary_segments(problem: Problem) -> np.ndarray:
