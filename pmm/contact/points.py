@@ -23,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..discretize import Discretization
-from ..fem.edges import Edges, clip_to_segments, cut_edges, on_segments
+from ..fem.edges import Edges, cut_edges, on_segments, split_where_touched
 from ..fem.supports import GAUSS_T, GAUSS_W
 from ..geometry.grid import barycentric
 from ..geometry.pieces import CRACK_GAP
@@ -64,8 +64,9 @@ class ContactPoints:
         return G
 
 
-def _gauss(edges: Edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Gauss points (2e, 2), their edge (2e,), weights (2e,)."""
+def gauss_points(edges: Edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss points (2e, 2), their edge (2e,), weights (2e,): the first Gauss point of every
+    edge, then the second (both stages' sampling)."""
     x = np.concatenate([edges.xy[:, 0] + t * (edges.xy[:, 1] - edges.xy[:, 0]) for t in GAUSS_T])
     e = np.tile(np.arange(len(edges.piece)), len(GAUSS_T))
     w = np.concatenate([wt * edges.length for wt in GAUSS_W])
@@ -74,7 +75,7 @@ def _gauss(edges: Edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _pair(disc: Discretization, edges: Edges, reach: float, crack: np.ndarray) -> ContactPoints:
     """Partners of the Gauss points of ``edges`` at distance ``reach`` along their normals."""
-    x, e, w = _gauss(edges)
+    x, e, w = gauss_points(edges)
     n = edges.normal[e]
     xb = x + reach * n
     b = pieces_at(disc, xb)
@@ -117,11 +118,8 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
     each), oriented from the lower-numbered body."""
     if len(problem.bodies) < 2:
         return _empty()
-    edges = cut_edges(disc.pieces)
-    tol = 1e-9 * problem.h
-    segs = _body_boundary_segments(problem)
-    on_boundary = on_segments(edges, disc.pieces.body, segs, tol)
-    e = _touching(edges.subset(on_boundary), disc.pieces.body, segs, tol)
+    parts, touching = body_edges(problem, disc)
+    e = parts.subset(touching)
     pts = _pair(disc, e, TOUCH_OFFSET * problem.h, np.full(len(e.piece), -1))
     body = disc.pieces.body
     pts = _subset(pts, body[pts.piece_b] != body[pts.piece_a])
@@ -134,20 +132,22 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
                    normal=np.where(up2, -pts.normal, pts.normal), weight=0.5 * pts.weight)
 
 
-def _touching(edges: Edges, body: np.ndarray, segments: np.ndarray, tol: float) -> Edges:
-    """The parts of the boundary edges that lie on another body's boundary.
+def body_edges(problem: Problem, disc: Discretization) -> tuple[Edges, np.ndarray]:
+    """The pieces' body-boundary edges, cut at the ends of the contacts with other bodies
+    (pmm.fem.edges.split_where_touched), and which parts lie on another body's boundary.
 
-    Only those parts can touch: an edge that reaches past the end of the contact (a long
-    body's edge under a block's corner) is sampled on the part under the block alone, so the
-    points' weights add up to the length in contact, not to whole Gauss halves of the edges.
-    A loop over the bodies (a handful), each a vectorized clip."""
-    eb = body[edges.piece]
-    parts = []
-    for k in np.unique(eb):
-        other = segments[segments[:, 0] != k].copy()
-        other[:, 0] = k                     # clip_to_segments pairs an edge with its body's
-        parts.append(clip_to_segments(edges.subset(eb == k), body, other, tol))
-    return Edges.concat(parts)
+    The one sampling of body boundaries: the static stage pairs the Gauss points of the
+    touching parts (their weights add up to the length in contact, not to whole Gauss halves
+    of edges that reach past a block's corner), the dynamic stage's search (pmm.contact.search)
+    samples every part at its Gauss points, so at the start it has the static points
+    themselves with their weights, and a static equilibrium starts in balance."""
+    edges = cut_edges(disc.pieces)
+    tol = 1e-9 * problem.h
+    segs = _body_boundary_segments(problem)
+    on_boundary = edges.subset(on_segments(edges, disc.pieces.body, segs, tol))
+    if len(problem.bodies) < 2:
+        return on_boundary, np.zeros(len(on_boundary.piece), dtype=bool)
+    return split_where_touched(on_boundary, disc.pieces.body, segs, tol)
 
 
 def _body_boundary_segments(problem: Problem) -> np.ndarray:

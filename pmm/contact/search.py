@@ -3,9 +3,13 @@ the other parts, at the current positions (numpy and a tree query, never all pai
 
 A part is a connected set of pieces (joined through shared covers): a body, or a piece of one
 that a crack cut off. Its boundary is the body-boundary edges and the crack faces of its
-pieces. Each boundary edge is sampled at its 2 Gauss points (the weights are then exact, so a
-flat contact passes the penalty patch); DDA's vertex-to-edge test is done with these points
-against the edges of the other parts. Points and edges move with their pieces: a point's
+pieces. The body-boundary edges are cut at the ends of the contacts between bodies as the
+static stage's points cut them (pmm.contact.points.body_edges), and every part and every
+crack face is sampled at its 2 Gauss points (the weights are then exact, so a flat contact
+passes the penalty patch): at the start the pairs between bodies are the static points, with
+their weights, also where an edge reaches past a block's corner, so a static equilibrium
+starts in balance. DDA's vertex-to-edge test is done with these points against the edges of
+the other parts. Points and edges move with their pieces: a point's
 current position is its reference position plus the interpolation of its piece's three cover
 displacements (the affine image of the reference piece).
 
@@ -24,12 +28,12 @@ import numpy as np
 import shapely
 
 from ..discretize import Discretization
-from ..fem.edges import Edges, cut_edges, on_segments
-from ..fem.supports import GAUSS_T, GAUSS_W
+from ..fem.edges import Edges
+from ..fem.supports import GAUSS_T
 from ..geometry.grid import barycentric
 from ..graphs import connected_components
 from ..problem import Problem
-from .points import _body_boundary_segments
+from .points import body_edges, gauss_points
 
 #: facing: the two outward normals make at least this angle's cosine, negated
 FACING = 0.5
@@ -68,10 +72,9 @@ class Boundary:
 
 
 def boundary(problem: Problem, disc: Discretization) -> Boundary:
-    """Body-boundary edges and crack faces of every piece, with their Gauss points."""
-    edges = cut_edges(disc.pieces)
-    segs = _body_boundary_segments(problem)
-    outer = edges.subset(on_segments(edges, disc.pieces.body, segs, 1e-9 * problem.h))
+    """Body-boundary edges (cut at the contacts' ends, pmm.contact.points.body_edges) and
+    crack faces of every piece, with their Gauss points."""
+    outer, _ = body_edges(problem, disc)
     faces = disc.faces.subset(disc.faces.length > 0)
     crack = disc.face_crack[disc.faces.length > 0]
     e = Edges.concat([outer, faces])
@@ -79,11 +82,8 @@ def boundary(problem: Problem, disc: Discretization) -> Boundary:
     part = part_labels(disc)
     tri = disc.grid.triangle_xy(disc.pieces.tri[e.piece])
     phi = np.stack([barycentric(tri, e.xy[:, 0]), barycentric(tri, e.xy[:, 1])], axis=1)
-    k = len(GAUSS_T)
-    s_edge = np.tile(np.arange(len(e.piece)), k)
+    X, s_edge, w = gauss_points(e)
     t = np.repeat(np.asarray(GAUSS_T, float), len(e.piece))
-    X = e.xy[s_edge, 0] + t[:, None] * (e.xy[s_edge, 1] - e.xy[s_edge, 0])
-    w = np.repeat(np.asarray(GAUSS_W, float), len(e.piece)) * e.length[s_edge]
     s_phi = (1 - t)[:, None] * phi[s_edge, 0] + t[:, None] * phi[s_edge, 1]
     return Boundary(e.piece, e.xy, phi, part[e.piece], e_crack, e.piece[s_edge], X, s_phi, w,
                     part[e.piece[s_edge]], s_edge)

@@ -164,3 +164,71 @@ def _at_an_end(edges: Edges, crack_of: np.ndarray, cracks: list[np.ndarray],
         d = mid - p[k]
         out[sel] |= np.einsum("ij,ij->i", d, d) < zone * zone
     return out
+
+
+def split_where_touched(edges: Edges, body: np.ndarray, segments: np.ndarray,
+                        tol: float) -> tuple[Edges, np.ndarray]:
+    """The edges cut where another body's (k, 6) segments [body, ring, x0, y0, x1, y1] begin
+    and end on them, and which parts lie on such a segment (touching, (p,) bool).
+
+    A body's edge that reaches past the end of a contact (a long edge under a block's corner)
+    becomes its part on the other body's boundary and its parts off it; each part keeps the
+    edge's piece and orientation, the parts of an edge follow each other along it (edges in
+    their order) and add up to it; an edge no other body touches stays whole. Ends within
+    ``tol`` of the edge's ends are snapped to them, and the edge's own ends stay exact. The
+    (edge, segment) pairs to test come from a tree query, as in ``clip_to_segments``."""
+    import shapely
+
+    segments = np.asarray(segments, float).reshape(-1, 6)
+    n = len(edges.piece)
+    p_all, q_all = segments[:, 2:4], segments[:, 4:6]
+    seg_len = np.hypot(*(q_all - p_all).T)
+    real = np.flatnonzero(seg_len > 0.0)
+    if n == 0 or len(real) == 0:
+        return edges, np.zeros(n, dtype=bool)
+    tree = shapely.STRtree(shapely.linestrings(np.stack([p_all[real], q_all[real]], axis=1)))
+    e, j = tree.query(shapely.linestrings(edges.xy), predicate="dwithin", distance=2.0 * tol)
+    j = real[j]
+    p, length = p_all[j], seg_len[j]
+    u = (q_all[j] - p) / length[:, None]
+    nrm = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    a, b = edges.xy[e, 0], edges.xy[e, 1]
+    dot = lambda x, y: np.einsum("mk,mk->m", x, y)  # noqa: E731
+    on_line = ((body[edges.piece[e]] != segments[j, 0].astype(np.int64))
+               & (np.abs(dot(a - p, nrm)) <= tol) & (np.abs(dot(b - p, nrm)) <= tol))
+    ta, tb = dot(a - p, u), dot(b - p, u)
+    lo = np.maximum(np.minimum(ta, tb), 0.0)
+    hi = np.minimum(np.maximum(ta, tb), length)
+    keep = on_line & (hi - lo > tol)
+    e, ta, tb, lo, hi = e[keep], ta[keep], tb[keep], lo[keep], hi[keep]
+    span = tb - ta
+    s_lo, s_hi = (lo - ta) / span, (hi - ta) / span      # in the edge's own parameter
+    L = edges.length
+    snap = lambda s, L: np.where(s * L <= tol, 0.0, np.where((1.0 - s) * L <= tol, 1.0, s))  # noqa: E731
+    c0 = snap(np.minimum(s_lo, s_hi), L[e])
+    c1 = snap(np.maximum(s_lo, s_hi), L[e])
+    # the cuts of every edge in order along it: its ends and the contacts' ends on it
+    be = np.concatenate([np.arange(n), np.arange(n), e, e])
+    bs = np.concatenate([np.zeros(n), np.ones(n), c0, c1])
+    o = np.lexsort((bs, be))
+    be, bs = be[o], bs[o]
+    dup = np.zeros(len(be), dtype=bool)
+    dup[1:] = (be[1:] == be[:-1]) & ((bs[1:] - bs[:-1]) * L[be[1:]] <= tol)
+    be, bs = be[~dup], bs[~dup]
+    k = np.flatnonzero(be[1:] == be[:-1])               # a part from cut k to cut k + 1
+    pe, s0, s1 = be[k], bs[k], bs[k + 1]
+    A, B = edges.xy[pe, 0], edges.xy[pe, 1]
+    x0 = np.where((s0 <= 0.0)[:, None], A, A + s0[:, None] * (B - A))
+    x1 = np.where((s1 >= 1.0)[:, None], B, A + s1[:, None] * (B - A))
+    # a part touches when its middle lies in a contact's span on its edge
+    start = np.searchsorted(pe, np.arange(n))
+    count = np.bincount(pe, minlength=n)
+    rep = count[e]
+    first = np.repeat(start[e], rep)
+    offset = np.arange(int(rep.sum())) - np.repeat(np.cumsum(rep) - rep, rep)
+    part = first + offset
+    mid = 0.5 * (s0[part] + s1[part])
+    inside = (mid >= np.repeat(c0, rep)) & (mid <= np.repeat(c1, rep))
+    touching = np.zeros(len(pe), dtype=bool)
+    touching[part[inside]] = True
+    return Edges(edges.piece[pe], np.stack([x0, x1], axis=1)), touching
