@@ -15,8 +15,11 @@ own, the interface's between two bodies, else [joints]) and their springs
 
 Strength once broken: cohesion and tensile strength belong only to the pairs that
 touch when the dynamic stage starts (a joint that has not moved yet). A pair that opens or
-slips loses both for good (its point is broken: friction only, no tension); pairs that form
-later, between parts that met in motion, never have them.
+slips (further than SLIPPED h in a step) loses both for good (its point is broken: friction
+only, no tension); pairs that form later, between parts that met in motion, never have them.
+A pair held at its slip limit that a step moves by round-off has not slipped, and the
+settling of the start (pmm.solvers.dynamic_start) breaks no bond: a block the static stage
+holds by cohesion with its corners at the slip limit would else lose them at once and unzip.
 
 Energies: the penalty energy of the springs, and the friction work (dissipated, positive)
 summed over the accepted steps.
@@ -41,6 +44,9 @@ from ..geometry.grid import barycentric
 REACH_MOVES = 3.0
 #: ... and at least this fraction of h
 REACH_MIN = 0.02
+#: a slipping pair's slip in a step, relative to h, beyond which it has slipped (its bond
+#: breaks): below it, round-off of a pair held at its limit
+SLIPPED = 1e-9
 #: changes between open and closed in one step's open-close iteration after which a point
 #: stays closed for the rest of it
 CYCLE_FLIPS = 4
@@ -220,8 +226,12 @@ class MovingContact:
         A.g_n, A.g_t, A.dgt = g_n, g_t, dgt
         return changed
 
-    def accept(self, du: np.ndarray) -> float:
-        """Keep the step's states per sample point; returns the friction work of the step."""
+    def accept(self, du: np.ndarray, breaks: bool = True) -> float:
+        """Keep the step's states per sample point; returns the friction work of the step.
+        A bonded pair that opened, or slipped further than SLIPPED h in the step, loses its
+        bond (a pair at its slip limit that the step moved by round-off has not slipped);
+        ``breaks`` False: no bond breaks (the settling of the start, pmm.solvers.dynamic_start,
+        which is no motion)."""
         A = self.active
         s = A.pairs.sample
         self.state[:] = OPEN
@@ -239,8 +249,9 @@ class MovingContact:
         self.partner[s] = self.bnd.edge_part[A.pairs.edge]
         self.sigma[s] = np.where(closed, sigma_f, A.sig0)
         self.g_t[s] = np.where(stick, A.g_t, np.where(slip, A.sign * limit / A.k_s, 0.0))
-        broken = slip | (A.state == OPEN)
-        self.strong[s[broken]] = False
+        broken = (slip & (A.sign * A.dgt > SLIPPED * self.h)) | (A.state == OPEN)
+        if breaks:
+            self.strong[s[broken]] = False
         w = A.points.weight
         self._penalty = float(np.sum(0.5 * w * (A.k_n * A.g_n**2 * closed
                                                 + A.k_s * A.g_t**2 * stick)))

@@ -161,7 +161,7 @@ def settle(stage) -> Settled:
             return _undone(stage, u0, step, r0, f"a point would move {move:.3g} m "
                            f"(> {MAX_MOVE} h): no equilibrium near the static one")
         if contact is not None:
-            contact.accept(du)
+            contact.accept(du, breaks=False)
         u = u + du
     return _undone(stage, u0, MAX_STEPS, r0, f"the out-of-balance force is still {res:.3g} of "
                    f"the loads after {MAX_STEPS} pseudo-steps")
