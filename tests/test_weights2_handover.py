@@ -65,6 +65,31 @@ def test_the_search_finds_the_static_points_with_their_weights():
     assert b.weight[outer].sum() == pytest.approx(perimeter, rel=1e-12)
 
 
+def test_an_edge_is_cut_where_another_body_begins_and_ends_on_it():
+    """split_where_touched: the parts in the edge's own order and orientation, exact ends, the
+    touching ones on the other body's segments only (its own body's boundary is not
+    another's), an edge shorter than tol whole (and not judged: a sliver)."""
+    from pmm.fem.edges import Edges, split_where_touched
+
+    xy = np.array([[[0.0, 0.0], [2.0, 0.0]], [[2.0, 1.0], [0.0, 1.0]],
+                   [[0.0, 2.0], [2.0, 2.0]], [[5.0, 0.0], [5.0 + 1e-12, 0.0]]])
+    edges = Edges(np.arange(4), xy)
+    body = np.zeros(4, np.int64)
+    segs = np.array([[1, 0, 0.5, 0.0, 1.5, 0.0],            # under edge 0
+                     [1, 0, 0.5, 1.0, 1.0, 1.0], [1, 0, 1.0, 1.0, 1.5, 1.0],   # edge 1
+                     [0, 0, 0.0, 2.0, 2.0, 2.0],            # edge 2's own body
+                     [1, 0, 4.0, 0.0, 6.0, 0.0]])           # under the short edge
+    parts, touching = split_where_touched(edges, body, segs, 1e-9)
+    expect = [([0, 0], [0.5, 0], False), ([0.5, 0], [1.5, 0], True), ([1.5, 0], [2, 0], False),
+              ([2, 1], [1.5, 1], False), ([1.5, 1], [1, 1], True), ([1, 1], [0.5, 1], True),
+              ([0.5, 1], [0, 1], False), ([0, 2], [2, 2], False),
+              ([5, 0], [5 + 1e-12, 0], False)]
+    assert len(parts.piece) == len(expect)
+    np.testing.assert_array_equal(parts.piece, [0, 0, 0, 1, 1, 1, 1, 2, 3])
+    np.testing.assert_array_equal(parts.xy, np.array([[a, b] for a, b, _ in expect], float))
+    np.testing.assert_array_equal(touching, [t for _, _, t in expect])
+
+
 def first_step(tmp_path, text: str, name: str):
     """(summary, the probe's move in the first dynamic step, its largest move from the
     dynamic start) of ``text`` run from its static answer."""

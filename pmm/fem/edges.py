@@ -174,8 +174,9 @@ def split_where_touched(edges: Edges, body: np.ndarray, segments: np.ndarray,
     A body's edge that reaches past the end of a contact (a long edge under a block's corner)
     becomes its part on the other body's boundary and its parts off it; each part keeps the
     edge's piece and orientation, the parts of an edge follow each other along it (edges in
-    their order) and add up to it; an edge no other body touches stays whole. Ends within
-    ``tol`` of the edge's ends are snapped to them, and the edge's own ends stay exact. The
+    their order) and add up to it; an edge no other body touches stays whole (however short).
+    Contact ends within ``tol`` of the edge's ends are snapped to them, and the edge's own
+    ends stay exact. The
     (edge, segment) pairs to test come from a tree query, as in ``clip_to_segments``."""
     import shapely
 
@@ -208,12 +209,14 @@ def split_where_touched(edges: Edges, body: np.ndarray, segments: np.ndarray,
     c0 = snap(np.minimum(s_lo, s_hi), L[e])
     c1 = snap(np.maximum(s_lo, s_hi), L[e])
     # the cuts of every edge in order along it: its ends and the contacts' ends on it
+    # (a contact's cut within tol of the one before it is dropped, never an edge's own end)
     be = np.concatenate([np.arange(n), np.arange(n), e, e])
     bs = np.concatenate([np.zeros(n), np.ones(n), c0, c1])
-    o = np.lexsort((bs, be))
-    be, bs = be[o], bs[o]
+    own = np.arange(len(be)) < 2 * n
+    o = np.lexsort((~own, bs, be))
+    be, bs, own = be[o], bs[o], own[o]
     dup = np.zeros(len(be), dtype=bool)
-    dup[1:] = (be[1:] == be[:-1]) & ((bs[1:] - bs[:-1]) * L[be[1:]] <= tol)
+    dup[1:] = (be[1:] == be[:-1]) & ((bs[1:] - bs[:-1]) * L[be[1:]] <= tol) & ~own[1:]
     be, bs = be[~dup], bs[~dup]
     k = np.flatnonzero(be[1:] == be[:-1])               # a part from cut k to cut k + 1
     pe, s0, s1 = be[k], bs[k], bs[k + 1]
