@@ -315,7 +315,8 @@ def run_stages(scene: Scene, outputs, summary: Summary, comm: MPI.Comm,
     try:
         dynamic = DynamicStage(scene, problem, disc, outputs, summary, comm, timings,
                                offset=len(outputs.pieces.steps), start=start,
-                               world=PETSc.Comm(comm))   # the run's ranks, not the world's
+                               world=PETSc.Comm(comm),   # the run's ranks, not the world's
+                               parted=stage.parted_start() if scene.analysis.static else None)
     except SolverError as err:
         if why is None:
             raise

@@ -124,11 +124,13 @@ def densities(scene: Scene, summary: Summary | None = None) -> np.ndarray:
 
 class DynamicStage:
     """One run of the dynamic stage from a state of ``disc`` (``start``: cover displacements
-    (ncovers, 2) of every cover, or None for rest at u = 0)."""
+    (ncovers, 2) of every cover, or None for rest at u = 0; ``parted``: the static contact
+    points whose bond parted in the solve it starts from, and their mask, or None)."""
 
     def __init__(self, scene: Scene, problem: Problem, disc: Discretization, outputs,
                  summary: Summary, comm: MPI.Comm, timings: dict[str, float],
-                 offset: float, start: np.ndarray | None = None, world=None, resume=None):
+                 offset: float, start: np.ndarray | None = None, world=None, resume=None,
+                 parted: tuple | None = None):
         from petsc4py import PETSc
         self.scene, self.problem, self.disc, self.outputs = scene, problem, disc, outputs
         self.summary, self.comm, self.timings = summary, comm, timings
@@ -151,6 +153,8 @@ class DynamicStage:
         self.turned = np.zeros(len(self.solver.layout.pieces))  # the angles it was built at
         self.contact = (MovingContact(scene, problem, disc) if _can_touch(scene, problem, disc)
                         else None)
+        if self.contact is not None and parted is not None:   # static bonds stay parted
+            self.contact.inherit_parted(*parted)
         self.points = MaterialPoints(disc, self.contact)
         self.jumps: list[tuple[float, float]] = []      # (dt, move) of the cuts in a row
         #: gamma = 2 beta (the default 1/4, 1/2): the contact force of a step is taken at its

@@ -86,6 +86,11 @@ class StaticStage:
         # this level does not arrest
         self.stable: tuple | None = None
         self.dynamic_start: dict | None = None     # static.dynamic_start, when separated
+        # the parted contact points (points, mask; parted_points) of the level's first solve,
+        # of the last written solve, and of the solve the dynamic stage starts from
+        self.stable_parted: tuple | None = None
+        self.written_parted: tuple | None = None
+        self.start_parted: tuple | None = None
         # (events before it, step, water level, the rank's owned cover values) of the last solve
         self.equilibrium: tuple | None = None
         self.small_strain = SmallStrainCheck(summary, problem.body_names)
@@ -113,7 +118,7 @@ class StaticStage:
                     sol, contact = self._solve()
                     states = self._judge_tips(sol, contact)
                     if first:
-                        self._keep_stable(sol)
+                        self._keep_stable(sol, contact)
                         first = False
                     else:
                         self._judge_stability(states)
@@ -147,11 +152,13 @@ class StaticStage:
             logger.info("static step %d: water level %g m (%d of %d)", self.step, level, i + 1,
                         len(self.levels))
 
-    def _keep_stable(self, sol: StaticSolution) -> None:
+    def _keep_stable(self, sol: StaticSolution, contact: ContactResult | None = None) -> None:
         """Keep the first solve at a level (a load change): the equilibrium the dynamic stage
-        starts from should the growth that follows at this level not arrest."""
+        starts from should the growth that follows at this level not arrest (and its parted
+        bonds, ``stable_parted``)."""
         if sol.all_cover_u is None:             # no growth to follow (no [fracture])
             return
+        self.stable_parted = parted_points(contact)
         self.stable = (self.disc, sol.all_piece_u(self.disc.covers.piece_covers), self.step,
                        self.problem.water_level, len(self.events))
 
@@ -481,6 +488,7 @@ class StaticStage:
         if self.stable is None:
             return
         disc, piece_u, step, level, before = self.stable
+        self.start_parted = self.stable_parted      # that solve's parted bonds
         run = self.events[before:]
         onto = "the cut geometry" if cause is None else "the grown geometry"
         if cause is not None and not run:       # the last solve is the level's first
@@ -508,6 +516,14 @@ class StaticStage:
                            f"the equilibrium solved before event {before + 1}, carried onto "
                            f"{onto}")
 
+    def parted_start(self) -> tuple | None:
+        """(points, parted) of the static solve the dynamic stage starts from (the one
+        ``static.dynamic_start`` names; else the last solve): its bonds that parted stay
+        parted in the dynamic stage (pmm.contact.motion.MovingContact.inherit_parted). A
+        start carried from the level's first solve takes that solve's parted set, not the
+        later ones of the run of events the ground does not pass through."""
+        return self.start_parted if self.dynamic_start is not None else self.written_parted
+
     def _carried(self, disc: Discretization, piece_u: np.ndarray) -> np.ndarray:
         """A solution on ``disc`` (its pieces' cover values) carried onto the current geometry,
         every cover on every rank."""
@@ -528,9 +544,11 @@ class StaticStage:
         if self.equilibrium is not None and self.equilibrium[0] == len(self.events):
             before, step, level, owned = self.equilibrium
             start = np.concatenate(self.comm.allgather(owned))
+            self.start_parted = self.written_parted
         elif self.stable is not None:
             disc, piece_u, step, level, before = self.stable
             start, onto = self._carried(disc, piece_u), ", carried onto the grown geometry"
+            self.start_parted = self.stable_parted
         else:
             return None
         at = f" at water level {level:g} m" if level is not None else ""
@@ -657,6 +675,7 @@ class StaticStage:
         self.solved = sol
         self.equilibrium = (len(self.events), self.step, self.problem.water_level,
                             sol.cover_u[:sol.layout.n_owned].copy())
+        self.written_parted = parted_points(contact)
         self.outputs.write(float(self.step), self.problem, self.disc, sol, contact)
         record_probes(self.scene, self.problem, self.disc, sol, self.summary, self.comm,
                       stage="static", step=self.step, time=float(self.step))
@@ -714,6 +733,18 @@ class StaticStage:
         self.timings["total"] = time.perf_counter() - self.t_start
         self.summary.set_timings(self.timings)
         self.summary.write()
+
+
+def parted_points(contact: ContactResult | None) -> tuple | None:
+    """(points, all True) of the contact points of ``contact`` whose bond parted, or None
+    when none did (the parted ones only: the dynamic stage needs no more)."""
+    if contact is None or contact.parted is None or not np.any(contact.parted):
+        return None
+    keep = np.asarray(contact.parted, dtype=bool)
+    p = contact.points
+    points = dataclasses.replace(p, **{f.name: getattr(p, f.name)[keep]
+                                       for f in dataclasses.fields(p)})
+    return points, np.ones(len(points), dtype=bool)
 
 
 def most_critical(growing: list[TipState], room: int) -> list[TipState]:

@@ -10,8 +10,10 @@ kept or lost (2.2e-2 of the loads when the search sampled whole edges).
 Measured: outside7's block held by friction (phi 32 on 30 degrees): out of balance 5.5e-5 of
 the loads at the hand-over, settled to 1.1e-10 moving a point 4.7e-8 m; the first step moves
 the block's probe by 4e-16 m. The block held by cohesion (3 kPa, FS 1.34): out of balance
-1.3e-2 at the hand-over (two points whose bond the static stage parted keep it in the
-dynamic stage), settled moving a point 5.1e-7 m; it then stands to 1e-15 m over 0.5 s.
+3.8e-4 at the hand-over (1.3e-2 when the two points whose bond the static stage parted had
+it again in the dynamic stage; what remains: a static point slipping with its shear spring
+below its limit, 9874 against 9568 Pa, that the dynamic start takes as sticking, 2 N on each
+face), settled moving a point 3.2e-8 m; it then stands to 1e-15 m over 0.5 s.
 """
 
 from __future__ import annotations
@@ -115,9 +117,13 @@ def test_a_block_held_by_cohesion_starts_where_the_static_stage_left_it(tmp_path
     36 slip in the static answer) keep their bonds while the start settles and while a step
     moves them by round-off, so it stands: the first step moves it by round-off (measured
     4e-16 m) and 0.05 s later it has not moved (before: the settling broke those bonds,
-    did not settle, and the block slid 0.2 m in 0.5 s)."""
+    did not settle, and the block slid 0.2 m in 0.5 s). Its two points whose bond the static
+    stage parted start parted (measured: out of balance 3.8e-4 of the loads, settled moving a
+    point 3.2e-8 m; with their bonds whole again 1.3e-2 and 5.1e-7 m)."""
     text = with_cohesion(incline(30.0, (20.0,), static=True, duration=0.05), 3.0e3)
     s, move, most = first_step(tmp_path, text, "coh")
     assert s["static"]["outcome"] == "stands" and s["dynamic"]["start"]["settled"]
-    assert s["dynamic"]["start"]["largest_move"] < 1e-6
+    start = s["dynamic"]["start"]
+    assert start["out_of_balance_static"] < 1e-3      # the parted bonds stay parted
+    assert start["largest_move"] < 1e-7
     assert move < 1e-12 and most < 1e-12

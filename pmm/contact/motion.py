@@ -14,8 +14,8 @@ own, the interface's between two bodies, else [joints]) and their springs
 (JointLaw.penalty: the softer body's automatic penalty, or the scene's).
 
 Strength once broken: cohesion and tensile strength belong only to the pairs that
-touch when the dynamic stage starts (a joint that has not moved yet). A pair that opens or
-slips (further than SLIPPED h in a step) loses both for good (its point is broken: friction
+touch when the dynamic stage starts (a joint that has not moved yet) and whose bond did not
+part in the static stage (``inherit_parted``). A pair that opens or slips (further than SLIPPED h in a step) loses both for good (its point is broken: friction
 only, no tension); pairs that form later, between parts that met in motion, never have them.
 A pair held at its slip limit that a step moves by round-off has not slipped, and the
 settling of the start (pmm.solvers.dynamic_start) breaks no bond: a block the static stage
@@ -38,6 +38,7 @@ from .iteration import scene_law
 from .law import OPEN, SHEAR_RATIO, SLIP, STATE_NAMES, STICK
 from .points import ContactPoints
 from .search import Boundary, Pairs, boundary, find_pairs
+from .warm import parted_samples
 from ..geometry.grid import barycentric
 
 #: the search reaches this multiple of the largest predicted move of the step ...
@@ -94,6 +95,7 @@ class MovingContact:
         self.g_t = np.zeros(s)
         self.partner = np.full(s, -1, dtype=np.int64)     # part of the edge it touched
         self.strong = None                                # set by the first search
+        self.parted = np.zeros(s, dtype=bool)   # bonds parted in the static stage (inherit_parted)
         self.active: _Active | None = None
         self._penalty = 0.0
         self.body = disc.pieces.body
@@ -129,7 +131,9 @@ class MovingContact:
         if self.strong is None:       # the joints that touch at the start keep their strength
             self.strong = np.zeros(len(b), dtype=bool)
             self.strong[s[pairs.gap <= REACH_MIN * self.h]] = True
-            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan, cohesion, k_n, k_s)
+            self.strong &= ~self.parted
+            self._carry_start(U, s, e, pairs.gap, Gt, covers, tan,
+                              np.where(self.parted[s], 0.0, cohesion), k_n, k_s)
         same = self.partner[s] == b.edge_part[e]
         state = np.where(same, self.state[s], OPEN).astype(np.int8)
         state[(state == OPEN) & (pairs.gap <= 0)] = STICK
@@ -144,6 +148,17 @@ class MovingContact:
         self.active = _Active(pairs, pts, covers, Gn, Gt, pairs.gap.copy(), g0t, coh, tan, ten,
                               k_n, k_s, state, sign, pairs.gap.copy(), g0t.copy(), np.zeros(m),
                               lam, fc0, np.zeros(m, dtype=np.int64), sig0)
+
+    def inherit_parted(self, points: ContactPoints | None, parted: np.ndarray | None) -> None:
+        """The bonds that parted in the static stage (its contact ``points`` and their
+        ``parted`` mask, of the solve the stage starts from) stay parted: the sample points
+        on their faces (pmm.contact.warm.parted_samples) start with friction only."""
+        if points is None or parted is None or self.strong is not None:
+            return
+        b = self.bnd
+        d = b.edge_X[b.edge, 1] - b.edge_X[b.edge, 0]
+        n = np.stack([d[:, 1], -d[:, 0]], axis=1) / np.linalg.norm(d, axis=1)[:, None]
+        self.parted = parted_samples(points, parted, b.X, n, b.edge_crack[b.edge], self.h)
 
     def _carry_start(self, U: np.ndarray, s: np.ndarray, e: np.ndarray, gap: np.ndarray,
                      Gt: np.ndarray, covers: np.ndarray, tan: np.ndarray,

@@ -110,3 +110,31 @@ def _keys(points: ContactPoints, h: float) -> np.ndarray:
     xy = np.round(points.xy / (SAME_POINT * h))
     n = np.round(points.normal * 1e6)
     return np.column_stack([xy, n, points.crack]).astype(np.int64)
+
+
+def parted_samples(old: ContactPoints, old_parted: np.ndarray, xy: np.ndarray,
+                   normal: np.ndarray, crack: np.ndarray, h: float) -> np.ndarray:
+    """(s,) bool: the sample points (reference positions ``xy``, outward normals ``normal``,
+    crack of their face, -1 on a body's boundary) of the dynamic stage's search
+    (pmm.contact.search) that stand where a static contact point's bond parted: the nearest
+    ``old`` point of the same crack is parted and the sample lies on the piece of face it
+    stood for (along its line within half its length, across within ON_FACE h, its normal
+    along the point's either way: the dynamic stage samples both faces of a crack, the
+    static one faces a only). By the point's identity, as ``carried_parted``."""
+    out = np.zeros(len(xy), dtype=bool)
+    gone = np.flatnonzero(np.asarray(old_parted, dtype=bool))
+    if len(gone) == 0 or len(xy) == 0:
+        return out
+    for c in np.unique(old.crack[gone]):            # a few cracks
+        mine = np.flatnonzero(old.crack == c)
+        want = np.flatnonzero(crack == c)
+        if len(want) == 0:
+            continue
+        k = mine[nearest(old.xy[mine], xy[want])]
+        d = xy[want] - old.xy[k]
+        along = np.abs(np.einsum("mk,mk->m", d, old.tangent[k]))
+        across = np.abs(np.einsum("mk,mk->m", d, old.normal[k]))
+        facing = np.abs(np.einsum("mk,mk->m", normal[want], old.normal[k])) > 1.0 - ON_FACE
+        on_face = (along <= 0.5 * old.weight[k] * (1.0 + ON_FACE)) & (across <= ON_FACE * h)
+        out[want] = np.asarray(old_parted, dtype=bool)[k] & on_face & facing
+    return out
