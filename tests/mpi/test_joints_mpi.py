@@ -74,8 +74,10 @@ def test_two_cracks_with_their_own_laws_give_the_one_rank_answer():
 #: the lower and the upper block's slide at 0.2 s on one rank (python -c "from pmm.verify
 #: import builders as B, solve; h = solve.run_dynamic(B.train_scene(25.0, 15.0, duration=0.2,
 #: every=10**6)).history; print(B.train_slides(h)[-1])"); made on one rank inside mpirun by
-#: tests/mpi/test_hygiene_serial_mpi.py
-TRAIN_ONE_RANK = (0.03562167709280414, 0.03566172452905355)
+#: tests/mpi/test_hygiene_serial_mpi.py. Measured again when the dynamic search came to cut
+#: the slab's edges at the blocks' start corners (as the static points do): 1.2e-5 from
+#: (0.03562167709280414, 0.03566172452905355) with whole edges
+TRAIN_ONE_RANK = (0.035621976833854235, 0.035662146756099675)
 
 
 def test_the_train_moves_alike_on_two_ranks():

@@ -17,9 +17,11 @@ from test_softblock import soft_block  # noqa: E402
 
 #: the probe's displacement after the static stage and at the end of the 0.5 s on one rank
 #: (python -m pmm on tests/test_softblock.py's soft_block(); the settled start moves it by
-#: 2.4e-7 m)
-STATIC_ONE_RANK = (-7.274700209030959e-05, -0.00011239513644151957)
-END_ONE_RANK = (-7.29524853161183e-05, -0.00011251853596719239)
+#: 2.5e-7 m). Measured again when the static points between bodies came to cover the
+#: contact's length exactly (36 points summing to the 0.8 m base, 33 summing to 0.79950
+#: before: (-7.2747e-05, -1.12395e-04) after the static stage)
+STATIC_ONE_RANK = (-6.801278115173599e-05, -0.00010996769341179107)
+END_ONE_RANK = (-6.822640386450435e-05, -0.00011009899304464035)
 
 
 def test_the_soft_block_stays_on_two_ranks_as_on_one():
