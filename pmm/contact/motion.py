@@ -15,8 +15,9 @@ own, the interface's between two bodies, else [joints]) and their springs
 
 Strength once broken: cohesion and tensile strength belong only to the pairs that
 touch when the dynamic stage starts (a joint that has not moved yet) and whose bond did not
-part in the static stage (``inherit_parted``). A pair that opens or slips (further than SLIPPED h in a step) loses both for good (its point is broken: friction
-only, no tension); pairs that form later, between parts that met in motion, never have them.
+part in the static stage (``inherit_parted``). A pair that opens or slips (further than
+SLIPPED h in a step) loses both for good (its point is broken: friction only, no tension);
+pairs that form later, between parts that met in motion, never have them.
 A pair held at its slip limit that a step moves by round-off has not slipped, and the
 settling of the start (pmm.solvers.dynamic_start) breaks no bond: a block the static stage
 holds by cohesion with its corners at the slip limit would else lose them at once and unzip.
