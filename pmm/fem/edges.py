@@ -205,9 +205,10 @@ def split_where_touched(edges: Edges, body: np.ndarray, segments: np.ndarray,
     span = tb - ta
     s_lo, s_hi = (lo - ta) / span, (hi - ta) / span      # in the edge's own parameter
     L = edges.length
-    snap = lambda s, L: np.where(s * L <= tol, 0.0, np.where((1.0 - s) * L <= tol, 1.0, s))  # noqa: E731
-    c0 = snap(np.minimum(s_lo, s_hi), L[e])
-    c1 = snap(np.maximum(s_lo, s_hi), L[e])
+    def snap(s: np.ndarray) -> np.ndarray:
+        return np.where(s * L[e] <= tol, 0.0, np.where((1.0 - s) * L[e] <= tol, 1.0, s))
+
+    c0, c1 = snap(np.minimum(s_lo, s_hi)), snap(np.maximum(s_lo, s_hi))
     # the cuts of every edge in order along it: its ends and the contacts' ends on it
     # (a contact's cut within tol of the one before it is dropped, never an edge's own end)
     be = np.concatenate([np.arange(n), np.arange(n), e, e])
