@@ -9,8 +9,11 @@ faces are sampled, each point standing for half its length (as the dynamic stage
 pmm.contact.motion, pairs them): a face sampled on one side only leaves the other's piece
 unheld where its edge reaches past the first's (a block's corner over a long edge of the body
 below), and that piece interpenetrates the static answer by what the dynamic stage's springs
-then push back at once. Every pair between bodies is oriented from the body with the lower
-index (a the lower body's piece, n its outward normal).
+then push back at once. A body's edge is sampled on the part of it that lies on another
+body's boundary only, so that the weights add up to the length in contact (an edge that
+reaches past a block's corner would else keep or lose half its length at a time). Every pair
+between bodies is oriented from the body with the lower index (a the lower body's piece, n its
+outward normal).
 """
 
 from __future__ import annotations
@@ -20,7 +23,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from ..discretize import Discretization
-from ..fem.edges import Edges, cut_edges, on_segments
+from ..fem.edges import Edges, cut_edges, on_segments, split_where_touched
 from ..fem.supports import GAUSS_T, GAUSS_W
 from ..geometry.grid import barycentric
 from ..geometry.pieces import CRACK_GAP
@@ -61,8 +64,9 @@ class ContactPoints:
         return G
 
 
-def _gauss(edges: Edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Gauss points (2e, 2), their edge (2e,), weights (2e,)."""
+def gauss_points(edges: Edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Gauss points (2e, 2), their edge (2e,), weights (2e,): the first Gauss point of every
+    edge, then the second (both stages' sampling)."""
     x = np.concatenate([edges.xy[:, 0] + t * (edges.xy[:, 1] - edges.xy[:, 0]) for t in GAUSS_T])
     e = np.tile(np.arange(len(edges.piece)), len(GAUSS_T))
     w = np.concatenate([wt * edges.length for wt in GAUSS_W])
@@ -71,7 +75,7 @@ def _gauss(edges: Edges) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def _pair(disc: Discretization, edges: Edges, reach: float, crack: np.ndarray) -> ContactPoints:
     """Partners of the Gauss points of ``edges`` at distance ``reach`` along their normals."""
-    x, e, w = _gauss(edges)
+    x, e, w = gauss_points(edges)
     n = edges.normal[e]
     xb = x + reach * n
     b = pieces_at(disc, xb)
@@ -114,11 +118,8 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
     each), oriented from the lower-numbered body."""
     if len(problem.bodies) < 2:
         return _empty()
-    edges = cut_edges(disc.pieces)
-    tol = 1e-9 * problem.h
-    segs = _body_boundary_segments(problem)
-    on_boundary = on_segments(edges, disc.pieces.body, segs, tol)
-    e = edges.subset(on_boundary)
+    parts, touching = body_edges(problem, disc)
+    e = parts.subset(touching)
     pts = _pair(disc, e, TOUCH_OFFSET * problem.h, np.full(len(e.piece), -1))
     body = disc.pieces.body
     pts = _subset(pts, body[pts.piece_b] != body[pts.piece_a])
@@ -129,6 +130,24 @@ def body_contact_points(problem: Problem, disc: Discretization) -> ContactPoints
                    phi_a=np.where(up2, pts.phi_b, pts.phi_a),
                    phi_b=np.where(up2, pts.phi_a, pts.phi_b),
                    normal=np.where(up2, -pts.normal, pts.normal), weight=0.5 * pts.weight)
+
+
+def body_edges(problem: Problem, disc: Discretization) -> tuple[Edges, np.ndarray]:
+    """The pieces' body-boundary edges, cut at the ends of the contacts with other bodies
+    (pmm.fem.edges.split_where_touched), and which parts lie on another body's boundary.
+
+    The one sampling of body boundaries: the static stage pairs the Gauss points of the
+    touching parts (their weights add up to the length in contact, not to whole Gauss halves
+    of edges that reach past a block's corner), the dynamic stage's search (pmm.contact.search)
+    samples every part at its Gauss points, so at the start it has the static points
+    themselves with their weights, and a static equilibrium starts in balance."""
+    edges = cut_edges(disc.pieces)
+    tol = 1e-9 * problem.h
+    segs = _body_boundary_segments(problem)
+    on_boundary = edges.subset(on_segments(edges, disc.pieces.body, segs, tol))
+    if len(problem.bodies) < 2:
+        return on_boundary, np.zeros(len(on_boundary.piece), dtype=bool)
+    return split_where_touched(on_boundary, disc.pieces.body, segs, tol)
 
 
 def _body_boundary_segments(problem: Problem) -> np.ndarray:
