@@ -126,9 +126,10 @@ point = {F(c)}
 
 
 def two_slab(alpha, phi_up, phi_low, s0, duration, h=0.25, dt=0.01, beta=0.3025, gamma=0.6,
-             every=25, extra="", name="stop"):
+             every=25, extra="", name="stop", damping=0.0):
     """An incline of two collinear slabs touching at J: the upper (phi_up, [joints]) and the
-    lower (phi_low, [[interfaces]]); the block's front s0 up the slope from J."""
+    lower (phi_low, [[interfaces]]); the block's front s0 up the slope from J; [dynamic]
+    stiffness_damping ``damping`` s."""
     a = np.radians(alpha)
     S, N = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
     o = np.array([0.031, -0.047])
@@ -167,7 +168,8 @@ friction_angle = {phi_up!r}
 bodies = ["low", "block"]
 friction_angle = {phi_low!r}
 """ + DYN.format(static="false", dynamic="on", duration=duration, dt=dt, beta=beta, gamma=gamma,
-                 every=every, extra=extra) + f"""
+                 every=every, extra=extra).replace(
+                     "[output]", f"stiffness_damping = {damping!r}\n[output]", 1) + f"""
 [[probes]]
 name = "c"
 point = {F(c)}
@@ -309,10 +311,16 @@ def test_block_stops_on_a_rougher_lower_slab(tmp_path):
     fully on the lower slab and stays: the stop D is between the bounds that the friction work
     while it crosses J gives (all of its 0.8 m at phi 40 or at phi 20: 1.81 to 3.26 m; 2.54 m
     with an even pressure); at rest the friction work equals gravity's (the kinetic energy 0).
-    Measured: D = 2.264 m, at rest from 2.2 s (to 2.4e-5 m), friction 8179.1 J against gravity's 8150.8 J
-    (the total +28.8 J, 0.35 %: see test_outside4_defects). About 20 s."""
+    With stiffness_damping 1e-3 s (docs/scene.md: for bodies that slide on each other): undamped,
+    the slide's friction-induced vibration (README, known differences) outlasts the stop, the
+    normal force swinging between 0.5 and 1.8 times the weight, and while it lasts up to 25
+    (14 on average) of the 31 closed points slip at a step and the block creeps on: 0.66 mm from 2.25 to 2.4 s at
+    dt 0.01 (0.15 mm on another round-off; at rest from 2.9 s), 0.05 mm at dt 0.005, and at
+    dt 0.0025 it never stops (10 mm/s at 3.4 s). Measured: D = 2.2637 m, at rest from 2.2 s
+    (to 4.1e-6 m; none of its points slips at the end), friction 8171.5 J against gravity's 8149.8 J (the total
+    +22.4 J, 0.27 %: see test_outside4_defects). About 20 s."""
     alpha, up, low, s0 = 30.0, 20.0, 40.0, 1.0
-    s = run(tmp_path, two_slab(alpha, up, low, s0, 2.4, every=30), "stop")
+    s = run(tmp_path, two_slab(alpha, up, low, s0, 2.4, every=30, damping=1e-3), "stop")
     h = history(s, "c")
     a = np.radians(alpha)
     t1, t2 = np.tan(np.radians([up, low]))
@@ -323,7 +331,7 @@ def test_block_stops_on_a_rougher_lower_slab(tmp_path):
     assert bounds[0] < d[-1] < bounds[1]
     assert d[-1] > s0 + 0.8                                    # wholly on the rough slab
     rest = h[:, 0] > 2.25
-    assert np.ptp(d[rest]) < 1e-4                             # its vibration: 2.4e-5
+    assert np.ptp(d[rest]) < 1e-4                             # its vibration: 4.1e-6
     e = s["dynamic"]["energy"][-1]
     assert e["kinetic"] < 1e-6 * e["friction"]
     assert e["friction"] == pytest.approx(-e["gravity"], rel=5e-3)
