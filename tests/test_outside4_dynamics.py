@@ -314,11 +314,11 @@ def test_block_stops_on_a_rougher_lower_slab(tmp_path):
     With stiffness_damping 1e-3 s (docs/scene.md: for bodies that slide on each other): undamped,
     the slide's friction-induced vibration (README, known differences) outlasts the stop, the
     normal force swinging between 0.5 and 1.8 times the weight, and while it lasts up to 25
-    (14 on average) of the 31 closed points slip at a step and the block creeps on: 0.66 mm from 2.25 to 2.4 s at
-    dt 0.01 (0.15 mm on another round-off; at rest from 2.9 s), 0.05 mm at dt 0.005, and at
-    dt 0.0025 it never stops (10 mm/s at 3.4 s). Measured: D = 2.2637 m, at rest from 2.2 s
-    (to 4.1e-6 m; none of its points slips at the end), friction 8171.5 J against gravity's 8149.8 J (the total
-    +22.4 J, 0.27 %: see test_outside4_defects). About 20 s."""
+    (14 on average) of the 31 closed points slip at a step and the block creeps on: 0.66 mm
+    from 2.25 to 2.4 s at dt 0.01 (0.15 mm on another round-off; at rest from 2.9 s), 0.05 mm
+    at dt 0.005, and at dt 0.0025 it never stops (10 mm/s at 3.4 s). Measured: D = 2.2637 m,
+    at rest from 2.2 s (to 4.1e-6 m; none of its points slips at the end), friction 8171.5 J
+    against gravity's 8149.8 J (the total +22.4 J, 0.27 %: see test_outside4_defects). About 20 s."""
     alpha, up, low, s0 = 30.0, 20.0, 40.0, 1.0
     s = run(tmp_path, two_slab(alpha, up, low, s0, 2.4, every=30, damping=1e-3), "stop")
     h = history(s, "c")
