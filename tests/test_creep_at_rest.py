@@ -3,7 +3,7 @@ the 0.58 it needs) stays where it is: the points that stick hold their shear spr
 from step to step (pmm.contact.motion), so a block whose friction is not used up does not creep.
 
 From the static stage's equilibrium nothing moves. From rest at u = 0 with gravity applied at
-once, the block rings (its normal force swinging between a tenth and twice and a half of its
+once, the block rings (its normal force swinging between 0.07 and 2.6 times its
 weight); undamped, that vibration sets off the friction-induced instability of an elastic block
 under Coulomb friction (README, known differences) and the block walks down the slab; with
 [dynamic] stiffness_damping it dies out and the block stays.
