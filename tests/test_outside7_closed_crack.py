@@ -14,8 +14,9 @@ springs, 0.4 k_n, carry the shear across).
 h = 0.1 m = a/10 (docs/scene.md: a closed crack's K_II within -1 % there); the plate is 10 a
 wide, so the finite plate adds about 1 % more. Each test's docstring gives what was measured.
 With a face pressure the friction takes the effective normal stress sigma_n - p.
-A defect found: at 60 degrees the slipping faces hold about half of their cohesion (the
-strict xfail below). The tests marked slow run only with PMM_OUTSIDE7_SLOW=1.
+A defect found and mended: at 60 degrees the slipping faces held about half of their cohesion
+(every other grid-edge crossing stood open). The tests marked slow run only with
+PMM_OUTSIDE7_SLOW=1.
 """
 
 from __future__ import annotations
@@ -111,23 +112,30 @@ def test_face_pressure_lowers_the_friction_of_a_closed_crack(tmp_path):
         assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured: beta = 60, phi = 15, c = 5 kPa: |K_II| 59.97 / 60.47 kPa m^0.5 against "
-    "56.01 (+7.1 / +8.0 %; phi 15 without cohesion +0.2 / +1.0 %, phi 0 with c 5 kPa "
-    "+6.8 / +7.4 %): the slipping faces' normal stress alternates from one contact point to "
-    "the next (the two Gauss points of a piece edge: 68, 0, 11, 0, 36, 0, 47 kPa ...), 32 to "
-    "40 of the 78 points stand open, and an open point carries no cohesion, so the faces hold "
-    "about half of c; one tip then reads open (K_I -52 Pa m^0.5). With `contact.penalty` "
-    "5e9 (10 E / h, not the automatic 100 E / h) 4 points stand open and phi 0, c 5 kPa "
-    "gives +0.3 / +0.9 %; at h = a/20 the default penalty still leaves 35 of 158 points "
-    "open, +4.3 / +5.0 %"))
 def test_slipping_crack_with_cohesion_at_60_degrees(tmp_path):
     """beta = 60, phi = 15, c = 5 kPa: sigma_n = 25, tau = 43.3 kPa, K_II = 31.6 kPa
-    sqrt(pi a) = 56.01 kPa m^0.5; the faces are pressed shut, so both tips are closed."""
+    sqrt(pi a) = 56.01 kPa m^0.5; the faces are pressed shut, so both tips are closed and
+    every contact point too. Measured |K_II| 56.56 / 56.37 (+1.0 / +0.6 %), all 78 points
+    slipping. Once (each point tearing open by its own compression, which alternates from one
+    grid-edge crossing to the next under the stiff automatic penalty) 32 of the 78 stood open,
+    carried no cohesion, and K_II was +7.1 / +8.0 %."""
     s, K = sheared(tmp_path, 60.0, 15.0, 5.0e3)
+    assert s["contact"]["open"] == 0
     for tip in s["tips"]:
         assert tip["closed"] is True and tip["K_I"] == 0.0
-        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
+        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.02)
+
+
+def test_frictionless_face_pressed_shut_stays_closed_as_it_slips(tmp_path):
+    """beta = 60, phi = 0, c = 0: the faces slip freely under tau = 43.3 kPa, K_II = 76.75
+    kPa m^0.5, pressed shut by 25 kPa: no contact point opens (they did by turns, 40 of 78,
+    when each point tore open by its own compression: 70 and -17 kPa from one grid-edge
+    crossing to the next). Measured |K_II| 76.95 / 77.38 (+0.3 / +0.8 %)."""
+    s, K = sheared(tmp_path, 60.0, 0.0, 0.0)
+    assert s["contact"]["open"] == 0 and s["contact"]["slip"] == 78
+    for tip in s["tips"]:
+        assert tip["closed"] is True and tip["K_I"] == 0.0
+        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.02)
 
 
 @SLOW
