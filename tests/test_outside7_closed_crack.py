@@ -138,6 +138,21 @@ def test_frictionless_face_pressed_shut_stays_closed_as_it_slips(tmp_path):
         assert abs(tip["K_II"]) == pytest.approx(K, rel=0.02)
 
 
+@pytest.mark.parametrize("beta, phi, cohesion", [(75.0, 15.0, 5.0e3), (80.0, 0.0, 2.0e3)])
+def test_steep_slipping_crack_keeps_its_cohesion(tmp_path, beta, phi, cohesion):
+    """Steeper cracks, pressed shut by less: beta = 75, phi = 15, c = 5 kPa (sigma_n = 6.70,
+    tau = 25.0 kPa, K_II = 32.27 kPa m^0.5) and beta = 80, phi = 0, c = 2 kPa (sigma_n =
+    3.02, tau = 17.1 kPa, K_II = 26.77 kPa m^0.5). Measured |K_II| 32.40 / 31.70 (+0.4 /
+    -1.8 %), no point open; 26.70 / 26.78 (-0.3 / +0.1 %), 1 of 88 open. Each point tearing
+    open by its own compression, 31 of 84 and 49 of 88 stood open, and K_II was +13.3 /
+    +12.8 % and +7.9 / +8.1 %."""
+    s, K = sheared(tmp_path, beta, phi, cohesion)
+    assert s["contact"]["open"] <= 1
+    for tip in s["tips"]:
+        assert tip["closed"] is True and tip["K_I"] == 0.0
+        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
+
+
 @SLOW
 def test_slipping_crack_with_friction_at_45_degrees(tmp_path):
     """beta = 45, phi = 10, c = 0: sigma_n = tau = 50 kPa, K_II = 41.18 kPa sqrt(pi a) =
