@@ -76,8 +76,9 @@ def pointwise(monkeypatch):
 def test_crack_near_the_surface_settles_with_its_bonds(tmp_path):
     """Decided by the compression of the face round each point, the barely compressed faces
     settle in 2 or 3 iterations (a face at -5 Pa next to one open point: round-off decides
-    whether a second opens), all but at most 2 of 50 points sticking, no bond parted; the settled state
-    keeps the joint law as the iteration judges it (by the face's compression)."""
+    whether a second opens), all but at most 2 of 50 points sticking, no bond parted; the
+    settled state keeps the joint law as the iteration judges it (by the face's
+    compression)."""
     problem, disc, law = crack_near_surface(tmp_path)
     r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
     assert r.iterations <= 3 and r.counts()["open"] <= 2 and r.counts()["slip"] == 0, r.history
