@@ -18,8 +18,8 @@ none parted), the probe on the mass at (0.38537, 0.02454) m in the cut's step 9 
 answer; beyond small strain, as the warning says). (With each closed crack-face point tearing
 open by its own compression, not the face's round it: a path up to 1 cm apart, factor 12.048,
 5 of 112 closed after 20 iterations with 8 bonds parted, the probe at (0.76067, 0.15877).)
-With sampled stress (water to 17 m) growth starts at 15.5 m and 4 events cut a mass off, factor 0.3071: the solve finds it sliding along
-(0.8595, -0.5111).
+With sampled stress (water to 17 m) growth starts at 15.5 m and 4 events cut a mass off,
+factor 0.3071: the solve finds it sliding along (0.8595, -0.5111).
 """
 
 from __future__ import annotations
