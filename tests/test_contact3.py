@@ -8,13 +8,6 @@ none: the shear a point carries closed bends the faces open, the shear it sheds 
 them, and no state keeps the law. The iteration wandered through states without repeating and
 failed ("did not settle in 30 iterations"); a point that opens and closes again twice now has
 its bond parted (friction only, as in the dynamic stage), and the states settle.
-
-That was with each closed point tearing open by its own compression, which alternates along
-the crack (+-0.2 kPa about a mean of 0.5 kPa here). A point now tears open only where the face
-round it is in tension too (pmm.contact.law.face_compression): the crack settles in 2 or 3
-iterations with its bonds whole (``test_crack_near_the_surface_settles_with_its_bonds``).
-The tests of parting decide point by point (``pointwise``: FACE_REACH 0), where the states
-still flip.
 """
 
 from __future__ import annotations
@@ -67,31 +60,7 @@ def crack_near_surface(tmp_path, h: float = 0.35, left: float = 14.0):
     return problem, disc, scene_law(scene, problem)
 
 
-@pytest.fixture
-def pointwise(monkeypatch):
-    """Closed points tear open by their own compression (no stretch of face round them)."""
-    monkeypatch.setattr(iteration, "FACE_REACH", 0.0)
-
-
-def test_crack_near_the_surface_settles_with_its_bonds(tmp_path):
-    """Decided by the compression of the face round each point, the barely compressed faces
-    settle in 2 or 3 iterations (a face at -5 Pa next to one open point: round-off decides
-    whether a second opens), all but at most 2 of 50 points sticking, no bond parted; the
-    settled state keeps the joint law as the iteration judges it (by the face's
-    compression)."""
-    problem, disc, law = crack_near_surface(tmp_path)
-    r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
-    assert r.iterations <= 3 and r.counts()["open"] <= 2 and r.counts()["slip"] == 0, r.history
-    assert not r.parted.any() and not any("parted" in w for w in r.solution.warnings)
-    excess, scale = law_excess(r.points, r.state, r.slip_sign, r.jump, r.point_law,
-                               iteration.face_window(problem, r.points))
-    assert excess.max() == 0.0
-    # point by point it breaks the law: closed points carry up to 0.2 kPa of tension
-    alone, _ = law_excess(r.points, r.state, r.slip_sign, r.jump, r.point_law)
-    assert alone.max() > 0.01 * scale
-
-
-def test_crack_near_the_surface_settles_with_its_flipping_bonds_parted(tmp_path, pointwise):
+def test_crack_near_the_surface_settles_with_its_flipping_bonds_parted(tmp_path):
     problem, disc, law = crack_near_surface(tmp_path)
     r = solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
     assert r.iterations <= 30
@@ -109,8 +78,7 @@ def test_crack_near_the_surface_settles_with_its_flipping_bonds_parted(tmp_path,
 
 
 def test_without_parting_the_states_wander_and_the_error_claims_no_mechanism(tmp_path,
-                                                                              monkeypatch,
-                                                                              pointwise):
+                                                                              monkeypatch):
     """The defect itself (the bonds never part): no cycle, no settled state in 30
     iterations; the error says the states still change and that slipping points prove no
     mechanism (it used to say the friction may not hold the bodies)."""

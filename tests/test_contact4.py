@@ -3,9 +3,7 @@ of the static stage, and the factorization's symbolic phase is done once per ope
 iteration (its solves share one nonzero pattern).
 
 The scene with bonds that part is the dry tension crack near the surface of
-tests/test_contact3.py (the slope cut to x 14-40 m, h 0.35), its closed points tearing open by
-their own compression (FACE_REACH 0, as test_contact3's parting tests have it: by the face's
-compression round them its bonds do not part)."""
+tests/test_contact3.py (the slope cut to x 14-40 m, h 0.35)."""
 
 from __future__ import annotations
 
@@ -56,14 +54,7 @@ def test_parted_bonds_are_carried_by_the_points_identity():
 
 
 @pytest.fixture(scope="module")
-def pointwise_module():
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(iteration, "FACE_REACH", 0.0)
-        yield
-
-
-@pytest.fixture(scope="module")
-def near_surface(tmp_path_factory, pointwise_module):
+def near_surface(tmp_path_factory):
     problem, disc, law = crack_near_surface(tmp_path_factory.mktemp("c4"))
     return problem, disc, law, solve_with_contact(problem, disc, PETSc.COMM_SELF, law, 30)
 

@@ -12,14 +12,12 @@ Before, both ended "completed", outcome "separated", the cut geometry unsolved.
 The scene: a 12 m slope (face 82 degrees, a 3 m tension crack 2.5 m behind the crest edge,
 E = 5e7, nu = 0.28, 22 kN/m^3, strength 10 kPa, joints phi 30 and c = 3 kPa, h = 0.8), rain
 from 13 m. Measured (one rank): with the interaction integral (water to 15 m in 0.5 m steps)
-growth starts at 14.5 m and 6 events cut a mass off out at the toe, factor of safety 8.890
-(rigid block); the cut's static solve holds it (21 of 112 contact points of the path closed,
-none parted), the probe on the mass at (0.38537, 0.02454) m in the cut's step 9 (the linear
-answer; beyond small strain, as the warning says). (With each closed crack-face point tearing
-open by its own compression, not the face's round it: a path up to 1 cm apart, factor 12.048,
-5 of 112 closed after 20 iterations with 8 bonds parted, the probe at (0.76067, 0.15877).)
-With sampled stress (water to 17 m) growth starts at 15.5 m and 4 events cut a mass off,
-factor 0.3071: the solve finds it sliding along (0.8595, -0.5111).
+growth starts at 14.5 m and 6 events cut a mass off out at the toe, factor of safety 12.048
+(rigid block); the cut's static solve holds it (5 of 112 contact points of the path closed),
+the probe on the mass at (0.76067, 0.15877) m in the cut's step 9 (the linear answer; beyond
+small strain, as the warning says). With sampled stress (water to 17 m) growth starts at
+15.5 m and 4 events cut a mass off, factor 0.3071: the solve finds it sliding along
+(0.8595, -0.5111).
 """
 
 from __future__ import annotations
@@ -36,8 +34,8 @@ pytest.importorskip("petsc4py")
 XC = 25.0 - 12.0 / np.tan(np.radians(82.0))          # the crest edge
 
 #: the measured one-rank answers (see the module's docstring)
-HELD_FACTOR = 8.889910734583033
-HELD_MASS = (0.38536879706396027, 0.024538426259849644)
+HELD_FACTOR = 12.048350249477094
+HELD_MASS = (0.7606744610627019, 0.158769856579243)
 SLIDES_FACTOR = 0.3071088744383581
 #: how close a run comes to the stored answers: they were measured on one machine, and another
 #: machine's floating-point kernels (BLAS, MUMPS) move them by round-off (3e-10 seen on the
@@ -111,10 +109,10 @@ def test_a_mass_held_on_its_path_completes_with_the_solved_cut(tmp_path):
     assert st["critical_water_level"] == 14.5 and len(s["events"]) == 6
     assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=STORED_REL)
     assert st["reason"].startswith("separated: a crack path cut the body into 2 parts after "
-                                   "6 event(s) at water level 14.5 m; factor of safety 8.890")
+                                   "6 event(s) at water level 14.5 m; factor of safety 12.048")
     assert ("; the cut-off mass is held in equilibrium on the path (analysis.dynamic = \"off\""
             in st["reason"])
-    assert ": 21 of 112 contact points of crack 0 closed)" in st["reason"]
+    assert ": 5 of 112 contact points of crack 0 closed)" in st["reason"]
     assert st["dynamic_start"] is None and s["dynamic"]["steps"] == 0
     # the cut is a solved step: the probe's record there is the equilibrium's
     last = s["probes"]["mass"][-1]

@@ -115,8 +115,7 @@ def test_a_shut_tension_crack_reads_the_same_facing_either_way(tmp_path, level):
 
 def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path, rain):
     """Water rising 13 -> 15 m in 0.5 m steps: measured growth from 14.5 m, 6 unstable events
-    out at the toe, factor of safety 8.89 (rigid block; 12.05 when crack-face points tore open
-    point by point) facing either way."""
+    out at the toe, factor of safety 12.05 (rigid block) facing either way."""
     runs = [rain, run_scene(tmp_path, slope(-1.0), "rain-1")]
     right, left = runs
     for s in runs:
@@ -131,11 +130,8 @@ def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path, rain):
         assert b["K_I"] == pytest.approx(a["K_I"], rel=1e-4)
         assert b["K_II"] == pytest.approx(-a["K_II"], rel=1e-4, abs=1.0)
     assert right["events"][-1]["to"][1] == pytest.approx(4.0)          # out at the toe
-    # the paths agree to 5e-6 m from the second event on (2.5e-6 m when crack-face points
-    # tore open point by point), and the rigid block's seat moves its factor by 1.4e-4
-    # (8.8899 and 8.8886; it was 12.048 within 7e-5)
     assert left["static"]["factor_of_safety"] == pytest.approx(
-        right["static"]["factor_of_safety"], rel=3e-4)
+        right["static"]["factor_of_safety"], rel=1e-4)
 
 
 def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_path):
@@ -160,20 +156,14 @@ def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_p
     assert right["static"]["factor_of_safety"] == pytest.approx(0.3071, abs=1e-4)
 
 
-def test_a_column_cut_off_between_two_tension_cracks_gets_no_factor_on_one(tmp_path,
-                                                                           monkeypatch):
+def test_a_column_cut_off_between_two_tension_cracks_gets_no_factor_on_one(tmp_path):
     """A second, 2 m tension crack 6 m behind the crest edge, water 13 -> 16 m: measured
     growth from 14.5 m, crack 1 kinking in shear (-19.47 degrees, closed tips) down to meet
     crack 0 at (20.84, 10.35) after 8 events, cutting off the column between the two cracks,
     mirrored exactly. That column stands on crack 1's path and against crack 0's faces (the
     ground beyond crack 0 still holds at the toe): before the fix in pmm.static_stage it got
     0.708 (planar Hoek & Bray) on crack 1's path alone, crack 0's faces and water left out;
-    now no factor, the reason naming crack 0. Measured with each closed crack-face point
-    tearing open by its own compression (FACE_REACH 0, set here): by the compression of the
-    face round it crack 1's closed faces keep their cohesion, it does not grow by 16 m, and
-    the 6 events are crack 0's alone."""
-    from pmm.contact import iteration
-    monkeypatch.setattr(iteration, "FACE_REACH", 0.0)
+    now no factor, the reason naming crack 0."""
     runs = []
     for sign in (1.0, -1.0):
         second = toml_points([(sign * (XC - 6.0), 16.0), (sign * (XC - 6.0), 14.0)])
@@ -210,10 +200,8 @@ def test_the_rain_in_millimetres_and_at_kilometre_scale(tmp_path, rain, units, s
         assert np.allclose(b["to"], np.array(a["to"]) * scale, atol=1e-4 * scale)
         assert b["K_I"] == pytest.approx(a["K_I"] * k_factor, rel=1e-4)
         assert b["K_II"] == pytest.approx(a["K_II"] * k_factor, rel=1e-4)
-    # as facing either way: paths 5e-6 m apart from the second event on, factors 1.1e-4
-    # (8.8899 and 8.8889)
     assert other["static"]["factor_of_safety"] == pytest.approx(
-        base["static"]["factor_of_safety"], rel=3e-4)
+        base["static"]["factor_of_safety"], rel=1e-4)
 
 
 @pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE5_SLOW"),
@@ -239,8 +227,8 @@ def test_the_rain_on_two_ranks(tmp_path):
 def test_the_dynamic_stage_after_the_cut_in_millimetres(tmp_path):
     """The rain slope handed over to 0.05 s of dynamics (dt 0.01, 0.3025 / 0.6), in SI and
     in N, mm, MPa: the crest's displacement x 1000 and stress x 1e-6 at every step (measured
-    to 2e-9 m and 1.2e-3 Pa of 0.04 m and 2.1 kPa), the same kinetic energy (J/m = N/mm
-    x mm/mm: 1913.57 both, to 7e-7)."""
+    to 6e-12 m and 2.5e-6 Pa of 0.04 m and 2.1 kPa), the same kinetic energy (J/m = N/mm
+    x mm/mm: 1909.05 both)."""
     runs = {}
     for units, scale in (("si", 1.0), ("mm", 1000.0)):
         text = slope(scale=scale, units=units, dynamic="auto") + f"""[dynamic]
@@ -260,11 +248,8 @@ point = [{XC * scale!r}, {16.0 * scale!r}]
     (si, k_si), (mm, k_mm) = runs["si"], runs["mm"]
     assert si.shape == mm.shape == (6, 6)
     assert np.allclose(mm[:, 0], si[:, 0])
-    # measured 2.0e-9 m and 1.15e-3 Pa at the last step (6e-12 m and 2.5e-6 Pa when each
-    # closed crack-face point tore open by its own compression: the paths, 5e-6 m apart from
-    # the second event on, now part by twice as much)
-    assert np.allclose(mm[:, 1:3] / 1000.0, si[:, 1:3], rtol=1e-7, atol=1e-8)
-    assert np.allclose(mm[:, 3:] * 1e6, si[:, 3:], rtol=1e-7, atol=1e-2)
+    assert np.allclose(mm[:, 1:3] / 1000.0, si[:, 1:3], rtol=1e-7, atol=1e-9)
+    assert np.allclose(mm[:, 3:] * 1e6, si[:, 3:], rtol=1e-7, atol=1e-3)
     assert np.abs(si[:, 1:3]).max() > 0.03                     # it moved
     # the interaction integral's parts are snapped to 1e-9 h (pmm.fracture.sif): the snap
     # lands on other binary digits in mm than in m, so the path and the motion after the cut

@@ -14,9 +14,8 @@ springs, 0.4 k_n, carry the shear across).
 h = 0.1 m = a/10 (docs/scene.md: a closed crack's K_II within -1 % there); the plate is 10 a
 wide, so the finite plate adds about 1 % more. Each test's docstring gives what was measured.
 With a face pressure the friction takes the effective normal stress sigma_n - p.
-A defect found and mended: at 60 degrees the slipping faces held about half of their cohesion
-(every other grid-edge crossing stood open). The tests marked slow run only with
-PMM_OUTSIDE7_SLOW=1.
+A defect found: at 60 degrees the slipping faces hold about half of their cohesion (the
+strict xfail below). The tests marked slow run only with PMM_OUTSIDE7_SLOW=1.
 """
 
 from __future__ import annotations
@@ -112,44 +111,57 @@ def test_face_pressure_lowers_the_friction_of_a_closed_crack(tmp_path):
         assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
 
 
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: beta = 60, phi = 15, c = 5 kPa: |K_II| 59.97 / 60.47 kPa m^0.5 against "
+    "56.01 (+7.1 / +8.0 %; phi 15 without cohesion +0.2 / +1.0 %, phi 0 with c 5 kPa "
+    "+6.8 / +7.4 %): the slipping faces' normal stress alternates from one contact point to "
+    "the next (the two Gauss points of a piece edge: 68, 0, 11, 0, 36, 0, 47 kPa ...), 32 to "
+    "40 of the 78 points stand open, and an open point carries no cohesion, so the faces hold "
+    "about half of c; one tip then reads open (K_I -52 Pa m^0.5). With `contact.penalty` "
+    "5e9 (10 E / h, not the automatic 100 E / h) 4 points stand open and phi 0, c 5 kPa "
+    "gives +0.3 / +0.9 %; at h = a/20 the default penalty still leaves 35 of 158 points "
+    "open, +4.3 / +5.0 %. Cause (measured): not the cohesion nor the friction coupling "
+    "(phi 0, c 0 opens 40 of 78 too): sticking, sigma_n is 25.0 kPa at every point; slipping, "
+    "it alternates from one grid-edge crossing to the next (65, 68 | -12, -14 | 60, 62 kPa: "
+    "the two Gauss points either side of a crossing agree), the instability of multipliers "
+    "at every edge crossing of a cut mesh (Bechet, Moes & Wohlmuth 2009) under the stiff "
+    "penalty; Lobatto points at the edge ends make it worse, one midpoint per edge leaves 3-5 "
+    "open near the tips. Deciding the tearing by the mean compression of the face within "
+    "1.5 h mends this test (+1.0 / +0.6 %, none open; 75 degrees +13 % -> +0.4 %) but lets "
+    "test_outside3_slope's planar mass at factor 0.97 stand (also with the Coulomb limit "
+    "taken from that mean): not kept"))
 def test_slipping_crack_with_cohesion_at_60_degrees(tmp_path):
     """beta = 60, phi = 15, c = 5 kPa: sigma_n = 25, tau = 43.3 kPa, K_II = 31.6 kPa
-    sqrt(pi a) = 56.01 kPa m^0.5; the faces are pressed shut, so both tips are closed and
-    every contact point too. Measured |K_II| 56.56 / 56.37 (+1.0 / +0.6 %), all 78 points
-    slipping. Once (each point tearing open by its own compression, which alternates from one
-    grid-edge crossing to the next under the stiff automatic penalty) 32 of the 78 stood open,
-    carried no cohesion, and K_II was +7.1 / +8.0 %."""
+    sqrt(pi a) = 56.01 kPa m^0.5; the faces are pressed shut, so both tips are closed."""
     s, K = sheared(tmp_path, 60.0, 15.0, 5.0e3)
+    for tip in s["tips"]:
+        assert tip["closed"] is True and tip["K_I"] == 0.0
+        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: beta = 60, phi = 0, c = 0: 40 of the 78 contact points stand open on faces "
+    "pressed shut by 25 kPa (every other grid-edge crossing: sigma_n 70 and -17 kPa in turn "
+    "once all slip); K_II is right (+0.3 / +0.8 %) only because friction-free open points "
+    "carry nothing anyway"))
+def test_frictionless_face_pressed_shut_stays_closed_as_it_slips(tmp_path):
+    """beta = 60, phi = 0, c = 0: the faces slip freely under tau = 43.3 kPa, pressed shut by
+    25 kPa: no contact point should open."""
+    s, K = sheared(tmp_path, 60.0, 0.0, 0.0)
     assert s["contact"]["open"] == 0
     for tip in s["tips"]:
-        assert tip["closed"] is True and tip["K_I"] == 0.0
         assert abs(tip["K_II"]) == pytest.approx(K, rel=0.02)
 
 
-def test_frictionless_face_pressed_shut_stays_closed_as_it_slips(tmp_path):
-    """beta = 60, phi = 0, c = 0: the faces slip freely under tau = 43.3 kPa, K_II = 76.75
-    kPa m^0.5, pressed shut by 25 kPa: no contact point opens (they did by turns, 40 of 78,
-    when each point tore open by its own compression: 70 and -17 kPa from one grid-edge
-    crossing to the next). Measured |K_II| 76.95 / 77.38 (+0.3 / +0.8 %)."""
-    s, K = sheared(tmp_path, 60.0, 0.0, 0.0)
-    assert s["contact"]["open"] == 0 and s["contact"]["slip"] == 78
-    for tip in s["tips"]:
-        assert tip["closed"] is True and tip["K_I"] == 0.0
-        assert abs(tip["K_II"]) == pytest.approx(K, rel=0.02)
-
-
+@pytest.mark.xfail(strict=True, reason=(
+    "measured: beta = 75, phi = 15, c = 5 kPa (K_II 32.27 kPa m^0.5): +13.3 / +12.8 %, 31 of "
+    "84 points open, both tips read open; beta = 80, phi = 0, c = 2 kPa (26.77): +7.9 / "
+    "+8.1 %, 49 of 88 open: the 60 degree defect, larger on steeper, less compressed cracks"))
 @pytest.mark.parametrize("beta, phi, cohesion", [(75.0, 15.0, 5.0e3), (80.0, 0.0, 2.0e3)])
 def test_steep_slipping_crack_keeps_its_cohesion(tmp_path, beta, phi, cohesion):
-    """Steeper cracks, pressed shut by less: beta = 75, phi = 15, c = 5 kPa (sigma_n = 6.70,
-    tau = 25.0 kPa, K_II = 32.27 kPa m^0.5) and beta = 80, phi = 0, c = 2 kPa (sigma_n =
-    3.02, tau = 17.1 kPa, K_II = 26.77 kPa m^0.5). Measured |K_II| 32.40 / 31.70 (+0.4 /
-    -1.8 %), no point open; 26.70 / 26.78 (-0.3 / +0.1 %), 1 of 88 open. Each point tearing
-    open by its own compression, 31 of 84 and 49 of 88 stood open, and K_II was +13.3 /
-    +12.8 % and +7.9 / +8.1 %."""
+    """Steeper cracks pressed shut by less (sigma_n 6.70 and 3.02 kPa): K_II within 3 %."""
     s, K = sheared(tmp_path, beta, phi, cohesion)
-    assert s["contact"]["open"] <= 1
     for tip in s["tips"]:
-        assert tip["closed"] is True and tip["K_I"] == 0.0
         assert abs(tip["K_II"]) == pytest.approx(K, rel=0.03)
 
 

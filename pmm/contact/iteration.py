@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
-import shapely
 
 from ..discretize import Discretization
 from ..fem.tractions import crack_water
@@ -13,9 +12,8 @@ from ..problem import Problem
 from ..static_assembly import assemble_static
 from ..solvers.static import (ExtraElements, KeptSolver, NoStaticEquilibrium, SolverError,
                               StaticSolution, solve_static)
-from .law import (FACE_REACH, OPEN, SLIP, STATE_NAMES, STICK, FaceWindow, JointLaw,
-                  against_motion, contact_terms, friction_resists, holding_stiffness, joint_law,
-                  law_excess, update_states)
+from .law import (OPEN, SLIP, STATE_NAMES, STICK, JointLaw, against_motion, contact_terms,
+                  friction_resists, holding_stiffness, joint_law, law_excess, update_states)
 from .points import ContactPoints, body_contact_points, concat, crack_contact_points
 
 
@@ -79,17 +77,6 @@ def face_pressure(problem: Problem, points: ContactPoints) -> np.ndarray:
     return p
 
 
-def face_window(problem: Problem, points: ContactPoints) -> FaceWindow:
-    """Each crack point's arc length on its crack, for the mean compression by which its
-    closed points tear open (pmm.contact.law.face_compression), over FACE_REACH h."""
-    along = np.full(len(points), np.nan)
-    for k in np.unique(points.crack[points.crack >= 0]):
-        sel = np.flatnonzero(points.crack == k)
-        line = shapely.LineString(np.asarray(problem.cracks[int(k)].points, float))
-        along[sel] = shapely.line_locate_point(line, shapely.points(points.xy[sel]))
-    return FaceWindow(points.crack, along, FACE_REACH * problem.h)
-
-
 def jumps(points: ContactPoints, cover_u: np.ndarray, piece_covers: np.ndarray) -> np.ndarray:
     """g = u_b - u_a (m, 2) at the contact points from all covers' displacements."""
     ua = np.einsum("mk,mkc->mc", points.phi_a, cover_u[piece_covers[points.piece_a]])
@@ -139,7 +126,6 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
     if start is not None:
         state, sign = np.array(start[0], dtype=np.int8), np.array(start[1], float)
     pressure = face_pressure(problem, points)
-    window = face_window(problem, points)
     history = []
     solved: dict[bytes, int] = {}      # the contact states solved, and their place in tried
     tried: list[Tried] = []            # what each iteration's solve says about its states
@@ -158,7 +144,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
         for key in timings:
             timings[key] += sol.timings[key]
         g = jumps(points, sol.all_cover_u, disc.covers.piece_covers)
-        judged = _judge_states(points, disc, law, it, state, sign, g, sol, window)
+        judged = _judge_states(points, disc, law, it, state, sign, g, sol)
         if judged.driven and judged.resisted:
             raise SlipMechanism(
                 f"no static equilibrium: {'; '.join(sol.driven)}: in the contact states of "
@@ -171,7 +157,7 @@ def _iterate(problem, disc, comm, law, max_iterations, log, assembly, points, ke
             new_state, new_sign = against_motion(points, state, sign, judged.motion_jump, law)
             changed = int(np.sum((new_state != state) | (np.sign(new_sign) != np.sign(sign))))
         else:
-            new_state, new_sign = update_states(points, state, sign, g, law, window)
+            new_state, new_sign = update_states(points, state, sign, g, law)
             changed = int(np.sum(new_state != state))
         judged.proposal = (new_state, new_sign)
         if not judged.driven:
@@ -343,15 +329,14 @@ def _solve_states(problem, disc, comm, law, assembly, points, state, sign, press
         raise
 
 
-def _judge_states(points, disc, law, it, state, sign, g, sol,
-                  window: FaceWindow | None = None) -> Tried:
+def _judge_states(points, disc, law, it, state, sign, g, sol) -> Tried:
     """Iteration ``it``'s states judged by its solve: the motion driven, and whether against
     the full friction; else how far the answer breaks the joint law."""
     if sol.driven:
         gv = jumps(points, sol.driven_u, disc.covers.piece_covers)
         return Tried(it, state, sign, sol.driven, friction_resists(points, state, sign, gv),
                      np.inf, gv)
-    excess, scale = law_excess(points, state, sign, g, law, window)
+    excess, scale = law_excess(points, state, sign, g, law)
     with np.errstate(over="ignore"):    # every point open, no strength: scale is the tiny floor
         return Tried(it, state, sign, [], False, float(excess.max(initial=0.0)) / scale,
                      point_excess=excess)

@@ -6,18 +6,6 @@ fixed states). Water in a crack presses on its faces in every state (effective s
 open-close iteration solves with fixed states, updates them from the gaps,
 and repeats until no state changes.
 
-A closed point on a crack face tears open only where both its own compression and the mean
-compression of the closed points of its crack within FACE_REACH h of it are a tension beyond
-the tensile strength (``face_compression``). Two springs (Gauss points) on every piece edge of
-a face are more than the jump of the cut pieces' covers can tell apart (the multipliers at a
-cut mesh's edge crossings are not inf-sup stable: Bechet, Moes & Wohlmuth 2009): under the
-stiff automatic penalty a slipping face's compression alternates from one grid-edge crossing
-to the next by more than its mean (a 60 degree crack pressed by 25 kPa: about 65 and -13 kPa
-in turn), and a decision taken point by point opens every other crossing of a face pressed
-shut, which then carries no cohesion (half of it lost). The mean over a few periods of that
-pattern (the period is about h) is the face's compression; where a face opens over more
-than that, its own points say so.
-
 The strength (tan phi, c, tensile strength) may differ per crack and per pair of bodies
 ([[cracks]] joints, [[interfaces]]): ``JointLaw.at`` gives the law of each contact point as
 arrays, which every function here takes as it takes the scene's one law.
@@ -42,9 +30,6 @@ STATE_NAMES = ("open", "stick", "slip")
 PENALTY_FACTOR = 100.0
 #: shear penalty relative to the normal one
 SHEAR_RATIO = 0.4
-#: half-width, relative to h, of the stretch of a crack face whose closed points' mean
-#: compression decides whether one of them tears open (``face_compression``)
-FACE_REACH = 1.5
 
 
 @dataclass(frozen=True)
@@ -181,64 +166,9 @@ def holding_stiffness(points: ContactPoints, state: np.ndarray, law: JointLaw) -
     return K
 
 
-@dataclass(frozen=True)
-class FaceWindow:
-    """The stretches of crack face over which ``face_compression`` takes its mean: ``along``
-    (m,) each point's arc length on its crack (NaN between bodies), ``reach`` the half-width
-    (FACE_REACH h)."""
-
-    crack: np.ndarray       # (m,) as ContactPoints.crack
-    along: np.ndarray       # (m,) m
-    reach: float            # m
-
-    def mean(self, value: np.ndarray, weight: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(sum of weight * value, sum of weight) (m,) over the points of each point's crack
-        within ``reach`` along it, the point itself included, the stretch kept 2 ``reach`` long
-        next to the crack's ends (at a tip: the 2 reach of face next to it); only the point
-        itself between bodies."""
-        on = self.crack >= 0
-        total, held = weight * value, weight.astype(float).copy()
-        if not on.any():
-            return total, held
-        idx = np.flatnonzero(on)
-        crack, along = self.crack[idx], self.along[idx]
-        first = np.full(crack.max() + 1, np.inf)
-        last = np.full(crack.max() + 1, -np.inf)
-        np.minimum.at(first, crack, along)
-        np.maximum.at(last, crack, along)
-        # 2 reach of face round each point: centred on it, or as near as the crack's ends let
-        start = np.maximum(np.minimum(along - self.reach, last[crack] - 2.0 * self.reach),
-                           first[crack])
-        span = float(np.max(last[crack] - first[crack])) + 4.0 * self.reach + 1.0
-        key = crack * span + along
-        order = np.argsort(key, kind="stable")
-        ks = key[order]
-        lo = np.searchsorted(ks, crack * span + start, side="left")
-        hi = np.searchsorted(ks, crack * span + start + 2.0 * self.reach, side="right")
-        cw = np.concatenate([[0.0], np.cumsum(weight[idx][order])])
-        cv = np.concatenate([[0.0], np.cumsum((weight * value)[idx][order])])
-        total[idx], held[idx] = cv[hi] - cv[lo], cw[hi] - cw[lo]
-        return total, held
-
-
-def face_compression(points: ContactPoints, state: np.ndarray, sigma_n: np.ndarray,
-                     window: FaceWindow | None) -> np.ndarray:
-    """(m,) the compression by which a closed point tears open: its own sigma_n (m,) or the
-    mean of sigma_n over the closed points of its crack within ``window`` (weighted by the
-    length they stand for), the greater: a point tears only where it and the stretch of face
-    round it are in tension. Its own sigma_n between bodies or without a window."""
-    if window is None:
-        return sigma_n
-    total, held = window.mean(sigma_n, points.weight * (state != OPEN))
-    return np.maximum(sigma_n, np.where(held > 0, total / np.where(held > 0, held, 1.0), sigma_n))
-
-
 def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
-                  jump: np.ndarray, law: JointLaw,
-                  window: FaceWindow | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """New states and slip directions from the gaps ``jump`` (m, 2) of the last solve; a
-    closed point tears open by the mean compression of the closed points of its crack within
-    ``window`` (``face_compression``; None: by its own)."""
+                  jump: np.ndarray, law: JointLaw) -> tuple[np.ndarray, np.ndarray]:
+    """New states and slip directions from the gaps ``jump`` (m, 2) of the last solve."""
     g_n = np.einsum("mk,mk->m", jump, points.normal)
     g_t = np.einsum("mk,mk->m", jump, points.tangent)
     sigma_n = -law.k_n * g_n
@@ -253,7 +183,7 @@ def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarra
     new[closing_slip] = SLIP
     sign[closing_slip] = np.sign(g_t[closing_slip])
     closed = state != OPEN
-    torn = closed & (face_compression(points, state, sigma_n, window) < -law.tensile)
+    torn = closed & (sigma_n < -law.tensile)
     new[torn] = OPEN
     stick = (state == STICK) & ~torn
     slips = stick & (np.abs(law.k_s * g_t) > limit)
@@ -269,11 +199,9 @@ def update_states(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarra
 
 
 def law_excess(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
-               jump: np.ndarray, law: JointLaw,
-               window: FaceWindow | None = None) -> tuple[np.ndarray, float]:
+               jump: np.ndarray, law: JointLaw) -> tuple[np.ndarray, float]:
     """How far the solve ``jump`` (m, 2) with fixed states breaks the joint law, per point, as
-    a traction (Pa): tension beyond the strength at a closed point (the mean compression over
-    its ``window``, as ``update_states`` has it), the compression an open
+    a traction (Pa): tension beyond the strength at a closed point, the compression an open
     point's penetration would carry, shear beyond c + sigma_n tan(phi) at a sticking point,
     the shear a slipping point with strength would need to move against its friction; and
     the traction scale to judge it by (the mean compression of the closed points, or the
@@ -283,8 +211,7 @@ def law_excess(points: ContactPoints, state: np.ndarray, slip_sign: np.ndarray,
     sigma_n = -law.k_n * g_n
     limit = law.cohesion + np.maximum(sigma_n, 0.0) * law.tan_phi
     closed = state != OPEN
-    tearing = -face_compression(points, state, sigma_n, window) - law.tensile
-    excess = np.where(closed, np.maximum(tearing, 0.0), np.maximum(sigma_n, 0.0))
+    excess = np.where(closed, np.maximum(-sigma_n - law.tensile, 0.0), np.maximum(sigma_n, 0.0))
     excess = np.maximum(excess, np.where(state == STICK, np.abs(law.k_s * g_t) - limit, 0.0))
     backwards = (state == SLIP) & (limit > 0)
     excess = np.maximum(excess, np.where(backwards, -slip_sign * law.k_s * g_t, 0.0))

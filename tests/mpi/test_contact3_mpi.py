@@ -1,6 +1,5 @@
 """Run with mpirun -n 2: the open-close iteration that parts flipping bonds (the dry tension
-crack near the surface of tests/test_contact3.py, its closed points tearing open by their own
-compression as in that file's parting tests) gives the one-rank answer: the same points
+crack near the surface of tests/test_contact3.py) gives the one-rank answer: the same points
 parted, the same states, the same iterations."""
 
 from __future__ import annotations
@@ -17,14 +16,12 @@ from petsc4py import PETSc  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from test_contact3 import crack_near_surface  # noqa: E402
 
-from pmm.contact import iteration  # noqa: E402
 from pmm.contact.iteration import solve_with_contact  # noqa: E402
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 
 
-def test_parted_bonds_on_two_ranks_equal_one_rank(tmp_path_factory, monkeypatch):
+def test_parted_bonds_on_two_ranks_equal_one_rank(tmp_path_factory):
     apply_solver_options({})
-    monkeypatch.setattr(iteration, "FACE_REACH", 0.0)    # point by point: its bonds part
     here = PETSc.COMM_WORLD.tompi4py().bcast(str(tmp_path_factory.mktemp("c3")))
     problem, disc, law = crack_near_surface(Path(here) / str(PETSc.COMM_WORLD.getRank()))
     par = solve_with_contact(problem, disc, PETSc.COMM_WORLD, law, 30)

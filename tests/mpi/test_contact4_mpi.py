@@ -1,7 +1,7 @@
 """Run with mpirun -n 2: the open-close iteration with its KSP kept over its solves (one
 symbolic factorization, numeric ones per iteration) and a second solve from the parted bonds
-of the first (tests/test_contact4.py, point by point as there) give the one-rank answers: the
-same iterations, states and parted points, the displacements to 1e-9."""
+of the first (tests/test_contact4.py) give the one-rank answers: the same iterations, states
+and parted points, the displacements to 1e-9."""
 
 from __future__ import annotations
 
@@ -17,7 +17,6 @@ from petsc4py import PETSc  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from test_contact3 import crack_near_surface  # noqa: E402
 
-from pmm.contact import iteration  # noqa: E402
 from pmm.contact.iteration import solve_with_contact  # noqa: E402
 from pmm.solvers.options import apply_solver_options  # noqa: E402
 
@@ -26,10 +25,8 @@ def _symbolic() -> int:
     return PETSc.Log.Event("MatLUFactorSym").getPerfInfo()["count"]
 
 
-def test_kept_factorization_and_carried_bonds_on_two_ranks_equal_one_rank(tmp_path_factory,
-                                                                          monkeypatch):
+def test_kept_factorization_and_carried_bonds_on_two_ranks_equal_one_rank(tmp_path_factory):
     apply_solver_options({})
-    monkeypatch.setattr(iteration, "FACE_REACH", 0.0)    # point by point: its bonds part
     PETSc.Log.begin()
     here = PETSc.COMM_WORLD.tompi4py().bcast(str(tmp_path_factory.mktemp("c4")))
     problem, disc, law = crack_near_surface(Path(here) / str(PETSc.COMM_WORLD.getRank()))

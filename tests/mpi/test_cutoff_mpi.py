@@ -9,9 +9,7 @@ relatively: the interaction integral's quadrature triangulated a co-circular par
 isosceles trapezoid) by Delaunay, whose diagonal the paths' 3e-13 m round-off chose
 (tests/test_polish_quadrature). Its parts are snapped to a grid of 1e-9 h first: the factor
 agrees to 7e-12 (12.048350249477 and 12.048350249558), the probe to 1e-12. The sliding
-slope's is the same to round-off (factor 1.6e-14 apart). (Those factors were measured before
-crack-face points tore open by the face's compression round them; the held factor is now
-8.890.)
+slope's is the same to round-off (factor 1.6e-14 apart).
 """
 
 from __future__ import annotations
@@ -66,7 +64,7 @@ def test_the_held_mass_completes_as_on_one_rank():
     assert s["geometry"] == "windows"
     assert st["outcome"] == "separated" and len(s["events"]) == 6
     assert "the cut-off mass is held in equilibrium on the path" in st["reason"]
-    assert ": 21 of 112 contact points of crack 0 closed)" in st["reason"]
+    assert ": 5 of 112 contact points of crack 0 closed)" in st["reason"]
     assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=STORED_REL)
     last = s["probes"]["mass"][-1]
     assert (last["stage"], last["step"]) == ("static", 9) and len(steps) == 10
