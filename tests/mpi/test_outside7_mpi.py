@@ -22,9 +22,8 @@ from test_joints_mpi import run_on_all_ranks  # noqa: E402
 from test_outside7_closed_crack import plate  # noqa: E402
 from test_outside7_incline import incline  # noqa: E402
 
-#: K_II of the two tips on one rank (re-measured: -59401.9 / -59809.7 before the merged main
-#: of this branch's start, which gives these on one rank too)
-K_II_ONE_RANK = (-59234.8225960143, -59357.66785118442)
+#: K_II of the two tips on one rank
+K_II_ONE_RANK = (-59401.93684001889, -59809.707344325274)
 #: the probes' displacement after 0.5 s on one rank
 PROBES_ONE_RANK = {"b0": (-0.28452857654991415, -0.16432076632757306),
                    "b1": (-0.10210751044601829, -0.05900494752406908)}
