@@ -32,7 +32,11 @@ keep the ring off them.
 Quadrature: every piece (whole triangle or cut polygon) is clipped by the annulus (a polygon
 that contains the exact annulus, q,j set to zero outside it), so the integrand is smooth on each
 part; the parts are triangulated (constrained Delaunay) and integrated with a 7-point
-degree-5 rule. The face term is integrated along the crack polyline (the physical faces, up to
+degree-5 rule. The body-force term, singular at the tip (r^-1/2 for K, r^-1 for T), takes a
+tip-centred rule instead (``_fan_quadrature``): each piece as the signed sum of the triangles
+from the tip to its edges, in Duffy coordinates split at r_in and r_out, exact for a constant
+body force (the rule of wedges and Delaunay triangles it replaced was 1e-3 off in K's term and
+gave T a term where the exact one is 0). The face term is integrated along the crack polyline (the physical faces, up to
 the tip) with Gauss-Legendre in s = sqrt(arc length from the tip), which removes the 1/sqrt(r)
 singularity of u^aux_,1. The J-integral of the computed field (with its own face term on the
 discretization's face edges) is returned as a check: J = (K_I^2 + K_II^2) / E'.
@@ -64,11 +68,15 @@ FACE_GAUSS = 8
 QUAD_SEGS = 32
 #: inner radius of the plateau relative to the outer radius
 R_IN_FRACTION = 0.5
-#: wedges of the disc quadrature of the body-force term (the tip is a vertex of each part)
-WEDGES = 16
 #: the quadrature's polygons are snapped to a grid of this fraction of h before they are
 #: triangulated (_triangle_quadrature)
 SNAP = 1e-9
+#: Gauss points along each stretch of an edge and along each stretch of a ray of the body-force
+#: term's tip-centred quadrature (_fan_quadrature)
+FAN_EDGE_GAUSS = 8
+FAN_RAY_GAUSS = 3
+#: the longest stretch of an edge in the sinh variable of _fan_quadrature
+FAN_SINH_STEP = 1.0
 
 
 @dataclass(frozen=True)
@@ -395,21 +403,122 @@ def _face_aux_term(problem, ordered: np.ndarray, crack: int, tip, R, r_in, r_out
     return out
 
 
-def _disc_quadrature(disc, pieces: np.ndarray, tip: np.ndarray, r_out: float):
-    """Quadrature of the disc r < r_out over the pieces, cut into wedges at the tip so that
-    every part has the tip as a vertex (the integrands are singular there)."""
-    n = 4 * QUAD_SEGS
-    ang = np.linspace(0.0, 2 * np.pi, WEDGES + 1)
-    rad = r_out / np.cos(np.pi / n)
-    wedges = []
-    for a0, a1 in zip(ang[:-1], ang[1:]):
-        arc = np.linspace(a0, a1, n // WEDGES + 1)
-        ring = np.vstack([tip, tip + rad * np.stack([np.cos(arc), np.sin(arc)], 1), tip])
-        wedges.append(shapely.Polygon(ring))
-    polys = _piece_polygons(disc, pieces)
-    clipped = shapely.intersection(polys[:, None], np.array(wedges, dtype=object)[None, :])
-    owner = np.repeat(np.arange(len(pieces)), WEDGES)
-    return _triangle_quadrature(clipped.ravel(), owner, SNAP * disc.grid.h)
+def _fan_quadrature(polys: np.ndarray, tip: np.ndarray, R: np.ndarray, r_in: float,
+                    r_out: float, grid: float, branch: CrackBranch | None = None,
+                    edge_gauss: int | None = None, ray_gauss: int | None = None):
+    """Tip-centred quadrature of f q over the polygons ``polys`` (n,) for integrands f that are
+    smooth but for a power r^p (p > -2) of the distance r from the tip, q the plateau weight.
+
+    Each polygon is the signed sum of the triangles (tip, a, b) over its edges a -> b (exterior
+    counter-clockwise, holes clockwise). A triangle is mapped from (tau, s) in [0, 1]^2 by
+    x = s^2 (a + tau (b - a)) (Duffy, with s = sqrt of the ray's fraction): the Jacobian
+    2 s^3 |a x (b - a)| takes r^-1/2 (the Williams fields' gradients) and r^-1 (the point
+    force's) to polynomials in s. Each edge is split where it crosses r_in and r_out and each
+    ray where it does, so q (1, then linear in r, then 0) is a polynomial on every part too:
+    Gauss-Legendre of ``ray_gauss`` points in s is exact for a constant body force, and
+    ``edge_gauss`` points in tau converge like those of a smooth integrand. The triangles
+    reach outside their polygon: the auxiliary fields are continued there from the polygon
+    (the angle continued from a point of the polygon, not the crack's branch), so a polygon
+    that does not straddle the crack needs no cut at the tip.
+
+    Returns points (k, 2) (global), signed weights (k,), the polygon of each (k,) and the
+    continued angle of each in tip coordinates (k,)."""
+    n_t = FAN_EDGE_GAUSS if edge_gauss is None else edge_gauss
+    n_s = FAN_RAY_GAUSS if ray_gauss is None else ray_gauss
+    empty = (np.zeros((0, 2)), np.zeros(0), np.zeros(0, np.int64), np.zeros(0))
+    polys = shapely.set_precision(np.asarray(polys, dtype=object), grid)
+    centre = shapely.get_coordinates(shapely.set_precision(shapely.Point(tip), grid))[0]
+    parts, owner = shapely.get_parts(polys, return_index=True)
+    # a part that holds the tip (a tip inside a whole triangle) or has it on its boundary is
+    # cut along x1 at the tip: every part then lies within pi of its angle, and the crack's
+    # last segment, where the angle jumps, is on no part's inside
+    at_tip = shapely.distance(parts, shapely.Point(centre)) <= grid
+    if np.any(at_tip):
+        L = 4.0 * max(float(np.max(np.abs(shapely.bounds(parts[at_tip])
+                                          - np.tile(centre, 2)))), grid)
+        halves = np.array([shapely.Polygon(centre + np.array(c, float) @ R)
+                           for c in ([(-L, 0), (L, 0), (L, L), (-L, L)],
+                                     [(-L, -L), (L, -L), (L, 0), (-L, 0)])], dtype=object)
+        cut = shapely.intersection(parts[at_tip][:, None], halves[None, :])
+        parts = np.concatenate([parts[~at_tip], cut.ravel()])
+        owner = np.concatenate([owner[~at_tip], np.repeat(owner[at_tip], 2)])
+        parts, k = shapely.get_parts(parts, return_index=True)
+        owner = owner[k]
+    keep = (shapely.get_type_id(parts) == 3) & ~shapely.is_empty(parts)
+    parts, owner = shapely.orient_polygons(parts[keep]), owner[keep]
+    if len(parts) == 0:
+        return empty
+    tip = centre
+    # the continued angle: from a point inside each part, within pi of it
+    inside = shapely.get_coordinates(shapely.point_on_surface(parts))
+    ref_l = (inside - tip) @ R.T
+    ref = np.arctan2(ref_l[:, 1], ref_l[:, 0]) if branch is None else branch.theta(ref_l)
+    rings, ring_part = shapely.get_rings(parts, return_index=True)
+    xy, at = shapely.get_coordinates(rings, return_index=True)
+    same = at[:-1] == at[1:]                                 # consecutive vertices of a ring
+    a = ((xy[:-1] - tip) @ R.T)[same]
+    b = ((xy[1:] - tip) @ R.T)[same]
+    edge_part = ring_part[at[:-1][same]]
+    d = b - a
+    cross = a[:, 0] * d[:, 1] - a[:, 1] * d[:, 0]           # twice the signed triangle area
+    # split each edge where |a + t d| = r_in or r_out
+    dd = np.einsum("ek,ek->e", d, d)
+    ad = np.einsum("ek,ek->e", a, d)
+    aa = np.einsum("ek,ek->e", a, a)
+    t = [np.zeros(len(a)), np.ones(len(a))]
+    for rad in (r_in, r_out):
+        disc_ = ad * ad - dd * (aa - rad * rad)
+        root = np.sqrt(np.maximum(disc_, 0.0))
+        for sgn in (-1.0, 1.0):
+            tr = (-ad + sgn * root) / np.maximum(dd, 1e-300)
+            t.append(np.where(disc_ > 0, np.clip(tr, 0.0, 1.0), 0.0))
+    t = np.sort(np.stack(t, 1), axis=1)
+    t0, t1 = t[:, :-1].ravel(), t[:, 1:].ravel()
+    e = np.repeat(np.arange(len(a)), t.shape[1] - 1)
+    live = (t1 > t0) & (np.abs(cross[e]) > 1e-14 * np.sqrt(aa[e] * dd[e]))
+    t0, t1, e = t0[live], t1[live], e[live]
+    if len(e) == 0:
+        return empty
+    # along the edge in sigma: tau = tau0 + (delta / L) sinh(sigma), tau0 the point nearest
+    # the tip, delta its distance (Johnston & Elliott's sinh map: the integrand's singularities
+    # sit at Im sigma = +-pi/2 however near the edge passes to the tip); stretches of at most
+    # FAN_SINH_STEP in sigma, Gauss in each
+    L = np.sqrt(dd[e])
+    delta = np.abs(cross[e]) / L
+    tau0 = -ad[e] / dd[e]
+    sig0 = np.arcsinh((t0 - tau0) * L / delta)
+    sig1 = np.arcsinh((t1 - tau0) * L / delta)
+    n_sub = np.maximum(np.ceil((sig1 - sig0) / FAN_SINH_STEP), 1).astype(np.int64)
+    k = np.repeat(np.arange(len(e)), n_sub)
+    j = np.arange(len(k)) - np.repeat(np.cumsum(n_sub) - n_sub, n_sub)
+    step = (sig1 - sig0)[k] / n_sub[k]
+    lo = sig0[k] + j * step
+    x_t, w_t = np.polynomial.legendre.leggauss(n_t)
+    x_s, w_s = np.polynomial.legendre.leggauss(n_s)
+    sig = lo[:, None] + step[:, None] * 0.5 * (x_t + 1)               # (m, n_t)
+    tau = tau0[k][:, None] + (delta[k] / L[k])[:, None] * np.sinh(sig)
+    wt = (step[:, None] * 0.5 * w_t * (delta[k] / L[k])[:, None] * np.cosh(sig)
+          * cross[e[k]][:, None])
+    e = e[k]
+    end = a[e][:, None, :] + tau[..., None] * d[e][:, None, :]         # (m, n_t, 2)
+    rho = np.hypot(end[..., 0], end[..., 1])
+    u_in = np.minimum(1.0, r_in / rho)
+    u_out = np.minimum(1.0, r_out / rho)
+    pts, wts, own = [], [], []
+    for u0, u1 in ((np.zeros_like(u_in), u_in), (u_in, u_out)):
+        s0, s1 = np.sqrt(u0), np.sqrt(u1)
+        s = 0.5 * (s0 + s1)[..., None] + 0.5 * (s1 - s0)[..., None] * x_s   # (m, n_t, n_s)
+        w = wt[..., None] * 0.5 * (s1 - s0)[..., None] * w_s * 2 * s**3
+        pts.append((s * s)[..., None] * end[:, :, None, :])
+        wts.append(w)
+        own.append(np.broadcast_to(e[:, None, None], w.shape))
+    xl = np.concatenate([p.reshape(-1, 2) for p in pts])
+    w = np.concatenate([x.ravel() for x in wts])
+    part = edge_part[np.concatenate([x.ravel() for x in own])]
+    ok = w != 0.0
+    xl, w, part = xl[ok], w[ok], part[ok]
+    theta = ref[part] + _wrap(np.arctan2(xl[:, 1], xl[:, 0]) - ref[part])
+    return tip + xl @ R, w, owner[part], theta
 
 
 def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa,
@@ -420,7 +529,11 @@ def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa,
     gamma = np.array([m.unit_weight for m in problem.materials])[disc.material[pieces]]
     if not np.any(gamma) and problem.body_force is None:
         return np.zeros(3)
-    pts, w, owner = _disc_quadrature(disc, pieces, tip, r_out)
+    polys = _piece_polygons(disc, pieces)
+    idx = np.flatnonzero(shapely.distance(polys, shapely.Point(tip)) < r_out)
+    pts, w, owner, theta = _fan_quadrature(polys[idx], tip, R, r_in, r_out,
+                                           SNAP * disc.grid.h, branch)
+    owner = idx[owner]
     b = np.zeros((len(pts), 2))
     b[:, 1] = -gamma[owner]
     if problem.body_force is not None:
@@ -429,7 +542,7 @@ def _body_term(problem, disc, pieces, tip, R, r_in, r_out, mu, kappa,
     q, _ = _weight(xl, r_in, r_out)
     b_l = b @ R.T
     return np.array([-np.sum(w * q * np.einsum("mi,mi->m", b_l, grad[:, :, 0]))
-                     for _, grad, _ in _aux_fields(xl, mu, kappa, _theta(branch, xl))])
+                     for _, grad, _ in _aux_fields(xl, mu, kappa, theta)])
 
 
 def interaction_integrals(problem, disc, piece_ids, piece_u, tip, direction,
