@@ -126,7 +126,7 @@ def main(out: Path, hs) -> None:
     K_ref = exact.hydro_edge_crack_K(Hy["gamma_w"], Hy["gamma"], Hy["nu"], Hy["a"],
                                      B.HYDRO_BODY_FACTOR)
     fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
-    rows = {}
+    rows, default = {}, {}
     for ci, name in enumerate(("hydro", "sideways")):
         for h in hs:
             p = case(name, h)
@@ -135,7 +135,8 @@ def main(out: Path, hs) -> None:
             pt, R = np.asarray(tip.point, float), sif.tip_frame(tip.direction)
             pieces = np.arange(len(s.disc.pieces))
             E_p = p.materials[0].young / (1 - p.materials[0].poisson ** 2)
-            for r_out in sorted({sif_radius(p, tip), 0.3, 0.4, 0.6}):
+            default[h] = sif_radius(p, tip)
+            for r_out in sorted({default[h], 0.3, 0.4, 0.6}):
                 r_in = sif.R_IN_FRACTION * r_out
                 ref = by_parts(p, pt, R, r_in, r_out)
                 ii = sif.interaction_integrals(p, s.disc, pieces, s.piece_u, pt, tip.direction,
@@ -178,23 +179,27 @@ def main(out: Path, hs) -> None:
     fig.tight_layout()
     fig.savefig(out / "body_term_quadrature.png", dpi=110)
 
-    fig, axes = plt.subplots(1, 3, figsize=(14, 4.2))
+    fig, axes = plt.subplots(1, 4, figsize=(18, 4.2))
     for rule, mk in (("old", "o--"), ("new", "s-")):
+        K = [rows["hydro", h, default[h]][rule][0] for h in hs]
+        axes[0].semilogx(hs, np.array(K) / K_ref - 1, mk, label=f"hydro, {rule} rule")
         for name, c in (("hydro", "C0"), ("sideways", "C1")):
-            K = [rows[name, h, 0.4][rule][0] for h in hs]
-            axes[0].semilogx(hs, np.array(K) / K_ref - 1, mk, color=c, label=f"{name} {rule}")
-        for name, c in (("hydro", "C0"), ("sideways", "C1")):
+            if name == "sideways":
+                axes[1].semilogx(hs, [rows[name, h, 0.4][rule][1] for h in hs], mk, color=c,
+                                 label=f"{name}, {rule} rule")
+            axes[2].semilogx(hs, [rows[name, h, 0.4][rule][2] for h in hs], mk, color=c,
+                             label=f"{name}, {rule} rule")
             radii = sorted(r for (n, hh, r) in rows if n == name and hh == hs[-1])
-            axes[1].plot(radii, [rows[name, hs[-1], r][rule][1] for r in radii], mk, color=c,
-                         label=f"{name} {rule}")
-            axes[2].plot(radii, [rows[name, hs[-1], r][rule][2] for r in radii], mk, color=c,
-                         label=f"{name} {rule}")
+            axes[3].plot(radii, [rows[name, hs[-1], r][rule][2] for r in radii], mk, color=c,
+                         label=f"{name}, {rule} rule")
     axes[0].set_xlabel("h (m)")
-    axes[0].set_ylabel("K_I / reference - 1 (ring 0.4 m)")
-    axes[1].set_xlabel(f"ring radius (m), h = {hs[-1]}")
-    axes[1].set_ylabel("K_II (Pa m^0.5)")
-    axes[2].set_xlabel(f"ring radius (m), h = {hs[-1]}")
-    axes[2].set_ylabel("T (Pa)")
+    axes[0].set_ylabel("K_I / reference - 1 (hydro, the verify ring)")
+    axes[1].set_xlabel("h (m)")
+    axes[1].set_ylabel("K_II (Pa m^0.5), ring 0.4 m")
+    axes[2].set_xlabel("h (m)")
+    axes[2].set_ylabel("T (Pa), ring 0.4 m")
+    axes[3].set_xlabel(f"ring radius (m), h = {hs[-1]}")
+    axes[3].set_ylabel("T (Pa)")
     for ax in axes:
         ax.legend(fontsize=7)
     fig.tight_layout()

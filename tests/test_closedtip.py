@@ -223,8 +223,8 @@ def test_sliver_points_do_not_open_a_closed_tip(sheared):
 def test_dry_slope_tip_is_closed(tmp_path):
     """examples/slope_dry.toml (h = 0.4, no water): the faces next to the tip touch (the crack
     passes through a grid node 0.28 m above it, where sliver points read open), so K_I = 0
-    where the integral gives -369 Pa m^0.5; the tip stays shut (sigma_theta 0.7 kPa against
-    12.0, the shear alone)."""
+    where the integral gives -376 Pa m^0.5 (-369 before the body-force term's tip-centred
+    quadrature); the tip stays shut (sigma_theta 0.7 kPa against 12.0, the shear alone)."""
     from runner import ROOT, run_cli
 
     r = run_cli([str(ROOT / "examples" / "slope_dry.toml"), "--out", str(tmp_path / "out")],
@@ -233,7 +233,7 @@ def test_dry_slope_tip_is_closed(tmp_path):
     summary = json.loads((tmp_path / "out" / "summary.json").read_text())
     (tip,) = summary["tips"]
     assert tip["closed"] and tip["K_I"] == 0.0
-    assert tip["K_I_integral"] == pytest.approx(-369.4, abs=1.0)
+    assert tip["K_I_integral"] == pytest.approx(-376.3, abs=1.0)
     assert not tip["grows"] and not summary["events"]
     assert tip["sigma_theta_max"] == pytest.approx(
         2 / np.sqrt(3) * abs(tip["K_II"]) / np.sqrt(2 * np.pi * tip["r0"]), rel=1e-9)

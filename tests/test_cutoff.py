@@ -12,12 +12,13 @@ Before, both ended "completed", outcome "separated", the cut geometry unsolved.
 The scene: a 12 m slope (face 82 degrees, a 3 m tension crack 2.5 m behind the crest edge,
 E = 5e7, nu = 0.28, 22 kN/m^3, strength 10 kPa, joints phi 30 and c = 3 kPa, h = 0.8), rain
 from 13 m. Measured (one rank): with the interaction integral (water to 15 m in 0.5 m steps)
-growth starts at 14.5 m and 6 events cut a mass off out at the toe, factor of safety 12.048
+growth starts at 14.5 m and 6 events cut a mass off out at the toe, factor of safety 11.701
 (rigid block); the cut's static solve holds it (5 of 112 contact points of the path closed),
-the probe on the mass at (0.76067, 0.15877) m in the cut's step 9 (the linear answer; beyond
+the probe on the mass at (0.76196, 0.15921) m in the cut's step 9 (the linear answer; beyond
 small strain, as the warning says). With sampled stress (water to 17 m) growth starts at
-15.5 m and 4 events cut a mass off, factor 0.3071: the solve finds it sliding along
-(0.8595, -0.5111).
+15.5 m and 4 events cut a mass off, factor 0.3066: the solve finds it sliding along
+(0.8594, -0.5112). (12.048, (0.76067, 0.15877) and 0.3071 before the interaction integral's
+body-force term took its tip-centred quadrature: the paths' kinks moved.)
 """
 
 from __future__ import annotations
@@ -34,9 +35,9 @@ pytest.importorskip("petsc4py")
 XC = 25.0 - 12.0 / np.tan(np.radians(82.0))          # the crest edge
 
 #: the measured one-rank answers (see the module's docstring)
-HELD_FACTOR = 12.048350249477094
-HELD_MASS = (0.7606744610627019, 0.158769856579243)
-SLIDES_FACTOR = 0.3071088744383581
+HELD_FACTOR = 11.700533059254852
+HELD_MASS = (0.761964451672037, 0.1592057570641646)
+SLIDES_FACTOR = 0.3066463638497712
 #: how close a run comes to the stored answers: they were measured on one machine, and another
 #: machine's floating-point kernels (BLAS, MUMPS) move them by round-off (3e-10 seen on the
 #: sliding factor); 1 and 2 ranks of one run agree to 1e-11 (tests/mpi/test_cutoff_mpi.py)
@@ -129,7 +130,7 @@ def test_a_sliding_mass_fails_with_no_static_equilibrium(tmp_path):
     assert "Traceback" not in printed
     error = s["error"]
     assert error.startswith("no static equilibrium: part 2 of body 'domain' near (22.69, 10.73) "
-                            "slides along (0.8595, -0.5111)")
+                            "slides along (0.8594, -0.5112)")
     assert ("; on the cut geometry: a crack path cut the body into 2 parts after 4 event(s) at "
             "water level 15.5 m; factor of safety 0.307 (rigid block); with analysis.dynamic = "
             "\"off\" no dynamic stage takes over") in error
