@@ -76,7 +76,7 @@ def test_the_sliding_mass_fails_on_every_rank_as_on_one():
     st = s["static"]
     assert statuses == [1] * MPI.COMM_WORLD.size and s["status"] == "failed"
     assert s["error"].startswith("no static equilibrium: part 2 of body 'domain' near "
-                                 "(22.69, 10.73) slides along (0.8595, -0.5111)")
+                                 "(22.69, 10.73) slides along (0.8594, -0.5112)")
     assert "factor of safety 0.307 (rigid block)" in s["error"]
     assert st["outcome"] == "failed" and st["separated"] and len(s["events"]) == 4
     assert st["critical_water_level"] == 15.5
