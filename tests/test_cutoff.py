@@ -110,7 +110,7 @@ def test_a_mass_held_on_its_path_completes_with_the_solved_cut(tmp_path):
     assert st["critical_water_level"] == 14.5 and len(s["events"]) == 6
     assert st["factor_of_safety"] == pytest.approx(HELD_FACTOR, rel=STORED_REL)
     assert st["reason"].startswith("separated: a crack path cut the body into 2 parts after "
-                                   "6 event(s) at water level 14.5 m; factor of safety 12.048")
+                                   "6 event(s) at water level 14.5 m; factor of safety 11.701")
     assert ("; the cut-off mass is held in equilibrium on the path (analysis.dynamic = \"off\""
             in st["reason"])
     assert ": 5 of 112 contact points of crack 0 closed)" in st["reason"]
