@@ -35,7 +35,7 @@ class Distributed:
                                           comm=comm)
         self._owned: PETSc.IS | None = None        # made when first asked for (owned)
         self.n_local_dofs = BS * len(layout.local_covers)
-        self._local_is: PETSc.IS | None = None     # made when first needed (local_values)
+        self._local_is: PETSc.IS | None = None     # the ghosts' dofs (local_values)
 
     @property
     def owned(self) -> PETSc.IS:
@@ -134,18 +134,25 @@ class Distributed:
         return b
 
     def local_values(self, x: PETSc.Vec) -> np.ndarray:
-        """Values (n_local_covers, 2) of a distributed vector at this rank's owned and ghost covers."""
-        if self._local_is is None:
-            dofs = (BS * self.layout.local_covers[:, None] + np.arange(BS)).ravel()
-            self._local_is = PETSc.IS().createGeneral(dofs.astype(PETSc.IntType),
-                                                      comm=PETSc.COMM_SELF)
-        out = PETSc.Vec().createSeq(self.n_local_dofs, comm=PETSc.COMM_SELF)
-        sc = PETSc.Scatter().create(x, self._local_is, out, None)
-        sc.scatter(x, out, addv=PETSc.InsertMode.INSERT_VALUES, mode=PETSc.ScatterMode.FORWARD)
-        vals = out.getArray().copy().reshape(-1, BS)
-        sc.destroy()
-        out.destroy()
-        return vals
+        """Values (n_local_covers, 2) of a distributed vector at this rank's owned and ghost covers:
+        the owned ones copied from the rank's part of x, only the ghosts' scattered (a scatter of
+        every local value would hold index and buffer arrays of their size beside them)."""
+        lay = self.layout
+        n_own = BS * lay.n_owned
+        vals = np.empty(self.n_local_dofs, dtype=PETSc.ScalarType)
+        vals[:n_own] = x.getArray(readonly=True)
+        if self.comm.size > 1:          # a collective: every rank, ghosts or none
+            if self._local_is is None:  # the ghosts' blocks of BS dofs
+                self._local_is = PETSc.IS().createBlock(
+                    BS, lay.local_covers[lay.n_owned:].astype(PETSc.IntType),
+                    comm=PETSc.COMM_SELF)
+            out = PETSc.Vec().createWithArray(vals[n_own:], comm=PETSc.COMM_SELF)
+            sc = PETSc.Scatter().create(x, self._local_is, out, None)
+            sc.scatter(x, out, addv=PETSc.InsertMode.INSERT_VALUES,
+                       mode=PETSc.ScatterMode.FORWARD)
+            sc.destroy()
+            out.destroy()
+        return vals.reshape(-1, BS)
 
     def attach_rigid_body_modes(self, A: PETSc.Mat, owned_xy: np.ndarray,
                                 moments: list[np.ndarray] | None = None,

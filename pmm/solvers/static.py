@@ -312,6 +312,8 @@ def solve_static(problem: Problem, disc: Discretization, comm: PETSc.Comm,
             warnings += notes
             if not driven:
                 residual = _residual(A, x, b, r, bnorm)
+        r.destroy()         # not needed again: not alive beside the cover values and the gather
+        r = None
         cover_u = dist.local_values(x)
         all_u = gather_everywhere(x) if gather_all else None
     except BaseException:
@@ -488,10 +490,14 @@ def _judge_free(A: PETSc.Mat, b: PETSc.Vec, x: PETSc.Vec, r: PETSc.Vec, modes: R
 
 
 def gather_everywhere(x: PETSc.Vec) -> np.ndarray:
-    """The whole vector on every rank, as (n / 2, 2)."""
-    sc, full = PETSc.Scatter.toAll(x)
-    sc.scatter(x, full, addv=PETSc.InsertMode.INSERT_VALUES, mode=PETSc.ScatterMode.FORWARD)
-    vals = full.getArray().copy().reshape(-1, 2)
-    sc.destroy()
-    full.destroy()
-    return vals
+    """The whole vector on every rank, as (n / 2, 2): the ranks' owned parts gathered straight
+    into one array (one whole copy on a rank; a scatter to all would hold PETSc's whole vector
+    beside it, twice the memory while it is copied out)."""
+    own = x.getArray(readonly=True)
+    mpi = x.getComm().tompi4py()
+    if mpi.size == 1:
+        return own.copy().reshape(-1, 2)
+    out = np.empty(x.getSize(), dtype=own.dtype)
+    counts = np.diff(np.asarray(x.getOwnershipRanges(), dtype=np.int64))
+    mpi.Allgatherv(np.ascontiguousarray(own), [out, counts])
+    return out.reshape(-1, 2)
