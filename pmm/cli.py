@@ -408,17 +408,7 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
     problem = check_out_dir(out) or _overwrites_scene(out, scene.name, Path(args.scene))
     if args.resume is not None and _same_file(out / "scene.toml", Path(args.scene)):
         problem = None      # the resolved scene of the run it continues: rewritten the same
-    if problem is None and not args.check:
-        try:                        # every rank: each writes its own piece of the series
-            out.mkdir(parents=True, exist_ok=True)
-        except OSError as err:
-            problem = f"{out} cannot be created: {err.strerror or err}"
-    if problem is None and not args.check:
-        problem = lock_out_dir(out)
-    if problem is not None:
-        if args.out:
-            raise UsageError(f"--out: {problem}")
-        raise SceneError(scene.path, "output.dir", problem)
+    _refuse_out(args, scene, problem)
     check_solvable(scene)
     check_fracture(scene)
     check_resources(scene, ranks_on_node)
@@ -436,7 +426,26 @@ def prepare(args: argparse.Namespace, command_line: set[str], ranks_on_node: int
             raise UsageError(f"pmm's default -{err.name}: {err.message}; choose another with "
                              f"-{err.name} or [solver] {err.name}") from None
         raise UsageError(err.message) from None
+    if not args.check:      # only once every check has passed: a refused scene writes nothing
+        problem = None
+        try:                        # every rank: each writes its own piece of the series
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as err:
+            problem = f"{out} cannot be created: {err.strerror or err}"
+        _refuse_out(args, scene, problem or lock_out_dir(out))
     return scene, out
+
+
+def _refuse_out(args: argparse.Namespace, scene, problem: str | None) -> None:
+    """Refuse the output directory for ``problem`` (None: nothing to refuse), naming --out
+    when the command line chose it, else the scene's ``output.dir``."""
+    from .scene import SceneError
+
+    if problem is None:
+        return
+    if args.out:
+        raise UsageError(f"--out: {problem}")
+    raise SceneError(scene.path, "output.dir", problem)
 
 
 def _same_file(a: Path, b: Path) -> bool:
