@@ -21,12 +21,14 @@ b = 4.65e-3 s gives the first mode zeta = 0.1, the 11th and higher are overdampe
 
 from __future__ import annotations
 
+import json
 import math
+import os
 
 import numpy as np
 import pytest
 
-from runner import run_scene
+from runner import run_cli, run_scene
 
 pytest.importorskip("petsc4py")
 
@@ -183,3 +185,34 @@ def test_stiffness_damping_of_the_bar_follows_its_modes(tmp_path):
     assert damping[-1] > 0.2 * max(abs(e["gravity"]) for e in energy)
     assert all(b2 >= b1 - 1e-12 for b1, b2 in zip(damping, damping[1:]))
     assert max(abs(e["total"]) for e in energy) < 1e-6
+
+
+@pytest.mark.skipif(not os.environ.get("PMM_OUTSIDE8_SLOW"),
+                    reason="three runs, one on 2 ranks (about 40 s loaded): PMM_OUTSIDE8_SLOW=1")
+def test_a_damped_run_restarted_on_two_ranks_ends_as_the_uninterrupted_run(tmp_path):
+    """The damped bar with checkpoints every 40 steps: a 0.1 s run on one rank (checkpoints at
+    steps 40 and 80) continued to 0.16 s on two ranks (`--restart`, the duration longer) ends
+    as the uninterrupted 0.16 s run on one: measured every probe record to 4.8e-14 of its
+    largest value, the damping's work 5.170128 J both (carried on, not restarted from 0), the
+    `restarts` entry from step 80, 1 rank before, 2 after."""
+    full = bar("strain", 4.65e-3).replace("[[probes]]", "[output]\ncheckpoint_every = 40\n"
+                                          "[[probes]]", 1)
+    (tmp_path / "full.toml").write_text(full)
+    (tmp_path / "half.toml").write_text(full.replace("duration = 0.16", "duration = 0.1"))
+    for name in ("full", "half"):
+        done = run_cli([f"{name}.toml", "--out", name, "--quiet"], tmp_path)
+        assert done.returncode == 0, done.stderr
+    done = run_cli(["full.toml", "--restart", "half", "--quiet"], tmp_path, ranks=2)
+    assert done.returncode == 0, done.stderr
+    a = json.loads((tmp_path / "full" / "summary.json").read_text())
+    b = json.loads((tmp_path / "half" / "summary.json").read_text())
+    assert [(r["step"], r["ranks_before"], r["ranks"]) for r in b["restarts"]] == [(80, 1, 2)]
+    assert b["dynamic"]["steps"] == a["dynamic"]["steps"] == 160
+    for probe in ("end", "mid"):
+        ta, ua = records(a, probe)
+        tb, ub = records(b, probe)
+        np.testing.assert_allclose(tb, ta, rtol=0, atol=1e-12)
+        assert np.abs(ub - ua).max() < 1e-8 * np.abs(ua).max(), probe
+    ea, eb = a["dynamic"]["energy"][-1], b["dynamic"]["energy"][-1]
+    assert eb["damping"] == pytest.approx(ea["damping"], rel=1e-8)
+    assert ea["damping"] > 1.0
