@@ -13,7 +13,9 @@ The tip's `kink_deg` (docs/scene.md `[fracture]`, interaction_integral): the fir
 towards the MTS side of k_II(theta) = cos(theta/2)/2 [K_I sin theta + K_II (3 cos theta - 1)]
 - T sqrt(8 l / pi) sin theta cos theta, l = growth_length (3 h by default); sigma_theta_max is
 K_eq / sqrt(2 pi r0), K_eq = cos(tc/2) [K_I cos^2(tc/2) - 1.5 K_II sin tc] at the MTS angle tc,
-r0 = 0.1 a by default.
+r0 = 0.1 a by default. With `sampled_stress` the largest sigma_theta_theta at r0 and its
+direction are those of the whole field, here Westergaard's (the crack's normal and shear
+stress in the two complex potentials, the parallel stress added to sigma_xx).
 
 - beta = 25, a = 0.5, h = 0.1 (a / 5), s_x = 30 kPa, s_y = 100 kPa: K_I = 109.66,
   K_II = 33.60 kPa m^0.5 (K_II / K_I = 0.31), T = -45.0 kPa; MTS -29.55, kink -19.42 deg.
@@ -136,3 +138,53 @@ def test_biaxially_loaded_inclined_crack(tmp_path, case):
         assert t["sigma_theta_max"] == pytest.approx(keq / math.sqrt(2 * math.pi * 0.1 * a),
                                                      rel=0.02)
         assert not t["grows"]
+
+
+def westergaard_stt(beta: float, a: float, sx: float, sy: float, r0: float,
+                    theta: np.ndarray) -> np.ndarray:
+    """sigma_theta_theta of the whole (Westergaard) field of the inclined crack at distance r0
+    from its tip, at angles theta (rad) from the crack's direction, in the crack's frame: the
+    crack on (-a, a) under sigma_n (mode I, Z = sigma_n z / sqrt(z^2 - a^2)), tau (mode II,
+    the same with tau) and the parallel stress sigma_t (sigma_xx gets sigma_t - sigma_n)."""
+    b = math.radians(beta)
+    sn = sx * math.sin(b) ** 2 + sy * math.cos(b) ** 2
+    st = sx * math.cos(b) ** 2 + sy * math.sin(b) ** 2
+    tau = (sy - sx) * math.sin(b) * math.cos(b)
+    z = a + r0 * np.exp(1j * theta)
+    y = z.imag
+    root = np.sqrt(z - a) * np.sqrt(z + a)
+    Z, dZ = z / root, -a * a / root ** 3
+    sxx = sn * (Z.real - y * dZ.imag) + (st - sn) + tau * (2 * Z.imag + y * dZ.real)
+    syy = sn * (Z.real + y * dZ.imag) - tau * y * dZ.real
+    sxy = -sn * y * dZ.real + tau * (Z.real - y * dZ.imag)
+    c, s = np.cos(theta), np.sin(theta)
+    return sxx * s * s + syy * c * c - 2 * sxy * s * c
+
+
+def test_westergaard_far_from_the_tip_is_the_remote_field():
+    b = math.radians(25.0)
+    far = westergaard_stt(25.0, 0.5, 3.0e4, 1.0e5, 1.0e4, np.array([0.0, math.pi / 2]))
+    np.testing.assert_allclose(far, [3.0e4 * math.sin(b) ** 2 + 1.0e5 * math.cos(b) ** 2,
+                                     3.0e4 * math.cos(b) ** 2 + 1.0e5 * math.sin(b) ** 2],
+                               rtol=1e-3)
+
+
+@pytest.mark.parametrize("r0", [0.05, 0.15])
+def test_sampled_stress_of_the_biaxial_crack_is_the_whole_field(tmp_path, r0):
+    """The 25-degree case with `sampled_stress` at r0 = 0.1 a (= h / 2) and 0.3 a: the largest
+    sigma_theta_theta over -90..90 degrees and its direction, against the Westergaard field
+    (230.83 kPa at -22.90 degrees, and 151.10 at -22.21; the K field alone would give 219.8 and
+    126.9 kPa at the MTS -29.55). Measured: 230.37 / 231.59 kPa at -22.93 / -22.76 degrees, and
+    151.23 / 151.81 at -22.11 / -21.92."""
+    beta, a, h, sx, sy = CASES["25deg"]
+    theta = np.radians(np.linspace(-90.0, 90.0, 18001))
+    exact = westergaard_stt(beta, a, sx, sy, r0, theta)
+    peak, at = exact.max(), math.degrees(theta[exact.argmax()])
+    text = plate(beta, a, h, sx, sy).replace(
+        'method = "interaction_integral"', f'method = "sampled_stress"\nr0 = {r0!r}')
+    s = run_scene(tmp_path, text, "biax8")
+    assert s["status"] == "completed"
+    for t in s["tips"]:
+        assert t["r0"] == pytest.approx(r0, rel=1e-12)
+        assert t["sigma_theta_max"] == pytest.approx(peak, rel=0.015)
+        assert t["kink_deg"] == pytest.approx(at, abs=0.6)
