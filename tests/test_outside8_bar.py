@@ -142,7 +142,8 @@ def test_a_bar_pulled_at_its_free_end_carries_the_triangle_wave(tmp_path, plane)
     0.040 at 4 L / c (the mesh rounds the corners); the middle at 1, 2, 3 within 0.0004 / 0.0031,
     0.011 at 0.5 L / c where the wave front arrives. Plane stress the same with
     its own M and c (10.9 % slower): a modulus of the other plane would put the end 6 % off at
-    L / c and the corners 0.1 L / c late."""
+    L / c and the corners 0.1 L / c late. The energy rows' `gravity` (minus the work of the
+    loads) is the traction times the end's travel, to 0.3 % (0.049 J of 29 J at the troughs)."""
     M = modulus(plane)
     c = math.sqrt(M / RHO)
     us, Tc = SIGMA * L / M, L / c
@@ -163,6 +164,10 @@ def test_a_bar_pulled_at_its_free_end_carries_the_triangle_wave(tmp_path, plane)
     scale = max(abs(e["strain"]) for e in energy)
     assert max(abs(e["total"]) for e in energy) < 1e-6 * scale
     assert "damping" not in energy[-1]
+    # `gravity` is minus the work of the loads: the traction times the end's travel
+    work = SIGMA * 0.4 * np.interp([e["time"] for e in energy], t, u[:, 0])
+    np.testing.assert_allclose([-e["gravity"] for e in energy], work, rtol=3e-3,
+                               atol=3e-3 * work.max())   # measured 0.049 J of 29
 
 
 def test_stiffness_damping_of_the_bar_follows_its_modes(tmp_path):
