@@ -136,7 +136,8 @@ def test_the_rain_cuts_the_same_mass_off_facing_either_way(tmp_path, rain):
 
 def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_path):
     """The paper's criterion, water 13 -> 17 m in 0.5 m steps: measured growth from 15.5 m,
-    4 events, factor 0.3071, mirrored."""
+    4 events, factor 0.3066 (0.3071 before the body-force term of the interaction integral took
+    its tip-centred quadrature), mirrored."""
     runs = [run_scene(tmp_path, slope(sign, levels=(13.0, 17.0, 8)).replace(
         '"interaction_integral"', '"sampled_stress"'), f"ss{sign:+.0f}", status=1)
         for sign in (1.0, -1.0)]        # the mass slides: with dynamic "off", exit 1
@@ -153,7 +154,7 @@ def test_with_sampled_stress_the_rain_cuts_the_same_mass_facing_either_way(tmp_p
         assert b["sigma_theta_max"] == pytest.approx(a["sigma_theta_max"], rel=1e-5)
     assert left["static"]["factor_of_safety"] == pytest.approx(
         right["static"]["factor_of_safety"], rel=1e-5)
-    assert right["static"]["factor_of_safety"] == pytest.approx(0.3071, abs=1e-4)
+    assert right["static"]["factor_of_safety"] == pytest.approx(0.30665, abs=1e-4)
 
 
 def test_a_column_cut_off_between_two_tension_cracks_gets_no_factor_on_one(tmp_path):
